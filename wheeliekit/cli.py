@@ -1,0 +1,226 @@
+"""The wheeliekit command line: each command parses, calls one library function, prints/writes."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Optional
+
+import click
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from wheeliekit.errors import ConfigError, WheeliekitError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Trajectory optimisation and robustness of wheelchairs on two wheels.")
+out_console = Console()
+err_console = Console(stderr=True)
+
+PRESET = typer.Option(None, "--preset", help="named parameter set (see `wheeliekit params`)")
+PARAMS = typer.Option(None, "--params", help="TOML file with [user], [chair], [reading]")
+MASS = typer.Option(None, "--mass", help="user mass [kg]")
+STATURE = typer.Option(None, "--stature", help="user stature [m]")
+BMI = typer.Option(None, "--bmi", help="body-mass index [kg/m²]; sets mass = BMI·stature²")
+OFFSET = typer.Option(None, "--offset", help="shoulder–rear axle offset [m], shoulder forward > 0")
+JSON = typer.Option(False, "--json", help="print exactly one JSON object on stdout")
+
+
+def _params(preset_name, params_file, mass, stature, bmi, offset):
+    from wheeliekit.params import DEFAULT_PRESET, load_params, preset
+
+    if preset_name and params_file:
+        raise ConfigError("give --preset or --params, not both")
+    base = load_params(params_file) if params_file else preset(preset_name or DEFAULT_PRESET)
+    changes = {}
+    if stature is not None:
+        changes["user.stature"] = stature
+    if offset is not None:
+        changes["user.offset"] = offset
+    if bmi is not None:  # a BMI replaces the preset's mass unless --mass is given too
+        changes.update({"user.bmi": bmi, "user.mass": None})
+    if mass is not None:
+        changes["user.mass"] = mass
+    return base.replace(**changes) if changes else base
+
+
+def _out_dir(out: Path) -> Path:
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder")
+    return out
+
+
+def _print_json(obj) -> None:
+    from wheeliekit.reports.html import dumps
+
+    sys.stdout.write(dumps(obj) + "\n")
+
+
+def _kv_table(title: str, rows: dict) -> Table:
+    table = Table(title=title, show_header=False)
+    for key, value in rows.items():
+        text = f"{value:.6g}" if isinstance(value, float) else str(value)
+        table.add_row(escape(str(key)), escape(text))
+    return table
+
+
+@app.command()
+def liftoff(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    method: str = typer.Option("hermite-simpson", help="trapezoidal | hermite-simpson | radau"),
+    nodes: int = typer.Option(100, help="mesh intervals N"),
+    tf_max: float = typer.Option(5.0, "--tf-max", help="upper bound on the final time [s]"),
+    fixed_tf: bool = typer.Option(False, "--fixed-tf", help="tf = tf-max instead of free"),
+    torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
+    phi_ddot_max: Optional[float] = typer.Option(None, "--phi-ddot-max", help="|φ̈| bound [rad/s²]"),
+    out: Path = typer.Option(Path("wheeliekit-out/liftoff"), "--out", help="output folder"),
+    as_json: bool = JSON,
+):
+    """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page."""
+    from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
+    from wheeliekit.params.validation import validated
+    from wheeliekit.reports.writers import write_liftoff
+
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    options = validated(LiftoffOptions, {
+        "method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
+        "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max})
+    out = _out_dir(out)
+    with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
+        result = LiftoffProblem(options).solve(params)
+    files = write_liftoff(result, out)
+    if as_json:
+        _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
+        return
+    out_console.print(_kv_table(f"Lift-off, {params.name}", {
+        "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
+        "t_final [s]": result.t_final, "rise time [s]": result.rise_time,
+        "wheel angle at tf [rad]": result.wheel_angle_final, "phi0 [rad]": result.phi0,
+        "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
+
+
+@app.command("liftoff-torque")
+def liftoff_torque_cmd(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    map_: bool = typer.Option(False, "--map", help="also the stature × offset map (Fig. 35)"),
+    map_bmi: float = typer.Option(25.0, "--map-bmi", help="BMI of the map's users [kg/m²]"),
+    out: Path = typer.Option(Path("wheeliekit-out/liftoff-torque"), "--out",
+                             help="output folder for --map"),
+    as_json: bool = JSON,
+):
+    """Lift-off torque and acceleration (eqs 62, 42) beside paper Table 1; --map for Fig. 35."""
+    from wheeliekit.reports.writers import write_torque_map
+    from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    if not 15.0 <= map_bmi <= 45.0:
+        raise ConfigError(f"--map-bmi = {map_bmi} is not allowed; expected a number in [15, 45] kg/m²")
+    out = _out_dir(out)
+    nominal = liftoff_torque(params)
+    payload = nominal.to_dict()
+    if map_:
+        with err_console.status("computing the lift-off torque map", spinner="dots"):
+            torque_map = liftoff_torque_map(params, bmi=map_bmi)
+        payload["map"] = {"torque_per_5cm": torque_map.torque_per_offset(0.05),
+                          "bmi": map_bmi, "points": len(torque_map.frame),
+                          "outputs": write_torque_map(torque_map, nominal, out)}
+    if as_json:
+        _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
+        return
+    out_console.print(nominal.beside_table1().to_string(index=False))
+    if map_:
+        out_console.print(_kv_table("Map", {"τ_nf per +5 cm offset [N·m]": payload["map"]["torque_per_5cm"],
+                                            **payload["map"]["outputs"]}))
+
+
+@app.command()
+def readings(as_json: bool = JSON):
+    """J and τ_nf under each plausible reading of the seed's ambiguous quantities."""
+    from wheeliekit.ocp.readings import reading_table
+
+    with err_console.status("solving one lift-off per reading", spinner="dots"):
+        table = reading_table()
+    if as_json:
+        _print_json({"readings": table.to_dict(orient="records")})
+        return
+    out_console.print(table.drop(columns=["meaning"]).to_string(index=False))
+
+
+@app.command()
+def calibrate(as_json: bool = JSON):
+    """Recompute the calibrated upper-body inertia factor (reproduces J = 964.3 N²·s)."""
+    from wheeliekit.ocp.calibration import calibrate_jc_scale
+    from wheeliekit.params.presets import CALIBRATED_JC_SCALE
+
+    with err_console.status("calibrating jc_scale", spinner="dots"):
+        cal = calibrate_jc_scale()
+    payload = {**cal.to_dict(), "preset_value": CALIBRATED_JC_SCALE}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table("Calibration of reading.jc_scale", payload))
+
+
+@app.command()
+def convergence(nodes: int = typer.Option(50, help="coarse mesh N (and 2N)"),
+                preset_name: Optional[str] = PRESET, as_json: bool = JSON):
+    """Mesh-convergence report: J at N and 2N for each transcription."""
+    from wheeliekit.models import compose
+    from wheeliekit.ocp.convergence import mesh_convergence
+
+    params = _params(preset_name, None, None, None, None, None)
+    if not 4 <= nodes <= 2500:
+        raise ConfigError(f"--nodes = {nodes} is not allowed; expected an integer in [4, 2500]")
+    with err_console.status("solving at N and 2N", spinner="dots"):
+        table = mesh_convergence(compose(params), nodes)
+    if as_json:
+        _print_json({"rows": table.to_dict(orient="records")})
+        return
+    out_console.print(table.to_string(index=False))
+
+
+@app.command()
+def params(preset_name: Optional[str] = PRESET, as_json: bool = JSON):
+    """Every value of a preset with unit, meaning and source."""
+    from wheeliekit.params import DEFAULT_PRESET, describe_preset, preset_names
+
+    name = preset_name or DEFAULT_PRESET
+    table = describe_preset(name)
+    if as_json:
+        _print_json({"preset": name, "presets": preset_names(),
+                     "values": table.to_dict(orient="records")})
+        return
+    out_console.print(table.to_string(index=False))
+
+
+# Typer ≥ 0.24 vendors its own click; catch the usage errors of whichever one parses.
+_USAGE_ERRORS = tuple({click.exceptions.ClickException,
+                       *(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")})
+_ABORTS = tuple({click.exceptions.Abort, typer.Abort})
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: user errors exit with code 2 and one line on stderr."""
+    command = typer.main.get_command(app)
+    try:
+        code = command.main(args=argv, prog_name="wheeliekit", standalone_mode=False)
+    except _ABORTS:
+        sys.stderr.write("wheeliekit: aborted\n")
+        return 130
+    except _USAGE_ERRORS as exc:
+        sys.stderr.write(f"wheeliekit: error: {exc.format_message().splitlines()[0]}\n")
+        return 2
+    except WheeliekitError as exc:
+        sys.stderr.write(f"wheeliekit: error: {exc}\n")
+        return 2
+    return code if isinstance(code, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Composition of user + chair into the phase-2 upper body (seed 000 eqs 60–61, appendix 6.1).
+
+The upper body is the user plus the chair frame without rear wheels (paper §2.1). Its centre of
+mass relative to the rear axle gives l and φ0; its inertia about that centre of mass is Jc.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from wheeliekit.params.anthropometry import seated_user
+from wheeliekit.params.wheelie import WheelieParams
+
+# Order of the symbolic models' parameter vector p.
+PARAM_NAMES = ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "f_w", "caster_term", "drag_factor",
+               "M_total")
+
+
+@dataclass(frozen=True)
+class WheelieBody:
+    """Phase-2 coefficients named as in eqs 34/38, plus the phase-1 lift-off geometry (SI)."""
+
+    Mc: float  # kg, upper body (user + frame)
+    Jc: float  # kg·m², upper body about its centre of mass
+    l: float  # m, rear axle to upper-body centre of mass
+    R: float  # m, rear wheel radius
+    Mr: float  # kg, rear wheel mass as it enters M11 = JR + (Mr + Mc)·R²
+    JR: float  # kg·m², rear wheel inertia as it enters M11
+    g: float  # m/s²
+    phi0: float  # rad, upper-body angle from the vertical with four wheels down
+    dx_cg: float  # m, upper-body centre of mass forward of the axle (Table 1 dx_cg)
+    h_cg: float  # m, upper-body centre of mass above the ground (Table 1 h_cg)
+    M_total: float  # kg, mass accelerated in phase 1 (eqs 19, 62): Mc + Mr
+    f_w: float  # -, rolling-resistance coefficient (eq 43)
+    caster_term: float  # kg, Σ J_r / r² of the front casters (eq 19)
+    drag_factor: float  # kg/m, ½·D·A·C_D (eq 44)
+    wheelbase: float  # m
+    hip_above_axle: float  # m
+
+    def to_vector(self) -> list[float]:
+        """The symbolic models' parameter vector, in PARAM_NAMES order."""
+        return [float(getattr(self, name)) for name in PARAM_NAMES]
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def coefficients(self) -> dict:
+        """The phase-2 coefficients actually used, named as in eqs 34/38."""
+        return {k: float(getattr(self, k)) for k in ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0")}
+
+
+def compose(params: WheelieParams) -> WheelieBody:
+    """The phase-2 body (Mc, Jc, l, φ0) and lift-off geometry for a user in a chair."""
+    user = seated_user(params.user.stature, params.user.body_mass)
+    chair, reading = params.chair, params.reading
+    masses = np.array([user.mass, chair.frame_mass])
+    coms = np.array([user.com, (chair.frame_com_x, chair.frame_com_y)])
+    own = np.array([user.inertia, chair.frame_inertia])
+    Mc = float(masses.sum())
+    com = masses @ coms / Mc
+    Jc = float((own + masses * ((coms - com) ** 2).sum(axis=1)).sum()) * reading.jc_scale
+    R = chair.wheel_radius
+    # The offset is measured from the shoulder, which this posture puts straight above the hip.
+    axle = np.array([user.shoulder[0] - params.user.offset, -(chair.hip_height - R)])
+    q = com - axle
+    Mr = reading.wheel_mass_count * chair.wheel_mass
+    return WheelieBody(
+        Mc=Mc, Jc=Jc, l=float(np.hypot(*q)), R=R, Mr=Mr,
+        JR=reading.wheel_inertia_count * chair.wheel_inertia, g=params.g,
+        phi0=float(np.arctan2(q[0], q[1])), dx_cg=float(q[0]), h_cg=float(q[1] + R),
+        M_total=Mc + Mr, f_w=chair.rolling_resistance,
+        caster_term=2.0 * chair.caster_inertia / chair.caster_radius ** 2,
+        drag_factor=0.5 * chair.air_density * chair.frontal_area * chair.drag_coefficient,
+        wheelbase=chair.wheelbase, hip_above_axle=chair.hip_height - R,
+    )

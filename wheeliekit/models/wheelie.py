@@ -1,0 +1,85 @@
+"""The wheelie models of seed 000, written once as CasADi functions f(x, u, p, w).
+
+Phase 1 (four wheels down, 1 DOF): eq 19 with rolling resistance (eq 43) and air drag (eq 44).
+Phase 2 (rear wheels only, 2 DOF): eqs 34 and 38. Lift-off: eqs 42 and 62.
+Signs: θ > 0 rolls forward; φ > 0 leans the upper body forward of the axle; τ > 0 drives forward
+and, by reaction, pitches the upper body back (eq 38).  p is ordered as composition.PARAM_NAMES.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+
+from wheeliekit.models.composition import PARAM_NAMES
+
+PHASE2_STATES = ("phi", "dphi", "theta", "dtheta")
+PHASE1_STATES = ("theta", "dtheta")
+SIGN_SMOOTHING = 1e-2  # rad/s: width of the tanh that stands for sign(θ̇) in resistances
+
+
+def _params(p):
+    return {name: p[i] for i, name in enumerate(PARAM_NAMES)}
+
+
+def _mass_matrix(P, phi):
+    """Eqs 34/38 left-hand side: M(φ) for q = (θ, φ)."""
+    m11 = P["JR"] + (P["Mr"] + P["Mc"]) * P["R"] ** 2
+    m12 = P["Mc"] * P["R"] * P["l"] * ca.cos(phi)
+    m22 = P["Jc"] + P["Mc"] * P["l"] ** 2
+    return ca.blockcat([[m11, m12], [m12, m22]])
+
+
+@lru_cache(maxsize=None)
+def phase2() -> ca.Function:
+    """ẋ = f(x, τ, p, w), x = (φ, φ̇, θ, θ̇), w = (F, d): horizontal force F on the upper body
+    at distance d from the axle along its axis, as generalised forces (F·R, F·d·cos φ)."""
+    x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
+    P = _params(p)
+    phi, dphi, dtheta = x[0], x[1], x[3]
+    F, d = w[0], w[1]
+    rolling = P["f_w"] * (P["Mc"] + P["Mr"]) * P["g"] * ca.tanh(dtheta / SIGN_SMOOTHING)
+    rhs = ca.vertcat(
+        u - rolling * P["R"] + P["Mc"] * P["R"] * P["l"] * dphi ** 2 * ca.sin(phi) + F * P["R"],
+        -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi) + F * d * ca.cos(phi),
+    )
+    acc = ca.solve(_mass_matrix(P, phi), rhs)
+    xdot = ca.vertcat(dphi, acc[1], dtheta, acc[0])
+    return ca.Function("wheelie_phase2", [x, u, p, w], [xdot], ["x", "tau", "p", "w"], ["xdot"])
+
+
+@lru_cache(maxsize=None)
+def phase2_energy() -> ca.Function:
+    """Kinetic + potential energy of phase 2 (J): conserved when τ = F = f_w = 0."""
+    x, p = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES))
+    P = _params(p)
+    qdot = ca.vertcat(x[3], x[1])
+    energy = 0.5 * ca.dot(qdot, _mass_matrix(P, x[0]) @ qdot) + P["Mc"] * P["g"] * P["l"] * ca.cos(x[0])
+    return ca.Function("wheelie_phase2_energy", [x, p], [energy], ["x", "p"], ["E"])
+
+
+@lru_cache(maxsize=None)
+def phase1() -> ca.Function:
+    """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed,): eq 19 with eqs 43 and 44."""
+    x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 1)
+    P = _params(p)
+    v = P["R"] * x[1]
+    inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]  # eq 19
+    rolling = P["f_w"] * P["M_total"] * P["g"] * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
+    drag = P["drag_factor"] * (v - w[0]) * ca.fabs(v - w[0])  # eq 44, signed
+    vdot = (u / P["R"] - rolling - drag) / inertia
+    return ca.Function("wheelie_phase1", [x, u, p, w], [ca.vertcat(x[1], vdot / P["R"])],
+                       ["x", "tau", "p", "w"], ["xdot"])
+
+
+@lru_cache(maxsize=None)
+def liftoff() -> ca.Function:
+    """(a_nf, τ_nf) = f(p, dx_cg, h_cg): eq 42 and eq 62 with F_R + F_r = f_w·M·g (eq 43)."""
+    p, dx, h = ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("dx_cg"), ca.SX.sym("h_cg")
+    P = _params(p)
+    accel = P["g"] * dx / h
+    inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]
+    torque = P["R"] * (inertia * accel + P["f_w"] * P["M_total"] * P["g"])
+    return ca.Function("wheelie_liftoff", [p, dx, h], [accel, torque],
+                       ["p", "dx_cg", "h_cg"], ["accel", "tau"])

@@ -1,0 +1,251 @@
+"""Minimum-effort lift-off of the front wheels (seed 000 paper §3.1, eq 6) by direct collocation.
+
+min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
+φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free; REFERENCE "known gaps"), tf ≤ tf_max, and φ ≤ φ0 (the front
+wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
+from wheeliekit.models.wheelie import PHASE2_STATES, phase2
+from wheeliekit.ocp.transcription import transcribe
+from wheeliekit.params.validation import validated
+from wheeliekit.params.wheelie import WheelieParams
+
+TRAJECTORY_COLUMNS = {
+    "t": ("s", "time from lift-off"),
+    "phi": ("rad", "upper-body angle from the vertical, forward > 0"),
+    "dphi": ("rad/s", "upper-body angular velocity"),
+    "theta": ("rad", "rear wheel angle, forward > 0"),
+    "dtheta": ("rad/s", "rear wheel angular velocity"),
+    "tau": ("N·m", "rear wheel torque (both motors together)"),
+    "ddphi": ("rad/s²", "upper-body angular acceleration"),
+}
+
+
+class LiftoffOptions(BaseModel):
+    """Transcription, mesh and bounds of the lift-off problem (SI units)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    method: Literal["trapezoidal", "hermite-simpson", "radau"] = Field(
+        "hermite-simpson", description="collocation scheme")
+    nodes: int = Field(100, ge=4, le=5000, description="mesh intervals N")
+    radau_degree: int = Field(3, ge=1, le=9, description="LGR points per interval")
+    tf_max: float = Field(5.0, gt=0.0, le=60.0, description="upper bound on tf [s]")
+    tf_min: float = Field(0.5, gt=0.0, le=60.0, description="lower bound on tf [s] when free")
+    free_tf: bool = Field(True, description="tf a decision variable in [tf_min, tf_max]")
+    torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m] (saturation)")
+    phi_ddot_max: float | None = Field(None, gt=0.0, description="|φ̈| bound [rad/s²] (comfort)")
+    tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
+    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
+    rise_fraction: float = Field(0.05, gt=0.0, lt=1.0,
+                                 description="rise ends when |φ| first reaches this fraction of φ0")
+
+    @model_validator(mode="after")
+    def _tf_order(self):
+        if self.free_tf and self.tf_min > self.tf_max:
+            raise ValueError(f"tf_min = {self.tf_min} must not exceed tf_max = {self.tf_max}")
+        return self
+
+
+@dataclass(frozen=True)
+class LiftoffResult:
+    """Outcome of one lift-off solve; a solver failure keeps IPOPT's status and message."""
+
+    J: float  # N²·s
+    peak_torque: float  # N·m, largest |τ|
+    peak_torque_time: float  # s
+    t_final: float  # s
+    phi0: float  # rad
+    rise_time: float  # s, first time |φ| ≤ rise_fraction·φ0
+    wheel_angle_final: float  # rad, θ(tf)
+    status: str
+    success: bool
+    message: str
+    method: str
+    nodes: int
+    solve_time_s: float
+    iterations: int
+    params: dict  # phase-2 coefficients used, named as in eqs 34/38
+    options: dict
+    trajectory: pd.DataFrame = field(repr=False)
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.trajectory.copy()
+
+    def to_dict(self) -> dict:
+        out = {k: getattr(self, k) for k in (
+            "J", "peak_torque", "peak_torque_time", "t_final", "phi0", "rise_time",
+            "wheel_angle_final", "status", "success", "message", "method", "nodes",
+            "solve_time_s", "iterations")}
+        return {**{k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+                   for k, v in out.items()}, "params": self.params, "options": self.options}
+
+
+def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.05) -> float:
+    """First time |φ| falls to fraction·|φ0| (linear between samples); NaN if it never does.
+
+    The optimal pattern overshoots slightly behind the axle (φ < 0) to brake the wheels, so
+    "stays below" would measure the braking, not the rise the paper describes (§5.2)."""
+    limit = fraction * abs(phi0)
+    inside = np.flatnonzero(np.abs(phi) <= limit)
+    if inside.size == 0:
+        return float("nan")
+    k = inside[0]
+    if k == 0:
+        return 0.0
+    a, b = abs(phi[k - 1]), abs(phi[k])
+    return float(t[k - 1] + (a - limit) / (a - b) * (t[k] - t[k - 1]))
+
+
+class LiftoffProblem:
+    """The transcribed NLP for one set of options; solve it for any body, many times."""
+
+    def __init__(self, options: LiftoffOptions | None = None):
+        self.options = options or LiftoffOptions()
+        o = self.options
+        p = ca.SX.sym("p", len(PARAM_NAMES))
+        f_model = phase2()
+        tf = ca.SX.sym("tf") if o.free_tf else ca.SX(o.tf_max)
+
+        def f(x, u):
+            return f_model(x, u, p, ca.DM.zeros(2))
+
+        col = transcribe(o.method, f, 4, 1, o.nodes, tf, radau_degree=o.radau_degree)
+        self._col = col
+        samples = col.samples()
+        w = col.variables()
+        if o.free_tf:
+            w = ca.vertcat(w, tf)
+        # Constraints: defects, then φ at samples that are not state variables, then φ̈.
+        node_ids = {id(x) for x in col.X}
+        extra_phi = [x[0] for x, _, _ in samples if id(x) not in node_ids]
+        ddphi = [f(x, u)[1] for x, u, _ in samples]
+        g = [*col.defects]
+        self._n_defects = sum(d.numel() for d in col.defects)
+        g += extra_phi
+        self._n_extra_phi = len(extra_phi)
+        if o.phi_ddot_max is not None:
+            g += ddphi
+        J = col.integral(lambda x, u: u[0] ** 2, tf)
+        nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
+        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter}
+        self._solver = ca.nlpsol("liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
+                                                           "error_on_fail": False})
+        xs = ca.horzcat(*[x for x, _, _ in samples])
+        us = ca.horzcat(*[u for _, u, _ in samples])
+        self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf])
+        self._sample_time = np.array([t for _, _, t in samples])
+        self.nx_vars = 4 * len(col.X)
+        self.nu_vars = len(col.U)
+        self.n_vars = w.numel()
+
+    # -- bounds and guesses ----------------------------------------------------------------
+    def _bounds(self, body: WheelieBody):
+        o, nX = self.options, len(self._col.X)
+        inf = np.inf
+        lbx = np.tile([-inf, -inf, -inf, -inf], nX)
+        ubx = np.tile([body.phi0, inf, inf, inf], nX)
+        lbx[:4] = ubx[:4] = [body.phi0, 0.0, 0.0, 0.0]
+        last = 4 * (nX - 1)
+        for i in (0, 1, 3):  # φ, φ̇, θ̇ at tf; θ free
+            lbx[last + i] = ubx[last + i] = 0.0
+        tmax = o.torque_max if o.torque_max is not None else inf
+        lbx = np.concatenate([lbx, np.full(self.nu_vars, -tmax)])
+        ubx = np.concatenate([ubx, np.full(self.nu_vars, tmax)])
+        if o.free_tf:
+            lbx, ubx = np.append(lbx, o.tf_min), np.append(ubx, o.tf_max)
+        lbg = [np.zeros(self._n_defects), np.full(self._n_extra_phi, -inf)]
+        ubg = [np.zeros(self._n_defects), np.full(self._n_extra_phi, body.phi0)]
+        if o.phi_ddot_max is not None:
+            n = len(self._sample_time)
+            lbg.append(np.full(n, -o.phi_ddot_max))
+            ubg.append(np.full(n, o.phi_ddot_max))
+        return lbx, ubx, np.concatenate(lbg), np.concatenate(ubg)
+
+    def _guess(self, body: WheelieBody, warm: LiftoffResult | None) -> np.ndarray:
+        o = self.options
+        tf = warm.t_final if warm is not None else o.tf_max
+        tf = min(max(tf, o.tf_min if o.free_tf else tf), o.tf_max)
+        tx, tu = self._col.x_time * tf, self._col.u_time * tf
+        if warm is not None:
+            traj = warm.trajectory
+            s_old = traj["t"].to_numpy() / warm.t_final
+            xs = np.column_stack([np.interp(tx / tf, s_old, traj[c]) for c in PHASE2_STATES])
+            xs[:, 0] *= body.phi0 / warm.phi0
+            us = np.interp(tu / tf, s_old, traj["tau"].fillna(0.0))
+        else:
+            rate = 4.0  # 1/s: the paper's rise takes about a second
+            xs = np.column_stack([body.phi0 * np.exp(-rate * tx), -rate * body.phi0 * np.exp(-rate * tx),
+                                  np.zeros_like(tx), np.zeros_like(tx)])
+            us = np.zeros_like(tu)
+        guess = np.concatenate([xs.ravel(), us])
+        return np.append(guess, tf) if o.free_tf else guess
+
+    # -- solve -----------------------------------------------------------------------------
+    def solve(self, target: WheelieParams | WheelieBody,
+              warm_start: LiftoffResult | None = None) -> LiftoffResult:
+        """Solve for a parameter set or composed body; failures come back as a result."""
+        body = compose(target) if isinstance(target, WheelieParams) else target
+        lbx, ubx, lbg, ubg = self._bounds(body)
+        x0 = self._guess(body, warm_start)
+        pv = body.to_vector()
+        start = time.perf_counter()
+        try:
+            sol = self._solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=pv)
+            stats = self._solver.stats()
+            status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
+            message, iters = _message(status), int(stats.get("iter_count", -1))
+            w = np.asarray(sol["x"]).ravel()
+        except RuntimeError as exc:  # evaluation errors (NaN, Inf) inside IPOPT
+            status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
+        elapsed = time.perf_counter() - start
+        return self._result(body, w, status, success, message, iters, elapsed)
+
+    def _result(self, body, w, status, success, message, iters, elapsed) -> LiftoffResult:
+        xs, us, dd, J, tf = (np.asarray(v) for v in self._samples_fn(w, body.to_vector()))
+        J, tf = J.item(), tf.item()
+        t = self._sample_time * tf
+        traj = pd.DataFrame({"t": t, **{c: xs[i] for i, c in enumerate(PHASE2_STATES)},
+                             "tau": us.ravel(), "ddphi": dd.ravel()})
+        tau = traj["tau"].to_numpy()
+        k = int(np.nanargmax(np.abs(tau)))
+        o = self.options
+        return LiftoffResult(
+            J=float(J), peak_torque=float(abs(tau[k])), peak_torque_time=float(t[k]), t_final=tf,
+            phi0=body.phi0, rise_time=rise_time(t, traj["phi"].to_numpy(), body.phi0, o.rise_fraction),
+            wheel_angle_final=float(traj["theta"].iloc[-1]), status=status, success=success,
+            message=message, method=o.method, nodes=o.nodes, solve_time_s=elapsed, iterations=iters,
+            params=body.coefficients(), options=o.model_dump(), trajectory=traj)
+
+
+_MESSAGES = {
+    "Solve_Succeeded": "optimal solution found",
+    "Solved_To_Acceptable_Level": "solved to an acceptable level only",
+    "Infeasible_Problem_Detected": "infeasible: no trajectory meets the bounds",
+    "Maximum_Iterations_Exceeded": "iteration limit reached before convergence",
+    "Restoration_Failed": "restoration phase failed (likely infeasible)",
+}
+
+
+def _message(status: str) -> str:
+    return f"IPOPT {status}: {_MESSAGES.get(status, 'see IPOPT documentation')}"
+
+
+def solve_liftoff(target: WheelieParams | WheelieBody, options: LiftoffOptions | dict | None = None,
+                  warm_start: LiftoffResult | None = None) -> LiftoffResult:
+    """Minimum-effort lift-off for a parameter set (builds the problem, then solves it once)."""
+    if isinstance(options, dict):
+        options = validated(LiftoffOptions, options)
+    return LiftoffProblem(options).solve(target, warm_start)

@@ -1,0 +1,109 @@
+"""Seated-user anthropometry: Winter's segment table in the posture of seed 000, appendix 6.1.
+
+Segment lengths are fractions of stature (Winter 2009, Fig. 4.1; seed 000 Fig. 24), masses fractions
+of body mass, centres of mass and radii of gyration fractions of segment length (seed 000, Tabela 3).
+The posture is the appendix's ``parameters(H, Px, Py, M)``: feet forward, shanks vertical, thighs
+horizontal, head-arms-trunk (HAT) vertical, so the shoulder lies straight above the hip.
+Coordinates are relative to the hip (greater trochanter), x forward, y up, in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+# Landmark heights as fractions of stature (Winter's figure, used by appendix 6.1).
+ANKLE_HEIGHT = 0.039
+KNEE_HEIGHT = 0.285
+HIP_HEIGHT = 0.530
+SHOULDER_HEIGHT = 0.818
+FOOT_LENGTH = 0.152
+FOOT_FORWARD_FRACTION = 2.0 / 3.0  # ankle to toe, appendix 6.1: l(1) = (2/3)*0.152*H
+
+
+@dataclass(frozen=True)
+class WinterSegment:
+    """One row of Winter's table (seed 000 Tabela 3) as the appendix uses it."""
+
+    name: str
+    count: int  # 2 for the paired limb segments, 1 for HAT
+    mass_fraction: float  # of body mass
+    com_from_proximal: float  # of segment length
+    radius_of_gyration: float  # about the segment's own centre of mass, of segment length
+
+
+SEGMENTS = (
+    WinterSegment("foot", 2, 0.0145, 0.50, 0.475),
+    WinterSegment("leg", 2, 0.0465, 0.433, 0.302),
+    WinterSegment("thigh", 2, 0.100, 0.433, 0.323),
+    WinterSegment("hat", 1, 0.678, 0.626, 0.496),
+)
+
+
+@dataclass(frozen=True)
+class SeatedUser:
+    """Mass properties of a seated user, hip-relative (m, kg, kg·m²)."""
+
+    stature: float
+    mass: float
+    segments: pd.DataFrame  # one row per segment side; columns in SEGMENT_COLUMNS
+    com: tuple[float, float]
+    inertia: float  # about the user's centre of mass, sagittal plane
+    shoulder: tuple[float, float]
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.segments.copy()
+
+    def to_dict(self) -> dict:
+        return {"stature": self.stature, "mass": self.mass, "com_x": self.com[0],
+                "com_y": self.com[1], "inertia": self.inertia,
+                "segments": self.segments.to_dict(orient="records")}
+
+
+SEGMENT_COLUMNS = {
+    "segment": ("-", "segment name (Winter)"),
+    "count": ("-", "how many such segments (2 for left and right)"),
+    "mass": ("kg", "mass of one segment"),
+    "length": ("m", "segment length"),
+    "com_x": ("m", "centre of mass, forward of the hip"),
+    "com_y": ("m", "centre of mass, above the hip"),
+    "inertia_own": ("kg·m²", "moment of inertia of one segment about its own centre of mass"),
+}
+
+
+def seated_user(stature: float, mass: float) -> SeatedUser:
+    """Segment masses, centres of mass and inertias of a seated user (seed 000 eqs 60–61, app. 6.1)."""
+    H = stature
+    foot = FOOT_FORWARD_FRACTION * FOOT_LENGTH * H
+    ankle = ANKLE_HEIGHT * H
+    leg = (KNEE_HEIGHT - ANKLE_HEIGHT) * H
+    thigh = (HIP_HEIGHT - KNEE_HEIGHT) * H
+    hat = (SHOULDER_HEIGHT - HIP_HEIGHT) * H
+    # Proximal and distal ends of each segment in the posture, hip at the origin.
+    ends = {
+        "foot": ((thigh, -(ankle + leg)), (thigh + foot, -(ankle + leg))),  # ankle to toe
+        "leg": ((thigh, 0.0), (thigh, -leg)),  # knee to ankle
+        "thigh": ((0.0, 0.0), (thigh, 0.0)),  # hip to knee
+        "hat": ((0.0, 0.0), (0.0, hat)),  # hip to shoulder
+    }
+    rows = []
+    for seg in SEGMENTS:
+        (px, py), (dx, dy) = ends[seg.name]
+        length = float(np.hypot(dx - px, dy - py))
+        c = seg.com_from_proximal
+        m = seg.mass_fraction * mass
+        rows.append({
+            "segment": seg.name, "count": seg.count, "mass": m, "length": length,
+            "com_x": px + c * (dx - px), "com_y": py + c * (dy - py),
+            "inertia_own": m * (seg.radius_of_gyration * length) ** 2,
+        })
+    df = pd.DataFrame(rows, columns=list(SEGMENT_COLUMNS))
+    weights = df["count"] * df["mass"]
+    total = float(weights.sum())
+    cx = float((weights * df["com_x"]).sum() / total)
+    cy = float((weights * df["com_y"]).sum() / total)
+    inertia = float((df["count"] * (df["inertia_own"] + df["mass"] * (
+        (df["com_x"] - cx) ** 2 + (df["com_y"] - cy) ** 2))).sum())
+    return SeatedUser(stature, total, df, (cx, cy), inertia, (0.0, hat))

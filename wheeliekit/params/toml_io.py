@@ -1,0 +1,60 @@
+"""Load a user/chair parameter file (TOML) on top of a preset, validated field by field."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from wheeliekit.errors import ConfigError, ParameterError
+from wheeliekit.params.presets import DEFAULT_PRESET, preset
+from wheeliekit.params.validation import validated
+from wheeliekit.params.wheelie import WheelieParams
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def _merge(base: dict, override: dict) -> dict:
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def read_toml(path: str | Path) -> dict:
+    """Parse a TOML file; a syntax error names the file and line."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
+
+
+def load_params(path: str | Path) -> WheelieParams:
+    """A WheelieParams from a TOML file whose optional ``preset`` key names the base set.
+
+    Example::
+
+        preset = "agile2009-nominal"
+        [user]
+        stature = 1.82
+        mass = 80
+        [chair]
+        frame_mass = 11.0
+    """
+    data = read_toml(path)
+    base_name = data.pop("preset", DEFAULT_PRESET)
+    if not isinstance(base_name, str):
+        raise ParameterError("preset", base_name, "a preset name", str(path))
+    base = preset(base_name).model_dump()
+    data.setdefault("name", Path(path).stem)
+    return validated(WheelieParams, _merge(base, data), source=str(path))

@@ -1,0 +1,60 @@
+"""HTML pages of seed 000's lift-off results: the optimal pattern (paper Fig. 4) and Fig. 35."""
+
+from __future__ import annotations
+
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
+from wheeliekit.reference import SEED000_LIFTOFF
+from wheeliekit.reports.html import Page
+from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+
+_PLOTTED = ("phi", "dphi", "theta", "dtheta", "tau")
+
+
+def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
+    """Our lift-off numbers beside the paper's (§5.2)."""
+    rows = []
+    for key, (published, unit, where) in SEED000_LIFTOFF.items():
+        ours = getattr(result, key)
+        rows.append({"quantity": key, "unit": unit, "published": published, "ours": ours,
+                     "rel_diff": ours / published - 1.0, "where": where})
+    return pd.DataFrame(rows)
+
+
+def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off") -> Page:
+    """φ, φ̇, θ, θ̇ and τ against t, the summary beside the paper, and the coefficients used."""
+    traj = result.trajectory
+    fig = make_subplots(rows=len(_PLOTTED), cols=1, shared_xaxes=True, vertical_spacing=0.03)
+    for i, col in enumerate(_PLOTTED, start=1):
+        unit = TRAJECTORY_COLUMNS[col][0]
+        fig.add_trace(go.Scatter(x=traj["t"], y=traj[col], mode="lines", name=col), row=i, col=1)
+        fig.update_yaxes(title_text=f"{col} [{unit}]", row=i, col=1)
+    fig.update_xaxes(title_text="t [s]", row=len(_PLOTTED), col=1)
+    fig.update_layout(height=900, showlegend=False, margin=dict(l=70, r=20, t=20, b=50))
+    status = "solved" if result.success else "NOT solved"
+    page = Page(title, f"{result.method}, N = {result.nodes}; {status}: {result.message}; "
+                       f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s")
+    page.chart("Optimal pattern (compare paper Fig. 4)", fig)
+    page.table("Beside the paper (§5.2)", liftoff_summary(result))
+    page.parameters("Phase-2 coefficients used (eqs 34/38)", result.params)
+    page.parameters("Options", result.options)
+    return page
+
+
+def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None) -> Page:
+    """Contour of τ_nf over stature × offset (Fig. 35) with the sensitivity beside the seed's."""
+    grid = torque_map.grid()
+    fig = go.Figure(go.Contour(z=grid.to_numpy(), x=grid.columns * 100.0, y=grid.index,
+                               contours=dict(showlabels=True), colorbar=dict(title="τ_nf [N·m]")))
+    fig.update_layout(xaxis_title="shoulder–axle offset [cm]", yaxis_title="stature [m]",
+                      height=520, margin=dict(l=70, r=20, t=20, b=50))
+    page = Page("Lift-off torque", f"eq 62 at BMI {torque_map.bmi:g} (mass = BMI·stature²)")
+    page.chart("Lift-off torque τ_nf (compare report Fig. 35 / paper Fig. 3)", fig)
+    page.table("Sensitivity to the offset", pd.DataFrame([torque_map.sensitivity_beside_seed()]))
+    if nominal is not None:
+        page.table("Nominal condition beside paper Table 1", nominal.beside_table1())
+    page.table("All grid points", torque_map.frame, MAP_COLUMNS)
+    return page

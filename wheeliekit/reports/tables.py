@@ -1,0 +1,17 @@
+"""Result tables as CSV with a column dictionary (name, unit, meaning) beside each."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+
+def write_table(frame: pd.DataFrame, path: str | Path, columns: dict) -> Path:
+    """Write ``frame`` to CSV and ``<stem>.columns.csv`` listing each column's unit and meaning."""
+    path = Path(path)
+    frame.to_csv(path, index=False)
+    dictionary = pd.DataFrame([{"name": c, "unit": columns.get(c, ("", ""))[0],
+                                "meaning": columns.get(c, ("", ""))[1]} for c in frame.columns])
+    dictionary.to_csv(path.with_name(path.stem + ".columns.csv"), index=False)
+    return path

@@ -1,0 +1,32 @@
+"""Write results as files: CSV tables with column dictionaries and their HTML pages."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
+from wheeliekit.reports.liftoff_pages import liftoff_page, torque_map_page
+from wheeliekit.reports.tables import write_table
+from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+
+
+def prepare_dir(out: str | Path) -> Path:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def write_liftoff(result: LiftoffResult, out: str | Path) -> dict:
+    """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths."""
+    out = prepare_dir(out)
+    csv = write_table(result.trajectory, out / "trajectory.csv", TRAJECTORY_COLUMNS)
+    html = liftoff_page(result).write(out / "liftoff.html")
+    return {"trajectory_csv": str(csv), "html": str(html)}
+
+
+def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path) -> dict:
+    """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``."""
+    out = prepare_dir(out)
+    csv = write_table(torque_map.frame, out / "liftoff_torque_map.csv", MAP_COLUMNS)
+    html = torque_map_page(torque_map, nominal).write(out / "liftoff_torque_map.html")
+    return {"map_csv": str(csv), "html": str(html)}

@@ -1,0 +1,1 @@
+"""Stability criteria, limit searches and parametric tables."""

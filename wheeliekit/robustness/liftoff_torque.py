@@ -1,0 +1,114 @@
+"""Lift-off torque and acceleration (seed 000 eqs 42, 62) for one user or over a user grid (Fig. 35)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.models import WheelieBody, compose
+from wheeliekit.models.wheelie import liftoff
+from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.reference import SEED000_TABLE1, SEED000_TORQUE_PER_5CM
+
+MAP_COLUMNS = {
+    "stature": ("m", "user stature"),
+    "offset": ("m", "horizontal shoulder–rear axle distance, shoulder forward > 0"),
+    "mass": ("kg", "user mass (BMI·stature²)"),
+    "tau_liftoff": ("N·m", "rear wheel torque that lifts the front wheels (eq 62)"),
+    "accel_liftoff": ("m/s²", "forward acceleration at lift-off (eq 42)"),
+    "dx_cg": ("m", "upper-body centre of mass forward of the axle"),
+    "h_cg": ("m", "upper-body centre of mass above the ground"),
+}
+
+
+@dataclass(frozen=True)
+class LiftoffTorque:
+    """Lift-off condition of one user in one chair (SI)."""
+
+    tau_liftoff: float  # N·m
+    accel_liftoff: float  # m/s²
+    dx_cg: float  # m
+    h_cg: float  # m
+    M_total: float  # kg
+    M_user_frame: float  # kg
+    h_cg_hip_level: float  # m, the appendix 6.1 height q(2) + R evaluated with the axle at hip level
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+    def to_frame(self) -> pd.DataFrame:
+        return pd.DataFrame([self.to_dict()])
+
+    def beside_table1(self) -> pd.DataFrame:
+        """Ours beside paper Table 1, with the relative difference."""
+        rows = []
+        for key, (published, unit, where) in SEED000_TABLE1.items():
+            ours = getattr(self, key)
+            if key == "h_cg":  # printed value matches the hip-level evaluation (README)
+                rows.append({"quantity": "h_cg (axle at hip level)", "unit": unit,
+                             "published": published, "ours": self.h_cg_hip_level,
+                             "rel_diff": self.h_cg_hip_level / published - 1.0, "where": where})
+            rows.append({"quantity": key, "unit": unit, "published": published, "ours": ours,
+                         "rel_diff": ours / published - 1.0, "where": where})
+        return pd.DataFrame(rows)
+
+
+def liftoff_torque_of(body: WheelieBody) -> LiftoffTorque:
+    accel, tau = liftoff()(body.to_vector(), body.dx_cg, body.h_cg)
+    return LiftoffTorque(float(tau), float(accel), body.dx_cg, body.h_cg, body.M_total, body.Mc,
+                         body.h_cg - body.hip_above_axle)
+
+
+def liftoff_torque(params: WheelieParams) -> LiftoffTorque:
+    """τ_nf and x_nf (eqs 62, 42) for a parameter set."""
+    return liftoff_torque_of(compose(params))
+
+
+@dataclass(frozen=True)
+class TorqueMap:
+    """τ_nf over stature × offset at a fixed BMI (Fig. 35), long format."""
+
+    frame: pd.DataFrame = field(repr=False)
+    bmi: float
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def grid(self) -> pd.DataFrame:
+        """τ_nf pivoted: rows stature, columns offset."""
+        return self.frame.pivot(index="stature", columns="offset", values="tau_liftoff")
+
+    def torque_per_offset(self, step: float = 0.05) -> float:
+        """Mean rise of τ_nf for `step` m more offset (N·m), by a least-squares slope per stature."""
+        slopes = [np.polyfit(g["offset"], g["tau_liftoff"], 1)[0]
+                  for _, g in self.frame.groupby("stature")]
+        return float(np.mean(slopes) * step)
+
+    def sensitivity_beside_seed(self) -> dict:
+        published, unit, where = SEED000_TORQUE_PER_5CM
+        ours = self.torque_per_offset(0.05)
+        return {"quantity": "tau_liftoff per +5 cm offset", "unit": unit, "published": published,
+                "ours": ours, "rel_diff": ours / published - 1.0, "where": where}
+
+    def to_dict(self) -> dict:
+        return {"bmi": self.bmi, "torque_per_5cm": self.torque_per_offset(0.05),
+                "rows": self.frame.to_dict(orient="records")}
+
+
+def liftoff_torque_map(base: WheelieParams, statures=None, offsets=None,
+                       bmi: float = 25.0) -> TorqueMap:
+    """τ_nf on a grid, default 1.60–1.90 m × −0.05…+0.15 m, 31 × 21 points, mass = BMI·H²."""
+    statures = np.linspace(1.60, 1.90, 31) if statures is None else np.asarray(statures, float)
+    offsets = np.linspace(-0.05, 0.15, 21) if offsets is None else np.asarray(offsets, float)
+    rows = []
+    for H in statures:
+        for d in offsets:
+            params = base.replace(**{"user.stature": float(H), "user.mass": None,
+                                     "user.bmi": bmi, "user.offset": float(d)})
+            lt = liftoff_torque(params)
+            rows.append({"stature": float(H), "offset": float(d), "mass": bmi * H ** 2,
+                         "tau_liftoff": lt.tau_liftoff, "accel_liftoff": lt.accel_liftoff,
+                         "dx_cg": lt.dx_cg, "h_cg": lt.h_cg})
+    return TorqueMap(pd.DataFrame(rows, columns=list(MAP_COLUMNS)), bmi)

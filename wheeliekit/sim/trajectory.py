@@ -1,0 +1,52 @@
+"""One accurate phase-2 trajectory of the wheelie model (eqs 34/38), by SciPy's DOP853."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import solve_ivp
+
+from wheeliekit.models import WheelieBody
+from wheeliekit.models.wheelie import PHASE2_STATES, phase2, phase2_energy
+
+TorqueLaw = Callable[[float, np.ndarray], float]
+ForceLaw = Callable[[float, np.ndarray], tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Sampled states, torque and mechanical energy (SI) of one simulation."""
+
+    frame: pd.DataFrame = field(repr=False)  # t, phi, dphi, theta, dtheta, tau, energy
+    status: str
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def to_dict(self) -> dict:
+        return {"status": self.status, **self.frame.to_dict(orient="list")}
+
+
+def simulate_phase2(body: WheelieBody, x0, t_final: float, torque: TorqueLaw | None = None,
+                    force: ForceLaw | None = None, samples: int = 501,
+                    rtol: float = 1e-10, atol: float = 1e-12) -> Trajectory:
+    """Integrate phase 2 from x0 = (φ, φ̇, θ, θ̇) over [0, t_final] s under τ(t, x) and w(t, x)."""
+    f, energy = phase2(), phase2_energy()
+    p = body.to_vector()
+    torque = torque or (lambda t, x: 0.0)
+    force = force or (lambda t, x: (0.0, 0.0))
+
+    def rhs(t, x):
+        return np.asarray(f(x, torque(t, x), p, force(t, x))).ravel()
+
+    t_eval = np.linspace(0.0, t_final, samples)
+    sol = solve_ivp(rhs, (0.0, t_final), np.asarray(x0, float), method="DOP853", t_eval=t_eval,
+                    rtol=rtol, atol=atol)
+    x = sol.y
+    frame = pd.DataFrame({"t": sol.t, **{c: x[i] for i, c in enumerate(PHASE2_STATES)}})
+    frame["tau"] = [torque(t, x[:, k]) for k, t in enumerate(sol.t)]
+    frame["energy"] = np.asarray(energy(x, p)).ravel()
+    return Trajectory(frame, "ok" if sol.success else sol.message)
