@@ -58,6 +58,10 @@ def _print_json(obj) -> None:
     sys.stdout.write(dumps(obj) + "\n")
 
 
+def _print_frame(frame) -> None:
+    sys.stdout.write(frame.to_string(index=False) + "\n")
+
+
 def _kv_table(title: str, rows: dict) -> Table:
     table = Table(title=title, show_header=False)
     for key, value in rows.items():
@@ -133,7 +137,7 @@ def liftoff_torque_cmd(
     if as_json:
         _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
         return
-    out_console.print(nominal.beside_table1().to_string(index=False))
+    _print_frame(nominal.beside_table1())
     if map_:
         out_console.print(_kv_table("Map", {"τ_nf per +5 cm offset [N·m]": payload["map"]["torque_per_5cm"],
                                             **payload["map"]["outputs"]}))
@@ -149,7 +153,7 @@ def readings(as_json: bool = JSON):
     if as_json:
         _print_json({"readings": table.to_dict(orient="records")})
         return
-    out_console.print(table.drop(columns=["meaning"]).to_string(index=False))
+    _print_frame(table.drop(columns=["meaning"]))
 
 
 @app.command()
@@ -182,7 +186,7 @@ def convergence(nodes: int = typer.Option(50, help="coarse mesh N (and 2N)"),
     if as_json:
         _print_json({"rows": table.to_dict(orient="records")})
         return
-    out_console.print(table.to_string(index=False))
+    _print_frame(table)
 
 
 @app.command()
@@ -196,7 +200,7 @@ def params(preset_name: Optional[str] = PRESET, as_json: bool = JSON):
         _print_json({"preset": name, "presets": preset_names(),
                      "values": table.to_dict(orient="records")})
         return
-    out_console.print(table.to_string(index=False))
+    _print_frame(table)
 
 
 # Typer ≥ 0.24 vendors its own click; catch the usage errors of whichever one parses.

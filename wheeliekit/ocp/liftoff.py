@@ -140,7 +140,8 @@ class LiftoffProblem:
             g += ddphi
         J = col.integral(lambda x, u: u[0] ** 2, tf)
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter}
+        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter,
+                 "honor_original_bounds": "yes"}  # bounds (tf, |τ|) hold exactly
         self._solver = ca.nlpsol("liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
                                                            "error_on_fail": False})
         xs = ca.horzcat(*[x for x, _, _ in samples])

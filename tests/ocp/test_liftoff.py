@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+from conftest import report
+from wheeliekit.ocp import LiftoffOptions, LiftoffProblem, solve_liftoff
+from wheeliekit.ocp.convergence import mesh_convergence
+
+PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
+
+
+def test_nominal_J_within_3_percent_of_paper(nominal_liftoff):
+    r = nominal_liftoff
+    report("J (calibrated preset)", PUBLISHED_J, r.J, "±3 %")
+    assert r.success and r.J == pytest.approx(PUBLISHED_J, rel=0.03)
+
+
+def test_peak_torque_at_start_about_90(nominal_liftoff):
+    r = nominal_liftoff
+    report("peak torque", 90.0, r.peak_torque, "±10 %, at t = 0")
+    assert r.peak_torque_time == 0.0
+    assert r.peak_torque == pytest.approx(90.0, rel=0.10)
+
+
+def test_rise_takes_about_a_second_and_wheel_nearly_one_turn(nominal_liftoff):
+    r = nominal_liftoff
+    report("rise time (|φ| ≤ 5 % φ0)", "'less than a second'", r.rise_time, "0.4–1.2 s")
+    assert 0.4 < r.rise_time < 1.2
+    report("wheel angle at tf", "'nearly one full turn' (2π)", r.wheel_angle_final, "0.6–1.0 turn")
+    assert 0.6 * 2 * np.pi < r.wheel_angle_final < 1.0 * 2 * np.pi
+    assert r.t_final == pytest.approx(5.0, abs=1e-6)  # free tf ends at its bound, as the paper's
+
+
+def test_boundary_conditions_and_front_wheels_never_pushed_down(nominal_liftoff):
+    t = nominal_liftoff.trajectory
+    first, last = t.iloc[0], t.iloc[-1]
+    assert (first.phi, first.dphi, first.theta, first.dtheta) == pytest.approx(
+        (nominal_liftoff.phi0, 0, 0, 0), abs=1e-9)
+    assert (last.phi, last.dphi, last.dtheta) == pytest.approx((0, 0, 0), abs=1e-7)
+    assert (t.phi <= nominal_liftoff.phi0 + 1e-9).all()
+
+
+def test_transcriptions_agree_at_convergence(nominal_body):
+    table = mesh_convergence(nominal_body, nodes=60, methods=("hermite-simpson", "radau"))
+    print(table.to_string())
+    fine = table[table.nodes == 120].set_index("method")["J"]
+    assert abs(fine["hermite-simpson"] / fine["radau"] - 1) < 1e-4
+    assert (table.dropna()["rel_change"].abs() < 1e-3).all()
+
+
+def test_trapezoidal_converges_to_the_same_J(nominal_body, nominal_liftoff):
+    r = solve_liftoff(nominal_body, {"method": "trapezoidal", "nodes": 400})
+    assert r.J == pytest.approx(nominal_liftoff.J, rel=3e-3)
+
+
+def test_torque_bound_is_respected_and_costs_effort(nominal, nominal_liftoff):
+    r = solve_liftoff(nominal, {"torque_max": 70.0})
+    assert r.success and r.peak_torque <= 70.0 + 1e-6
+    assert r.J > nominal_liftoff.J
+
+
+def test_phi_ddot_bound_is_respected(nominal, nominal_liftoff):
+    r = solve_liftoff(nominal, {"phi_ddot_max": 3.0})
+    assert r.success and r.trajectory["ddphi"].abs().max() <= 3.0 + 1e-6
+    assert nominal_liftoff.trajectory["ddphi"].abs().max() > 3.0  # the bound was active
+    assert r.J > nominal_liftoff.J
+
+
+def test_free_tf_within_bounds_and_fixed_tf(nominal):
+    short = solve_liftoff(nominal, {"tf_max": 2.0})
+    assert short.success and short.t_final <= 2.0 + 1e-9
+    fixed = solve_liftoff(nominal, {"tf_max": 3.0, "free_tf": False})
+    assert fixed.t_final == 3.0
+
+
+def test_warm_start_converges_in_fewer_iterations(nominal, nominal_liftoff):
+    problem = LiftoffProblem()
+    heavier = nominal.replace(**{"user.mass": 80.0})
+    cold = problem.solve(heavier)
+    warm = problem.solve(heavier, warm_start=nominal_liftoff)
+    assert warm.J == pytest.approx(cold.J, rel=1e-6)
+    assert warm.iterations <= cold.iterations
+
+
+def test_infeasible_bound_returns_status_not_traceback(nominal):
+    r = solve_liftoff(nominal, {"torque_max": 5.0, "max_iter": 200})
+    assert not r.success
+    assert r.status != "Solve_Succeeded" and r.message.startswith("IPOPT ")
+    assert r.to_dict()["status"] == r.status
+
+
+def test_bad_options_are_refused():
+    from wheeliekit.errors import ParameterError
+    with pytest.raises(ParameterError, match="nodes = 1"):
+        solve_liftoff(None, {"nodes": 1})
+    with pytest.raises(ParameterError, match="tf_min"):
+        solve_liftoff(None, {"tf_min": 4.0, "tf_max": 2.0})

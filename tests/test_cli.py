@@ -1,0 +1,66 @@
+import json
+
+import pytest
+
+from wheeliekit.cli import main
+
+LIFTOFF_KEYS = {"J", "peak_torque", "t_final", "phi0", "rise_time", "wheel_angle_final", "status",
+                "method", "nodes", "solve_time_s", "params"}
+COEFFICIENTS = {"Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0"}
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_liftoff_json_is_one_object_and_writes_files(tmp_path, capsys):
+    out_dir = tmp_path / "o"
+    code, out, err = run(capsys, "liftoff", "--json", "--out", str(out_dir), "--nodes", "60")
+    assert code == 0
+    payload = json.loads(out)  # exactly one JSON document on stdout
+    assert LIFTOFF_KEYS <= payload.keys() and set(payload["params"]) == COEFFICIENTS
+    assert payload["params"]["Mr"] == pytest.approx(5.08) and payload["nodes"] == 60
+    assert (out_dir / "trajectory.csv").exists() and (out_dir / "liftoff.html").exists()
+    assert (out_dir / "trajectory.columns.csv").read_text().startswith("name,unit,meaning")
+
+
+def test_liftoff_user_options(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", "--json", "--out", str(tmp_path), "--mass", "90",
+                       "--stature", "1.9", "--offset", "0.05", "--method", "radau", "--nodes", "40")
+    assert code == 0
+    payload = json.loads(out)
+    assert payload["method"] == "radau" and payload["params"]["Mc"] == pytest.approx(90 + 12.7)
+
+
+def test_liftoff_params_file(tmp_path, capsys):
+    f = tmp_path / "me.toml"
+    f.write_text("[user]\nmass = 60\n")
+    code, out, _ = run(capsys, "liftoff", "--json", "--params", str(f), "--out", str(tmp_path / "o"),
+                       "--nodes", "40")
+    assert code == 0 and json.loads(out)["params"]["Mc"] == pytest.approx(72.7)
+
+
+def test_liftoff_torque_json(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff-torque", "--json")
+    payload = json.loads(out)
+    assert code == 0
+    assert {"tau_liftoff", "accel_liftoff", "dx_cg", "h_cg", "M_total"} <= payload.keys()
+    code, out, _ = run(capsys, "liftoff-torque", "--map", "--json", "--out", str(tmp_path))
+    assert json.loads(out)["map"]["points"] == 31 * 21
+    assert (tmp_path / "liftoff_torque_map.html").exists()
+
+
+@pytest.mark.parametrize("args", [
+    ["liftoff", "--mass", "-3"], ["liftoff", "--nodes", "2"], ["liftoff", "--method", "euler"],
+    ["liftoff", "--preset", "nope"], ["liftoff", "--params", "/no/such.toml"],
+    ["liftoff", "--mass", "abc"], ["liftoff", "--bogus"], ["liftoff", "--torque-max", "-1"],
+    ["liftoff-torque", "--map", "--stature", "3"], ["nosuch"],
+])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args):
+    out_dir = tmp_path / "never"
+    code, out, err = run(capsys, *args, *(["--out", str(out_dir)] if args[0] != "nosuch" else []))
+    assert code == 2
+    assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("wheeliekit: error:")
+    assert not out_dir.exists()
