@@ -52,11 +52,28 @@ def test_liftoff_torque_json(tmp_path, capsys):
     assert (tmp_path / "liftoff_torque_map.html").exists()
 
 
+def test_tune_json(capsys):
+    code, out, _ = run(capsys, "tune", "--json", "--nodes", "60")
+    payload = json.loads(out)
+    assert code == 0 and {"K", "J", "J_open", "status"} <= payload.keys() and len(payload["K"]) == 3
+
+
+def test_simulate_family_json(tmp_path, capsys):
+    code, out, _ = run(capsys, "simulate", "wheelie", "--family", "stature", "--gains", "lqr",
+                       "--json", "--out", str(tmp_path))
+    cases = json.loads(out)["cases"]
+    assert code == 0 and [c["value"] for c in cases] == ["1.6", "1.75", "1.9"]
+    assert all(c["stable"] for c in cases) and sum(c["nominal"] for c in cases) == 1
+
+
 @pytest.mark.parametrize("args", [
     ["liftoff", "--mass", "-3"], ["liftoff", "--nodes", "2"], ["liftoff", "--method", "euler"],
     ["liftoff", "--preset", "nope"], ["liftoff", "--params", "/no/such.toml"],
     ["liftoff", "--mass", "abc"], ["liftoff", "--bogus"], ["liftoff", "--torque-max", "-1"],
     ["liftoff-torque", "--map", "--stature", "3"], ["nosuch"],
+    ["simulate", "wheelie", "--family", "height"], ["simulate", "wheelie", "--gains", "pid"],
+    ["simulate", "wheelie", "--scenario", "seed001"], ["simulate", "wheelie", "--torque-max", "0"],
+    ["tune", "--settle-time", "9"],
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args):
     out_dir = tmp_path / "never"

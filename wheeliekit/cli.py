@@ -144,6 +144,93 @@ def liftoff_torque_cmd(
 
 
 @app.command()
+def tune(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    nodes: int = typer.Option(100, help="mesh intervals N"),
+    horizon: float = typer.Option(5.0, help="cost horizon: the rise [s]"),
+    settle_time: float = typer.Option(4.0, "--settle-time", help="states settled from here [s]"),
+    torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
+    as_json: bool = JSON,
+):
+    """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair."""
+    from wheeliekit.models import compose
+    from wheeliekit.ocp.gain_tuning import TuningOptions, tune_gains
+    from wheeliekit.params.validation import validated
+
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    options = validated(TuningOptions, {"nodes": nodes, "horizon": horizon,
+                                        "settle_time": settle_time, "torque_max": torque_max})
+    with err_console.status("tuning K (closed-loop collocation)", spinner="dots"):
+        result = tune_gains(compose(params), options)
+    payload = {**result.to_dict(), "preset": params.name, "J_paper_published": 1000.2}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table(f"Tuned gains, {params.name}", {
+        "status": result.message, "K": ", ".join(f"{k:.5g}" for k in result.K),
+        "J tuned [N²·s]": result.J, "J open loop [N²·s]": result.J_open,
+        "J tuned / J open": result.J / result.J_open,
+        "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
+
+
+simulate_app = typer.Typer(no_args_is_help=True, help="Closed-loop simulations.")
+app.add_typer(simulate_app, name="simulate")
+
+
+@simulate_app.command("wheelie")
+def simulate_wheelie_cmd(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    scenario: str = typer.Option("seed000", help="scenario: seed000 (paper §5.3) or rise"),
+    family: Optional[str] = typer.Option(None, help="mass | stature | offset | all"),
+    grid: bool = typer.Option(False, "--grid", help="also mass × stature × offset together"),
+    gains: str = typer.Option("paper", help="paper | tuned | lqr"),
+    torque_max: Optional[float] = typer.Option(None, "--torque-max", help="saturation [N·m]"),
+    fall_angle: float = typer.Option(0.6, "--fall-angle", help="rearward fall angle [rad]"),
+    out: Path = typer.Option(Path("wheeliekit-out/wheelie"), "--out", help="output folder"),
+    as_json: bool = JSON,
+):
+    """The seed's closed-loop scenario for the nominal user, a family, and/or the grid."""
+    from rich.progress import Progress
+
+    from wheeliekit.models import compose
+    from wheeliekit.reports.writers import write_family_run
+    from wheeliekit.robustness.wheelie_families import GAINS, run_cases, study_cases, wheelie_controller
+    from wheeliekit.sim import HybridOptions, rise_scenario, seed000_scenario
+    from wheeliekit.errors import UnknownNameError
+
+    scenarios = {"seed000": seed000_scenario, "rise": rise_scenario}
+    if scenario not in scenarios:
+        raise UnknownNameError("scenario", scenario, list(scenarios))
+    if gains not in GAINS:
+        raise UnknownNameError("gains", gains, list(GAINS))
+    if torque_max is not None and torque_max <= 0:
+        raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
+    if not 0.05 <= fall_angle <= 1.5:
+        raise ConfigError(f"--fall-angle = {fall_angle} is not allowed; expected a number in [0.05, 1.5] rad")
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    cases = study_cases(params, family, grid)
+    out = _out_dir(out)
+    with err_console.status(f"designing the {gains} controller", spinner="dots"):
+        controller = wheelie_controller(gains, compose(params), torque_max)
+    with Progress(console=err_console, transient=True) as bar:
+        task = bar.add_task("simulating", total=len(cases))
+        run = run_cases(cases, controller, scenarios[scenario](), options=HybridOptions(fall_angle=fall_angle),
+                        progress=lambda i, n: bar.update(task, completed=i))
+    files = write_family_run(run, out)
+    if as_json:
+        _print_json({**run.to_dict(), "outputs": files})
+        return
+    shown = ["family", "value", "stable", "reason", "J_rise", "peak_torque", "peak_phi_after_push",
+             "settle_rise_s", "settle_speed_s"]
+    _print_frame(run.summary[shown])
+    out_console.print(_kv_table("Written", files))
+
+
+@app.command()
 def readings(as_json: bool = JSON):
     """J and τ_nf under each plausible reading of the seed's ambiguous quantities."""
     from wheeliekit.ocp.readings import reading_table

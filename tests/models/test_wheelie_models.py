@@ -28,13 +28,13 @@ def test_linearisation_matches_eqs_34_38_with_the_tau_sign_corrected(nominal_bod
 
 def test_phase1_matches_eq_19_without_resistances(nominal_body):
     b = nominal_body
-    xdot = np.asarray(phase1()([0, 0], 10.0, b.to_vector(), [0])).ravel()
+    xdot = np.asarray(phase1()([0, 0], 10.0, b.to_vector(), [0, 0])).ravel()
     assert xdot[1] * b.R == pytest.approx((10.0 / b.R) / (b.M_total + b.JR / b.R ** 2))
 
 
 def test_phase1_drag_and_rolling_oppose_motion(nominal):
     from wheeliekit.models import compose
     b = compose(nominal.replace(**{"chair.frontal_area": 0.6, "chair.rolling_resistance": 0.01}))
-    coast = np.asarray(phase1()([0, 5.0], 0.0, b.to_vector(), [0])).ravel()[1]
+    coast = np.asarray(phase1()([0, 5.0], 0.0, b.to_vector(), [0, 0])).ravel()[1]
     expected = -(0.01 * b.M_total * b.g + 0.5 * 1.23 * 0.6 * 1.40 * (5.0 * b.R) ** 2)
     assert coast * b.R * (b.M_total + b.JR / b.R ** 2) == pytest.approx(expected, rel=1e-6)

@@ -61,14 +61,14 @@ def phase2_energy() -> ca.Function:
 
 @lru_cache(maxsize=None)
 def phase1() -> ca.Function:
-    """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed,): eq 19 with eqs 43 and 44."""
-    x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 1)
+    """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed, horizontal push F): eq 19, 43 and 44."""
+    x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     P = _params(p)
     v = P["R"] * x[1]
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]  # eq 19
     rolling = P["f_w"] * P["M_total"] * P["g"] * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
     drag = P["drag_factor"] * (v - w[0]) * ca.fabs(v - w[0])  # eq 44, signed
-    vdot = (u / P["R"] - rolling - drag) / inertia
+    vdot = (u / P["R"] + w[1] - rolling - drag) / inertia
     return ca.Function("wheelie_phase1", [x, u, p, w], [ca.vertcat(x[1], vdot / P["R"])],
                        ["x", "tau", "p", "w"], ["xdot"])
 
@@ -83,3 +83,22 @@ def liftoff() -> ca.Function:
     torque = P["R"] * (inertia * accel + P["f_w"] * P["M_total"] * P["g"])
     return ca.Function("wheelie_liftoff", [p, dx, h], [accel, torque],
                        ["p", "dx_cg", "h_cg"], ["accel", "tau"])
+
+
+@lru_cache(maxsize=None)
+def front_normal_force() -> ca.Function:
+    """N_f = f(x, τ, p, w, phi0, L): caster normal force in phase 1 (N, both casters).
+
+    w = (F, d) as in phase 2. Phase 1 is phase 2 held at φ = φ0, φ̇ = 0 by the casters (at
+    horizontal distance L from the axle): eq 38 with φ̈ = 0 and θ̈ from eq 19 gives the constraint
+    force. N_f = 0 is lift-off; unlike eqs 41–42 this keeps the wheels' spin inertia and puts
+    their weight on the axle.
+    """
+    x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
+    phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
+    P = _params(p)
+    theta_ddot = phase1()(x, u, p, ca.vertcat(0, w[0]))[1]  # eq 19, no wind
+    m12 = _mass_matrix(P, phi0)[0, 1]
+    moment = -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi0) + w[0] * w[1] * ca.cos(phi0) - m12 * theta_ddot
+    return ca.Function("wheelie_front_normal", [x, u, p, w, phi0, L], [moment / L],
+                       ["x", "tau", "p", "w", "phi0", "L"], ["N_f"])

@@ -7,7 +7,10 @@ from pathlib import Path
 from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
 from wheeliekit.reports.liftoff_pages import liftoff_page, torque_map_page
 from wheeliekit.reports.tables import write_table
+from wheeliekit.reports.wheelie_pages import families_page
 from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS, FamilyRun
+from wheeliekit.sim.hybrid import SERIES_COLUMNS
 
 
 def prepare_dir(out: str | Path) -> Path:
@@ -30,3 +33,14 @@ def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | P
     csv = write_table(torque_map.frame, out / "liftoff_torque_map.csv", MAP_COLUMNS)
     html = torque_map_page(torque_map, nominal).write(out / "liftoff_torque_map.html")
     return {"map_csv": str(csv), "html": str(html)}
+
+
+def write_family_run(run: FamilyRun, out: str | Path) -> dict:
+    """summary.csv, series.csv (each with a column dictionary) and wheelie.html in ``out``."""
+    out = prepare_dir(out)
+    summary = write_table(run.summary, out / "summary.csv", SUMMARY_COLUMNS)
+    series_columns = {**SERIES_COLUMNS, "case": ("-", "case id (summary.csv)"),
+                      "family": ("-", "family of the case"), "value": ("-", "family value")}
+    series = write_table(run.series, out / "series.csv", series_columns)
+    html = families_page(run).write(out / "wheelie.html")
+    return {"summary_csv": str(summary), "series_csv": str(series), "html": str(html)}

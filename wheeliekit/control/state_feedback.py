@@ -1,0 +1,39 @@
+"""State-feedback laws τ = −K·(y − y_r) (seed 000 eq 57, paper eq 7 and Fig. 2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StateFeedback:
+    """τ = sat(−K·(y − y_r)) with y = C·x; K in N·m per unit of y; optional |τ| ≤ torque_max.
+
+    For the wheelie y = (φ, φ̇, θ̇) and y_r = (0, 0, θ̇_r) (paper eqs 8–9).
+    """
+
+    K: np.ndarray
+    outputs: tuple[int, ...] = (0, 1, 3)  # indices of x = (φ, φ̇, θ, θ̇) fed back
+    reference_output: int = 2  # which entry of y the scalar reference r sets
+    torque_max: float | None = None  # N·m
+    name: str = "state feedback"
+    meta: dict = field(default_factory=dict)
+
+    def __call__(self, t: float, x: np.ndarray, r: float = 0.0) -> float:
+        y = np.asarray(x, float)[list(self.outputs)]
+        y_ref = np.zeros_like(y)
+        y_ref[self.reference_output] = r
+        tau = -float(np.dot(self.K, y - y_ref))
+        if self.torque_max is not None:
+            tau = float(np.clip(tau, -self.torque_max, self.torque_max))
+        return tau
+
+    def with_saturation(self, torque_max: float | None) -> "StateFeedback":
+        return StateFeedback(self.K, self.outputs, self.reference_output, torque_max, self.name,
+                             self.meta)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "K": [float(k) for k in self.K], "torque_max": self.torque_max,
+                **self.meta}

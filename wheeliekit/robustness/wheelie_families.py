@@ -1,0 +1,210 @@
+"""The seed's closed-loop robustness scenario (paper §5.3): families of users and their grid.
+
+Each case runs the hybrid simulation of the scenario with one controller and reports the effort
+of the rise, peak torque, the peak |φ| after the push, settling times and whether the chair stayed
+up, with the reason when it did not.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.control.wheelie import paper_gains, wheelie_lqr
+from wheeliekit.errors import UnknownNameError
+from wheeliekit.models import WheelieBody, compose
+from wheeliekit.ocp.gain_tuning import tune_gains
+from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.sim.hybrid import HybridOptions, HybridResult, simulate_wheelie
+from wheeliekit.sim.scenario import Scenario
+
+FAMILIES = {  # paper §5.3 (Figs. 5–7); the first value of each is the nominal
+    "mass": ("user.mass", "kg", (75.0, 60.0, 90.0)),
+    "stature": ("user.stature", "m", (1.75, 1.60, 1.90)),
+    "offset": ("user.offset", "m", (0.0, -0.05, 0.05, 0.10)),
+}
+
+SUMMARY_COLUMNS = {
+    "case": ("-", "case id"), "family": ("-", "mass, stature, offset or grid"),
+    "value": ("-", "the family's parameter value (kg or m); the grid's label"),
+    "nominal": ("-", "True for the nominal user"),
+    "mass": ("kg", "user mass"), "stature": ("m", "user stature"),
+    "offset": ("m", "shoulder–axle offset"), "controller": ("-", "gains used"),
+    "stable": ("-", "stayed up and settled (see reason)"), "reason": ("-", "why not, or 'ok'"),
+    "J_rise": ("N²·s", "∫τ² over the rise"), "peak_torque": ("N·m", "largest |τ| of the run"),
+    "peak_torque_rise": ("N·m", "largest |τ| during the rise"),
+    "peak_phi_after_push": ("rad", "largest |φ| after the push starts"),
+    "settle_rise_s": ("s", "from 0 until |φ| stays within 0.005 rad"),
+    "settle_speed_s": ("s", "from the reference step until |θ̇ − θ̇_r| stays within 2 %"),
+    "settle_push_s": ("s", "from the push until |φ| stays within 10 % of its post-push peak"),
+    "liftoff_s": ("s", "time of the first lift-off"), "touchdowns": ("-", "front wheels came down"),
+    "fall_s": ("s", "time of the fall, if any"),
+}
+
+
+@dataclass(frozen=True)
+class StabilityCriterion:
+    """What 'stable' means for a wheelie run (rad, rad/s)."""
+
+    phi_band: float = 0.005  # |φ| settled band after the rise
+    push_band: float = 0.1  # after the push: |φ| within this fraction of its post-push peak
+    speed_band: float = 0.02  # |θ̇ − θ̇_r| band, relative to the step (or absolute when r = 0)
+    final_phi: float = 0.01  # |φ(tf)| must be below this
+    final_speed: float = 0.05  # |θ̇(tf) − θ̇_r(tf)| must be below this
+    touchdown_is_failure: bool = True
+
+
+def settling_time(t, y, band: float, t_from: float, t_to: float) -> float:
+    """Seconds from t_from until |y| stays within band up to t_to; NaN if it never does."""
+    t, y = np.asarray(t), np.asarray(y)
+    window = (t >= t_from) & (t <= t_to)
+    tw, yw = t[window], np.abs(y[window])
+    if tw.size == 0 or yw[-1] > band:
+        return float("nan")
+    outside = np.flatnonzero(yw > band)
+    return 0.0 if outside.size == 0 else float(tw[min(outside[-1] + 1, tw.size - 1)] - t_from)
+
+
+def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> tuple[bool, str]:
+    """(stable, reason) of one run."""
+    f, ev = run.frame, run.events
+    if not np.isfinite(f[["phi", "dphi", "dtheta", "tau"]].to_numpy()).all():
+        return False, "non-finite state"
+    if run.outcome == "fall":
+        return False, f"fall at t = {run.t_end:.3f} s (φ < −fall angle)"
+    if not (ev["kind"] == "liftoff").any():
+        return False, "no lift-off: the torque never unloaded the casters"
+    if criterion.touchdown_is_failure and (ev["kind"] == "touchdown").any():
+        t_td = ev.loc[ev["kind"] == "touchdown", "t"].iloc[0]
+        return False, f"front wheels touched down at t = {t_td:.3f} s"
+    last = f.iloc[-1]
+    if abs(last["phi"]) > criterion.final_phi:
+        return False, f"not settled: |φ(tf)| = {abs(last['phi']):.4f} rad"
+    if abs(last["dtheta"] - last["dtheta_ref"]) > criterion.final_speed:
+        return False, f"not settled: |θ̇ − θ̇_r| at tf = {abs(last['dtheta'] - last['dtheta_ref']):.4f} rad/s"
+    return True, "ok"
+
+
+def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> dict:
+    f, ev = run.frame, run.events
+    t = f["t"].to_numpy()
+    push_start = min((s.start for s in scenario.push), default=scenario.t_final)
+    step_start = min((s.start for s in scenario.reference), default=scenario.t_final)
+    step_end = min(push_start, scenario.t_final)
+    rise = t <= scenario.t_rise
+    after = t >= push_start
+    peak_after = float(f.loc[after, "phi"].abs().max()) if after.any() else float("nan")
+    ref = scenario.wheel_speed_reference(step_start) or 1.0
+    stable, reason = judge(run, scenario, criterion)
+    lifts = ev.loc[ev["kind"] == "liftoff", "t"]
+    return {
+        "stable": stable, "reason": reason,
+        "J_rise": run.effort(0.0, min(scenario.t_rise, run.t_end)),
+        "peak_torque": float(f["tau"].abs().max()),
+        "peak_torque_rise": float(f.loc[rise, "tau"].abs().max()),
+        "peak_phi_after_push": peak_after,
+        "settle_rise_s": settling_time(t, f["phi"], criterion.phi_band, 0.0, scenario.t_rise),
+        "settle_speed_s": settling_time(t, f["dtheta"] - f["dtheta_ref"], criterion.speed_band * abs(ref),
+                                        step_start, step_end),
+        "settle_push_s": settling_time(t, f["phi"], criterion.push_band * peak_after, push_start,
+                                       scenario.t_final) if after.any() else float("nan"),
+        "liftoff_s": float(lifts.iloc[0]) if len(lifts) else float("nan"),
+        "touchdowns": int((ev["kind"] == "touchdown").sum()),
+        "fall_s": run.t_end if run.outcome == "fall" else float("nan"),
+    }
+
+
+@dataclass(frozen=True)
+class Case:
+    family: str
+    value: object
+    params: WheelieParams
+    nominal: bool
+
+
+def family_cases(base: WheelieParams, family: str) -> list[Case]:
+    """The cases of one family ('mass', 'stature', 'offset'), or 'all' (the three together)."""
+    names = list(FAMILIES) if family == "all" else [family]
+    cases = []
+    for name in names:
+        path, _, values = FAMILIES[name]
+        for v in sorted(values):
+            cases.append(Case(name, v, base.replace(**{path: v}), v == values[0]))
+    return cases
+
+
+def grid_cases(base: WheelieParams) -> list[Case]:
+    """The simultaneous variation of mass × stature × offset (the seed's main limitation)."""
+    paths = [FAMILIES[n][0] for n in FAMILIES]
+    cases = []
+    for combo in itertools.product(*(sorted(FAMILIES[n][2]) for n in FAMILIES)):
+        label = "/".join(f"{v:g}" for v in combo)
+        nominal = all(v == FAMILIES[n][2][0] for n, v in zip(FAMILIES, combo))
+        cases.append(Case("grid", label, base.replace(**dict(zip(paths, combo))), nominal))
+    return cases
+
+
+@dataclass(frozen=True)
+class FamilyRun:
+    """Summary (one row per case) and time series (long, with a case column)."""
+
+    summary: pd.DataFrame = field(repr=False)
+    series: pd.DataFrame = field(repr=False)
+    controller: dict
+    scenario: str
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.summary.copy()
+
+    def to_dict(self) -> dict:
+        return {"controller": self.controller, "scenario": self.scenario,
+                "cases": self.summary.to_dict(orient="records")}
+
+
+def run_cases(cases: list[Case], controller, scenario: Scenario,
+              criterion: StabilityCriterion | None = None, options: HybridOptions | None = None,
+              progress=None) -> FamilyRun:
+    """Simulate every case with one controller; ``progress(i, n)`` is called after each."""
+    criterion = criterion or StabilityCriterion()
+    rows, series = [], []
+    for i, case in enumerate(cases):
+        run = simulate_wheelie(compose(case.params), controller, scenario, options)
+        u = case.params.user
+        rows.append({"case": i, "family": case.family, "value": case.value, "nominal": case.nominal,
+                     "mass": u.body_mass, "stature": u.stature, "offset": u.offset,
+                     "controller": getattr(controller, "name", "custom"),
+                     **case_metrics(run, scenario, criterion)})
+        series.append(run.frame.assign(case=i, family=case.family, value=str(case.value)))
+        if progress:
+            progress(i + 1, len(cases))
+    summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    summary["value"] = summary["value"].astype(str)
+    info = controller.to_dict() if hasattr(controller, "to_dict") else {}
+    return FamilyRun(summary, pd.concat(series, ignore_index=True), info, scenario.name)
+
+
+GAINS = ("paper", "tuned", "lqr")
+
+
+def wheelie_controller(name: str, body: WheelieBody, torque_max: float | None = None):
+    """The paper's gains, gains tuned for ``body`` by optimal control, or the LQR baseline."""
+    if name == "paper":
+        return paper_gains(torque_max)
+    if name == "tuned":
+        return tune_gains(body).controller(torque_max)
+    if name == "lqr":
+        return wheelie_lqr(body, torque_max=torque_max)
+    raise UnknownNameError("gains", name, list(GAINS))
+
+
+def study_cases(base: WheelieParams, family: str | None = None, grid: bool = False) -> list[Case]:
+    """The nominal case alone, a family ('mass', 'stature', 'offset', 'all'), the grid, or both."""
+    if family is not None and family not in (*FAMILIES, "all"):
+        raise UnknownNameError("family", family, [*FAMILIES, "all"])
+    cases = family_cases(base, family) if family else []
+    if grid:
+        cases += grid_cases(base)
+    return cases or [Case("nominal", "nominal", base, True)]

@@ -1,0 +1,162 @@
+"""Hybrid simulation of the whole wheelie: phase 1 (eq 19) ⇄ phase 2 (eqs 34/38), with falls.
+
+Phase 1 holds φ = φ0 until the caster normal force reaches zero (lift-off); phase 2 runs until
+φ returns to φ0 (touchdown, a plastic impact of the casters) or φ passes the rearward fall angle.
+Every switch happens at the event located by the integrator, not at the next sample; inputs that
+jump (reference steps, pushes) restart the integration at their breakpoints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from scipy.integrate import solve_ivp
+
+from wheeliekit.models import WheelieBody
+from wheeliekit.models.wheelie import front_normal_force, phase1, phase2
+from wheeliekit.sim.scenario import Scenario
+
+Controller = Callable[[float, np.ndarray, float], float]  # τ = k(t, x, θ̇_r)
+
+SERIES_COLUMNS = {
+    "t": ("s", "time"), "phase": ("-", "1: four wheels down, 2: rear wheels only"),
+    "phi": ("rad", "upper-body angle from the vertical, forward > 0"),
+    "dphi": ("rad/s", "upper-body angular velocity"), "theta": ("rad", "rear wheel angle"),
+    "dtheta": ("rad/s", "rear wheel angular velocity"), "tau": ("N·m", "rear wheel torque"),
+    "effort": ("N²·s", "∫τ² dt from 0"), "dtheta_ref": ("rad/s", "wheel-speed reference"),
+    "push": ("N", "horizontal force on the upper body"),
+    "front_normal": ("N", "caster normal force (phase 1; NaN in phase 2)"),
+}
+
+
+@dataclass(frozen=True)
+class HybridOptions:
+    """Integration and event settings (SI)."""
+
+    fall_angle: float = 0.6  # rad behind the vertical (φ < −fall_angle is a fall)
+    sample_dt: float = 0.005  # s between output samples
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    max_step: float = 0.05  # s
+
+
+@dataclass(frozen=True)
+class HybridResult:
+    """Samples, events and outcome of one hybrid run."""
+
+    frame: pd.DataFrame = field(repr=False)
+    events: pd.DataFrame = field(repr=False)  # t, kind (liftoff, touchdown, fall), phi, dtheta
+    outcome: str  # "completed" or "fall"
+    t_end: float
+
+    def effort(self, t0: float, t1: float) -> float:
+        """∫τ² dt over [t0, t1] (N²·s), from the integrated effort state."""
+        f = self.frame
+        return float(np.interp(t1, f["t"], f["effort"]) - np.interp(t0, f["t"], f["effort"]))
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def to_dict(self) -> dict:
+        return {"outcome": self.outcome, "t_end": self.t_end,
+                "events": self.events.to_dict(orient="records")}
+
+
+class _Plant:
+    """The body with its compiled model functions and the closed loop's right-hand sides."""
+
+    def __init__(self, body: WheelieBody, controller: Controller, scenario: Scenario):
+        self.body, self.p = body, body.to_vector()
+        self.controller, self.scenario = controller, scenario
+        self.f1, self.f2, self.fn = phase1(), phase2(), front_normal_force()
+
+    def torque(self, t, x):
+        return self.controller(t, x[:4], self.scenario.wheel_speed_reference(t))
+
+    def normal(self, t, x):
+        w = self.scenario.disturbance(t)
+        return float(self.fn(x[2:4], self.torque(t, x), self.p, w, self.body.phi0, self.body.wheelbase))
+
+    def rhs(self, phase):
+        def f(t, x):
+            tau = self.torque(t, x)
+            F, d = self.scenario.disturbance(t)
+            if phase == 1:
+                dth = np.asarray(self.f1(x[2:4], tau, self.p, [0.0, F])).ravel()
+                return [0.0, 0.0, dth[0], dth[1], tau * tau]
+            dx = np.asarray(self.f2(x[:4], tau, self.p, [F, d])).ravel()
+            return [dx[0], dx[1], dx[2], dx[3], tau * tau]
+        return f
+
+    def touchdown(self, x) -> np.ndarray:
+        """Plastic caster impact: φ̇ → 0, θ-row generalised momentum kept (θ̇ += M12/M11·φ̇)."""
+        b = self.body
+        m11 = b.JR + (b.Mr + b.Mc) * b.R ** 2
+        m12 = b.Mc * b.R * b.l * np.cos(b.phi0)
+        return np.array([b.phi0, 0.0, x[2], x[3] + m12 / m11 * x[1], x[4]])
+
+
+def _event(fn, direction):
+    fn.terminal, fn.direction = True, direction
+    return fn
+
+
+def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenario,
+                     options: HybridOptions | None = None) -> HybridResult:
+    """Run a scenario from rest with four wheels down (φ = φ0) through lift-off, touchdowns, falls."""
+    o = options or HybridOptions()
+    plant = _Plant(body, controller, scenario)
+    x = np.array([body.phi0, 0.0, 0.0, 0.0, 0.0])
+    t, phase, outcome = 0.0, 1, "completed"
+    samples, events = [], []
+    stops = [*scenario.breakpoints(), scenario.t_final]
+    grid = np.arange(0.0, scenario.t_final + 0.5 * o.sample_dt, o.sample_dt)
+    while t < scenario.t_final - 1e-12 and outcome == "completed":
+        if phase == 1 and plant.normal(t, x) <= 0.0:
+            phase = 2
+            events.append({"t": t, "kind": "liftoff", "phi": x[0], "dtheta": x[3]})
+        t_stop = next(s for s in stops if s > t + 1e-12)
+        if phase == 1:
+            evs = [_event(lambda tt, xx: plant.normal(tt, xx), -1)]
+        else:
+            evs = [_event(lambda tt, xx: xx[0] - body.phi0, 1),
+                   _event(lambda tt, xx: xx[0] + o.fall_angle, -1)]
+        sol = solve_ivp(plant.rhs(phase), (t, t_stop), x, method="DOP853", events=evs,
+                        dense_output=True, rtol=o.rtol, atol=o.atol, max_step=o.max_step)
+        t_new = float(sol.t[-1])
+        inside = grid[(grid >= t) & (grid < t_new)]
+        if inside.size:
+            samples.append((phase, inside, sol.sol(inside)))
+        x = sol.y[:, -1].copy()
+        fired = [i for i, te in enumerate(sol.t_events) if te.size]
+        t = t_new
+        if not fired:
+            continue
+        if phase == 1:  # N_f reached zero: lift-off, continuous state
+            phase = 2
+            events.append({"t": t, "kind": "liftoff", "phi": x[0], "dtheta": x[3]})
+        elif fired[0] == 0:  # touchdown
+            x = plant.touchdown(x)
+            events.append({"t": t, "kind": "touchdown", "phi": x[0], "dtheta": x[3]})
+            phase = 1
+        else:
+            events.append({"t": t, "kind": "fall", "phi": x[0], "dtheta": x[3]})
+            outcome = "fall"
+    samples.append((phase, np.array([t]), x[:, None]))
+    return HybridResult(_frame(plant, samples), pd.DataFrame(events, columns=["t", "kind", "phi", "dtheta"]),
+                        outcome, t)
+
+
+def _frame(plant: _Plant, samples) -> pd.DataFrame:
+    rows = []
+    for phase, ts, xs in samples:
+        for k, t in enumerate(ts):
+            x = xs[:, k]
+            F, _ = plant.scenario.disturbance(t)
+            rows.append((t, phase, *x[:4], plant.torque(t, x), x[4],
+                         plant.scenario.wheel_speed_reference(t), F,
+                         plant.normal(t, x) if phase == 1 else np.nan))
+    return pd.DataFrame(rows, columns=list(SERIES_COLUMNS))
