@@ -231,6 +231,90 @@ def simulate_wheelie_cmd(
 
 
 @app.command()
+def design(
+    plant: str = typer.Option("derived", help="thesis-linear | derived | derived-fit"),
+    controller: str = typer.Option("lqr", help="pi | lqr | smc"),
+    mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
+    discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s] (ZOH)"),
+    as_json: bool = JSON,
+):
+    """Design a self-balancing controller (seed 001 ch. 5) and print its gains and poles."""
+    from wheeliekit.control.balance_designs import design_balance
+
+    ctrl = design_balance(controller, mode, plant, discrete)
+    payload = {"plant": plant, **ctrl.to_dict()}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table(f"{controller.upper()} / {mode} / {plant}", {
+        k: (v if not isinstance(v, list) else str(v)) for k, v in payload.items()}))
+
+
+@app.command("reproduce-designs")
+def reproduce_designs(
+    out: Path = typer.Option(Path("wheeliekit-out/designs"), "--out", help="output folder"),
+    as_json: bool = JSON,
+):
+    """Seed 001's designs recomputed from its printed A, B, and our linearisation beside eq 4.63."""
+    from wheeliekit.control.balance_reproduction import linearisation_beside_printed, thesis_linear_reproduction
+    from wheeliekit.reports.writers import write_designs
+
+    out = _out_dir(out)
+    table = thesis_linear_reproduction()
+    linear = {p: linearisation_beside_printed(p) for p in ("derived", "derived-fit")}
+    files = write_designs(table, linear, out)
+    judged = table.dropna(subset=["tolerance"])
+    payload = {"entries": len(table), "judged": len(judged),
+               "within": int(judged["within"].astype(bool).sum()), "outputs": files,
+               "poles": {p: v[1].to_dict(orient="records") for p, v in linear.items()}}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table("Designs beside the thesis", {
+        "entries compared": payload["entries"], "judged": payload["judged"],
+        "within tolerance": payload["within"], **files}))
+
+
+@simulate_app.command("balance")
+def simulate_balance_cmd(
+    controller: str = typer.Option("lqr", help="pi | lqr | smc"),
+    mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
+    scenario: str = typer.Option("initial-tilt", help="trajectory | chassis-pulses | terrain-pulses | "
+                                 "terrain-noise | slopes | push-50N | initial-tilt"),
+    plant: str = typer.Option("derived", help="simulated model: derived | derived-fit"),
+    design_plant: Optional[str] = typer.Option(None, "--design-plant",
+                                               help="design on: thesis-linear | derived | derived-fit "
+                                                    "(default: the simulated plant)"),
+    discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s]"),
+    inductance: bool = typer.Option(False, "--inductance", help="motor currents as states (eq 4.51)"),
+    seed: int = typer.Option(0, help="seed of the terrain noise"),
+    out: Path = typer.Option(Path("wheeliekit-out/balance"), "--out", help="output folder"),
+    as_json: bool = JSON,
+):
+    """Nonlinear closed loop of the self-balancing chair in a §6.2–6.4 scenario (CSV + HTML)."""
+    from wheeliekit.control.balance_designs import design_balance, plant_params
+    from wheeliekit.reports.writers import write_balance_run
+    from wheeliekit.sim.balance import BalanceOptions, simulate_balance
+    from wheeliekit.sim.balance_scenarios import balance_scenario
+
+    params = plant_params(plant)
+    sc = balance_scenario(scenario, mode, seed)
+    ctrl = design_balance(controller, mode, design_plant or plant, discrete)
+    out = _out_dir(out)
+    with err_console.status(f"simulating {controller}/{mode}/{scenario}", spinner="dots"):
+        run = simulate_balance(params, ctrl, sc, BalanceOptions(inductance=inductance))
+    files = write_balance_run(run, out)
+    if as_json:
+        _print_json({**run.to_dict(), "plant": plant, "design_plant": design_plant or plant,
+                     "outputs": files})
+        return
+    out_console.print(_kv_table(f"{controller}/{mode}/{scenario} on {plant}", {
+        "stable": run.stable, "reason": run.reason, "max |θ3| [rad]": run.max_abs_theta3,
+        "max |V| [V]": run.max_abs_voltage, **{f"final {k}": v for k, v in run.final_state().items()},
+        **files}))
+
+
+@app.command()
 def readings(as_json: bool = JSON):
     """J and τ_nf under each plausible reading of the seed's ambiguous quantities."""
     from wheeliekit.ocp.readings import reading_table

@@ -120,12 +120,21 @@ class SlidingModeController:
 _NAMES = ("v", "omega", "dtheta3", "theta3")
 
 
+def reduced_model(A, B) -> tuple[np.ndarray, np.ndarray]:
+    """Eq 5.57: (v, θ̇3, θ3) with V_a1 = V_a2 = V_a, from the full (A, B) of eq 4.63."""
+    keep = [0, 2, 3]
+    return np.asarray(A)[np.ix_(keep, keep)], np.asarray(B)[keep, :].sum(axis=1, keepdims=True)
+
+
 def design_smc(A, B, mode: Mode, omega_lqr: LinearController, Q=None, rho: float = 24.0,
-               eps: float = 0.01) -> SlidingModeController:
-    """Sliding-mode controller of eqs 5.57–5.97 for the given full linear model (x, u as eq 4.62)."""
+               eps: float = 0.01, reduced_AB=None) -> SlidingModeController:
+    """Sliding-mode controller of eqs 5.57–5.97 for the full linear model (x, u as eq 4.62);
+    ``reduced_AB`` overrides eq 5.57's reduced (A, B) in (v, θ̇3, θ3), e.g. the printed one."""
     reduced, integrated = REDUCED[mode.name]
-    Ar = np.asarray(A)[np.ix_(reduced, reduced)]
-    Br = np.asarray(B)[list(reduced), :].sum(axis=1, keepdims=True)  # V_a1 = V_a2 (eq 5.57)
+    A3, B3 = reduced_model(A, B) if reduced_AB is None else map(np.asarray, reduced_AB)
+    B3 = B3.reshape(3, 1)
+    keep = [[0, 2, 3].index(i) for i in reduced]
+    Ar, Br = A3[np.ix_(keep, keep)], B3[keep, :]
     if integrated:
         C = np.array([[1.0 if s == i else 0.0 for s in reduced] for i in integrated])
         n, k = len(reduced), len(integrated)

@@ -7,9 +7,11 @@ from pathlib import Path
 from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
 from wheeliekit.reports.liftoff_pages import liftoff_page, torque_map_page
 from wheeliekit.reports.tables import write_table
+from wheeliekit.reports.balance_pages import balance_run_page, designs_page
 from wheeliekit.reports.wheelie_pages import families_page
 from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
 from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS, FamilyRun
+from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceRun
 from wheeliekit.sim.hybrid import SERIES_COLUMNS
 
 
@@ -44,3 +46,24 @@ def write_family_run(run: FamilyRun, out: str | Path) -> dict:
     series = write_table(run.series, out / "series.csv", series_columns)
     html = families_page(run).write(out / "wheelie.html")
     return {"summary_csv": str(summary), "series_csv": str(series), "html": str(html)}
+
+
+def write_balance_run(run: BalanceRun, out: str | Path) -> dict:
+    """balance.csv (+ column dictionary) and balance.html in ``out``."""
+    out = prepare_dir(out)
+    csv = write_table(run.frame, out / "balance.csv", BALANCE_COLUMNS)
+    html = balance_run_page(run).write(out / "balance.html")
+    return {"series_csv": str(csv), "html": str(html)}
+
+
+def write_designs(reproduction, linear: dict, out: str | Path) -> dict:
+    """designs.csv (+ column dictionary), linearisation CSVs and designs.html in ``out``."""
+    from wheeliekit.control.balance_reproduction import COLUMNS
+
+    out = prepare_dir(out)
+    csv = write_table(reproduction, out / "designs.csv", COLUMNS)
+    for plant, (entries, poles) in linear.items():
+        entries.to_csv(out / f"linear_{plant}.csv", index=False)
+        poles.to_csv(out / f"poles_{plant}.csv", index=False)
+    html = designs_page(reproduction, linear).write(out / "designs.html")
+    return {"designs_csv": str(csv), "html": str(html)}
