@@ -66,6 +66,40 @@ def test_simulate_family_json(tmp_path, capsys):
     assert all(c["stable"] for c in cases) and sum(c["nominal"] for c in cases) == 1
 
 
+@pytest.mark.parametrize("controller", ["pi", "lqr", "smc"])
+def test_design_json(capsys, controller):
+    code, out, _ = run(capsys, "design", "--plant", "thesis-linear", "--controller", controller,
+                       "--mode", "freerun", "--json")
+    payload = json.loads(out)
+    assert code == 0
+    assert len(payload["K"]) == 2 and len(payload["K"][0]) == 3  # freerun: (ω, θ̇3, θ3)
+    assert len(payload["Ki"]) == 2 and len(payload["Ki"][0]) == 2
+    assert all(len(p) == 2 for p in payload["poles"])
+    if controller == "smc":
+        assert len(payload["surface"]) == 3 and len(payload["equivalent_control"]) == 3
+
+
+def test_design_discrete(capsys):
+    code, out, _ = run(capsys, "design", "--controller", "lqr", "--mode", "indoor", "--discrete", "0.02", "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["Ts"] == 0.02 and all(abs(complex(*p)) < 1 for p in payload["poles"])
+
+
+def test_simulate_balance_json(tmp_path, capsys):
+    code, out, _ = run(capsys, "simulate", "balance", "--controller", "smc", "--mode", "joystick",
+                       "--scenario", "initial-tilt", "--out", str(tmp_path), "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["stable"] is True
+    assert {"stable", "max_abs_theta3", "max_abs_voltage", "final_state"} <= payload.keys()
+    assert (tmp_path / "balance.csv").exists() and (tmp_path / "balance.html").exists()
+
+
+def test_reproduce_designs(tmp_path, capsys):
+    code, out, _ = run(capsys, "reproduce-designs", "--out", str(tmp_path), "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["within"] == payload["judged"] > 100
+
+
 @pytest.mark.parametrize("args", [
     ["liftoff", "--mass", "-3"], ["liftoff", "--nodes", "2"], ["liftoff", "--method", "euler"],
     ["liftoff", "--preset", "nope"], ["liftoff", "--params", "/no/such.toml"],
@@ -74,10 +108,14 @@ def test_simulate_family_json(tmp_path, capsys):
     ["simulate", "wheelie", "--family", "height"], ["simulate", "wheelie", "--gains", "pid"],
     ["simulate", "wheelie", "--scenario", "seed001"], ["simulate", "wheelie", "--torque-max", "0"],
     ["tune", "--settle-time", "9"],
+    ["design", "--controller", "pid"], ["design", "--mode", "outdoor"], ["design", "--plant", "x"],
+    ["design", "--discrete", "-1"], ["simulate", "balance", "--scenario", "moon"],
+    ["simulate", "balance", "--plant", "thesis-linear"],
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args):
     out_dir = tmp_path / "never"
-    code, out, err = run(capsys, *args, *(["--out", str(out_dir)] if args[0] != "nosuch" else []))
+    takes_out = args[0] not in ("nosuch", "design")
+    code, out, err = run(capsys, *args, *(["--out", str(out_dir)] if takes_out else []))
     assert code == 2
     assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("wheeliekit: error:")
     assert not out_dir.exists()
