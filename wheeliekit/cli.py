@@ -314,6 +314,80 @@ def simulate_balance_cmd(
         **files}))
 
 
+sweep_app = typer.Typer(no_args_is_help=True, help="Durable, resumable parameter sweeps.")
+app.add_typer(sweep_app, name="sweep")
+
+
+@sweep_app.command("run")
+def sweep_run(
+    spec_file: Path = typer.Argument(..., help="study specification (TOML)"),
+    out: Path = typer.Option(..., "--out", help="study folder (holds study.sqlite and exports)"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="local processes (default: all cores)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler, tcp://HOST:PORT"),
+    resume: bool = typer.Option(False, "--resume", help="run only the points the folder lacks"),
+    as_json: bool = JSON,
+):
+    """Run a study; every finished point is committed; exports are written at the end."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from wheeliekit.reports.sweep_pages import export_study
+    from wheeliekit.sweeps import load_spec, run_study
+
+    if workers is not None and scheduler:
+        raise ConfigError("give --workers or --scheduler, not both")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
+    spec = load_spec(spec_file)
+    columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("failed {task.fields[failed]}"), TextColumn("{task.fields[rate]:.1f} pt/s"),
+               TimeRemainingColumn()]
+    with Progress(*columns, console=err_console) as bar:
+        task = bar.add_task(spec.name, total=None, failed=0, rate=0.0)
+        started = {}
+
+        def progress(done, failed, total):
+            import time as _t
+            now = _t.perf_counter()
+            started.setdefault("t", (now, done + failed))
+            t0, n0 = started["t"]
+            rate = (done + failed - n0) / (now - t0) if now > t0 else 0.0
+            bar.update(task, completed=done + failed, total=total, failed=failed, rate=rate)
+
+        summary = run_study(spec, out, workers, scheduler, resume, progress)
+    files = export_study(out)
+    payload = {**summary.to_dict(), "outputs": files}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table(f"Study {spec.name}", payload | {"outputs": ", ".join(files.values())}))
+
+
+@sweep_app.command("status")
+def sweep_status(out: Path = typer.Argument(..., help="study folder"), as_json: bool = JSON):
+    """Points done, failed and missing in a study folder."""
+    from wheeliekit.sweeps import study_status
+
+    status = study_status(out)
+    if as_json:
+        _print_json(status)
+        return
+    out_console.print(_kv_table(f"Study {status['name']}", status))
+
+
+@sweep_app.command("export")
+def sweep_export(out: Path = typer.Argument(..., help="study folder"), as_json: bool = JSON):
+    """Write results.csv, results.parquet, summary.csv and results.html from the store."""
+    from wheeliekit.reports.sweep_pages import export_study
+    from wheeliekit.sweeps import study_status
+
+    study_status(out)  # refuses a folder without a study
+    files = export_study(out)
+    if as_json:
+        _print_json(files)
+        return
+    out_console.print(_kv_table("Exported", files))
+
+
 @app.command()
 def readings(as_json: bool = JSON):
     """J and τ_nf under each plausible reading of the seed's ambiguous quantities."""

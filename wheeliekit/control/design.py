@@ -59,16 +59,27 @@ class LinearController:
         return np.clip(u, -self.u_max, self.u_max), u
 
     def integrator_rate(self, x, r, z, u_sat, u_raw) -> np.ndarray:
-        """ξ̇ = r − C·x, frozen while an input saturates (conditional-integration anti-windup)."""
-        if np.any(np.abs(u_raw - u_sat) > 1e-12):
-            return np.zeros_like(z)
-        return np.asarray(r) - np.asarray(x)[list(self.mode.outputs)]
+        """ξ̇ = r − C·x + Ki⁺·(u − sat u)/T_t: back-calculation anti-windup (continuous in the state,
+        so the integrator of the closed loop never meets a switching right-hand side)."""
+        error = np.asarray(r) - np.asarray(x)[list(self.mode.outputs)]
+        return error + back_calculation(self.Ki, u_raw, u_sat)
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "mode": self.mode.name, "Ts": self.Ts, "u_max": self.u_max,
                 "states": self.mode.state_names(), "integrated": self.mode.output_names(),
                 "K": self.K.tolist(), "Ki": self.Ki.tolist(),
                 "poles": [[float(p.real), float(p.imag)] for p in self.poles], **self.meta}
+
+
+ANTI_WINDUP_TIME = 0.05  # s, tracking time constant T_t of the back-calculation
+
+
+def back_calculation(Ki, u_raw, u_sat) -> np.ndarray:
+    """Integrator correction Ki⁺·(u_raw − u_sat)/T_t that pulls the unsaturated u back to the limit."""
+    excess = np.asarray(u_raw) - np.asarray(u_sat)
+    if not excess.any():
+        return np.zeros(Ki.shape[1])
+    return np.linalg.pinv(Ki) @ excess / ANTI_WINDUP_TIME
 
 
 def _split(K_hat, n):

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import qr, solve_continuous_are
 
-from wheeliekit.control.design import LinearController
+from wheeliekit.control.design import LinearController, back_calculation
 from wheeliekit.control.modes import Mode
 
 # Reduced state per mode, as indices of x = (v, ω, θ̇3, θ3), and the integrated one (eq 5.86).
@@ -84,12 +84,11 @@ class SlidingModeController:
         return np.clip(u, -self.u_max, self.u_max), u
 
     def integrator_rate(self, x, r, z, u_sat, u_raw):
-        """Integrators of the reduced output(s) and of ω: ξ̇ = r − y, frozen while saturated."""
-        if np.any(np.abs(u_raw - u_sat) > 1e-12):
-            return np.zeros_like(z)
+        """Integrators of the reduced output(s) and of ω: ξ̇ = r − y, with back-calculation."""
         refs = np.asarray(r)
         rates = [refs[self.mode.outputs.index(i)] - x[i] for i in self.integrated]
-        return np.array(rates + [refs[self.mode.outputs.index(1)] - x[1]])
+        return np.array(rates + [refs[self.mode.outputs.index(1)] - x[1]]) + back_calculation(
+            self.Ki_matrix(), u_raw, u_sat)
 
     def to_dict(self) -> dict:
         k_w, ki_w = self._omega_gains()

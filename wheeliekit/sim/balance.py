@@ -37,6 +37,11 @@ class BalanceOptions:
     atol: float = 1e-9
     final_theta3: float = 0.02  # rad: settled if |θ3(tf)| is below this
     final_rate: float = 0.05  # rad/s: and |θ̇3(tf)| below this
+    max_evaluations: int = 400_000  # right-hand sides per run before it is declared stuck
+
+
+class _Budget(Exception):
+    """The integrator needed more right-hand-side evaluations than the budget allows."""
 
 
 @dataclass(frozen=True)
@@ -93,14 +98,31 @@ def simulate_balance(params: BalanceParams, controller, scenario: BalanceScenari
     grid = np.arange(0.0, scenario.t_final + 0.5 * o.sample_dt, o.sample_dt)
     Ts = getattr(controller, "Ts", None)
 
+    calls = [0]
+
     def plant_rate(t, x, u):
+        calls[0] += 1
+        if calls[0] > o.max_evaluations:
+            raise _Budget
         return np.asarray(f(x, u, p, _inputs(scenario, t))).ravel()
 
     def fall(t, y):
         return o.theta3_limit - abs(y[3])
     fall.terminal = True
 
-    samples, held = [], {}
+    samples = []
+    try:
+        frame, reason = _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samples)
+    except _Budget:
+        frame = _frame_discrete(samples, scenario, nx) if Ts else pd.DataFrame(columns=list(BALANCE_COLUMNS))
+        reason = f"integration stuck: more than {o.max_evaluations} evaluations"
+        if frame.empty:
+            frame = pd.DataFrame([_row(0.0, x0, (0.0, 0.0), scenario)], columns=list(BALANCE_COLUMNS))
+    stable, why = _judge(frame, reason, o)
+    return BalanceRun(frame, stable, why, controller.to_dict(), scenario.name)
+
+
+def _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samples):
     if Ts:  # sample, hold, update the integrators once per period
         stops = np.arange(0.0, scenario.t_final + 1e-12, Ts)
         y, reason = x0.copy(), None
@@ -124,7 +146,6 @@ def simulate_balance(params: BalanceParams, controller, scenario: BalanceScenari
             x, z = y[:nx], y[nx:]
             r = _references(controller, scenario, t)
             u, u_raw = controller.output(x[:4], r, z)
-            held[t] = u
             return np.concatenate([plant_rate(t, x, u), controller.integrator_rate(x[:4], r, z, u, u_raw)])
         stops = [0.0, *scenario.breakpoints(), scenario.t_final]
         y, reason, pieces = x0.copy(), None, []
@@ -142,8 +163,7 @@ def simulate_balance(params: BalanceParams, controller, scenario: BalanceScenari
             if t1 == scenario.t_final:
                 pieces.append((np.array([t1]), y[:, None]))
         frame = _frame_continuous(pieces, controller, scenario, nx)
-    stable, why = _judge(frame, reason, o)
-    return BalanceRun(frame, stable, why, controller.to_dict(), scenario.name)
+    return frame, reason
 
 
 def _row(t, x, u, scenario):

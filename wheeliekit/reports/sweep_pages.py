@@ -1,0 +1,53 @@
+"""Exports of a study folder: results.csv + results.parquet (with a column dictionary), summary.csv
+and a self-contained results.html."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import plotly.graph_objects as go
+
+from wheeliekit.reports.html import Page
+from wheeliekit.reports.tables import write_table
+from wheeliekit.sweeps.results import column_dictionary, results_frame, summary_frame
+from wheeliekit.sweeps.spec import StudySpec
+
+MAX_ROWS_IN_PAGE = 2000
+
+
+def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, columns: dict) -> Page:
+    n_done = int((frame["status"] == "done").sum()) if len(frame) else 0
+    page = Page(f"Study {spec.name}", f"{spec.plant} / {spec.task}; {len(frame)} points stored, "
+                                      f"{n_done} done, {len(frame) - n_done} failed. {spec.description}")
+    if len(summary):
+        page.table("Summary", summary)
+    metric = summary["metric"].iloc[0] if len(summary) else None
+    if metric and spec.axes and metric in frame:
+        x = spec.axes[0].name
+        fig = go.Figure()
+        keys = [c for c in ("controller", "mode", "condition") if c in frame]
+        for label, g in frame.groupby(keys):
+            y = pd.to_numeric(g[metric], errors="coerce")
+            fig.add_trace(go.Scatter(x=g[x], y=y, mode="markers", name=" / ".join(map(str, label if isinstance(label, tuple) else (label,)))))
+        fig.update_layout(xaxis_title=x, yaxis_title=metric, height=460)
+        page.chart(f"{metric} against {x}", fig)
+    shown = frame.head(MAX_ROWS_IN_PAGE)
+    note = f"first {MAX_ROWS_IN_PAGE} of {len(frame)} rows; all are in results.csv" if len(frame) > MAX_ROWS_IN_PAGE else ""
+    page.table("Results", shown.drop(columns=[c for c in shown if c.startswith("run_")]), columns, note)
+    page.parameters("Specification", {k: v for k, v in spec.model_dump().items() if v not in (None, [], {})})
+    return page
+
+
+def export_study(out: str | Path) -> dict:
+    """Write results.csv, results.parquet, summary.csv and results.html into the study folder."""
+    out = Path(out)
+    frame, spec = results_frame(out)
+    columns = column_dictionary(frame, spec)
+    csv = write_table(frame, out / "results.csv", columns)
+    frame.to_parquet(out / "results.parquet", index=False)
+    summary = summary_frame(frame, spec)
+    summary.to_csv(out / "summary.csv", index=False)
+    html = sweep_page(spec, frame, summary, columns).write(out / "results.html")
+    return {"results_csv": str(csv), "results_parquet": str(out / "results.parquet"),
+            "summary_csv": str(out / "summary.csv"), "html": str(html)}

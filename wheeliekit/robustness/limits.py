@@ -1,0 +1,40 @@
+"""Limit searches: the largest value of a parameter or initial condition that stays stable."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class Limit:
+    value: float  # largest value found stable (the bracket's low end if none was)
+    stable_at_low: bool
+    stable_at_high: bool
+    evaluations: int
+    bracket: tuple[float, float]
+    tol: float
+
+    def to_dict(self) -> dict:
+        return {"limit": self.value, "stable_at_low": self.stable_at_low,
+                "stable_at_high": self.stable_at_high, "evaluations": self.evaluations}
+
+
+def bisect_limit(is_stable: Callable[[float], bool], low: float, high: float, tol: float) -> Limit:
+    """Bisection for the boundary between stable (at low) and unstable (at high), to ``tol``.
+
+    If ``high`` is stable the limit is ``high`` (the bracket is too small); if ``low`` is
+    unstable the limit is ``low`` and stable_at_low is False."""
+    n = 2
+    ok_low, ok_high = is_stable(low), is_stable(high)
+    if ok_high or not ok_low:
+        return Limit(high if ok_high else low, ok_low, ok_high, n, (low, high), tol)
+    a, b = low, high
+    while b - a > tol:
+        mid = 0.5 * (a + b)
+        n += 1
+        if is_stable(mid):
+            a = mid
+        else:
+            b = mid
+    return Limit(a, True, False, n, (low, high), tol)

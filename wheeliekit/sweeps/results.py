@@ -1,0 +1,82 @@
+"""A study folder's results as tables: one row per point sorted by point_id (run_ columns last),
+the summary pivoted like the seeds' tables, and the column dictionary."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from wheeliekit.errors import ConfigError
+from wheeliekit.sweeps.spec import StudySpec
+from wheeliekit.sweeps.store import Store
+
+RUN_COLUMNS = {"run_wall_s": ("s", "wall-clock time of the point"), "run_host": ("-", "host"),
+               "run_worker": ("-", "worker process"), "run_finished": ("s", "UNIX time it finished")}
+FIXED_COLUMNS = {"point_id": ("-", "stable id: hash of the point's inputs"),
+                 "seq": ("-", "position in the study's expansion order"),
+                 "controller": ("-", "controller"), "mode": ("-", "operating mode"),
+                 "condition": ("-", "speed condition (§6.1): still, vmax, wmax, both"),
+                 "scenario": ("-", "scenario"), "status": ("-", "done or failed"),
+                 "error": ("-", "why a point failed")}
+
+
+def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
+    out = Path(out)
+    if not Store.exists(out):
+        raise ConfigError(f"{out}: no study here (no {out / 'study.sqlite'})")
+    store = Store(out)
+    try:
+        spec = StudySpec.model_validate_json(store.meta()["spec"])
+        rows = []
+        for pid, seq, inputs, status, metrics, error, wall, host, worker, finished in store.rows():
+            rows.append({"point_id": pid, "seq": seq, **json.loads(inputs), "status": status,
+                         "error": error, **json.loads(metrics), "run_wall_s": wall, "run_host": host,
+                         "run_worker": worker, "run_finished": finished})
+    finally:
+        store.close()
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        return frame, spec
+    run_cols = [c for c in RUN_COLUMNS if c in frame]
+    frame = frame[[c for c in frame.columns if c not in run_cols] + run_cols]
+    return frame.sort_values("point_id", kind="mergesort").reset_index(drop=True), spec
+
+
+def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
+    """Rows: controller (× mode × condition) × all axes but the last; columns: the last axis;
+    values: the first recorded metric (mean over samples)."""
+    if frame.empty:
+        return frame
+    metric = next((m for m in (spec.metrics or []) if m in frame), None)
+    metric = metric or next(c for c in frame.columns if c not in FIXED_COLUMNS and c not in RUN_COLUMNS
+                            and c not in spec.parameter_names() and c != "reason")
+    keys = [c for c in ("controller", "mode", "condition") if c in frame]
+    axes = [a.name for a in spec.axes]
+    values = pd.to_numeric(frame[metric], errors="coerce") if frame[metric].dtype != bool else frame[metric].astype(float)
+    data = frame.assign(_v=values)
+    if axes:
+        table = data.pivot_table(index=keys + axes[:-1], columns=axes[-1], values="_v", aggfunc="mean")
+        table.columns = [f"{axes[-1]}={c:g}" if isinstance(c, float) else f"{axes[-1]}={c}" for c in table.columns]
+    else:
+        table = data.groupby(keys)["_v"].agg(["mean", "min", "max", "count"])
+    table = table.reset_index()
+    table.insert(0, "metric", metric)
+    return table
+
+
+def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
+    from wheeliekit.sweeps.tasks import metric_names
+    from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
+    from wheeliekit.sim.balance import BALANCE_COLUMNS
+
+    known = {**SUMMARY_COLUMNS, "limit": ("(as the searched quantity)", f"largest stable {spec.limit.name}" if spec.limit else ""),
+             "limit_evaluations": ("-", "simulations the bisection used"),
+             "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),
+             **{f"final_{k}": (BALANCE_COLUMNS[k][0], f"{BALANCE_COLUMNS[k][1]} at the end") for k in ("v", "omega", "dtheta3", "theta3")}}
+    out = {**FIXED_COLUMNS, **RUN_COLUMNS}
+    for c in frame.columns:
+        if c not in out:
+            out[c] = known.get(c, ("(parameter)" if c in spec.parameter_names() else "-", c))
+    return out

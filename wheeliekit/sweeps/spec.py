@@ -1,0 +1,211 @@
+"""Study specifications (TOML): plant, task, controllers, modes, scenario, axes, samples, metrics,
+limit searches — validated before anything runs.
+
+Example (examples/sweeps/quick.toml)::
+
+    [study]
+    name = "quick"
+    plant = "balance"            # wheelie | balance
+    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque; balance: scenario
+    controllers = ["lqr"]        # wheelie: paper | tuned | lqr; balance: pi | lqr | smc
+    modes = ["joystick"]         # balance only
+    scenario = "initial-tilt"
+    metrics = ["stable", "max_abs_theta3"]
+
+    [[axes]]
+    name = "m4"
+    values = [60, 80, 100]
+    [[axes]]
+    name = "l4"
+    grid = { start = 0.2, stop = 0.5, num = 4 }
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from wheeliekit.errors import ConfigError
+from wheeliekit.params.toml_io import read_toml
+
+PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario",)}
+CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"), "balance": ("pi", "lqr", "smc")}
+MODES = ("freerun", "indoor", "joystick")
+WHEELIE_SCENARIOS = ("seed000", "rise")
+BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",
+                     "push-50N", "initial-tilt")
+BALANCE_INITIAL = ("theta3_0", "theta4", "alpha4")  # limit-search targets besides parameters
+CONDITIONS = {"still": (0.0, 0.0), "vmax": (0.5, 0.0), "wmax": (0.0, 0.3), "both": (0.5, 0.3)}
+
+
+class Grid(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    start: float
+    stop: float
+    num: int = Field(ge=1, le=100_000)
+
+    def values(self) -> list[float]:
+        if self.num == 1:
+            return [self.start]
+        step = (self.stop - self.start) / (self.num - 1)
+        return [round(self.start + k * step, 12) for k in range(self.num)]
+
+
+class Axis(BaseModel):
+    """One swept parameter: explicit ``values`` or a ``grid``."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str
+    values: list[float] | None = None
+    grid: Grid | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.values is None) == (self.grid is None):
+            raise ValueError(f"axis {self.name!r}: give exactly one of 'values' or 'grid'")
+        if self.values is not None and not self.values:
+            raise ValueError(f"axis {self.name!r}: 'values' is empty")
+        return self
+
+    def points(self) -> list[float]:
+        return list(self.values) if self.values is not None else self.grid.values()
+
+
+class Sampling(BaseModel):
+    """Random, Latin-hypercube or Sobol samples of parameter ranges, with a seed."""
+
+    model_config = ConfigDict(extra="forbid")
+    method: Literal["random", "lhs", "sobol"]
+    n: int = Field(ge=1, le=10_000_000)
+    seed: int = 0
+    ranges: dict[str, tuple[float, float]]
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        if not self.ranges:
+            raise ValueError("sampling.ranges is empty")
+        for k, (lo, hi) in self.ranges.items():
+            if not lo < hi:
+                raise ValueError(f"sampling.ranges.{k} = [{lo}, {hi}]: low must be below high")
+        return self
+
+
+class LimitSearch(BaseModel):
+    """Bisection for the largest stable value of ``name`` in [low, high] to ``tol``."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str
+    low: float
+    high: float
+    tol: float = Field(gt=0.0)
+
+    @model_validator(mode="after")
+    def _bracket(self):
+        if not self.low < self.high:
+            raise ValueError(f"limit: low = {self.low} must be below high = {self.high}")
+        return self
+
+
+class StudySpec(BaseModel):
+    """A whole study; ``spec_hash`` identifies it in its output folder."""
+
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(min_length=1)
+    plant: Literal["wheelie", "balance"]
+    task: str = "scenario"
+    controllers: list[str] = Field(default_factory=lambda: ["lqr"], min_length=1)
+    modes: list[str] = Field(default_factory=list)
+    conditions: list[str] = Field(default_factory=lambda: ["still"])
+    scenario: str | None = None
+    model: Literal["derived", "derived-fit"] = "derived"  # balance: the simulated plant
+    design_plant: Literal["thesis-linear", "derived", "derived-fit"] | None = None
+    discrete: float | None = Field(None, gt=0.0, le=0.5)
+    sensor_noise: float = Field(0.0, ge=0.0, description="σ of additive measurement noise")
+    base: dict[str, float] = Field(default_factory=dict)
+    metrics: list[str] = Field(default_factory=list)
+    axes: list[Axis] = Field(default_factory=list)
+    sampling: Sampling | None = None
+    limit: LimitSearch | None = None
+    chunk: int = Field(0, ge=0, le=10_000, description="points per task; 0 chooses")
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        tasks = PLANT_TASKS[self.plant]
+        if self.task not in tasks:
+            raise ValueError(f"task = {self.task!r} is not allowed for plant {self.plant!r}; "
+                             f"expected one of {', '.join(tasks)}")
+        for c in self.controllers:
+            if c not in CONTROLLERS[self.plant]:
+                raise ValueError(f"controllers: {c!r} is not allowed for plant {self.plant!r}; "
+                                 f"expected one of {', '.join(CONTROLLERS[self.plant])}")
+        if self.plant == "balance":
+            if not self.modes:
+                raise ValueError("modes: a balance study needs at least one of " + ", ".join(MODES))
+            for m in self.modes:
+                if m not in MODES:
+                    raise ValueError(f"modes: {m!r} is not allowed; expected one of {', '.join(MODES)}")
+            for c in self.conditions:
+                if c not in CONDITIONS:
+                    raise ValueError(f"conditions: {c!r} is not allowed; expected one of {', '.join(CONDITIONS)}")
+        elif self.modes:
+            raise ValueError("modes: only balance studies have modes")
+        scenarios = WHEELIE_SCENARIOS if self.plant == "wheelie" else BALANCE_SCENARIOS
+        if self.task == "scenario":
+            if self.scenario is None:
+                object.__setattr__(self, "scenario", scenarios[0] if self.plant == "wheelie" else "initial-tilt")
+            elif self.scenario not in scenarios:
+                raise ValueError(f"scenario = {self.scenario!r} is not allowed; expected one of "
+                                 f"{', '.join(scenarios)}")
+        names = [a.name for a in self.axes]
+        if len(set(names)) != len(names):
+            raise ValueError(f"axes: a name appears twice in {names}")
+        if not self.axes and self.sampling is None:
+            raise ValueError("a study needs [[axes]] or [sampling]")
+        return self
+
+    def parameter_names(self) -> list[str]:
+        names = [a.name for a in self.axes] + list((self.sampling.ranges if self.sampling else {}))
+        return names + list(self.base)
+
+    def canonical(self) -> str:
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True)
+
+    @property
+    def spec_hash(self) -> str:
+        return hashlib.sha256(self.canonical().encode()).hexdigest()[:16]
+
+
+def _error_text(exc: ValidationError, path: Path) -> str:
+    err = exc.errors()[0]
+    loc = ".".join(str(k) for k in err["loc"])
+    value = err.get("input")
+    if err["type"] == "extra_forbidden":
+        known = ", ".join(StudySpec.model_fields)
+        return f"{path}: unknown key {loc!r} (= {value!r}); known keys: {known}"
+    if err["type"] == "value_error":
+        return f"{path}: {err['ctx']['error'] if 'ctx' in err else err['msg']}"
+    where = f"{loc} = {value!r}" if loc else repr(value)
+    return f"{path}: {where} is not allowed; {err['msg'].lower()}"
+
+
+def load_spec(path: str | Path) -> StudySpec:
+    """Read and validate a study; errors name the file and line, or the key, value and allowed."""
+    path = Path(path)
+    data = read_toml(path)
+    study = data.pop("study", None)
+    if not isinstance(study, dict):
+        raise ConfigError(f"{path}: missing [study] table")
+    merged = {**study, **data}
+    try:
+        spec = StudySpec.model_validate(merged)
+    except ValidationError as exc:
+        raise ConfigError(_error_text(exc, path)) from None
+    from wheeliekit.sweeps.points import validate_names
+
+    validate_names(spec, path)
+    return spec

@@ -1,0 +1,165 @@
+"""What one point computes: a closed-loop scenario, a lift-off OCP, the lift-off torque, or a limit
+search by bisection — for the wheelie (seed 000) or the self-balancing chair (seed 001).
+
+``evaluate_chunk`` runs in a worker process (local pool or Dask); it designs each controller once
+per chunk and never raises: a failing point comes back as failed with its reason.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+import traceback
+from dataclasses import replace
+
+from wheeliekit.errors import ParameterError
+from wheeliekit.params.validation import validated
+from wheeliekit.sweeps.spec import CONDITIONS, StudySpec
+
+WHEELIE_SCENARIO_METRICS = ("stable", "reason", "J_rise", "peak_torque", "peak_torque_rise",
+                            "peak_phi_after_push", "settle_rise_s", "settle_speed_s", "settle_push_s",
+                            "liftoff_s", "touchdowns", "fall_s")
+LIFTOFF_METRICS = ("J", "peak_torque", "rise_time", "t_final", "wheel_angle_final", "success", "status")
+TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
+BALANCE_METRICS = ("stable", "reason", "max_abs_theta3", "max_abs_voltage", "final_v", "final_omega",
+                   "final_dtheta3", "final_theta3")
+LIMIT_METRICS = ("limit", "limit_evaluations", "stable_at_low", "stable_at_high")
+
+
+def metric_names(spec: StudySpec) -> tuple[str, ...]:
+    if spec.limit is not None:
+        return LIMIT_METRICS
+    if spec.plant == "balance":
+        return BALANCE_METRICS
+    return {"scenario": WHEELIE_SCENARIO_METRICS, "liftoff": LIFTOFF_METRICS,
+            "liftoff-torque": TORQUE_METRICS}[spec.task]
+
+
+def base_params(spec: StudySpec):
+    if spec.plant == "wheelie":
+        from wheeliekit.params import preset
+        return preset()
+    from wheeliekit.control.balance_designs import plant_params
+    return plant_params(spec.model)
+
+
+def with_values(spec: StudySpec, base, values: dict):
+    """The base parameters with named values set, validated (ParameterError names the field)."""
+    values = {k: v for k, v in values.items() if not (spec.plant == "balance" and k in ("theta3_0", "theta4", "alpha4"))}
+    if not values:
+        return base
+    if spec.plant == "wheelie":
+        try:
+            return base.replace(**values)
+        except KeyError as exc:
+            raise ParameterError(".".join(values), exc.args[0], "a dotted parameter name such as "
+                                 "user.mass, user.stature, user.offset or chair.frame_mass") from None
+    from wheeliekit.params.balance import BalanceParams
+    return validated(BalanceParams, {**base.model_dump(), **values})
+
+
+class _Context:
+    """Per-chunk state: the spec, the base parameters and the controllers designed on them."""
+
+    def __init__(self, spec: StudySpec):
+        self.spec, self.base = spec, base_params(spec)
+        self._controllers = {}
+
+    def controller(self, name: str, mode: str | None):
+        key = (name, mode)
+        if key not in self._controllers:
+            if self.spec.plant == "wheelie":
+                from wheeliekit.models import compose
+                from wheeliekit.robustness.wheelie_families import wheelie_controller
+                self._controllers[key] = wheelie_controller(name, compose(self.base))
+            else:
+                from wheeliekit.control.balance_designs import design_balance
+                self._controllers[key] = design_balance(name, mode, self.spec.design_plant or self.spec.model,
+                                                        self.spec.discrete, self.base)
+        return self._controllers[key]
+
+
+def _params_of(ctx: _Context, inputs: dict, extra: dict | None = None):
+    names = set(ctx.spec.parameter_names())
+    values = {**ctx.spec.base, **{k: v for k, v in inputs.items() if k in names}, **(extra or {})}
+    return with_values(ctx.spec, ctx.base, values)
+
+
+def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
+    from wheeliekit.models import compose
+    params = _params_of(ctx, inputs, extra)
+    spec = ctx.spec
+    if spec.task == "liftoff-torque":
+        from wheeliekit.robustness.liftoff_torque import liftoff_torque
+        lt = liftoff_torque(params)
+        return {k: getattr(lt, k) for k in TORQUE_METRICS}
+    if spec.task == "liftoff":
+        from wheeliekit.ocp import LiftoffProblem
+        if "problem" not in ctx._controllers:
+            ctx._controllers["problem"] = LiftoffProblem()
+        r = ctx._controllers["problem"].solve(params)
+        return {k: getattr(r, k) for k in LIFTOFF_METRICS}
+    from wheeliekit.robustness.wheelie_families import StabilityCriterion, case_metrics
+    from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
+    scenario = {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
+    run = simulate_wheelie(compose(params), ctx.controller(inputs["controller"], None), scenario)
+    return case_metrics(run, scenario, StabilityCriterion())
+
+
+def _balance(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
+    from wheeliekit.sim.balance import simulate_balance
+    from wheeliekit.sim.balance_scenarios import Profile, balance_scenario
+    values = {**inputs, **(extra or {})}
+    params = _params_of(ctx, inputs, extra)
+    mode = inputs["mode"]
+    sc = balance_scenario(ctx.spec.scenario, mode)
+    v_c, w_c = CONDITIONS[inputs.get("condition", "still")]
+    x0 = list(sc.x0)
+    x0[0], x0[1] = x0[0] or v_c, x0[1] or w_c
+    if "theta3_0" in values:
+        x0[3] = values["theta3_0"]
+    sc = replace(sc, x0=tuple(x0),
+                 v_ref=replace(sc.v_ref, level=sc.v_ref.level or (v_c if mode == "joystick" else 0.0)),
+                 omega_ref=replace(sc.omega_ref, level=sc.omega_ref.level or w_c),
+                 lean=replace(sc.lean, level=values.get("theta4", sc.lean.level)),
+                 lateral=replace(sc.lateral, level=values.get("alpha4", sc.lateral.level)))
+    run = simulate_balance(params, ctx.controller(inputs["controller"], mode), sc)
+    final = run.final_state()
+    return {"stable": run.stable, "reason": run.reason, "max_abs_theta3": run.max_abs_theta3,
+            "max_abs_voltage": run.max_abs_voltage, **{f"final_{k}": v for k, v in final.items()}}
+
+
+def evaluate_point(ctx: _Context, inputs: dict) -> dict:
+    run = _wheelie if ctx.spec.plant == "wheelie" else _balance
+    lim = ctx.spec.limit
+    if lim is None:
+        return run(ctx, inputs)
+    from wheeliekit.robustness.limits import bisect_limit
+    found = bisect_limit(lambda value: bool(run(ctx, inputs, {lim.name: value}).get("stable")),
+                         lim.low, lim.high, lim.tol)
+    d = found.to_dict()
+    return {"limit": d["limit"], "limit_evaluations": d["evaluations"],
+            "stable_at_low": d["stable_at_low"], "stable_at_high": d["stable_at_high"]}
+
+
+def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
+    """Evaluate points ({point_id, inputs}); each result carries status, metrics, error, timing."""
+    spec = StudySpec.model_validate_json(spec_json)
+    ctx = _Context(spec)
+    keep = spec.metrics or metric_names(spec)
+    out = []
+    for p in points:
+        start = time.perf_counter()
+        try:
+            metrics = evaluate_point(ctx, p["inputs"])
+            status, error = "done", ""
+            metrics = {k: metrics.get(k) for k in keep}
+        except Exception as exc:  # a failing point is recorded, never fatal to the study
+            status, error, metrics = "failed", f"{type(exc).__name__}: {exc}".splitlines()[0], {}
+            if os.environ.get("WHEELIEKIT_DEBUG"):
+                traceback.print_exc()
+        out.append({"point_id": p["point_id"], "status": status, "metrics": metrics, "error": error,
+                    "wall_s": time.perf_counter() - start, "host": socket.gethostname(),
+                    "worker": str(os.getpid()), "finished": time.time()})
+    return out
