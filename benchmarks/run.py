@@ -53,7 +53,91 @@ def liftoff_ocp_solve_s(repeat: int = 7) -> dict:
             "J": ours[0].J, "J_baseline": baseline[0]["J"]}
 
 
-BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s}
+SWEEP_POINTS = """
+[study]
+name = "bench-tilt"
+plant = "balance"
+task = "scenario"
+controllers = ["lqr"]
+modes = ["indoor"]
+scenario = "initial-tilt"
+[[axes]]
+name = "m4"
+grid = { start = 60.0, stop = 120.0, num = 50 }
+[[axes]]
+name = "l4"
+values = [0.3, 0.4]
+"""
+
+BIG_STUDY = """
+[study]
+name = "bench-100k"
+plant = "wheelie"
+task = "liftoff-torque"
+controllers = ["paper"]
+[[axes]]
+name = "user.stature"
+grid = { start = 1.5, stop = 2.0, num = 400 }
+[[axes]]
+name = "user.offset"
+grid = { start = -0.1, stop = 0.2, num = 250 }
+"""
+
+
+def sweep_workers_2_vs_1() -> dict:
+    """Throughput of a 100-point closed-loop study (run_study, exports excluded), 2 workers vs 1;
+    the better of two runs each, since this machine's cores are shared."""
+    import tempfile
+
+    from wheeliekit.sweeps import load_spec, run_study
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "study.toml"
+        path.write_text(SWEEP_POINTS)
+        spec = load_spec(path)
+        one = min(run_study(spec, f"{tmp}/one{k}", workers=1).wall_s for k in range(2))
+        two = min(run_study(spec, f"{tmp}/two{k}", workers=2).wall_s for k in range(2))
+    return {"value": one / two, "unit": "throughput ratio", "goal": 1.7, "points": 100,
+            "wall_1_worker_s": one, "wall_2_workers_s": two}
+
+
+def _tree_rss_mb(pid: int) -> float:
+    """Resident memory of a process and all its descendants (Linux /proc), in MB."""
+    total, stack = 0.0, [pid]
+    while stack:
+        p = stack.pop()
+        try:
+            with open(f"/proc/{p}/status") as f:
+                total += next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024.0
+            for task in Path(f"/proc/{p}/task").iterdir():
+                stack += [int(c) for c in (task / "children").read_text().split()]
+        except (OSError, StopIteration):
+            continue
+    return total
+
+
+def sweep_100k_peak_memory_mb() -> dict:
+    """Peak memory (coordinator + workers, sampled every 0.2 s) of a 100,000-point study (lift-off
+    torque) run and exported on 2 workers: results stream to the store."""
+    import subprocess
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "study.toml"
+        spec.write_text(BIG_STUDY)
+        start = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "wheeliekit", "sweep", "run", str(spec), "--out",
+                                 f"{tmp}/big", "--workers", "2"], stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        peak = 0.0
+        while proc.poll() is None:
+            peak = max(peak, _tree_rss_mb(proc.pid))
+            time.sleep(0.2)
+        wall = time.perf_counter() - start
+    return {"value": peak, "unit": "MB (sum over coordinator and workers)", "goal": 1000.0,
+            "points": 100_000, "wall_s": wall, "points_per_s": 100_000 / wall}
+
+
+BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,
+              "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb}
 
 
 def main(argv=None) -> int:

@@ -11,7 +11,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Iterable, Iterator
 
 from wheeliekit.errors import ConfigError
-from wheeliekit.sweeps.tasks import evaluate_chunk
+from wheeliekit.sweeps.tasks import evaluate_chunk, warm_up
 
 
 def default_workers() -> int:
@@ -32,6 +32,7 @@ class LocalExecutor:
             for chunk in chunks:
                 yield evaluate_chunk(spec_json, chunk)
             return
+        warm_up(spec_json)  # fork-started workers inherit the built models
         with ProcessPoolExecutor(self.workers) as pool:
             yield from _windowed(lambda c: pool.submit(evaluate_chunk, spec_json, c), chunks,
                                  2 * self.workers, lambda fs: wait(fs, return_when=FIRST_COMPLETED)[0])

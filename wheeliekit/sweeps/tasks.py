@@ -143,6 +143,17 @@ def evaluate_point(ctx: _Context, inputs: dict) -> dict:
             "stable_at_low": d["stable_at_low"], "stable_at_high": d["stable_at_high"]}
 
 
+def warm_up(spec_json: str) -> None:
+    """Build the symbolic models once, so forked workers inherit them instead of each rebuilding."""
+    spec = StudySpec.model_validate_json(spec_json)
+    if spec.plant == "balance":
+        from wheeliekit.models.balance import plant
+        plant(False)
+    else:
+        from wheeliekit.models.wheelie import front_normal_force, liftoff, phase1, phase2
+        phase1(), phase2(), front_normal_force(), liftoff()
+
+
 def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
     """Evaluate points ({point_id, inputs}); each result carries status, metrics, error, timing."""
     spec = StudySpec.model_validate_json(spec_json)
