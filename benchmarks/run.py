@@ -136,8 +136,58 @@ def sweep_100k_peak_memory_mb() -> dict:
             "points": 100_000, "wall_s": wall, "points_per_s": 100_000 / wall}
 
 
+def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
+    """Per-point throughput: the batch simulator (RK4, 2 ms, compiled, 2 threads) against a loop of
+    scipy solve_ivp (LSODA, rtol 1e-7) on the same closed loop (LQR, Joystick, released at 0.1 rad,
+    10 s, user mass varied); accuracy = largest final-state difference between the two."""
+    import numpy as np
+
+    from wheeliekit.control.balance_designs import design_balance, plant_params
+    from wheeliekit.models.balance import BALANCE_PARAM_NAMES
+    from wheeliekit.robustness.balance_limits import _setup
+    from wheeliekit.sim.balance import simulate_balance
+    from wheeliekit.sim.balance_scenarios import balance_scenario
+    from wheeliekit.sim.batch import simulate_batch
+
+    params = plant_params("derived")
+    controller = design_balance("lqr", "joystick")
+    masses = np.linspace(60.0, 140.0, n_batch)
+    inputs = _setup(params, "joystick", [{"m4": m, "theta3_0": 0.1} for m in masses])
+    start = time.perf_counter()
+    simulate_batch(controller, *inputs, 10.0)  # compiles
+    first = time.perf_counter() - start
+    start = time.perf_counter()
+    res = simulate_batch(controller, *inputs, 10.0)
+    batch = (time.perf_counter() - start) / n_batch
+    picks = np.linspace(0, n_batch - 1, n_single).astype(int)
+    start = time.perf_counter()
+    diffs = []
+    for k in picks:
+        run = simulate_balance(params.model_copy(update={"m4": float(masses[k])}), controller,
+                               balance_scenario("initial-tilt", "joystick"))
+        diffs.append(np.max(np.abs(np.array(list(run.final_state().values())) - res.final[:, k])))
+    single = (time.perf_counter() - start) / n_single
+    return {"value": single / batch, "unit": "throughput ratio", "goal": 100.0,
+            "batch_per_point_ms": 1e3 * batch, "solve_ivp_per_point_ms": 1e3 * single,
+            "first_call_with_compile_s": first, "max_final_state_difference": float(max(diffs)),
+            "points": n_batch}
+
+
+def table64_wall_s() -> dict:
+    """Wall time to regenerate the Table 6.4 study (examples/sweeps/table64.toml) on 2 workers."""
+    import tempfile
+
+    from wheeliekit.sweeps import load_spec, run_study
+    spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / "sweeps" / "table64.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_study(spec, f"{tmp}/t64", workers=2)
+    return {"value": summary.wall_s, "unit": "s", "goal": 120.0, "points": summary.total,
+            "failed": summary.failed}
+
+
 BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,
-              "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb}
+              "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb,
+              "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s}
 
 
 def main(argv=None) -> int:

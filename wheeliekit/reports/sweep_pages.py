@@ -21,8 +21,10 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
     page = Page(f"Study {spec.name}", f"{spec.plant} / {spec.task}; {len(frame)} points stored, "
                                       f"{n_done} done, {len(frame) - n_done} failed. {spec.description}")
     if len(summary):
-        page.table("Summary", summary)
-    metric = summary["metric"].iloc[0] if len(summary) else None
+        title = "Beside the thesis (rows controller × quantity, columns mode-condition)" \
+            if spec.task == "limits" else "Summary"
+        page.table(title, summary)
+    metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and metric in frame:
         x = spec.axes[0].name
         fig = go.Figure()

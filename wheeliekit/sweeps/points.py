@@ -51,7 +51,18 @@ def _samples(spec: StudySpec) -> list[dict]:
     return [{n: round(float(v), 12) for n, v in zip(names, row)} for row in values]
 
 
+def _limit_points(spec: StudySpec) -> Iterator[Point]:
+    from wheeliekit.robustness.balance_limits import limit_cases
+    for controller, mode in itertools.product(spec.controllers, spec.modes):
+        for cell in limit_cases(spec.table, mode):
+            inputs = {"controller": controller, "mode": mode, "table": spec.table,
+                      "condition": cell["condition"], "quantity": cell["quantity"]}
+            yield Point(point_id(inputs), inputs)
+
+
 def count_points(spec: StudySpec) -> int:
+    if spec.task == "limits":
+        return sum(1 for _ in _limit_points(spec))
     outer = len(spec.controllers) * max(1, len(spec.modes)) * (len(spec.conditions) if spec.plant == "balance" else 1)
     grid = int(np.prod([len(a.points()) for a in spec.axes])) if spec.axes else 1
     return outer * grid * (spec.sampling.n if spec.sampling else 1)
@@ -59,6 +70,9 @@ def count_points(spec: StudySpec) -> int:
 
 def expand(spec: StudySpec) -> Iterator[Point]:
     """Every point of the study, lazily, in the deterministic order."""
+    if spec.task == "limits":
+        yield from _limit_points(spec)
+        return
     samples = _samples(spec)
     modes = spec.modes or [None]
     conditions = spec.conditions if spec.plant == "balance" else [None]

@@ -49,6 +49,9 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
     values: the first recorded metric (mean over samples)."""
     if frame.empty:
         return frame
+    if spec.task == "limits":  # rows controller × quantity, columns mode-condition, as the thesis
+        from wheeliekit.robustness.balance_limits import thesis_layout
+        return thesis_layout(frame[frame["status"] == "done"])
     metric = next((m for m in (spec.metrics or []) if m in frame), None)
     metric = metric or next(c for c in frame.columns if c not in FIXED_COLUMNS and c not in RUN_COLUMNS
                             and c not in spec.parameter_names() and c != "reason")

@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from wheeliekit.errors import ConfigError
 from wheeliekit.params.toml_io import read_toml
 
-PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario",)}
+PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario", "limits")}
 CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"), "balance": ("pi", "lqr", "smc")}
 MODES = ("freerun", "indoor", "joystick")
 WHEELIE_SCENARIOS = ("seed000", "rise")
@@ -130,6 +130,7 @@ class StudySpec(BaseModel):
     axes: list[Axis] = Field(default_factory=list)
     sampling: Sampling | None = None
     limit: LimitSearch | None = None
+    table: Literal["6.1", "6.2", "6.3", "6.4"] | None = None  # task "limits": seed 001's tables
     chunk: int = Field(0, ge=0, le=10_000, description="points per task; 0 chooses")
     description: str = ""
 
@@ -164,7 +165,12 @@ class StudySpec(BaseModel):
         names = [a.name for a in self.axes]
         if len(set(names)) != len(names):
             raise ValueError(f"axes: a name appears twice in {names}")
-        if not self.axes and self.sampling is None:
+        if self.task == "limits":
+            if self.table is None:
+                raise ValueError("table: a limits study names the table: 6.1, 6.2, 6.3 or 6.4")
+            if self.axes or self.sampling:
+                raise ValueError("a limits study has no [[axes]] or [sampling]: the table fixes its cells")
+        elif not self.axes and self.sampling is None:
             raise ValueError("a study needs [[axes]] or [sampling]")
         return self
 

@@ -25,9 +25,13 @@ TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
 BALANCE_METRICS = ("stable", "reason", "max_abs_theta3", "max_abs_voltage", "final_v", "final_omega",
                    "final_dtheta3", "final_theta3")
 LIMIT_METRICS = ("limit", "limit_evaluations", "stable_at_low", "stable_at_high")
+TABLE_METRICS = ("limit", "printed", "diff", "reason_above")
+NOISE_SCALE = (0.01, 0.01, 0.01, 0.002)  # σ of v, ω, θ̇3, θ3 measurement noise per unit sensor_noise
 
 
 def metric_names(spec: StudySpec) -> tuple[str, ...]:
+    if spec.task == "limits":
+        return TABLE_METRICS
     if spec.limit is not None:
         return LIMIT_METRICS
     if spec.plant == "balance":
@@ -159,6 +163,8 @@ def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
     spec = StudySpec.model_validate_json(spec_json)
     ctx = _Context(spec)
     keep = spec.metrics or metric_names(spec)
+    if spec.task == "limits":
+        return _limit_chunk(ctx, points, keep)
     out = []
     for p in points:
         start = time.perf_counter()
@@ -173,4 +179,31 @@ def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
         out.append({"point_id": p["point_id"], "status": status, "metrics": metrics, "error": error,
                     "wall_s": time.perf_counter() - start, "host": socket.gethostname(),
                     "worker": str(os.getpid()), "finished": time.time()})
+    return out
+
+
+def _limit_chunk(ctx: _Context, points: list[dict], keep) -> list[dict]:
+    """Table cells by lock-step bisection on the batch simulator, grouped by controller × mode."""
+    from wheeliekit.robustness.balance_limits import limit_rows
+
+    spec, out = ctx.spec, []
+    groups: dict = {}
+    for p in points:
+        groups.setdefault((p["inputs"]["controller"], p["inputs"]["mode"]), []).append(p)
+    sigma = [spec.sensor_noise * s for s in NOISE_SCALE] if spec.sensor_noise else None
+    for (controller, mode), members in groups.items():
+        start = time.perf_counter()
+        cells = {(m["inputs"]["condition"], m["inputs"]["quantity"]): m["point_id"] for m in members}
+        try:
+            rows = limit_rows(spec.table, ctx.controller(controller, mode), mode, ctx.base, set(cells),
+                              noise_sigma=sigma)
+            by_cell = {(r["condition"], r["quantity"]): r for r in rows}
+            results = [("done", {k: by_cell[c].get(k) for k in keep}, "") for c in cells]
+        except Exception as exc:  # the whole group failed: record each point with the reason
+            results = [("failed", {}, f"{type(exc).__name__}: {exc}".splitlines()[0])] * len(cells)
+        wall = (time.perf_counter() - start) / max(1, len(cells))
+        for (cell, pid), (status, metrics, error) in zip(cells.items(), results):
+            out.append({"point_id": pid, "status": status, "metrics": metrics, "error": error,
+                        "wall_s": wall, "host": socket.gethostname(), "worker": str(os.getpid()),
+                        "finished": time.time()})
     return out

@@ -1,0 +1,173 @@
+"""Operating limits (seed 001 Tables 6.1–6.3) and parametric robustness (Table 6.4) by bisection
+on the batch simulator, with an explicit, configurable stability criterion.
+
+Every bisection of a controller × mode runs in lock-step: each iteration simulates all of its
+conditions × quantities together in one batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, to_vector
+from wheeliekit.params.balance import BalanceParams
+from wheeliekit.sim.batch import BatchOptions, BatchResult, simulate_batch
+
+SPEED_CONDITIONS = {"1": (0.0, 0.0), "2": (0.5, 0.0), "3": (0.0, 0.3), "4": (0.5, 0.3)}  # §6.1
+OPERATING = {  # Tables 6.1–6.3: quantity → (what is set, bracket [rad])
+    "user_longitudinal_lean": ("theta4", (0.0, 1.2)),
+    "user_lateral_lean": ("alpha4", (0.0, 1.5)),
+    "chassis_longitudinal_lean": ("theta3_0", (0.0, 0.49)),
+}
+ROBUSTNESS = {  # Table 6.4: quantity → (parameter, bracket)
+    "user_mass": ("m4", (80.0, 2500.0)), "chassis_mass": ("m3", (45.0, 2500.0)),
+    "l3": ("l3", (0.2, 3.0)), "l4": ("l4", (0.35, 3.0)),
+}
+ROBUSTNESS_CONDITIONS = {  # Table 6.4 conditions (§6.1): lean 15°, initial tilt 10°, v_ref 0.5 m/s
+    "1": {"theta4": np.deg2rad(15.0)}, "2": {"theta3_0": np.deg2rad(10.0)}, "3": {"v_ref": 0.5}}
+ROBUSTNESS_MODES = {"freerun": ("2",), "indoor": ("1", "2"), "joystick": ("1", "2", "3")}
+LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc"), "mode": ("-", "operating mode"),
+                 "condition": ("-", "test condition of §6.1"), "quantity": ("-", "what is searched"),
+                 "limit": ("rad, kg or m", "largest stable value"), "printed": ("rad, kg or m", "thesis"),
+                 "diff": ("rad, kg or m", "ours − printed"), "reason_above": ("-", "why the next value fails")}
+
+
+@dataclass(frozen=True)
+class BalanceCriterion:
+    """Stable: no fall, finite, settled at the end (|θ̇3| small; θ3 itself may settle off zero
+    when the user leans — §5.1's Indoor does exactly that), not locked in saturation."""
+
+    final_theta3: float | None = None  # rad; None: any settled angle (a leaning user)
+    final_rate: float = 0.05  # rad/s
+    saturation_lock: float = 0.9  # share of the last second saturated that counts as locked
+    t_final: float = 10.0  # s
+
+    def judge(self, res: BatchResult) -> tuple[np.ndarray, np.ndarray]:
+        """(stable, reason) per point; reasons: fall, divergence, saturation lock, no convergence."""
+        reason = np.full(res.fell.shape, "ok", dtype=object)
+        settled = np.abs(res.final[2]) < self.final_rate
+        if self.final_theta3 is not None:
+            settled &= np.abs(res.final[3]) < self.final_theta3
+        reason[~settled] = "no convergence"
+        reason[res.saturated_fraction_end >= self.saturation_lock] = "saturation lock"
+        reason[res.fell] = "fall"
+        reason[~res.finite] = "divergence"
+        return reason == "ok", reason
+
+
+def _setup(params: BalanceParams, mode: str, cases: list[dict]):
+    """Batch inputs for cases {param: value, theta4, alpha4, theta3_0, v0, w0, v_ref, w_ref}."""
+    n = len(cases)
+    base = np.array(to_vector(params), float)
+    P = np.tile(base[:, None], (1, n))
+    X0, W = np.zeros((4, n)), np.zeros((len(W_NAMES), n))
+    W[W_NAMES.index("h_C")] = 0.35
+    R = []
+    for k, c in enumerate(cases):
+        for name, value in c.items():
+            if name in BALANCE_PARAM_NAMES:
+                P[BALANCE_PARAM_NAMES.index(name), k] = value
+        W[W_NAMES.index("theta4"), k] = c.get("theta4", 0.0)
+        W[W_NAMES.index("alpha4"), k] = c.get("alpha4", 0.0)
+        X0[:, k] = (c.get("v0", 0.0), c.get("w0", 0.0), 0.0, c.get("theta3_0", 0.0))
+        refs = {"joystick": (c.get("v_ref", 0.0), c.get("w_ref", 0.0)), "indoor": (c.get("w_ref", 0.0),),
+                "freerun": (c.get("w_ref", 0.0), 0.0)}[mode]
+        R.append(refs)
+    return P, X0, W, np.array(R, float).T
+
+
+def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict], searched: list[str],
+                 brackets: list[tuple[float, float]], tol: float, criterion: BalanceCriterion,
+                 options: BatchOptions | None = None, noise_sigma=None, seed: int = 0):
+    """Largest stable value of ``searched[k]`` in ``brackets[k]`` for each case, all in lock-step."""
+    lo = np.array([b[0] for b in brackets], float)
+    hi = np.array([b[1] for b in brackets], float)
+
+    def stable_at(values):
+        cases = [{**fixed[k], searched[k]: values[k]} for k in range(len(values))]
+        res = simulate_batch(controller, *_setup(params, mode, cases), criterion.t_final, options,
+                             noise_sigma, seed)
+        return criterion.judge(res)
+
+    ok_lo, _ = stable_at(lo)
+    ok_hi, why_hi = stable_at(hi)
+    reason = np.where(ok_hi, "stable at the bracket's top", why_hi).astype(object)
+    a, b = lo.copy(), hi.copy()
+    active = ok_lo & ~ok_hi
+    while np.any(active & (b - a > tol)):
+        mid = 0.5 * (a + b)
+        ok, why = stable_at(np.where(active, mid, a))
+        step = active & (b - a > tol)
+        a = np.where(step & ok, mid, a)
+        b = np.where(step & ~ok, mid, b)
+        reason = np.where(step & ~ok, why, reason)
+    limit = np.where(ok_hi, hi, np.where(ok_lo, a, np.nan))
+    reason = np.where(~ok_lo, "unstable at the bracket's bottom", reason)
+    return limit, reason
+
+
+def _printed(table: str, controller: str, mode: str, quantity: str, condition: str):
+    from wheeliekit import reference_seed001 as printed
+    key = {"pi": "PI", "lqr": "LQR", "smc": "MD"}[controller]
+    if table == "6.4":
+        col = f"{mode.title()}-{condition}"
+        return printed.TABLE_6_4_ROBUSTNESS["value"][key][quantity].get(col)
+    entry = {"freerun": printed.TABLE_6_1_FREERUN_LIMITS, "indoor": printed.TABLE_6_2_INDOOR_LIMITS,
+             "joystick": printed.TABLE_6_3_JOYSTICK_LIMITS}[mode]["value"][key]
+    return entry.get(quantity, {}).get(condition)
+
+
+def limit_cases(table: str, mode: str) -> list[dict]:
+    """The (condition, quantity) cells of a table for a mode, with what is fixed and searched."""
+    cases = []
+    if table == "6.4":
+        for cond in ROBUSTNESS_MODES[mode]:
+            for quantity, (name, bracket) in ROBUSTNESS.items():
+                cases.append({"condition": cond, "quantity": quantity, "fixed": dict(ROBUSTNESS_CONDITIONS[cond]),
+                              "searched": name, "bracket": bracket, "tol": 0.01})
+        return cases
+    for cond, (v, w) in SPEED_CONDITIONS.items():
+        for quantity, (name, bracket) in OPERATING.items():
+            if mode == "freerun" and quantity == "user_longitudinal_lean":
+                continue  # not evaluated in Freerun (§6.1: v is not controlled)
+            cases.append({"condition": cond, "quantity": quantity,
+                          "fixed": {"v0": v, "w0": w, "v_ref": v, "w_ref": w},
+                          "searched": name, "bracket": bracket, "tol": 0.002})
+    return cases
+
+
+def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=None,
+               criterion: BalanceCriterion | None = None, noise_sigma=None, seed: int = 0,
+               options: BatchOptions | None = None) -> list[dict]:
+    """Rows (limit beside the printed value) of one controller × mode of Table 6.1–6.3 or 6.4;
+    ``cells`` restricts to some (condition, quantity) pairs."""
+    criterion = criterion or BalanceCriterion()
+    cases = [c for c in limit_cases(table, mode) if cells is None or (c["condition"], c["quantity"]) in cells]
+    if not cases:
+        return []
+    tol = min(c["tol"] for c in cases)
+    limit, reason = bisect_batch(controller, params, mode, [c["fixed"] for c in cases],
+                                 [c["searched"] for c in cases], [c["bracket"] for c in cases], tol,
+                                 criterion, options, noise_sigma, seed)
+    name = controller.to_dict()["kind"]
+    rows = []
+    for c, lim, why in zip(cases, limit, reason):
+        printed = _printed(table, name, mode, c["quantity"], c["condition"])
+        rows.append({"controller": name, "mode": mode, "condition": c["condition"], "quantity": c["quantity"],
+                     "limit": float(lim), "printed": printed,
+                     "diff": (float(lim) - printed) if printed is not None else np.nan,
+                     "reason_above": str(why)})
+    return rows
+
+
+def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
+    """Rows controller × quantity, columns mode-condition (ours, printed, diff), like the thesis."""
+    frame = frame.assign(column=frame["mode"] + "-" + frame["condition"])
+    wide = frame.pivot_table(index=["controller", "quantity"], columns="column",
+                             values=["limit", "printed", "diff"], aggfunc="first")
+    wide.columns = [f"{col} {what}" for what, col in wide.columns]
+    order = sorted(wide.columns, key=lambda c: (c.split(" ")[0], ["limit", "printed", "diff"].index(c.split(" ")[1])))
+    return wide[order].reset_index()
