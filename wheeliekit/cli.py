@@ -389,6 +389,75 @@ def sweep_export(out: Path = typer.Argument(..., help="study folder"), as_json: 
 
 
 @app.command()
+def fitting(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    stature: Optional[float] = STATURE, mass: Optional[float] = MASS, bmi: Optional[float] = BMI,
+    population: bool = typer.Option(False, "--population", help="statures 1.60–1.90 m × BMI 20, 25, 30"),
+    torque_max: float = typer.Option(60.0, "--torque-max", help="motor torque limit at the wheels [N·m]"),
+    margin: float = typer.Option(0.05, "--margin", help="required static rearward margin [m]"),
+    offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
+    out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
+    as_json: bool = JSON,
+):
+    """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor."""
+    import numpy as np
+    from rich.progress import Progress
+
+    from wheeliekit.reports.fitting_pages import write_fitting
+    from wheeliekit.robustness.fitting import fitting_table
+
+    try:
+        start, stop, num = offsets.split(":")
+        grid = np.round(np.linspace(float(start), float(stop), int(num)), 6)
+    except ValueError:
+        raise ConfigError(f"--offsets {offsets!r} is not allowed; expected START:STOP:NUM, e.g. -0.05:0.15:21") from None
+    if not (grid.size >= 1 and np.all(np.abs(grid) <= 0.30)):
+        raise ConfigError(f"--offsets {offsets!r}: offsets must lie in [-0.30, 0.30] m")
+    if torque_max <= 0 or margin < -0.5 or margin > 0.5:
+        raise ConfigError(f"--torque-max = {torque_max} must be > 0 N·m and --margin = {margin} in [-0.5, 0.5] m")
+    base = _params(preset_name, params_file, None, None, None, None)
+    if population:
+        users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
+    else:
+        user = _params(preset_name, params_file, mass, stature, bmi, None).user
+        users = [(user.stature, user.body_mass)]
+    for h, m in users:  # validated before anything is written
+        base.replace(**{"user.stature": h, "user.mass": m})
+    out = _out_dir(out)
+    with Progress(console=err_console, transient=True) as bar:
+        task = bar.add_task("fitting", total=len(users))
+        table = fitting_table(base, users, torque_max, margin, grid,
+                              progress=lambda i, n: bar.update(task, completed=i))
+    files = write_fitting(table, out)
+    if as_json:
+        _print_json({**table.to_dict(), "outputs": files})
+        return
+    _print_frame(table.ranges)
+    out_console.print(_kv_table("Written", files))
+
+
+@app.command()
+def reproduce(
+    out: Path = typer.Option(Path("wheeliekit-out/reproduce"), "--out", help="report folder"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes for the table sweeps"),
+    as_json: bool = JSON,
+):
+    """Recompute every published result of both seeds beside the published value (index.html)."""
+    from wheeliekit.reports.reproduce import reproduce as run
+
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
+    out = _out_dir(out)
+    with err_console.status("reproducing", spinner="dots") as status:
+        files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)
+    if as_json:
+        _print_json(files)
+        return
+    out_console.print(_kv_table("Reproduced", {"index": files["index"], "table": files["reproduction_csv"],
+                                               "rows": files["rows"]}))
+
+
+@app.command()
 def readings(as_json: bool = JSON):
     """J and τ_nf under each plausible reading of the seed's ambiguous quantities."""
     from wheeliekit.ocp.readings import reading_table

@@ -69,6 +69,16 @@ class Page:
                               "columns": columns, "rows": rows})
         return self
 
+    def links(self, heading: str, links: list[tuple[str, str]]) -> "Page":
+        """Relative links to other pages of the same report (text, href)."""
+        self.sections.append({"kind": "links", "heading": heading, "note": "",
+                              "links": [{"text": t, "href": h} for t, h in links]})
+        return self
+
+    def text(self, heading: str, paragraphs: list[str]) -> "Page":
+        self.sections.append({"kind": "text", "heading": heading, "note": "", "paragraphs": paragraphs})
+        return self
+
     def parameters(self, heading: str, values: dict, note: str = "") -> "Page":
         frame = pd.DataFrame({"name": list(values), "value": [str(v) for v in values.values()]})
         return self.table(heading, frame, note=note)

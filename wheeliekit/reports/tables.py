@@ -8,9 +8,15 @@ import pandas as pd
 
 
 def write_table(frame: pd.DataFrame, path: str | Path, columns: dict) -> Path:
-    """Write ``frame`` to CSV and ``<stem>.columns.csv`` listing each column's unit and meaning."""
+    """Write ``frame`` to CSV and Parquet, and ``<stem>.columns.csv`` with each column's unit and
+    meaning."""
     path = Path(path)
     frame.to_csv(path, index=False)
+    parquet = frame.copy()
+    for c in parquet.columns:  # Parquet needs one type a column: mixed objects become text
+        if parquet[c].dtype == object:
+            parquet[c] = parquet[c].map(lambda v: v if v is None or isinstance(v, str) else str(v))
+    parquet.to_parquet(path.with_suffix(".parquet"), index=False)
     dictionary = pd.DataFrame([{"name": c, "unit": columns.get(c, ("", ""))[0],
                                 "meaning": columns.get(c, ("", ""))[1]} for c in frame.columns])
     dictionary.to_csv(path.with_name(path.stem + ".columns.csv"), index=False)

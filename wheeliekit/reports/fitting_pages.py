@@ -1,0 +1,39 @@
+"""The fitting design table as CSV and an HTML heat map (users × offsets)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import plotly.graph_objects as go
+
+from wheeliekit.reports.html import Page
+from wheeliekit.reports.tables import write_table
+from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, FittingTable
+
+
+def fitting_page(table: FittingTable) -> Page:
+    f = table.frame
+    grid = f.pivot_table(index="user", columns="offset", values="ok", aggfunc="first", sort=False).astype(float)
+    tau = f.pivot_table(index="user", columns="offset", values="tau_liftoff", aggfunc="first", sort=False)
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=grid.columns * 100.0, y=list(grid.index),
+                               text=tau.round(1).to_numpy(), texttemplate="%{text}",
+                               colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
+    fig.update_layout(xaxis_title="shoulder–axle offset [cm] (cell: lift-off torque, N·m)",
+                      yaxis_title="user", height=max(320, 60 * len(grid) + 160))
+    page = Page("Wheelchair fitting: where to put the rear axle",
+                f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m; "
+                "green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, and the "
+                "margin met")
+    page.chart("Offsets that meet all three (green)", fig)
+    page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
+    page.table("Every user × offset", f, FITTING_COLUMNS)
+    return page
+
+
+def write_fitting(table: FittingTable, out: str | Path) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv = write_table(table.frame, out / "fitting.csv", FITTING_COLUMNS)
+    ranges = write_table(table.ranges, out / "fitting_ranges.csv", RANGE_COLUMNS)
+    html = fitting_page(table).write(out / "fitting.html")
+    return {"fitting_csv": str(csv), "ranges_csv": str(ranges), "html": str(html)}

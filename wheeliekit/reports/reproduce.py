@@ -1,0 +1,178 @@
+"""``wheeliekit reproduce``: every published result of both seeds the toolkit covers, recomputed,
+beside the published value, as DIR/reproduction.csv and DIR/index.html (with the other pages)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit import reference_seed001 as printed001
+from wheeliekit.reference import SEED000_LIFTOFF, SEED000_TABLE1, SEED000_TORQUE_PER_5CM
+from wheeliekit.reports.html import Page
+from wheeliekit.reports.tables import write_table
+
+REPRODUCTION_COLUMNS = {
+    "quantity": ("-", "what is compared"), "seed": ("-", "000 (wheelie) or 001 (self-balancing)"),
+    "where": ("-", "where the seed prints it"), "published": ("(unit)", "printed value"),
+    "reproduced": ("(unit)", "computed by wheeliekit"), "unit": ("-", "unit"),
+    "rel_diff": ("-", "reproduced / published − 1"), "interpretation": ("-", "reading or plant used"),
+}
+EXPLANATIONS = {
+    "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, README 'Parameter "
+                    "interpretation'); the literal reconstruction gives 856.1 N²·s. The rise is the "
+                    "first time |φ| ≤ 5 % φ0; the paper only says 'less than a second'.",
+    "000 Table 1": "h_cg = 0.436 m is the appendix-6.1 height evaluated with the axle at hip level; "
+                   "the 0.5356 m hip height of appendix 6.2 gives the printed x_nf and τ_nf.",
+    "000 closed loop": "The tuned gains depend on the settling restrictions the paper chose by trial "
+                       "and error (ours: from 4 s, |φ| ≤ 0.01 rad, |φ̇| ≤ 0.02, |θ̇| ≤ 0.1).",
+    "001 designs": "Recomputed from the printed two-decimal A, B; PI gains are not unique with two "
+                   "inputs (the placed poles are exact); the Indoor sliding surface is ill-conditioned "
+                   "in the regular form (README).",
+    "001 poles": "Derived model with three inertias fitted to eq 4.63 (calibrated); the printed poles "
+                 "are not even the eigenvalues of the printed A (those are −23.19, −16.20, −0.90, +7.78).",
+    "001 tables": "Limits by bisection with our explicit stability criterion (the thesis states none); "
+                  "Table 6.4 Indoor-1 is unstable at nominal for LQR/SMC, as the thesis's own Table 6.2 "
+                  "implies (lean limit 0.22 rad < 15°).",
+}
+
+
+def _row(category, quantity, seed, where, published, reproduced, unit, interpretation):
+    rel = (reproduced / published - 1.0) if published not in (0, None) and reproduced is not None \
+        and np.isfinite(reproduced) else np.nan
+    return {"category": category, "quantity": quantity, "seed": seed, "where": where,
+            "published": published, "reproduced": reproduced, "unit": unit, "rel_diff": rel,
+            "interpretation": interpretation}
+
+
+def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, workers: int | None = None) -> dict:
+    """Recompute everything into ``out``; returns the written files."""
+    from wheeliekit.control.balance_designs import plant_params
+    from wheeliekit.control.balance_reproduction import linearisation_beside_printed, thesis_linear_reproduction
+    from wheeliekit.control.wheelie import PAPER_K, paper_gains
+    from wheeliekit.models import compose
+    from wheeliekit.ocp import solve_liftoff
+    from wheeliekit.ocp.gain_tuning import tune_gains
+    from wheeliekit.params import preset
+    from wheeliekit.reports.fitting_pages import write_fitting
+    from wheeliekit.reports.sweep_pages import export_study
+    from wheeliekit.reports.writers import write_designs, write_family_run, write_liftoff, write_torque_map
+    from wheeliekit.robustness.fitting import fitting_table
+    from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+    from wheeliekit.robustness.wheelie_families import family_cases, run_cases
+    from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
+    from wheeliekit.sweeps import load_spec, run_study
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda step: None)
+    rows, pages = [], []
+    nominal = preset("agile2009-nominal")
+
+    say("seed 000: lift-off torque and its map")
+    lt = liftoff_torque(nominal)
+    for key, (pub, unit, where) in SEED000_TABLE1.items():
+        ours = lt.h_cg_hip_level if key == "h_cg" else getattr(lt, key)
+        rows.append(_row("000 Table 1", key, "000", where, pub, ours, unit,
+                         "h_cg with the axle at hip level" if key == "h_cg" else "agile2009-nominal"))
+    tmap = liftoff_torque_map(nominal)
+    pub, unit, where = SEED000_TORQUE_PER_5CM
+    rows.append(_row("000 Table 1", "tau_liftoff per +5 cm offset", "000", where, pub,
+                     tmap.torque_per_offset(0.05), unit, "least-squares slope over the map, BMI 25"))
+    write_torque_map(tmap, lt, out / "liftoff-torque")
+    pages.append(("Lift-off torque map (Fig. 35)", "liftoff-torque/liftoff_torque_map.html"))
+
+    say("seed 000: minimum-effort lift-off")
+    lift = solve_liftoff(nominal)
+    literal = solve_liftoff(preset("agile2009-literal"))
+    for key, (pub, unit, where) in SEED000_LIFTOFF.items():
+        rows.append(_row("000 lift-off", key, "000", where, pub, getattr(lift, key), unit,
+                         "agile2009-nominal (Jc calibrated)"))
+    rows.append(_row("000 lift-off", "J (literal reconstruction)", "000", SEED000_LIFTOFF["J"][2],
+                     SEED000_LIFTOFF["J"][0], literal.J, "N²·s", "agile2009-literal (no calibration)"))
+    write_liftoff(lift, out / "liftoff")
+    pages.append(("Minimum-effort lift-off (Fig. 4)", "liftoff/liftoff.html"))
+
+    say("seed 000: closed loop, tuning and families")
+    body = compose(nominal)
+    tuned = tune_gains(body)
+    paper_J = simulate_wheelie(body, paper_gains(), rise_scenario()).effort(0.0, 5.0)
+    rows.append(_row("000 closed loop", "closed-loop J with the paper's K", "000", "paper §5.3", 1000.2,
+                     paper_J, "N²·s", "hybrid simulation of the rise"))
+    rows.append(_row("000 closed loop", "tuned J / open-loop J", "000", "paper §5.3 (1000.2 / 964.3)",
+                     1000.2 / 964.3, tuned.J / tuned.J_open, "-", "our settling restrictions"))
+    for i, k in enumerate(PAPER_K):
+        rows.append(_row("000 closed loop", f"tuned K{i + 1}", "000", "paper §3.2", float(k), float(tuned.K[i]),
+                         "N·m per unit", "our settling restrictions"))
+    fam = run_cases(family_cases(nominal, "all"), paper_gains(), seed000_scenario())
+    write_family_run(fam, out / "wheelie")
+    pages.append(("Closed loop, families (Figs. 5–7)", "wheelie/wheelie.html"))
+
+    say("seed 001: designs from the printed A, B")
+    designs = thesis_linear_reproduction()
+    for _, r in designs.iterrows():
+        rows.append(_row("001 designs", f"{r['quantity']} [{r['mode']}] ({r['entry']})", "001", r["where"],
+                         float(r["printed"]), float(r["ours"]), "-", "plant thesis-linear"))
+    linear = {p: linearisation_beside_printed(p) for p in ("derived", "derived-fit")}
+    for _, r in linear["derived-fit"][1].iterrows():
+        rows.append(_row("001 poles", "open-loop pole", "001", printed001.TF_POLES_EQ_4_66_73["where"],
+                         float(r["printed"]), float(r["ours"]), "1/s", "derived-fit (calibrated inertias)"))
+    write_designs(designs, linear, out / "designs")
+    pages.append(("Seed 001 designs beside the thesis", "designs/designs.html"))
+
+    say("seed 001: Tables 6.1–6.4 (sweeps)")
+    root = Path(__file__).resolve().parents[2] / "examples" / "sweeps"
+    for number in ("61", "62", "63", "64"):
+        folder = out / "tables" / f"table{number}"
+        spec = load_spec(_spec_path(root, number))
+        run_study(spec, folder, workers=workers, resume=(folder / "study.sqlite").exists())
+        export_study(folder)
+        frame = pd.read_csv(folder / "results.csv")
+        for _, r in frame.iterrows():
+            if pd.notna(r.get("printed")):
+                rows.append(_row("001 tables", f"Table {number[0]}.{number[1]} {r['controller']} {r['quantity']} "
+                                 f"[{r['mode']}-{r['condition']}]", "001", f"Table {number[0]}.{number[1]}",
+                                 float(r["printed"]), float(r["limit"]) if pd.notna(r["limit"]) else np.nan,
+                                 "rad" if number != "64" else ("kg" if "mass" in r["quantity"] else "m"),
+                                 "derived-fit, bisection, our criterion"))
+        pages.append((f"Table {number[0]}.{number[1]}", f"tables/table{number}/results.html"))
+
+    say("fitting table for the nominal user")
+    fit = fitting_table(nominal, [(1.75, 75.0)], torque_max=60.0, margin=0.05)
+    write_fitting(fit, out / "fitting")
+    pages.append(("Fitting: rear-axle offsets for 75 kg, 1.75 m, 60 N·m", "fitting/fitting.html"))
+
+    say("writing the reproduction table and the index")
+    table = pd.DataFrame(rows)
+    csv = write_table(table.drop(columns="category"), out / "reproduction.csv", REPRODUCTION_COLUMNS)
+    index = _index_page(table, pages)
+    index.write(out / "index.html")
+    return {"index": str(out / "index.html"), "reproduction_csv": str(csv), "rows": len(table),
+            "pages": [str(out / href) for _, href in pages] + [str(out / "index.html")]}
+
+
+def _spec_path(root: Path, number: str) -> Path:
+    path = root / f"table{number}.toml"
+    if path.exists():
+        return path
+    raise FileNotFoundError(f"{path} is missing: reproduce runs the shipped table studies")
+
+
+def _index_page(table: pd.DataFrame, pages) -> Page:
+    page = Page("wheeliekit: both studies reproduced",
+                f"{len(table)} published numbers recomputed; every value in 'reproduced' is computed")
+    page.table("Reproduction table", table.drop(columns="category"), REPRODUCTION_COLUMNS)
+    worst = []
+    for category, g in table.groupby("category", sort=False):
+        g = g.dropna(subset=["rel_diff"])
+        if not len(g):
+            continue
+        w = g.loc[g["rel_diff"].abs().idxmax()]
+        worst.append(f"{category}: worst {w['quantity']} — published {w['published']:.4g}, ours "
+                     f"{w['reproduced']:.4g} ({100 * w['rel_diff']:+.1f} %). {EXPLANATIONS.get(category, '')}")
+    page.text("Worst differences, explained", worst)
+    page.links("The other pages", pages)
+    return page
