@@ -96,10 +96,18 @@ def _compile(controller, options: BatchOptions, n_points: int, discrete_substeps
     acc = step.mapaccum("closed_loop_steps", S)
     ys, noises = ca.MX.sym("y0", y.numel()), ca.MX.sym("noises", NX, S)
     last = acc(ys, p, w, r, noises)[:, -1]
-    opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}} \
+    opts = {"jit": True, "compiler": "shell", "jit_cleanup": True,
+            "jit_options": {"flags": ["-O1"], "verbose": False, "directory": _jit_directory()}} \
         if options.jit else {}
     block = ca.Function("closed_loop_block", [ys, p, w, r, noises], [last], opts)
     return block.map(n_points, "thread", options.threads)
+
+
+@lru_cache(maxsize=None)
+def _jit_directory() -> str:
+    """One temporary folder per process for the generated C and shared objects (never the cwd)."""
+    import tempfile
+    return tempfile.mkdtemp(prefix="wheeliekit-jit-")
 
 
 @lru_cache(maxsize=32)
