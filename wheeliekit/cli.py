@@ -133,7 +133,8 @@ def liftoff_torque_cmd(
             torque_map = liftoff_torque_map(params, bmi=map_bmi)
         payload["map"] = {"torque_per_5cm": torque_map.torque_per_offset(0.05),
                           "bmi": map_bmi, "points": len(torque_map.frame),
-                          "outputs": write_torque_map(torque_map, nominal, out)}
+                          "outputs": write_torque_map(torque_map, nominal, out, {
+                              k: v for k, v in params.describe().set_index("name")["value"].items()})}
     if as_json:
         _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
         return

@@ -49,4 +49,9 @@ def designs_page(reproduction: pd.DataFrame, linear: dict[str, tuple[pd.DataFram
         page.table(f"Open-loop poles, plant {plant}, beside eqs 4.66–4.73", poles)
         page.table(f"A and B, plant {plant}, beside eq 4.63", entries)
     page.table("Every entry", reproduction)
+    from wheeliekit.control.balance_designs import LQR_Q, LQR_R, PI_POLES
+    page.parameters("Design specifications (thesis eqs 5.13–5.15, 5.34–5.36)", {
+        **{f"PI poles, {m}": str(p) for m, p in PI_POLES.items()},
+        **{f"LQR Q diagonal, {m}": str(q) for m, q in LQR_Q.items()}, "LQR R": f"{LQR_R}·I",
+        "sliding mode": "ρ = 24 V, ε = 0.01", "sampling": "Ts = 0.02 s (ZOH)"})
     return page

@@ -44,7 +44,8 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off") 
     return page
 
 
-def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None) -> Page:
+def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None,
+                    params: dict | None = None) -> Page:
     """Contour of τ_nf over stature × offset (Fig. 35) with the sensitivity beside the seed's."""
     grid = torque_map.grid()
     fig = go.Figure(go.Contour(z=grid.to_numpy(), x=grid.columns * 100.0, y=grid.index,
@@ -57,4 +58,6 @@ def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None)
     if nominal is not None:
         page.table("Nominal condition beside paper Table 1", nominal.beside_table1())
     page.table("All grid points", torque_map.frame, MAP_COLUMNS)
+    if params:
+        page.parameters("Parameters (the map varies stature, mass and offset)", params)
     return page

@@ -82,7 +82,8 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     pub, unit, where = SEED000_TORQUE_PER_5CM
     rows.append(_row("000 Table 1", "tau_liftoff per +5 cm offset", "000", where, pub,
                      tmap.torque_per_offset(0.05), unit, "least-squares slope over the map, BMI 25"))
-    write_torque_map(tmap, lt, out / "liftoff-torque")
+    flat = {f"{k}": v for k, v in nominal.describe().set_index("name")["value"].items()}
+    write_torque_map(tmap, lt, out / "liftoff-torque", flat)
     pages.append(("Lift-off torque map (Fig. 35)", "liftoff-torque/liftoff_torque_map.html"))
 
     say("seed 000: minimum-effort lift-off")

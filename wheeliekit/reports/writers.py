@@ -29,11 +29,12 @@ def write_liftoff(result: LiftoffResult, out: str | Path) -> dict:
     return {"trajectory_csv": str(csv), "html": str(html)}
 
 
-def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path) -> dict:
+def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
+                     params: dict | None = None) -> dict:
     """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``."""
     out = prepare_dir(out)
     csv = write_table(torque_map.frame, out / "liftoff_torque_map.csv", MAP_COLUMNS)
-    html = torque_map_page(torque_map, nominal).write(out / "liftoff_torque_map.html")
+    html = torque_map_page(torque_map, nominal, params).write(out / "liftoff_torque_map.html")
     return {"map_csv": str(csv), "html": str(html)}
 
 
