@@ -100,6 +100,13 @@ def test_reproduce_designs(tmp_path, capsys):
     assert code == 0 and payload["within"] == payload["judged"] > 100
 
 
+def test_robust_certify_json(capsys):
+    code, out, _ = run(capsys, "robust", "certify", "--controller", "lqr", "--mode", "indoor",
+                       "--box", "m4=70:100", "--points", "3", "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["certified"] and payload["verified_in_numpy"]
+
+
 @pytest.mark.parametrize("args", [
     ["liftoff", "--mass", "-3"], ["liftoff", "--nodes", "2"], ["liftoff", "--method", "euler"],
     ["liftoff", "--preset", "nope"], ["liftoff", "--params", "/no/such.toml"],
@@ -111,10 +118,12 @@ def test_reproduce_designs(tmp_path, capsys):
     ["design", "--controller", "pid"], ["design", "--mode", "outdoor"], ["design", "--plant", "x"],
     ["design", "--discrete", "-1"], ["simulate", "balance", "--scenario", "moon"],
     ["simulate", "balance", "--plant", "thesis-linear"],
+    ["robust", "certify", "--box", "m4=120:60"], ["robust", "certify", "--box", "weight=1:2"],
+    ["robust", "synthesize", "--kind", "magic"],
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args):
     out_dir = tmp_path / "never"
-    takes_out = args[0] not in ("nosuch", "design")
+    takes_out = args[0] not in ("nosuch", "design", "robust")
     code, out, err = run(capsys, *args, *(["--out", str(out_dir)] if takes_out else []))
     assert code == 2
     assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("wheeliekit: error:")

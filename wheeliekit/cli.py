@@ -234,7 +234,7 @@ def simulate_wheelie_cmd(
 @app.command()
 def design(
     plant: str = typer.Option("derived", help="thesis-linear | derived | derived-fit"),
-    controller: str = typer.Option("lqr", help="pi | lqr | smc"),
+    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s] (ZOH)"),
     as_json: bool = JSON,
@@ -301,6 +301,8 @@ def simulate_balance_cmd(
     params = plant_params(plant)
     sc = balance_scenario(scenario, mode, seed)
     ctrl = design_balance(controller, mode, design_plant or plant, discrete)
+    if hasattr(ctrl, "at"):  # gain scheduling: the law for the simulated user's mass
+        ctrl = ctrl.at(params.m4)
     out = _out_dir(out)
     with err_console.status(f"simulating {controller}/{mode}/{scenario}", spinner="dots"):
         run = simulate_balance(params, ctrl, sc, BalanceOptions(inductance=inductance))
@@ -456,6 +458,79 @@ def reproduce(
         return
     out_console.print(_kv_table("Reproduced", {"index": files["index"], "table": files["reproduction_csv"],
                                                "rows": files["rows"]}))
+
+
+robust_app = typer.Typer(no_args_is_help=True, help="LMI certificates and robust / scheduled designs.")
+app.add_typer(robust_app, name="robust")
+
+
+def _box(items: list[str]) -> dict:
+    box = {}
+    for item in items:
+        try:
+            name, rng = item.split("=")
+            lo, hi = (float(v) for v in rng.split(":"))
+        except ValueError:
+            raise ConfigError(f"--box {item!r} is not allowed; expected NAME=LOW:HIGH, e.g. m4=60:120") from None
+        if not lo < hi:
+            raise ConfigError(f"--box {item!r}: LOW must be below HIGH")
+        box[name] = (lo, hi)
+    return box
+
+
+@robust_app.command("certify")
+def robust_certify(
+    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
+    mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
+    plant: str = typer.Option("derived", help="derived | derived-fit"),
+    box: list[str] = typer.Option(["m4=60:120", "l4=0.3:0.45", "l3=0.15:0.25"], "--box",
+                                  help="NAME=LOW:HIGH, repeatable (parameters of seed 001)"),
+    points: int = typer.Option(4, help="grid points per parameter"),
+    as_json: bool = JSON,
+):
+    """Common quadratic Lyapunov certificate over a parameter box, verified in NumPy."""
+    from wheeliekit.control.balance_designs import design_balance, plant_params
+    from wheeliekit.params.validation import validated
+    from wheeliekit.params.balance import BalanceParams
+    from wheeliekit.robustness.certificates import certify_box
+
+    parsed = _box(box)
+    base = plant_params(plant)
+    for name, (lo, hi) in parsed.items():  # names and ranges validated before any work
+        for v in (lo, hi):
+            validated(BalanceParams, {**base.model_dump(), name: v})
+    if not 2 <= points <= 12:
+        raise ConfigError(f"--points = {points} is not allowed; expected an integer in [2, 12]")
+    ctrl = design_balance(controller, mode, plant)
+    law = ctrl.at(base.m4) if hasattr(ctrl, "at") else ctrl
+    with err_console.status("solving the LMIs", spinner="dots"):
+        cert = certify_box(law, base, parsed, points)
+    payload = {**cert.to_dict(), "verified_in_numpy": cert.verify(), "controller": controller, "mode": mode}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table("Certificate", {k: str(v) for k, v in payload.items()}))
+
+
+@robust_app.command("synthesize")
+def robust_synthesize(
+    mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
+    plant: str = typer.Option("derived", help="derived | derived-fit"),
+    kind: str = typer.Option("robust", help="robust (guaranteed cost over the box) | scheduled (on m4)"),
+    as_json: bool = JSON,
+):
+    """A robust (LMI guaranteed-cost) or mass-scheduled controller; prints its gains."""
+    from wheeliekit.control.balance_designs import design_balance
+
+    if kind not in ("robust", "scheduled"):
+        raise ConfigError(f"--kind {kind!r} is not allowed; expected robust or scheduled")
+    with err_console.status(f"designing the {kind} controller", spinner="dots"):
+        ctrl = design_balance(kind, mode, plant)
+    payload = {"plant": plant, **ctrl.to_dict()}
+    if as_json:
+        _print_json(payload)
+        return
+    out_console.print(_kv_table(f"{kind} / {mode} / {plant}", {k: str(v) for k, v in payload.items()}))
 
 
 @app.command()

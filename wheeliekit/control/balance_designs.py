@@ -28,7 +28,8 @@ LQR_Q = {  # eqs 5.34–5.36 (diagonals); R = 0.001·I
     "joystick": (1, 11.1, 1, 100, 100, 100)}
 LQR_R = 0.001
 PLANTS = ("thesis-linear", "derived", "derived-fit")
-CONTROLLERS = ("pi", "lqr", "smc")
+CONTROLLERS = ("pi", "lqr", "smc", "robust", "scheduled")
+ROBUST_BOX = {"m4": (60.0, 140.0), "l4": (0.3, 0.45)}  # the population the robust design covers
 # Calibrated: fit_inertias(prototype_preset(), A, B of eq 4.63); `wheeliekit design --fit`.
 FITTED_INERTIAS = {"wheel_spin": 0.019294, "yaw": 0.066221, "pitch": 0.107967}
 
@@ -71,6 +72,17 @@ def design_balance(controller: str, mode: str, plant: str = "derived", Ts: float
     lqr = design_lqr(A, B, md, np.diag(LQR_Q[mode]), LQR_R * np.eye(2), Ts)
     if controller == "lqr":
         return lqr
+    if controller in ("robust", "scheduled"):
+        from wheeliekit.control.robust import design_robust, design_scheduled
+        base = params or (plant_params(plant) if plant != "thesis-linear" else None)
+        if base is None:
+            raise ParameterError("plant", plant, "a derived plant (robust and scheduled designs vary "
+                                 "the parameters)")
+        Q, R = np.diag(LQR_Q[mode]), LQR_R * np.eye(2)
+        if controller == "scheduled":
+            return design_scheduled(base, md, Q, R, Ts=Ts)
+        robust = design_robust(base, md, ROBUST_BOX, Q, R)
+        return robust if Ts is None else replace(robust, Ts=Ts, meta={**robust.meta, "note": "sampled"})
     reduced = None
     if plant == "thesis-linear":
         reduced = (printed.SMC_REDUCED_A_EQ_5_57["value"], printed.SMC_REDUCED_B_EQ_5_57["value"])

@@ -111,7 +111,9 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
 
 def _printed(table: str, controller: str, mode: str, quantity: str, condition: str):
     from wheeliekit import reference_seed001 as printed
-    key = {"pi": "PI", "lqr": "LQR", "smc": "MD"}[controller]
+    key = {"pi": "PI", "lqr": "LQR", "smc": "MD"}.get(controller)
+    if key is None:  # robust and scheduled controllers: not in the thesis
+        return None
     if table == "6.4":
         col = f"{mode.title()}-{condition}"
         return printed.TABLE_6_4_ROBUSTNESS["value"][key][quantity].get(col)

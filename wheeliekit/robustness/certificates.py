@@ -190,3 +190,17 @@ def largest_certified_box(controller, base: BalanceParams, half_widths: dict[str
         else:
             hi = mid
     return lo, best
+
+
+def certified_mass_limit(controller, base: BalanceParams, m_max: float = 400.0, tol: float = 2.0) -> dict:
+    """Largest m such that the closed loop is certified (common P) for every m4 in [nominal, m]."""
+    m0 = float(base.m4)
+    lo, hi, best = m0, m_max, None
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        cert = certify_box(controller, base, {"m4": (m0, mid)}, points=6, iterations=1)
+        if cert.certified:
+            lo, best = mid, cert
+        else:
+            hi = mid
+    return {"m4_certified": lo if best is not None else float("nan"), "from": m0}

@@ -24,14 +24,24 @@ from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, plant
 NX = 4
 
 
-def _law(controller, x, z, r):
-    """(u_sat, u_raw, ż) of the controller as CasADi expressions."""
+def _is_linear(controller) -> bool:
+    return isinstance(controller, LinearController) or hasattr(controller, "gains_at")
+
+
+def _law(controller, x, z, r, gains=None):
+    """(u_sat, u_raw, ż) of the controller as CasADi expressions; a linear law takes its gains as
+    the symbolic input ``gains`` = (vec K, vec Ki, vec pinv Ki), so one compiled code serves all."""
     u_max = controller.u_max
-    if isinstance(controller, LinearController):
+    if _is_linear(controller):
+        nk, nz = len(controller.mode.states), controller.n_integrators
+        K = ca.reshape(gains[: 2 * nk], 2, nk)
+        Ki = ca.reshape(gains[2 * nk: 2 * nk + 2 * nz], 2, nz)
+        pinv = ca.reshape(gains[2 * nk + 2 * nz:], nz, 2)
         xs = ca.vertcat(*[x[i] for i in controller.mode.states])
-        u_raw = -(ca.DM(controller.K) @ xs + ca.DM(controller.Ki) @ z)
-        Ki = controller.Ki
+        u_raw = -(K @ xs + Ki @ z)
         err = r - ca.vertcat(*[x[i] for i in controller.mode.outputs])
+        u_sat = ca.fmin(ca.fmax(u_raw, -u_max), u_max)
+        return u_sat, u_raw, err + pinv @ (u_raw - u_sat) / ANTI_WINDUP_TIME
     else:
         c: SlidingModeController = controller
         xa = ca.vertcat(*[x[i] for i in c.reduced], *[z[j] for j in range(len(c.integrated))])
@@ -56,9 +66,17 @@ class BatchOptions:
     jit: bool = True
 
 
+def gain_vector(K, Ki) -> np.ndarray:
+    """(vec K, vec Ki, vec pinv Ki), column-major as CasADi reshapes."""
+    return np.concatenate([np.asarray(K).ravel(order="F"), np.asarray(Ki).ravel(order="F"),
+                           np.linalg.pinv(Ki).ravel(order="F")])
+
+
 def _compile(controller, options: BatchOptions, n_points: int, discrete_substeps: int):
     f = plant(False)
     nz = controller.n_integrators
+    n_gains = (2 * len(controller.mode.states) + 4 * nz) if _is_linear(controller) else 1
+    gains = ca.MX.sym("gains", n_gains)
     nr = len(controller.mode.outputs)
     # MX keeps each plant evaluation a call of the one compiled model: small code, fast JIT.
     x, z = ca.MX.sym("x", NX), ca.MX.sym("z", nz)
@@ -67,7 +85,7 @@ def _compile(controller, options: BatchOptions, n_points: int, discrete_substeps
     noise = ca.MX.sym("noise", NX)
     dt = options.dt
     if discrete_substeps:
-        u, u_raw, zdot = _law(controller, x + noise, z, r)
+        u, u_raw, zdot = _law(controller, x + noise, z, r, gains)
         xn = x
         for _ in range(discrete_substeps):
             k1 = f(xn, u, p, w)
@@ -78,9 +96,9 @@ def _compile(controller, options: BatchOptions, n_points: int, discrete_substeps
         zn = z + controller.Ts * zdot
     else:
         def rhs(xx, zz):
-            us, _, zd = _law(controller, xx, zz, r)
+            us, _, zd = _law(controller, xx, zz, r, gains)
             return f(xx, us, p, w), zd
-        u, u_raw, _ = _law(controller, x, z, r)
+        u, u_raw, _ = _law(controller, x, z, r, gains)
         k1 = rhs(x, z)
         k2 = rhs(x + dt / 2 * k1[0], z + dt / 2 * k1[1])
         k3 = rhs(x + dt / 2 * k2[0], z + dt / 2 * k2[1])
@@ -91,15 +109,15 @@ def _compile(controller, options: BatchOptions, n_points: int, discrete_substeps
     stats_n = ca.vertcat(ca.fmax(stats[0], ca.fabs(xn[3])), ca.fmax(stats[1], ca.mmax(ca.fabs(u))),
                          stats[2] + saturated)
     y = ca.vertcat(x, z, stats)
-    step = ca.Function("closed_loop_step", [y, p, w, r, noise], [ca.vertcat(xn, zn, stats_n)])
+    step = ca.Function("closed_loop_step", [y, p, w, r, noise, gains], [ca.vertcat(xn, zn, stats_n)])
     S = options.steps_per_call
     acc = step.mapaccum("closed_loop_steps", S)
     ys, noises = ca.MX.sym("y0", y.numel()), ca.MX.sym("noises", NX, S)
-    last = acc(ys, p, w, r, noises)[:, -1]
+    last = acc(ys, p, w, r, noises, gains)[:, -1]
     opts = {"jit": True, "compiler": "shell", "jit_cleanup": True,
             "jit_options": {"flags": ["-O1"], "verbose": False, "directory": _jit_directory()}} \
         if options.jit else {}
-    block = ca.Function("closed_loop_block", [ys, p, w, r, noises], [last], opts)
+    block = ca.Function("closed_loop_block", [ys, p, w, r, noises, gains], [last], opts)
     return block.map(n_points, "thread", options.threads)
 
 
@@ -120,8 +138,12 @@ class _Holder:
 
     def __init__(self, controller):
         self.controller = controller
-        d = controller.to_dict()
-        self.key = repr(sorted((k, str(v)) for k, v in d.items()))
+        if _is_linear(controller):  # gains are inputs: the structure alone decides the code
+            self.key = repr(("linear", controller.mode.name, controller.Ts, controller.n_integrators,
+                             controller.u_max))
+        else:
+            d = controller.to_dict()
+            self.key = repr(sorted((k, str(v)) for k, v in d.items()))
 
     def __hash__(self):
         return hash(self.key)
@@ -161,10 +183,17 @@ def simulate_batch(controller, params: np.ndarray, x0: np.ndarray, w: np.ndarray
     last_second_calls = max(1, int(round(1.0 / (period * S))))
     sat_history = []
     fell = np.zeros(n, bool)
+    if hasattr(controller, "gains_at"):  # scheduled: each point's gains from its own user mass
+        m4 = params[BALANCE_PARAM_NAMES.index("m4")]
+        G = np.column_stack([gain_vector(*controller.gains_at(float(m))) for m in m4])
+    elif _is_linear(controller):
+        G = np.tile(gain_vector(controller.K, controller.Ki)[:, None], (1, n))
+    else:
+        G = np.zeros((1, n))
     for _ in range(calls):
         y[-1] = 0.0
         noise = (rng.normal(size=(NX, S * n)) * sigma[:, None]) if sigma.any() else np.zeros((NX, S * n))
-        y = np.asarray(fn(y, params, w, r, noise))
+        y = np.asarray(fn(y, params, w, r, noise, G))
         fell |= ~(y[-3] < o.theta3_limit)
         sat_history.append(y[-1].copy())
     sat_end = np.sum(sat_history[-last_second_calls:], axis=0) / (last_second_calls * S)

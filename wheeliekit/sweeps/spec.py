@@ -33,7 +33,7 @@ from wheeliekit.errors import ConfigError
 from wheeliekit.params.toml_io import read_toml
 
 PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario", "limits")}
-CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"), "balance": ("pi", "lqr", "smc")}
+CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"), "balance": ("pi", "lqr", "smc", "robust", "scheduled")}
 MODES = ("freerun", "indoor", "joystick")
 WHEELIE_SCENARIOS = ("seed000", "rise")
 BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",

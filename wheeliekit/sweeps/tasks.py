@@ -128,7 +128,10 @@ def _balance(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
                  omega_ref=replace(sc.omega_ref, level=sc.omega_ref.level or w_c),
                  lean=replace(sc.lean, level=values.get("theta4", sc.lean.level)),
                  lateral=replace(sc.lateral, level=values.get("alpha4", sc.lateral.level)))
-    run = simulate_balance(params, ctx.controller(inputs["controller"], mode), sc)
+    controller = ctx.controller(inputs["controller"], mode)
+    if hasattr(controller, "at"):  # gain scheduling: the law for this point's user mass
+        controller = controller.at(params.m4)
+    run = simulate_balance(params, controller, sc)
     final = run.final_state()
     return {"stable": run.stable, "reason": run.reason, "max_abs_theta3": run.max_abs_theta3,
             "max_abs_voltage": run.max_abs_voltage, **{f"final_{k}": v for k, v in final.items()}}

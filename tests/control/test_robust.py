@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+
+from wheeliekit.control.balance_designs import design_balance, plant_params
+from wheeliekit.robustness.balance_limits import limit_rows
+from wheeliekit.robustness.certificates import certify_box
+from wheeliekit.sim.balance import simulate_balance
+from wheeliekit.sim.balance_scenarios import balance_scenario
+
+BASE = plant_params("derived-fit")
+
+
+@pytest.mark.parametrize("mode", ["freerun", "indoor", "joystick"])
+def test_robust_design_holds_every_vertex_user(mode):
+    c = design_balance("robust", mode, "derived-fit")
+    assert np.allclose(c.K[0, [0, 2, 3] if mode != "freerun" else [1, 2]],
+                       c.K[1, [0, 2, 3] if mode != "freerun" else [1, 2]], rtol=1e-2)  # symmetric motors
+    for m4 in (60.0, 140.0):
+        run = simulate_balance(BASE.model_copy(update={"m4": m4}), c, balance_scenario("initial-tilt", mode))
+        assert run.stable, (m4, run.reason)
+
+
+def test_scheduled_gains_interpolate_lqr_designs():
+    s = design_balance("scheduled", "joystick", "derived-fit")
+    nominal = design_balance("lqr", "joystick", "derived-fit")
+    K80, _ = s.gains_at(80.0)
+    assert np.allclose(K80, nominal.K, rtol=0.03)  # 80 kg sits between two grid masses
+    run = simulate_balance(BASE.model_copy(update={"m4": 200.0}), s.at(200.0),
+                           balance_scenario("initial-tilt", "joystick"))
+    assert run.stable, run.reason
+
+
+def test_robust_and_scheduled_gain_user_mass_against_lqr():
+    """Table 6.4, Joystick condition 3: both extend the stable user mass beyond LQR's."""
+    limits = {}
+    for name in ("lqr", "robust", "scheduled"):
+        rows = limit_rows("6.4", design_balance(name, "joystick", "derived-fit"), "joystick", BASE,
+                          cells={("3", "user_mass")})
+        limits[name] = rows[0]["limit"]
+    print("user-mass limits, Joystick condition 3:", limits)
+    assert limits["robust"] > limits["lqr"] and limits["scheduled"] > limits["lqr"]
+
+
+def test_robust_controller_is_certified_over_its_design_box():
+    c = design_balance("robust", "indoor", "derived-fit")
+    cert = certify_box(c, BASE, {"m4": (60.0, 140.0), "l4": (0.3, 0.45)}, points=3, iterations=4)
+    assert cert.certified and cert.verify()
