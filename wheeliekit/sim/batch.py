@@ -59,7 +59,8 @@ def _law(controller, x, z, r, gains=None):
 
 @dataclass(frozen=True)
 class BatchOptions:
-    dt: float = 0.002  # s, RK4 step (continuous) or substep (discrete)
+    dt: float | None = None  # s, RK4 step (or substep under a discrete law); None: 4 ms for linear
+    # laws, 2 ms for the sliding mode, whose boundary layer (ρ/ε = 2400 V per unit σ) is stiffer
     steps_per_call: int = 100
     theta3_limit: float = 0.5  # rad
     threads: int = 2
@@ -169,6 +170,9 @@ def simulate_batch(controller, params: np.ndarray, x0: np.ndarray, w: np.ndarray
                    seed: int = 0) -> BatchResult:
     """Integrate N closed loops: params (n_p × N), x0 (4 × N), w (n_w × N), r (n_r × N)."""
     o = options or BatchOptions()
+    if o.dt is None:
+        from dataclasses import replace as _replace
+        o = _replace(o, dt=0.004 if _is_linear(controller) else 0.002)
     n = params.shape[1]
     Ts = getattr(controller, "Ts", None)
     substeps = int(round(Ts / o.dt)) if Ts else 0
