@@ -143,8 +143,7 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
     import numpy as np
 
     from wheeliekit.control.balance_designs import design_balance, plant_params
-    from wheeliekit.models.balance import BALANCE_PARAM_NAMES
-    from wheeliekit.robustness.balance_limits import _setup
+    from wheeliekit.robustness.balance_limits import batch_inputs
     from wheeliekit.sim.balance import simulate_balance
     from wheeliekit.sim.balance_scenarios import balance_scenario
     from wheeliekit.sim.batch import simulate_batch
@@ -152,7 +151,7 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
     params = plant_params("derived")
     controller = design_balance("lqr", "joystick")
     masses = np.linspace(60.0, 140.0, n_batch)
-    inputs = _setup(params, "joystick", [{"m4": m, "theta3_0": 0.1} for m in masses])
+    inputs = batch_inputs(params, "joystick", [{"m4": m, "theta3_0": 0.1} for m in masses])
     start = time.perf_counter()
     simulate_batch(controller, *inputs, 10.0)  # compiles
     first = time.perf_counter() - start

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from wheeliekit.control.balance_designs import CONTROLLERS, PLANTS, design_balance
+from wheeliekit.control.balance_designs import PLANTS, design_balance
 from wheeliekit.control.balance_reproduction import TOLERANCES, thesis_linear_reproduction
 from wheeliekit.control.design import augment
 from wheeliekit.control.modes import MODES

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from conftest import report
-from wheeliekit.ocp import LiftoffOptions, LiftoffProblem, solve_liftoff
+from wheeliekit.ocp import LiftoffProblem, solve_liftoff
 from wheeliekit.ocp.convergence import mesh_convergence
 
 PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2

@@ -1,6 +1,5 @@
 """`wheeliekit reproduce` end to end, and every page it writes loaded in headless Chromium."""
 
-import math
 import shutil
 
 import pandas as pd
@@ -15,7 +14,6 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    import json
     out = tmp_path_factory.mktemp("reproduce")
     code = main(["reproduce", "--out", str(out), "--json"])
     assert code == 0

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from wheeliekit.control.balance_designs import design_balance, plant_params
-from wheeliekit.robustness.balance_limits import BalanceCriterion, _setup
+from wheeliekit.robustness.balance_limits import BalanceCriterion, batch_inputs
 from wheeliekit.robustness.certificates import certify_box, closed_loop
 from wheeliekit.sim.batch import simulate_batch
 
@@ -33,7 +33,7 @@ def test_certified_box_swept_by_simulation_has_no_unstable_point(lqr_certificate
     names = list(BOX)
     grid = np.array(np.meshgrid(*[np.linspace(*BOX[n], 6) for n in names])).reshape(len(names), -1).T
     cases = [{**dict(zip(names, row)), "theta3_0": 0.02} for row in grid]
-    res = simulate_batch(controller, *_setup(BASE, "joystick", cases), 10.0)
+    res = simulate_batch(controller, *batch_inputs(BASE, "joystick", cases), 10.0)
     stable, reason = BalanceCriterion().judge(res)
     assert stable.all(), [(cases[k], reason[k]) for k in np.flatnonzero(~stable)][:3]
     # the linear closed loop at every sampled point decays at least at the certified rate

@@ -3,7 +3,6 @@ beside the published value, as DIR/reproduction.csv and DIR/index.html (with the
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Callable
 
@@ -50,7 +49,6 @@ def _row(category, quantity, seed, where, published, reproduced, unit, interpret
 
 def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, workers: int | None = None) -> dict:
     """Recompute everything into ``out``; returns the written files."""
-    from wheeliekit.control.balance_designs import plant_params
     from wheeliekit.control.balance_reproduction import linearisation_beside_printed, thesis_linear_reproduction
     from wheeliekit.control.wheelie import PAPER_K, paper_gains
     from wheeliekit.models import compose

@@ -58,7 +58,7 @@ class BalanceCriterion:
         return reason == "ok", reason
 
 
-def _setup(params: BalanceParams, mode: str, cases: list[dict]):
+def batch_inputs(params: BalanceParams, mode: str, cases: list[dict]):
     """Batch inputs for cases {param: value, theta4, alpha4, theta3_0, v0, w0, v_ref, w_ref}."""
     n = len(cases)
     base = np.array(to_vector(params), float)
@@ -88,7 +88,7 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
 
     def stable_at(values):
         cases = [{**fixed[k], searched[k]: values[k]} for k in range(len(values))]
-        res = simulate_batch(controller, *_setup(params, mode, cases), criterion.t_final, options,
+        res = simulate_batch(controller, *batch_inputs(params, mode, cases), criterion.t_final, options,
                              noise_sigma, seed)
         return criterion.judge(res)
 

@@ -130,7 +130,7 @@ def _jit_directory() -> str:
 
 
 @lru_cache(maxsize=32)
-def _compiled(key, controller_holder, options, n_points, substeps):
+def _compiled(controller_holder, options, n_points, substeps):
     return _compile(controller_holder.controller, options, n_points, substeps)
 
 
@@ -178,7 +178,7 @@ def simulate_batch(controller, params: np.ndarray, x0: np.ndarray, w: np.ndarray
     substeps = int(round(Ts / o.dt)) if Ts else 0
     period = Ts if Ts else o.dt
     calls = int(np.ceil(t_final / (period * o.steps_per_call)))
-    fn = _compiled(None, _Holder(controller), o, n, substeps)
+    fn = _compiled(_Holder(controller), o, n, substeps)
     nz = controller.n_integrators
     y = np.vstack([x0, np.zeros((nz, n)), np.zeros((3, n))])
     rng = np.random.default_rng(seed)

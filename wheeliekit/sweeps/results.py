@@ -70,7 +70,6 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
 
 
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
-    from wheeliekit.sweeps.tasks import metric_names
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
     from wheeliekit.sim.balance import BALANCE_COLUMNS
 

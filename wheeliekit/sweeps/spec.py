@@ -158,7 +158,7 @@ class StudySpec(BaseModel):
         scenarios = WHEELIE_SCENARIOS if self.plant == "wheelie" else BALANCE_SCENARIOS
         if self.task == "scenario":
             if self.scenario is None:
-                object.__setattr__(self, "scenario", scenarios[0] if self.plant == "wheelie" else "initial-tilt")
+                self.scenario = scenarios[0] if self.plant == "wheelie" else "initial-tilt"
             elif self.scenario not in scenarios:
                 raise ValueError(f"scenario = {self.scenario!r} is not allowed; expected one of "
                                  f"{', '.join(scenarios)}")

@@ -113,7 +113,7 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
 
 def _balance(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
     from wheeliekit.sim.balance import simulate_balance
-    from wheeliekit.sim.balance_scenarios import Profile, balance_scenario
+    from wheeliekit.sim.balance_scenarios import balance_scenario
     values = {**inputs, **(extra or {})}
     params = _params_of(ctx, inputs, extra)
     mode = inputs["mode"]
