@@ -99,6 +99,13 @@ class WheelieParams(_Params):
     reading: Reading = Field(default_factory=Reading)
     g: float = _f(9.81, "m/s²", "gravitational acceleration", ge=9.7, le=9.9)
 
+    def get(self, dotted: str):
+        """The value of a dotted field, e.g. ``get('user.mass')``."""
+        node = self
+        for key in dotted.split("."):
+            node = getattr(node, key)
+        return node
+
     def replace(self, **changes) -> "WheelieParams":
         """A copy with dotted fields changed, validated, e.g. ``replace(**{'user.mass': 90})``."""
         data = self.model_dump()

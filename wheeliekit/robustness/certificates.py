@@ -1,31 +1,27 @@
-"""Stability certificates for a parameter box (issue "Robustness you can certify", part 1).
+"""Stability certificates of the self-balancing chair (seed 001) over a parameter box.
 
-For the self-balancing chair and any controller, the closed loop is linearised at the upright
-equilibrium (plant by CasADi Jacobians, controller law by finite differences, so PI, LQR and the
-sliding mode's boundary layer alike) at the box's vertices and on a dense grid. A common quadratic
-Lyapunov function P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every system is sought with cvxpy, α as large
-as bisection finds. Because the closed loop depends nonlinearly on the parameters, the vertices'
-convex hull need not contain the grid's systems (checked by a linear program, reported); the
-certificate is therefore taken over the polytope spanned by all grid and vertex systems — a
-polytopic over-bound of the parameter dependence at the grid's resolution.
+The closed loop of any controller is linearised at the upright equilibrium (plant by CasADi
+Jacobians, the controller law by central differences, so PI, LQR, the sliding mode's boundary
+layer and the robust and scheduled laws alike), then certified by ``robustness.lyapunov``.
 """
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
-from scipy.optimize import linprog
 
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.params.balance import BalanceParams
+from wheeliekit.robustness.lyapunov import (Certificate, certified_interval_end, certify_systems,
+                                            largest_certified_box)
 
-LMI_MARGIN = 1e-6  # P ≽ margin·I, and the strictness the NumPy check allows
+__all__ = ["Certificate", "certify_box", "closed_loop", "controller_gains", "largest_box",
+           "certified_parameter_limit"]
 
 
 def controller_gains(controller) -> tuple[np.ndarray, np.ndarray]:
-    """(∂u/∂x over the full x = (v, ω, θ̇3, θ3), ∂u/∂ξ) at the origin, by central differences."""
+    """(∂u/∂x over the full x = (v, ω, θ̇3, θ3), ∂u/∂ξ) at the origin, by central differences (V per unit)."""
     nz = controller.n_integrators
     r = np.zeros(len(controller.mode.outputs))
     h = 1e-7
@@ -46,6 +42,7 @@ def integrator_output_matrix(controller) -> np.ndarray:
 
 
 def closed_loop(controller, params: BalanceParams) -> np.ndarray:
+    """Linearised closed loop in (v, ω, θ̇3, θ3, ξ) at the upright equilibrium, unsaturated."""
     A, B = linear_model(params)
     Gx, Gz = controller_gains(controller)
     Cz = integrator_output_matrix(controller)
@@ -53,154 +50,88 @@ def closed_loop(controller, params: BalanceParams) -> np.ndarray:
     return np.block([[A + B @ Gx, B @ Gz], [-Cz, np.zeros((nz, nz))]])
 
 
-@dataclass(frozen=True)
-class Certificate:
-    certified: bool
-    alpha: float  # certified decay rate (1/s); NaN if none
-    P: np.ndarray | None = field(repr=False)
-    box: dict  # name → (low, high)
-    n_vertices: int
-    n_grid: int
-    grid_in_vertex_hull: float  # fraction of grid systems inside the vertices' convex hull
-    worst_grid_eigenvalue: float  # largest real part over the grid (sampled check)
-    destabilising_point: dict | None  # a grid point with an unstable closed loop, if any
-    systems: list = field(repr=False, default_factory=list)
-
-    def verify(self, tol: float = 0.0) -> bool:
-        """Independent check in NumPy: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ 0."""
-        if not self.certified:
-            return False
-        if np.linalg.eigvalsh(self.P).min() <= 0:
-            return False
-        return all(np.linalg.eigvalsh(A.T @ self.P + self.P @ A + 2 * self.alpha * self.P).max() <= tol
-                   for A in self.systems)
-
-    def to_dict(self) -> dict:
-        return {"certified": self.certified, "alpha": self.alpha, "box": self.box,
-                "n_vertices": self.n_vertices, "n_grid": self.n_grid,
-                "grid_in_vertex_hull": self.grid_in_vertex_hull,
-                "worst_grid_eigenvalue": self.worst_grid_eigenvalue,
-                "destabilising_point": self.destabilising_point,
-                "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
+def law_for(controller, params: BalanceParams):
+    """The linear law acting on this chair: a mass-scheduled controller's gains at its m4."""
+    return controller.at(params.m4) if hasattr(controller, "at") else controller
 
 
-def _conditioning(systems) -> np.ndarray:
-    """R with Rᵀ R = P0, P0 the Lyapunov matrix of the mean system: in y = R·x the LMIs are near I."""
-    from scipy.linalg import cholesky, solve_continuous_lyapunov
-    A0 = np.mean(systems, axis=0)
-    if np.linalg.eigvals(A0).real.max() >= 0:
-        return np.eye(A0.shape[0])
-    P0 = solve_continuous_lyapunov(A0.T, -np.eye(A0.shape[0]))
-    P0 = 0.5 * (P0 + P0.T)
-    return cholesky(P0 / np.linalg.norm(P0, 2))
-
-
-def _feasible(systems, alpha: float):
-    R = _conditioning(systems)
-    Rinv = np.linalg.inv(R)
-    Py = _feasible_scaled([R @ A @ Rinv for A in systems], alpha)
-    if Py is None:
-        return None
-    P = R.T @ Py @ R
-    P = 0.5 * (P + P.T)
-    ok = np.linalg.eigvalsh(P).min() > 0 and all(
-        np.linalg.eigvalsh(A.T @ P + P @ A + 2 * alpha * P).max() <= 0.0 for A in systems)
-    return P if ok else None
-
-
-def _feasible_scaled(systems, alpha: float):
-    import cvxpy as cp
-    n = systems[0].shape[0]
-    P = cp.Variable((n, n), symmetric=True)
-    cons = [P >> np.eye(n), cp.trace(P) <= 1e6]  # P ≽ I fixes the scale (the LMIs are homogeneous)
-    cons += [A.T @ P + P @ A + 2 * alpha * P << -LMI_MARGIN * np.eye(n) for A in systems]
-    prob = cp.Problem(cp.Minimize(cp.trace(P)), cons)
-    for solver in (cp.CLARABEL, cp.SCS):
-        try:
-            prob.solve(solver=solver)
-            break
-        except BaseException:  # noqa: B036 — Clarabel panics (a Rust PanicException) on bad conditioning
-            continue
-    else:
-        return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or P.value is None:
-        return None
-    return 0.5 * (P.value + P.value.T)
-
-
-def _in_hull(vertices, point) -> bool:
-    V = np.array([v.ravel() for v in vertices]).T
-    n = V.shape[1]
-    res = linprog(np.zeros(n), A_eq=np.vstack([V, np.ones((1, n))]), b_eq=np.append(point.ravel(), 1.0),
-                  bounds=[(0, None)] * n, method="highs")
-    return res.status == 0
+def _system(controller, base: BalanceParams, values: dict) -> np.ndarray:
+    params = base.model_copy(update=values)
+    return closed_loop(law_for(controller, params), params)
 
 
 def certify_box(controller, base: BalanceParams, box: dict[str, tuple[float, float]], points: int = 5,
                 alpha_max: float = 5.0, iterations: int = 14) -> Certificate:
-    """Common-Lyapunov certificate over ``box`` (e.g. {"m4": (60, 120), "l4": (0.3, 0.45)})."""
-    names = list(box)
-    corners = list(itertools.product(*[box[n] for n in names]))
-    grid = list(itertools.product(*[np.linspace(*box[n], points) for n in names]))
-
-    def system(values):
-        return closed_loop(controller, base.model_copy(update=dict(zip(names, map(float, values)))))
-
-    vertices = [system(v) for v in corners]
-    dense = [system(g) for g in grid]
-    eig = [np.linalg.eigvals(A).real.max() for A in dense]
-    worst = int(np.argmax(eig))
-    bad = dict(zip(names, map(float, grid[worst]))) if eig[worst] >= 0 else None
-    inside = float(np.mean([_in_hull(vertices, A) for A in dense]))
-    systems = vertices + dense
-    lo, hi, best = 0.0, alpha_max, None
-    P0 = _feasible(systems, 0.0) if bad is None else None
-    if P0 is not None:
-        best = (0.0, P0)
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            P = _feasible(systems, mid)
-            if P is None:
-                hi = mid
-            else:
-                lo, best = mid, (mid, P)
-    certified = best is not None
-    return Certificate(certified, best[0] if certified else float("nan"), best[1] if certified else None,
-                       {n: tuple(map(float, box[n])) for n in names}, len(vertices), len(dense), inside,
-                       float(eig[worst]), bad, systems)
+    """Common-Lyapunov certificate over ``box`` (e.g. {"m4": (60, 120), "l4": (0.3, 0.45)}, kg and m)."""
+    return certify_systems(partial(_system, controller, base), box, points, alpha_max, iterations)
 
 
-def largest_certified_box(controller, base: BalanceParams, half_widths: dict[str, float],
-                          scale_max: float = 4.0, tol: float = 0.05, points: int = 4):
-    """Bisection on s for the largest box nominal ± s·half_width that certify_box certifies."""
+def largest_box(controller, base: BalanceParams, half_widths: dict[str, float], scale_max: float = 4.0,
+                tol: float = 0.05, points: int = 4):
+    """Largest certified box nominal ± s·half_width (bisection on s); returns (s, certificate)."""
     nominal = {n: float(getattr(base, n)) for n in half_widths}
-
-    def box(s):
-        return {n: (nominal[n] - s * w, nominal[n] + s * w) for n, w in half_widths.items()}
-
-    lo, hi, best = 0.0, scale_max, None
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        try:
-            cert = certify_box(controller, base, box(mid), points, iterations=6)
-        except ValueError:
-            cert = None
-        if cert is not None and cert.certified:
-            lo, best = mid, cert
-        else:
-            hi = mid
-    return lo, best
+    return largest_certified_box(lambda box: certify_box(controller, base, box, points, iterations=6),
+                                 nominal, half_widths, scale_max, tol)
 
 
-def certified_mass_limit(controller, base: BalanceParams, m_max: float = 400.0, tol: float = 2.0) -> dict:
-    """Largest m such that the closed loop is certified (common P) for every m4 in [nominal, m]."""
-    m0 = float(base.m4)
-    lo, hi, best = m0, m_max, None
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        cert = certify_box(controller, base, {"m4": (m0, mid)}, points=6, iterations=1)
-        if cert.certified:
-            lo, best = mid, cert
-        else:
-            hi = mid
-    return {"m4_certified": lo if best is not None else float("nan"), "from": m0}
+def certified_parameter_limit(controller, base: BalanceParams, name: str, end: float,
+                              tol: float | None = None, points: int = 6) -> float:
+    """Largest b such that the linear closed loop is certified (common P) for every value of
+    ``name`` in [nominal, b], searched up to ``end``; NaN if not even a small interval is."""
+    start = float(getattr(base, name))
+    tol = tol if tol is not None else 0.005 * abs(end - start)
+    return certified_interval_end(lambda box: certify_box(controller, base, box, points, iterations=1),
+                                  name, start, end, tol)
+
+
+# --- saturation-aware region of attraction (±24 V) -------------------------------------------------
+
+THETA3 = 3  # index of the chassis tilt in x = (v, ω, θ̇3, θ3, ξ…)
+
+
+def _anti_windup_matrix(controller) -> np.ndarray:
+    """E with ξ̇ ∋ E·(u − sat u): the back-calculation's integrator correction per volt of excess."""
+    nz, r = controller.n_integrators, np.zeros(len(controller.mode.outputs))
+    zero = np.zeros(nz)
+    return np.column_stack([controller.integrator_rate(np.zeros(4), r, zero, np.zeros(2), e) for e in np.eye(2)])
+
+
+def _loop(controller, params: BalanceParams, G: np.ndarray):
+    from wheeliekit.robustness.invariant_ellipsoid import LoopVertex
+    A, B = linear_model(params)
+    Cz = integrator_output_matrix(controller)
+    nz = Cz.shape[0]
+    A_aug = np.block([[A, np.zeros((4, nz))], [-Cz, np.zeros((nz, nz))]])
+    B_aug = np.vstack([B, np.zeros((nz, 2))])
+    E_aug = np.vstack([np.zeros((4, 2)), _anti_windup_matrix(controller)])
+    return LoopVertex(A_aug, B_aug, G, E_aug)
+
+
+def region_of_attraction(controller, base: BalanceParams, box: dict | None = None, points: int = 3):
+    """Invariant ellipsoid under ±u_max (V) for every chair of ``box`` (default: the nominal chair) and
+    the largest initial chassis tilt (rad, the rest at zero) it certifies (RegionCertificate.reach).
+
+    The certificate is for the plant linearised at upright (eq 4.63's form) with the real saturation
+    and anti-windup, inside |θ3| < 0.5 rad (the fall); the nonlinear chair is checked by simulation."""
+    from wheeliekit.robustness.invariant_ellipsoid import RegionCertificate, invariant_ellipsoid
+    from wheeliekit.robustness.lyapunov import box_points, shared_equilibria
+    from wheeliekit.sim.balance import BalanceOptions
+
+    if controller.Ts is not None:
+        return RegionCertificate.refused("not covered: the ellipsoid is certified for continuous-time laws")
+    names = list(box or {})
+    _, grid = box_points(box, points) if box else (None, [()])
+    chairs = [base.model_copy(update=dict(zip(names, map(float, g)))) for g in grid]
+    nominal = [closed_loop(law_for(controller, p), p) for p in chairs]
+    direction = np.eye(nominal[0].shape[0])[THETA3]
+    if shared_equilibria(nominal).shape[1]:
+        return RegionCertificate.refused("a line of equilibria (free rolling, v not controlled): "
+                                         "no bounded invariant ellipsoid")
+    if hasattr(controller, "S"):
+        return RegionCertificate.refused("not covered: the sliding mode's boundary layer is a second "
+                                         "nonlinearity (slope ρ/ε = 2400 V per unit σ); its sector LMIs "
+                                         "were too ill-conditioned to pass the NumPy check")
+    loops = [_loop(law_for(controller, p), p, np.hstack(controller_gains(law_for(controller, p))))
+             for p in chairs]
+    fall = BalanceOptions().theta3_limit  # the ellipsoid stays clear of the simulators' fall angle
+    return invariant_ellipsoid(loops, controller.u_max, direction, [(direction, fall)])

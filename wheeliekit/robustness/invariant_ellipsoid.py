@@ -1,0 +1,138 @@
+"""Saturation-aware region of attraction: an invariant ellipsoid from LMIs (plant-independent).
+
+For ẋ = A·x + B·sat(u) + E·(u − sat u), u = G·x (E: the integrators' back-calculation anti-windup;
+zero without one), the ellipsoid ℰ = {x : xᵀQ⁻¹x ≤ 1} is contractively invariant — so it lies in
+the region of attraction — if an auxiliary H exists with |hⱼ·x| ≤ u_max on ℰ and, for every
+saturation pattern D (diagonal of 0/1: which inputs run linear), the vertex system
+
+    M_D = A + B·(D·G + (I − D)·H) + E·(I − D)·(G − H)
+
+satisfies M_D·Q + Q·M_Dᵀ ≺ 0 (Hu & Lin's convex-hull representation of sat(G·x)). With Z = H·Q the
+conditions are LMIs in (Q, Z); the ellipsoid is stretched along a direction d (e.g. the initial
+chassis tilt) by minimising γ subject to [[γ, dᵀ], [d, Q]] ≽ 0, so t·d ∈ ℰ for |t| ≤ 1/√γ.
+
+Several systems (the vertices and grid of a parameter box, or the two gains bounding a sector
+nonlinearity) are handled at once: one ellipsoid for all of them. Extra linear bounds |c·x| ≤ b on
+ℰ (e.g. the sliding mode's boundary layer, inside which its law is sector-bounded) are LMIs too.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wheeliekit.robustness.lyapunov import conditioning, solve_sdp
+
+ELLIPSOID_MARGIN = 1e-3  # decay rate asked of the solver, relative to the largest ‖A‖₂ (conditioned)
+BOUND_MARGIN = 1e-4  # bounds asked of the solver are this much (relative) tighter than those checked
+
+
+@dataclass(frozen=True)
+class LoopVertex:
+    """One linear closed loop before saturation: ẋ = A x + B sat(G x) + E (G x − sat(G x))."""
+
+    A: np.ndarray
+    B: np.ndarray
+    G: np.ndarray
+    E: np.ndarray | None = None
+
+    def vertex_matrices(self, H: np.ndarray):
+        """M_D for every saturation pattern D (Hu & Lin), with auxiliary feedback H."""
+        m = self.B.shape[1]
+        E = np.zeros_like(self.B) if self.E is None else self.E
+        out = []
+        for pattern in itertools.product((0.0, 1.0), repeat=m):
+            D = np.diag(pattern)
+            Dm = np.eye(m) - D
+            out.append(self.A + self.B @ (D @ self.G + Dm @ H) + E @ Dm @ (self.G - H))
+        return out
+
+
+@dataclass(frozen=True)
+class RegionCertificate:
+    """An invariant ellipsoid {xᵀPx ≤ 1} under the input bound, and how far it reaches along d."""
+
+    certified: bool
+    reach: float  # largest t with t·d inside the ellipsoid (units of d); NaN if none
+    P: np.ndarray | None = field(repr=False)
+    H: np.ndarray | None = field(repr=False)
+    u_max: np.ndarray = field(repr=False, default=None)
+    direction: np.ndarray = field(repr=False, default=None)
+    loops: list = field(repr=False, default_factory=list)
+    bounds: list = field(repr=False, default_factory=list)  # [(c, b)]: |c·x| ≤ b on the ellipsoid
+    status: str = ""
+
+    def verify(self, tol: float = 0.0) -> bool:
+        """Independent NumPy check: P ≻ 0; every M_Dᵀ P + P M_D ≼ 0; |hⱼ x| ≤ u_max and every extra
+        bound on the ellipsoid; the point reach·d inside it."""
+        if not self.certified:
+            return False
+        P, Q = self.P, np.linalg.inv(self.P)
+        if np.linalg.eigvalsh(P).min() <= 0:
+            return False
+        for loop in self.loops:
+            if any(np.linalg.eigvalsh(M.T @ P + P @ M).max() > 0 for M in loop.vertex_matrices(self.H)):
+                return False
+        rows = [(h, u) for h, u in zip(self.H, self.u_max)] + list(self.bounds)
+        if any(c @ Q @ c > b ** 2 * (1 + tol) for c, b in rows):
+            return False
+        x0 = self.reach * (1 - BOUND_MARGIN) * self.direction
+        return bool(x0 @ P @ x0 <= 1 + tol)
+
+    @classmethod
+    def refused(cls, status: str, u_max=None, direction=None, loops=(), bounds=()) -> "RegionCertificate":
+        """No certificate, and why."""
+        return cls(False, float("nan"), None, None, u_max, direction, list(loops), list(bounds), status)
+
+    def contains(self, x) -> bool:
+        x = np.asarray(x, float)
+        return bool(self.certified and x @ self.P @ x <= 1.0)
+
+    def to_dict(self) -> dict:
+        return {"certified": self.certified, "reach": self.reach, "status": self.status,
+                "n_loops": len(self.loops),
+                "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
+
+
+def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=()) -> RegionCertificate:
+    """The invariant ellipsoid reaching furthest along ``direction`` for all ``loops`` at once."""
+    import cvxpy as cp
+
+    d = np.asarray(direction, float)
+    n, m = loops[0].B.shape
+    u_max = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
+    R = conditioning([lp.A + lp.B @ lp.G for lp in loops])
+    Ri = np.linalg.inv(R)
+    scaled = [LoopVertex(R @ lp.A @ Ri, R @ lp.B, lp.G @ Ri, None if lp.E is None else R @ lp.E) for lp in loops]
+    Q, Z, gamma = cp.Variable((n, n), symmetric=True), cp.Variable((m, n)), cp.Variable()
+    margin = ELLIPSOID_MARGIN * max(1.0, max(np.linalg.norm(lp.A + lp.B @ lp.G, 2) for lp in scaled))
+    cons = [Q >> 1e-9 * np.eye(n), cp.bmat([[gamma * np.ones((1, 1)), (R @ d)[None, :]],
+                                            [(R @ d)[:, None], Q]]) >> 0]
+    for lp in scaled:
+        E = np.zeros_like(lp.B) if lp.E is None else lp.E
+        for pattern in itertools.product((0.0, 1.0), repeat=m):
+            D = np.diag(pattern)
+            Dm = np.eye(m) - D
+            MQ = lp.A @ Q + lp.B @ (D @ lp.G @ Q + Dm @ Z) + E @ Dm @ (lp.G @ Q - Z)
+            cons.append(MQ + MQ.T << -margin * Q)
+    for j in range(m):
+        tight = (u_max[j] * (1 - BOUND_MARGIN)) ** 2
+        cons.append(cp.bmat([[np.array([[tight]]), Z[j:j + 1, :]], [Z[j:j + 1, :].T, Q]]) >> 0)
+    for c, b in bounds:
+        cy = (np.asarray(c, float) @ Ri)[None, :]
+        cons.append(cp.bmat([[np.array([[(b * (1 - BOUND_MARGIN)) ** 2]]), cy @ Q], [(cy @ Q).T, Q]]) >> 0)
+    prob = cp.Problem(cp.Minimize(gamma), cons)
+    if not solve_sdp(prob) or Q.value is None:
+        return RegionCertificate.refused(prob.status, u_max, d, loops, bounds)
+    Qy = 0.5 * (Q.value + Q.value.T)
+    H = Z.value @ np.linalg.inv(Qy) @ R
+    Qx = Ri @ Qy @ Ri.T
+    P = np.linalg.inv(0.5 * (Qx + Qx.T))
+    P = 0.5 * (P + P.T)
+    reach = 1.0 / np.sqrt(float(d @ P @ d))
+    cert = RegionCertificate(True, reach, P, H, u_max, d, loops, list(bounds), prob.status)
+    if not cert.verify():
+        return RegionCertificate.refused(f"{prob.status}; failed the NumPy check", u_max, d, loops, bounds)
+    return cert

@@ -1,0 +1,221 @@
+"""Common quadratic Lyapunov certificates for a family of linear systems (plant-independent).
+
+Given the closed-loop matrices Aᵢ of a parameter box (its vertices and a dense grid), cvxpy seeks
+P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every i, α as large as bisection finds. Because a closed loop
+depends nonlinearly on physical parameters, the vertices' convex hull need not contain the grid's
+systems (a linear program reports the fraction that it does); the certificate is taken over the
+polytope spanned by all vertex and grid systems — a polytopic over-bound of the parameter
+dependence at the grid's resolution.
+
+Equilibria shared by every system (A·n = 0 for the same n, e.g. steady free rolling in Freerun,
+where v is not controlled) are factored out: the certificate is then for the quotient dynamics,
+i.e. convergence to that set of equilibria, and says so.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.linalg import cholesky, null_space, solve_continuous_lyapunov
+from scipy.optimize import linprog
+
+# Strictness asked of the solver, relative to the largest ‖Aᵢ‖₂ of the conditioned systems, so that
+# the NumPy check (≤ 0) passes despite the interior-point solver's tolerance on stiff loops.
+LMI_MARGIN = 1e-5
+SHARED_EQUILIBRIUM_TOL = 1e-8  # relative ‖Aᵢn‖ under which n is a shared equilibrium direction
+
+
+def solve_sdp(problem) -> bool:
+    """Solve with Clarabel, falling back to SCS; True if a (possibly inaccurate) optimum came back."""
+    import cvxpy as cp
+    for solver in (cp.CLARABEL, cp.SCS):
+        try:
+            problem.solve(solver=solver)
+        except BaseException:  # noqa: B036 — Clarabel panics (a Rust PanicException) on bad conditioning
+            continue
+        if problem.status in ("optimal", "optimal_inaccurate"):
+            return True
+        if problem.status in ("infeasible", "unbounded"):
+            return False  # a conclusive answer: no need to ask the slower solver
+    return False
+
+
+def conditioning(systems, alpha: float = 0.0) -> np.ndarray:
+    """R with RᵀR = P0, P0 the Lyapunov matrix of the mean system shifted by α: in y = R·x the
+    LMIs are near I (the sliding mode's boundary layer makes the loop stiff: |λ| up to ~3000 1/s)."""
+    A0 = np.mean(systems, axis=0) + alpha * np.eye(systems[0].shape[0])
+    if np.linalg.eigvals(A0).real.max() >= 0:
+        return np.eye(A0.shape[0])
+    P0 = solve_continuous_lyapunov(A0.T, -np.eye(A0.shape[0]))
+    P0 = 0.5 * (P0 + P0.T)
+    return cholesky(P0 / np.linalg.norm(P0, 2))
+
+
+def shared_equilibria(systems) -> np.ndarray:
+    """Orthonormal basis (n × k) of the directions n with Aᵢ·n = 0 for every system (k may be 0)."""
+    stacked = np.vstack(systems)
+    return null_space(stacked, rcond=SHARED_EQUILIBRIUM_TOL)
+
+
+def quotient(systems, equilibria: np.ndarray):
+    """The systems on the complement of the shared equilibria, and the map x ↦ coordinates there."""
+    if equilibria.shape[1] == 0:
+        return list(systems), np.eye(systems[0].shape[0])
+    complement = null_space(equilibria.T)  # orthonormal, ⟂ to the equilibria
+    # A·n = 0 ⇒ in the basis [N, C] the first block column vanishes; Cᵀ A C is the quotient system
+    return [complement.T @ A @ complement for A in systems], complement.T
+
+
+def lyapunov_feasible(systems, alpha: float):
+    """P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for all i, checked in NumPy; None if none was found.
+
+    Solved in the coordinates of the mean system's Lyapunov matrix, shifted by α and, if that
+    fails numerically, unshifted."""
+    for shift in dict.fromkeys((alpha, 0.0)):
+        P = _lyapunov_in(conditioning(systems, shift), systems, alpha)
+        if P is not None:
+            return P
+    return None
+
+
+def _lyapunov_in(R, systems, alpha: float):
+    import cvxpy as cp
+    Rinv = np.linalg.inv(R)
+    scaled = [R @ A @ Rinv for A in systems]
+    n = systems[0].shape[0]
+    Py = cp.Variable((n, n), symmetric=True)
+    cons = [Py >> np.eye(n), cp.trace(Py) <= 1e6]  # Py ≽ I fixes the scale (the LMIs are homogeneous)
+    margin = LMI_MARGIN * max(1.0, max(np.linalg.norm(A, 2) for A in scaled))
+    cons += [A.T @ Py + Py @ A + 2 * alpha * Py << -margin * np.eye(n) for A in scaled]
+    if not solve_sdp(cp.Problem(cp.Minimize(cp.trace(Py)), cons)):
+        return None
+    P = R.T @ (0.5 * (Py.value + Py.value.T)) @ R
+    P = 0.5 * (P + P.T)
+    return P if lyapunov_holds(P, systems, alpha) else None
+
+
+def lyapunov_holds(P, systems, alpha: float, tol: float = 0.0) -> bool:
+    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ tol."""
+    if np.linalg.eigvalsh(P).min() <= 0:
+        return False
+    return all(np.linalg.eigvalsh(A.T @ P + P @ A + 2 * alpha * P).max() <= tol for A in systems)
+
+
+def in_hull(vertices, point) -> bool:
+    """Is ``point`` (a matrix) a convex combination of ``vertices``? (linear program)"""
+    V = np.array([v.ravel() for v in vertices]).T
+    n = V.shape[1]
+    res = linprog(np.zeros(n), A_eq=np.vstack([V, np.ones((1, n))]), b_eq=np.append(point.ravel(), 1.0),
+                  bounds=[(0, None)] * n, method="highs")
+    return res.status == 0
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A common quadratic Lyapunov function over a parameter box (or why there is none)."""
+
+    certified: bool
+    alpha: float  # certified decay rate (1/s); NaN if none
+    P: np.ndarray | None = field(repr=False)  # on the quotient coordinates if shared equilibria exist
+    box: dict  # name → (low, high), in the parameters' units
+    n_vertices: int
+    n_grid: int
+    grid_in_vertex_hull: float  # fraction of grid systems inside the vertices' convex hull
+    worst_grid_eigenvalue: float  # largest real part over the grid (1/s), shared equilibria excluded
+    destabilising_point: dict | None  # a grid point with an unstable closed loop, if any
+    shared_equilibria: int = 0  # dimension of the equilibrium set factored out (0: the origin)
+    systems: list = field(repr=False, default_factory=list)  # the certified (quotient) systems
+
+    def verify(self, tol: float = 0.0) -> bool:
+        """Independent check in NumPy: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ 0."""
+        return self.certified and lyapunov_holds(self.P, self.systems, self.alpha, tol)
+
+    def to_dict(self) -> dict:
+        return {"certified": self.certified, "alpha": self.alpha, "box": self.box,
+                "n_vertices": self.n_vertices, "n_grid": self.n_grid,
+                "grid_in_vertex_hull": self.grid_in_vertex_hull,
+                "worst_grid_eigenvalue": self.worst_grid_eigenvalue,
+                "destabilising_point": self.destabilising_point,
+                "shared_equilibria": self.shared_equilibria,
+                "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
+
+
+def box_points(box: dict, points: int):
+    """(corners, grid) of a box {name: (low, high)} as tuples of values in the box's order."""
+    names = list(box)
+    corners = list(itertools.product(*[box[n] for n in names]))
+    grid = list(itertools.product(*[np.linspace(*box[n], points) for n in names]))
+    return corners, grid
+
+
+def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[float, float]],
+                    points: int = 5, alpha_max: float = 5.0, iterations: int = 14) -> Certificate:
+    """Common-Lyapunov certificate over ``box``; ``system(values)`` is the closed-loop A there."""
+    names = list(box)
+    corners, grid = box_points(box, points)
+    vertices = [system(dict(zip(names, map(float, v)))) for v in corners]
+    dense = [system(dict(zip(names, map(float, g)))) for g in grid]
+    equilibria = shared_equilibria(vertices + dense)
+    q_vertices, _ = quotient(vertices, equilibria)
+    q_dense, _ = quotient(dense, equilibria)
+    eig = [np.linalg.eigvals(A).real.max() for A in q_dense]
+    worst = int(np.argmax(eig))
+    bad = dict(zip(names, map(float, grid[worst]))) if eig[worst] >= 0 else None
+    inside = float(np.mean([in_hull(vertices, A) for A in dense]))
+    systems = q_vertices + q_dense
+    best = None
+    P0 = lyapunov_feasible(systems, 0.0) if bad is None else None
+    if P0 is not None:
+        lo, hi, best = 0.0, min(alpha_max, -eig[worst]), (0.0, P0)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            P = lyapunov_feasible(systems, mid)
+            if P is None:
+                hi = mid
+            else:
+                lo, best = mid, (mid, P)
+    certified = best is not None
+    return Certificate(certified, best[0] if certified else float("nan"), best[1] if certified else None,
+                       {n: tuple(map(float, box[n])) for n in names}, len(vertices), len(dense), inside,
+                       float(eig[worst]), bad, equilibria.shape[1], systems)
+
+
+def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[str, float],
+                          half_widths: dict[str, float], scale_max: float = 4.0, tol: float = 0.05):
+    """Bisection on s for the largest box nominal ± s·half_width that ``certify(box)`` certifies.
+
+    Returns (s, certificate of that box); s = 0 and None if even the smallest box fails.
+    """
+    def box(s):
+        return {n: (nominal[n] - s * w, nominal[n] + s * w) for n, w in half_widths.items()}
+
+    lo, hi, best = 0.0, scale_max, None
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        try:
+            cert = certify(box(mid))
+        except ValueError:  # the box left the parameters' valid range (e.g. a negative mass)
+            cert = None
+        if cert is not None and cert.certified:
+            lo, best = mid, cert
+        else:
+            hi = mid
+    return lo, best
+
+
+def certified_interval_end(certify: Callable[[dict], Certificate], name: str, start: float, end: float,
+                           tol: float) -> float:
+    """Largest b in (start, end] with [start, b] certified for parameter ``name`` (NaN if none)."""
+    lo, hi, found = start, end, False
+    if certify({name: (start, end)}).certified:
+        return float(end)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if certify({name: (start, mid)}).certified:
+            lo, found = mid, True
+        else:
+            hi = mid
+    return float(lo) if found else float("nan")
