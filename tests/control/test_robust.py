@@ -32,13 +32,16 @@ def test_scheduled_gains_interpolate_lqr_designs():
 
 def test_robust_and_scheduled_gain_user_mass_against_lqr():
     """Table 6.4, Joystick condition 3: both extend the stable user mass beyond LQR's."""
-    limits = {}
+    limits, certified = {}, {}
     for name in ("lqr", "robust", "scheduled"):
         rows = limit_rows("6.4", design_balance(name, "joystick", "derived-fit"), "joystick", BASE,
                           cells={("3", "user_mass")})
-        limits[name] = rows[0]["limit"]
-    print("user-mass limits, Joystick condition 3:", limits)
+        limits[name], certified[name] = rows[0]["limit"], rows[0]["certified"]
+    print("user-mass limits, Joystick condition 3 (kg): simulated", limits, "certified", certified)
     assert limits["robust"] > limits["lqr"] and limits["scheduled"] > limits["lqr"]
+    # certified (common P over [80 kg, m]): scheduling more than doubles LQR's; the robust law,
+    # designed for 60–140 kg, gives some of it up beyond its box
+    assert certified["scheduled"] > 1.5 * certified["lqr"] > certified["lqr"] > certified["robust"] > 140.0
 
 
 def test_robust_controller_is_certified_over_its_design_box():

@@ -13,7 +13,7 @@ def table(number, modes):
     rows = []
     for mode in modes:
         for c in ("pi", "lqr", "smc"):
-            rows += limit_rows(number, design_balance(c, mode, "derived-fit"), mode, PARAMS)
+            rows += limit_rows(number, design_balance(c, mode, "derived-fit"), mode, PARAMS, certify=False)
     frame = pd.DataFrame(rows)
     print(thesis_layout(frame).round(3).to_string())
     return frame.set_index(["controller", "mode", "condition", "quantity"])["limit"]

@@ -18,6 +18,7 @@ import numpy as np
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.control.design import LinearController, augment, design_lqr
 from wheeliekit.control.modes import Mode
+from wheeliekit.control.sdp import solve_sdp
 from wheeliekit.params.balance import BalanceParams
 
 
@@ -61,13 +62,7 @@ def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, f
             e[0, j] = 1.0
             cons.append(cp.bmat([[np.array([[u_max ** 2]]), e @ Y], [(e @ Y).T, X]]) >> 0)
     prob = cp.Problem(cp.Minimize(cp.trace(W)), cons)
-    for solver in (cp.CLARABEL, cp.SCS):
-        try:
-            prob.solve(solver=solver)
-            break
-        except BaseException:  # noqa: B036 — Clarabel may panic on bad conditioning
-            continue
-    if X.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
+    if not solve_sdp(prob) or X.value is None:
         raise ValueError(f"robust synthesis infeasible for box {box} ({prob.status})")
     # u = Y X⁻¹ y = Y X⁻¹ T x; ours is u = −(K x + Ki ξ)
     K_hat = -(Y.value @ np.linalg.inv(X.value)) @ T

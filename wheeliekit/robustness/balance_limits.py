@@ -16,6 +16,7 @@ from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, to_vector
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.sim.batch import BatchOptions, BatchResult, simulate_batch
 
+CONTROLLER_ORDER = ("pi", "lqr", "smc", "robust", "scheduled")
 SPEED_CONDITIONS = {"1": (0.0, 0.0), "2": (0.5, 0.0), "3": (0.0, 0.3), "4": (0.5, 0.3)}  # §6.1
 OPERATING = {  # Tables 6.1–6.3: quantity → (what is set, bracket [rad])
     "user_longitudinal_lean": ("theta4", (0.0, 1.2)),
@@ -29,10 +30,12 @@ ROBUSTNESS = {  # Table 6.4: quantity → (parameter, bracket)
 ROBUSTNESS_CONDITIONS = {  # Table 6.4 conditions (§6.1): lean 15°, initial tilt 10°, v_ref 0.5 m/s
     "1": {"theta4": np.deg2rad(15.0)}, "2": {"theta3_0": np.deg2rad(10.0)}, "3": {"v_ref": 0.5}}
 ROBUSTNESS_MODES = {"freerun": ("2",), "indoor": ("1", "2"), "joystick": ("1", "2", "3")}
-LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc"), "mode": ("-", "operating mode"),
+LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc, robust, scheduled"), "mode": ("-", "operating mode"),
                  "condition": ("-", "test condition of §6.1"), "quantity": ("-", "what is searched"),
                  "limit": ("rad, kg or m", "largest stable value"), "printed": ("rad, kg or m", "thesis"),
-                 "diff": ("rad, kg or m", "ours − printed"), "reason_above": ("-", "why the next value fails")}
+                 "diff": ("rad, kg or m", "ours − printed"), "reason_above": ("-", "why the next value fails"),
+                 "certified": ("rad, kg or m", "certified counterpart of limit (robustness.certified_limits)"),
+                 "certified_by": ("-", "which certificate, or why the cell is not covered")}
 
 
 @dataclass(frozen=True)
@@ -143,9 +146,11 @@ def limit_cases(table: str, mode: str) -> list[dict]:
 
 def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=None,
                criterion: BalanceCriterion | None = None, noise_sigma=None, seed: int = 0,
-               options: BatchOptions | None = None) -> list[dict]:
-    """Rows (limit beside the printed value) of one controller × mode of Table 6.1–6.3 or 6.4;
-    ``cells`` restricts to some (condition, quantity) pairs."""
+               options: BatchOptions | None = None, certify: bool = True) -> list[dict]:
+    """Rows (simulated limit beside the printed value and, with ``certify``, the certified one) of
+    one controller × mode of Table 6.1–6.3 or 6.4; ``cells`` restricts to some (condition, quantity)."""
+    from wheeliekit.robustness.certified_limits import certified_cell
+
     criterion = criterion or BalanceCriterion()
     cases = [c for c in limit_cases(table, mode) if cells is None or (c["condition"], c["quantity"]) in cells]
     if not cases:
@@ -155,21 +160,37 @@ def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=N
                                  [c["searched"] for c in cases], [c["bracket"] for c in cases], tol,
                                  criterion, options, noise_sigma, seed)
     name = controller.to_dict()["kind"]
-    rows = []
+    rows, certified = [], {}
     for c, lim, why in zip(cases, limit, reason):
         printed = _printed(table, name, mode, c["quantity"], c["condition"])
-        rows.append({"controller": name, "mode": mode, "condition": c["condition"], "quantity": c["quantity"],
-                     "limit": float(lim), "printed": printed,
-                     "diff": (float(lim) - printed) if printed is not None else np.nan,
-                     "reason_above": str(why)})
+        row = {"controller": name, "mode": mode, "condition": c["condition"], "quantity": c["quantity"],
+               "limit": float(lim), "printed": printed,
+               "diff": (float(lim) - printed) if printed is not None else np.nan, "reason_above": str(why)}
+        if certify:  # Table 6.4's conditions 1 and 3 share one local certificate: computed once
+            key = (c["quantity"], "local" if table == "6.4" and c["condition"] != "2" else c["condition"])
+            if key not in certified:
+                certified[key] = certified_cell(table, controller, params, c["quantity"], c["condition"],
+                                                c["searched"], c["bracket"])
+            row["certified"], row["certified_by"] = certified[key]
+        rows.append(row)
     return rows
 
 
+LAYOUT_VALUES = ("limit", "certified", "printed", "diff")
+
+
 def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
-    """Rows controller × quantity, columns mode-condition (ours, printed, diff), like the thesis."""
+    """Rows controller × quantity, columns mode-condition (ours, certified, printed, diff), like the
+    thesis; controllers in the order pi, lqr, smc, robust, scheduled."""
+    values = [v for v in LAYOUT_VALUES if v in frame]
     frame = frame.assign(column=frame["mode"] + "-" + frame["condition"])
-    wide = frame.pivot_table(index=["controller", "quantity"], columns="column",
-                             values=["limit", "printed", "diff"], aggfunc="first")
+    for v in values:
+        frame[v] = pd.to_numeric(frame[v], errors="coerce")
+    wide = frame.pivot_table(index=["controller", "quantity"], columns="column", values=values,
+                             aggfunc="first", dropna=False)
     wide.columns = [f"{col} {what}" for what, col in wide.columns]
-    order = sorted(wide.columns, key=lambda c: (c.split(" ")[0], ["limit", "printed", "diff"].index(c.split(" ")[1])))
-    return wide[order].reset_index()
+    order = sorted(wide.columns, key=lambda c: (c.split(" ")[0], values.index(c.split(" ")[1])))
+    wide = wide[order].reset_index()
+    rank = {k: i for i, k in enumerate(CONTROLLER_ORDER)}
+    return wide.sort_values(["controller", "quantity"], key=lambda col: col.map(rank) if col.name == "controller"
+                            else col, kind="mergesort").reset_index(drop=True)

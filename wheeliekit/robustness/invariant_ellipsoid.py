@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wheeliekit.robustness.lyapunov import conditioning, solve_sdp
+from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.robustness.lyapunov import conditioning
 
 ELLIPSOID_MARGIN = 1e-3  # decay rate asked of the solver, relative to the largest ‖A‖₂ (conditioned)
 BOUND_MARGIN = 1e-4  # bounds asked of the solver are this much (relative) tighter than those checked
@@ -131,6 +132,8 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=()) ->
     Qx = Ri @ Qy @ Ri.T
     P = np.linalg.inv(0.5 * (Qx + Qx.T))
     P = 0.5 * (P + P.T)
+    if np.linalg.eigvalsh(P).min() <= 0:
+        return RegionCertificate.refused(f"{prob.status}; P is not positive definite", u_max, d, loops, bounds)
     reach = 1.0 / np.sqrt(float(d @ P @ d))
     cert = RegionCertificate(True, reach, P, H, u_max, d, loops, list(bounds), prob.status)
     if not cert.verify():

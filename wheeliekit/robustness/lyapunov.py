@@ -22,25 +22,12 @@ import numpy as np
 from scipy.linalg import cholesky, null_space, solve_continuous_lyapunov
 from scipy.optimize import linprog
 
+from wheeliekit.control.sdp import solve_sdp
+
 # Strictness asked of the solver, relative to the largest ‖Aᵢ‖₂ of the conditioned systems, so that
 # the NumPy check (≤ 0) passes despite the interior-point solver's tolerance on stiff loops.
 LMI_MARGIN = 1e-5
 SHARED_EQUILIBRIUM_TOL = 1e-8  # relative ‖Aᵢn‖ under which n is a shared equilibrium direction
-
-
-def solve_sdp(problem) -> bool:
-    """Solve with Clarabel, falling back to SCS; True if a (possibly inaccurate) optimum came back."""
-    import cvxpy as cp
-    for solver in (cp.CLARABEL, cp.SCS):
-        try:
-            problem.solve(solver=solver)
-        except BaseException:  # noqa: B036 — Clarabel panics (a Rust PanicException) on bad conditioning
-            continue
-        if problem.status in ("optimal", "optimal_inaccurate"):
-            return True
-        if problem.status in ("infeasible", "unbounded"):
-            return False  # a conclusive answer: no need to ask the slower solver
-    return False
 
 
 def conditioning(systems, alpha: float = 0.0) -> np.ndarray:

@@ -1,0 +1,87 @@
+"""Certified counterparts of the simulated limits of seed 001's Tables 6.1–6.4.
+
+Per table cell, beside the simulated limit:
+
+* Table 6.4 (a parameter: user or chassis mass, l3, l4): the largest b such that one quadratic
+  Lyapunov function certifies the linearised closed loop for every value in [nominal, b]; for
+  condition 2 (initial tilt of 10°), more: the largest b such that, for every value in
+  [nominal, b], one invariant ellipsoid under ±24 V contains the 10° tilt (where no ellipsoid
+  reaches 10° — Freerun's free rolling, the sliding mode, Joystick's tighter loop — the local
+  certificate, and why).
+* Tables 6.1–6.3, chassis tilt from rest (condition 1): the largest initial tilt inside an
+  invariant ellipsoid under ±24 V.
+* Everything else (a user's lean moves the equilibrium; the speed conditions are motions, not the
+  upright rest; discrete laws) is not covered, and the row says why.
+
+Every certificate is for the plant linearised at upright — the simulated limit is the nonlinear
+chair's — so the two can differ either way; the README discusses where.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wheeliekit.params.balance import BalanceParams
+from wheeliekit.robustness.certificates import certified_parameter_limit, region_of_attraction
+
+TILT_CONDITION = np.deg2rad(10.0)  # rad, Table 6.4 condition 2 (§6.1)
+LOCAL = "common P over [nominal, value] (linearised, unsaturated)"
+REGION = "invariant ellipsoid under ±24 V (linearised)"
+REGION_TILT = "ellipsoid under ±24 V holding the 10° tilt for every value in [nominal, value] (linearised)"
+
+
+def _why_not(status: str) -> str:
+    return status if status.startswith("not covered") else f"not certified: {status}"
+
+
+def _region_limit(controller, params: BalanceParams, name: str, end: float, tol: float) -> tuple[float, str]:
+    """Largest b with the 10° tilt inside one invariant ellipsoid for every value in [nominal, b]."""
+    start = float(getattr(params, name))
+
+    def region(b):
+        return region_of_attraction(controller, params, {name: (start, b)}, points=3)
+
+    def holds(b):
+        cert = region(b)
+        return cert.certified and cert.reach >= TILT_CONDITION
+
+    first = region(start + tol)
+    if not first.certified:
+        return math.nan, _why_not(first.status)
+    if first.reach < TILT_CONDITION:
+        return math.nan, f"not certified: the nominal ellipsoid reaches {np.rad2deg(first.reach):.1f}° < 10°"
+    lo, hi = start + tol, end
+    if holds(end):
+        return float(end), REGION_TILT
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if holds(mid):
+            lo = mid
+        else:
+            hi = mid
+    return float(lo), REGION_TILT
+
+
+def certified_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
+                   searched: str, bracket: tuple[float, float]) -> tuple[float, str]:
+    """(certified value in the cell's unit, how it was certified — or why it was not)."""
+    if getattr(controller, "Ts", None) is not None:
+        return math.nan, "not covered: certificates are for continuous-time laws"
+    if table == "6.4":
+        end = bracket[1]
+        tol = 0.005 * abs(end - float(getattr(params, searched)))
+        if condition == "2":
+            value, how = _region_limit(controller, params, searched, end, tol)
+            if not math.isnan(value):
+                return value, how
+            local = certified_parameter_limit(controller, params, searched, end, tol)
+            return local, f"{LOCAL}; no 10° ellipsoid: {how}"
+        return certified_parameter_limit(controller, params, searched, end, tol), LOCAL
+    if quantity == "chassis_longitudinal_lean":
+        if condition != "1":
+            return math.nan, "not covered: a speed condition is a motion, the certificate is about upright rest"
+        cert = region_of_attraction(controller, params)
+        return (cert.reach, REGION) if cert.certified else (math.nan, _why_not(cert.status))
+    return math.nan, "not covered: a user's lean moves the equilibrium"
