@@ -105,6 +105,15 @@ def test_robust_certify_json(capsys):
                        "--box", "m4=70:100", "--points", "3", "--json")
     payload = json.loads(out)
     assert code == 0 and payload["certified"] and payload["verified_in_numpy"]
+    assert payload["region_nominal"]["certified"] and payload["region_verified_in_numpy"]
+
+
+def test_robust_certify_wheelie_writes_the_certificate(tmp_path, capsys):
+    code, out, _ = run(capsys, "robust", "certify", "--plant", "wheelie", "--controller", "paper",
+                       "--points", "2", "--torque-max", "60", "--out", str(tmp_path), "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["certified"] and payload["region_reach_nominal"] > 0.2
+    assert {"certificate.json", "systems.csv", "systems.columns.csv", "certificate.html"} <= {p.name for p in tmp_path.iterdir()}
 
 
 @pytest.mark.parametrize("args", [
@@ -119,6 +128,9 @@ def test_robust_certify_json(capsys):
     ["design", "--discrete", "-1"], ["simulate", "balance", "--scenario", "moon"],
     ["simulate", "balance", "--plant", "thesis-linear"],
     ["robust", "certify", "--box", "m4=120:60"], ["robust", "certify", "--box", "weight=1:2"],
+    ["robust", "certify", "--plant", "wheelie", "--box", "user.mass=10:90"],
+    ["robust", "certify", "--plant", "wheelie", "--controller", "smc"], ["robust", "certify", "--plant", "moon"],
+    ["robust", "certify", "--torque-max", "0"],
     ["robust", "synthesize", "--kind", "magic"],
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args):

@@ -480,36 +480,46 @@ def _box(items: list[str]) -> dict:
 
 @robust_app.command("certify")
 def robust_certify(
-    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
-    mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
-    plant: str = typer.Option("derived", help="derived | derived-fit"),
-    box: list[str] = typer.Option(["m4=60:120", "l4=0.3:0.45", "l3=0.15:0.25"], "--box",
-                                  help="NAME=LOW:HIGH, repeatable (parameters of seed 001)"),
+    controller: str = typer.Option("lqr", help="seed 001: pi | lqr | smc | robust | scheduled; "
+                                               "wheelie: paper | lqr | tuned"),
+    mode: str = typer.Option("joystick", help="freerun | indoor | joystick (seed 001)"),
+    plant: str = typer.Option("derived", help="derived | derived-fit (seed 001) | wheelie (seed 000)"),
+    box: Optional[list[str]] = typer.Option(None, "--box", help="NAME=LOW:HIGH, repeatable; default "
+                                            "m4=60:120 l4=0.3:0.4 (seed 001), user.mass=60:90 "
+                                            "user.stature=1.6:1.9 user.offset=-0.05:0.1 (wheelie)"),
     points: int = typer.Option(4, help="grid points per parameter"),
+    region: bool = typer.Option(True, "--region/--no-region", help="also the saturation-aware region"),
+    torque_max: float = typer.Option(100.0, "--torque-max", help="wheelie: motor torque bound [N·m]"),
+    out: Optional[Path] = typer.Option(None, "--out", help="write certificate.json, systems.csv, certificate.html"),
     as_json: bool = JSON,
 ):
-    """Common quadratic Lyapunov certificate over a parameter box, verified in NumPy."""
-    from wheeliekit.control.balance_designs import design_balance, plant_params
-    from wheeliekit.params.validation import validated
-    from wheeliekit.params.balance import BalanceParams
-    from wheeliekit.robustness.certificates import certify_box
+    """Common quadratic Lyapunov certificate over a parameter box and an invariant ellipsoid under the
+    input bound, both verified in NumPy."""
+    from wheeliekit.robustness.certification import certify_balance, certify_wheelie
 
-    parsed = _box(box)
-    base = plant_params(plant)
-    for name, (lo, hi) in parsed.items():  # names and ranges validated before any work
-        for v in (lo, hi):
-            validated(BalanceParams, {**base.model_dump(), name: v})
+    if plant not in ("derived", "derived-fit", "wheelie"):
+        raise ConfigError(f"--plant {plant!r} is not allowed; expected derived, derived-fit or wheelie")
+    parsed = _box(box) if box else None
     if not 2 <= points <= 12:
         raise ConfigError(f"--points = {points} is not allowed; expected an integer in [2, 12]")
-    ctrl = design_balance(controller, mode, plant)
-    law = ctrl.at(base.m4) if hasattr(ctrl, "at") else ctrl
+    if torque_max <= 0:
+        raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
+    if out is not None:
+        _out_dir(out)
     with err_console.status("solving the LMIs", spinner="dots"):
-        cert = certify_box(law, base, parsed, points)
-    payload = {**cert.to_dict(), "verified_in_numpy": cert.verify(), "controller": controller, "mode": mode}
+        if plant == "wheelie":
+            run = certify_wheelie(controller, parsed, points, torque_max, region)
+        else:
+            run = certify_balance(controller, mode, plant, parsed, points, region)
+    files = {}
+    if out is not None:
+        from wheeliekit.reports.certificate_pages import write_certification
+        files = write_certification(run, out)
+    payload = {**run.to_dict(), **({"files": files} if files else {})}
     if as_json:
         _print_json(payload)
         return
-    out_console.print(_kv_table("Certificate", {k: str(v) for k, v in payload.items()}))
+    out_console.print(_kv_table("Certificate", {k: str(v) for k, v in payload.items() if not isinstance(v, dict)}))
 
 
 @robust_app.command("synthesize")

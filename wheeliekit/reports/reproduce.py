@@ -139,6 +139,13 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
                                  "derived-fit, bisection, our criterion"))
         pages.append((f"Table {number[0]}.{number[1]}", f"tables/table{number}/results.html"))
 
+    say("certificates of every controller (LMIs)")
+    from wheeliekit.reports.certificate_pages import write_overview
+    from wheeliekit.robustness.certification import overview
+    write_overview(overview(), out / "certificates")
+    pages.append(("Certificates: common Lyapunov functions and regions of attraction",
+                  "certificates/certificates.html"))
+
     say("fitting table for the nominal user")
     fit = fitting_table(nominal, [(1.75, 75.0)], torque_max=60.0, margin=0.05)
     write_fitting(fit, out / "fitting")

@@ -61,7 +61,7 @@ def _system(controller, base: BalanceParams, values: dict) -> np.ndarray:
 
 
 def certify_box(controller, base: BalanceParams, box: dict[str, tuple[float, float]], points: int = 5,
-                alpha_max: float = 5.0, iterations: int = 14) -> Certificate:
+                alpha_max: float = 5.0, iterations: int = 10) -> Certificate:
     """Common-Lyapunov certificate over ``box`` (e.g. {"m4": (60, 120), "l4": (0.3, 0.45)}, kg and m)."""
     return certify_systems(partial(_system, controller, base), box, points, alpha_max, iterations)
 

@@ -97,20 +97,55 @@ class RegionCertificate:
                 "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
 
 
-def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=()) -> RegionCertificate:
-    """The invariant ellipsoid reaching furthest along ``direction`` for all ``loops`` at once."""
-    import cvxpy as cp
+def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bisections: int = 6) -> RegionCertificate:
+    """The invariant ellipsoid reaching furthest along ``direction`` for all ``loops`` at once.
 
+    The reach is maximised directly (minimise γ); when the solver's answer fails the NumPy check —
+    near the optimum the problem is ill-conditioned — the reach is bisected instead, each step a
+    feasibility problem (smallest trace of Q) whose answer is checked the same way."""
     d = np.asarray(direction, float)
-    n, m = loops[0].B.shape
+    m = loops[0].B.shape[1]
     u_max = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
     R = conditioning([lp.A + lp.B @ lp.G for lp in loops])
+
+    def attempt(reach):
+        solution, status = _solve_lmis(loops, R, u_max, d, bounds, reach)
+        if solution is None:
+            return RegionCertificate.refused(status, u_max, d, loops, bounds)
+        P, H = solution
+        found = 1.0 / np.sqrt(float(d @ P @ d))
+        cert = RegionCertificate(True, found, P, H, u_max, d, loops, list(bounds), status)
+        if cert.verify():
+            return cert
+        return RegionCertificate.refused(f"{status}; failed the NumPy check", u_max, d, loops, bounds)
+
+    best = attempt(None)
+    if best.certified or bisections == 0:
+        return best
+    lo, hi = 0.0, min([b / abs(float(np.asarray(c) @ d)) for c, b in bounds if float(np.asarray(c) @ d)] + [1.0])
+    found = None
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        cert = attempt(mid)
+        if cert.certified:
+            lo, found = max(mid, cert.reach), cert
+        else:
+            hi = mid
+    return found or best
+
+
+def _solve_lmis(loops, R, u_max, d, bounds, reach):
+    """Solve the LMIs in y = R·x; (P, H) in x, or None and the solver's status."""
+    import cvxpy as cp
+
+    n, m = loops[0].B.shape
     Ri = np.linalg.inv(R)
     scaled = [LoopVertex(R @ lp.A @ Ri, R @ lp.B, lp.G @ Ri, None if lp.E is None else R @ lp.E) for lp in loops]
     Q, Z, gamma = cp.Variable((n, n), symmetric=True), cp.Variable((m, n)), cp.Variable()
     margin = ELLIPSOID_MARGIN * max(1.0, max(np.linalg.norm(lp.A + lp.B @ lp.G, 2) for lp in scaled))
-    cons = [Q >> 1e-9 * np.eye(n), cp.bmat([[gamma * np.ones((1, 1)), (R @ d)[None, :]],
-                                            [(R @ d)[:, None], Q]]) >> 0]
+    dy = (R @ d)[:, None]
+    corner = gamma * np.ones((1, 1)) if reach is None else np.array([[1.0 / reach ** 2]])
+    cons = [Q >> 1e-9 * np.eye(n), cp.bmat([[corner, dy.T], [dy, Q]]) >> 0]
     for lp in scaled:
         E = np.zeros_like(lp.B) if lp.E is None else lp.E
         for pattern in itertools.product((0.0, 1.0), repeat=m):
@@ -124,18 +159,12 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=()) ->
     for c, b in bounds:
         cy = (np.asarray(c, float) @ Ri)[None, :]
         cons.append(cp.bmat([[np.array([[(b * (1 - BOUND_MARGIN)) ** 2]]), cy @ Q], [(cy @ Q).T, Q]]) >> 0)
-    prob = cp.Problem(cp.Minimize(gamma), cons)
+    prob = cp.Problem(cp.Minimize(gamma if reach is None else cp.trace(Q)), cons)
     if not solve_sdp(prob) or Q.value is None:
-        return RegionCertificate.refused(prob.status, u_max, d, loops, bounds)
+        return None, prob.status
     Qy = 0.5 * (Q.value + Q.value.T)
-    H = Z.value @ np.linalg.inv(Qy) @ R
     Qx = Ri @ Qy @ Ri.T
+    if np.linalg.eigvalsh(Qx).min() <= 0:
+        return None, f"{prob.status}; Q is not positive definite"
     P = np.linalg.inv(0.5 * (Qx + Qx.T))
-    P = 0.5 * (P + P.T)
-    if np.linalg.eigvalsh(P).min() <= 0:
-        return RegionCertificate.refused(f"{prob.status}; P is not positive definite", u_max, d, loops, bounds)
-    reach = 1.0 / np.sqrt(float(d @ P @ d))
-    cert = RegionCertificate(True, reach, P, H, u_max, d, loops, list(bounds), prob.status)
-    if not cert.verify():
-        return RegionCertificate.refused(f"{prob.status}; failed the NumPy check", u_max, d, loops, bounds)
-    return cert
+    return (0.5 * (P + P.T), Z.value @ np.linalg.inv(Qy) @ R), prob.status

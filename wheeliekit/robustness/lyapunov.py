@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+import pandas as pd
 from scipy.linalg import cholesky, null_space, solve_continuous_lyapunov
 from scipy.optimize import linprog
 
@@ -115,6 +116,19 @@ class Certificate:
     destabilising_point: dict | None  # a grid point with an unstable closed loop, if any
     shared_equilibria: int = 0  # dimension of the equilibrium set factored out (0: the origin)
     systems: list = field(repr=False, default_factory=list)  # the certified (quotient) systems
+    points: list = field(repr=False, default_factory=list)  # each system's parameter values
+
+    def system_table(self) -> pd.DataFrame:
+        """Per system: its parameters, vertex or grid, slowest mode and the certificate's slack."""
+        rows = []
+        for k, (values, A) in enumerate(zip(self.points, self.systems)):
+            slack = np.nan
+            if self.certified:
+                slack = float(np.linalg.eigvalsh(A.T @ self.P + self.P @ A + 2 * self.alpha * self.P).max())
+            rows.append({**values, "kind": "vertex" if k < self.n_vertices else "grid",
+                         "max_real_eigenvalue": float(np.linalg.eigvals(A).real.max()),
+                         "lyapunov_max_eigenvalue": slack})
+        return pd.DataFrame(rows)
 
     def verify(self, tol: float = 0.0) -> bool:
         """Independent check in NumPy: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ 0."""
@@ -139,7 +153,7 @@ def box_points(box: dict, points: int):
 
 
 def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[float, float]],
-                    points: int = 5, alpha_max: float = 5.0, iterations: int = 14) -> Certificate:
+                    points: int = 5, alpha_max: float = 5.0, iterations: int = 10) -> Certificate:
     """Common-Lyapunov certificate over ``box``; ``system(values)`` is the closed-loop A there."""
     names = list(box)
     corners, grid = box_points(box, points)
@@ -167,7 +181,8 @@ def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[f
     certified = best is not None
     return Certificate(certified, best[0] if certified else float("nan"), best[1] if certified else None,
                        {n: tuple(map(float, box[n])) for n in names}, len(vertices), len(dense), inside,
-                       float(eig[worst]), bad, equilibria.shape[1], systems)
+                       float(eig[worst]), bad, equilibria.shape[1], systems,
+                       [dict(zip(names, map(float, v))) for v in corners + grid])
 
 
 def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[str, float],

@@ -30,7 +30,7 @@ def wheelie_closed_loop(controller, params: WheelieParams) -> np.ndarray:
 
 
 def certify_wheelie_box(controller, box: dict | None = None, base: WheelieParams | None = None,
-                        points: int = 4, iterations: int = 12) -> Certificate:
+                        points: int = 4, iterations: int = 10) -> Certificate:
     """Common-Lyapunov certificate over a box of users {"user.mass": (60, 90), ...} (kg, m)."""
     base = base or preset()
     return certify_systems(lambda values: wheelie_closed_loop(controller, base.replace(**values)),

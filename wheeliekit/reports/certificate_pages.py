@@ -1,0 +1,81 @@
+"""Certificates as files and pages: one certification (its systems and slack), and the overview."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import plotly.graph_objects as go
+
+from wheeliekit.reports.html import Page, dumps
+from wheeliekit.reports.tables import write_table
+from wheeliekit.robustness.certification import CERTIFICATE_COLUMNS, Certification
+
+SYSTEM_COLUMNS = {
+    "kind": ("-", "vertex of the box or grid point"),
+    "max_real_eigenvalue": ("1/s", "slowest mode of the linearised closed loop there"),
+    "lyapunov_max_eigenvalue": ("-", "largest eigenvalue of AᵀP + PA + 2αP (≤ 0: certified)"),
+}
+METHOD = [
+    "Common quadratic Lyapunov function: P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every vertex and grid "
+    "system of the box (cvxpy), α the largest decay rate bisection finds; checked again in NumPy.",
+    "Region of attraction: an ellipsoid {xᵀPx ≤ 1} that the saturated loop cannot leave (Hu & Lin's "
+    "convex hull of sat(G·x), with the anti-windup), reaching as far as possible along the initial "
+    "tilt; again checked in NumPy. Both are for the plant linearised at upright (no rolling "
+    "resistance, as the thesis's §4.8); the tables set them beside the nonlinear simulation.",
+]
+
+
+def certificate_page(run: Certification) -> Page:
+    cert, summary = run.certificate, run.summary()
+    verdict = f"certified, α = {cert.alpha:.3f} 1/s" if cert.certified else "NOT certified"
+    page = Page(f"Certificate: {run.controller}{f' in {run.mode}' if run.mode else ''} ({run.plant})",
+                f"{verdict} over {summary['box']}")
+    systems = cert.system_table()
+    fig = go.Figure()
+    fig.add_trace(go.Bar(x=list(range(len(systems))), y=systems["max_real_eigenvalue"], name="max Re λ [1/s]"))
+    if cert.certified:
+        fig.add_trace(go.Bar(x=list(range(len(systems))), y=systems["lyapunov_max_eigenvalue"],
+                             name="max eig(AᵀP + PA + 2αP)"))
+    fig.update_layout(barmode="group", xaxis_title="system (vertices first, then the grid)", height=420)
+    page.chart("Every system of the box: slowest mode and the certificate's slack", fig)
+    page.table("Summary", pd.DataFrame([summary]), CERTIFICATE_COLUMNS)
+    page.table("Systems", systems, SYSTEM_COLUMNS)
+    page.text("Method", METHOD)
+    return page
+
+
+def write_certification(run: Certification, out: str | Path) -> dict:
+    """certificate.json, systems.csv (+ column dictionary) and certificate.html in ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    payload = out / "certificate.json"
+    payload.write_text(dumps(run.to_dict()) + "\n", encoding="utf-8")
+    systems = write_table(run.certificate.system_table(), out / "systems.csv", SYSTEM_COLUMNS)
+    html = certificate_page(run).write(out / "certificate.html")
+    return {"json": str(payload), "systems_csv": str(systems), "html": str(html)}
+
+
+def overview_page(frame: pd.DataFrame) -> Page:
+    page = Page("Certificates of every controller",
+                "Seed 000: the wheelie's gains over the §5.3 users; seed 001: the five controllers over "
+                "users of 60–120 kg with centre of mass 0.30–0.40 m high (plant derived-fit)")
+    balance = frame[frame["plant"] != "wheelie"]
+    fig = go.Figure()
+    for column, name in (("region_reach_nominal", "nominal chair"), ("region_reach_box", "every user of the box")):
+        fig.add_trace(go.Bar(x=balance["mode"] + " " + balance["controller"], y=balance[column], name=name))
+    fig.update_layout(barmode="group", yaxis_title="certified initial tilt θ3 [rad] under ±24 V", height=420)
+    page.chart("Certified initial tilt (ellipsoid under ±24 V)", fig,
+               "Empty: Freerun (a line of equilibria, free rolling) and the sliding mode (its boundary "
+               "layer is a second nonlinearity) have no certified ellipsoid; see region_status.")
+    page.table("Every certificate", frame, CERTIFICATE_COLUMNS)
+    page.text("Method", METHOD)
+    return page
+
+
+def write_overview(frame: pd.DataFrame, out: str | Path) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv = write_table(frame, out / "certificates.csv", CERTIFICATE_COLUMNS)
+    html = overview_page(frame).write(out / "certificates.html")
+    return {"csv": str(csv), "html": str(html)}

@@ -1,0 +1,112 @@
+"""One certification run, as the CLI and the reports use it: a controller, a box, its common-
+Lyapunov certificate and (optionally) its saturation-aware region, for either chair."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.errors import ConfigError
+from wheeliekit.robustness.invariant_ellipsoid import RegionCertificate
+from wheeliekit.robustness.lyapunov import Certificate
+
+BALANCE_BOX = {"m4": (60.0, 120.0), "l4": (0.30, 0.40)}  # the users: mass (kg), centre-of-mass height (m)
+WHEELIE_GAINS = ("paper", "lqr", "tuned")
+CERTIFICATE_COLUMNS = {
+    "plant": ("-", "derived, derived-fit (seed 001) or wheelie (seed 000)"),
+    "controller": ("-", "control law"), "mode": ("-", "operating mode (seed 001)"),
+    "box": ("-", "parameter box certified"), "certified": ("-", "a common P was found and verified"),
+    "alpha": ("1/s", "certified decay rate"), "worst_grid_eigenvalue": ("1/s", "slowest sampled mode"),
+    "grid_in_vertex_hull": ("-", "share of grid systems inside the vertices' hull"),
+    "destabilising_point": ("-", "a sampled unstable point, if any"),
+    "region_reach_nominal": ("rad", "largest certified initial tilt, nominal chair (θ3 or φ)"),
+    "region_reach_box": ("rad", "the same for every chair of the box"),
+    "region_status": ("-", "why there is no region, if none"),
+    "input_bound": ("V or N·m", "the saturation the region respects"),
+}
+
+
+@dataclass(frozen=True)
+class Certification:
+    plant: str
+    controller: str
+    mode: str | None
+    certificate: Certificate
+    region_nominal: RegionCertificate | None = None
+    region_box: RegionCertificate | None = None
+    input_bound: float | None = None  # V (balance) or N·m (wheelie)
+    meta: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        c, rn, rb = self.certificate, self.region_nominal, self.region_box
+        return {"plant": self.plant, "controller": self.controller, "mode": self.mode,
+                "box": "; ".join(f"{k} {lo:g}–{hi:g}" for k, (lo, hi) in c.box.items()),
+                "certified": c.certified, "alpha": c.alpha, "worst_grid_eigenvalue": c.worst_grid_eigenvalue,
+                "grid_in_vertex_hull": c.grid_in_vertex_hull,
+                "destabilising_point": str(c.destabilising_point) if c.destabilising_point else "",
+                "region_reach_nominal": rn.reach if rn else np.nan,
+                "region_reach_box": rb.reach if rb else np.nan,
+                "region_status": "; ".join(r.status for r in (rn, rb) if r is not None and not r.certified),
+                "input_bound": self.input_bound}
+
+    def to_dict(self) -> dict:
+        return {**self.summary(), "certificate": self.certificate.to_dict(),
+                "verified_in_numpy": self.certificate.verify(),
+                "region_nominal": self.region_nominal.to_dict() if self.region_nominal else None,
+                "region_box": self.region_box.to_dict() if self.region_box else None,
+                "region_verified_in_numpy": all(r.verify() for r in (self.region_nominal, self.region_box)
+                                                if r is not None and r.certified), **self.meta}
+
+
+def certify_balance(controller: str, mode: str, plant: str = "derived", box: dict | None = None,
+                    points: int = 4, region: bool = True) -> Certification:
+    """Seed 001: certificate of one designed controller over ``box`` (kg, m), and its ±24 V region."""
+    from wheeliekit.control.balance_designs import design_balance, plant_params
+    from wheeliekit.params.balance import BalanceParams
+    from wheeliekit.params.validation import validated
+    from wheeliekit.robustness.certificates import certify_box, region_of_attraction
+
+    base = plant_params(plant)
+    box = dict(box or BALANCE_BOX)
+    for name, (lo, hi) in box.items():  # names and ranges validated before any work
+        for v in (lo, hi):
+            validated(BalanceParams, {**base.model_dump(), name: v})
+    law = design_balance(controller, mode, plant)
+    cert = certify_box(law, base, box, points)
+    regions = (region_of_attraction(law, base), region_of_attraction(law, base, box, min(points, 3))) \
+        if region else (None, None)
+    return Certification(plant, controller, mode, cert, *regions, input_bound=24.0)
+
+
+def certify_wheelie(gains: str = "paper", box: dict | None = None, points: int = 4,
+                    torque_max: float = 100.0, region: bool = True) -> Certification:
+    """Seed 000: certificate of the wheelie's gains over a box of users, and the torque-bounded region."""
+    from wheeliekit.models import compose
+    from wheeliekit.params import preset
+    from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX, certify_wheelie_box, wheelie_region
+    from wheeliekit.robustness.wheelie_families import wheelie_controller
+
+    if gains not in WHEELIE_GAINS:
+        raise ConfigError(f"--controller {gains!r} is not allowed for the wheelie; expected one of "
+                          f"{', '.join(WHEELIE_GAINS)}")
+    base = preset()
+    box = dict(box or WHEELIE_BOX)
+    for name, (lo, hi) in box.items():
+        base.replace(**{name: lo}), base.replace(**{name: hi})  # one-line ParameterError if invalid
+    law = wheelie_controller(gains, compose(base))
+    cert = certify_wheelie_box(law, box, base, points)
+    regions = (wheelie_region(law, torque_max, None, base), wheelie_region(law, torque_max, box, base)) \
+        if region else (None, None)
+    return Certification("wheelie", gains, None, cert, *regions, input_bound=torque_max,
+                         meta={"K": [float(k) for k in law.K]})
+
+
+def overview(points: int = 3) -> pd.DataFrame:
+    """Every controller of both seeds over its default box: the table of the reports."""
+    rows = [certify_wheelie(g, points=points).summary() for g in ("paper", "lqr")]
+    for mode in ("freerun", "indoor", "joystick"):
+        for c in ("pi", "lqr", "smc", "robust", "scheduled"):
+            rows.append(certify_balance(c, mode, "derived-fit", points=points).summary())
+    return pd.DataFrame(rows)
