@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 
-SCS_MAX_ITERS = 5000  # the fallback solver's budget: an inaccurate answer fails the NumPy checks anyway
+SCS_MAX_ITERS = 1000  # the fallback solver's budget: an inaccurate answer fails the NumPy checks anyway
 
 
 def solve_sdp(problem) -> bool:

@@ -107,9 +107,11 @@ def _loop(controller, params: BalanceParams, G: np.ndarray):
     return LoopVertex(A_aug, B_aug, G, E_aug)
 
 
-def region_of_attraction(controller, base: BalanceParams, box: dict | None = None, points: int = 3):
+def region_of_attraction(controller, base: BalanceParams, box: dict | None = None, points: int = 3,
+                         at_least: float | None = None):
     """Invariant ellipsoid under ±u_max (V) for every chair of ``box`` (default: the nominal chair) and
-    the largest initial chassis tilt (rad, the rest at zero) it certifies (RegionCertificate.reach).
+    the largest initial chassis tilt (rad, the rest at zero) it certifies (RegionCertificate.reach);
+    with ``at_least`` (rad) only whether that tilt is certified (one LMI solve).
 
     The certificate is for the plant linearised at upright (eq 4.63's form) with the real saturation
     and anti-windup, inside |θ3| < 0.5 rad (the fall); the nonlinear chair is checked by simulation."""
@@ -134,4 +136,4 @@ def region_of_attraction(controller, base: BalanceParams, box: dict | None = Non
     loops = [_loop(law_for(controller, p), p, np.hstack(controller_gains(law_for(controller, p))))
              for p in chairs]
     fall = BalanceOptions().theta3_limit  # the ellipsoid stays clear of the simulators' fall angle
-    return invariant_ellipsoid(loops, controller.u_max, direction, [(direction, fall)])
+    return invariant_ellipsoid(loops, controller.u_max, direction, [(direction, fall)], at_least=at_least)

@@ -40,18 +40,15 @@ def _region_limit(controller, params: BalanceParams, name: str, end: float, tol:
     """Largest b with the 10° tilt inside one invariant ellipsoid for every value in [nominal, b]."""
     start = float(getattr(params, name))
 
-    def region(b):
-        return region_of_attraction(controller, params, {name: (start, b)}, points=3)
-
     def holds(b):
-        cert = region(b)
-        return cert.certified and cert.reach >= TILT_CONDITION
+        return region_of_attraction(controller, params, {name: (start, b)}, points=3,
+                                    at_least=TILT_CONDITION).certified
 
-    first = region(start + tol)
-    if not first.certified:
-        return math.nan, _why_not(first.status)
-    if first.reach < TILT_CONDITION:
-        return math.nan, f"not certified: the nominal ellipsoid reaches {np.rad2deg(first.reach):.1f}° < 10°"
+    if not holds(start + tol):
+        nominal = region_of_attraction(controller, params)
+        if not nominal.certified:
+            return math.nan, _why_not(nominal.status)
+        return math.nan, f"not certified: the nominal ellipsoid reaches {np.rad2deg(nominal.reach):.1f}° < 10°"
     lo, hi = start + tol, end
     if holds(end):
         return float(end), REGION_TILT

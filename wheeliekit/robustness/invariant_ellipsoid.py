@@ -97,12 +97,14 @@ class RegionCertificate:
                 "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
 
 
-def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bisections: int = 6) -> RegionCertificate:
+def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bisections: int = 6,
+                        at_least: float | None = None) -> RegionCertificate:
     """The invariant ellipsoid reaching furthest along ``direction`` for all ``loops`` at once.
 
     The reach is maximised directly (minimise γ); when the solver's answer fails the NumPy check —
     near the optimum the problem is ill-conditioned — the reach is bisected instead, each step a
-    feasibility problem (smallest trace of Q) whose answer is checked the same way."""
+    feasibility problem (smallest trace of Q) whose answer is checked the same way. With
+    ``at_least``, only that reach is asked for: one feasibility problem (a yes/no question)."""
     d = np.asarray(direction, float)
     m = loops[0].B.shape[1]
     u_max = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
@@ -119,6 +121,8 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
             return cert
         return RegionCertificate.refused(f"{status}; failed the NumPy check", u_max, d, loops, bounds)
 
+    if at_least is not None:
+        return attempt(at_least)
     best = attempt(None)
     if best.certified or bisections == 0:
         return best
