@@ -16,9 +16,6 @@ from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.lyapunov import (Certificate, certified_interval_end, certify_systems,
                                             largest_certified_box)
 
-__all__ = ["Certificate", "certify_box", "closed_loop", "controller_gains", "largest_box",
-           "certified_parameter_limit"]
-
 
 def controller_gains(controller) -> tuple[np.ndarray, np.ndarray]:
     """(∂u/∂x over the full x = (v, ω, θ̇3, θ3), ∂u/∂ξ) at the origin, by central differences (V per unit)."""

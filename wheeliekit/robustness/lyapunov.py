@@ -48,13 +48,13 @@ def shared_equilibria(systems) -> np.ndarray:
     return null_space(stacked, rcond=SHARED_EQUILIBRIUM_TOL)
 
 
-def quotient(systems, equilibria: np.ndarray):
-    """The systems on the complement of the shared equilibria, and the map x ↦ coordinates there."""
+def quotient(systems, equilibria: np.ndarray) -> list[np.ndarray]:
+    """The systems on the orthogonal complement C of the shared equilibria N: as A·N = 0,
+    d(Cᵀx)/dt = CᵀAC·(Cᵀx), so Cᵀx → 0 (convergence to the equilibria) is what CᵀAC certifies."""
     if equilibria.shape[1] == 0:
-        return list(systems), np.eye(systems[0].shape[0])
+        return list(systems)
     complement = null_space(equilibria.T)  # orthonormal, ⟂ to the equilibria
-    # A·n = 0 ⇒ in the basis [N, C] the first block column vanishes; Cᵀ A C is the quotient system
-    return [complement.T @ A @ complement for A in systems], complement.T
+    return [complement.T @ A @ complement for A in systems]
 
 
 def lyapunov_feasible(systems, alpha: float):
@@ -160,8 +160,7 @@ def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[f
     vertices = [system(dict(zip(names, map(float, v)))) for v in corners]
     dense = [system(dict(zip(names, map(float, g)))) for g in grid]
     equilibria = shared_equilibria(vertices + dense)
-    q_vertices, _ = quotient(vertices, equilibria)
-    q_dense, _ = quotient(dense, equilibria)
+    q_vertices, q_dense = quotient(vertices, equilibria), quotient(dense, equilibria)
     eig = [np.linalg.eigvals(A).real.max() for A in q_dense]
     worst = int(np.argmax(eig))
     bad = dict(zip(names, map(float, grid[worst]))) if eig[worst] >= 0 else None
