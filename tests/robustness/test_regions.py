@@ -5,7 +5,7 @@ import pytest
 
 from wheeliekit.control.balance_designs import design_balance, plant_params
 from wheeliekit.robustness.balance_limits import BalanceCriterion, batch_inputs, limit_rows
-from wheeliekit.robustness.certificates import region_of_attraction
+from wheeliekit.robustness.balance_regions import nonlinear_region, region_of_attraction
 from wheeliekit.sim.batch import simulate_batch
 
 BASE = plant_params("derived-fit")
@@ -39,17 +39,32 @@ def test_region_is_verified_and_invariant(name, mode):
         assert np.linalg.norm(saturated_linear_run(cert.loops[0], x0)) < 1e-2 * np.linalg.norm(x0)
 
 
-def test_certified_tilt_holds_on_the_nonlinear_chair_and_sits_below_the_simulated_limit():
-    """Beside Tables 6.2 / 6.3 (condition 1): certified tilt vs the simulated one, per controller."""
+def test_linearised_region_against_the_simulated_limit():
+    """Indoor: the motors set the limit, and the linearised certificate lands within 2 % of the
+    nonlinear simulation without rolling resistance (which the linear model leaves out)."""
+    lqr = design_balance("lqr", "indoor", "derived-fit")
+    row = limit_rows("6.2", lqr, "indoor", QUIET, cells={("1", "chassis_longitudinal_lean")}, certify=False)[0]
+    reach = region_of_attraction(lqr, BASE).reach
+    print(f"Indoor LQR: simulated (f_R = 0) {row['limit']:.4f} rad, linearised certificate {reach:.4f} rad")
+    assert reach == pytest.approx(row["limit"], rel=0.02)
+
+
+def test_nonlinear_region_is_below_the_simulated_limit_and_holds_in_simulation():
+    """Beside Tables 6.2 / 6.3 (condition 1): the certified tilt of the nonlinear chair, per controller,
+    never above the simulated limit (with rolling resistance, as the tables run), and the chair
+    tilted by it recovers."""
     for mode, table in (("indoor", "6.2"), ("joystick", "6.3")):
         for name in ("pi", "lqr", "robust", "scheduled"):
             controller = design_balance(name, mode, "derived-fit")
-            row = limit_rows(table, controller, mode, QUIET, cells={("1", "chassis_longitudinal_lean")})[0]
-            print(f"{mode} {name}: simulated {row['limit']:.4f} rad, certified {row['certified']:.4f} rad")
-            assert 0.3 * row["limit"] < row["certified"] <= row["limit"] + 0.002
-            # the nonlinear chair, tilted by the certified angle, recovers
-            res = simulate_batch(controller, *batch_inputs(QUIET, mode, [{"theta3_0": row["certified"]}]), 10.0)
-            assert BalanceCriterion().judge(res)[0].all()
+            row = limit_rows(table, controller, mode, BASE, cells={("1", "chassis_longitudinal_lean")})[0]
+            print(f"{mode} {name}: simulated {row['limit']:.4f} rad, certified {row['certified']:.4f} rad "
+                  f"({row['certified_by']})")
+            assert 0.25 * row["limit"] < row["certified"] < row["limit"]
+            for params in (QUIET, BASE):
+                res = simulate_batch(controller, *batch_inputs(params, mode, [{"theta3_0": row["certified"]}]), 10.0)
+                assert BalanceCriterion().judge(res)[0].all()
+    cert = nonlinear_region(design_balance("lqr", "indoor", "derived-fit"), BASE)
+    assert cert.verify()
 
 
 def test_region_over_a_user_box_is_smaller_and_refused_where_it_cannot_exist():

@@ -21,8 +21,10 @@ METHOD = [
     "system of the box (cvxpy), α the largest decay rate bisection finds; checked again in NumPy.",
     "Region of attraction: an ellipsoid {xᵀPx ≤ 1} that the saturated loop cannot leave (Hu & Lin's "
     "convex hull of sat(G·x), with the anti-windup), reaching as far as possible along the initial "
-    "tilt; again checked in NumPy. Both are for the plant linearised at upright (no rolling "
-    "resistance, as the thesis's §4.8); the tables set them beside the nonlinear simulation.",
+    "tilt; again checked in NumPy. The common P and the first two regions are for the plant "
+    "linearised at upright (no rolling resistance, as the thesis's §4.8); the nonlinear region "
+    "covers the nonlinear chair (without rolling resistance) through the convex hull of its "
+    "Jacobians over a box of tilt, tilt rate and speed, re-checked on a finer grid.",
 ]
 
 
@@ -62,7 +64,9 @@ def overview_page(frame: pd.DataFrame) -> Page:
                 "users of 60–120 kg with centre of mass 0.30–0.40 m high (plant derived-fit)")
     balance = frame[frame["plant"] != "wheelie"]
     fig = go.Figure()
-    for column, name in (("region_reach_nominal", "nominal chair"), ("region_reach_box", "every user of the box")):
+    for column, name in (("region_reach_nominal", "linearised, nominal chair"),
+                         ("region_reach_box", "linearised, every user of the box"),
+                         ("region_reach_nonlinear", "nonlinear chair (Jacobian LDI)")):
         fig.add_trace(go.Bar(x=balance["mode"] + " " + balance["controller"], y=balance[column], name=name))
     fig.update_layout(barmode="group", yaxis_title="certified initial tilt θ3 [rad] under ±24 V", height=420)
     page.chart("Certified initial tilt (ellipsoid under ±24 V)", fig,

@@ -142,7 +142,7 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     say("certificates of every controller (LMIs)")
     from wheeliekit.reports.certificate_pages import write_overview
     from wheeliekit.robustness.certification import overview
-    write_overview(overview(), out / "certificates")
+    write_overview(overview(workers=workers), out / "certificates")
     pages.append(("Certificates: common Lyapunov functions and regions of attraction",
                   "certificates/certificates.html"))
 

@@ -23,6 +23,7 @@ CERTIFICATE_COLUMNS = {
     "destabilising_point": ("-", "a sampled unstable point, if any"),
     "region_reach_nominal": ("rad", "largest certified initial tilt, nominal chair (θ3 or φ)"),
     "region_reach_box": ("rad", "the same for every chair of the box"),
+    "region_reach_nonlinear": ("rad", "largest certified initial tilt of the nonlinear chair (seed 001)"),
     "region_status": ("-", "why there is no region, if none"),
     "input_bound": ("V or N·m", "the saturation the region respects"),
 }
@@ -36,11 +37,12 @@ class Certification:
     certificate: Certificate
     region_nominal: RegionCertificate | None = None
     region_box: RegionCertificate | None = None
+    region_nonlinear: RegionCertificate | None = None  # seed 001 only: the nonlinear chair
     input_bound: float | None = None  # V (balance) or N·m (wheelie)
     meta: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
-        c, rn, rb = self.certificate, self.region_nominal, self.region_box
+        c, rn, rb, rl = self.certificate, self.region_nominal, self.region_box, self.region_nonlinear
         return {"plant": self.plant, "controller": self.controller, "mode": self.mode,
                 "box": "; ".join(f"{k} {lo:g}–{hi:g}" for k, (lo, hi) in c.box.items()),
                 "certified": c.certified, "alpha": c.alpha, "worst_grid_eigenvalue": c.worst_grid_eigenvalue,
@@ -48,7 +50,9 @@ class Certification:
                 "destabilising_point": str(c.destabilising_point) if c.destabilising_point else "",
                 "region_reach_nominal": rn.reach if rn else np.nan,
                 "region_reach_box": rb.reach if rb else np.nan,
-                "region_status": "; ".join(r.status for r in (rn, rb) if r is not None and not r.certified),
+                "region_reach_nonlinear": rl.reach if rl else np.nan,
+                "region_status": "; ".join(dict.fromkeys(r.status for r in (rn, rb, rl)
+                                                         if r is not None and not r.certified)),
                 "input_bound": self.input_bound}
 
     def to_dict(self) -> dict:
@@ -56,8 +60,12 @@ class Certification:
                 "verified_in_numpy": self.certificate.verify(),
                 "region_nominal": self.region_nominal.to_dict() if self.region_nominal else None,
                 "region_box": self.region_box.to_dict() if self.region_box else None,
-                "region_verified_in_numpy": all(r.verify() for r in (self.region_nominal, self.region_box)
-                                                if r is not None and r.certified), **self.meta}
+                "region_nonlinear": self.region_nonlinear.to_dict() if self.region_nonlinear else None,
+                "region_verified_in_numpy": all(r.verify() for r in self._regions() if r.certified),
+                **self.meta}
+
+    def _regions(self):
+        return [r for r in (self.region_nominal, self.region_box, self.region_nonlinear) if r is not None]
 
 
 def certify_balance(controller: str, mode: str, plant: str = "derived", box: dict | None = None,
@@ -66,7 +74,8 @@ def certify_balance(controller: str, mode: str, plant: str = "derived", box: dic
     from wheeliekit.control.balance_designs import design_balance, plant_params
     from wheeliekit.params.balance import BalanceParams
     from wheeliekit.params.validation import validated
-    from wheeliekit.robustness.certificates import certify_box, region_of_attraction
+    from wheeliekit.robustness.balance_regions import nonlinear_region, region_of_attraction
+    from wheeliekit.robustness.certificates import certify_box
 
     base = plant_params(plant)
     box = dict(box or BALANCE_BOX)
@@ -75,8 +84,8 @@ def certify_balance(controller: str, mode: str, plant: str = "derived", box: dic
             validated(BalanceParams, {**base.model_dump(), name: v})
     law = design_balance(controller, mode, plant)
     cert = certify_box(law, base, box, points)
-    regions = (region_of_attraction(law, base), region_of_attraction(law, base, box, min(points, 3))) \
-        if region else (None, None)
+    regions = (region_of_attraction(law, base), region_of_attraction(law, base, box, min(points, 3)),
+               nonlinear_region(law, base)) if region else (None, None, None)
     return Certification(plant, controller, mode, cert, *regions, input_bound=24.0)
 
 
@@ -103,10 +112,22 @@ def certify_wheelie(gains: str = "paper", box: dict | None = None, points: int =
                          meta={"K": [float(k) for k in law.K]})
 
 
-def overview(points: int = 3) -> pd.DataFrame:
-    """Every controller of both seeds over its default box: the table of the reports."""
-    rows = [certify_wheelie(g, points=points).summary() for g in ("paper", "lqr")]
-    for mode in ("freerun", "indoor", "joystick"):
-        for c in ("pi", "lqr", "smc", "robust", "scheduled"):
-            rows.append(certify_balance(c, mode, "derived-fit", points=points).summary())
-    return pd.DataFrame(rows)
+def _overview_row(job: tuple) -> dict:
+    kind, name, mode, points = job
+    run = certify_wheelie(name, points=points) if kind == "wheelie" else \
+        certify_balance(name, mode, "derived-fit", points=points)
+    return run.summary()
+
+
+def overview(points: int = 3, workers: int | None = None) -> pd.DataFrame:
+    """Every controller of both seeds over its default box: the table of the reports (rows computed
+    on ``workers`` processes; default: the machine's cores)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    jobs = [("wheelie", g, None, points) for g in ("paper", "lqr")]
+    jobs += [("balance", c, mode, points) for mode in ("freerun", "indoor", "joystick")
+             for c in ("pi", "lqr", "smc", "robust", "scheduled")]
+    if workers == 1:
+        return pd.DataFrame([_overview_row(j) for j in jobs])
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return pd.DataFrame(list(pool.map(_overview_row, jobs)))

@@ -9,12 +9,12 @@ Per table cell, beside the simulated limit:
   reaches 10° — Freerun's free rolling, the sliding mode, Joystick's tighter loop — the local
   certificate, and why).
 * Tables 6.1–6.3, chassis tilt from rest (condition 1): the largest initial tilt inside an
-  invariant ellipsoid under ±24 V.
+  invariant ellipsoid under ±24 V of the nonlinear chair (``balance_regions.nonlinear_region``).
 * Everything else (a user's lean moves the equilibrium; the speed conditions are motions, not the
   upright rest; discrete laws) is not covered, and the row says why.
 
-Every certificate is for the plant linearised at upright — the simulated limit is the nonlinear
-chair's — so the two can differ either way; the README discusses where.
+Except the nonlinear region, every certificate is for the plant linearised at upright — the
+simulated limit is the nonlinear chair's — so the two can differ either way; the README says where.
 """
 
 from __future__ import annotations
@@ -24,11 +24,12 @@ import math
 import numpy as np
 
 from wheeliekit.params.balance import BalanceParams
-from wheeliekit.robustness.certificates import certified_parameter_limit, region_of_attraction
+from wheeliekit.robustness.balance_regions import nonlinear_region, region_of_attraction
+from wheeliekit.robustness.certificates import certified_parameter_limit
 
 TILT_CONDITION = np.deg2rad(10.0)  # rad, Table 6.4 condition 2 (§6.1)
 LOCAL = "common P over [nominal, value] (linearised, unsaturated)"
-REGION = "invariant ellipsoid under ±24 V (linearised)"
+REGION = "invariant ellipsoid under ±24 V, nonlinear chair without rolling resistance (Jacobian LDI)"
 REGION_TILT = "ellipsoid under ±24 V holding the 10° tilt for every value in [nominal, value] (linearised)"
 
 
@@ -79,6 +80,6 @@ def certified_cell(table: str, controller, params: BalanceParams, quantity: str,
     if quantity == "chassis_longitudinal_lean":
         if condition != "1":
             return math.nan, "not covered: a speed condition is a motion, the certificate is about upright rest"
-        cert = region_of_attraction(controller, params)
+        cert = nonlinear_region(controller, params)
         return (cert.reach, REGION) if cert.certified else (math.nan, _why_not(cert.status))
     return math.nan, "not covered: a user's lean moves the equilibrium"

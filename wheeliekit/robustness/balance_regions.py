@@ -1,0 +1,133 @@
+"""Regions of attraction of the self-balancing chair under ±24 V: invariant ellipsoids (LMIs).
+
+Two models of the chair:
+
+* ``region_of_attraction``: the plant linearised at upright (eq 4.63's form) for every chair of a
+  parameter box, with the real saturation and the back-calculation anti-windup.
+* ``nonlinear_region``: the nonlinear chair (seed 001 §4, rolling resistance off as in §4.8), as a
+  linear differential inclusion. With f(0) = 0, the mean-value theorem gives f(x, u) = Ā·x + B̄·u
+  with (Ā, B̄) the Jacobians averaged along the segment from 0 to (x, u) — inside the convex hull of
+  the Jacobians over any box holding that segment. The Jacobians depend on θ3 (through the mass
+  matrix), and multi-affinely on θ̇3, v and the common voltage; they are taken on a grid of θ3 and
+  the vertices of the rest, over |θ3| ≤ θ̄, |θ̇3| ≤ ω̄, |v| ≤ v̄, and the ellipsoid is kept inside
+  that box. The answer is re-checked in NumPy on a four times finer θ3 grid.
+
+Both report the largest initial chassis tilt (rad, everything else at zero) the ellipsoid holds.
+Not covered, and said so: Freerun (a line of equilibria — free rolling — so no bounded invariant
+ellipsoid), the sliding mode (its boundary layer is a second nonlinearity) and discrete-time laws.
+"""
+
+from __future__ import annotations
+
+import itertools
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from wheeliekit.control.balance_fit import linear_model
+from wheeliekit.models.balance import W_NAMES, plant, to_vector
+from wheeliekit.params.balance import BalanceParams
+from wheeliekit.robustness.certificates import closed_loop, controller_gains, integrator_output_matrix, law_for
+from wheeliekit.robustness.invariant_ellipsoid import LoopVertex, RegionCertificate, invariant_ellipsoid
+from wheeliekit.robustness.lyapunov import box_points, shared_equilibria
+
+THETA3, DTHETA3, V = 3, 2, 0  # indices in x = (v, ω, θ̇3, θ3, ξ…)
+FALL = 0.5  # rad: the simulators' fall angle (BalanceOptions.theta3_limit); the ellipsoid stays inside
+# (θ̄ rad, ω̄ rad/s, v̄ m/s) boxes tried by nonlinear_region; the best reach is reported
+LDI_BOXES = ((0.15, 2.0, 1.0), (0.2, 2.0, 1.0), (0.2, 3.0, 1.5))
+LDI_TILTS = 5  # θ3 grid of the Jacobians in the LMIs
+CHECK_TILTS = 21  # θ3 grid of the NumPy re-check
+LDI_BISECTIONS = 4  # reach bisections per box when the direct maximisation fails its check
+
+
+def _anti_windup_matrix(controller) -> np.ndarray:
+    """E with ξ̇ ∋ E·(u − sat u): the back-calculation's integrator correction per volt of excess."""
+    nz, r = controller.n_integrators, np.zeros(len(controller.mode.outputs))
+    zero = np.zeros(nz)
+    return np.column_stack([controller.integrator_rate(np.zeros(4), r, zero, np.zeros(2), e) for e in np.eye(2)])
+
+
+def _loop(controller, A: np.ndarray, B: np.ndarray) -> LoopVertex:
+    """The saturated loop around the plant (A, B): integrators, law G = ∂u/∂(x, ξ), anti-windup."""
+    Cz = integrator_output_matrix(controller)
+    nz = Cz.shape[0]
+    return LoopVertex(np.block([[A, np.zeros((4, nz))], [-Cz, np.zeros((nz, nz))]]),
+                      np.vstack([B, np.zeros((nz, 2))]), np.hstack(controller_gains(controller)),
+                      np.vstack([np.zeros((4, 2)), _anti_windup_matrix(controller)]))
+
+
+def _refusal(controller, chairs) -> RegionCertificate | None:
+    """Why no ellipsoid can be certified for this controller, or None."""
+    if controller.Ts is not None:
+        return RegionCertificate.refused("not covered: the ellipsoid is certified for continuous-time laws")
+    if shared_equilibria([closed_loop(law_for(controller, p), p) for p in chairs]).shape[1]:
+        return RegionCertificate.refused("a line of equilibria (free rolling, v not controlled): "
+                                         "no bounded invariant ellipsoid")
+    if hasattr(controller, "S"):
+        return RegionCertificate.refused("not covered: the sliding mode's boundary layer is a second "
+                                         "nonlinearity (slope ρ/ε = 2400 V per unit σ); its sector LMIs "
+                                         "were too ill-conditioned to pass the NumPy check")
+    return None
+
+
+def region_of_attraction(controller, base: BalanceParams, box: dict | None = None, points: int = 3,
+                         at_least: float | None = None) -> RegionCertificate:
+    """Linearised chair: invariant ellipsoid under ±u_max (V) for every chair of ``box`` (default:
+    the nominal chair); ``reach`` is the largest certified initial tilt (rad). With ``at_least``
+    (rad), only whether that tilt is certified (one LMI solve)."""
+    names = list(box or {})
+    grid = box_points(box, points)[1] if box else [()]
+    chairs = [base.model_copy(update=dict(zip(names, map(float, g)))) for g in grid]
+    refused = _refusal(controller, chairs)
+    if refused is not None:
+        return refused
+    loops = [_loop(law_for(controller, p), *linear_model(p)) for p in chairs]
+    direction = np.eye(loops[0].A.shape[0])[THETA3]
+    return invariant_ellipsoid(loops, controller.u_max, direction, [(direction, FALL)], at_least=at_least)
+
+
+@lru_cache(maxsize=None)
+def _plant_jacobian() -> ca.Function:
+    x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("u", 2), ca.SX.sym("p", plant().size1_in(2)), \
+        ca.SX.sym("w", len(W_NAMES))
+    f = plant()(x, u, p, w)
+    return ca.Function("balance_jacobians", [x, u, p, w], [ca.jacobian(f, x), ca.jacobian(f, u)])
+
+
+def _ldi_loops(controller, params: BalanceParams, tilt: float, rate: float, speed: float, tilts: int):
+    """Loops at the Jacobians over |θ3| ≤ tilt (a grid), θ̇3 = ±rate, v = ±speed, common V = ±u_max."""
+    jac, p, w = _plant_jacobian(), to_vector(params), np.zeros(len(W_NAMES))
+    loops = []
+    for th, dth, v, volt in itertools.product(np.linspace(-tilt, tilt, tilts), (-rate, rate), (-speed, speed),
+                                              (-controller.u_max, controller.u_max)):
+        A, B = jac(np.array([v, 0.0, dth, th]), np.array([volt, volt]), p, w)
+        loops.append(_loop(controller, np.asarray(A), np.asarray(B)))
+    return loops
+
+
+def nonlinear_region(controller, params: BalanceParams, at_least: float | None = None) -> RegionCertificate:
+    """Nonlinear chair without rolling resistance: the best invariant ellipsoid over LDI_BOXES; its
+    ``reach`` is the largest certified initial tilt (rad)."""
+    quiet = params.model_copy(update={"f_R": 0.0})
+    refused = _refusal(controller, [quiet])
+    if refused is not None:
+        return refused
+    law, best = law_for(controller, quiet), None
+    for tilt, rate, speed in LDI_BOXES:
+        loops = _ldi_loops(law, quiet, tilt, rate, speed, LDI_TILTS)
+        e = np.eye(loops[0].A.shape[0])
+        cert = invariant_ellipsoid(loops, law.u_max, e[THETA3], [(e[THETA3], tilt), (e[DTHETA3], rate),
+                                                                 (e[V], speed)], LDI_BISECTIONS, at_least)
+        if cert.certified and _holds_on(cert, _ldi_loops(law, quiet, tilt, rate, speed, CHECK_TILTS)):
+            if best is None or cert.reach > best.reach:
+                best = cert
+            if at_least is not None:
+                break
+    return best or RegionCertificate.refused("no ellipsoid over the Jacobian boxes tried passed the checks")
+
+
+def _holds_on(cert: RegionCertificate, loops) -> bool:
+    """The NumPy re-check of the Lyapunov inequality on another set of loops (a finer grid)."""
+    P = cert.P
+    return all(np.linalg.eigvalsh(M.T @ P + P @ M).max() <= 0 for lp in loops for M in lp.vertex_matrices(cert.H))
