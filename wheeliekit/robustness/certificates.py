@@ -76,6 +76,6 @@ def certified_parameter_limit(controller, base: BalanceParams, name: str, end: f
     """Largest b such that the linear closed loop is certified (common P) for every value of
     ``name`` in [nominal, b], searched up to ``end``; NaN if not even a small interval is."""
     start = float(getattr(base, name))
-    tol = tol if tol is not None else 0.005 * abs(end - start)
+    tol = tol if tol is not None else 0.01 * abs(start)
     return certified_interval_end(lambda box: certify_box(controller, base, box, points, iterations=1),
                                   name, start, end, tol)

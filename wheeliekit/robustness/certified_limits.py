@@ -26,8 +26,10 @@ import numpy as np
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.balance_regions import nonlinear_region, region_of_attraction
 from wheeliekit.robustness.certificates import certified_parameter_limit
+from wheeliekit.robustness.lyapunov import certified_interval_end
 
 TILT_CONDITION = np.deg2rad(10.0)  # rad, Table 6.4 condition 2 (§6.1)
+CERTIFIED_TOL = 0.01  # bisection tolerance of a certified parameter limit, × the nominal value
 LOCAL = "common P over [nominal, value] (linearised, unsaturated)"
 REGION = "invariant ellipsoid under ±24 V, nonlinear chair without rolling resistance (Jacobian LDI)"
 REGION_TILT = "ellipsoid under ±24 V holding the 10° tilt for every value in [nominal, value] (linearised)"
@@ -40,26 +42,15 @@ def _why_not(status: str) -> str:
 def _region_limit(controller, params: BalanceParams, name: str, end: float, tol: float) -> tuple[float, str]:
     """Largest b with the 10° tilt inside one invariant ellipsoid for every value in [nominal, b]."""
     start = float(getattr(params, name))
-
-    def holds(b):
-        return region_of_attraction(controller, params, {name: (start, b)}, points=3,
-                                    at_least=TILT_CONDITION).certified
-
-    if not holds(start + tol):
-        nominal = region_of_attraction(controller, params)
-        if not nominal.certified:
-            return math.nan, _why_not(nominal.status)
-        return math.nan, f"not certified: the nominal ellipsoid reaches {np.rad2deg(nominal.reach):.1f}° < 10°"
-    lo, hi = start + tol, end
-    if holds(end):
-        return float(end), REGION_TILT
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if holds(mid):
-            lo = mid
-        else:
-            hi = mid
-    return float(lo), REGION_TILT
+    value = certified_interval_end(
+        lambda box: region_of_attraction(controller, params, box, points=3, at_least=TILT_CONDITION),
+        name, start, end, tol)
+    if not math.isnan(value):
+        return value, REGION_TILT
+    nominal = region_of_attraction(controller, params)
+    if not nominal.certified:
+        return math.nan, _why_not(nominal.status)
+    return math.nan, f"not certified: the nominal ellipsoid reaches {np.rad2deg(nominal.reach):.1f}° < 10°"
 
 
 def certified_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
@@ -69,7 +60,7 @@ def certified_cell(table: str, controller, params: BalanceParams, quantity: str,
         return math.nan, "not covered: certificates are for continuous-time laws"
     if table == "6.4":
         end = bracket[1]
-        tol = 0.005 * abs(end - float(getattr(params, searched)))
+        tol = CERTIFIED_TOL * abs(float(getattr(params, searched)))  # relative to the nominal value
         if condition == "2":
             value, how = _region_limit(controller, params, searched, end, tol)
             if not math.isnan(value):

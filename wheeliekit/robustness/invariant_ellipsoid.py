@@ -11,9 +11,9 @@ satisfies M_D·Q + Q·M_Dᵀ ≺ 0 (Hu & Lin's convex-hull representation of sat
 conditions are LMIs in (Q, Z); the ellipsoid is stretched along a direction d (e.g. the initial
 chassis tilt) by minimising γ subject to [[γ, dᵀ], [d, Q]] ≽ 0, so t·d ∈ ℰ for |t| ≤ 1/√γ.
 
-Several systems (the vertices and grid of a parameter box, or the two gains bounding a sector
-nonlinearity) are handled at once: one ellipsoid for all of them. Extra linear bounds |c·x| ≤ b on
-ℰ (e.g. the sliding mode's boundary layer, inside which its law is sector-bounded) are LMIs too.
+Several systems (the vertices and grid of a parameter box, or the Jacobians of a nonlinear plant
+over a box of states) are handled at once: one ellipsoid for all of them. Extra linear bounds
+|c·x| ≤ b on ℰ (a fall angle, the state box of such Jacobians) are LMIs too.
 """
 
 from __future__ import annotations
@@ -79,17 +79,13 @@ class RegionCertificate:
         rows = [(h, u) for h, u in zip(self.H, self.u_max)] + list(self.bounds)
         if any(c @ Q @ c > b ** 2 * (1 + tol) for c, b in rows):
             return False
-        x0 = self.reach * (1 - BOUND_MARGIN) * self.direction
+        x0 = self.reach * self.direction
         return bool(x0 @ P @ x0 <= 1 + tol)
 
     @classmethod
     def refused(cls, status: str, u_max=None, direction=None, loops=(), bounds=()) -> "RegionCertificate":
         """No certificate, and why."""
         return cls(False, float("nan"), None, None, u_max, direction, list(loops), list(bounds), status)
-
-    def contains(self, x) -> bool:
-        x = np.asarray(x, float)
-        return bool(self.certified and x @ self.P @ x <= 1.0)
 
     def to_dict(self) -> dict:
         return {"certified": self.certified, "reach": self.reach, "status": self.status,
@@ -115,7 +111,7 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
         if solution is None:
             return RegionCertificate.refused(status, u_max, d, loops, bounds)
         P, H = solution
-        found = 1.0 / np.sqrt(float(d @ P @ d))
+        found = (1 - BOUND_MARGIN) / np.sqrt(float(d @ P @ d))  # reported a hair inside the boundary
         cert = RegionCertificate(True, found, P, H, u_max, d, loops, list(bounds), status)
         if cert.verify():
             return cert

@@ -207,9 +207,10 @@ def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[
     return lo, best
 
 
-def certified_interval_end(certify: Callable[[dict], Certificate], name: str, start: float, end: float,
+def certified_interval_end(certify: Callable[[dict], object], name: str, start: float, end: float,
                            tol: float) -> float:
-    """Largest b in (start, end] with [start, b] certified for parameter ``name`` (NaN if none)."""
+    """Largest b in (start, end] with [start, b] certified for parameter ``name`` (NaN if none);
+    ``certify(box)`` returns any certificate with a ``certified`` flag."""
     lo, hi, found = start, end, False
     if certify({name: (start, end)}).certified:
         return float(end)
