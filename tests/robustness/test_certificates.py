@@ -47,3 +47,19 @@ def test_no_certificate_and_the_destabilising_point_when_the_grid_has_one():
     assert not cert.certified and cert.destabilising_point is not None
     A = closed_loop(design_balance("pi", "joystick"), BASE.model_copy(update=cert.destabilising_point))
     assert np.linalg.eigvals(A).real.max() > 0
+
+
+def test_certified_table_intervals_swept_by_simulation_have_no_unstable_point():
+    """The certified column of Table 6.4: every value of [nominal, certified] is stable in simulation."""
+    from wheeliekit.robustness.certificates import certified_parameter_limit
+    base = plant_params("derived-fit")
+    for name in ("lqr", "scheduled"):
+        controller = design_balance(name, "joystick", "derived-fit")
+        for param, end in (("m4", 2500.0), ("l3", 3.0)):
+            limit = certified_parameter_limit(controller, base, param, end)
+            values = np.linspace(getattr(base, param), limit, 8)
+            cases = [{param: float(v), "theta3_0": 0.02} for v in values]
+            # (the batch simulator gives a scheduled law each point's own gains)
+            stable, _ = BalanceCriterion().judge(simulate_batch(controller, *batch_inputs(base, "joystick", cases), 10.0))
+            print(f"{name}: {param} certified up to {limit:.3f}; simulated stable on all 8 points: {stable.all()}")
+            assert stable.all(), values[~stable]
