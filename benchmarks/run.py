@@ -173,15 +173,18 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
 
 
 def table64_wall_s() -> dict:
-    """Wall time to regenerate the Table 6.4 study (examples/sweeps/table64.toml) on 2 workers."""
+    """Wall time to regenerate the Table 6.4 study (examples/sweeps/table64.toml) on 2 workers, and
+    the share the certificates take (baseline: the same study with certify = false, same run)."""
     import tempfile
 
     from wheeliekit.sweeps import load_spec, run_study
     spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / "sweeps" / "table64.toml")
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_study(spec, f"{tmp}/t64", workers=2)
+        simulated_only = run_study(spec.model_copy(update={"certify": False}), f"{tmp}/t64s", workers=2)
     return {"value": summary.wall_s, "unit": "s", "goal": 120.0, "points": summary.total,
-            "failed": summary.failed}
+            "failed": summary.failed, "simulated_only_s": simulated_only.wall_s,
+            "with_certificates_vs_simulated_only": summary.wall_s / simulated_only.wall_s}
 
 
 BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,

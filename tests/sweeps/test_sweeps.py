@@ -189,3 +189,30 @@ def test_shipped_studies_are_valid():
     counts = {f.stem: count_points(load_spec(f)) for f in root.glob("*.toml")}
     assert counts["quick"] >= 200
     assert counts["wheelie_grid"] == 36
+
+
+LIMITS_STUDY = """
+[study]
+name = "table-6.3-lqr"
+plant = "balance"
+task = "limits"
+table = "6.3"
+controllers = ["lqr", "robust"]
+modes = ["joystick"]
+model = "derived-fit"
+certify = {certify}
+"""
+
+
+@pytest.mark.parametrize("certify", [True, False])
+def test_limits_study_carries_the_certified_column_unless_told_not_to(tmp_path, certify):
+    path = tmp_path / "t63.toml"
+    path.write_text(LIMITS_STUDY.format(certify=str(certify).lower()))
+    run_study(load_spec(path), tmp_path / "out", workers=1)
+    frame, _ = results_frame(tmp_path / "out")
+    tilt = frame[(frame["quantity"] == "chassis_longitudinal_lean") & (frame["condition"].astype(str) == "1")]
+    if certify:
+        assert (tilt["certified"] > 0.05).all() and (tilt["certified"] < tilt["limit"]).all()
+        assert tilt["certified_by"].str.contains("nonlinear chair").all()
+    else:
+        assert "certified" not in frame or frame["certified"].isna().all()

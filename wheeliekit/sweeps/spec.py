@@ -131,6 +131,7 @@ class StudySpec(BaseModel):
     sampling: Sampling | None = None
     limit: LimitSearch | None = None
     table: Literal["6.1", "6.2", "6.3", "6.4"] | None = None  # task "limits": seed 001's tables
+    certify: bool = True  # task "limits": certified limits beside the simulated ones (LMIs)
     chunk: int = Field(0, ge=0, le=10_000, description="points per task; 0 chooses")
     description: str = ""
 

@@ -199,7 +199,7 @@ def _limit_chunk(ctx: _Context, points: list[dict], keep) -> list[dict]:
         cells = {(m["inputs"]["condition"], m["inputs"]["quantity"]): m["point_id"] for m in members}
         try:
             rows = limit_rows(spec.table, ctx.controller(controller, mode), mode, ctx.base, set(cells),
-                              noise_sigma=sigma)
+                              noise_sigma=sigma, certify=spec.certify)
             by_cell = {(r["condition"], r["quantity"]): r for r in rows}
             results = [("done", {k: by_cell[c].get(k) for k in keep}, "") for c in cells]
         except Exception as exc:  # the whole group failed: record each point with the reason
