@@ -10,7 +10,7 @@ from wheeliekit.models.wheelie import phase2
 from wheeliekit.params import preset
 from wheeliekit.robustness.lyapunov import box_points
 from wheeliekit.robustness.wheelie_certificates import (WHEELIE_BOX, certify_wheelie_box, largest_wheelie_box,
-                                                        wheelie_region)
+                                                        wheelie_nonlinear_region, wheelie_region)
 
 BASE = preset()
 
@@ -64,10 +64,12 @@ def test_largest_user_box_is_certified():
 
 
 @pytest.mark.parametrize("torque_max", [40.0, 100.0])
-def test_wheelie_region_under_the_torque_bound_recovers_without_touchdown(torque_max):
-    cert = wheelie_region(paper_gains(), torque_max)
+@pytest.mark.parametrize("region", [wheelie_region, wheelie_nonlinear_region])
+def test_wheelie_region_under_the_torque_bound_recovers_without_touchdown(torque_max, region):
+    cert = region(paper_gains(), torque_max)
     assert cert.certified and cert.verify()
-    print(f"|τ| ≤ {torque_max:g} N·m: certified φ(0) = {cert.reach:.3f} rad (φ0 = {compose(BASE).phi0:.3f})")
+    print(f"{region.__name__}, |τ| ≤ {torque_max:g} N·m: certified φ(0) = {cert.reach:.3f} rad "
+          f"(φ0 = {compose(BASE).phi0:.3f})")
     for sign in (1.0, -1.0):
         sol, body = phase2_run(BASE, paper_gains().K, sign * cert.reach * 0.999, torque_max)
         assert sol.status == 0 and abs(sol.y[0, -1]) < 1e-3  # no touchdown, no fall, back to balance

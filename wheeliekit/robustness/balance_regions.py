@@ -29,7 +29,8 @@ from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.models.balance import W_NAMES, plant, to_vector
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.certificates import closed_loop, controller_gains, integrator_output_matrix, law_for
-from wheeliekit.robustness.invariant_ellipsoid import LoopVertex, RegionCertificate, invariant_ellipsoid
+from wheeliekit.robustness.invariant_ellipsoid import (LoopVertex, RegionCertificate, best_ellipsoid,
+                                                        invariant_ellipsoid)
 from wheeliekit.robustness.lyapunov import box_points, shared_equilibria
 
 THETA3, DTHETA3, V = 3, 2, 0  # indices in x = (v, ω, θ̇3, θ3, ξ…)
@@ -113,21 +114,12 @@ def nonlinear_region(controller, params: BalanceParams, at_least: float | None =
     refused = _refusal(controller, [quiet])
     if refused is not None:
         return refused
-    law, best = law_for(controller, quiet), None
-    for tilt, rate, speed in LDI_BOXES:
-        loops = _ldi_loops(law, quiet, tilt, rate, speed, LDI_TILTS)
-        e = np.eye(loops[0].A.shape[0])
-        cert = invariant_ellipsoid(loops, law.u_max, e[THETA3], [(e[THETA3], tilt), (e[DTHETA3], rate),
-                                                                 (e[V], speed)], LDI_BISECTIONS, at_least)
-        if cert.certified and _holds_on(cert, _ldi_loops(law, quiet, tilt, rate, speed, CHECK_TILTS)):
-            if best is None or cert.reach > best.reach:
-                best = cert
-            if at_least is not None:
-                break
-    return best or RegionCertificate.refused("no ellipsoid over the Jacobian boxes tried passed the checks")
+    law = law_for(controller, quiet)
+    e = np.eye(4 + law.n_integrators)
 
-
-def _holds_on(cert: RegionCertificate, loops) -> bool:
-    """The NumPy re-check of the Lyapunov inequality on another set of loops (a finer grid)."""
-    P = cert.P
-    return all(np.linalg.eigvalsh(M.T @ P + P @ M).max() <= 0 for lp in loops for M in lp.vertex_matrices(cert.H))
+    def candidates():
+        for tilt, rate, speed in LDI_BOXES:
+            yield (_ldi_loops(law, quiet, tilt, rate, speed, LDI_TILTS),
+                   [(e[THETA3], tilt), (e[DTHETA3], rate), (e[V], speed)],
+                   _ldi_loops(law, quiet, tilt, rate, speed, CHECK_TILTS))
+    return best_ellipsoid(candidates(), law.u_max, e[THETA3], LDI_BISECTIONS, at_least)

@@ -23,7 +23,7 @@ CERTIFICATE_COLUMNS = {
     "destabilising_point": ("-", "a sampled unstable point, if any"),
     "region_reach_nominal": ("rad", "largest certified initial tilt, nominal chair (θ3 or φ)"),
     "region_reach_box": ("rad", "the same for every chair of the box"),
-    "region_reach_nonlinear": ("rad", "largest certified initial tilt of the nonlinear chair (seed 001)"),
+    "region_reach_nonlinear": ("rad", "largest certified initial tilt (θ3 or φ), nonlinear chair"),
     "region_status": ("-", "why there is no region, if none"),
     "input_bound": ("V or N·m", "the saturation the region respects"),
 }
@@ -37,7 +37,7 @@ class Certification:
     certificate: Certificate
     region_nominal: RegionCertificate | None = None
     region_box: RegionCertificate | None = None
-    region_nonlinear: RegionCertificate | None = None  # seed 001 only: the nonlinear chair
+    region_nonlinear: RegionCertificate | None = None  # the nonlinear chair, nominal user
     input_bound: float | None = None  # V (balance) or N·m (wheelie)
     meta: dict = field(default_factory=dict)
 
@@ -94,7 +94,8 @@ def certify_wheelie(gains: str = "paper", box: dict | None = None, points: int =
     """Seed 000: certificate of the wheelie's gains over a box of users, and the torque-bounded region."""
     from wheeliekit.models import compose
     from wheeliekit.params import preset
-    from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX, certify_wheelie_box, wheelie_region
+    from wheeliekit.robustness.wheelie_certificates import (WHEELIE_BOX, certify_wheelie_box,
+                                                            wheelie_nonlinear_region, wheelie_region)
     from wheeliekit.robustness.wheelie_families import wheelie_controller
 
     if gains not in WHEELIE_GAINS:
@@ -102,12 +103,13 @@ def certify_wheelie(gains: str = "paper", box: dict | None = None, points: int =
                           f"{', '.join(WHEELIE_GAINS)}")
     base = preset()
     box = dict(box or WHEELIE_BOX)
-    for name, (lo, hi) in box.items():
-        base.replace(**{name: lo}), base.replace(**{name: hi})  # one-line ParameterError if invalid
+    for name, (lo, hi) in box.items():  # names and ranges validated before any work
+        for v in (lo, hi):
+            base.replace(**{name: v})  # a one-line ParameterError if invalid
     law = wheelie_controller(gains, compose(base))
     cert = certify_wheelie_box(law, box, base, points)
-    regions = (wheelie_region(law, torque_max, None, base), wheelie_region(law, torque_max, box, base)) \
-        if region else (None, None)
+    regions = (wheelie_region(law, torque_max, None, base), wheelie_region(law, torque_max, box, base),
+               wheelie_nonlinear_region(law, torque_max, base)) if region else (None, None, None)
     return Certification("wheelie", gains, None, cert, *regions, input_bound=torque_max,
                          meta={"K": [float(k) for k in law.K]})
 

@@ -168,3 +168,25 @@ def _solve_lmis(loops, R, u_max, d, bounds, reach):
         return None, f"{prob.status}; Q is not positive definite"
     P = np.linalg.inv(0.5 * (Qx + Qx.T))
     return (0.5 * (P + P.T), Z.value @ np.linalg.inv(Qy) @ R), prob.status
+
+
+def best_ellipsoid(candidates, u_max, direction, bisections: int = 4, at_least: float | None = None):
+    """The furthest-reaching ellipsoid over candidate LDIs: each candidate is (loops, bounds,
+    check_loops), the Lyapunov inequality re-checked in NumPy on ``check_loops`` (a finer grid of the
+    same inclusion). With ``at_least``, the first candidate that reaches it."""
+    best = None
+    for loops, bounds, check_loops in candidates:
+        cert = invariant_ellipsoid(loops, u_max, direction, bounds, bisections, at_least)
+        if cert.certified and holds_on(cert, check_loops):
+            if best is None or cert.reach > best.reach:
+                best = cert
+            if at_least is not None:
+                break
+    return best or RegionCertificate.refused("no ellipsoid over the state boxes tried passed the checks")
+
+
+def holds_on(cert: RegionCertificate, loops) -> bool:
+    """The NumPy re-check of the Lyapunov inequality on other loops (a finer grid)."""
+    P = cert.P
+    return all(np.linalg.eigvalsh(M.T @ P + P @ M).max() <= 0 for lp in loops for M in lp.vertex_matrices(cert.H))
+
