@@ -14,6 +14,7 @@ import pandas as pd
 
 from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, to_vector
 from wheeliekit.params.balance import BalanceParams
+from wheeliekit.robustness.certified_limits import certified_cell
 from wheeliekit.sim.batch import BatchOptions, BatchResult, simulate_batch
 
 CONTROLLER_ORDER = ("pi", "lqr", "smc", "robust", "scheduled")
@@ -149,8 +150,6 @@ def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=N
                options: BatchOptions | None = None, certify: bool = True) -> list[dict]:
     """Rows (simulated limit beside the printed value and, with ``certify``, the certified one) of
     one controller × mode of Table 6.1–6.3 or 6.4; ``cells`` restricts to some (condition, quantity)."""
-    from wheeliekit.robustness.certified_limits import certified_cell
-
     criterion = criterion or BalanceCriterion()
     cases = [c for c in limit_cases(table, mode) if cells is None or (c["condition"], c["quantity"]) in cells]
     if not cases:
@@ -191,6 +190,6 @@ def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
     wide.columns = [f"{col} {what}" for what, col in wide.columns]
     order = sorted(wide.columns, key=lambda c: (c.split(" ")[0], values.index(c.split(" ")[1])))
     wide = wide[order].reset_index()
-    rank = {k: i for i, k in enumerate(CONTROLLER_ORDER)}
-    return wide.sort_values(["controller", "quantity"], key=lambda col: col.map(rank) if col.name == "controller"
-                            else col, kind="mergesort").reset_index(drop=True)
+    rank = wide["controller"].map({k: i for i, k in enumerate(CONTROLLER_ORDER)})
+    return (wide.assign(_rank=rank).sort_values(["_rank", "quantity"], kind="mergesort")
+            .drop(columns="_rank").reset_index(drop=True))

@@ -28,7 +28,7 @@ import numpy as np
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.models.balance import W_NAMES, plant, to_vector
 from wheeliekit.params.balance import BalanceParams
-from wheeliekit.robustness.certificates import closed_loop, controller_gains, integrator_output_matrix, law_for
+from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for
 from wheeliekit.robustness.invariant_ellipsoid import (LoopVertex, RegionCertificate, best_ellipsoid,
                                                         invariant_ellipsoid)
 from wheeliekit.robustness.lyapunov import box_points, shared_equilibria
@@ -49,20 +49,29 @@ def _anti_windup_matrix(controller) -> np.ndarray:
     return np.column_stack([controller.integrator_rate(np.zeros(4), r, zero, np.zeros(2), e) for e in np.eye(2)])
 
 
-def _loop(controller, A: np.ndarray, B: np.ndarray) -> LoopVertex:
-    """The saturated loop around the plant (A, B): integrators, law G = ∂u/∂(x, ξ), anti-windup."""
+def _closing(controller):
+    """(A, B) ↦ the saturated loop around that plant: integrators, law G = ∂u/∂(x, ξ) and the
+    anti-windup E, computed once per law."""
     Cz = integrator_output_matrix(controller)
     nz = Cz.shape[0]
-    return LoopVertex(np.block([[A, np.zeros((4, nz))], [-Cz, np.zeros((nz, nz))]]),
-                      np.vstack([B, np.zeros((nz, 2))]), np.hstack(controller_gains(controller)),
-                      np.vstack([np.zeros((4, 2)), _anti_windup_matrix(controller)]))
+    G = np.hstack(controller_gains(controller))
+    E = np.vstack([np.zeros((4, 2)), _anti_windup_matrix(controller)])
+
+    def close(A: np.ndarray, B: np.ndarray) -> LoopVertex:
+        return LoopVertex(np.block([[A, np.zeros((4, nz))], [-Cz, np.zeros((nz, nz))]]),
+                          np.vstack([B, np.zeros((nz, 2))]), G, E)
+    return close
 
 
-def _refusal(controller, chairs) -> RegionCertificate | None:
-    """Why no ellipsoid can be certified for this controller, or None."""
+def _linear_loops(controller, chairs) -> list[LoopVertex]:
+    return [_closing(law_for(controller, p))(*linear_model(p)) for p in chairs]
+
+
+def _refusal(controller, loops) -> RegionCertificate | None:
+    """Why no ellipsoid can be certified for this controller (its linear ``loops``), or None."""
     if controller.Ts is not None:
         return RegionCertificate.refused("not covered: the ellipsoid is certified for continuous-time laws")
-    if shared_equilibria([closed_loop(law_for(controller, p), p) for p in chairs]).shape[1]:
+    if shared_equilibria([lp.A + lp.B @ lp.G for lp in loops]).shape[1]:
         return RegionCertificate.refused("a line of equilibria (free rolling, v not controlled): "
                                          "no bounded invariant ellipsoid")
     if hasattr(controller, "S"):
@@ -79,11 +88,10 @@ def region_of_attraction(controller, base: BalanceParams, box: dict | None = Non
     (rad), only whether that tilt is certified (one LMI solve)."""
     names = list(box or {})
     grid = box_points(box, points)[1] if box else [()]
-    chairs = [base.model_copy(update=dict(zip(names, map(float, g)))) for g in grid]
-    refused = _refusal(controller, chairs)
+    loops = _linear_loops(controller, [base.model_copy(update=dict(zip(names, map(float, g)))) for g in grid])
+    refused = _refusal(controller, loops)
     if refused is not None:
         return refused
-    loops = [_loop(law_for(controller, p), *linear_model(p)) for p in chairs]
     direction = np.eye(loops[0].A.shape[0])[THETA3]
     return invariant_ellipsoid(loops, controller.u_max, direction, [(direction, FALL)], at_least=at_least)
 
@@ -98,12 +106,12 @@ def _plant_jacobian() -> ca.Function:
 
 def _ldi_loops(controller, params: BalanceParams, tilt: float, rate: float, speed: float, tilts: int):
     """Loops at the Jacobians over |θ3| ≤ tilt (a grid), θ̇3 = ±rate, v = ±speed, common V = ±u_max."""
-    jac, p, w = _plant_jacobian(), to_vector(params), np.zeros(len(W_NAMES))
+    jac, p, w, close = _plant_jacobian(), to_vector(params), np.zeros(len(W_NAMES)), _closing(controller)
     loops = []
     for th, dth, v, volt in itertools.product(np.linspace(-tilt, tilt, tilts), (-rate, rate), (-speed, speed),
                                               (-controller.u_max, controller.u_max)):
         A, B = jac(np.array([v, 0.0, dth, th]), np.array([volt, volt]), p, w)
-        loops.append(_loop(controller, np.asarray(A), np.asarray(B)))
+        loops.append(close(np.asarray(A), np.asarray(B)))
     return loops
 
 
@@ -111,7 +119,7 @@ def nonlinear_region(controller, params: BalanceParams, at_least: float | None =
     """Nonlinear chair without rolling resistance: the best invariant ellipsoid over LDI_BOXES; its
     ``reach`` is the largest certified initial tilt (rad)."""
     quiet = params.model_copy(update={"f_R": 0.0})
-    refused = _refusal(controller, [quiet])
+    refused = _refusal(controller, _linear_loops(controller, [quiet]))
     if refused is not None:
         return refused
     law = law_for(controller, quiet)

@@ -17,6 +17,9 @@ from wheeliekit.robustness.lyapunov import (Certificate, certified_interval_end,
                                             largest_certified_box)
 
 
+LIMIT_TOL = 0.01  # bisection tolerance of a certified parameter limit, × the nominal value
+
+
 def controller_gains(controller) -> tuple[np.ndarray, np.ndarray]:
     """(∂u/∂x over the full x = (v, ω, θ̇3, θ3), ∂u/∂ξ) at the origin, by central differences (V per unit)."""
     nz = controller.n_integrators
@@ -76,6 +79,6 @@ def certified_parameter_limit(controller, base: BalanceParams, name: str, end: f
     """Largest b such that the linear closed loop is certified (common P) for every value of
     ``name`` in [nominal, b], searched up to ``end``; NaN if not even a small interval is."""
     start = float(getattr(base, name))
-    tol = tol if tol is not None else 0.01 * abs(start)
+    tol = tol if tol is not None else LIMIT_TOL * abs(start)
     return certified_interval_end(lambda box: certify_box(controller, base, box, points, iterations=1),
                                   name, start, end, tol)

@@ -25,11 +25,10 @@ import numpy as np
 
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.balance_regions import nonlinear_region, region_of_attraction
-from wheeliekit.robustness.certificates import certified_parameter_limit
+from wheeliekit.robustness.certificates import LIMIT_TOL, certified_parameter_limit
 from wheeliekit.robustness.lyapunov import certified_interval_end
 
 TILT_CONDITION = np.deg2rad(10.0)  # rad, Table 6.4 condition 2 (§6.1)
-CERTIFIED_TOL = 0.01  # bisection tolerance of a certified parameter limit, × the nominal value
 LOCAL = "common P over [nominal, value] (linearised, unsaturated)"
 REGION = "invariant ellipsoid under ±24 V, nonlinear chair without rolling resistance (Jacobian LDI)"
 REGION_TILT = "ellipsoid under ±24 V holding the 10° tilt for every value in [nominal, value] (linearised)"
@@ -60,7 +59,7 @@ def certified_cell(table: str, controller, params: BalanceParams, quantity: str,
         return math.nan, "not covered: certificates are for continuous-time laws"
     if table == "6.4":
         end = bracket[1]
-        tol = CERTIFIED_TOL * abs(float(getattr(params, searched)))  # relative to the nominal value
+        tol = LIMIT_TOL * abs(float(getattr(params, searched)))  # relative to the nominal value
         if condition == "2":
             value, how = _region_limit(controller, params, searched, end, tol)
             if not math.isnan(value):
