@@ -173,12 +173,13 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
 
 
 def table64_wall_s() -> dict:
-    """Wall time to regenerate the Table 6.4 study (examples/sweeps/table64.toml) on 2 workers, and
+    """Wall time to regenerate the shipped Table 6.4 study (`table64`) on 2 workers, and
     the share the certificates take (baseline: the same study with certify = false, same run)."""
     import tempfile
 
-    from wheeliekit.sweeps import load_spec, run_study
-    spec = load_spec(Path(__file__).resolve().parents[1] / "examples" / "sweeps" / "table64.toml")
+    from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.shipped import load_shipped
+    spec = load_shipped("table64")
     with tempfile.TemporaryDirectory() as tmp:
         summary = run_study(spec, f"{tmp}/t64", workers=2)
         simulated_only = run_study(spec.model_copy(update={"certify": False}), f"{tmp}/t64s", workers=2)

@@ -11,9 +11,10 @@ import pandas as pd
 import pytest
 
 from wheeliekit.cli import main
-from wheeliekit.errors import ConfigError
+from wheeliekit.errors import ConfigError, UnknownNameError
 from wheeliekit.sweeps import count_points, expand, load_spec, run_study
 from wheeliekit.sweeps.results import results_frame
+from wheeliekit.sweeps.shipped import describe_shipped, load_shipped, resolve_spec
 from wheeliekit.sweeps.tasks import evaluate_chunk
 
 TORQUE_STUDY = """
@@ -184,11 +185,17 @@ def test_status_and_export_cli(tmp_path, capsys):
     assert main(["sweep", "status", str(tmp_path / "nothing")]) == 2
 
 
-def test_shipped_studies_are_valid():
-    root = Path(__file__).resolve().parents[2] / "examples" / "sweeps"
-    counts = {f.stem: count_points(load_spec(f)) for f in root.glob("*.toml")}
-    assert counts["quick"] >= 200
-    assert counts["wheelie_grid"] == 36
+def test_shipped_studies_are_package_data_and_valid():
+    rows = {r["name"]: r for r in describe_shipped()}
+    assert {"quick", "table61", "table62", "table63", "table64", "table63_discrete_noise",
+            "table64_discrete_noise", "balance_region", "balance_region_mc", "wheelie_grid",
+            "wheelie_gains", "wheelie_population"} <= set(rows)
+    assert rows["quick"]["points"] >= 200 and rows["wheelie_grid"]["points"] == 36
+    assert all(r["description"] for r in rows.values())
+    assert load_shipped("table64").table == "6.4"
+    assert resolve_spec("quick").name == "quick"
+    with pytest.raises(UnknownNameError, match="unknown study 'nope'"):
+        resolve_spec("nope")
 
 
 LIMITS_STUDY = """

@@ -62,7 +62,8 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
     from wheeliekit.robustness.wheelie_families import family_cases, run_cases
     from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
-    from wheeliekit.sweeps import load_spec, run_study
+    from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.shipped import load_shipped
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -123,10 +124,9 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     pages.append(("Seed 001 designs beside the thesis", "designs/designs.html"))
 
     say("seed 001: Tables 6.1–6.4 (sweeps)")
-    root = Path(__file__).resolve().parents[2] / "examples" / "sweeps"
     for number in ("61", "62", "63", "64"):
         folder = out / "tables" / f"table{number}"
-        spec = load_spec(_spec_path(root, number))
+        spec = load_shipped(f"table{number}")
         run_study(spec, folder, workers=workers, resume=(folder / "study.sqlite").exists())
         export_study(folder)
         frame = pd.read_csv(folder / "results.csv")
@@ -158,13 +158,6 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     index.write(out / "index.html")
     return {"index": str(out / "index.html"), "reproduction_csv": str(csv), "rows": len(table),
             "pages": [str(out / href) for _, href in pages] + [str(out / "index.html")]}
-
-
-def _spec_path(root: Path, number: str) -> Path:
-    path = root / f"table{number}.toml"
-    if path.exists():
-        return path
-    raise FileNotFoundError(f"{path} is missing: reproduce runs the shipped table studies")
 
 
 def _index_page(table: pd.DataFrame, pages) -> Page:
