@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+import math
+import os
+import re
 import sys
+import tempfile
+import unicodedata
 from pathlib import Path
 from typing import Optional
 
@@ -14,10 +20,26 @@ from rich.table import Table
 
 from wheeliekit.errors import ConfigError, WheeliekitError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+# rich_markup_mode=None: help text is plain, so units such as "[kg]" are not eaten as markup.
+TYPER = {"no_args_is_help": True, "rich_markup_mode": None}
+app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, **TYPER,
                   help="Trajectory optimisation and robustness of wheelchairs on two wheels.")
 out_console = Console()
 err_console = Console(stderr=True)
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import version
+
+        sys.stdout.write(f"wheeliekit {version('wheeliekit')}\n")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_version,
+                                       help="print the version and exit")) -> None:
+    """Trajectory optimisation and robustness of wheelchairs on two wheels."""
+
 
 PRESET = typer.Option(None, "--preset", help="named parameter set (see `wheeliekit params`)")
 PARAMS = typer.Option(None, "--params", help="TOML file with [user], [chair], [reading]")
@@ -47,9 +69,30 @@ def _params(preset_name, params_file, mass, stature, bmi, offset):
 
 
 def _out_dir(out: Path) -> Path:
+    """Refuse, before any work, an --out that is a file, lies under a file or cannot be written."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
+    existing = next(p for p in [out, *out.absolute().parents] if p.exists())
+    if not existing.is_dir():
+        raise ConfigError(f"--out {out}: {existing} is a file, not a folder")
+    try:  # os.access says yes to root on a read-only filesystem: make and remove an empty folder
+        if not os.access(existing, os.W_OK | os.X_OK):
+            raise PermissionError
+        os.rmdir(tempfile.mkdtemp(prefix=".wheeliekit-probe-", dir=existing))
+    except OSError:
+        raise ConfigError(f"--out {out}: cannot write in {existing} (permission denied or read-only)") from None
     return out
+
+
+def _plain(text: object) -> str:
+    """User-supplied text made inert for a terminal: control characters (escape codes, newlines)
+    shown as escapes, never sent as they are."""
+    return "".join(c if unicodedata.category(c) != "Cc" else repr(c)[1:-1] for c in str(text))
+
+
+def _safe(text: object) -> str:
+    """User-supplied text for a Rich console: inert control characters and escaped markup."""
+    return escape(_plain(text))
 
 
 def _print_json(obj) -> None:
@@ -59,14 +102,14 @@ def _print_json(obj) -> None:
 
 
 def _print_frame(frame) -> None:
-    sys.stdout.write(frame.to_string(index=False) + "\n")
+    sys.stdout.write("\n".join(_plain(line) for line in frame.to_string(index=False).splitlines()) + "\n")
 
 
 def _kv_table(title: str, rows: dict) -> Table:
-    table = Table(title=title, show_header=False)
+    table = Table(title=_safe(title), show_header=False)
     for key, value in rows.items():
         text = f"{value:.6g}" if isinstance(value, float) else str(value)
-        table.add_row(escape(str(key)), escape(text))
+        table.add_row(_safe(key), _safe(text))
     return table
 
 
@@ -176,7 +219,7 @@ def tune(
         "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
 
 
-simulate_app = typer.Typer(no_args_is_help=True, help="Closed-loop simulations.")
+simulate_app = typer.Typer(**TYPER, help="Closed-loop simulations.")
 app.add_typer(simulate_app, name="simulate")
 
 
@@ -278,7 +321,7 @@ def reproduce_designs(
 
 @simulate_app.command("balance")
 def simulate_balance_cmd(
-    controller: str = typer.Option("lqr", help="pi | lqr | smc"),
+    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     scenario: str = typer.Option("initial-tilt", help="trajectory | chassis-pulses | terrain-pulses | "
                                  "terrain-noise | slopes | push-50N | initial-tilt"),
@@ -298,12 +341,12 @@ def simulate_balance_cmd(
     from wheeliekit.sim.balance import BalanceOptions, simulate_balance
     from wheeliekit.sim.balance_scenarios import balance_scenario
 
+    out = _out_dir(out)
     params = plant_params(plant)
     sc = balance_scenario(scenario, mode, seed)
     ctrl = design_balance(controller, mode, design_plant or plant, discrete)
     if hasattr(ctrl, "at"):  # gain scheduling: the law for the simulated user's mass
         ctrl = ctrl.at(params.m4)
-    out = _out_dir(out)
     with err_console.status(f"simulating {controller}/{mode}/{scenario}", spinner="dots"):
         run = simulate_balance(params, ctrl, sc, BalanceOptions(inductance=inductance))
     files = write_balance_run(run, out)
@@ -317,13 +360,25 @@ def simulate_balance_cmd(
         **files}))
 
 
-sweep_app = typer.Typer(no_args_is_help=True, help="Durable, resumable parameter sweeps.")
+sweep_app = typer.Typer(**TYPER, help="Durable, resumable parameter sweeps.")
 app.add_typer(sweep_app, name="sweep")
+
+
+SCHEDULER_ADDRESS = re.compile(r"^(tcp|tls|ws|wss|ucx)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9._-]+):(\d{1,5})$")
+
+
+def _check_scheduler(address: str) -> None:
+    """A Dask scheduler address is SCHEME://HOST:PORT (scheme tcp, tls, ws, wss or ucx)."""
+    match = SCHEDULER_ADDRESS.match(address)
+    if not match or not 1 <= int(match.group(3)) <= 65535:
+        raise ConfigError(f"--scheduler {address!r} is not allowed; expected tcp://HOST:PORT "
+                          "(port 1–65535), e.g. tcp://127.0.0.1:8786")
 
 
 @sweep_app.command("run")
 def sweep_run(
-    spec_file: Path = typer.Argument(..., help="study specification (TOML)"),
+    spec_file: str = typer.Argument(..., help="a study file (TOML) or a shipped study's name "
+                                              "(see `wheeliekit studies`)"),
     out: Path = typer.Option(..., "--out", help="study folder (holds study.sqlite and exports)"),
     workers: Optional[int] = typer.Option(None, "--workers", help="local processes (default: all cores)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler, tcp://HOST:PORT"),
@@ -334,18 +389,22 @@ def sweep_run(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from wheeliekit.reports.sweep_pages import export_study
-    from wheeliekit.sweeps import load_spec, run_study
+    from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.shipped import resolve_spec
 
     if workers is not None and scheduler:
         raise ConfigError("give --workers or --scheduler, not both")
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
-    spec = load_spec(spec_file)
-    columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+    if scheduler:
+        _check_scheduler(scheduler)
+    spec = resolve_spec(spec_file)
+    _out_dir(out)
+    columns = [TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
                TextColumn("failed {task.fields[failed]}"), TextColumn("{task.fields[rate]:.1f} pt/s"),
                TimeRemainingColumn()]
     with Progress(*columns, console=err_console) as bar:
-        task = bar.add_task(spec.name, total=None, failed=0, rate=0.0)
+        task = bar.add_task(_plain(spec.name), total=None, failed=0, rate=0.0)
         started = {}
 
         def progress(done, failed, total):
@@ -363,6 +422,30 @@ def sweep_run(
         _print_json(payload)
         return
     out_console.print(_kv_table(f"Study {spec.name}", payload | {"outputs": ", ".join(files.values())}))
+
+
+@app.command()
+def studies(
+    show: Optional[str] = typer.Option(None, "--show", help="print one shipped study's TOML "
+                                       "(a template: wheeliekit studies --show quick > mine.toml)"),
+    as_json: bool = JSON,
+):
+    """The studies shipped with wheeliekit: name, description, number of points."""
+    from wheeliekit.sweeps.shipped import STUDY_COLUMNS, describe_shipped, shipped_text
+
+    if show is not None:
+        sys.stdout.write(shipped_text(show))
+        return
+    rows = describe_shipped()
+    if as_json:
+        _print_json({"studies": rows, "columns": {k: {"unit": u, "meaning": m} for k, (u, m) in STUDY_COLUMNS.items()}})
+        return
+    table = Table(title="Shipped studies (wheeliekit sweep run NAME --out DIR)")
+    for column in ("name", "points", "task", "description"):
+        table.add_column(column, justify="right" if column == "points" else "left")
+    for r in rows:
+        table.add_row(_safe(r["name"]), str(r["points"]), _safe(f"{r['plant']}/{r['task']}"), _safe(r["description"]))
+    out_console.print(table)
 
 
 @sweep_app.command("status")
@@ -391,6 +474,27 @@ def sweep_export(out: Path = typer.Argument(..., help="study folder"), as_json: 
     out_console.print(_kv_table("Exported", files))
 
 
+def _offset_grid(text: str):
+    """START:STOP:NUM → NUM offsets [m] in [-0.30, 0.30]; each message names the part that is wrong."""
+    import numpy as np
+
+    parts = text.split(":")
+    example = "expected START:STOP:NUM, e.g. -0.05:0.15:21"
+    if len(parts) != 3:
+        raise ConfigError(f"--offsets {text!r} is not allowed; {example}")
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ConfigError(f"--offsets {text!r}: START and STOP must be numbers [m]; {example}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ConfigError(f"--offsets {text!r}: START and STOP must be finite numbers [m]")
+    if not parts[2].strip().isdigit() or not 1 <= int(parts[2]) <= 1000:
+        raise ConfigError(f"--offsets {text!r}: NUM = {parts[2]!r} must be a whole number of offsets in [1, 1000]")
+    if not (abs(start) <= 0.30 and abs(stop) <= 0.30):
+        raise ConfigError(f"--offsets {text!r}: START and STOP must lie in [-0.30, 0.30] m")
+    return np.round(np.linspace(start, stop, int(parts[2])), 6)
+
+
 @app.command()
 def fitting(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
@@ -403,21 +507,16 @@ def fitting(
     as_json: bool = JSON,
 ):
     """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor."""
-    import numpy as np
     from rich.progress import Progress
 
     from wheeliekit.reports.fitting_pages import write_fitting
     from wheeliekit.robustness.fitting import fitting_table
 
-    try:
-        start, stop, num = offsets.split(":")
-        grid = np.round(np.linspace(float(start), float(stop), int(num)), 6)
-    except ValueError:
-        raise ConfigError(f"--offsets {offsets!r} is not allowed; expected START:STOP:NUM, e.g. -0.05:0.15:21") from None
-    if not (grid.size >= 1 and np.all(np.abs(grid) <= 0.30)):
-        raise ConfigError(f"--offsets {offsets!r}: offsets must lie in [-0.30, 0.30] m")
-    if torque_max <= 0 or margin < -0.5 or margin > 0.5:
-        raise ConfigError(f"--torque-max = {torque_max} must be > 0 N·m and --margin = {margin} in [-0.5, 0.5] m")
+    grid = _offset_grid(offsets)
+    if torque_max <= 0:
+        raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
+    if not -0.5 <= margin <= 0.5:
+        raise ConfigError(f"--margin = {margin} is not allowed; expected a number in [-0.5, 0.5] m")
     base = _params(preset_name, params_file, None, None, None, None)
     if population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
@@ -460,7 +559,7 @@ def reproduce(
                                                "rows": files["rows"]}))
 
 
-robust_app = typer.Typer(no_args_is_help=True, help="LMI certificates and robust / scheduled designs.")
+robust_app = typer.Typer(**TYPER, help="LMI certificates and robust / scheduled designs.")
 app.add_typer(robust_app, name="robust")
 
 
@@ -472,6 +571,8 @@ def _box(items: list[str]) -> dict:
             lo, hi = (float(v) for v in rng.split(":"))
         except ValueError:
             raise ConfigError(f"--box {item!r} is not allowed; expected NAME=LOW:HIGH, e.g. m4=60:120") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ConfigError(f"--box {item!r}: LOW and HIGH must be finite numbers")
         if not lo < hi:
             raise ConfigError(f"--box {item!r}: LOW must be below HIGH")
         box[name] = (lo, hi)
@@ -609,20 +710,50 @@ _USAGE_ERRORS = tuple({click.exceptions.ClickException,
 _ABORTS = tuple({click.exceptions.Abort, typer.Abort})
 
 
+def _finite_floats(command) -> None:
+    """Every float option and argument of every command refuses NaN and ±inf (one line, exit 2)."""
+    for sub in getattr(command, "commands", {}).values():
+        _finite_floats(sub)
+    if command.callback is None or getattr(command.callback, "checks_finite", False):
+        return
+    flags = {p.name: (p.opts[0] if p.opts else p.name) for p in command.params}
+    callback = command.callback
+
+    @functools.wraps(callback)
+    def checked(**kwargs):
+        for name, value in kwargs.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{flags.get(name, name)} = {value} is not allowed; expected a finite number")
+        return callback(**kwargs)
+    checked.checks_finite = True
+    command.callback = checked
+
+
+def _one_line(text: object) -> str:
+    return _plain(" ".join(str(text).split("\n")))
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: user errors exit with code 2 and one line on stderr."""
+    """Entry point: user errors exit with code 2 and one line on stderr (1 for an interrupted run)."""
     command = typer.main.get_command(app)
+    _finite_floats(command)
     try:
         code = command.main(args=argv, prog_name="wheeliekit", standalone_mode=False)
-    except _ABORTS:
+    except (*_ABORTS, KeyboardInterrupt):
         sys.stderr.write("wheeliekit: aborted\n")
         return 130
     except _USAGE_ERRORS as exc:
-        sys.stderr.write(f"wheeliekit: error: {exc.format_message().splitlines()[0]}\n")
+        if type(exc).__name__ == "NoArgsIsHelpError":  # `wheeliekit`, `wheeliekit sweep`: the help
+            sys.stdout.write(exc.ctx.get_help() + "\n")
+            return 0
+        sys.stderr.write(f"wheeliekit: error: {_one_line(exc.format_message()) or type(exc).__name__}\n")
         return 2
     except WheeliekitError as exc:
-        sys.stderr.write(f"wheeliekit: error: {exc}\n")
-        return 2
+        sys.stderr.write(f"wheeliekit: error: {_one_line(exc)}\n")
+        return getattr(exc, "exit_code", 2)
+    except OSError as exc:  # the disk filled, a folder vanished mid-run: one line, not a traceback
+        sys.stderr.write(f"wheeliekit: error: {_one_line(exc.strerror or exc)}: {_one_line(exc.filename or '')}\n")
+        return 1
     return code if isinstance(code, int) else 0
 
 

@@ -39,11 +39,12 @@ WHEELIE_SCENARIOS = ("seed000", "rise")
 BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",
                      "push-50N", "initial-tilt")
 BALANCE_INITIAL = ("theta3_0", "theta4", "alpha4")  # limit-search targets besides parameters
+MAX_POINTS = 10_000_000  # points one study may expand to (a study folder holds one SQLite store)
 CONDITIONS = {"still": (0.0, 0.0), "vmax": (0.5, 0.0), "wmax": (0.0, 0.3), "both": (0.5, 0.3)}
 
 
 class Grid(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     start: float
     stop: float
     num: int = Field(ge=1, le=100_000)
@@ -58,7 +59,7 @@ class Grid(BaseModel):
 class Axis(BaseModel):
     """One swept parameter: explicit ``values`` or a ``grid``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str
     values: list[float] | None = None
     grid: Grid | None = None
@@ -78,7 +79,7 @@ class Axis(BaseModel):
 class Sampling(BaseModel):
     """Random, Latin-hypercube or Sobol samples of parameter ranges, with a seed."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     method: Literal["random", "lhs", "sobol"]
     n: int = Field(ge=1, le=10_000_000)
     seed: int = 0
@@ -97,7 +98,7 @@ class Sampling(BaseModel):
 class LimitSearch(BaseModel):
     """Bisection for the largest stable value of ``name`` in [low, high] to ``tol``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str
     low: float
     high: float
@@ -113,7 +114,7 @@ class LimitSearch(BaseModel):
 class StudySpec(BaseModel):
     """A whole study; ``spec_hash`` identifies it in its output folder."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str = Field(min_length=1)
     plant: Literal["wheelie", "balance"]
     task: str = "scenario"
@@ -173,7 +174,22 @@ class StudySpec(BaseModel):
                 raise ValueError("a limits study has no [[axes]] or [sampling]: the table fixes its cells")
         elif not self.axes and self.sampling is None:
             raise ValueError("a study needs [[axes]] or [sampling]")
+        if self.plant == "balance" and not self.conditions:
+            raise ValueError("conditions: a balance study needs at least one of " + ", ".join(CONDITIONS))
+        self._each_parameter_once()
         return self
+
+    def _each_parameter_once(self) -> None:
+        """A parameter is an axis, a sampling range or a fixed base value — only one of them."""
+        places = {}
+        for where, names in (("[[axes]]", [a.name for a in self.axes]),
+                             ("[sampling] ranges", list(self.sampling.ranges) if self.sampling else []),
+                             ("base", list(self.base))):
+            for name in names:
+                if name in places:
+                    raise ValueError(f"{name!r} is given both in {places[name]} and in {where}; "
+                                     "give each parameter in one place")
+                places[name] = where
 
     def parameter_names(self) -> list[str]:
         names = [a.name for a in self.axes] + list((self.sampling.ranges if self.sampling else {}))
@@ -212,7 +228,14 @@ def load_spec(path: str | Path) -> StudySpec:
         spec = StudySpec.model_validate(merged)
     except ValidationError as exc:
         raise ConfigError(_error_text(exc, path)) from None
-    from wheeliekit.sweeps.points import validate_names
+    from wheeliekit.sweeps.points import count_points, validate_names
 
+    points = count_points(spec)
+    if points == 0:
+        raise ConfigError(f"{path}: the study has no points (an empty list of controllers, modes, "
+                          "conditions or axis values)")
+    if points > MAX_POINTS:
+        raise ConfigError(f"{path}: the study expands to {points:,} points, more than the limit of "
+                          f"{MAX_POINTS:,}; split it into several studies")
     validate_names(spec, path)
     return spec
