@@ -61,3 +61,17 @@ def test_saturation_and_anti_windup_hold_a_big_push():
     run = simulate_balance(plant_params("derived"), design_balance("lqr", "joystick"), sc)
     assert run.max_abs_voltage == pytest.approx(24.0)  # it saturated
     assert run.stable, run.reason
+
+
+@pytest.mark.parametrize("Ts", [None, 0.01], ids=["continuous", "discrete"])
+def test_fall_reason_and_max_theta3_describe_the_located_event(Ts):
+    """The reason's |θ3| and time are the event state's, and max_abs_theta3 includes that state."""
+    import re
+    run = simulate_balance(plant_params("derived"), design_balance("smc", "joystick", "derived", Ts),
+                           balance_scenario("slopes", "joystick"))
+    found = re.fullmatch(r"fall: \|θ3\| reached ([\d.]+) rad at t = ([\d.]+) s", run.reason)
+    assert not run.stable and found, run.reason
+    assert run.max_abs_theta3 >= 0.5 - 1e-9
+    assert float(found[1]) == pytest.approx(run.max_abs_theta3, abs=5e-4)
+    assert float(found[2]) == pytest.approx(run.frame["t"].iloc[-1], abs=5e-3)
+    assert abs(run.final_state()["theta3"]) == run.max_abs_theta3

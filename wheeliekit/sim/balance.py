@@ -46,6 +46,9 @@ class _Budget(Exception):
 
 @dataclass(frozen=True)
 class BalanceRun:
+    """One closed-loop run: ``frame`` holds the sample grid and, after a fall, the located event
+    state, so the extremes and the reason describe the same states."""
+
     frame: pd.DataFrame = field(repr=False)
     stable: bool
     reason: str
@@ -54,6 +57,7 @@ class BalanceRun:
 
     @property
     def max_abs_theta3(self) -> float:
+        """Largest |θ3| [rad], the fall event's state included."""
         return float(self.frame["theta3"].abs().max())
 
     @property
@@ -138,6 +142,7 @@ def _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samp
             z = z + Ts * controller.integrator_rate(x[:4], r, z, u, u_raw)
             y = np.concatenate([sol.y[:, -1], z])
             if sol.status == 1 or not np.isfinite(y).all():
+                samples.append((sol.t[-1:], sol.y[:, -1:], u, z))  # the event state, as continuous
                 reason = "fall" if sol.status == 1 else "non-finite state"
                 break
         frame = _frame_discrete(samples, scenario, nx)
@@ -191,11 +196,11 @@ def _frame_discrete(samples, scenario, nx):
 
 
 def _judge(frame: pd.DataFrame, reason, o: BalanceOptions) -> tuple[bool, str]:
+    last = frame.iloc[-1]  # the located event state when the run fell
     if reason == "fall":
-        return False, f"fall: |θ3| reached {o.theta3_limit} rad at t = {frame['t'].iloc[-1]:.2f} s"
+        return False, f"fall: |θ3| reached {abs(last['theta3']):.3f} rad at t = {last['t']:.2f} s"
     if reason:
         return False, reason
-    last = frame.iloc[-1]
     if abs(last["theta3"]) > o.final_theta3 or abs(last["dtheta3"]) > o.final_rate:
         return False, (f"not settled: θ3(tf) = {last['theta3']:.4f} rad, "
                        f"θ̇3(tf) = {last['dtheta3']:.4f} rad/s")
