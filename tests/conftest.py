@@ -1,3 +1,11 @@
+import os
+import re
+import subprocess
+import sys
+import venv
+from dataclasses import dataclass
+from pathlib import Path
+
 import pytest
 
 from wheeliekit.models import compose
@@ -23,3 +31,52 @@ def nominal_liftoff(nominal):
 def report(name, published, ours, tol):
     """The reproduction line every published-number test prints: published, ours, tolerance."""
     print(f"{name}: published {published}, ours {ours:.6g}, tolerance {tol}")
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def readme_first_command() -> str:
+    """The README's first command: the first line of its first bash block."""
+    block = re.search(r"```bash\n(.*?)\n", (ROOT / "README.md").read_text(encoding="utf-8"))
+    return block.group(1).strip()
+
+
+@dataclass(frozen=True)
+class Installed:
+    """The built wheel installed into a fresh virtual environment, and the main job's report."""
+
+    bin: Path
+    report: Path
+    log: str
+
+    def run(self, *args: str, cwd: Path) -> subprocess.CompletedProcess:
+        env = {**os.environ, "PATH": f"{self.bin}{os.pathsep}{os.environ['PATH']}"}
+        env.pop("PYTHONPATH", None)
+        return subprocess.run([str(self.bin / "wheeliekit"), *args], cwd=cwd, env=env,
+                              capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture(scope="session")
+def installed(tmp_path_factory) -> Installed:
+    """Build the wheel, install it (with its dependencies) into a fresh venv, and from an empty
+    folder run the README's first command with `pip install .` pointed at that wheel — what a new
+    user does after cloning. Tests that import the source tree cannot see a file the wheel omits."""
+    tmp = tmp_path_factory.mktemp("installed")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)],
+                   check=True, capture_output=True, timeout=300)
+    wheel = next((tmp / "dist").glob("wheeliekit-*.whl"))
+    venv.create(tmp / "venv", with_pip=True)
+    bin_dir = tmp / "venv" / "bin"
+    command = readme_first_command()
+    assert command.startswith("pip install . && "), command
+    empty = tmp / "empty"
+    empty.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PATH"] = f"{bin_dir}{os.pathsep}{env['PATH']}"
+    shell = command.replace("pip install .", f"pip install -q {wheel}", 1)
+    done = subprocess.run(["bash", "-c", shell], cwd=empty, env=env, capture_output=True, text=True,
+                          timeout=1800)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = re.search(r"--out (\S+)", command).group(1)
+    return Installed(bin_dir, empty / out, done.stdout + done.stderr)

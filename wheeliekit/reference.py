@@ -1,6 +1,6 @@
 """Numbers the seeds publish, for side-by-side comparison (never used as inputs to a computation).
 
-Each entry: value, unit, where it is printed. See ../shared/REFERENCE.md.
+Each entry: value, unit, where it is printed (seed 000: the report and its MSI 2016 paper).
 """
 
 from __future__ import annotations

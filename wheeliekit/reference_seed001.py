@@ -1,7 +1,8 @@
 """Numbers printed by seed 001 (dissertation), for comparison only; never an input to a computation except where a plant named 'thesis-linear' is explicitly the printed model.
 
-Source: /work/shared/seeds/001_60b5c7d12ce4240a.txt (Portuguese dissertation on a
-self-balancing two-wheeled wheelchair).  Line numbers refer to that text file.
+Source: J. M. Serafin, "Modelagem, análise e controle de um protótipo de cadeira de rodas
+auto-equilibrista", master's dissertation, UFSC, 2019.  Line numbers refer to the plain-text
+transcription of it the project was built from.
 
 Conventions
 -----------

@@ -1,11 +1,10 @@
-"""`wheeliekit reproduce` end to end, and every page it writes loaded in headless Chromium."""
+"""`wheeliekit reproduce` end to end (the installed program), and every page it writes loaded in
+headless Chromium."""
 
 import shutil
 
 import pandas as pd
 import pytest
-
-from wheeliekit.cli import main
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -13,11 +12,9 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    code = main(["reproduce", "--out", str(out), "--json"])
-    assert code == 0
-    return out
+def report(installed):
+    """The report the installed program wrote from the README's first command (conftest.py)."""
+    return installed.report
 
 
 def test_reproduction_table_covers_both_seeds(report):

@@ -1,7 +1,7 @@
 """Study specifications (TOML): plant, task, controllers, modes, scenario, axes, samples, metrics,
 limit searches — validated before anything runs.
 
-Example (examples/sweeps/quick.toml)::
+Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
 
     [study]
     name = "quick"

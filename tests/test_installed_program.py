@@ -1,0 +1,51 @@
+"""The installed program, as a new user runs it: the wheel in a fresh virtual environment, the
+README's first command from an empty folder (see the `installed` fixture in conftest.py)."""
+
+import math
+import re
+
+import pandas as pd
+import pytest
+
+KNOWN_UNCOMPUTED = "indoor-1"  # Table 6.4 Indoor-1: unstable at the nominal parameters (README)
+
+
+def test_readme_first_command_writes_the_full_report(installed):
+    report = installed.report
+    table = pd.read_csv(report / "reproduction.csv", dtype={"seed": str})
+    print(f"reproduction rows: published 324, ours {len(table)}, tolerance exact")
+    assert len(table) == 324
+    assert set(table["seed"]) == {"000", "001"}
+    for _, row in table.iterrows():  # every row: a published value and, but for the known cells, ours
+        assert math.isfinite(row["published"]), row["quantity"]
+        assert math.isfinite(row["reproduced"]) or KNOWN_UNCOMPUTED in row["quantity"], row["quantity"]
+    index = (report / "index.html").read_text(encoding="utf-8")
+    links = re.findall(r'href="([^"#]+\.html)"', index)
+    assert len(links) >= 9
+    for href in links:
+        assert (report / href).exists(), href
+    assert (report / "reproduction.parquet").exists() and (report / "reproduction.columns.csv").exists()
+
+
+@pytest.mark.parametrize("args", [[], ["sweep"], ["simulate"], ["robust"]])
+def test_installed_groups_print_help_and_exit_0(installed, tmp_path, args):
+    done = installed.run(*args, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Usage: wheeliekit" in done.stdout and "Traceback" not in done.stderr
+
+
+def test_installed_version_and_studies(installed, tmp_path):
+    from importlib.metadata import version
+
+    done = installed.run("--version", cwd=tmp_path)
+    assert done.returncode == 0 and done.stdout.strip() == f"wheeliekit {version('wheeliekit')}"
+    done = installed.run("studies", "--json", cwd=tmp_path)
+    assert done.returncode == 0 and '"table64"' in done.stdout
+    assert not any(tmp_path.iterdir())  # listing writes nothing
+
+
+def test_installed_sweep_runs_a_shipped_study_by_name(installed, tmp_path):
+    done = installed.run("sweep", "run", "wheelie_grid", "--out", "grid", "--workers", "2", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    results = pd.read_csv(tmp_path / "grid" / "results.csv")
+    assert len(results) == 36 and set(results["status"]) == {"done"}
