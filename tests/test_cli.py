@@ -140,3 +140,13 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
     assert code == 2
     assert out == "" and len(err.strip().splitlines()) == 1 and err.startswith("wheeliekit: error:")
     assert not out_dir.exists()
+
+
+def test_liftoff_failed_solve_prints_no_solution_and_exits_1(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", "--torque-max", "20", "--json", "--out", str(tmp_path / "j"))
+    payload = json.loads(out)
+    assert code == 1 and payload["success"] is False and payload["status"] != "Solve_Succeeded"
+    assert all(payload[k] is None for k in ("J", "peak_torque", "rise_time", "t_final", "wheel_angle_final"))
+    assert payload["message"].startswith("IPOPT ") and payload["last_iterate"]["peak_torque"] > 0
+    code, out, _ = run(capsys, "liftoff", "--torque-max", "20", "--out", str(tmp_path / "t"))
+    assert code == 1 and "no solution" in out and "J [N²·s]" not in out and "rise time [s]" not in out

@@ -140,14 +140,22 @@ def liftoff(
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
         result = LiftoffProblem(options).solve(params)
     files = write_liftoff(result, out)
+    written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
-        return
-    out_console.print(_kv_table(f"Lift-off, {params.name}", {
-        "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
-        "t_final [s]": result.t_final, "rise time [s]": result.rise_time,
-        "wheel angle at tf [rad]": result.wheel_angle_final, "phi0 [rad]": result.phi0,
-        "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
+    elif result.success:
+        out_console.print(_kv_table(f"Lift-off, {params.name}", {
+            "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
+            "t_final [s]": result.t_final, "rise time [s]": result.rise_time,
+            "wheel angle at tf [rad]": result.wheel_angle_final, "phi0 [rad]": result.phi0,
+            "solve time [s]": result.solve_time_s, **written}))
+    else:  # the last iterate is not a result: no J, rise time or peak torque
+        out_console.print(_kv_table(f"Lift-off, {params.name}: no solution", {
+            "status": result.message, "J, peak torque, rise time": "no solution",
+            "iterations": result.iterations, "phi0 [rad]": result.phi0,
+            "solve time [s]": result.solve_time_s, **written}))
+    if not result.success:  # the solver failed, the input was fine: exit code 1, not 2
+        raise typer.Exit(1)
 
 
 @app.command("liftoff-torque")

@@ -94,3 +94,19 @@ def test_bad_options_are_refused():
         solve_liftoff(None, {"nodes": 1})
     with pytest.raises(ParameterError, match="tf_min"):
         solve_liftoff(None, {"tf_min": 4.0, "tf_max": 2.0})
+
+
+def test_failed_solve_reports_no_solution_but_keeps_the_last_iterate(nominal, tmp_path):
+    """A 20 N·m bound is below the ≈ 45 N·m lift-off torque: no J, rise time or peak torque."""
+    from wheeliekit.ocp.liftoff import SOLUTION_FIELDS
+    from wheeliekit.reports.writers import write_liftoff
+    r = solve_liftoff(nominal, {"torque_max": 20.0})
+    assert not r.success and np.isfinite(r.J)  # the attributes keep the raw last iterate
+    d = r.to_dict()
+    assert all(d[k] is None for k in SOLUTION_FIELDS)
+    assert d["last_iterate"]["J"] == r.J and d["status"] == r.status and d["success"] is False
+    (tmp_path / "trajectory.csv").write_text("stale\n")  # an earlier run's solution
+    files = write_liftoff(r, tmp_path)
+    assert set(files) == {"last_iterate_csv", "html"} and not (tmp_path / "trajectory.csv").exists()
+    html = (tmp_path / "liftoff.html").read_text()
+    assert "the solve failed" in html and "last iterate" in html and "Beside the paper" not in html

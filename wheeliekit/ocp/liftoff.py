@@ -59,9 +59,16 @@ class LiftoffOptions(BaseModel):
         return self
 
 
+SOLUTION_FIELDS = ("J", "peak_torque", "peak_torque_time", "t_final", "rise_time", "wheel_angle_final")
+
+
 @dataclass(frozen=True)
 class LiftoffResult:
-    """Outcome of one lift-off solve; a solver failure keeps IPOPT's status and message."""
+    """Outcome of one lift-off solve; a solver failure keeps IPOPT's status and message.
+
+    When ``success`` is False the attributes (J, peak_torque, trajectory, …) are IPOPT's last
+    iterate, kept for diagnosis and warm starts; ``to_dict`` and the reports give them only under
+    ``last_iterate``, never as results."""
 
     J: float  # N²·s
     peak_torque: float  # N·m, largest |τ|
@@ -85,12 +92,18 @@ class LiftoffResult:
         return self.trajectory.copy()
 
     def to_dict(self) -> dict:
-        out = {k: getattr(self, k) for k in (
+        """The result's numbers; a failed solve has None for each of SOLUTION_FIELDS and its raw
+        values under ``last_iterate``."""
+        def finite(v):
+            return None if isinstance(v, float) and not np.isfinite(v) else v
+
+        out = {k: finite(getattr(self, k)) for k in (
             "J", "peak_torque", "peak_torque_time", "t_final", "phi0", "rise_time",
             "wheel_angle_final", "status", "success", "message", "method", "nodes",
             "solve_time_s", "iterations")}
-        return {**{k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-                   for k, v in out.items()}, "params": self.params, "options": self.options}
+        if not self.success:
+            out.update({"last_iterate": {k: out[k] for k in SOLUTION_FIELDS}, **dict.fromkeys(SOLUTION_FIELDS)})
+        return {**out, "params": self.params, "options": self.options}
 
 
 def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.05) -> float:

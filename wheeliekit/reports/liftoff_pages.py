@@ -15,10 +15,10 @@ _PLOTTED = ("phi", "dphi", "theta", "dtheta", "tau")
 
 
 def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
-    """Our lift-off numbers beside the paper's (§5.2)."""
+    """Our lift-off numbers beside the paper's (§5.2); NaN where the solve failed."""
     rows = []
     for key, (published, unit, where) in SEED000_LIFTOFF.items():
-        ours = getattr(result, key)
+        ours = getattr(result, key) if result.success else float("nan")
         rows.append({"quantity": key, "unit": unit, "published": published, "ours": ours,
                      "rel_diff": ours / published - 1.0, "where": where})
     return pd.DataFrame(rows)
@@ -34,11 +34,16 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off") 
         fig.update_yaxes(title_text=f"{col} [{unit}]", row=i, col=1)
     fig.update_xaxes(title_text="t [s]", row=len(_PLOTTED), col=1)
     fig.update_layout(height=900, showlegend=False, margin=dict(l=70, r=20, t=20, b=50))
-    status = "solved" if result.success else "NOT solved"
-    page = Page(title, f"{result.method}, N = {result.nodes}; {status}: {result.message}; "
-                       f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s")
-    page.chart("Optimal pattern (compare paper Fig. 4)", fig)
-    page.table("Beside the paper (§5.2)", liftoff_summary(result))
+    if result.success:
+        page = Page(title, f"{result.method}, N = {result.nodes}; solved: {result.message}; "
+                           f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s")
+        page.chart("Optimal pattern (compare paper Fig. 4)", fig)
+        page.table("Beside the paper (§5.2)", liftoff_summary(result))
+    else:
+        page = Page(f"{title}: the solve failed", f"{result.method}, N = {result.nodes}; NO SOLUTION "
+                    f"after {result.iterations} iterations: {result.message}. The curves below are "
+                    "IPOPT's last iterate, not a lift-off pattern.")
+        page.chart("Last iterate of the failed solve (not a solution)", fig)
     page.parameters("Phase-2 coefficients used (eqs 34/38)", result.params)
     page.parameters("Options", result.options)
     return page

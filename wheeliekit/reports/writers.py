@@ -22,11 +22,18 @@ def prepare_dir(out: str | Path) -> Path:
 
 
 def write_liftoff(result: LiftoffResult, out: str | Path) -> dict:
-    """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths."""
+    """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths. A failed
+    solve writes last_iterate.csv instead, and a solution and a last iterate never sit side by side:
+    the other name's files from an earlier run in ``out`` are removed."""
     out = prepare_dir(out)
-    csv = write_table(result.trajectory, out / "trajectory.csv", TRAJECTORY_COLUMNS)
+    stem, other = ("trajectory", "last_iterate") if result.success else ("last_iterate", "trajectory")
+    for stale in (f"{other}.csv", f"{other}.columns.csv", f"{other}.parquet"):
+        (out / stale).unlink(missing_ok=True)
+    columns = TRAJECTORY_COLUMNS if result.success else {
+        k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in TRAJECTORY_COLUMNS.items()}
+    csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
     html = liftoff_page(result).write(out / "liftoff.html")
-    return {"trajectory_csv": str(csv), "html": str(html)}
+    return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
