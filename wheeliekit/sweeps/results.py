@@ -22,6 +22,13 @@ FIXED_COLUMNS = {"point_id": ("-", "stable id: hash of the point's inputs"),
                  "error": ("-", "why a point failed")}
 
 
+def metric_columns(metrics: dict, inputs: dict) -> dict:
+    """A point's metrics as columns; one named like a fixed, run or input column (a store written
+    when lift-off metrics included IPOPT's "status") becomes metric_<name>, never overwriting it."""
+    taken = {*FIXED_COLUMNS, *RUN_COLUMNS, *inputs}
+    return {(f"metric_{k}" if k in taken else k): v for k, v in metrics.items()}
+
+
 def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
     out = Path(out)
     if not Store.exists(out):
@@ -31,9 +38,10 @@ def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
         spec = StudySpec.model_validate_json(store.meta()["spec"])
         rows = []
         for pid, seq, inputs, status, metrics, error, wall, host, worker, finished in store.rows():
-            rows.append({"point_id": pid, "seq": seq, **json.loads(inputs), "status": status,
-                         "error": error, **json.loads(metrics), "run_wall_s": wall, "run_host": host,
-                         "run_worker": worker, "run_finished": finished})
+            inputs = json.loads(inputs)
+            rows.append({"point_id": pid, "seq": seq, **inputs, "status": status, "error": error,
+                         **metric_columns(json.loads(metrics), inputs), "run_wall_s": wall,
+                         "run_host": host, "run_worker": worker, "run_finished": finished})
     finally:
         store.close()
     frame = pd.DataFrame(rows)
@@ -72,8 +80,9 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
     from wheeliekit.sim.balance import BALANCE_COLUMNS
+    from wheeliekit.sweeps.tasks import LIFTOFF_COLUMNS
 
-    known = {**SUMMARY_COLUMNS, "limit": ("(as the searched quantity)", f"largest stable {spec.limit.name}" if spec.limit else ""),
+    known = {**SUMMARY_COLUMNS, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("(as the searched quantity)", f"largest stable {spec.limit.name}" if spec.limit else ""),
              "limit_evaluations": ("-", "simulations the bisection used"),
              "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),
              **{f"final_{k}": (BALANCE_COLUMNS[k][0], f"{BALANCE_COLUMNS[k][1]} at the end") for k in ("v", "omega", "dtheta3", "theta3")}}

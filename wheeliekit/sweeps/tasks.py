@@ -20,7 +20,17 @@ from wheeliekit.sweeps.spec import CONDITIONS, StudySpec
 WHEELIE_SCENARIO_METRICS = ("stable", "reason", "J_rise", "peak_torque", "peak_torque_rise",
                             "peak_phi_after_push", "settle_rise_s", "settle_speed_s", "settle_push_s",
                             "liftoff_s", "touchdowns", "fall_s")
-LIFTOFF_METRICS = ("J", "peak_torque", "rise_time", "t_final", "wheel_angle_final", "success", "status")
+LIFTOFF_COLUMNS = {  # the solver's fields are named solver_*: "status" is the point's own column
+    "J": ("N²·s", "∫τ² dt of the minimum-effort lift-off; empty when IPOPT failed"),
+    "peak_torque": ("N·m", "largest |τ| of the lift-off; empty when IPOPT failed"),
+    "rise_time": ("s", "first time |φ| ≤ 5 % of φ0 (LiftoffOptions.rise_fraction); empty when IPOPT failed"),
+    "t_final": ("s", "final time of the lift-off; empty when IPOPT failed"),
+    "wheel_angle_final": ("rad", "rear wheel angle θ(tf); empty when IPOPT failed"),
+    "solver_success": ("-", "IPOPT converged (the numbers above are a solution)"),
+    "solver_status": ("-", "IPOPT's return status, e.g. Solve_Succeeded, Infeasible_Problem_Detected"),
+    "solver_iterations": ("-", "IPOPT iterations"),
+}
+LIFTOFF_METRICS = tuple(LIFTOFF_COLUMNS)
 TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
 BALANCE_METRICS = ("stable", "reason", "max_abs_theta3", "max_abs_voltage", "final_v", "final_omega",
                    "final_dtheta3", "final_theta3")
@@ -103,7 +113,8 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
         if "problem" not in ctx._controllers:
             ctx._controllers["problem"] = LiftoffProblem()
         r = ctx._controllers["problem"].solve(params)
-        return {k: getattr(r, k) for k in LIFTOFF_METRICS}
+        return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
+                "solver_iterations": r.iterations}  # to_dict: no numbers from a failed solve
     from wheeliekit.robustness.wheelie_families import StabilityCriterion, case_metrics
     from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
     scenario = {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
