@@ -285,7 +285,8 @@ def simulate_wheelie_cmd(
 @app.command()
 def design(
     plant: str = typer.Option("derived", help="thesis-linear | derived | derived-fit"),
-    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
+    controller: str = typer.Option("lqr", help="pi | lqr | smc | dsmc | robust | scheduled "
+                                   "(dsmc: discrete sliding mode, Ts 0.02 s unless --discrete)"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s] (ZOH)"),
     as_json: bool = JSON,
@@ -329,7 +330,8 @@ def reproduce_designs(
 
 @simulate_app.command("balance")
 def simulate_balance_cmd(
-    controller: str = typer.Option("lqr", help="pi | lqr | smc | robust | scheduled"),
+    controller: str = typer.Option("lqr", help="pi | lqr | smc | dsmc | robust | scheduled "
+                                   "(dsmc: discrete sliding mode, Ts 0.02 s unless --discrete)"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     scenario: str = typer.Option("initial-tilt", help="trajectory | chassis-pulses | terrain-pulses | "
                                  "terrain-noise | slopes | push-50N | initial-tilt"),
@@ -589,7 +591,7 @@ def _box(items: list[str]) -> dict:
 
 @robust_app.command("certify")
 def robust_certify(
-    controller: str = typer.Option("lqr", help="seed 001: pi | lqr | smc | robust | scheduled; "
+    controller: str = typer.Option("lqr", help="seed 001: pi | lqr | smc | dsmc | robust | scheduled; "
                                                "wheelie: paper | lqr | tuned"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick (seed 001)"),
     plant: str = typer.Option("derived", help="derived | derived-fit (seed 001) | wheelie (seed 000)"),

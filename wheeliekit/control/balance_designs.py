@@ -3,7 +3,8 @@
 Plants: ``thesis-linear`` — the printed A, B of eq 4.63 (and eq 5.57 for the sliding mode);
 ``derived`` — our Lagrange model with the geometric inertias; ``derived-fit`` — the same model with
 the inertias fitted to eq 4.63 (calibrated; control.balance_fit). The design specifications are the
-thesis's: poles eqs 5.13–5.15, Bryson weights eqs 5.34–5.36, ρ = 24 V, ε = 0.01.
+thesis's: poles eqs 5.13–5.15, Bryson weights eqs 5.34–5.36, ρ = 24 V, ε = 0.01; ``dsmc`` is the
+discrete sliding mode on the same surfaces (control.discrete_sliding_mode; Ts defaults to 20 ms).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ LQR_Q = {  # eqs 5.34–5.36 (diagonals); R = 0.001·I
     "joystick": (1, 11.1, 1, 100, 100, 100)}
 LQR_R = 0.001
 PLANTS = ("thesis-linear", "derived", "derived-fit")
-CONTROLLERS = ("pi", "lqr", "smc", "robust", "scheduled")
+CONTROLLERS = ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")
 ROBUST_BOX = {"m4": (60.0, 140.0), "l4": (0.3, 0.45)}  # the population the robust design covers
 # Calibrated: fit_inertias(prototype_preset(), A, B of eq 4.63); `wheeliekit design --fit`.
 FITTED_INERTIAS = {"wheel_spin": 0.019294, "yaw": 0.066221, "pitch": 0.107967}
@@ -60,13 +61,17 @@ def linear_plant(plant: str, params: BalanceParams | None = None) -> tuple[np.nd
 
 def design_balance(controller: str, mode: str, plant: str = "derived", Ts: float | None = None,
                    params: BalanceParams | None = None):
-    """The thesis's PI, LQR or sliding-mode design for a mode on a plant; Ts for discrete."""
+    """The thesis's PI, LQR or sliding-mode design for a mode on a plant; Ts for discrete (the
+    discrete sliding mode is designed for Ts, 20 ms when not given)."""
     if controller not in CONTROLLERS:
         raise UnknownNameError("controller", controller, list(CONTROLLERS))
     md = mode_named(mode)
     if Ts is not None and not 0.0 < Ts <= 0.5:
         raise ParameterError("--discrete", Ts, "a sampling period in (0, 0.5] s")
     A, B = linear_plant(plant, params)
+    if controller == "dsmc":
+        from wheeliekit.control.discrete_sliding_mode import DEFAULT_TS, design_dsmc
+        Ts = DEFAULT_TS if Ts is None else Ts
     if controller == "pi":
         return design_pi(A, B, md, PI_POLES[mode], Ts)
     lqr = design_lqr(A, B, md, np.diag(LQR_Q[mode]), LQR_R * np.eye(2), Ts)
@@ -86,6 +91,8 @@ def design_balance(controller: str, mode: str, plant: str = "derived", Ts: float
     reduced = None
     if plant == "thesis-linear":
         reduced = (printed.SMC_REDUCED_A_EQ_5_57["value"], printed.SMC_REDUCED_B_EQ_5_57["value"])
+    if controller == "dsmc":  # ω by the discrete LQR's PI
+        return design_dsmc(A, B, md, lqr, Ts, reduced_AB=reduced)
     omega = design_lqr(A, B, md, np.diag(LQR_Q[mode]), LQR_R * np.eye(2))  # ω by the LQR's PI
     smc = design_smc(A, B, md, omega, reduced_AB=reduced)
     if Ts is None:

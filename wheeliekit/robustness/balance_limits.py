@@ -17,7 +17,7 @@ from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.certified_limits import certified_cell
 from wheeliekit.sim.batch import BatchOptions, BatchResult, simulate_batch
 
-CONTROLLER_ORDER = ("pi", "lqr", "smc", "robust", "scheduled")
+CONTROLLER_ORDER = ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")
 SPEED_CONDITIONS = {"1": (0.0, 0.0), "2": (0.5, 0.0), "3": (0.0, 0.3), "4": (0.5, 0.3)}  # §6.1
 OPERATING = {  # Tables 6.1–6.3: quantity → (what is set, bracket [rad])
     "user_longitudinal_lean": ("theta4", (0.0, 1.2)),
@@ -31,7 +31,7 @@ ROBUSTNESS = {  # Table 6.4: quantity → (parameter, bracket)
 ROBUSTNESS_CONDITIONS = {  # Table 6.4 conditions (§6.1): lean 15°, initial tilt 10°, v_ref 0.5 m/s
     "1": {"theta4": np.deg2rad(15.0)}, "2": {"theta3_0": np.deg2rad(10.0)}, "3": {"v_ref": 0.5}}
 ROBUSTNESS_MODES = {"freerun": ("2",), "indoor": ("1", "2"), "joystick": ("1", "2", "3")}
-LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc, robust, scheduled"), "mode": ("-", "operating mode"),
+LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc, dsmc (discrete sliding mode), robust, scheduled"), "mode": ("-", "operating mode"),
                  "condition": ("-", "test condition of §6.1"), "quantity": ("-", "what is searched"),
                  "limit": ("rad, kg or m", "largest stable value"), "printed": ("rad, kg or m", "thesis"),
                  "diff": ("rad, kg or m", "ours − printed"), "reason_above": ("-", "why the next value fails"),
@@ -116,7 +116,7 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
 def _printed(table: str, controller: str, mode: str, quantity: str, condition: str):
     from wheeliekit import reference_seed001 as printed
     key = {"pi": "PI", "lqr": "LQR", "smc": "MD"}.get(controller)
-    if key is None:  # robust and scheduled controllers: not in the thesis
+    if key is None:  # dsmc, robust and scheduled controllers: not in the thesis
         return None
     if table == "6.4":
         col = f"{mode.title()}-{condition}"
@@ -180,7 +180,7 @@ LAYOUT_VALUES = ("limit", "certified", "printed", "diff")
 
 def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows controller × quantity, columns mode-condition (ours, certified, printed, diff), like the
-    thesis; controllers in the order pi, lqr, smc, robust, scheduled."""
+    thesis; controllers in the order pi, lqr, smc, dsmc, robust, scheduled."""
     values = [v for v in LAYOUT_VALUES if v in frame]
     frame = frame.assign(column=frame["mode"] + "-" + frame["condition"])
     for v in values:

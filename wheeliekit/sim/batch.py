@@ -42,6 +42,17 @@ def _law(controller, x, z, r, gains=None):
         err = r - ca.vertcat(*[x[i] for i in controller.mode.outputs])
         u_sat = ca.fmin(ca.fmax(u_raw, -u_max), u_max)
         return u_sat, u_raw, err + pinv @ (u_raw - u_sat) / ANTI_WINDUP_TIME
+    elif hasattr(controller, "K_lin"):  # discrete sliding mode (control.discrete_sliding_mode)
+        c = controller
+        xa = ca.vertcat(*[x[i] for i in c.reduced], *[z[j] for j in range(len(c.integrated))])
+        s = ca.dot(ca.DM(c.S), xa)
+        common = ca.dot(ca.DM(c.K_lin), xa) - c.c_sw * ca.fmin(ca.fmax(s / c.phi, -1), 1)
+        if c.integrated:
+            common += ca.dot(ca.DM(c.K_ref), ca.vertcat(*[r[c.mode.outputs.index(i)] for i in c.integrated]))
+        k_w, ki_w = c._omega_gains()
+        u_raw = common - (ca.DM(k_w) * x[1] + ca.DM(ki_w) * z[z.numel() - 1])
+        Ki = c.Ki_matrix()
+        err = ca.vertcat(*[r[c.mode.outputs.index(i)] - x[i] for i in c.integrated], r[c.mode.outputs.index(1)] - x[1])
     else:
         c: SlidingModeController = controller
         xa = ca.vertcat(*[x[i] for i in c.reduced], *[z[j] for j in range(len(c.integrated))])

@@ -7,7 +7,7 @@ Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
     name = "quick"
     plant = "balance"            # wheelie | balance
     task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque; balance: scenario
-    controllers = ["lqr"]        # wheelie: paper | tuned | lqr; balance: pi | lqr | smc
+    controllers = ["lqr"]        # wheelie: paper | tuned | lqr; balance: pi | lqr | smc | dsmc | robust | scheduled
     modes = ["joystick"]         # balance only
     scenario = "initial-tilt"
     metrics = ["stable", "max_abs_theta3"]
@@ -33,7 +33,8 @@ from wheeliekit.errors import ConfigError
 from wheeliekit.params.toml_io import read_toml
 
 PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario", "limits")}
-CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"), "balance": ("pi", "lqr", "smc", "robust", "scheduled")}
+CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"),
+               "balance": ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")}
 MODES = ("freerun", "indoor", "joystick")
 WHEELIE_SCENARIOS = ("seed000", "rise")
 BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",
