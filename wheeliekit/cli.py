@@ -599,6 +599,8 @@ def robust_certify(
                                             "m4=60:120 l4=0.3:0.4 (seed 001), user.mass=60:90 "
                                             "user.stature=1.6:1.9 user.offset=-0.05:0.1 (wheelie)"),
     points: int = typer.Option(4, help="grid points per parameter"),
+    discrete: Optional[float] = typer.Option(None, "--discrete", help="seed 001: sampling period Ts [s]; "
+                                             "a sampled law gets the discrete certificate AᵀPA − P ≺ 0"),
     region: bool = typer.Option(True, "--region/--no-region", help="also the saturation-aware region"),
     torque_max: float = typer.Option(100.0, "--torque-max", help="wheelie: motor torque bound [N·m]"),
     out: Optional[Path] = typer.Option(None, "--out", help="write certificate.json, systems.csv, certificate.html"),
@@ -621,7 +623,7 @@ def robust_certify(
         if plant == "wheelie":
             run = certify_wheelie(controller, parsed, points, torque_max, region)
         else:
-            run = certify_balance(controller, mode, plant, parsed, points, region)
+            run = certify_balance(controller, mode, plant, parsed, points, region, discrete)
     files = {}
     if out is not None:
         from wheeliekit.reports.certificate_pages import write_certification

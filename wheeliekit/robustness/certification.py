@@ -69,8 +69,9 @@ class Certification:
 
 
 def certify_balance(controller: str, mode: str, plant: str = "derived", box: dict | None = None,
-                    points: int = 4, region: bool = True) -> Certification:
-    """Seed 001: certificate of one designed controller over ``box`` (kg, m), and its ±24 V region."""
+                    points: int = 4, region: bool = True, Ts: float | None = None) -> Certification:
+    """Seed 001: certificate of one designed controller over ``box`` (kg, m), and its ±24 V region;
+    a sampled law (Ts [s], or the discrete sliding mode) gets the discrete certificate, no region."""
     from wheeliekit.control.balance_designs import design_balance, plant_params
     from wheeliekit.params.balance import BalanceParams
     from wheeliekit.params.validation import validated
@@ -82,7 +83,13 @@ def certify_balance(controller: str, mode: str, plant: str = "derived", box: dic
     for name, (lo, hi) in box.items():  # names and ranges validated before any work
         for v in (lo, hi):
             validated(BalanceParams, {**base.model_dump(), name: v})
-    law = design_balance(controller, mode, plant)
+    law = design_balance(controller, mode, plant, Ts)
+    if getattr(law, "Ts", None):
+        from wheeliekit.robustness.discrete_lyapunov import certify_box_discrete
+        why = RegionCertificate.refused("not covered: no region of attraction for sampled laws")
+        return Certification(plant, controller, mode, certify_box_discrete(law, base, box, points),
+                             *((why, why, why) if region else (None, None, None)), input_bound=24.0,
+                             meta={"Ts": law.Ts})
     cert = certify_box(law, base, box, points)
     regions = (region_of_attraction(law, base), region_of_attraction(law, base, box, min(points, 3)),
                nonlinear_region(law, base)) if region else (None, None, None)

@@ -10,8 +10,10 @@ Per table cell, beside the simulated limit:
   certificate, and why).
 * Tables 6.1–6.3, chassis tilt from rest (condition 1): the largest initial tilt inside an
   invariant ellipsoid under ±24 V of the nonlinear chair (``balance_regions.nonlinear_region``).
+* Sampled laws (Ts): the Table 6.4 cells by a common discrete Lyapunov function of the sampled
+  loop (``robustness.discrete_lyapunov``); their tilt cells are not covered.
 * Everything else (a user's lean moves the equilibrium; the speed conditions are motions, not the
-  upright rest; discrete laws) is not covered, and the row says why.
+  upright rest) is not covered, and the row says why.
 
 Except the nonlinear region, every certificate is for the plant linearised at upright — the
 simulated limit is the nonlinear chair's — so the two can differ either way; the README says where.
@@ -55,8 +57,10 @@ def _region_limit(controller, params: BalanceParams, name: str, end: float, tol:
 def certified_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
                    searched: str, bracket: tuple[float, float]) -> tuple[float, str]:
     """(certified value in the cell's unit, how it was certified — or why it was not)."""
-    if getattr(controller, "Ts", None) is not None:
-        return math.nan, "not covered: certificates are for continuous-time laws"
+    if getattr(controller, "Ts", None) is not None:  # sampled laws: robustness.discrete_lyapunov
+        from wheeliekit.robustness.discrete_lyapunov import sampled_cell
+        return sampled_cell(table, controller, params, quantity, condition, searched, bracket,
+                            LIMIT_TOL * abs(float(getattr(params, searched, 1.0))))
     if table == "6.4":
         end = bracket[1]
         tol = LIMIT_TOL * abs(float(getattr(params, searched)))  # relative to the nominal value

@@ -1,0 +1,182 @@
+"""Certificates for sampled laws: a common quadratic Lyapunov function of the sampled-data loop.
+
+A law with a period Ts acts on the chair through a zero-order hold, so its closed loop, linearised
+at upright (eq 4.63's form, rolling resistance off as in §4.8), is the discrete system
+
+    x̂[k+1] = Aᵢ·x̂[k],  Aᵢ = [[Φ + Γ·Gx, Γ·Gz], [−Ts·C, I]],  (Φ, Γ) = ZOH of (A, B) over Ts,
+
+with (Gx, Gz) the law's gains at the origin (central differences: PI, LQR, robust, scheduled, the
+discrete sliding mode inside its band, the sampled sliding mode's boundary layer) and the
+integrators ξ[k+1] = ξ[k] + Ts·(r − C·x[k]) as the simulators run them. cvxpy seeks P ≻ 0 with
+AᵢᵀPAᵢ − ρ²P ≼ 0 for every vertex and grid system of a box; the decay radius ρ < 1 is bisected
+(α = −ln ρ / Ts is the equivalent continuous rate). Shared equilibria (Freerun's free rolling:
+Aᵢn = n) are factored out as in ``robustness.lyapunov``; every answer is re-checked in NumPy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.linalg import cholesky, solve_discrete_lyapunov
+
+from wheeliekit.control.balance_fit import linear_model
+from wheeliekit.control.design import zoh
+from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.params.balance import BalanceParams
+from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for
+from wheeliekit.robustness.lyapunov import (Certificate, box_points, certified_interval_end, in_hull,
+                                            quotient, shared_equilibria)
+
+DISCRETE_MARGIN = 1e-7  # strictness asked of the solver, relative to the largest ‖Aᵢ‖₂²
+SAMPLED_LOCAL = "common P, AᵀPA − P ≺ 0, over [nominal, value] (sampled loop, linearised, unsaturated)"
+
+
+def sampled_closed_loop(controller, params: BalanceParams) -> np.ndarray:
+    """The sampled closed loop in (v, ω, θ̇3, θ3, ξ) at upright rest, unsaturated (one period)."""
+    law = law_for(controller, params)
+    Ts = law.Ts
+    Phi, Gam = zoh(*linear_model(params), Ts)
+    Gx, Gz = controller_gains(law)
+    Cz = integrator_output_matrix(law)
+    nz = Gz.shape[1]
+    return np.block([[Phi + Gam @ Gx, Gam @ Gz], [-Ts * Cz, np.eye(nz)]])
+
+
+def discrete_lyapunov_holds(P, systems, radius: float, tol: float = 0.0) -> bool:
+    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ tol."""
+    if np.linalg.eigvalsh(P).min() <= 0:
+        return False
+    return all(np.linalg.eigvalsh(A.T @ P @ A - radius ** 2 * P).max() <= tol for A in systems)
+
+
+def _conditioning(systems) -> np.ndarray:
+    """R with RᵀR = P0, the discrete Lyapunov matrix of the mean system (identity if unstable)."""
+    A0 = np.mean(systems, axis=0)
+    if np.abs(np.linalg.eigvals(A0)).max() >= 1.0:
+        return np.eye(A0.shape[0])
+    P0 = solve_discrete_lyapunov(A0.T, np.eye(A0.shape[0]))
+    P0 = 0.5 * (P0 + P0.T)
+    return cholesky(P0 / np.linalg.norm(P0, 2))
+
+
+def discrete_lyapunov_feasible(systems, radius: float):
+    """P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for all i (checked in NumPy), or None."""
+    import cvxpy as cp
+    for R in (_conditioning(systems), np.eye(systems[0].shape[0])):
+        Rinv = np.linalg.inv(R)
+        scaled = [R @ A @ Rinv for A in systems]
+        n = scaled[0].shape[0]
+        Py = cp.Variable((n, n), symmetric=True)
+        margin = DISCRETE_MARGIN * max(1.0, max(np.linalg.norm(A, 2) ** 2 for A in scaled))
+        cons = [Py >> np.eye(n), cp.trace(Py) <= 1e6]
+        cons += [A.T @ Py @ A - radius ** 2 * Py << -margin * np.eye(n) for A in scaled]
+        if not solve_sdp(cp.Problem(cp.Minimize(cp.trace(Py)), cons)):
+            continue
+        P = R.T @ (0.5 * (Py.value + Py.value.T)) @ R
+        P = 0.5 * (P + P.T)
+        if discrete_lyapunov_holds(P, systems, radius):
+            return P
+    return None
+
+
+@dataclass(frozen=True)
+class DiscreteCertificate(Certificate):
+    """A common quadratic Lyapunov function of a sampled loop over a box: ‖x̂[k]‖_P ≤ ρᵏ‖x̂[0]‖_P.
+    ``alpha`` = −ln ρ / Ts [1/s]; ``worst_grid_eigenvalue`` = ln max|λ| / Ts [1/s] over the grid."""
+
+    Ts: float = 0.0  # s
+    radius: float = float("nan")  # certified decay per period; NaN if none
+    worst_grid_radius: float = float("nan")  # largest |λ| over the grid
+
+    def system_table(self) -> pd.DataFrame:
+        rows = []
+        for k, (values, A) in enumerate(zip(self.points, self.systems)):
+            slack = np.nan
+            if self.certified:
+                slack = float(np.linalg.eigvalsh(A.T @ self.P @ A - self.radius ** 2 * self.P).max())
+            rows.append({**values, "kind": "vertex" if k < self.n_vertices else "grid",
+                         "max_real_eigenvalue": float(np.log(np.abs(np.linalg.eigvals(A)).max()) / self.Ts),
+                         "spectral_radius": float(np.abs(np.linalg.eigvals(A)).max()),
+                         "lyapunov_max_eigenvalue": slack})
+        return pd.DataFrame(rows)
+
+    def verify(self, tol: float = 0.0) -> bool:
+        """Independent check in NumPy: P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ 0."""
+        return self.certified and discrete_lyapunov_holds(self.P, self.systems, self.radius, tol)
+
+    def to_dict(self) -> dict:
+        return {**super().to_dict(), "Ts": self.Ts, "radius": self.radius,
+                "worst_grid_radius": self.worst_grid_radius,
+                "criterion": "sampled loop: AᵢᵀPAᵢ − ρ²P ≼ 0 (alpha = −ln ρ / Ts)"}
+
+
+def certify_systems_discrete(system, box: dict, Ts: float, points: int = 5, iterations: int = 10,
+                             radius_min: float | None = None) -> DiscreteCertificate:
+    """Common discrete Lyapunov certificate over ``box``; ``system(values)`` is the sampled loop there.
+    The radius is bisected between the grid's spectral radius (or ``radius_min``) and 1."""
+    names = list(box)
+    corners, grid = box_points(box, points)
+    vertices = [system(dict(zip(names, map(float, v)))) for v in corners]
+    dense = [system(dict(zip(names, map(float, g)))) for g in grid]
+    n = vertices[0].shape[0]
+    equilibria = shared_equilibria([A - np.eye(n) for A in vertices + dense])
+    q_vertices, q_dense = quotient(vertices, equilibria), quotient(dense, equilibria)
+    spectral = [np.abs(np.linalg.eigvals(A)).max() for A in q_dense]
+    worst = int(np.argmax(spectral))
+    bad = dict(zip(names, map(float, grid[worst]))) if spectral[worst] >= 1.0 else None
+    inside = float(np.mean([in_hull(vertices, A) for A in dense]))
+    systems = q_vertices + q_dense
+    best = None
+    top = 1.0 - 1e-9
+    P1 = discrete_lyapunov_feasible(systems, top) if bad is None else None
+    if P1 is not None:
+        lo = max(spectral[worst], radius_min or 0.0)
+        hi, best = top, (top, P1)
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            P = discrete_lyapunov_feasible(systems, mid)
+            if P is None:
+                lo = mid
+            else:
+                hi, best = mid, (mid, P)
+    certified = best is not None
+    radius = best[0] if certified else float("nan")
+    return DiscreteCertificate(
+        certified, -math.log(radius) / Ts if certified else float("nan"), best[1] if certified else None,
+        {k: tuple(map(float, box[k])) for k in names}, len(vertices), len(dense), inside,
+        float(math.log(max(spectral[worst], 1e-300)) / Ts), bad, equilibria.shape[1], systems,
+        [dict(zip(names, map(float, v))) for v in corners + grid], Ts, radius, float(spectral[worst]))
+
+
+def certify_box_discrete(controller, base: BalanceParams, box: dict[str, tuple[float, float]],
+                         points: int = 5, iterations: int = 10) -> DiscreteCertificate:
+    """Common discrete Lyapunov certificate of a sampled law over ``box`` (kg, m)."""
+    def system(values):
+        return sampled_closed_loop(controller, base.model_copy(update=values))
+    return certify_systems_discrete(system, box, controller.Ts, points, iterations)
+
+
+def certified_parameter_limit_discrete(controller, base: BalanceParams, name: str, end: float,
+                                       tol: float, points: int = 6) -> float:
+    """Largest b with one P certifying the sampled loop for every value of ``name`` in
+    [nominal, b] (decay radius below 1), searched up to ``end``; NaN if not even a small interval."""
+    start = float(getattr(base, name))
+    return certified_interval_end(lambda box: certify_box_discrete(controller, base, box, points, 0),
+                                  name, start, end, tol)
+
+
+def sampled_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
+                 searched: str, bracket: tuple[float, float], tol: float) -> tuple[float, str]:
+    """A limit table's cell for a sampled law: (certified value, how — or why not covered)."""
+    if table == "6.4":
+        value = certified_parameter_limit_discrete(controller, params, searched, bracket[1], tol)
+        how = SAMPLED_LOCAL
+        if condition == "2":
+            how += "; the 10° tilt itself is not covered: no invariant ellipsoid for sampled laws"
+        return value, how if not math.isnan(value) else f"not certified: {how}"
+    if quantity == "chassis_longitudinal_lean":
+        return math.nan, "not covered: no region of attraction for sampled laws"
+    return math.nan, "not covered: a user's lean moves the equilibrium"
