@@ -22,6 +22,12 @@ class ConfigError(WheeliekitError, ValueError):
     """A configuration file cannot be read or parsed (names the file and, if known, the line)."""
 
 
+class RunInterrupted(WheeliekitError):
+    """A run stopped before its end (e.g. the Dask scheduler was lost); what it committed stays."""
+
+    exit_code = 1
+
+
 class UnknownNameError(WheeliekitError, KeyError):
     """A preset, method or other name is not one of the known choices."""
 

@@ -2,16 +2,32 @@
 
 ``map_chunks`` submits chunks with a bounded number in flight and yields each chunk's results as it
 finishes, so a 100,000-point study never holds more than a window of pending work in memory.
+
+A local worker that dies (SIGKILL, out of memory) costs only its chunks: the pool is rebuilt and the
+chunks that were in flight are retried one at a time, each alone in a fresh process, so a chunk that
+kills its worker every time is found; after ``ATTEMPTS`` tries its points come back failed. A lost
+Dask scheduler ends the run with RunInterrupted (the committed chunks stay).
 """
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
+import contextlib
+import logging
 import os
+import socket
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Iterable, Iterator
 
-from wheeliekit.errors import ConfigError
+from wheeliekit.errors import ConfigError, RunInterrupted
 from wheeliekit.sweeps.tasks import evaluate_chunk, warm_up
+
+
+ATTEMPTS = 3  # tries of a chunk whose worker process died, the first one included
+log = logging.getLogger(__name__)
 
 
 def default_workers() -> int:
@@ -28,14 +44,63 @@ class LocalExecutor:
         return f"local pool, {self.workers} worker{'s' if self.workers > 1 else ''}"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
+        """Each chunk's results as it finishes; a dead worker costs a retry of the chunks in flight."""
         if self.workers == 1:  # no pool: same code path, same results
             for chunk in chunks:
                 yield evaluate_chunk(spec_json, chunk)
             return
         warm_up(spec_json)  # fork-started workers inherit the built models
-        with ProcessPoolExecutor(self.workers) as pool:
-            yield from _windowed(lambda c: pool.submit(evaluate_chunk, spec_json, c), chunks,
-                                 2 * self.workers, lambda fs: wait(fs, return_when=FIRST_COMPLETED)[0])
+        chunks, window = iter(chunks), 2 * self.workers
+        pending, unsent = {}, []  # future → chunk; a chunk a broken pool refused
+        pool = ProcessPoolExecutor(self.workers)
+        try:
+            while True:
+                while len(pending) < window and (chunk := unsent.pop() if unsent else next(chunks, None)):
+                    try:
+                        pending[pool.submit(evaluate_chunk, spec_json, chunk)] = chunk
+                    except BrokenProcessPool:
+                        unsent.append(chunk)
+                        break
+                if not pending and not unsent:
+                    return
+                done = wait(pending, return_when=FIRST_COMPLETED)[0] if pending else set()
+                broken = bool(unsent) or any(_died(f) for f in done)
+                if broken:  # every future of a broken pool ends: collect the ones that finished
+                    done = wait(pending)[0]
+                lost = [pending[f] for f in done if _died(f)]
+                for f in done:
+                    chunk = pending.pop(f)
+                    if not _died(f):
+                        yield f.result()
+                if broken:
+                    pool.shutdown(cancel_futures=True)
+                    log.warning("wheeliekit: a worker process died (killed or out of memory); retrying "
+                                "the %d chunk(s) in flight one at a time", len(lost))
+                    for chunk in lost:
+                        yield _alone(spec_json, chunk)
+                    pool = ProcessPoolExecutor(self.workers)
+        finally:
+            pool.shutdown(cancel_futures=True)
+
+    def close(self) -> None:
+        pass
+
+
+def _died(future) -> bool:
+    return isinstance(future.exception(), BrokenProcessPool)
+
+
+def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
+    """Retry a chunk whose worker died, alone in a fresh process; failed points if it dies every time."""
+    for _ in range(ATTEMPTS - 1):
+        with ProcessPoolExecutor(1) as solo:
+            try:
+                return solo.submit(evaluate_chunk, spec_json, chunk).result()
+            except BrokenProcessPool:
+                continue
+    error = f"worker process died (attempt {ATTEMPTS} of {ATTEMPTS})"
+    return [{"point_id": p["point_id"], "status": "failed", "metrics": {}, "error": error, "wall_s": 0.0,
+             "host": socket.gethostname(), "worker": "", "finished": time.time()} for p in chunk]
 
 
 class DaskExecutor:
@@ -55,12 +120,38 @@ class DaskExecutor:
         return f"Dask cluster at {self.address}, {self.n_workers} workers"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
+        """Run the chunks on the cluster; a lost scheduler raises RunInterrupted, in one line."""
         from distributed import wait as dwait
+        with _quiet("distributed"):  # its reconnection errors and tracebacks would flood stderr
+            try:
+                yield from _windowed(lambda c: self.client.submit(evaluate_chunk, spec_json, c, pure=False),
+                                     chunks, 2 * self.n_workers,
+                                     lambda fs: dwait(fs, return_when="FIRST_COMPLETED").done)
+            except (OSError, TimeoutError, concurrent.futures.CancelledError, asyncio.CancelledError) as exc:
+                raise RunInterrupted(f"lost the Dask scheduler at {self.address} ({type(exc).__name__})") from None
+            finally:
+                self.close()
+
+    def close(self) -> None:
         try:
-            yield from _windowed(lambda c: self.client.submit(evaluate_chunk, spec_json, c, pure=False),
-                                 chunks, 2 * self.n_workers, lambda fs: dwait(fs, return_when="FIRST_COMPLETED").done)
-        finally:
             self.client.close()
+        except (OSError, TimeoutError):  # the scheduler is gone already
+            pass
+
+
+@contextlib.contextmanager
+def _quiet(name: str):
+    """Only CRITICAL records from logger ``name`` and its children (which may set their own levels)."""
+    loggers = [logging.getLogger(name)] + [logger for key, logger in logging.root.manager.loggerDict.items()
+                                           if key.startswith(name + ".") and isinstance(logger, logging.Logger)]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels):
+            logger.setLevel(level)
 
 
 def _windowed(submit, chunks, window: int, wait_some) -> Iterator[list[dict]]:

@@ -34,21 +34,34 @@ def point_id(inputs: dict) -> str:
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
 
-def _samples(spec: StudySpec) -> list[dict]:
+def _samples(spec: StudySpec) -> Iterator[dict]:
+    """The samples, lazily in blocks of 4096 rows: the random and Sobol generators continue their
+    sequence across draws, so the points equal a one-shot draw; LHS is drawn at once (its strata need
+    all n) but kept as one array, never as n dicts."""
     s = spec.sampling
     if s is None:
-        return [{}]
+        yield {}
+        return
     names = list(s.ranges)
     lo = np.array([s.ranges[n][0] for n in names])
     hi = np.array([s.ranges[n][1] for n in names])
-    if s.method == "random":
-        unit = np.random.default_rng(s.seed).random((s.n, len(names)))
-    elif s.method == "lhs":
-        unit = qmc.LatinHypercube(d=len(names), seed=s.seed).random(s.n)
+    block = 4096
+    if s.method == "lhs":
+        lhs = qmc.LatinHypercube(d=len(names), seed=s.seed).random(s.n)
+        blocks = (lhs[i:i + block] for i in range(0, s.n, block))
+    elif s.method == "random":
+        rng = np.random.default_rng(s.seed)
+        blocks = (rng.random((min(block, s.n - i), len(names))) for i in range(0, s.n, block))
     else:
-        unit = qmc.Sobol(d=len(names), scramble=True, seed=s.seed).random(s.n)
-    values = qmc.scale(unit, lo, hi)
-    return [{n: round(float(v), 12) for n, v in zip(names, row)} for row in values]
+        sobol = qmc.Sobol(d=len(names), scramble=True, seed=s.seed)
+        if s.n > block and s.n & (s.n - 1):  # scipy warns on the first draw only, which is 2**12 here
+            import warnings
+            warnings.warn("The balance properties of Sobol' points require n to be a power of 2.",
+                          stacklevel=2)
+        blocks = (sobol.random(min(block, s.n - i)) for i in range(0, s.n, block))
+    for unit in blocks:
+        for row in qmc.scale(unit, lo, hi).tolist():
+            yield {n: round(v, 12) for n, v in zip(names, row)}
 
 
 def _limit_points(spec: StudySpec) -> Iterator[Point]:
@@ -73,14 +86,13 @@ def expand(spec: StudySpec) -> Iterator[Point]:
     if spec.task == "limits":
         yield from _limit_points(spec)
         return
-    samples = _samples(spec)
     modes = spec.modes or [None]
     conditions = spec.conditions if spec.plant == "balance" else [None]
     grids = [a.points() for a in spec.axes]
     names = [a.name for a in spec.axes]
     for controller, mode, condition in itertools.product(spec.controllers, modes, conditions):
         for combo in itertools.product(*grids):
-            for sample in samples:
+            for sample in _samples(spec):  # re-drawn per combination: same samples, no list
                 inputs = {"controller": controller, "scenario": spec.scenario,
                           **({"mode": mode} if mode else {}),
                           **({"condition": condition} if condition else {}),

@@ -1,4 +1,7 @@
-"""Run a study: expand, skip what the store holds, execute the rest, commit point by point."""
+"""Run a study: expand, skip what the store holds, execute the rest, commit point by point.
+
+One coordinator per study folder: the store's lock refuses a second one while the first lives.
+"""
 
 from __future__ import annotations
 
@@ -9,11 +12,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from wheeliekit.errors import ConfigError
+from wheeliekit.errors import ConfigError, RunInterrupted
 from wheeliekit.sweeps.executors import DaskExecutor, LocalExecutor
 from wheeliekit.sweeps.points import count_points, expand
 from wheeliekit.sweeps.spec import StudySpec
-from wheeliekit.sweeps.store import Store
+from wheeliekit.sweeps.store import Heartbeat, Store
 
 Progress = Callable[[int, int, int], None]  # (done, failed, total)
 
@@ -33,13 +36,17 @@ class RunSummary:
 
 
 def check_folder(spec: StudySpec, out: Path, resume: bool) -> None:
-    """Refuse a folder that holds another study, or this one without --resume (writes nothing)."""
+    """Refuse a folder that another coordinator is running, that holds another study, or this one
+    without --resume (writes nothing)."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
     if Store.exists(out):
         store = Store(out)
-        meta = store.meta()
-        store.close()
+        try:
+            store.refuse_if_running()
+            meta = store.meta()
+        finally:
+            store.close()
         if meta.get("spec_hash") != spec.spec_hash:
             raise ConfigError(f"{out}: holds a different study ({meta.get('name', '?')}); use another --out")
         if not resume:
@@ -54,14 +61,33 @@ def _chunk_size(spec: StudySpec, pending: int, workers: int) -> int:
 
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False,
-              progress: Progress | None = None) -> RunSummary:
-    """Run (or resume) ``spec`` into ``out``; every finished point is committed before it counts."""
+              progress: Progress | None = None, spec_file: str | Path | None = None) -> RunSummary:
+    """Run (or resume) ``spec`` into ``out``; every finished point is committed before it counts.
+
+    ``spec_file`` only names the spec in the resume hint of RunInterrupted (a lost Dask scheduler)."""
     out = Path(out)
     check_folder(spec, out, resume)
     executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
     out.mkdir(parents=True, exist_ok=True)
     total = count_points(spec)
-    store = Store(out)
+    store, mine, heartbeat = Store(out), None, None
+    try:
+        mine = store.lock()  # atomic: of two coordinators that both passed check_folder, one runs
+        heartbeat = Heartbeat(store, mine)
+        heartbeat.start()
+        return _run(spec, out, executor, store, total, progress, spec_file)
+    finally:
+        if heartbeat:
+            heartbeat.stop()
+        if mine:
+            store.unlock(mine)
+        store.close()
+        executor.close()
+
+
+def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progress: Progress | None,
+         spec_file: str | Path | None) -> RunSummary:
+    """The run proper, under the lock: claim the folder, skip what is committed, run the rest."""
     spec_json = spec.model_dump_json()
     store.claim(spec.spec_hash, json.dumps(json.loads(spec_json), sort_keys=True), total)
     done_before = store.done_ids()
@@ -92,9 +118,12 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
             counts["failed"] += sum(r["status"] == "failed" for r in results)
             if progress:
                 progress(counts["done"], counts["failed"], total)
-    finally:
+    except RunInterrupted as exc:
         final = store.counts()
-        store.close()
+        raise RunInterrupted(f"{exc}; {final['done'] + final['failed']} of {total} points are committed in "
+                             f"{out}; resume with: wheeliekit sweep run {spec_file or 'SPEC'} --out {out} "
+                             "--resume") from None
+    final = store.counts()
     return RunSummary(total, final["done"], final["failed"], len(done_before), computed,
                       time.perf_counter() - start, executor.describe())
 

@@ -2,12 +2,19 @@
 
 WAL journal, one writer (the coordinating process); INSERT OR IGNORE keeps every point exactly once
 even if a point is computed twice (a worker died after finishing it, a resume raced it).
+
+One coordinator at a time: ``lock`` records host, pid, start and heartbeat in the ``lock`` table; a
+second coordinator is refused while the holder lives (same host: its pid runs and is the same process;
+other host: its heartbeat, refreshed every 10 s, is under a minute old). A killed holder blocks nothing.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sqlite3
+import threading
 import time
 from pathlib import Path
 
@@ -19,7 +26,18 @@ CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS results (
     point_id TEXT PRIMARY KEY, seq INTEGER NOT NULL, inputs TEXT NOT NULL, status TEXT NOT NULL,
     metrics TEXT NOT NULL, error TEXT NOT NULL, wall_s REAL, host TEXT, worker TEXT, finished REAL);
+CREATE TABLE IF NOT EXISTS lock (
+    id INTEGER PRIMARY KEY CHECK (id = 1), host TEXT NOT NULL, pid INTEGER NOT NULL, born REAL,
+    started REAL NOT NULL, heartbeat REAL NOT NULL);
 """
+HEARTBEAT_S = 10.0  # how often a coordinator refreshes its lock
+STALE_S = 60.0  # a lock from another host without a heartbeat for this long is free
+
+# A fork (the local pool's workers) must not happen while the heartbeat thread is inside SQLite: the
+# child would inherit SQLite's global mutex held and deadlock on its first free(). Forks wait for it.
+_FORK_GUARD = threading.Lock()
+os.register_at_fork(before=_FORK_GUARD.acquire, after_in_parent=_FORK_GUARD.release,
+                    after_in_child=_FORK_GUARD.release)
 
 
 class Store:
@@ -73,5 +91,95 @@ class Store:
         return self.db.execute("SELECT point_id, seq, inputs, status, metrics, error, wall_s, host, "
                                "worker, finished FROM results ORDER BY point_id")
 
+    def holder(self) -> dict | None:
+        """The live coordinator holding this study's lock, if any."""
+        row = self.db.execute("SELECT host, pid, born, started, heartbeat FROM lock").fetchone()
+        holder = dict(zip(("host", "pid", "born", "started", "heartbeat"), row)) if row else None
+        return holder if holder and _alive(holder) else None
+
+    def refuse_if_running(self) -> None:
+        holder = self.holder()
+        if holder:
+            since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(holder["started"]))
+            raise ConfigError(f"{self.path.parent}: this study is being run by another coordinator "
+                              f"(host {holder['host']}, pid {holder['pid']}, since {since}); "
+                              "wait for it to finish or stop it")
+
+    def lock(self) -> dict:
+        """Take the study's lock atomically; ConfigError names a live holder. Returns our lock."""
+        now, pid = time.time(), os.getpid()
+        mine = {"host": socket.gethostname(), "pid": pid, "born": _born(pid), "started": now, "heartbeat": now}
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            self.refuse_if_running()
+            self.db.execute("INSERT OR REPLACE INTO lock VALUES (1, :host, :pid, :born, :started, :heartbeat)", mine)
+            self.db.commit()
+        except BaseException:
+            self.db.rollback()
+            raise
+        return mine
+
+    def unlock(self, mine: dict) -> None:
+        with self.db:
+            self.db.execute("DELETE FROM lock WHERE host = :host AND pid = :pid AND started = :started", mine)
+
     def close(self) -> None:
         self.db.close()
+
+
+class Heartbeat(threading.Thread):
+    """Refreshes a held lock's heartbeat every HEARTBEAT_S seconds, on its own connection, until stopped."""
+
+    def __init__(self, store: Store, mine: dict):
+        super().__init__(name="wheeliekit-heartbeat", daemon=True)
+        self.path, self.mine, self.stopped = store.path, mine, threading.Event()
+
+    def run(self) -> None:
+        with _FORK_GUARD:
+            db = sqlite3.connect(self.path, timeout=5)
+        try:
+            while not self.stopped.wait(HEARTBEAT_S):
+                with _FORK_GUARD:
+                    try:
+                        with db:
+                            db.execute("UPDATE lock SET heartbeat = ? WHERE host = ? AND pid = ? AND started = ?",
+                                       (time.time(), self.mine["host"], self.mine["pid"], self.mine["started"]))
+                    except sqlite3.OperationalError:  # busy: try again at the next beat
+                        pass
+        finally:
+            with _FORK_GUARD:
+                db.close()
+
+    def stop(self) -> None:
+        self.stopped.set()
+        self.join()
+
+
+def _born(pid: int) -> float | None:
+    """The process's start time (guards against a reused pid), if psutil can tell."""
+    try:
+        import psutil
+        return psutil.Process(pid).create_time()
+    except Exception:  # no psutil, no such process or no access
+        return None
+
+
+def _alive(holder: dict) -> bool:
+    """Another host: its heartbeat is fresh. This host: the pid runs, is no zombie and (psutil
+    permitting) started when the holder did, so a reused pid does not count."""
+    if holder["host"] != socket.gethostname():
+        return time.time() - holder["heartbeat"] < STALE_S
+    try:
+        os.kill(holder["pid"], 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        pass
+    try:
+        import psutil
+        process = psutil.Process(holder["pid"])
+        if process.status() == psutil.STATUS_ZOMBIE:  # killed, not yet reaped
+            return False
+        return holder["born"] is None or abs(process.create_time() - holder["born"]) < 1.0
+    except Exception:  # no psutil, or it cannot tell: the pid runs
+        return True
