@@ -425,7 +425,7 @@ def sweep_run(
             rate = (done + failed - n0) / (now - t0) if now > t0 else 0.0
             bar.update(task, completed=done + failed, total=total, failed=failed, rate=rate)
 
-        summary = run_study(spec, out, workers, scheduler, resume, progress)
+        summary = run_study(spec, out, workers, scheduler, resume, progress, spec_file=spec_file)
     files = export_study(out)
     payload = {**summary.to_dict(), "outputs": files}
     if as_json:
