@@ -18,7 +18,7 @@ import numpy as np
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.control.design import LinearController, augment, design_lqr
 from wheeliekit.control.modes import Mode
-from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.control.conic import bmat, solve_lmis, variables
 from wheeliekit.params.balance import BalanceParams
 
 
@@ -30,47 +30,44 @@ def _augmented(params: BalanceParams, mode: Mode):
 
 def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, float]], Q, R,
                   u_max: float = 24.0, x0_design=None) -> LinearController:
-    """Guaranteed-cost state feedback over the box's vertices (LMIs, cvxpy)."""
-    import cvxpy as cp
-    from scipy.linalg import sqrtm
+    """Guaranteed-cost state feedback over the box's vertices (LMIs, every vertex in one batch)."""
+    from scipy.linalg import cholesky, solve_continuous_are, sqrtm
 
     names = list(box)
     raw = [_augmented(base.model_copy(update=dict(zip(names, v))), mode)
            for v in itertools.product(*[box[n] for n in names])]
     # Condition the LMIs: work in y = T x with T from the nominal LQR's Riccati matrix.
-    from scipy.linalg import cholesky, solve_continuous_are
     A0, B0 = _augmented(base, mode)
     S = solve_continuous_are(A0, B0, np.atleast_2d(Q), np.atleast_2d(R))
     T = cholesky(S / np.linalg.norm(S, 2))
     Tinv = np.linalg.inv(T)
-    vertices = [(T @ A @ Tinv, T @ B) for A, B in raw]
+    A = np.array([T @ Av @ Tinv for Av, _ in raw])
+    B = np.array([T @ Bv for _, Bv in raw])
     Q = Tinv.T @ np.atleast_2d(Q) @ Tinv
-    n, m = vertices[0][1].shape
+    n, m = B.shape[1:]
     Qs, Rs = np.real(sqrtm(np.atleast_2d(Q))), np.real(sqrtm(np.atleast_2d(R)))
-    X, Y, W = cp.Variable((n, n), symmetric=True), cp.Variable((m, n)), cp.Variable((n, n), symmetric=True)
-    cons = [X >> 1e-6 * np.eye(n), cp.bmat([[W, np.eye(n)], [np.eye(n), X]]) >> 0]
-    for A, B in vertices:
-        top = A @ X + X @ A.T + B @ Y + Y.T @ B.T
-        cons.append(cp.bmat([[top, X @ Qs, Y.T @ Rs],
-                             [Qs @ X, -np.eye(n), np.zeros((n, m))],
-                             [Rs @ Y, np.zeros((m, n)), -np.eye(m)]]) << 0)
+    W, X, Y = variables(("sym", n), ("sym", n), ("full", m, n))
+    top = A @ X + X @ np.swapaxes(A, 1, 2) + B @ Y + Y.T @ np.swapaxes(B, 1, 2)
+    cost = bmat([[top, X @ Qs, Y.T @ Rs], [Qs @ X, -np.eye(n), np.zeros((n, m))],
+                 [Rs @ Y, np.zeros((m, n)), -np.eye(m)]])
+    psd = [X - 1e-6 * np.eye(n), bmat([[W, np.eye(n)], [np.eye(n), X]]), -cost]
     x0 = np.zeros(n) if x0_design is None else T @ np.asarray(x0_design, float)
     if x0.any():  # the design set {x0} inside the cost ellipsoid, and |u| ≤ u_max on it
-        cons.append(cp.bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], X]]) >> 0)
+        psd.append(bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], X]]))
         for j in range(m):
-            e = np.zeros((1, m))
-            e[0, j] = 1.0
-            cons.append(cp.bmat([[np.array([[u_max ** 2]]), e @ Y], [(e @ Y).T, X]]) >> 0)
-    prob = cp.Problem(cp.Minimize(cp.trace(W)), cons)
-    if not solve_sdp(prob) or X.value is None:
-        raise ValueError(f"robust synthesis infeasible for box {box} ({prob.status})")
+            psd.append(bmat([[np.array([[u_max ** 2]]), Y[j:j + 1]], [Y[j:j + 1].T, X]]))
+    solution = solve_lmis(W.trace(), psd)
+    if not solution.found:
+        raise ValueError(f"robust synthesis infeasible for box {box} ({solution.status})")
+    Xv, Yv = X.value(solution.x), Y.value(solution.x)
     # u = Y X⁻¹ y = Y X⁻¹ T x; ours is u = −(K x + Ki ξ)
-    K_hat = -(Y.value @ np.linalg.inv(X.value)) @ T
+    K_hat = -(Yv @ np.linalg.inv(Xv)) @ T
     k = len(mode.states)
     return LinearController("robust", mode, K_hat[:, :k], K_hat[:, k:], np.linalg.eigvals(A0 - B0 @ K_hat),
                             meta={"box": {n_: list(b) for n_, b in box.items()}, "Q": np.diag(Q).tolist(),
-                                  "R": np.diag(R).tolist(), "guaranteed_cost_trace": float(prob.value),
-                                  "status": prob.status})
+                                  "R": np.diag(R).tolist(),
+                                  "guaranteed_cost_trace": float(W.trace().value(solution.x)[0, 0]),
+                                  "status": solution.status})
 
 
 @dataclass(frozen=True)

@@ -25,10 +25,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.models.balance import W_NAMES, plant, to_vector
 from wheeliekit.params.balance import BalanceParams
-from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for
+from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for, upright_model
 from wheeliekit.robustness.invariant_ellipsoid import (LoopVertex, RegionCertificate, best_ellipsoid,
                                                         invariant_ellipsoid)
 from wheeliekit.robustness.lyapunov import box_points, shared_equilibria
@@ -64,7 +63,8 @@ def _closing(controller):
 
 
 def _linear_loops(controller, chairs) -> list[LoopVertex]:
-    return [_closing(law_for(controller, p))(*linear_model(p)) for p in chairs]
+    fixed = None if hasattr(controller, "at") else _closing(controller)  # a scheduled law: per chair
+    return [(fixed or _closing(law_for(controller, p)))(*upright_model(p)) for p in chairs]
 
 
 def _refusal(controller, loops) -> RegionCertificate | None:

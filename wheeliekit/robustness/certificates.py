@@ -7,11 +7,12 @@ layer and the robust and scheduled laws alike), then certified by ``robustness.l
 
 from __future__ import annotations
 
-from functools import partial
+from functools import lru_cache
 
+import casadi as ca
 import numpy as np
 
-from wheeliekit.control.balance_fit import linear_model
+from wheeliekit.models.balance import W_NAMES, plant, to_vector
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.lyapunov import (Certificate, certified_interval_end, certify_systems,
                                             largest_certified_box)
@@ -41,13 +42,30 @@ def integrator_output_matrix(controller) -> np.ndarray:
     return np.array([[1.0 if j == i else 0.0 for j in range(4)] for i in outputs])
 
 
-def closed_loop(controller, params: BalanceParams) -> np.ndarray:
-    """Linearised closed loop in (v, ω, θ̇3, θ3, ξ) at the upright equilibrium, unsaturated."""
-    A, B = linear_model(params)
-    Gx, Gz = controller_gains(controller)
-    Cz = integrator_output_matrix(controller)
+@lru_cache(maxsize=None)
+def _jacobians() -> ca.Function:
+    """(x, u, p) ↦ (∂f/∂x, ∂f/∂u) of the chair, disturbances off (built once, p symbolic)."""
+    model = plant(False)
+    x, u, p = ca.SX.sym("x", 4), ca.SX.sym("u", 2), ca.SX.sym("p", model.size1_in(2))
+    f = model(x, u, p, ca.DM.zeros(len(W_NAMES)))
+    return ca.Function("balance_linearisation", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u)])
+
+
+def upright_model(params: BalanceParams) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) at upright rest as ``balance_fit.linear_model`` gives them (rolling resistance off,
+    §4.8), from one Jacobian function instead of one built per chair."""
+    A, B = _jacobians()(np.zeros(4), np.zeros(2), to_vector(params.model_copy(update={"f_R": 0.0})))
+    return np.asarray(A), np.asarray(B)
+
+
+def _close(A, B, Gx, Gz, Cz) -> np.ndarray:
     nz = Gz.shape[1]
     return np.block([[A + B @ Gx, B @ Gz], [-Cz, np.zeros((nz, nz))]])
+
+
+def closed_loop(controller, params: BalanceParams) -> np.ndarray:
+    """Linearised closed loop in (v, ω, θ̇3, θ3, ξ) at the upright equilibrium, unsaturated."""
+    return _close(*upright_model(params), *controller_gains(controller), integrator_output_matrix(controller))
 
 
 def law_for(controller, params: BalanceParams):
@@ -55,15 +73,24 @@ def law_for(controller, params: BalanceParams):
     return controller.at(params.m4) if hasattr(controller, "at") else controller
 
 
-def _system(controller, base: BalanceParams, values: dict) -> np.ndarray:
-    params = base.model_copy(update=values)
-    return closed_loop(law_for(controller, params), params)
+def loop_of(controller, base: BalanceParams):
+    """values ↦ the closed loop of ``controller`` on ``base`` with those values set; a fixed law's
+    gains are computed once (a scheduled law's at each chair's mass)."""
+    fixed = None if hasattr(controller, "at") else (*controller_gains(controller),
+                                                     integrator_output_matrix(controller))
+
+    def system(values: dict) -> np.ndarray:
+        params = base.model_copy(update=values)
+        if fixed is None:
+            return closed_loop(law_for(controller, params), params)
+        return _close(*upright_model(params), *fixed)
+    return system
 
 
 def certify_box(controller, base: BalanceParams, box: dict[str, tuple[float, float]], points: int = 5,
-                alpha_max: float = 5.0, iterations: int = 10) -> Certificate:
+                alpha_max: float = 5.0, iterations: int = 10, hull: bool = True) -> Certificate:
     """Common-Lyapunov certificate over ``box`` (e.g. {"m4": (60, 120), "l4": (0.3, 0.45)}, kg and m)."""
-    return certify_systems(partial(_system, controller, base), box, points, alpha_max, iterations)
+    return certify_systems(loop_of(controller, base), box, points, alpha_max, iterations, hull)
 
 
 def largest_box(controller, base: BalanceParams, half_widths: dict[str, float], scale_max: float = 4.0,
@@ -80,5 +107,6 @@ def certified_parameter_limit(controller, base: BalanceParams, name: str, end: f
     ``name`` in [nominal, b], searched up to ``end``; NaN if not even a small interval is."""
     start = float(getattr(base, name))
     tol = tol if tol is not None else LIMIT_TOL * abs(start)
-    return certified_interval_end(lambda box: certify_box(controller, base, box, points, iterations=1),
+    system = loop_of(controller, base)  # a common P at all (α = 0) is all the limit needs
+    return certified_interval_end(lambda box: certify_systems(system, box, points, iterations=0, hull=False),
                                   name, start, end, tol)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.control.conic import bmat, solve_lmis, variables
 from wheeliekit.robustness.lyapunov import conditioning
 
 ELLIPSOID_MARGIN = 1e-3  # decay rate asked of the solver, relative to the largest ‖A‖₂ (conditioned)
@@ -135,39 +135,41 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
 
 
 def _solve_lmis(loops, R, u_max, d, bounds, reach):
-    """Solve the LMIs in y = R·x; (P, H) in x, or None and the solver's status."""
-    import cvxpy as cp
-
+    """Solve the LMIs in y = R·x (every loop and saturation pattern in one batch); (P, H) in x, or
+    None and the solver's status."""
     n, m = loops[0].B.shape
     Ri = np.linalg.inv(R)
-    scaled = [LoopVertex(R @ lp.A @ Ri, R @ lp.B, lp.G @ Ri, None if lp.E is None else R @ lp.E) for lp in loops]
-    Q, Z, gamma = cp.Variable((n, n), symmetric=True), cp.Variable((m, n)), cp.Variable()
-    margin = ELLIPSOID_MARGIN * max(1.0, max(np.linalg.norm(lp.A + lp.B @ lp.G, 2) for lp in scaled))
+    A = np.array([R @ lp.A @ Ri for lp in loops])
+    B = np.array([R @ lp.B for lp in loops])
+    G = np.array([lp.G @ Ri for lp in loops])
+    E = np.array([np.zeros((n, m)) if lp.E is None else R @ lp.E for lp in loops])
+    margin = ELLIPSOID_MARGIN * max(1.0, np.linalg.norm(A + B @ G, 2, axis=(1, 2)).max())
+    layout = [("scalar",)] if reach is None else []
+    *gamma, Q, Z = variables(*layout, ("sym", n), ("full", m, n))
     dy = (R @ d)[:, None]
-    corner = gamma * np.ones((1, 1)) if reach is None else np.array([[1.0 / reach ** 2]])
-    cons = [Q >> 1e-9 * np.eye(n), cp.bmat([[corner, dy.T], [dy, Q]]) >> 0]
-    for lp in scaled:
-        E = np.zeros_like(lp.B) if lp.E is None else lp.E
-        for pattern in itertools.product((0.0, 1.0), repeat=m):
-            D = np.diag(pattern)
-            Dm = np.eye(m) - D
-            MQ = lp.A @ Q + lp.B @ (D @ lp.G @ Q + Dm @ Z) + E @ Dm @ (lp.G @ Q - Z)
-            cons.append(MQ + MQ.T << -margin * Q)
+    corner = gamma[0] if reach is None else np.array([[1.0 / reach ** 2]])
+    # M_D·Q + Q·M_Dᵀ with M_D·Q = (A + B·D·G + E·(I − D)·G)·Q + (B − E)·(I − D)·Z, per loop × pattern D
+    D = np.array([np.diag(p) for p in itertools.product((0.0, 1.0), repeat=m)])[None]
+    Dm = np.eye(m) - D
+    Bl, El, Gl = B[:, None], E[:, None], G[:, None]
+    MQ = (A[:, None] + Bl @ (D @ Gl) + (El @ Dm) @ Gl) @ Q + (Bl @ Dm - El @ Dm) @ Z
+    psd = [Q - 1e-9 * np.eye(n), bmat([[corner, dy.T], [dy, Q]]), -(MQ + MQ.T) - margin * Q]
     for j in range(m):
         tight = (u_max[j] * (1 - BOUND_MARGIN)) ** 2
-        cons.append(cp.bmat([[np.array([[tight]]), Z[j:j + 1, :]], [Z[j:j + 1, :].T, Q]]) >> 0)
+        psd.append(bmat([[np.array([[tight]]), Z[j:j + 1]], [Z[j:j + 1].T, Q]]))
     for c, b in bounds:
         cy = (np.asarray(c, float) @ Ri)[None, :]
-        cons.append(cp.bmat([[np.array([[(b * (1 - BOUND_MARGIN)) ** 2]]), cy @ Q], [(cy @ Q).T, Q]]) >> 0)
-    prob = cp.Problem(cp.Minimize(gamma if reach is None else cp.trace(Q)), cons)
-    if not solve_sdp(prob) or Q.value is None:
-        return None, prob.status
-    Qy = 0.5 * (Q.value + Q.value.T)
+        psd.append(bmat([[np.array([[(b * (1 - BOUND_MARGIN)) ** 2]]), cy @ Q], [(cy @ Q).T, Q]]))
+    solution = solve_lmis(gamma[0] if reach is None else Q.trace(), psd)
+    if not solution.found:
+        return None, solution.status
+    Qy = Q.value(solution.x)
+    Qy = 0.5 * (Qy + Qy.T)
     Qx = Ri @ Qy @ Ri.T
     if np.linalg.eigvalsh(Qx).min() <= 0:
-        return None, f"{prob.status}; Q is not positive definite"
+        return None, f"{solution.status}; Q is not positive definite"
     P = np.linalg.inv(0.5 * (Qx + Qx.T))
-    return (0.5 * (P + P.T), Z.value @ np.linalg.inv(Qy) @ R), prob.status
+    return (0.5 * (P + P.T), Z.value(solution.x) @ np.linalg.inv(Qy) @ R), solution.status
 
 
 def best_ellipsoid(candidates, u_max, direction, bisections: int = 4, at_least: float | None = None):

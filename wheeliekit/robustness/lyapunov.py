@@ -1,7 +1,7 @@
 """Common quadratic Lyapunov certificates for a family of linear systems (plant-independent).
 
-Given the closed-loop matrices Aᵢ of a parameter box (its vertices and a dense grid), cvxpy seeks
-P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every i, α as large as bisection finds. Because a closed loop
+Given the closed-loop matrices Aᵢ of a parameter box (its vertices and a dense grid), Clarabel
+(``control.conic``: the conic problem assembled in NumPy, all systems in one batch) seeks P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every i, α as large as bisection finds. Because a closed loop
 depends nonlinearly on physical parameters, the vertices' convex hull need not contain the grid's
 systems (a linear program reports the fraction that it does); the certificate is taken over the
 polytope spanned by all vertex and grid systems — a polytopic over-bound of the parameter
@@ -23,7 +23,7 @@ import pandas as pd
 from scipy.linalg import cholesky, null_space, solve_continuous_lyapunov
 from scipy.optimize import linprog
 
-from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.control.conic import solve_lmis, variables
 
 # Strictness asked of the solver, relative to the largest ‖Aᵢ‖₂ of the conditioned systems, so that
 # the NumPy check (≤ 0) passes despite the interior-point solver's tolerance on stiff loops.
@@ -70,17 +70,19 @@ def lyapunov_feasible(systems, alpha: float):
 
 
 def _lyapunov_in(R, systems, alpha: float):
-    import cvxpy as cp
+    """The LMIs in y = R·x, all systems in one batch: min trace Py s.t. Py ≽ I, trace Py ≤ 10⁶,
+    −(AᵢᵀPy + PyAᵢ + 2αPy) ≽ margin·I; P in x, or None if it fails the NumPy check."""
     Rinv = np.linalg.inv(R)
-    scaled = [R @ A @ Rinv for A in systems]
-    n = systems[0].shape[0]
-    Py = cp.Variable((n, n), symmetric=True)
-    cons = [Py >> np.eye(n), cp.trace(Py) <= 1e6]  # Py ≽ I fixes the scale (the LMIs are homogeneous)
-    margin = LMI_MARGIN * max(1.0, max(np.linalg.norm(A, 2) for A in scaled))
-    cons += [A.T @ Py + Py @ A + 2 * alpha * Py << -margin * np.eye(n) for A in scaled]
-    if not solve_sdp(cp.Problem(cp.Minimize(cp.trace(Py)), cons)):
+    scaled = R @ np.asarray(systems) @ Rinv
+    n = scaled.shape[-1]
+    (Py,) = variables(("sym", n))  # Py ≽ I fixes the scale (the LMIs are homogeneous)
+    margin = LMI_MARGIN * max(1.0, np.linalg.norm(scaled, 2, axis=(1, 2)).max())
+    decay = -(np.swapaxes(scaled, 1, 2) @ Py + Py @ scaled + 2 * alpha * Py) - margin * np.eye(n)
+    solution = solve_lmis(Py.trace(), [Py - np.eye(n), decay], [1e6 - Py.trace()])
+    if not solution.found:
         return None
-    P = R.T @ (0.5 * (Py.value + Py.value.T)) @ R
+    Pv = Py.value(solution.x)
+    P = R.T @ (0.5 * (Pv + Pv.T)) @ R
     P = 0.5 * (P + P.T)
     return P if lyapunov_holds(P, systems, alpha) else None
 
@@ -152,27 +154,48 @@ def box_points(box: dict, points: int):
     return corners, grid
 
 
+def distinct(systems) -> list[np.ndarray]:
+    """The systems without repeats (a box's vertices are also grid points): each LMI imposed once."""
+    seen, out = set(), []
+    for A in systems:
+        key = A.tobytes()
+        if key not in seen:
+            seen.add(key)
+            out.append(A)
+    return out
+
+
 def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[float, float]],
-                    points: int = 5, alpha_max: float = 5.0, iterations: int = 10) -> Certificate:
-    """Common-Lyapunov certificate over ``box``; ``system(values)`` is the closed-loop A there."""
+                    points: int = 5, alpha_max: float = 5.0, iterations: int = 10,
+                    hull: bool = True) -> Certificate:
+    """Common-Lyapunov certificate over ``box``; ``system(values)`` is the closed-loop A there.
+    ``iterations``: decay-rate bisections (0: is there any P, α = 0); ``hull``: compute the share of
+    grid systems inside the vertices' hull (one linear program each; NaN without)."""
     names = list(box)
     corners, grid = box_points(box, points)
-    vertices = [system(dict(zip(names, map(float, v)))) for v in corners]
-    dense = [system(dict(zip(names, map(float, g)))) for g in grid]
+    memo = {}
+
+    def at(values) -> np.ndarray:  # every vertex is a grid point: evaluated once
+        key = tuple(map(float, values))
+        if key not in memo:
+            memo[key] = system(dict(zip(names, key)))
+        return memo[key]
+    vertices, dense = [at(v) for v in corners], [at(g) for g in grid]
     equilibria = shared_equilibria(vertices + dense)
     q_vertices, q_dense = quotient(vertices, equilibria), quotient(dense, equilibria)
     eig = [np.linalg.eigvals(A).real.max() for A in q_dense]
     worst = int(np.argmax(eig))
     bad = dict(zip(names, map(float, grid[worst]))) if eig[worst] >= 0 else None
-    inside = float(np.mean([in_hull(vertices, A) for A in dense]))
+    inside = float(np.mean([in_hull(vertices, A) for A in dense])) if hull else float("nan")
     systems = q_vertices + q_dense
+    lmis = distinct(systems)
     best = None
-    P0 = lyapunov_feasible(systems, 0.0) if bad is None else None
+    P0 = lyapunov_feasible(lmis, 0.0) if bad is None else None
     if P0 is not None:
         lo, hi, best = 0.0, min(alpha_max, -eig[worst]), (0.0, P0)
         for _ in range(iterations):
             mid = 0.5 * (lo + hi)
-            P = lyapunov_feasible(systems, mid)
+            P = lyapunov_feasible(lmis, mid)
             if P is None:
                 hi = mid
             else:
