@@ -1,0 +1,89 @@
+"""Compile C sources with the system compiler at run time and load them with ctypes.
+
+No Python extension is built: the sources (generated controllers, the appendix-C firmware) are
+written to a per-process temporary folder, compiled to a shared library, and loaded. One library
+per distinct source text and flags, kept for the life of the process.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+def compiler() -> str:
+    """$CC, else cc, else gcc."""
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise RuntimeError("no C compiler found (set CC): compiling C code needs one")
+    return cc
+
+
+@lru_cache(maxsize=None)
+def _folder() -> Path:
+    return Path(tempfile.mkdtemp(prefix="wheeliekit-native-"))
+
+
+def compile_check(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> str:
+    """Compile every ``.c`` of ``files`` (name → text, headers alongside) to an object file; return
+    the compiler's messages; raise RuntimeError with them when it fails (warnings fail under -Werror)."""
+    with tempfile.TemporaryDirectory(dir=_folder()) as tmp:
+        for name, text in files.items():
+            Path(tmp, name).write_text(text, encoding="utf-8")
+        messages = []
+        for name in files:
+            if name.endswith(".c"):
+                done = subprocess.run([compiler(), *flags, *extra, "-c", name, "-o", name + ".o"],
+                                      cwd=tmp, capture_output=True, text=True)
+                messages.append(done.stderr)
+                if done.returncode != 0:
+                    raise RuntimeError(f"compiling {name} failed: {done.stderr.strip()[:2000]}")
+        return "".join(messages)
+
+
+def undefined_symbols(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> list[str]:
+    """Symbols the compiled objects need from outside (libc, libm…): empty for a bare-metal build."""
+    with tempfile.TemporaryDirectory(dir=_folder()) as tmp:
+        for name, text in files.items():
+            Path(tmp, name).write_text(text, encoding="utf-8")
+        found = []
+        for name in files:
+            if name.endswith(".c"):
+                subprocess.run([compiler(), *flags, *extra, "-c", name, "-o", name + ".o"], cwd=tmp,
+                               check=True, capture_output=True)
+                nm = shutil.which("nm")
+                if nm is None:
+                    raise RuntimeError("nm not found: cannot list undefined symbols")
+                out = subprocess.run([nm, "-u", name + ".o"], cwd=tmp, capture_output=True, text=True,
+                                     check=True).stdout
+                found += [line.split()[-1] for line in out.splitlines() if line.strip()]
+        return found
+
+
+def load(files: dict[str, str], flags=("-std=c99", "-O2"), libs=()) -> ctypes.CDLL:
+    """Compile ``files`` (name → text) into one shared library and load it (cached per text)."""
+    key = hashlib.sha256(repr((sorted(files.items()), flags, libs, compiler())).encode()).hexdigest()[:20]
+    return _load(key, tuple(sorted(files.items())), tuple(flags), tuple(libs))
+
+
+@lru_cache(maxsize=64)
+def _load(key: str, files: tuple, flags: tuple, libs: tuple) -> ctypes.CDLL:
+    folder = _folder() / key
+    folder.mkdir(exist_ok=True)
+    for name, text in files:
+        (folder / name).write_text(text, encoding="utf-8")
+    sources = [name for name, _ in files if name.endswith(".c")]
+    library = folder / "lib.so"
+    done = subprocess.run([compiler(), *flags, "-fPIC", "-shared", *sources, "-o", str(library), *libs],
+                          cwd=folder, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"compiling {', '.join(sources)} failed: {done.stderr.strip()[:2000]}")
+    return ctypes.CDLL(str(library))
