@@ -7,8 +7,8 @@ at upright (eq 4.63's form, rolling resistance off as in §4.8), is the discrete
 
 with (Gx, Gz) the law's gains at the origin (central differences: PI, LQR, robust, scheduled, the
 discrete sliding mode inside its band, the sampled sliding mode's boundary layer) and the
-integrators ξ[k+1] = ξ[k] + Ts·(r − C·x[k]) as the simulators run them. cvxpy seeks P ≻ 0 with
-AᵢᵀPAᵢ − ρ²P ≼ 0 for every vertex and grid system of a box; the decay radius ρ < 1 is bisected
+integrators ξ[k+1] = ξ[k] + Ts·(r − C·x[k]) as the simulators run them. Clarabel (``control.conic``)
+seeks P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for every vertex and grid system of a box; the decay radius ρ < 1 is bisected
 (α = −ln ρ / Ts is the equivalent continuous rate). Shared equilibria (Freerun's free rolling:
 Aᵢn = n) are factored out as in ``robustness.lyapunov``; every answer is re-checked in NumPy.
 """
@@ -24,7 +24,7 @@ from scipy.linalg import cholesky, solve_discrete_lyapunov
 
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.control.design import zoh
-from wheeliekit.control.sdp import solve_sdp
+from wheeliekit.control.conic import solve_lmis, variables
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for
 from wheeliekit.robustness.lyapunov import (Certificate, box_points, certified_interval_end, in_hull,
@@ -64,18 +64,18 @@ def _conditioning(systems) -> np.ndarray:
 
 def discrete_lyapunov_feasible(systems, radius: float):
     """P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for all i (checked in NumPy), or None."""
-    import cvxpy as cp
     for R in (_conditioning(systems), np.eye(systems[0].shape[0])):
         Rinv = np.linalg.inv(R)
-        scaled = [R @ A @ Rinv for A in systems]
-        n = scaled[0].shape[0]
-        Py = cp.Variable((n, n), symmetric=True)
-        margin = DISCRETE_MARGIN * max(1.0, max(np.linalg.norm(A, 2) ** 2 for A in scaled))
-        cons = [Py >> np.eye(n), cp.trace(Py) <= 1e6]
-        cons += [A.T @ Py @ A - radius ** 2 * Py << -margin * np.eye(n) for A in scaled]
-        if not solve_sdp(cp.Problem(cp.Minimize(cp.trace(Py)), cons)):
+        scaled = R @ np.asarray(systems) @ Rinv
+        n = scaled.shape[-1]
+        (Py,) = variables(("sym", n))
+        margin = DISCRETE_MARGIN * max(1.0, np.linalg.norm(scaled, 2, axis=(1, 2)).max() ** 2)
+        decay = -(np.swapaxes(scaled, 1, 2) @ Py @ scaled - radius ** 2 * Py) - margin * np.eye(n)
+        solution = solve_lmis(Py.trace(), [Py - np.eye(n), decay], [1e6 - Py.trace()])
+        if not solution.found:
             continue
-        P = R.T @ (0.5 * (Py.value + Py.value.T)) @ R
+        Pv = Py.value(solution.x)
+        P = R.T @ (0.5 * (Pv + Pv.T)) @ R
         P = 0.5 * (P + P.T)
         if discrete_lyapunov_holds(P, systems, radius):
             return P
