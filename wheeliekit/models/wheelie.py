@@ -1,7 +1,8 @@
 """The wheelie models of seed 000, written once as CasADi functions f(x, u, p, w).
 
 Phase 1 (four wheels down, 1 DOF): eq 19 with rolling resistance (eq 43) and air drag (eq 44).
-Phase 2 (rear wheels only, 2 DOF): eqs 34 and 38. Lift-off: eqs 42 and 62.
+Phase 2 (rear wheels only, 2 DOF): eqs 34 and 38. Lift-off: eqs 42 and 62. Touchdown: a plastic
+caster impact that keeps the wheel row of the generalised momentum.
 Signs: θ > 0 rolls forward; φ > 0 leans the upper body forward of the axle; τ > 0 drives forward
 and, by reaction, pitches the upper body back (eq 38).  p is ordered as composition.PARAM_NAMES.
 """
@@ -47,6 +48,19 @@ def phase2() -> ca.Function:
     acc = ca.solve(_mass_matrix(P, phi), rhs)
     xdot = ca.vertcat(dphi, acc[1], dtheta, acc[0])
     return ca.Function("wheelie_phase2", [x, u, p, w], [xdot], ["x", "tau", "p", "w"], ["xdot"])
+
+
+@lru_cache(maxsize=None)
+def caster_impact() -> ca.Function:
+    """x⁺ = f(x, p, phi0): touchdown as a plastic caster impact at φ = φ0 (x = (φ, φ̇, θ, θ̇)).
+
+    φ̇⁺ = 0 and the θ row of the generalised momentum M(φ0)·q̇ (eqs 34/38) is kept:
+    θ̇⁺ = θ̇⁻ + M12/M11·φ̇⁻.
+    """
+    x, p, phi0 = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("phi0")
+    M = _mass_matrix(_params(p), phi0)
+    after = ca.vertcat(phi0, 0, x[2], x[3] + M[0, 1] / M[0, 0] * x[1])
+    return ca.Function("wheelie_caster_impact", [x, p, phi0], [after], ["x", "p", "phi0"], ["x_plus"])
 
 
 @lru_cache(maxsize=None)

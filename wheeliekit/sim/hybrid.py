@@ -16,7 +16,7 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 
 from wheeliekit.models import WheelieBody
-from wheeliekit.models.wheelie import front_normal_force, phase1, phase2
+from wheeliekit.models.wheelie import caster_impact, front_normal_force, phase1, phase2
 from wheeliekit.sim.scenario import Scenario
 
 Controller = Callable[[float, np.ndarray, float], float]  # τ = k(t, x, θ̇_r)
@@ -72,6 +72,7 @@ class _Plant:
         self.body, self.p = body, body.to_vector()
         self.controller, self.scenario = controller, scenario
         self.f1, self.f2, self.fn = phase1(), phase2(), front_normal_force()
+        self.impact = caster_impact()
 
     def torque(self, t, x):
         return self.controller(t, x[:4], self.scenario.wheel_speed_reference(t))
@@ -92,11 +93,9 @@ class _Plant:
         return f
 
     def touchdown(self, x) -> np.ndarray:
-        """Plastic caster impact: φ̇ → 0, θ-row generalised momentum kept (θ̇ += M12/M11·φ̇)."""
-        b = self.body
-        m11 = b.JR + (b.Mr + b.Mc) * b.R ** 2
-        m12 = b.Mc * b.R * b.l * np.cos(b.phi0)
-        return np.array([b.phi0, 0.0, x[2], x[3] + m12 / m11 * x[1], x[4]])
+        """Plastic caster impact (models.wheelie.caster_impact): φ̇ → 0, θ̇ += M12/M11·φ̇."""
+        after = np.asarray(self.impact(x[:4], self.p, self.body.phi0)).ravel()
+        return np.array([*after, x[4]])
 
 
 def _event(fn, direction):
