@@ -30,6 +30,21 @@ class StateFeedback:
             tau = float(np.clip(tau, -self.torque_max, self.torque_max))
         return tau
 
+    def expression(self, x, r, K=None, torque_max=None):
+        """The same law as a CasADi expression of x and r, for compiled simulation. K (one entry
+        per output) and torque_max (N·m; inf for none) may be symbols; by default this law's own."""
+        import casadi as ca
+
+        K = ca.DM(self.K) if K is None else K
+        y = ca.vertcat(*[x[i] for i in self.outputs])
+        unit = np.zeros(len(self.outputs))
+        unit[self.reference_output] = 1.0
+        tau = -ca.dot(K, y - r * ca.DM(unit))
+        limit = self.torque_max if torque_max is None else torque_max
+        if limit is None:
+            return tau
+        return ca.fmin(ca.fmax(tau, -limit), limit)
+
     def with_saturation(self, torque_max: float | None) -> "StateFeedback":
         return StateFeedback(self.K, self.outputs, self.reference_output, torque_max, self.name,
                              self.meta)
