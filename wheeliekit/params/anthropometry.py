@@ -9,7 +9,7 @@ Coordinates are relative to the hip (greater trochanter), x forward, y up, in me
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -48,10 +48,15 @@ class SeatedUser:
 
     stature: float
     mass: float
-    segments: pd.DataFrame  # one row per segment side; columns in SEGMENT_COLUMNS
+    table: dict = field(repr=False)  # SEGMENT_COLUMNS as arrays, one entry per segment
     com: tuple[float, float]
     inertia: float  # about the user's centre of mass, sagittal plane
     shoulder: tuple[float, float]
+
+    @property
+    def segments(self) -> pd.DataFrame:
+        """One row per segment (count: how many sides); columns in SEGMENT_COLUMNS."""
+        return pd.DataFrame(self.table, columns=list(SEGMENT_COLUMNS))
 
     def to_frame(self) -> pd.DataFrame:
         return self.segments.copy()
@@ -73,8 +78,9 @@ SEGMENT_COLUMNS = {
 }
 
 
-def seated_user(stature: float, mass: float) -> SeatedUser:
-    """Segment masses, centres of mass and inertias of a seated user (seed 000 eqs 60–61, app. 6.1)."""
+def _segment_table(stature: float, mass: float) -> dict[str, np.ndarray]:
+    """SEGMENT_COLUMNS as arrays, one entry per segment of SEGMENTS (plain NumPy: compose() runs
+    once per user of a sweep)."""
     H = stature
     foot = FOOT_FORWARD_FRACTION * FOOT_LENGTH * H
     ankle = ANKLE_HEIGHT * H
@@ -88,22 +94,24 @@ def seated_user(stature: float, mass: float) -> SeatedUser:
         "thigh": ((0.0, 0.0), (thigh, 0.0)),  # hip to knee
         "hat": ((0.0, 0.0), (0.0, hat)),  # hip to shoulder
     }
-    rows = []
-    for seg in SEGMENTS:
-        (px, py), (dx, dy) = ends[seg.name]
-        length = float(np.hypot(dx - px, dy - py))
-        c = seg.com_from_proximal
-        m = seg.mass_fraction * mass
-        rows.append({
-            "segment": seg.name, "count": seg.count, "mass": m, "length": length,
-            "com_x": px + c * (dx - px), "com_y": py + c * (dy - py),
-            "inertia_own": m * (seg.radius_of_gyration * length) ** 2,
-        })
-    df = pd.DataFrame(rows, columns=list(SEGMENT_COLUMNS))
-    weights = df["count"] * df["mass"]
+    (px, py), (dx, dy) = (np.array([ends[seg.name][k] for seg in SEGMENTS]).T for k in (0, 1))
+    length = np.hypot(dx - px, dy - py)
+    c = np.array([seg.com_from_proximal for seg in SEGMENTS])
+    m = np.array([seg.mass_fraction for seg in SEGMENTS]) * mass
+    k = np.array([seg.radius_of_gyration for seg in SEGMENTS])
+    return {"segment": np.array([seg.name for seg in SEGMENTS]),
+            "count": np.array([seg.count for seg in SEGMENTS]), "mass": m, "length": length,
+            "com_x": px + c * (dx - px), "com_y": py + c * (dy - py), "inertia_own": m * (k * length) ** 2}
+
+
+def seated_user(stature: float, mass: float) -> SeatedUser:
+    """Segment masses, centres of mass and inertias of a seated user (seed 000 eqs 60–61, app. 6.1)."""
+    t = _segment_table(stature, mass)
+    weights = t["count"] * t["mass"]
     total = float(weights.sum())
-    cx = float((weights * df["com_x"]).sum() / total)
-    cy = float((weights * df["com_y"]).sum() / total)
-    inertia = float((df["count"] * (df["inertia_own"] + df["mass"] * (
-        (df["com_x"] - cx) ** 2 + (df["com_y"] - cy) ** 2))).sum())
-    return SeatedUser(stature, total, df, (cx, cy), inertia, (0.0, hat))
+    cx = float((weights * t["com_x"]).sum() / total)
+    cy = float((weights * t["com_y"]).sum() / total)
+    inertia = float((t["count"] * (t["inertia_own"] + t["mass"] * (
+        (t["com_x"] - cx) ** 2 + (t["com_y"] - cy) ** 2))).sum())
+    hat = (SHOULDER_HEIGHT - HIP_HEIGHT) * stature
+    return SeatedUser(stature, total, t, (cx, cy), inertia, (0.0, hat))
