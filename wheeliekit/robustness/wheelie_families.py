@@ -1,8 +1,8 @@
 """The seed's closed-loop robustness scenario (paper §5.3): families of users and their grid.
 
-Each case runs the hybrid simulation of the scenario with one controller and reports the effort
-of the rise, peak torque, the peak |φ| after the push, settling times and whether the chair stayed
-up, with the reason when it did not.
+Each case runs the hybrid simulation of the scenario with one controller — exactly (sim.hybrid) or
+all cases at once (sim.wheelie_batch) — and reports the effort of the rise, peak torque, the peak
+|φ| after the push, settling times and whether the chair stayed up, with the reason when it did not.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from wheeliekit.ocp.gain_tuning import tune_gains
 from wheeliekit.params.wheelie import WheelieParams
 from wheeliekit.sim.hybrid import HybridOptions, HybridResult, simulate_wheelie
 from wheeliekit.sim.scenario import Scenario
+from wheeliekit.sim.wheelie_batch import Bands, WheelieBatchOptions, WheelieBatchResult, simulate_wheelie_batch
 
 FAMILIES = {  # paper §5.3 (Figs. 5–7); the first value of each is the nominal
     "mass": ("user.mass", "kg", (75.0, 60.0, 90.0)),
@@ -68,24 +69,33 @@ def settling_time(t, y, band: float, t_from: float, t_to: float) -> float:
     return 0.0 if outside.size == 0 else float(tw[min(outside[-1] + 1, tw.size - 1)] - t_from)
 
 
+def verdict(criterion: StabilityCriterion, *, finite: bool, fell: bool, t_end: float, lifted: bool,
+            touchdown_s: float, final_phi: float, final_speed_error: float) -> tuple[bool, str]:
+    """(stable, reason) from a run's outcome: the one rule for the exact and the batch simulator."""
+    if not finite:
+        return False, "non-finite state"
+    if fell:
+        return False, f"fall at t = {t_end:.3f} s (φ < −fall angle)"
+    if not lifted:
+        return False, "no lift-off: the torque never unloaded the casters"
+    if criterion.touchdown_is_failure and np.isfinite(touchdown_s):
+        return False, f"front wheels touched down at t = {touchdown_s:.3f} s"
+    if abs(final_phi) > criterion.final_phi:
+        return False, f"not settled: |φ(tf)| = {abs(final_phi):.4f} rad"
+    if abs(final_speed_error) > criterion.final_speed:
+        return False, f"not settled: |θ̇ − θ̇_r| at tf = {abs(final_speed_error):.4f} rad/s"
+    return True, "ok"
+
+
 def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> tuple[bool, str]:
     """(stable, reason) of one run."""
     f, ev = run.frame, run.events
-    if not np.isfinite(f[["phi", "dphi", "dtheta", "tau"]].to_numpy()).all():
-        return False, "non-finite state"
-    if run.outcome == "fall":
-        return False, f"fall at t = {run.t_end:.3f} s (φ < −fall angle)"
-    if not (ev["kind"] == "liftoff").any():
-        return False, "no lift-off: the torque never unloaded the casters"
-    if criterion.touchdown_is_failure and (ev["kind"] == "touchdown").any():
-        t_td = ev.loc[ev["kind"] == "touchdown", "t"].iloc[0]
-        return False, f"front wheels touched down at t = {t_td:.3f} s"
+    touchdowns = ev.loc[ev["kind"] == "touchdown", "t"]
     last = f.iloc[-1]
-    if abs(last["phi"]) > criterion.final_phi:
-        return False, f"not settled: |φ(tf)| = {abs(last['phi']):.4f} rad"
-    if abs(last["dtheta"] - last["dtheta_ref"]) > criterion.final_speed:
-        return False, f"not settled: |θ̇ − θ̇_r| at tf = {abs(last['dtheta'] - last['dtheta_ref']):.4f} rad/s"
-    return True, "ok"
+    return verdict(criterion, finite=bool(np.isfinite(f[["phi", "dphi", "dtheta", "tau"]].to_numpy()).all()),
+                   fell=run.outcome == "fall", t_end=run.t_end, lifted=bool((ev["kind"] == "liftoff").any()),
+                   touchdown_s=float(touchdowns.iloc[0]) if len(touchdowns) else float("nan"),
+                   final_phi=float(last["phi"]), final_speed_error=float(last["dtheta"] - last["dtheta_ref"]))
 
 
 def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> dict:
@@ -164,22 +174,69 @@ class FamilyRun:
                 "cases": self.summary.to_dict(orient="records")}
 
 
+ENGINES = ("exact", "batch")
+
+
+def batch_metrics(result: WheelieBatchResult, criterion: StabilityCriterion) -> list[dict]:
+    """case_metrics of every lane of a batch run: the same keys and the same verdict rule."""
+    rows = []
+    for i in range(result.n):
+        stable, reason = verdict(criterion, finite=bool(result.finite[i]), fell=bool(result.fell[i]),
+                                 t_end=float(result.t_end[i]), lifted=bool(np.isfinite(result.liftoff_s[i])),
+                                 touchdown_s=float(result.touchdown_s[i]), final_phi=float(result.final[0, i]),
+                                 final_speed_error=float(result.final[3, i] - result.final_reference[i]))
+        rows.append({"stable": stable, "reason": reason,
+                     **{k: float(getattr(result, k)[i]) for k in BATCH_FLOATS},
+                     "touchdowns": int(result.touchdowns[i])})
+    return rows
+
+
+BATCH_FLOATS = ("J_rise", "peak_torque", "peak_torque_rise", "peak_phi_after_push", "settle_rise_s",
+                "settle_speed_s", "settle_push_s", "liftoff_s", "fall_s")
+
+
+def bands(criterion: StabilityCriterion) -> Bands:
+    return Bands(criterion.phi_band, criterion.speed_band, criterion.push_band)
+
+
+def simulate_cases_batch(bodies, controllers, scenario: Scenario, criterion: StabilityCriterion | None = None,
+                         options: WheelieBatchOptions | None = None, record: bool = False, progress=None):
+    """(metrics per case, batch result): the batch simulator with this criterion's bands."""
+    criterion = criterion or StabilityCriterion()
+    res = simulate_wheelie_batch(bodies, controllers, scenario, options, bands(criterion), record, progress)
+    return batch_metrics(res, criterion), res
+
+
 def run_cases(cases: list[Case], controller, scenario: Scenario,
               criterion: StabilityCriterion | None = None, options: HybridOptions | None = None,
-              progress=None) -> FamilyRun:
-    """Simulate every case with one controller; ``progress(i, n)`` is called after each."""
-    criterion = criterion or StabilityCriterion()
-    rows, series = [], []
-    for i, case in enumerate(cases):
-        run = simulate_wheelie(compose(case.params), controller, scenario, options)
+              progress=None, engine: str = "exact") -> FamilyRun:
+    """Simulate every case with one controller; ``progress(i, n)`` is called as cases finish.
+
+    ``engine``: "exact" runs sim.hybrid case by case (event-located DOP853); "batch" runs all
+    cases in one compiled call of sim.wheelie_batch, on the same sample grid and fall angle."""
+    if engine not in ENGINES:
+        raise UnknownNameError("engine", engine, list(ENGINES))
+    criterion, options = criterion or StabilityCriterion(), options or HybridOptions()
+    rows, series, bodies = [], [], [compose(case.params) for case in cases]
+    if engine == "batch":
+        o = WheelieBatchOptions(sample_dt=options.sample_dt, fall_angle=options.fall_angle)
+        metrics, res = simulate_cases_batch(bodies, controller, scenario, criterion, o, record=True,
+                                            progress=progress)
+        frames = res.series
+    else:
+        metrics, frames = [], []
+        for i, body in enumerate(bodies):
+            run = simulate_wheelie(body, controller, scenario, options)
+            metrics.append(case_metrics(run, scenario, criterion))
+            frames.append(run.frame)
+            if progress:
+                progress(i + 1, len(cases))
+    for i, (case, m, frame) in enumerate(zip(cases, metrics, frames)):
         u = case.params.user
         rows.append({"case": i, "family": case.family, "value": case.value, "nominal": case.nominal,
                      "mass": u.body_mass, "stature": u.stature, "offset": u.offset,
-                     "controller": getattr(controller, "name", "custom"),
-                     **case_metrics(run, scenario, criterion)})
-        series.append(run.frame.assign(case=i, family=case.family, value=str(case.value)))
-        if progress:
-            progress(i + 1, len(cases))
+                     "controller": getattr(controller, "name", "custom"), **m})
+        series.append(frame.assign(case=i, family=case.family, value=str(case.value)))
     summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     summary["value"] = summary["value"].astype(str)
     info = controller.to_dict() if hasattr(controller, "to_dict") else {}

@@ -1,0 +1,72 @@
+"""Compile a CasADi Function to native code once per machine and load it.
+
+The generated C source is hashed (with the compiler and its flags); the shared library is kept in
+a content-addressed cache, so a second process — a sweep worker, the next command — loads it in
+milliseconds instead of compiling again. Writes go to a temporary name and are renamed into place,
+so concurrent processes never load a half-written library.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+
+CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
+FLAGS = ("-O2", "-fno-math-errno", "-fPIC", "-shared")
+
+
+@lru_cache(maxsize=None)
+def cache_dir() -> Path:
+    """$WHEELIEKIT_CACHE, else $XDG_CACHE_HOME/wheeliekit (~/.cache), else a temporary folder."""
+    base = os.environ.get(CACHE_ENV)
+    if base is None:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wheeliekit"
+    folder = Path(base) / f"casadi-{ca.__version__}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+        return folder
+    except OSError:
+        return Path(tempfile.mkdtemp(prefix="wheeliekit-codegen-"))
+
+
+def _compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise RuntimeError("no C compiler found (set CC); the compiled batch simulator needs one")
+    return cc
+
+
+def compiled(f: ca.Function) -> ca.Function:
+    """``f`` as native code: generated, compiled (or found in the cache) and loaded."""
+    name = f.name()
+    with tempfile.TemporaryDirectory() as tmp:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(f)
+        gen.generate(tmp + os.sep)
+        source = Path(tmp, f"{name}.c").read_text()
+    cc = _compiler()
+    key = hashlib.sha256("\n".join([source, cc, *FLAGS]).encode()).hexdigest()[:20]
+    folder = cache_dir()
+    library = folder / f"{name}-{key}.so"
+    if not library.exists():
+        stem = folder / f"{name}-{key}.{os.getpid()}"
+        c_file, partial = stem.with_suffix(".c"), stem.with_suffix(".so.part")
+        c_file.write_text(source)
+        done = subprocess.run([cc, *FLAGS, str(c_file), "-o", str(partial), "-lm"],
+                              capture_output=True, text=True)
+        c_file.unlink(missing_ok=True)
+        if done.returncode != 0:
+            partial.unlink(missing_ok=True)
+            raise RuntimeError(f"compiling {name} failed: {done.stderr.strip()[:500]}")
+        os.replace(partial, library)
+    return ca.external(name, str(library))
