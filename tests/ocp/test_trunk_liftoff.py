@@ -1,0 +1,109 @@
+"""The two-phase lift-off with the trunk (ocp/trunk_liftoff.py): locked it is today's problem; free,
+the trunk only helps the motor, within the user's limits."""
+
+import numpy as np
+import pytest
+
+from conftest import report
+from wheeliekit.errors import ParameterError
+from wheeliekit.ocp.trunk_liftoff import (SOLUTION_FIELDS, TrunkLiftoffOptions, TrunkLiftoffProblem,
+                                          solve_trunk_liftoff)
+
+PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
+COARSE = {"nodes": 40, "nodes_phase1": 15}
+
+
+@pytest.fixture(scope="module")
+def locked(nominal):
+    return solve_trunk_liftoff(nominal, options={"locked": True})
+
+
+@pytest.fixture(scope="module")
+def locked_coarse(nominal):
+    return solve_trunk_liftoff(nominal, options={"locked": True, **COARSE})
+
+
+@pytest.fixture(scope="module")
+def free_problem():
+    return TrunkLiftoffProblem(TrunkLiftoffOptions(**COARSE))
+
+
+@pytest.fixture(scope="module")
+def helped(nominal, free_problem, locked_coarse):
+    return free_problem.solve(nominal, {"hip_torque_max": 50.0}, warm_start=locked_coarse)
+
+
+def test_locked_trunk_reproduces_the_paper_J(locked, nominal_liftoff):
+    report("J, trunk locked (two-phase problem)", PUBLISHED_J, locked.J, "±0.1 %")
+    assert locked.success and locked.J == pytest.approx(PUBLISHED_J, rel=1e-3)
+    assert locked.J == pytest.approx(nominal_liftoff.J, rel=1e-6)  # today's one-phase problem
+    assert locked.peak_torque == pytest.approx(nominal_liftoff.peak_torque, rel=1e-5)
+    assert locked.rise_time == pytest.approx(nominal_liftoff.rise_time, rel=1e-5)
+    assert locked.J_phase1 == 0.0 and locked.psi_range_used == pytest.approx((0.0, 0.0), abs=1e-15)
+    assert np.isnan(locked.trunk_start_s) and locked.model == "locked"
+    assert 40.0 < locked.peak_hip_torque < 50.0  # the hip (or backrest) holds ≈ 47 N·m
+
+
+def test_no_hip_torque_the_backrest_alone_is_no_worse(nominal, free_problem, locked_coarse):
+    """Backrest at today's posture, no hip torque: the trunk rests on the backrest; J ≤ locked."""
+    r = free_problem.solve(nominal, {"hip_torque_max": 0.0}, warm_start=locked_coarse)
+    report("J, no hip torque, backrest at ψ = 0", f"locked {locked_coarse.J:.1f}", r.J, "≤ locked")
+    assert r.success and r.J <= locked_coarse.J * (1 + 1e-6)
+    assert r.peak_hip_torque == pytest.approx(0.0, abs=1e-6)
+    assert r.trajectory["tau_backrest"].max() > 40.0
+
+
+def test_trunk_motion_lowers_effort_and_peak(helped, locked_coarse):
+    r = helped
+    report("J with a 50 N·m hip", f"locked {locked_coarse.J:.1f}", r.J, "< 0.5 × locked")
+    assert r.success and r.J < 0.5 * locked_coarse.J and r.peak_torque < 0.6 * locked_coarse.peak_torque
+    assert r.peak_hip_torque <= 50.0 + 1e-6
+    assert 0.2 < r.trunk_start_s <= r.lead_time  # the trunk moves before lift-off
+    assert r.psi_range_used[1] > 0.1  # it leans forward first, then swings back onto the backrest
+
+
+def test_constraints_hold_along_the_solution(helped):
+    t = helped.trajectory
+    one, two = t[t.phase == 1], t[t.phase == 2]
+    assert (one.N_f >= -1e-6).all() and (one.tau.abs() < 1e-9).all()  # casters down, motor off
+    assert (one.phi == helped.phi0).all() and (two.phi <= helped.phi0 + 1e-9).all()
+    assert one.iloc[0][["theta", "dtheta", "psi", "dpsi"]].tolist() == pytest.approx([0, 0, 0, 0], abs=1e-9)
+    end = two.iloc[-1]
+    assert abs(end.com_x) < 1e-8 and [end.dphi, end.dtheta, end.dpsi] == pytest.approx([0, 0, 0], abs=1e-8)
+    assert -0.1 - 1e-9 <= t.psi.min() and t.psi.max() <= 0.52 + 1e-9
+    # continuity at lift-off: the last phase-1 state is the first phase-2 state
+    assert one.iloc[-1][["theta", "dtheta", "psi", "dpsi"]].tolist() == pytest.approx(
+        two.iloc[0][["theta", "dtheta", "psi", "dpsi"]].tolist(), abs=1e-9)
+
+
+def test_more_hip_torque_never_costs_more(nominal, free_problem, helped):
+    strong = free_problem.solve(nominal, {"hip_torque_max": 100.0}, warm_start=helped)
+    assert strong.success and strong.J <= helped.J
+
+
+def test_rate_bound_and_range_are_respected(nominal, free_problem, helped):
+    r = free_problem.solve(nominal, {"hip_torque_max": 50.0, "psi_max": 0.2, "psi_rate_max": 1.0},
+                           warm_start=helped)
+    assert r.success and r.trajectory["dpsi"].abs().max() <= 1.0 + 1e-6
+    assert r.psi_range_used[1] <= 0.2 + 1e-6 and r.J >= helped.J
+
+
+def test_failed_solve_reports_no_solution(nominal):
+    r = solve_trunk_liftoff(nominal, {"hip_torque_max": 50.0},
+                            {"torque_max": 1.0, "max_iter": 30, "nodes": 20, "nodes_phase1": 8})
+    assert not r.success
+    d = r.to_dict()
+    assert all(d[k] is None for k in SOLUTION_FIELDS) and d["last_iterate"]["J"] == pytest.approx(r.J)
+
+
+def test_bad_options_and_limits_are_refused(nominal):
+    with pytest.raises(ParameterError, match="lead_min"):
+        solve_trunk_liftoff(nominal, options={"lead_min": 2.0, "lead_max": 1.0})
+    with pytest.raises(ParameterError, match="psi_min = 0.1"):
+        solve_trunk_liftoff(nominal, {"psi_min": 0.1})
+    with pytest.raises(ParameterError, match="hip_torque_max = -1"):
+        solve_trunk_liftoff(nominal, {"hip_torque_max": -1})
+    with pytest.raises(ParameterError, match="psi_final"):
+        solve_trunk_liftoff(nominal, {"psi_max": 0.2}, {"psi_final": 0.4})
+    with pytest.raises(ParameterError, match="locked trunk"):
+        solve_trunk_liftoff(nominal, options={"locked": True, "psi_final": 0.1})

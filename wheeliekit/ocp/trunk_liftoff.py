@@ -1,0 +1,426 @@
+"""User-assisted lift-off: the motor and the user's trunk co-optimised (models/trunk.py), two phases.
+
+Phase 1 (duration t1, the trunk's head start): the frame on the casters, chair and user at rest at
+its start (ψ = ψ_start), the trunk free within its limits, N_f ≥ 0 (eqs 41–42 with the trunk's
+reaction) and the motor off, τ = 0, as in today's problem, which starts the motor at lift-off (the
+wheels roll freely under the trunk's reaction; a motor run-up before lift-off is not modelled).
+Lift-off: phase 2 starts at φ = φ0, φ̇ = 0 with (θ, θ̇, ψ, ψ̇) continuous. Phase 2 (duration ≤ tf_max):
+φ ≤ φ0, and at its end balance — the upper body's centre of mass above the axle — with φ̇ = θ̇ = ψ̇ = 0
+and ψ = ψ_final (default: resting on the backrest), held still by the hip within its bound. The user's hip torque is bounded, |τ_h| ≤ hip_torque_max; the backrest at ψ_min (a
+cushion in the model) pushes the trunk forward when it presses into it, ψ ≥ ψ_min − backrest travel.
+Objective 'effort': ∫τ² + w_h·∫τ_h² over both phases (seed 000 paper eq 6 plus a small hip term);
+'peak': s² + w_τ·∫τ² + w_h·∫τ_h² with |τ| ≤ s everywhere (an epigraph variable).
+Locked (ψ ≡ ψ_start, the hip holding whatever it must), phase 2 is today's problem (liftoff.py; tests).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from wheeliekit.errors import ParameterError
+from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
+                                     compose_trunk, trunk_com, trunk_lagrangian, trunk_phase1,
+                                     trunk_phase2)
+from wheeliekit.ocp.liftoff import LiftoffResult, _message, rise_time
+from wheeliekit.ocp.transcription import transcribe
+from wheeliekit.params.trunk import TrunkParams
+from wheeliekit.params.validation import validated
+from wheeliekit.params.wheelie import WheelieParams
+
+TRUNK_TRAJECTORY_COLUMNS = {
+    "t": ("s", "time from lift-off (phase 1 < 0)"),
+    "phase": ("-", "1: frame on the casters, 2: on the rear wheels"),
+    "phi": ("rad", "frame angle: the upper body's centre-of-mass angle from the vertical at ψ = 0, forward > 0"),
+    "dphi": ("rad/s", "frame angular velocity"),
+    "theta": ("rad", "rear wheel angle, forward > 0"),
+    "dtheta": ("rad/s", "rear wheel angular velocity"),
+    "psi": ("rad", "trunk (HAT) angle relative to the frame, forward > 0"),
+    "dpsi": ("rad/s", "trunk angular velocity relative to the frame"),
+    "tau": ("N·m", "rear wheel torque (both motors together)"),
+    "tau_h": ("N·m", "user's hip (muscle) torque on the trunk, forward > 0 (locked: the torque that holds it)"),
+    "tau_backrest": ("N·m", "backrest's push on the trunk, forward > 0 (0 off the backrest)"),
+    "N_f": ("N", "casters' normal force (phase 1; empty in phase 2)"),
+    "ddphi": ("rad/s²", "frame angular acceleration"),
+    "com_x": ("m", "upper body's centre of mass forward of the axle (0: balanced)"),
+}
+SOLUTION_FIELDS = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
+                   "peak_hip_torque", "peak_backrest_torque", "trunk_start_s", "lead_time", "t_final",
+                   "rise_time", "wheel_angle_final", "psi_range_used")
+
+
+class TrunkLiftoffOptions(BaseModel):
+    """Transcription, meshes, objective and bounds of the two-phase lift-off (SI units)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    method: Literal["trapezoidal", "hermite-simpson", "radau"] = Field("hermite-simpson",
+                                                                       description="collocation scheme")
+    nodes: int = Field(100, ge=4, le=5000, description="phase-2 mesh intervals N")
+    nodes_phase1: int = Field(30, ge=2, le=2000, description="phase-1 mesh intervals")
+    radau_degree: int = Field(3, ge=1, le=9, description="LGR points per interval")
+    tf_max: float = Field(5.0, gt=0.0, le=60.0, description="upper bound on phase 2's duration [s]")
+    tf_min: float = Field(0.5, gt=0.0, le=60.0, description="lower bound on phase 2's duration [s] when free")
+    free_tf: bool = Field(True, description="phase 2's duration a decision variable in [tf_min, tf_max]")
+    lead_max: float = Field(1.5, gt=0.0, le=10.0, description="upper bound on phase 1's duration [s]")
+    lead_min: float = Field(0.05, gt=0.0, le=10.0, description="lower bound on phase 1's duration [s]")
+    torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m]")
+    phi_ddot_max: float | None = Field(None, gt=0.0, description="|φ̈| bound in phase 2 [rad/s²]")
+    objective: Literal["effort", "peak"] = Field("effort", description="minimise ∫τ² or the peak |τ|")
+    hip_weight: float = Field(0.01, ge=0.0, le=100.0, description="weight on ∫τ_h² beside ∫τ² [-]")
+    peak_effort_weight: float = Field(0.01, ge=0.0, le=100.0,
+                                      description="weight on ∫τ² beside s² in the peak objective [1/s]")
+    psi_start: float = Field(0.0, ge=-1.2, le=1.5, description="trunk angle at rest before the motion [rad]")
+    psi_final: float | None = Field(None, ge=-1.2, le=1.5, description=(
+        "trunk angle at balance [rad]; none: resting on the backrest"))
+    backrest_travel: float = Field(0.1, gt=0.0, le=0.5,
+                                   description="how far the trunk may press into the backrest [rad]")
+    locked: bool = Field(False, description="trunk held at ψ_start throughout (today's rigid body)")
+    start_threshold: float = Field(0.01, gt=0.0, le=0.5,
+                                   description="|ψ − ψ_start| at which the trunk counts as moving [rad]")
+    tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
+    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
+    rise_fraction: float = Field(0.05, gt=0.0, lt=1.0,
+                                 description="rise ends when |φ| first reaches this fraction of φ0")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.free_tf and self.tf_min > self.tf_max:
+            raise ValueError(f"tf_min = {self.tf_min} must not exceed tf_max = {self.tf_max}")
+        if self.lead_min > self.lead_max:
+            raise ValueError(f"lead_min = {self.lead_min} must not exceed lead_max = {self.lead_max}")
+        if self.locked and self.psi_final not in (None, self.psi_start):
+            raise ValueError(f"a locked trunk ends where it starts: psi_final = {self.psi_final} "
+                             f"must equal psi_start = {self.psi_start}")
+        return self
+
+
+@dataclass(frozen=True)
+class TrunkLiftoffResult:
+    """Outcome of one two-phase solve; a failure keeps IPOPT's status and its last iterate (as
+    LiftoffResult: ``to_dict`` then gives SOLUTION_FIELDS as None and the raw values under
+    ``last_iterate``)."""
+
+    J: float  # N²·s, motor ∫τ² over both phases
+    J_phase1: float  # N²·s, the part before lift-off
+    J_hip: float  # N²·s, ∫τ_h² of the user's muscles over both phases (locked: of the holding torque)
+    objective_value: float  # the minimised objective (effort: N²·s; peak: N²·m², see options)
+    peak_torque: float  # N·m, largest |τ|
+    peak_torque_time: float  # s from lift-off
+    peak_hip_torque: float  # N·m, largest |τ_h| of the muscles (locked: of the holding torque)
+    peak_backrest_torque: float  # N·m, largest push of the backrest
+    trunk_start_s: float  # s, how long before lift-off the trunk starts to move (NaN: never)
+    lead_time: float  # s, phase 1's duration
+    t_final: float  # s, phase 2's duration (from lift-off to balance)
+    phi0: float  # rad
+    rise_time: float  # s from lift-off, first time |φ| ≤ rise_fraction·φ0
+    wheel_angle_final: float  # rad, θ at balance
+    psi_range_used: tuple  # rad, (min ψ, max ψ) along the motion
+    model: str  # "trunk" or "locked"
+    limits: dict  # TrunkParams used
+    status: str
+    success: bool
+    message: str
+    method: str
+    nodes: int
+    nodes_phase1: int
+    solve_time_s: float
+    iterations: int
+    params: dict  # the two bodies' coefficients (TRUNK_PARAM_NAMES) and the rigid body's (eqs 34/38)
+    options: dict
+    trajectory: pd.DataFrame = field(repr=False)
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.trajectory.copy()
+
+    def to_dict(self) -> dict:
+        def finite(v):
+            if isinstance(v, tuple):
+                return [finite(x) for x in v]
+            return None if isinstance(v, float) and not np.isfinite(v) else v
+
+        keys = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
+                "peak_hip_torque", "peak_backrest_torque", "trunk_start_s", "lead_time", "t_final", "phi0", "rise_time",
+                "wheel_angle_final", "psi_range_used", "model", "status", "success", "message", "method",
+                "nodes", "nodes_phase1", "solve_time_s", "iterations")
+        out = {k: finite(getattr(self, k)) for k in keys}
+        out["psi_range_allowed"] = [self.limits["psi_min"], self.limits["psi_max"]]
+        if not self.success:
+            out.update({"last_iterate": {k: out[k] for k in SOLUTION_FIELDS}, **dict.fromkeys(SOLUTION_FIELDS)})
+        return {**out, "limits": self.limits, "params": self.params, "options": self.options}
+
+
+class TrunkLiftoffProblem:
+    """The transcribed two-phase NLP for one set of options; solve it for any body and limits."""
+
+    def __init__(self, options: TrunkLiftoffOptions | None = None):
+        self.options = o = options or TrunkLiftoffOptions()
+        p = ca.SX.sym("p", len(TRUNK_PARAM_NAMES))
+        zero_w = ca.DM.zeros(2)
+        ph1, ph2 = trunk_phase1(o.locked), trunk_phase2(o.locked)
+        t1 = ca.SX.sym("t1")
+        t2 = ca.SX.sym("t2") if o.free_tf else ca.SX(o.tf_max)
+
+        def f1(x, u):
+            return ph1(x, u, p, zero_w)[0]
+
+        def f2(x, u):
+            return ph2(x, u, p, zero_w)[0]
+
+        c1 = transcribe(o.method, f1, 4, 2, o.nodes_phase1, t1, radau_degree=o.radau_degree)
+        c2 = transcribe(o.method, f2, 6, 2, o.nodes, t2, radau_degree=o.radau_degree)
+        self._c1, self._c2 = c1, c2
+        s1, s2 = c1.samples(), c2.samples()
+        w = [c1.variables(), c2.variables(), t1]
+        if o.free_tf:
+            w.append(t2)
+        s = ca.SX.sym("s")
+        if o.objective == "peak":
+            w.append(s)
+        w = ca.vertcat(*w)
+
+        groups = []  # (name, expressions): the order of g; bounds are filled per solve
+
+        def add(name, exprs):
+            groups.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+
+        add("defects", [*c1.defects, *c2.defects])
+        add("junction", [c2.X[0][2:] - c1.X[-1]])
+        add("N_f", [ph1(x, u, p, zero_w)[3] for x, u, _ in s1])
+        ids1, ids2 = {id(x) for x in c1.X}, {id(x) for x in c2.X}
+        extra1 = [x for x, _, _ in s1 if id(x) not in ids1]
+        extra2 = [x for x, _, _ in s2 if id(x) not in ids2]
+        add("psi", [x[2] for x in extra1] + [x[4] for x in extra2])
+        add("dpsi", [x[3] for x in extra1] + [x[5] for x in extra2])
+        add("phi", [x[0] for x in extra2])
+        xN = c2.X[-1]
+        add("balance", [trunk_com()(xN[0], xN[4], p)[0]])
+        # Balance is an equilibrium: the hip holds the trunk still there, within its bound, with the
+        # backrest's push: τ_h = ∂V/∂ψ − τ_b at rest (the ψ row of M·q̈ + b = Q with q̇ = q̈ = 0).
+        rest = ca.vertcat(xN[0], 0, xN[2], 0, xN[4], 0)
+        _, _, push = ph2(rest, ca.DM.zeros(2), p, zero_w)
+        gravity = trunk_lagrangian()(ca.vertcat(xN[2], xN[0], xN[4]), ca.DM.zeros(3), p)[1][2]
+        add("hold", [] if o.locked else [gravity - push])
+        add("ddphi", [f2(x, u)[1] for x, u, _ in s2] if o.phi_ddot_max is not None else [])
+        taus = [u[0] for _, u, _ in s1] + [u[0] for _, u, _ in s2]
+        add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
+        self._sizes = {name: g.numel() for name, g in groups}
+        g = ca.vertcat(*[g for _, g in groups])
+
+        def both(L):
+            return c1.integral(L, t1) + c2.integral(L, t2)
+
+        effort = both(lambda x, u: u[0] ** 2)
+        effort1 = c1.integral(lambda x, u: u[0] ** 2, t1)
+        # Locked, u[1] is ignored by the dynamics; its weight keeps the NLP well posed (u[1] → 0).
+        hip = both(lambda x, u: u[1] ** 2)
+        if o.objective == "effort":
+            J = effort + o.hip_weight * hip
+        else:
+            J = s ** 2 + o.peak_effort_weight * effort + o.hip_weight * hip
+        nlp = {"x": w, "f": J, "g": g, "p": p}
+        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter,
+                 "honor_original_bounds": "yes"}
+        self._solver = ca.nlpsol("trunk_liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
+                                                                 "error_on_fail": False})
+        # Trajectory at every sample: phase-1 states lifted to the 6 states of phase 2.
+        phi0 = p[TRUNK_PARAM_NAMES.index("phi0")]
+        rows = []
+        for x, u, _ in s1:
+            _, tau_h, tau_b, n_f = ph1(x, u, p, zero_w)
+            rows.append(ca.vertcat(phi0, 0, x, u[0], tau_h, tau_b, n_f, 0, trunk_com()(phi0, x[2], p)[0]))
+        for x, u, _ in s2:
+            xdot, tau_h, tau_b = ph2(x, u, p, zero_w)
+            rows.append(ca.vertcat(x, u[0], tau_h, tau_b, np.nan, xdot[1], trunk_com()(x[0], x[4], p)[0]))
+        self._samples_fn = ca.Function("samples", [w, p], [ca.horzcat(*rows), effort, effort1, J, t1, t2])
+        self._times = (np.array([t for _, _, t in s1]), np.array([t for _, _, t in s2]))
+        self.n_vars = w.numel()
+
+    # -- bounds and guesses ----------------------------------------------------------------
+    def _bounds(self, body: TrunkBody, limits: TrunkParams):
+        o, inf = self.options, np.inf
+        phi0 = body.rigid.phi0
+        if o.locked:  # ψ̈ ≡ 0 in the dynamics: ψ, ψ̇ stay at their start without further bounds
+            pmin, pmax, rate, hip = -inf, inf, inf, 0.0
+        else:
+            pmin, pmax = limits.psi_min - o.backrest_travel, limits.psi_max
+            rate = limits.psi_rate_max if limits.psi_rate_max is not None else inf
+            hip = limits.hip_torque_max
+        n1, n2 = len(self._c1.X), len(self._c2.X)
+        lx1 = np.tile([-inf, -inf, pmin, -rate], n1)
+        ux1 = np.tile([inf, inf, pmax, rate], n1)
+        lx1[:4] = ux1[:4] = [0.0, 0.0, o.psi_start, 0.0]
+        lx2 = np.tile([-inf, -inf, -inf, -inf, pmin, -rate], n2)
+        ux2 = np.tile([phi0, inf, inf, inf, pmax, rate], n2)
+        lx2[:2] = ux2[:2] = [phi0, 0.0]
+        last = 6 * (n2 - 1)
+        for i in (1, 3) if o.locked else (1, 3, 5):
+            lx2[last + i] = ux2[last + i] = 0.0
+        if not o.locked and o.psi_final is not None:
+            lx2[last + 4] = ux2[last + 4] = o.psi_final
+        elif not o.locked:  # on the backrest: pressed into its cushion
+            lx2[last + 4], ux2[last + 4] = limits.psi_min - o.backrest_travel, limits.psi_min
+        tmax = o.torque_max if o.torque_max is not None else inf
+        lu1, uu1 = np.tile([0.0, -hip], len(self._c1.U)), np.tile([0.0, hip], len(self._c1.U))  # motor off
+        lu2, uu2 = np.tile([-tmax, -hip], len(self._c2.U)), np.tile([tmax, hip], len(self._c2.U))
+        lead = (o.lead_min, o.lead_min) if o.locked else (o.lead_min, o.lead_max)
+        lbx = [lx1, lu1, lx2, lu2, [lead[0]]]
+        ubx = [ux1, uu1, ux2, uu2, [lead[1]]]
+        if o.free_tf:
+            lbx.append([o.tf_min]), ubx.append([o.tf_max])
+        if o.objective == "peak":
+            lbx.append([0.0]), ubx.append([inf])
+        rows = {"defects": (0, 0), "junction": (0, 0), "N_f": (0, inf),
+                "psi": (pmin, pmax), "dpsi": (-rate, rate), "phi": (-inf, phi0), "balance": (0, 0),
+                "hold": (-hip, hip),
+                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
+        lbg, ubg = [], []
+        for name, size in self._sizes.items():
+            if name == "peak":  # τ − s ≤ 0, then τ + s ≥ 0
+                half = size // 2
+                lbg += [np.full(half, -inf), np.zeros(half)]
+                ubg += [np.zeros(half), np.full(half, inf)]
+                continue
+            lo, hi = rows[name]
+            lbg.append(np.full(size, lo)), ubg.append(np.full(size, hi))
+        return (np.concatenate(lbx), np.concatenate(ubx), np.concatenate(lbg), np.concatenate(ubg))
+
+    def _guess(self, body: TrunkBody, warm) -> np.ndarray:
+        """Phase 1 at rest; phase 2 from a warm start (trunk or rigid result) or φ0·e^(−4t)."""
+        o = self.options
+        c1, c2 = self._c1, self._c2
+        lead, tf, phi0 = (o.lead_min if o.locked else min(max(0.3, o.lead_min), o.lead_max)), o.tf_max, body.rigid.phi0
+        x1, u1 = np.zeros((len(c1.X), 4)), np.zeros((len(c1.U), 2))
+        x2, u2 = np.zeros((len(c2.X), 6)), np.zeros((len(c2.U), 2))
+        x1[:, 2] = x2[:, 4] = o.psi_start
+        controls = ("tau", "tau_h")
+        if isinstance(warm, TrunkLiftoffResult):
+            traj, lead_w, tf_w = warm.trajectory.fillna(0.0), warm.lead_time, warm.t_final
+            tf = min(max(tf_w, o.tf_min if o.free_tf else tf_w), o.tf_max)
+            one, two = traj[traj["phase"] == 1], traj[traj["phase"] == 2]
+            if not o.locked:
+                lead = min(max(lead_w, o.lead_min), o.lead_max)
+                s_one = (one["t"].to_numpy() + lead_w) / lead_w
+                x1 = np.column_stack([np.interp(c1.x_time, s_one, one[c]) for c in TRUNK_PHASE1_STATES])
+                u1 = np.column_stack([np.interp(c1.u_time, s_one, one[c]) for c in controls])
+            s_two = two["t"].to_numpy() / tf_w
+            x2 = np.column_stack([np.interp(c2.x_time, s_two, two[c]) for c in TRUNK_STATES])
+            x2[:, 0] *= phi0 / warm.phi0
+            u2 = np.column_stack([np.interp(c2.u_time, s_two, two[c]) for c in controls])
+            if o.locked:
+                x2[:, 4], x2[:, 5], u2[:, 1] = o.psi_start, 0.0, 0.0
+            elif warm.model == "locked" and o.psi_start <= body.psi_b:
+                # From a locked solve: let the backrest's cushion give the holding torque.
+                hold = np.interp(c2.x_time, s_two, two["tau_h"].clip(lower=0.0))
+                x2[:, 4] = body.psi_b - np.sqrt(hold / body.k_b)
+                x2[:, 5] = np.gradient(x2[:, 4], c2.x_time * tf)
+                u2[:, 1] = 0.0
+        elif isinstance(warm, LiftoffResult):
+            traj = warm.trajectory.fillna(0.0)
+            tf = min(max(warm.t_final, o.tf_min if o.free_tf else warm.t_final), o.tf_max)
+            s_two = traj["t"].to_numpy() / warm.t_final
+            for i, c in enumerate(("phi", "dphi", "theta", "dtheta")):
+                x2[:, i] = np.interp(c2.x_time, s_two, traj[c])
+            x2[:, 0] *= phi0 / warm.phi0
+            u2[:, 0] = np.interp(c2.u_time, s_two, traj["tau"])
+        else:
+            t = c2.x_time * tf
+            x2[:, 0], x2[:, 1] = phi0 * np.exp(-4.0 * t), -4.0 * phi0 * np.exp(-4.0 * t)
+        guess = [x1.ravel(), u1.ravel(), x2.ravel(), u2.ravel(), [lead]]
+        if o.free_tf:
+            guess.append([tf])
+        if o.objective == "peak":
+            guess.append([float(np.max(np.abs(np.concatenate([u1[:, 0], u2[:, 0]]))))])
+        return np.concatenate(guess)
+
+    # -- solve -----------------------------------------------------------------------------
+    def solve(self, target: WheelieParams | TrunkBody, limits: TrunkParams | dict | None = None,
+              warm_start: TrunkLiftoffResult | LiftoffResult | None = None) -> TrunkLiftoffResult:
+        """Solve for a parameter set or composed trunk body; failures come back as a result."""
+        limits = check_limits(self.options, limits)
+        if isinstance(target, WheelieParams):
+            body = compose_trunk(target, limits)
+        else:  # the backrest is the limits' (a composed body keeps its inertia share)
+            body = replace(target, psi_b=limits.psi_min, k_b=limits.backrest_stiffness,
+                           c_b=limits.backrest_damping)
+        lbx, ubx, lbg, ubg = self._bounds(body, limits)
+        x0 = np.clip(self._guess(body, warm_start), lbx, ubx)
+        pv = body.to_vector()
+        start = time.perf_counter()
+        try:
+            sol = self._solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=pv)
+            stats = self._solver.stats()
+            status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
+            message, iters = _message(status), int(stats.get("iter_count", -1))
+            w = np.asarray(sol["x"]).ravel()
+        except RuntimeError as exc:  # evaluation errors (NaN, Inf) inside IPOPT
+            status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
+        elapsed = time.perf_counter() - start
+        return self._result(body, limits, pv, w, status, success, message, iters, elapsed)
+
+    def _result(self, body, limits, pv, w, status, success, message, iters, elapsed) -> TrunkLiftoffResult:
+        o = self.options
+        rows, J, J1, obj, t1, t2 = (np.asarray(v) for v in self._samples_fn(w, pv))
+        t1, t2 = t1.item(), t2.item()
+        s1, s2 = self._times
+        t = np.concatenate([s1 * t1 - t1, s2 * t2])
+        names = [*TRUNK_STATES, "tau", "tau_h", "tau_backrest", "N_f", "ddphi", "com_x"]
+        traj = pd.DataFrame({"t": t, "phase": np.r_[np.ones(len(s1), int), np.full(len(s2), 2)],
+                             **{c: rows[i] for i, c in enumerate(names)}})[list(TRUNK_TRAJECTORY_COLUMNS)]
+        # ∫τ_h² of the user's muscles (locked: of the holding torque) by the same quadrature
+        weights1, weights2 = self._c1.weights * t1, self._c2.weights * t2
+        tau_h = traj["tau_h"].to_numpy()
+        h1, h2 = tau_h[: len(s1)], tau_h[len(s1):]
+        if len(weights1) < len(h1):  # LGR: t = 0 is a sample but not a quadrature point
+            h1, h2 = h1[1:], h2[1:]
+        J_hip = float(weights1 @ h1 ** 2 + weights2 @ h2 ** 2)
+        tau, psi = traj["tau"].to_numpy(), traj["psi"].to_numpy()
+        k = int(np.nanargmax(np.abs(tau)))
+        moved = np.flatnonzero(np.abs(psi - o.psi_start) >= o.start_threshold)
+        start = float(-t[moved[0]]) if moved.size else float("nan")
+        two = traj[traj["phase"] == 2]
+        phi0 = body.rigid.phi0
+        return TrunkLiftoffResult(
+            J=J.item(), J_phase1=J1.item(), J_hip=J_hip, objective_value=obj.item(),
+            peak_torque=float(abs(tau[k])), peak_torque_time=float(t[k]),
+            peak_hip_torque=float(np.nanmax(np.abs(tau_h))),
+            peak_backrest_torque=float(np.nanmax(traj["tau_backrest"])), trunk_start_s=start,
+            lead_time=t1, t_final=t2, phi0=phi0,
+            rise_time=rise_time(two["t"].to_numpy(), two["phi"].to_numpy(), phi0, o.rise_fraction),
+            wheel_angle_final=float(two["theta"].iloc[-1]),
+            psi_range_used=(float(psi.min()), float(psi.max())), model="locked" if o.locked else "trunk",
+            limits=limits.model_dump(), status=status, success=success, message=message,
+            method=o.method, nodes=o.nodes, nodes_phase1=o.nodes_phase1, solve_time_s=elapsed,
+            iterations=iters, params={**body.coefficients(), "rigid": body.rigid.coefficients()},
+            options=o.model_dump(), trajectory=traj)
+
+
+def check_limits(options: TrunkLiftoffOptions, limits: TrunkParams | dict | None) -> TrunkParams:
+    """The validated limits, refused (ParameterError) if ψ_start or ψ_final lies outside the range."""
+    if isinstance(limits, dict):
+        limits = validated(TrunkParams, limits)
+    limits = limits or TrunkParams()
+    if not options.locked:
+        low = limits.psi_min - options.backrest_travel
+        for name, value in (("psi_start", options.psi_start), ("psi_final", options.psi_final)):
+            if value is not None and not low <= value <= limits.psi_max:
+                raise ParameterError(name, value, f"an angle in the trunk range [{low:g}, {limits.psi_max:g}] "
+                                                  "rad (ψ_min less the backrest's travel, ψ_max)")
+    return limits
+
+
+def solve_trunk_liftoff(target: WheelieParams | TrunkBody, limits: TrunkParams | dict | None = None,
+                        options: TrunkLiftoffOptions | dict | None = None,
+                        warm_start: TrunkLiftoffResult | LiftoffResult | None = None) -> TrunkLiftoffResult:
+    """The two-phase lift-off for a parameter set (builds the problem, then solves it once)."""
+    if isinstance(options, dict):
+        options = validated(TrunkLiftoffOptions, options)
+    options = options or TrunkLiftoffOptions()
+    limits = check_limits(options, limits)  # before the (seconds-long) build
+    return TrunkLiftoffProblem(options).solve(target, limits, warm_start)
