@@ -62,7 +62,7 @@ def test_augmented_system_of_eq_5_4():
 
 def test_unknown_names_list_the_valid_ones():
     from wheeliekit.errors import UnknownNameError
-    with pytest.raises(UnknownNameError, match="choose one of: lqr, pi, robust, scheduled, smc"):
+    with pytest.raises(UnknownNameError, match="choose one of: dsmc, lqr, pi, robust, scheduled, smc"):
         design_balance("pid", "indoor")
     with pytest.raises(UnknownNameError, match="freerun, indoor, joystick"):
         design_balance("lqr", "outdoor")
