@@ -341,7 +341,20 @@ def simulate_balance_cmd(
                                                     "(default: the simulated plant)"),
     discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s]"),
     inductance: bool = typer.Option(False, "--inductance", help="motor currents as states (eq 4.51)"),
-    seed: int = typer.Option(0, help="seed of the terrain noise"),
+    seed: int = typer.Option(0, help="seed of the terrain noise (and of the firmware's IMU noise)"),
+    empty_chair: bool = typer.Option(False, "--empty-chair", help="the chair without its user (m4 = 0), "
+                                     "as the prototype was tested (§7)"),
+    firmware: Optional[str] = typer.Option(None, "--firmware", help="appendix-c: the prototype's own code "
+                                           "(appendix C: Freerun, PI) compiled and stepped in the loop with "
+                                           "its sensors, instead of --controller"),
+    firmware_law: str = typer.Option("printed", "--firmware-law", help="printed | design: the firmware's own "
+                                     "law, or --controller (with --discrete) run by it"),
+    firmware_reading: str = typer.Option("decimal", "--firmware-reading", help="decimal | comma: L3944 "
+                                         "'-1,9' and L3950 '20,347' as decimal commas (meant) or C comma "
+                                         "operators (as printed)"),
+    wiring: Optional[float] = typer.Option(None, "--wiring", help="firmware: model voltage = WIRING × "
+                                           "bridge voltage, -1 or 1 (default: -1 for the printed law, 1 for "
+                                           "a design)"),
     out: Path = typer.Option(Path("wheeliekit-out/balance"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
@@ -351,10 +364,43 @@ def simulate_balance_cmd(
     from wheeliekit.sim.balance import BalanceOptions, simulate_balance
     from wheeliekit.sim.balance_scenarios import balance_scenario
 
+    if firmware is not None:
+        if firmware != "appendix-c":
+            raise ConfigError(f"--firmware {firmware!r} is not allowed; expected appendix-c")
+        if mode != "freerun":
+            raise ConfigError(f"--mode {mode!r}: the appendix-C firmware runs freerun")
+        if firmware_law not in ("printed", "design") or firmware_reading not in ("decimal", "comma"):
+            raise ConfigError("--firmware-law expects printed or design; --firmware-reading decimal or comma")
+        if wiring not in (None, 1.0, -1.0):
+            raise ConfigError(f"--wiring = {wiring} is not allowed; expected -1 or 1")
+        if firmware_law == "design" and not discrete:
+            raise ConfigError("--firmware-law design: give the design's sampling period with --discrete")
     out = _out_dir(out)
     params = plant_params(plant)
+    if empty_chair:
+        from wheeliekit.sim.firmware import empty_chair as without_user
+        params = without_user(params)
     sc = balance_scenario(scenario, mode, seed)
-    ctrl = design_balance(controller, mode, design_plant or plant, discrete)
+    if firmware is not None:
+        from wheeliekit.sim.firmware import FirmwareReading, simulate_firmware
+        design = None
+        if firmware_law == "design":
+            design = design_balance(controller, mode, design_plant or plant, discrete,
+                                    params if empty_chair else None)
+            design = design.at(params.m4) if hasattr(design, "at") else design
+        with err_console.status(f"compiling and running the appendix-C firmware ({scenario})", spinner="dots"):
+            fw = simulate_firmware(params, sc, FirmwareReading(firmware_reading, wiring, seed=seed), design=design)
+        run = fw.run
+        files = write_balance_run(run, out)
+        if as_json:
+            _print_json({**fw.to_dict(), "plant": plant, "empty_chair": empty_chair, "outputs": files})
+            return
+        out_console.print(_kv_table(f"firmware appendix-c ({firmware_law}, {firmware_reading}) / {scenario} "
+                                    f"on {plant}", {
+            "held": run.stable, "reason": run.reason, "max |θ3| [rad]": run.max_abs_theta3,
+            "max |V| [V]": run.max_abs_voltage, **files}))
+        return
+    ctrl = design_balance(controller, mode, design_plant or plant, discrete, params if empty_chair else None)
     if hasattr(ctrl, "at"):  # gain scheduling: the law for the simulated user's mass
         ctrl = ctrl.at(params.m4)
     with err_console.status(f"simulating {controller}/{mode}/{scenario}", spinner="dots"):
@@ -362,7 +408,7 @@ def simulate_balance_cmd(
     files = write_balance_run(run, out)
     if as_json:
         _print_json({**run.to_dict(), "plant": plant, "design_plant": design_plant or plant,
-                     "outputs": files})
+                     "empty_chair": empty_chair, "outputs": files})
         return
     out_console.print(_kv_table(f"{controller}/{mode}/{scenario} on {plant}", {
         "stable": run.stable, "reason": run.reason, "max |θ3| [rad]": run.max_abs_theta3,

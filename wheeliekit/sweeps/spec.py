@@ -135,6 +135,12 @@ class StudySpec(BaseModel):
     table: Literal["6.1", "6.2", "6.3", "6.4"] | None = None  # task "limits": seed 001's tables
     certify: bool = True  # task "limits": certified limits beside the simulated ones (LMIs)
     chunk: int = Field(0, ge=0, le=10_000, description="points per task; 0 chooses")
+    # balance scenario studies: the appendix-C firmware in the loop (sim.firmware) instead of the law
+    firmware: Literal["appendix-c"] | None = None
+    firmware_law: Literal["printed", "design"] = "printed"  # design: the point's controller, run by it
+    firmware_reading: Literal["decimal", "comma"] = "decimal"  # L3944/L3950: decimal or comma operators
+    firmware_ideal: list[str] = Field(default_factory=list)  # chain elements replaced by their ideal
+    empty_chair: bool = False  # balance: the chair without its user (m4 = 0), as the prototype was tested
     description: str = ""
 
     @model_validator(mode="after")
@@ -175,10 +181,35 @@ class StudySpec(BaseModel):
                 raise ValueError("a limits study has no [[axes]] or [sampling]: the table fixes its cells")
         elif not self.axes and self.sampling is None:
             raise ValueError("a study needs [[axes]] or [sampling]")
+        if self.empty_chair and (self.plant != "balance" or "m4" in self.parameter_names()
+                                 or (self.limit is not None and self.limit.name == "m4")):
+            raise ValueError("empty_chair: a balance study without a user cannot also set or search m4")
+        if self.firmware is not None:
+            self._firmware_consistent()
+        elif self.firmware_ideal or self.firmware_law != "printed" or self.firmware_reading != "decimal":
+            raise ValueError("firmware_law, firmware_reading and firmware_ideal need firmware = \"appendix-c\"")
         if self.plant == "balance" and not self.conditions:
             raise ValueError("conditions: a balance study needs at least one of " + ", ".join(CONDITIONS))
         self._each_parameter_once()
         return self
+
+    def _firmware_consistent(self) -> None:
+        """The firmware is Freerun's (appendix C): a balance scenario study in that mode."""
+        from wheeliekit.sim.firmware import CHAIN_ELEMENTS
+        if self.plant != "balance" or self.task != "scenario":
+            raise ValueError("firmware: only balance studies with task = \"scenario\" run the firmware")
+        if self.modes != ["freerun"]:
+            raise ValueError(f"firmware: the appendix-C firmware runs Freerun; modes = {self.modes} must be [\"freerun\"]")
+        if self.firmware_law == "printed" and self.controllers != ["pi"]:
+            raise ValueError("firmware_law = \"printed\" runs the firmware's own PI: controllers must be [\"pi\"]")
+        if self.firmware_law == "design" and (self.discrete is None or any(
+                c not in ("pi", "lqr", "robust", "scheduled") for c in self.controllers)):
+            raise ValueError("firmware_law = \"design\" runs a sampled linear law (pi, lqr, robust, scheduled) "
+                             "with discrete = Ts")
+        for name in self.firmware_ideal:
+            if name not in CHAIN_ELEMENTS:
+                raise ValueError(f"firmware_ideal: {name!r} is not an element of the chain; expected some of "
+                                 f"{', '.join(CHAIN_ELEMENTS)}")
 
     def _each_parameter_once(self) -> None:
         """A parameter is an axis, a sampling range or a fixed base value — only one of them."""

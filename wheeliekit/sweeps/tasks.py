@@ -139,13 +139,43 @@ def _balance(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
                  omega_ref=replace(sc.omega_ref, level=sc.omega_ref.level or w_c),
                  lean=replace(sc.lean, level=values.get("theta4", sc.lean.level)),
                  lateral=replace(sc.lateral, level=values.get("alpha4", sc.lateral.level)))
-    controller = ctx.controller(inputs["controller"], mode)
-    if hasattr(controller, "at"):  # gain scheduling: the law for this point's user mass
-        controller = controller.at(params.m4)
-    run = simulate_balance(params, controller, sc)
+    if ctx.spec.empty_chair:  # the prototype as tested: no user (m4 = 0)
+        from wheeliekit.sim.firmware import empty_chair
+        params = empty_chair(params)
+    if ctx.spec.firmware:
+        run = _firmware_run(ctx, params, sc, inputs["controller"])
+    else:
+        controller = ctx.controller(inputs["controller"], mode)
+        if hasattr(controller, "at"):  # gain scheduling: the law for this point's user mass
+            controller = controller.at(params.m4)
+        run = simulate_balance(params, controller, sc)
     final = run.final_state()
     return {"stable": run.stable, "reason": run.reason, "max_abs_theta3": run.max_abs_theta3,
             "max_abs_voltage": run.max_abs_voltage, **{f"final_{k}": v for k, v in final.items()}}
+
+
+def _firmware_run(ctx: _Context, params, sc, controller: str):
+    """The appendix-C firmware in the loop (sim.firmware): its printed law, or the point's design
+    (on the same chair, empty or not) run by it; the chain elements named ideal are ideal."""
+    from wheeliekit.sim.firmware import FirmwareChain, FirmwareReading, simulate_firmware
+    spec = ctx.spec
+    design = None
+    if spec.firmware_law == "design":
+        key = ("firmware-design", controller, spec.empty_chair)
+        if key not in ctx._controllers:
+            from wheeliekit.control.balance_designs import design_balance
+            base = ctx.base
+            if spec.empty_chair:
+                from wheeliekit.sim.firmware import empty_chair
+                base = empty_chair(base)
+            ctx._controllers[key] = design_balance(controller, "freerun", spec.design_plant or spec.model,
+                                                   spec.discrete, base)
+        design = ctx._controllers[key]
+        if hasattr(design, "at"):
+            design = design.at(params.m4)
+    chain = FirmwareChain(**{name: False for name in spec.firmware_ideal})
+    return simulate_firmware(params, sc, FirmwareReading(constants=spec.firmware_reading), chain,
+                             design=design).run
 
 
 def evaluate_point(ctx: _Context, inputs: dict) -> dict:
