@@ -1,12 +1,13 @@
-"""Linear matrix inequalities assembled directly as conic problems (NumPy), solved by Clarabel, then SCS.
+"""Linear matrix inequalities assembled directly as conic problems (NumPy), solved by Clarabel.
 
 An ``Affine`` is a matrix expression c₀ + Σₖ xₖ·cₖ in a problem's scalar variables, stored as one
 array ``coef`` of shape (..., 1 + N, rows, cols) — leading axes batch many such matrices (one LMI
 per system of a family) — so building an LMI is a few batched matrix products, never a
 modelling-language expression tree. ``solve_lmis`` symmetrises each PSD expression, takes its
 scaled triangle (Clarabel: upper, by columns; SCS: lower, by columns; off-diagonals × √2) and
-solves min cᵀx with Clarabel, falling back to SCS with a bounded budget — the policy of
-``control.sdp``: an "infeasible" from Clarabel is final.
+solves min cᵀx with Clarabel (SCS only if Clarabel cannot run). The data are laid out as cvxpy
+lays them out for the same problem (variable order, triangle order and arithmetic), so the solver
+sees what it saw when cvxpy built it.
 """
 
 from __future__ import annotations
@@ -191,16 +192,18 @@ def _scs(objective, psd, nonneg) -> ConicSolution:
 def solve_lmis(objective: Affine, psd: list[Affine], nonneg: list[Affine] = ()) -> ConicSolution:
     """min objective subject to every (batched) ``psd`` matrix ≽ 0 and every ``nonneg`` entry ≥ 0.
 
-    Clarabel first; SCS when Clarabel fails or is inconclusive; "infeasible"/"unbounded" from
-    Clarabel is final. Callers check what they use independently (eigenvalues in NumPy)."""
-    result = ConicSolution(None, "solver_error")
-    for run in (_clarabel, _scs):
-        try:
-            result = run(objective, psd, list(nonneg))
-        except (KeyboardInterrupt, SystemExit):
-            raise
-        except BaseException:  # noqa: B036 — Clarabel panics (a Rust PanicException) on bad conditioning
-            continue
-        if result.found or result.status in ("infeasible", "unbounded"):
-            return result
-    return result
+    Clarabel; SCS (bounded budget) only when Clarabel cannot run at all (it panics on some badly
+    conditioned data). Clarabel's own verdict is final, inconclusive ones included: over every
+    certificate of Tables 6.2–6.4 and the overview, none of the 165 SCS answers that used to follow
+    them passed the NumPy checks. Callers check what they use independently (eigenvalues in NumPy)."""
+    nonneg = list(nonneg)
+    try:
+        return _clarabel(objective, psd, nonneg)
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException:  # noqa: B036 — a Rust PanicException is not an Exception
+        pass
+    try:
+        return _scs(objective, psd, nonneg)
+    except Exception as exc:  # noqa: BLE001 — no answer is an answer: nothing is certified
+        return ConicSolution(None, f"solver_error: {type(exc).__name__}")
