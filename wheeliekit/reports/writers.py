@@ -10,6 +10,7 @@ from wheeliekit.reports.tables import write_table
 from wheeliekit.reports.balance_pages import balance_run_page, designs_page
 from wheeliekit.reports.wheelie_pages import families_page
 from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
 from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS, FamilyRun
 from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceRun
 from wheeliekit.sim.hybrid import SERIES_COLUMNS
@@ -21,10 +22,11 @@ def prepare_dir(out: str | Path) -> Path:
     return out
 
 
-def write_liftoff(result: LiftoffResult, out: str | Path) -> dict:
+def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None) -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths. A failed
     solve writes last_iterate.csv instead, and a solution and a last iterate never sit side by side:
-    the other name's files from an earlier run in ``out`` are removed."""
+    the other name's files from an earlier run in ``out`` are removed. ``drawing``: the chair's
+    points (models.trunk.compose_trunk(...).points) for the animation."""
     out = prepare_dir(out)
     stem, other = ("trajectory", "last_iterate") if result.success else ("last_iterate", "trajectory")
     for stale in (f"{other}.csv", f"{other}.columns.csv", f"{other}.parquet"):
@@ -32,17 +34,21 @@ def write_liftoff(result: LiftoffResult, out: str | Path) -> dict:
     columns = TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in TRAJECTORY_COLUMNS.items()}
     csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
-    html = liftoff_page(result).write(out / "liftoff.html")
+    html = liftoff_page(result, drawing=drawing).write(out / "liftoff.html")
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
-                     params: dict | None = None) -> dict:
-    """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``."""
+                     params: dict | None = None, lean: LeanTable | None = None) -> dict:
+    """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``; with
+    ``lean`` also trunk_lean.csv (τ_nf with the trunk held leaned) and its section on the page."""
     out = prepare_dir(out)
     csv = write_table(torque_map.frame, out / "liftoff_torque_map.csv", MAP_COLUMNS)
-    html = torque_map_page(torque_map, nominal, params).write(out / "liftoff_torque_map.html")
-    return {"map_csv": str(csv), "html": str(html)}
+    files = {"map_csv": str(csv)}
+    if lean is not None:
+        files["lean_csv"] = str(write_table(lean.frame, out / "trunk_lean.csv", LEAN_COLUMNS))
+    html = torque_map_page(torque_map, nominal, params, lean).write(out / "liftoff_torque_map.html")
+    return {**files, "html": str(html)}
 
 
 def write_family_run(run: FamilyRun, out: str | Path) -> dict:

@@ -1,0 +1,216 @@
+"""What a trunk motion buys the motor: the lift-off torque with the trunk held leaned (eqs 42, 62),
+and the design table of the two-phase lift-off against the user's hip torque and the axle offset.
+
+Static: the trunk held at ψ makes the upper body one rigid body again (TrunkBody.rigid_at), so
+eqs 42 and 62 apply as they are. Dynamic: ocp/trunk_liftoff.py, solved for each offset with the
+trunk locked (today's body, 'without') and for each hip-torque bound ('with'), from several warm
+starts — the problems have local optima — keeping the best, and never reporting a looser bound as
+costlier than a tighter one without having re-solved from the tighter one's answer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.models.trunk import TrunkBody, compose_trunk, trunk_phase1
+from wheeliekit.ocp.trunk_liftoff import TrunkLiftoffOptions, TrunkLiftoffProblem, check_limits
+from wheeliekit.params.trunk import TrunkParams
+from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+
+LEAN_COLUMNS = {
+    "offset": ("m", "shoulder–rear axle offset, shoulder forward > 0"),
+    "psi": ("rad", "trunk held at ψ relative to the frame (< 0: leaned back)"),
+    "lean_deg": ("°", "the same angle in degrees"),
+    "tau_liftoff": ("N·m", "lift-off torque with the trunk held at ψ (eq 62)"),
+    "accel_liftoff": ("m/s²", "forward acceleration at lift-off (eq 42)"),
+    "tau_change": ("N·m", "τ_nf at ψ minus τ_nf upright (ψ = 0), same offset"),
+    "dx_cg": ("m", "upper body's centre of mass forward of the axle"),
+    "h_cg": ("m", "upper body's centre of mass above the ground"),
+    "hold_torque": ("N·m", "hip torque that holds the trunk at ψ at lift-off without a backrest "
+                    "(τ = τ_nf; forward > 0)"),
+}
+
+DESIGN_COLUMNS = {
+    "user": ("-", "user label: stature/mass"), "stature": ("m", "user stature"),
+    "mass": ("kg", "user mass"), "offset": ("m", "shoulder–rear axle offset, shoulder forward > 0"),
+    "hip_torque_max": ("N·m", "user's hip torque bound (the swept capacity)"),
+    "objective": ("-", "what was minimised: effort (∫τ²) or peak (max |τ|)"),
+    "success": ("-", "the trunk problem solved"),
+    "J": ("N²·s", "motor effort ∫τ² with the trunk moving"),
+    "peak_torque": ("N·m", "largest motor |τ| with the trunk moving"),
+    "peak_hip_torque": ("N·m", "largest hip |τ_h| used"),
+    "trunk_start_s": ("s", "how long before lift-off the trunk starts to move"),
+    "psi_min_used": ("rad", "most backward trunk angle along the motion"),
+    "psi_max_used": ("rad", "most forward trunk angle along the motion"),
+    "J_rigid": ("N²·s", "motor effort with the trunk locked (today's rigid body)"),
+    "peak_rigid": ("N·m", "largest motor |τ| with the trunk locked"),
+    "hold_rigid": ("N·m", "largest hip (or backrest) torque the locked trunk needs"),
+    "J_change": ("-", "J / J_rigid − 1"),
+    "peak_change": ("-", "peak_torque / peak_rigid − 1"),
+    "fits_motor": ("-", "peak_torque ≤ the motor limit (empty without a limit)"),
+    "fits_motor_rigid": ("-", "peak_rigid ≤ the motor limit (empty without a limit)"),
+}
+
+
+@dataclass(frozen=True)
+class LeanTorque:
+    """τ_nf and x_nf (eqs 62, 42) with the trunk held at ψ, beside the upright trunk (SI)."""
+
+    psi: float  # rad
+    tau_liftoff: float  # N·m
+    accel_liftoff: float  # m/s²
+    tau_upright: float  # N·m, ψ = 0
+    hold_torque: float  # N·m, hip torque that holds the trunk at ψ at lift-off, without a backrest
+
+    @property
+    def tau_change(self) -> float:
+        """N·m; negative when the lean lowers the lift-off torque."""
+        return self.tau_liftoff - self.tau_upright
+
+    def to_dict(self) -> dict:
+        return {**self.__dict__, "tau_change": self.tau_change}
+
+    def to_frame(self) -> pd.DataFrame:
+        return pd.DataFrame([self.to_dict()])
+
+
+def _lean_row(body: TrunkBody, psi: float) -> dict:
+    held = body.rigid_at(psi)
+    lt = liftoff_torque_of(held)
+    unsupported = replace(body, k_b=0.0, c_b=0.0)  # the user's own torque, no backrest
+    hold = trunk_phase1(True)([0, 0, psi, 0], [lt.tau_liftoff, 0], unsupported.to_vector(), [0, 0])[1]
+    return {"psi": psi, "lean_deg": float(np.degrees(psi)), "tau_liftoff": lt.tau_liftoff,
+            "accel_liftoff": lt.accel_liftoff, "dx_cg": lt.dx_cg, "h_cg": lt.h_cg, "hold_torque": float(hold)}
+
+
+def lean_liftoff_torque(params: WheelieParams, psi: float, trunk: TrunkParams | None = None) -> LeanTorque:
+    """τ_nf with the trunk held at ψ (rad, < 0 back) for a parameter set (eqs 42, 62)."""
+    body = compose_trunk(params, trunk)
+    row, upright = _lean_row(body, float(psi)), _lean_row(body, 0.0)
+    return LeanTorque(float(psi), row["tau_liftoff"], row["accel_liftoff"], upright["tau_liftoff"],
+                      row["hold_torque"])
+
+
+@dataclass(frozen=True)
+class LeanTable:
+    """τ_nf over trunk lean × offset (long format, LEAN_COLUMNS)."""
+
+    frame: pd.DataFrame = field(repr=False)
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def to_dict(self) -> dict:
+        return {"rows": self.frame.to_dict(orient="records")}
+
+    def change_at(self, psi: float, offset: float) -> float:
+        """τ_nf(ψ) − τ_nf(0) at the nearest offset, linear in ψ between table rows (N·m)."""
+        offsets = self.frame["offset"].unique()
+        g = self.frame[self.frame["offset"] == offsets[np.argmin(np.abs(offsets - offset))]]
+        return float(np.interp(psi, g["psi"], g["tau_change"]))
+
+
+def lean_torque_table(params: WheelieParams, leans=None, offsets=None,
+                      trunk: TrunkParams | None = None) -> LeanTable:
+    """τ_nf for leans (default −20°…+10° in 2.5° steps) × offsets (default the user's offset, m)."""
+    leans = np.radians(np.arange(-20.0, 10.01, 2.5)) if leans is None else np.asarray(leans, float)
+    offsets = [params.user.offset] if offsets is None else [float(d) for d in offsets]
+    rows = []
+    for d in offsets:
+        body = compose_trunk(params.replace(**{"user.offset": d}), trunk)
+        upright = _lean_row(body, 0.0)["tau_liftoff"]
+        for psi in sorted({*map(float, leans), 0.0}):
+            row = _lean_row(body, psi)
+            rows.append({"offset": d, **row, "tau_change": row["tau_liftoff"] - upright})
+    return LeanTable(pd.DataFrame(rows, columns=list(LEAN_COLUMNS)))
+
+
+@dataclass(frozen=True)
+class TrunkDesignTable:
+    """Motor effort and peak torque with and without the trunk motion, per user × offset × hip bound."""
+
+    frame: pd.DataFrame = field(repr=False)
+    objective: str
+    torque_max: float | None  # N·m, the motor limit the 'fits' columns compare with
+    limits: dict  # the TrunkParams swept (hip_torque_max varies)
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def to_dict(self) -> dict:
+        return {"objective": self.objective, "torque_max": self.torque_max, "limits": self.limits,
+                "rows": self.frame.to_dict(orient="records")}
+
+    def motor_sizes(self) -> pd.DataFrame:
+        """Peak motor torque (N·m) per user × offset: 'rigid' and one column per hip bound."""
+        f = self.frame
+        wide = f.pivot_table(index=["user", "offset"], columns="hip_torque_max", values="peak_torque",
+                             aggfunc="first", sort=False)
+        wide.columns = [f"trunk, |τ_h| ≤ {c:g} N·m" for c in wide.columns]
+        rigid = f.groupby(["user", "offset"], sort=False)["peak_rigid"].first()
+        return pd.concat([rigid.rename("rigid"), wide], axis=1).reset_index()
+
+
+def _best(results):
+    ok = [r for r in results if r is not None and r.success]
+    return min(ok, key=lambda r: r.objective_value) if ok else next(r for r in results if r is not None)
+
+
+def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | None]], hip_torques,
+                       offsets=None, objective: str = "effort", torque_max: float | None = None,
+                       limits: TrunkParams | dict | None = None, options: dict | None = None,
+                       progress=None) -> TrunkDesignTable:
+    """users = [(stature m, mass kg or None for BMI)]; hip_torques in N·m (ascending); offsets in m
+    (default the base's). ``options`` go to TrunkLiftoffOptions (e.g. nodes)."""
+    hips = sorted(float(h) for h in hip_torques)
+    offsets = [base.user.offset] if offsets is None else [float(d) for d in offsets]
+    common = {"objective": objective, "torque_max": None, **(options or {})}
+    free_options = TrunkLiftoffOptions(**common)
+    limits = check_limits(free_options, limits)
+    locked_problem = TrunkLiftoffProblem(TrunkLiftoffOptions(**{**common, "locked": True}))
+    free_problem = TrunkLiftoffProblem(free_options)
+    rows, done, total = [], 0, len(users) * len(offsets)
+    for stature, mass in users:
+        rigid_warm = None
+        for d in offsets:
+            params = base.replace(**{"user.stature": float(stature), "user.mass": mass, "user.offset": d})
+            body = compose_trunk(params, limits)
+            rigid = locked_problem.solve(body, limits, warm_start=rigid_warm)
+            rigid_warm = rigid if rigid.success else None
+            previous, by_hip = None, {}
+            for h in hips:
+                bound = limits.model_copy(update={"hip_torque_max": h})
+                tries = [free_problem.solve(body, bound, warm_start=w) for w in (previous, rigid)
+                         if w is not None and w.success]
+                best = _best(tries or [free_problem.solve(body, bound)])
+                by_hip[h], previous = best, best
+            m = params.user.body_mass
+            for h, r in by_hip.items():
+                ok = r.success
+                rows.append({
+                    "user": f"{stature:.2f} m / {m:.0f} kg", "stature": float(stature), "mass": m,
+                    "offset": d, "hip_torque_max": h, "objective": objective, "success": ok,
+                    "J": r.J if ok else np.nan, "peak_torque": r.peak_torque if ok else np.nan,
+                    "peak_hip_torque": r.peak_hip_torque if ok else np.nan,
+                    "trunk_start_s": r.trunk_start_s if ok else np.nan,
+                    "psi_min_used": r.psi_range_used[0] if ok else np.nan,
+                    "psi_max_used": r.psi_range_used[1] if ok else np.nan,
+                    "J_rigid": rigid.J if rigid.success else np.nan,
+                    "peak_rigid": rigid.peak_torque if rigid.success else np.nan,
+                    "hold_rigid": rigid.peak_hip_torque if rigid.success else np.nan})
+            done += 1
+            if progress:
+                progress(done, total)
+    frame = pd.DataFrame(rows)
+    frame["J_change"] = frame["J"] / frame["J_rigid"] - 1.0
+    frame["peak_change"] = frame["peak_torque"] / frame["peak_rigid"] - 1.0
+    if torque_max is not None:
+        frame["fits_motor"] = frame["peak_torque"] <= torque_max
+        frame["fits_motor_rigid"] = frame["peak_rigid"] <= torque_max
+    else:
+        frame["fits_motor"] = frame["fits_motor_rigid"] = None
+    return TrunkDesignTable(frame[list(DESIGN_COLUMNS)], objective, torque_max, limits.model_dump())
