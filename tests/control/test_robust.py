@@ -32,12 +32,16 @@ def test_scheduled_gains_interpolate_lqr_designs():
 
 def test_robust_and_scheduled_gain_user_mass_against_lqr():
     """Table 6.4, Joystick condition 3: both extend the stable user mass beyond LQR's."""
+    from wheeliekit.robustness.certificates import certified_parameter_limit
     limits, certified = {}, {}
     for name in ("lqr", "robust", "scheduled"):
-        rows = limit_rows("6.4", design_balance(name, "joystick", "derived-fit"), "joystick", BASE,
-                          cells={("3", "user_mass")})
-        limits[name], certified[name] = rows[0]["limit"], rows[0]["certified"]
-    print("user-mass limits, Joystick condition 3 (kg): simulated", limits, "certified", certified)
+        law = design_balance(name, "joystick", "derived-fit")
+        row = limit_rows("6.4", law, "joystick", BASE, cells={("3", "user_mass")})[0]
+        limits[name] = row["limit"]
+        # the table searches the certificate only up to the allowed 250 kg, and all three reach it
+        assert (row["certified"], row["certified_censored"]) == (250.0, "upper"), row
+        certified[name] = certified_parameter_limit(law, BASE, "m4", 2500.0)  # the model, beyond 250 kg
+    print("user-mass limits, Joystick condition 3 (kg): simulated", limits, "certified up to 2500 kg", certified)
     assert limits["robust"] > limits["lqr"] and limits["scheduled"] > limits["lqr"]
     # certified (common P over [80 kg, m]): scheduling more than doubles LQR's; the robust law,
     # designed for 60–140 kg, gives some of it up beyond its box

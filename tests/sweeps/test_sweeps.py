@@ -220,6 +220,7 @@ def test_limits_study_carries_the_certified_column_unless_told_not_to(tmp_path, 
     tilt = frame[(frame["quantity"] == "chassis_longitudinal_lean") & (frame["condition"].astype(str) == "1")]
     if certify:
         assert (tilt["certified"] > 0.05).all() and (tilt["certified"] < tilt["limit"]).all()
-        assert tilt["certified_by"].str.contains("nonlinear chair").all()
+        assert (tilt["certified_by"] == "NE").all()  # the nonlinear chair's ellipsoid (legend: CERTIFIED_BY)
+        assert (tilt["certified_censored"].fillna("") == "").all()  # results, not the tilt box's bound
     else:
         assert "certified" not in frame or frame["certified"].isna().all()

@@ -9,7 +9,8 @@ import plotly.graph_objects as go
 
 from wheeliekit.reports.html import Page, dumps
 from wheeliekit.reports.tables import write_table
-from wheeliekit.robustness.certification import CERTIFICATE_COLUMNS, Certification
+from wheeliekit.robustness.certification import CERTIFICATE_COLUMNS, MODEL_OF, Certification
+from wheeliekit.robustness.limits import censored_text
 
 SYSTEM_COLUMNS = {
     "kind": ("-", "vertex of the box or grid point"),
@@ -18,7 +19,7 @@ SYSTEM_COLUMNS = {
 }
 METHOD = [
     "Common quadratic Lyapunov function: P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every vertex and grid "
-    "system of the box (cvxpy), α the largest decay rate bisection finds; checked again in NumPy.",
+    "system of the box (Clarabel), α the largest decay rate bisection finds; checked again in NumPy.",
     "Region of attraction: an ellipsoid {xᵀPx ≤ 1} that the saturated loop cannot leave (Hu & Lin's "
     "convex hull of sat(G·x), with the anti-windup), reaching as far as possible along the initial "
     "tilt; again checked in NumPy. The common P and the first two regions are for the plant "
@@ -26,6 +27,28 @@ METHOD = [
     "covers the nonlinear chair (without rolling resistance) through the convex hull of its "
     "Jacobians over a box of tilt, tilt rate and speed, re-checked on a finer grid.",
 ]
+
+
+CENSORED = (("alpha", "alpha_censored"), ("region_reach_nonlinear", "region_censored"))
+REGION_CODES = ("FR", "SM", "sampled", "failed")
+
+
+def shown(frame: pd.DataFrame) -> pd.DataFrame:
+    """The summary with a censored value as its bound's text ("≥ 5.0 (search bound)")."""
+    out = frame.copy()
+    for value, flag in CENSORED:
+        if value in out and flag in out:
+            out[value] = [censored_text(v, c) for v, c in zip(out[value], out[flag].fillna(""))]
+    return out
+
+
+def _legend(page: Page) -> None:
+    """Which model each column's certificate holds for, and the codes of region_status."""
+    from wheeliekit.robustness.certified_limits import CERTIFIED_BY
+    page.table("Which model each certificate holds for", pd.DataFrame(
+        {"column": list(MODEL_OF), "model": list(MODEL_OF.values())}))
+    page.table("region_status: the codes", pd.DataFrame(
+        {"code": list(REGION_CODES), "meaning": [CERTIFIED_BY[c] for c in REGION_CODES]}))
 
 
 def certificate_page(run: Certification) -> Page:
@@ -41,7 +64,8 @@ def certificate_page(run: Certification) -> Page:
                              name="max eig(AᵀP + PA + 2αP)"))
     fig.update_layout(barmode="group", xaxis_title="system (vertices first, then the grid)", height=420)
     page.chart("Every system of the box: slowest mode and the certificate's slack", fig)
-    page.table("Summary", pd.DataFrame([summary]), CERTIFICATE_COLUMNS)
+    page.table("Summary", shown(pd.DataFrame([summary])), CERTIFICATE_COLUMNS)
+    _legend(page)
     page.table("Systems", systems, SYSTEM_COLUMNS)
     page.text("Method", METHOD)
     return page
@@ -70,9 +94,10 @@ def overview_page(frame: pd.DataFrame) -> Page:
         fig.add_trace(go.Bar(x=balance["mode"] + " " + balance["controller"], y=balance[column], name=name))
     fig.update_layout(barmode="group", yaxis_title="certified initial tilt θ3 [rad] under ±24 V", height=420)
     page.chart("Certified initial tilt (ellipsoid under ±24 V)", fig,
-               "Empty: Freerun (a line of equilibria, free rolling) and the sliding mode (its boundary "
-               "layer is a second nonlinearity) have no certified ellipsoid; see region_status.")
-    page.table("Every certificate", frame, CERTIFICATE_COLUMNS)
+               "Empty: Freerun (FR: a line of equilibria, free rolling) and the sliding mode (SM: its "
+               "boundary layer is a second nonlinearity) have no certified ellipsoid; see region_status.")
+    page.table("Every certificate", shown(frame), CERTIFICATE_COLUMNS)
+    _legend(page)
     page.text("Method", METHOD)
     return page
 

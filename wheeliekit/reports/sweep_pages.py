@@ -14,6 +14,17 @@ from wheeliekit.sweeps.results import column_dictionary, results_frame, summary_
 from wheeliekit.sweeps.spec import StudySpec
 
 MAX_ROWS_IN_PAGE = 2000
+SEARCH_RANGE_COLUMNS = {
+    "searched": ("-", "the parameter or initial condition searched"),
+    "simulated_from": ("rad, kg or m", "bottom of the simulated bisection"),
+    "simulated_to": ("rad, kg or m", "top of the simulated bisection"),
+    "simulated_tol": ("rad, kg or m", "its tolerance"),
+    "certified_from": ("rad, kg or m", "bottom of the certified search (the nominal value)"),
+    "certified_to": ("rad, kg or m", "top of the certified search"),
+    "certified_tol": ("rad, kg or m", "its tolerance (1 % of the nominal value)"),
+    "allowed_from": ("rad, kg or m", "the parameter's allowed range (BalanceParams), or the fall angle"),
+    "allowed_to": ("rad, kg or m", "the parameter's allowed range (BalanceParams), or the fall angle"),
+}
 
 
 def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, columns: dict) -> Page:
@@ -24,6 +35,8 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         title = "Beside the thesis (rows controller × quantity, columns mode-condition)" \
             if spec.task == "limits" else "Summary"
         page.table(title, summary)
+    if spec.task == "limits":
+        _limit_sections(page, spec)
     metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and metric in frame:
         x = spec.axes[0].name
@@ -35,17 +48,42 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         fig.update_layout(xaxis_title=x, yaxis_title=metric, height=460)
         page.chart(f"{metric} against {x}", fig)
     shown = frame.head(MAX_ROWS_IN_PAGE)
+    if spec.task == "limits":  # a censored value is shown as its bound, never as a number
+        from wheeliekit.robustness.balance_limits import shown as bounds_shown
+        shown = bounds_shown(shown)
     note = f"first {MAX_ROWS_IN_PAGE} of {len(frame)} rows; all are in results.csv" if len(frame) > MAX_ROWS_IN_PAGE else ""
     page.table("Results", shown.drop(columns=[c for c in shown if c.startswith("run_")]), columns, note)
     page.parameters("Specification", {k: v for k, v in spec.model_dump().items() if v not in (None, [], {})})
     return page
 
 
+def _limit_sections(page: Page, spec: StudySpec) -> None:
+    """Beside a limits table: each quantity's search ranges, and the legend of certified_by."""
+    from wheeliekit.control.balance_designs import plant_params
+    from wheeliekit.robustness.balance_limits import SEARCH_RANGE_NOTE, search_ranges
+    from wheeliekit.robustness.certified_limits import CERTIFIED_BY
+
+    page.table("Search ranges", search_ranges(spec.table, plant_params(spec.model)), SEARCH_RANGE_COLUMNS,
+               SEARCH_RANGE_NOTE)
+    page.table("certified_by: the codes", pd.DataFrame({"code": list(CERTIFIED_BY), "meaning": list(CERTIFIED_BY.values())}),
+               note="L…: a certificate for the chair linearised at upright (no rolling resistance); N…: for the "
+                    "nonlinear chair without rolling resistance. The simulated limit is the nonlinear chair's "
+                    "with rolling resistance.")
+
+
+def _columns(frame: pd.DataFrame, spec: StudySpec) -> dict:
+    columns = column_dictionary(frame, spec)
+    if spec.task == "limits":
+        from wheeliekit.robustness.balance_limits import LIMIT_COLUMNS
+        columns.update({k: v for k, v in LIMIT_COLUMNS.items() if k in frame})
+    return columns
+
+
 def export_study(out: str | Path) -> dict:
     """Write results.csv, results.parquet, summary.csv and results.html into the study folder."""
     out = Path(out)
     frame, spec = results_frame(out)
-    columns = column_dictionary(frame, spec)
+    columns = _columns(frame, spec)
     csv = write_table(frame, out / "results.csv", columns)
     frame.to_parquet(out / "results.parquet", index=False)
     summary = summary_frame(frame, spec)

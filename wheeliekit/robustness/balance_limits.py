@@ -15,6 +15,7 @@ import pandas as pd
 from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, to_vector
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.certified_limits import certified_cell
+from wheeliekit.robustness.limits import censored_text
 from wheeliekit.sim.batch import BatchOptions, BatchResult, simulate_batch
 
 CONTROLLER_ORDER = ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")
@@ -36,7 +37,13 @@ LIMIT_COLUMNS = {"controller": ("-", "pi, lqr, smc, dsmc (discrete sliding mode)
                  "limit": ("rad, kg or m", "largest stable value"), "printed": ("rad, kg or m", "thesis"),
                  "diff": ("rad, kg or m", "ours − printed"), "reason_above": ("-", "why the next value fails"),
                  "certified": ("rad, kg or m", "certified counterpart of limit (robustness.certified_limits)"),
-                 "certified_by": ("-", "which certificate, or why the cell is not covered")}
+                 "certified_by": ("-", "which certificate (L…: linearised chair, N…: nonlinear chair without "
+                                  "rolling resistance), or why none: a code of certified_limits.CERTIFIED_BY"),
+                 "limit_censored": ("-", "upper: stable at the search's top (the limit is at least that); "
+                                    "lower: unstable at its bottom; empty: a result"),
+                 "certified_censored": ("-", "upper: certified over the whole search range; lower: not even "
+                                        "its first step; empty: a result")}
+AT_TOP, AT_BOTTOM = "stable at the bracket's top", "unstable at the bracket's bottom"  # censored
 
 
 @dataclass(frozen=True)
@@ -98,7 +105,7 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
 
     ok_lo, _ = stable_at(lo)
     ok_hi, why_hi = stable_at(hi)
-    reason = np.where(ok_hi, "stable at the bracket's top", why_hi).astype(object)
+    reason = np.where(ok_hi, AT_TOP, why_hi).astype(object)
     a, b = lo.copy(), hi.copy()
     active = ok_lo & ~ok_hi
     while np.any(active & (b - a > tol)):
@@ -109,7 +116,7 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
         b = np.where(step & ~ok, mid, b)
         reason = np.where(step & ~ok, why, reason)
     limit = np.where(ok_hi, hi, np.where(ok_lo, a, np.nan))
-    reason = np.where(~ok_lo, "unstable at the bracket's bottom", reason)
+    reason = np.where(~ok_lo, AT_BOTTOM, reason)
     return limit, reason
 
 
@@ -159,20 +166,62 @@ def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=N
                                  [c["searched"] for c in cases], [c["bracket"] for c in cases], tol,
                                  criterion, options, noise_sigma, seed)
     name = controller.to_dict()["kind"]
-    rows, certified = [], {}
+    rows, memo = [], {}
     for c, lim, why in zip(cases, limit, reason):
         printed = _printed(table, name, mode, c["quantity"], c["condition"])
+        censored = {AT_TOP: "upper", AT_BOTTOM: "lower"}.get(str(why), "")
+        value = c["bracket"][0] if censored == "lower" else float(lim)
         row = {"controller": name, "mode": mode, "condition": c["condition"], "quantity": c["quantity"],
-               "limit": float(lim), "printed": printed,
-               "diff": (float(lim) - printed) if printed is not None else np.nan, "reason_above": str(why)}
-        if certify:  # Table 6.4's conditions 1 and 3 share one local certificate: computed once
-            key = (c["quantity"], "local" if table == "6.4" and c["condition"] != "2" else c["condition"])
-            if key not in certified:
-                certified[key] = certified_cell(table, controller, params, c["quantity"], c["condition"],
-                                                c["searched"], c["bracket"])
-            row["certified"], row["certified_by"] = certified[key]
+               "limit": value, "limit_censored": censored, "printed": printed,
+               "diff": (value - printed) if printed is not None and not censored else np.nan,
+               "reason_above": str(why)}
+        if certify:  # cells of one controller × mode share their work (memo)
+            row.update(certified_cell(table, controller, params, c["quantity"], c["condition"],
+                                      c["searched"], c["bracket"], memo))
         rows.append(row)
     return rows
+
+
+def search_ranges(table: str, params: BalanceParams) -> pd.DataFrame:
+    """Per quantity: the simulated search (bracket, tolerance), the certified one and the range the
+    parameter is allowed (BalanceParams); for Tables 6.1–6.3 the certified tilt's range is the
+    largest tilt box of the nonlinear region's Jacobians, and the chair falls at 0.5 rad."""
+    from wheeliekit.robustness.balance_regions import FALL, LDI_BOXES
+    from wheeliekit.robustness.certificates import LIMIT_TOL
+    from wheeliekit.robustness.certified_limits import allowed_range, certified_search
+    rows = []
+    for c in {c["quantity"]: c for mode in ROBUSTNESS_MODES for c in limit_cases(table, mode)}.values():
+        row = {"quantity": c["quantity"], "searched": c["searched"], "simulated_from": c["bracket"][0],
+               "simulated_to": c["bracket"][1], "simulated_tol": c["tol"], "certified_from": np.nan,
+               "certified_to": np.nan, "certified_tol": np.nan, "allowed_from": np.nan, "allowed_to": np.nan}
+        if table == "6.4":
+            start, end = certified_search(params, c["searched"], c["bracket"])
+            row.update(certified_from=start, certified_to=end, certified_tol=LIMIT_TOL * abs(start),
+                       allowed_from=allowed_range(c["searched"])[0], allowed_to=allowed_range(c["searched"])[1])
+        elif c["quantity"] == "chassis_longitudinal_lean":
+            row.update(certified_from=0.0, certified_to=max(b[0] for b in LDI_BOXES), allowed_from=0.0,
+                       allowed_to=FALL)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+SEARCH_RANGE_NOTE = (
+    "The certified search stays inside the parameter's allowed range. The simulated search of Table "
+    "6.4 goes beyond it (masses to 2500 kg, lengths to 3 m) because the thesis prints limits up to "
+    "+2000 kg (sliding mode, chassis mass) and 2.21 m (l3), which only such a search can compare with; "
+    "those are studies of the model, not chairs. A value at a search's edge is shown as a bound: "
+    "≥ top (stable, or certified, over the whole search) or ≤ bottom (unstable at the bottom, or not "
+    "even its first step certified).")
+
+
+def shown(frame: pd.DataFrame) -> pd.DataFrame:
+    """The frame with every censored limit / certified value as its bound's text (for pages)."""
+    out = frame.copy()
+    for value in ("limit", "certified"):
+        flag = f"{value}_censored"
+        if value in out and flag in out:
+            out[value] = [censored_text(v, c) for v, c in zip(out[value], out[flag].fillna(""))]
+    return out
 
 
 LAYOUT_VALUES = ("limit", "certified", "printed", "diff")
@@ -180,16 +229,19 @@ LAYOUT_VALUES = ("limit", "certified", "printed", "diff")
 
 def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows controller × quantity, columns mode-condition (ours, certified, printed, diff), like the
-    thesis; controllers in the order pi, lqr, smc, dsmc, robust, scheduled."""
+    thesis; controllers in the order pi, lqr, smc, dsmc, robust, scheduled. A censored value is its
+    bound's text ("≥ 3.0 (search bound)"), never a plain number."""
     values = [v for v in LAYOUT_VALUES if v in frame]
-    frame = frame.assign(column=frame["mode"] + "-" + frame["condition"])
+    frame = shown(frame).assign(column=frame["mode"] + "-" + frame["condition"])
     for v in values:
-        frame[v] = pd.to_numeric(frame[v], errors="coerce")
-    wide = frame.pivot_table(index=["controller", "quantity"], columns="column", values=values,
-                             aggfunc="first", dropna=False)
+        frame[v] = [x if isinstance(x, str) else pd.to_numeric(x, errors="coerce") for x in frame[v]]
+    wide = frame.set_index(["controller", "quantity", "column"])[values].unstack("column")
     wide.columns = [f"{col} {what}" for what, col in wide.columns]
     order = sorted(wide.columns, key=lambda c: (c.split(" ")[0], values.index(c.split(" ")[1])))
     wide = wide[order].reset_index()
+    for c in order:  # all-number columns stay numbers
+        if not any(isinstance(x, str) for x in wide[c]):
+            wide[c] = pd.to_numeric(wide[c], errors="coerce")
     rank = wide["controller"].map({k: i for i, k in enumerate(CONTROLLER_ORDER)})
     return (wide.assign(_rank=rank).sort_values(["_rank", "quantity"], kind="mergesort")
             .drop(columns="_rank").reset_index(drop=True))

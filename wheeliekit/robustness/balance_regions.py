@@ -20,6 +20,7 @@ ellipsoid), the sliding mode (its boundary layer is a second nonlinearity) and d
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from functools import lru_cache
 
 import casadi as ca
@@ -39,6 +40,7 @@ LDI_BOXES = ((0.15, 2.0, 1.0), (0.2, 2.0, 1.0), (0.2, 3.0, 1.5))
 LDI_TILTS = 5  # θ3 grid of the Jacobians in the LMIs
 CHECK_TILTS = 21  # θ3 grid of the NumPy re-check
 LDI_BISECTIONS = 4  # reach bisections per box when the direct maximisation fails its check
+AT_BOUND = 0.999  # a reach this close to its state box's tilt is censored (the box was a choice)
 
 
 def _anti_windup_matrix(controller) -> np.ndarray:
@@ -67,17 +69,30 @@ def _linear_loops(controller, chairs) -> list[LoopVertex]:
     return [(fixed or _closing(law_for(controller, p)))(*upright_model(p)) for p in chairs]
 
 
+DISCRETE = "not covered: the ellipsoid is certified for continuous-time laws"
+FREE_ROLLING = "a line of equilibria (free rolling, v not controlled): no bounded invariant ellipsoid"
+SLIDING_MODE = ("not covered: the sliding mode's boundary layer is a second nonlinearity (slope ρ/ε = "
+                "2400 V per unit σ); its sector LMIs were too ill-conditioned to pass the NumPy check")
+
+
+SAMPLED = "not covered: no region of attraction for sampled laws"  # (robust certify --discrete)
+REGION_CODES = {DISCRETE: "sampled", SAMPLED: "sampled", FREE_ROLLING: "FR", SLIDING_MODE: "SM"}  # legend:
+# certified_limits.CERTIFIED_BY
+
+
+def region_code(status: str) -> str:
+    """The short code of why a region is missing (FR, SM, sampled; anything else: failed)."""
+    return REGION_CODES.get(status, "failed")
+
+
 def _refusal(controller, loops) -> RegionCertificate | None:
     """Why no ellipsoid can be certified for this controller (its linear ``loops``), or None."""
     if controller.Ts is not None:
-        return RegionCertificate.refused("not covered: the ellipsoid is certified for continuous-time laws")
+        return RegionCertificate.refused(DISCRETE)
     if shared_equilibria([lp.A + lp.B @ lp.G for lp in loops]).shape[1]:
-        return RegionCertificate.refused("a line of equilibria (free rolling, v not controlled): "
-                                         "no bounded invariant ellipsoid")
+        return RegionCertificate.refused(FREE_ROLLING)
     if hasattr(controller, "S"):
-        return RegionCertificate.refused("not covered: the sliding mode's boundary layer is a second "
-                                         "nonlinearity (slope ρ/ε = 2400 V per unit σ); its sector LMIs "
-                                         "were too ill-conditioned to pass the NumPy check")
+        return RegionCertificate.refused(SLIDING_MODE)
     return None
 
 
@@ -130,4 +145,8 @@ def nonlinear_region(controller, params: BalanceParams, at_least: float | None =
             yield (_ldi_loops(law, quiet, tilt, rate, speed, LDI_TILTS),
                    [(e[THETA3], tilt), (e[DTHETA3], rate), (e[V], speed)],
                    _ldi_loops(law, quiet, tilt, rate, speed, CHECK_TILTS))
-    return best_ellipsoid(candidates(), law.u_max, e[THETA3], LDI_BISECTIONS, at_least)
+    cert = best_ellipsoid(candidates(), law.u_max, e[THETA3], LDI_BISECTIONS, at_least)
+    tilt_box = next((b for c, b in cert.bounds if c[THETA3]), None)
+    if cert.certified and cert.reach >= AT_BOUND * tilt_box:  # the tilt box tried, not the chair, stopped it
+        return replace(cert, censored="upper")
+    return cert

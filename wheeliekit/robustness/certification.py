@@ -18,14 +18,25 @@ CERTIFICATE_COLUMNS = {
     "plant": ("-", "derived, derived-fit (seed 001) or wheelie (seed 000)"),
     "controller": ("-", "control law"), "mode": ("-", "operating mode (seed 001)"),
     "box": ("-", "parameter box certified"), "certified": ("-", "a common P was found and verified"),
-    "alpha": ("1/s", "certified decay rate"), "worst_grid_eigenvalue": ("1/s", "slowest sampled mode"),
+    "alpha": ("1/s", "certified decay rate (linearised plant: the chair at upright, phase 2 at balance)"),
+    "alpha_censored": ("-", "upper: α reached the search's top (alpha_max), a bound, not a result"),
+    "worst_grid_eigenvalue": ("1/s", "slowest sampled mode (linearised)"),
     "grid_in_vertex_hull": ("-", "share of grid systems inside the vertices' hull"),
     "destabilising_point": ("-", "a sampled unstable point, if any"),
-    "region_reach_nominal": ("rad", "largest certified initial tilt, nominal chair (θ3 or φ)"),
-    "region_reach_box": ("rad", "the same for every chair of the box"),
-    "region_reach_nonlinear": ("rad", "largest certified initial tilt (θ3 or φ), nonlinear chair"),
-    "region_status": ("-", "why there is no region, if none"),
+    "region_reach_nominal": ("rad", "largest certified initial tilt (θ3 or φ), linearised, nominal chair"),
+    "region_reach_box": ("rad", "the same (linearised) for every chair of the box"),
+    "region_reach_nonlinear": ("rad", "largest certified initial tilt (θ3 or φ), nonlinear chair / phase 2 "
+                               "without rolling resistance, nominal user"),
+    "region_censored": ("-", "upper: the nonlinear reach is that of the state box tried, a bound"),
+    "region_status": ("-", "why a region is missing: FR, SM, sampled or failed (see the legend)"),
     "input_bound": ("V or N·m", "the saturation the region respects"),
+}
+MODEL_OF = {  # column → the model its certificate holds for (the legend of the pages)
+    "alpha": "linearised: the chair at upright (eq 4.63's form, no rolling resistance) / phase 2 at balance",
+    "region_reach_nominal": "linearised, under the input bound (±24 V / |τ| ≤ τ_max), the nominal chair or user",
+    "region_reach_box": "linearised, under the input bound, every chair or user of the box",
+    "region_reach_nonlinear": "nonlinear chair / phase 2 without rolling resistance, under the input bound "
+                              "(convex hull of its Jacobians over a box of states)",
 }
 
 
@@ -42,16 +53,19 @@ class Certification:
     meta: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
+        from wheeliekit.robustness.balance_regions import region_code
         c, rn, rb, rl = self.certificate, self.region_nominal, self.region_box, self.region_nonlinear
         return {"plant": self.plant, "controller": self.controller, "mode": self.mode,
                 "box": "; ".join(f"{k} {lo:g}–{hi:g}" for k, (lo, hi) in c.box.items()),
-                "certified": c.certified, "alpha": c.alpha, "worst_grid_eigenvalue": c.worst_grid_eigenvalue,
+                "certified": c.certified, "alpha": c.alpha, "alpha_censored": c.alpha_censored,
+                "worst_grid_eigenvalue": c.worst_grid_eigenvalue,
                 "grid_in_vertex_hull": c.grid_in_vertex_hull,
                 "destabilising_point": str(c.destabilising_point) if c.destabilising_point else "",
                 "region_reach_nominal": rn.reach if rn else np.nan,
                 "region_reach_box": rb.reach if rb else np.nan,
                 "region_reach_nonlinear": rl.reach if rl else np.nan,
-                "region_status": "; ".join(dict.fromkeys(r.status for r in (rn, rb, rl)
+                "region_censored": rl.censored if rl else "",
+                "region_status": ", ".join(dict.fromkeys(region_code(r.status) for r in (rn, rb, rl)
                                                          if r is not None and not r.certified)),
                 "input_bound": self.input_bound}
 
@@ -85,8 +99,9 @@ def certify_balance(controller: str, mode: str, plant: str = "derived", box: dic
             validated(BalanceParams, {**base.model_dump(), name: v})
     law = design_balance(controller, mode, plant, Ts)
     if getattr(law, "Ts", None):
+        from wheeliekit.robustness.balance_regions import SAMPLED
         from wheeliekit.robustness.discrete_lyapunov import certify_box_discrete
-        why = RegionCertificate.refused("not covered: no region of attraction for sampled laws")
+        why = RegionCertificate.refused(SAMPLED)
         return Certification(plant, controller, mode, certify_box_discrete(law, base, box, points),
                              *((why, why, why) if region else (None, None, None)), input_bound=24.0,
                              meta={"Ts": law.Ts})

@@ -64,6 +64,7 @@ class RegionCertificate:
     loops: list = field(repr=False, default_factory=list)
     bounds: list = field(repr=False, default_factory=list)  # [(c, b)]: |c·x| ≤ b on the ellipsoid
     status: str = ""
+    censored: str = field(default="", kw_only=True)  # "upper": stopped by a bound that was a choice
 
     def verify(self, tol: float = 0.0) -> bool:
         """Independent NumPy check: P ≻ 0; every M_Dᵀ P + P M_D ≼ 0; |hⱼ x| ≤ u_max and every extra
@@ -89,7 +90,7 @@ class RegionCertificate:
 
     def to_dict(self) -> dict:
         return {"certified": self.certified, "reach": self.reach, "status": self.status,
-                "n_loops": len(self.loops),
+                "reach_censored": self.censored, "n_loops": len(self.loops),
                 "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
 
 

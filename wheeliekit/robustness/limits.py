@@ -38,3 +38,13 @@ def bisect_limit(is_stable: Callable[[float], bool], low: float, high: float, to
         else:
             b = mid
     return Limit(a, True, False, n, (low, high), tol)
+
+
+def censored_text(value, censored: str):
+    """A value at its search's edge as text ("≥ 3.0 (search bound)", "≤ 80.0 (search bound)") —
+    censored, never a result; anything not censored is returned unchanged."""
+    if censored not in ("upper", "lower"):
+        return value
+    text = f"{float(value):.4g}"
+    text = text if any(ch in text for ch in ".e") else f"{text}.0"
+    return f"{'≥' if censored == 'upper' else '≤'} {text} (search bound)"

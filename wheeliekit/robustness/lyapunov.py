@@ -119,6 +119,7 @@ class Certificate:
     shared_equilibria: int = 0  # dimension of the equilibrium set factored out (0: the origin)
     systems: list = field(repr=False, default_factory=list)  # the certified (quotient) systems
     points: list = field(repr=False, default_factory=list)  # each system's parameter values
+    alpha_censored: str = field(default="", kw_only=True)  # "upper": α reached alpha_max, the search's top
 
     def system_table(self) -> pd.DataFrame:
         """Per system: its parameters, vertex or grid, slowest mode and the certificate's slack."""
@@ -142,7 +143,7 @@ class Certificate:
                 "grid_in_vertex_hull": self.grid_in_vertex_hull,
                 "worst_grid_eigenvalue": self.worst_grid_eigenvalue,
                 "destabilising_point": self.destabilising_point,
-                "shared_equilibria": self.shared_equilibria,
+                "shared_equilibria": self.shared_equilibria, "alpha_censored": self.alpha_censored,
                 "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}
 
 
@@ -189,10 +190,11 @@ def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[f
     inside = float(np.mean([in_hull(vertices, A) for A in dense])) if hull else float("nan")
     systems = q_vertices + q_dense
     lmis = distinct(systems)
-    best = None
+    best, censored = None, ""
     P0 = lyapunov_feasible(lmis, 0.0) if bad is None else None
     if P0 is not None:
-        lo, hi, best = 0.0, min(alpha_max, -eig[worst]), (0.0, P0)
+        top = min(alpha_max, -eig[worst])  # α cannot exceed the slowest mode: only alpha_max censors
+        lo, hi, best = 0.0, top, (0.0, P0)
         for _ in range(iterations):
             mid = 0.5 * (lo + hi)
             P = lyapunov_feasible(lmis, mid)
@@ -200,11 +202,12 @@ def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[f
                 hi = mid
             else:
                 lo, best = mid, (mid, P)
+        censored = "upper" if iterations and hi == top and top == alpha_max < -eig[worst] else ""
     certified = best is not None
     return Certificate(certified, best[0] if certified else float("nan"), best[1] if certified else None,
                        {n: tuple(map(float, box[n])) for n in names}, len(vertices), len(dense), inside,
                        float(eig[worst]), bad, equilibria.shape[1], systems,
-                       [dict(zip(names, map(float, v))) for v in corners + grid])
+                       [dict(zip(names, map(float, v))) for v in corners + grid], alpha_censored=censored)
 
 
 def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[str, float],

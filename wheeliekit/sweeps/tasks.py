@@ -35,7 +35,8 @@ TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
 BALANCE_METRICS = ("stable", "reason", "max_abs_theta3", "max_abs_voltage", "final_v", "final_omega",
                    "final_dtheta3", "final_theta3")
 LIMIT_METRICS = ("limit", "limit_evaluations", "stable_at_low", "stable_at_high")
-TABLE_METRICS = ("limit", "printed", "diff", "reason_above", "certified", "certified_by")
+TABLE_METRICS = ("limit", "limit_censored", "printed", "diff", "reason_above", "certified", "certified_censored",
+                 "certified_by")
 NOISE_SCALE = (0.01, 0.01, 0.01, 0.002)  # σ of v, ω, θ̇3, θ3 measurement noise per unit sensor_noise
 
 
