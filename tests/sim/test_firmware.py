@@ -175,6 +175,14 @@ def test_the_printed_law_is_unstable_by_hand_too():
             radius = printed_law_radius(empty_chair(plant_params(plant)), wiring)
             print(plant, wiring, f"spectral radius {radius:.3f}")
             assert radius > 1.1
+    # the print restored to eq 7.1–7.2's law (signs, Ts·Ki) is the sampled design's loop
+    from wheeliekit.robustness.discrete_lyapunov import sampled_closed_loop
+    from wheeliekit.robustness.firmware_limits import eq_7_design_on
+    chair = empty_chair(plant_params("derived-fit"))
+    restored = printed_law_radius(chair, 1.0, tilt_sign=-1.0, integral_sign=-1.0, integral_scale=1 / 375)
+    design = np.abs(np.linalg.eigvals(sampled_closed_loop(eq_7_design_on(chair), chair))).max()
+    print(f"restored print {restored:.4f}, eq 7.1–7.2 sampled {design:.4f}")
+    assert restored == pytest.approx(design, abs=0.01) and design > 1.0
 
 
 def test_a_design_through_the_whole_chain_holds_the_loaded_chair():

@@ -9,8 +9,10 @@
   each; and as built. The firmware runs the design in place of its printed law
   (``design=``), so the chain is priced on a law that balances.
 
-Verdicts and limits use ``sim.firmware.judge_hold`` (no fall; |θ3| ≤ 0.05 rad over the last
-2 s of 10 s) for every row, the continuous law included (its run is the single-run LSODA one).
+Verdicts and limits use ``sim.firmware.judge_hold`` (no fall; |θ3| ≤ 0.1 rad over the last 2 s of
+10 s: a quantised loop keeps a limit cycle) for every row, the continuous law included (its run is
+the single-run LSODA one); with the IMU's noise in the chain a value is held only if it is for each
+of ``NOISE_SEEDS`` (the verdict near a limit depends on the noise).
 """
 
 from __future__ import annotations
@@ -33,8 +35,10 @@ from wheeliekit.sim.sil import PythonLaw
 
 T_FINAL = 10.0  # s
 TILT_BRACKET, TILT_TOL = (0.0, 0.49), 0.005  # rad
+WOBBLE_TILT = 0.05  # rad: the start from which the limit cycle is measured
 MASS_TILT = math.radians(10.0)  # rad: Table 6.4 condition 2
 MASS_HIGH, MASS_TOL = 400.0, 2.0  # kg
+NOISE_SEEDS = (0, 1, 2)  # IMU noise realisations a noisy chain must hold for
 ELEMENTS = tuple(f.name for f in fields(FirmwareChain))
 ELEMENT_TEXT = {"encoder_quantisation": "encoder counts (400/turn, ÷2.182)",
                 "velocity_filter": "velocity filter 0.8682/0.1318",
@@ -42,6 +46,7 @@ ELEMENT_TEXT = {"encoder_quantisation": "encoder counts (400/turn, ÷2.182)",
                 "finite_difference": "finite-difference θ̇3", "ki_ramp": "KI ramp 0→150",
                 "pwm_quantisation": "8-bit PWM (truncated)"}
 COST_COLUMNS = {"plant": ("-", "simulated chair"), "variant": ("-", "law and chain"),
+                "wobble": ("rad", "largest |θ3| over the last 2 s from a 0.05 rad tilt (the limit cycle)"),
                 "tilt_limit": ("rad", "largest initial θ3 from rest that is held"),
                 "mass_limit": ("kg", "largest user mass held from a 10° initial tilt"),
                 "tilt_cost": ("rad", "tilt limit of the ideal continuous PI − this"),
@@ -53,12 +58,15 @@ def _tilt(theta: float) -> BalanceScenario:
 
 
 def limits(run_at, base: BalanceParams) -> dict:
-    """{tilt_limit, mass_limit} of ``run_at(params, scenario) → (held, run)``; NaN where even the
-    bracket's low end fails; a limit at the bracket's top is reported as that top."""
+    """{wobble, tilt_limit, mass_limit} of ``run_at(params, scenario) → (held, run)``; NaN where
+    even the bracket's low end fails; a limit at the bracket's top is reported as that top."""
+    held, run = run_at(base, _tilt(WOBBLE_TILT))
+    f = run.frame
+    wobble = float(f.loc[f["t"] >= f["t"].iloc[-1] - 2.0, "theta3"].abs().max())
     tilt = bisect_limit(lambda th: run_at(base, _tilt(th))[0], *TILT_BRACKET, TILT_TOL)
     mass = bisect_limit(lambda m: run_at(base.model_copy(update={"m4": m}), _tilt(MASS_TILT))[0],
                         float(base.m4), MASS_HIGH, MASS_TOL)
-    return {"tilt_limit": tilt.value if tilt.stable_at_low else math.nan,
+    return {"wobble": wobble if held else math.nan, "tilt_limit": tilt.value if tilt.stable_at_low else math.nan,
             "mass_limit": mass.value if mass.stable_at_low else math.nan}
 
 
@@ -77,9 +85,16 @@ def _sampled(law):
 
 
 def _firmware(law, chain: FirmwareChain, reading: FirmwareReading | None = None):
+    from dataclasses import replace
+    reading = reading or FirmwareReading()
+    seeds = NOISE_SEEDS if chain.imu else (reading.seed,)
+
     def run_at(params, sc):
-        r = simulate_firmware(params, sc, reading, chain, design=law)
-        return r.run.stable, r.run
+        for seed in seeds:
+            r = simulate_firmware(params, sc, replace(reading, seed=seed), chain, design=law)
+            if not r.run.stable:
+                return False, r.run
+        return True, r.run
     return run_at
 
 
@@ -150,18 +165,23 @@ def eq_7_design_on(params: BalanceParams, Ts: float = 0.02):
                             meta={"source": "eqs 7.1-7.2 (printed)"})
 
 
-def printed_law_radius(params: BalanceParams, wiring: float = -1.0, Ts: float = 0.02) -> float:
+def printed_law_radius(params: BalanceParams, wiring: float = -1.0, Ts: float = 0.02,
+                       tilt_sign: float = 1.0, integral_sign: float = 1.0, integral_scale: float = 1.0) -> float:
     """Spectral radius of the printed law's sampled loop, linearised by hand from L3944–3962 (every
     element of the chain ideal, KI = 150, no clamp), on the ZOH model of ``params`` — a check of
     the simulated verdict independent of the C code. State (v, ω, θ̇3, θ3, Output_I_R, Output_I_L);
-    V = wiring·(24/25)·(−Output_P + Output_I), Output_I += KI·(k_ω·Err_ω + k_θ·Err_θ)/20."""
+    V = wiring·(24/25)·(−Output_P + Output_I), Output_I += KI·(k_ω·Err_ω + k_θ·Err_θ)/20.
+    ``tilt_sign``, ``integral_sign``, ``integral_scale`` alter the print (−1, −1, 1/375 with
+    wiring +1 restore eq 7.1–7.2's law: u = −K·x − Ki·ξ, ξ += Ts·error)."""
     from wheeliekit.control.balance_fit import linear_model
     from wheeliekit.control.design import zoh
-    from wheeliekit.sim.firmware import FIRMWARE_RADIUS, PWM_FULL, V_BUS
+    from wheeliekit.sim.firmware import FIRMWARE_RADIUS, V_BUS
     Phi, Gam = zoh(*linear_model(params), Ts)
     c = FIRMWARE_RADIUS / params.r  # vel_Ang per rad/s of ω (L3632's constant)
-    P = np.array([[0, 4.097 * c, -1.9, 34.33], [0, -4.117 * c, -1.961, 34.878]])  # −34.33·Err = +34.33·θ3
-    inc = 150 / (Ts * 1000) * np.array([[0, 23.638 * c, 0, -20.347], [0, -23.704 * c, 0, -20.969]])
-    G = wiring * V_BUS / 25 * (PWM_FULL / PWM_FULL) * np.hstack([-P + inc, np.eye(2)])
+    P = np.array([[0, 4.097 * c, -1.9, 34.33 * tilt_sign],  # −34.33·Err = +34.33·θ3
+                  [0, -4.117 * c, -1.961, 34.878 * tilt_sign]])
+    inc = integral_sign * integral_scale * 150 / (Ts * 1000) * np.array(
+        [[0, 23.638 * c, 0, -20.347], [0, -23.704 * c, 0, -20.969]])
+    G = wiring * V_BUS / 25 * np.hstack([-P + inc, np.eye(2)])
     M = np.vstack([np.hstack([Phi, np.zeros((4, 2))]) + Gam @ G, np.hstack([inc, np.eye(2)])])
     return float(np.abs(np.linalg.eigvals(M)).max())

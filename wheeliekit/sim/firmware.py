@@ -237,7 +237,7 @@ class Firmware:
 
 
 HOLD_WINDOW = 2.0  # s: the end of the run the hold criterion looks at
-HOLD_BAND = 0.05  # rad: largest |θ3| over that window that still counts as balanced
+HOLD_BAND = 0.1  # rad: largest |θ3| over that window that still counts as balanced (a limit cycle)
 
 
 def judge_hold(run: BalanceRun, window: float = HOLD_WINDOW, band: float = HOLD_BAND) -> tuple[bool, str]:
@@ -262,8 +262,15 @@ class FirmwareRun:
     chain: FirmwareChain
     pwm: np.ndarray = field(repr=False)  # per pass: t [s], command_R, command_L [PWM units], signed duty R, L
 
+    @property
+    def tail_max_abs_theta3(self) -> float:
+        """Largest |θ3| [rad] over the last HOLD_WINDOW s: the limit cycle's amplitude if held."""
+        f = self.run.frame
+        return float(f.loc[f["t"] >= f["t"].iloc[-1] - HOLD_WINDOW, "theta3"].abs().max())
+
     def to_dict(self) -> dict:
         return {**self.run.to_dict(), "criterion": f"no fall; |θ3| ≤ {HOLD_BAND} rad over the last {HOLD_WINDOW:g} s",
+                "tail_max_abs_theta3": self.tail_max_abs_theta3,
                 "reading": asdict(self.reading), "chain": asdict(self.chain)}
 
 
