@@ -150,3 +150,58 @@ def test_liftoff_failed_solve_prints_no_solution_and_exits_1(tmp_path, capsys):
     assert payload["message"].startswith("IPOPT ") and payload["last_iterate"]["peak_torque"] > 0
     code, out, _ = run(capsys, "liftoff", "--torque-max", "20", "--out", str(tmp_path / "t"))
     assert code == 1 and "no solution" in out and "J [N²·s]" not in out and "rise time [s]" not in out
+
+
+# -- the trunk model (issue 16) ------------------------------------------------------------------
+
+def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", "--model", "trunk", "--hip-torque-max", "50", "--trunk-range",
+                       "0:0.52", "--nodes", "30", "--json", "--out", str(tmp_path))
+    payload = json.loads(out)
+    assert code == 0 and payload["model"] == "trunk" and payload["success"]
+    assert {"peak_hip_torque", "trunk_start_s", "psi_range_used", "psi_range_allowed"} <= payload.keys()
+    assert payload["psi_range_allowed"] == [0.0, 0.52] and payload["peak_hip_torque"] <= 50 + 1e-6
+    assert payload["J"] < payload["locked"]["J"] and payload["limits"]["hip_torque_max"] == 50
+    html = (tmp_path / "liftoff.html").read_text()
+    assert (tmp_path / "trajectory.csv").exists() and '"frames"' in html and "press play" in html
+
+
+def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", "--nodes", "30", "--json", "--out", str(tmp_path))
+    payload = json.loads(out)
+    assert code == 0 and set(payload["params"]) == COEFFICIENTS and "peak_hip_torque" not in payload
+    assert '"frames"' in (tmp_path / "liftoff.html").read_text()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--model", "trunk", "--trunk-range", "0.1:0.5"], "--trunk-range '0.1:0.5'"),
+    (["--model", "trunk", "--trunk-range", "-0.2"], "--trunk-range '-0.2' is not allowed"),
+    (["--model", "trunk", "--hip-torque-max", "600"], "--hip-torque-max = 600.0 is not allowed"),
+    (["--hip-torque-max", "30"], "need --model trunk"),
+    (["--model", "body"], "unknown model 'body'"),
+    (["--objective", "fast"], "unknown objective 'fast'"),
+])
+def test_liftoff_trunk_bad_input_exits_2_with_one_line(tmp_path, capsys, args, message):
+    out_dir = tmp_path / "never"
+    code, out, err = run(capsys, "liftoff", *args, "--out", str(out_dir))
+    assert code == 2 and message in err and err.count("\n") == 1 and not out_dir.exists()
+
+
+def test_liftoff_torque_trunk_lean(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff-torque", "--trunk-lean", "-0.1745", "--json")
+    lean = json.loads(out)["trunk_lean"]
+    assert code == 0 and lean["tau_change"] < -10 and lean["tau_upright"] == pytest.approx(45.15, rel=1e-3)
+    code, _, err = run(capsys, "liftoff-torque", "--trunk-lean", "2", "--out", str(tmp_path / "never"))
+    assert code == 2 and "--trunk-lean = 2.0" in err and not (tmp_path / "never").exists()
+
+
+def test_fitting_trunk_reads_the_motor_with_and_without(tmp_path, capsys):
+    code, out, _ = run(capsys, "fitting", "--trunk", "--offsets", "0:0:1", "--hip-torques", "0:50:2",
+                       "--json", "--out", str(tmp_path))
+    payload = json.loads(out)
+    rows = payload["trunk"]["rows"]
+    assert code == 0 and [r["hip_torque_max"] for r in rows] == [0.0, 50.0]
+    assert all(r["success"] for r in rows) and rows[1]["peak_torque"] < rows[0]["peak_rigid"]
+    assert (tmp_path / "trunk_fitting.csv").exists() and (tmp_path / "trunk_fitting.html").exists()
+    code, _, err = run(capsys, "fitting", "--trunk", "--hip-torques", "0:900:2", "--out", str(tmp_path / "n"))
+    assert code == 2 and "--hip-torques" in err and not (tmp_path / "n").exists()

@@ -113,6 +113,77 @@ def _kv_table(title: str, rows: dict) -> Table:
     return table
 
 
+def _trunk_range(text: str | None) -> dict:
+    """MIN:MAX → {psi_min, psi_max} [rad]: the backrest (MIN ≤ 0) and the forward limit (MAX ≥ 0)."""
+    if text is None:
+        return {}
+    example = "expected MIN:MAX in rad, MIN in [-1.2, 0] (the backrest), MAX in [0, 1.5], e.g. 0:0.52"
+    parts = text.split(":")
+    try:
+        low, high = (float(v) for v in parts) if len(parts) == 2 else (None, None)
+    except ValueError:
+        low = high = None
+    if low is None or not (math.isfinite(low) and math.isfinite(high)):
+        raise ConfigError(f"--trunk-range {text!r} is not allowed; {example}")
+    if not (-1.2 <= low <= 0.0 and 0.0 <= high <= 1.5):
+        raise ConfigError(f"--trunk-range {text!r}: {example}")
+    return {"psi_min": low, "psi_max": high}
+
+
+def _trunk_limits(hip_torque_max: float | None, trunk_range: str | None):
+    """The user's trunk limits from the options (TrunkParams' assumed defaults where not given)."""
+    from wheeliekit.params.trunk import TrunkParams
+    from wheeliekit.params.validation import validated
+
+    if hip_torque_max is not None and not 0.0 <= hip_torque_max <= 500.0:
+        raise ConfigError(f"--hip-torque-max = {hip_torque_max} is not allowed; expected a number in [0, 500] N·m")
+    given = {"hip_torque_max": hip_torque_max} if hip_torque_max is not None else {}
+    return validated(TrunkParams, {**given, **_trunk_range(trunk_range)})
+
+
+def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
+    """--model trunk, or rigid with --objective peak: the two-phase problem (locked for rigid)."""
+    from wheeliekit.models.trunk import compose_trunk
+    from wheeliekit.ocp.trunk_liftoff import TrunkLiftoffOptions, TrunkLiftoffProblem, check_limits
+    from wheeliekit.params.validation import validated
+    from wheeliekit.reports.trunk_pages import write_trunk_liftoff
+
+    options = {**common, "objective": objective}
+    locked_options = validated(TrunkLiftoffOptions, {**options, "locked": True})
+    free_options = validated(TrunkLiftoffOptions, options)
+    check_limits(free_options, limits)
+    body = compose_trunk(params, limits)
+    out = _out_dir(out)
+    with err_console.status(f"solving lift-off with the trunk locked ({common['method']}, N = {common['nodes']})",
+                            spinner="dots"):
+        locked = TrunkLiftoffProblem(locked_options).solve(body, limits)
+    result = locked
+    if model == "trunk":
+        with err_console.status("solving lift-off with the trunk moving", spinner="dots"):
+            result = TrunkLiftoffProblem(free_options).solve(body, limits, warm_start=locked if locked.success else None)
+    files = write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None)
+    written = {f"written: {k}": v for k, v in files.items()}
+    if as_json:
+        compared = {k: locked.to_dict()[k] for k in ("J", "peak_torque", "peak_hip_torque", "success")}
+        _print_json({**result.to_dict(), "model": model, "locked": compared, "preset": params.name,
+                     "outputs": files})
+    elif result.success:
+        out_console.print(_kv_table(f"Lift-off ({model} model, {objective}), {params.name}", {
+            "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
+            "peak hip torque [N·m]": result.peak_hip_torque,
+            "trunk starts before lift-off [s]": result.trunk_start_s,
+            "psi range used [rad]": "{:.3f} … {:.3f}".format(*result.psi_range_used),
+            "J, trunk locked [N²·s]": locked.J if locked.success else "no solution",
+            "peak torque, trunk locked [N·m]": locked.peak_torque if locked.success else "no solution",
+            "t_final [s]": result.t_final, "solve time [s]": result.solve_time_s, **written}))
+    else:
+        out_console.print(_kv_table(f"Lift-off ({model} model), {params.name}: no solution", {
+            "status": result.message, "J, peak torque": "no solution", "iterations": result.iterations,
+            **written}))
+    if not result.success:
+        raise typer.Exit(1)
+
+
 @app.command()
 def liftoff(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
@@ -124,22 +195,42 @@ def liftoff(
     fixed_tf: bool = typer.Option(False, "--fixed-tf", help="tf = tf-max instead of free"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
     phi_ddot_max: Optional[float] = typer.Option(None, "--phi-ddot-max", help="|φ̈| bound [rad/s²]"),
+    model: str = typer.Option("rigid", "--model", help="rigid (one upper body, today's) | trunk (the HAT "
+                              "moves at the hip, co-optimised with the motor)"),
+    hip_torque_max: Optional[float] = typer.Option(
+        None, "--hip-torque-max", help="the user's hip torque bound [N·m] (--model trunk; assumed 50)"),
+    trunk_range: Optional[str] = typer.Option(
+        None, "--trunk-range", help="MIN:MAX trunk angle [rad] relative to the frame; MIN is the backrest "
+        "(--model trunk; assumed 0:0.52)"),
+    objective: str = typer.Option("effort", "--objective", help="effort (∫τ²) | peak (largest |τ|)"),
     out: Path = typer.Option(Path("wheeliekit-out/liftoff"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
-    """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page."""
+    """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page; --model trunk
+    lets the user's trunk help the motor."""
+    from wheeliekit.errors import UnknownNameError
+    from wheeliekit.models.trunk import compose_trunk
     from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
     from wheeliekit.params.validation import validated
     from wheeliekit.reports.writers import write_liftoff
 
+    if model not in ("rigid", "trunk"):
+        raise UnknownNameError("model", model, ["rigid", "trunk"])
+    if objective not in ("effort", "peak"):
+        raise UnknownNameError("objective", objective, ["effort", "peak"])
+    if model == "rigid" and (hip_torque_max is not None or trunk_range is not None):
+        raise ConfigError("--hip-torque-max and --trunk-range need --model trunk")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
-    options = validated(LiftoffOptions, {
-        "method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
-        "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max})
+    common = {"method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
+              "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max}
+    if model == "trunk" or objective == "peak":
+        return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range),
+                              common, out, as_json)
+    options = validated(LiftoffOptions, common)
     out = _out_dir(out)
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
         result = LiftoffProblem(options).solve(params)
-    files = write_liftoff(result, out)
+    files = write_liftoff(result, out, drawing=compose_trunk(params).points)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
@@ -165,31 +256,51 @@ def liftoff_torque_cmd(
     offset: Optional[float] = OFFSET,
     map_: bool = typer.Option(False, "--map", help="also the stature × offset map (Fig. 35)"),
     map_bmi: float = typer.Option(25.0, "--map-bmi", help="BMI of the map's users [kg/m²]"),
+    trunk_lean: Optional[float] = typer.Option(
+        None, "--trunk-lean", help="also τ_nf with the trunk held at this angle [rad] relative to the frame "
+        "(< 0: leaned back)"),
     out: Path = typer.Option(Path("wheeliekit-out/liftoff-torque"), "--out",
                              help="output folder for --map"),
     as_json: bool = JSON,
 ):
-    """Lift-off torque and acceleration (eqs 62, 42) beside paper Table 1; --map for Fig. 35."""
+    """Lift-off torque and acceleration (eqs 62, 42) beside paper Table 1; --map for Fig. 35 (with a
+    trunk-lean section); --trunk-lean for the trunk held leaned."""
+    import numpy as np
+
     from wheeliekit.reports.writers import write_torque_map
     from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+    from wheeliekit.robustness.trunk_fitting import lean_liftoff_torque, lean_torque_table
 
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     if not 15.0 <= map_bmi <= 45.0:
         raise ConfigError(f"--map-bmi = {map_bmi} is not allowed; expected a number in [15, 45] kg/m²")
+    if trunk_lean is not None and not -1.2 <= trunk_lean <= 1.5:
+        raise ConfigError(f"--trunk-lean = {trunk_lean} is not allowed; expected an angle in [-1.2, 1.5] rad")
     out = _out_dir(out)
     nominal = liftoff_torque(params)
     payload = nominal.to_dict()
+    if trunk_lean is not None:
+        payload["trunk_lean"] = lean_liftoff_torque(params, trunk_lean).to_dict()
     if map_:
         with err_console.status("computing the lift-off torque map", spinner="dots"):
             torque_map = liftoff_torque_map(params, bmi=map_bmi)
+            leans = np.radians(np.arange(-20.0, 10.01, 2.5))
+            lean = lean_torque_table(params, leans if trunk_lean is None else np.append(leans, trunk_lean),
+                                     offsets=sorted({params.user.offset, 0.0, 0.05}))
         payload["map"] = {"torque_per_5cm": torque_map.torque_per_offset(0.05),
                           "bmi": map_bmi, "points": len(torque_map.frame),
                           "outputs": write_torque_map(torque_map, nominal, out, {
-                              k: v for k, v in params.describe().set_index("name")["value"].items()})}
+                              k: v for k, v in params.describe().set_index("name")["value"].items()}, lean)}
     if as_json:
         _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
         return
     _print_frame(nominal.beside_table1())
+    if trunk_lean is not None:
+        lt = payload["trunk_lean"]
+        out_console.print(_kv_table(f"Trunk held at {trunk_lean:g} rad ({math.degrees(trunk_lean):.1f}°)", {
+            "τ_nf [N·m]": lt["tau_liftoff"], "τ_nf upright [N·m]": lt["tau_upright"],
+            "change [N·m]": lt["tau_change"], "x_nf [m/s²]": lt["accel_liftoff"],
+            "hip torque to hold it at lift-off [N·m]": lt["hold_torque"]}))
     if map_:
         out_console.print(_kv_table("Map", {"τ_nf per +5 cm offset [N·m]": payload["map"]["torque_per_5cm"],
                                             **payload["map"]["outputs"]}))
@@ -602,6 +713,24 @@ def _offset_grid(text: str):
     return np.round(np.linspace(start, stop, int(parts[2])), 6)
 
 
+def _hip_grid(text: str):
+    """START:STOP:NUM → NUM hip-torque bounds [N·m] in [0, 500]."""
+    import numpy as np
+
+    example = "expected START:STOP:NUM in N·m, e.g. 0:100:3"
+    parts = text.split(":")
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+        count = int(parts[2]) if len(parts) == 3 and parts[2].strip().isdigit() else 0
+    except (ValueError, IndexError):
+        start = stop = count = None
+    if count is None or not (math.isfinite(start) and math.isfinite(stop)) or not 1 <= count <= 50:
+        raise ConfigError(f"--hip-torques {text!r} is not allowed; {example} (NUM in [1, 50])")
+    if not (0.0 <= start <= 500.0 and 0.0 <= stop <= 500.0):
+        raise ConfigError(f"--hip-torques {text!r}: START and STOP must lie in [0, 500] N·m")
+    return np.round(np.linspace(start, stop, count), 6)
+
+
 @app.command()
 def fitting(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
@@ -610,16 +739,33 @@ def fitting(
     torque_max: float = typer.Option(60.0, "--torque-max", help="motor torque limit at the wheels [N·m]"),
     margin: float = typer.Option(0.05, "--margin", help="required static rearward margin [m]"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
+    trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
+                               "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
+    hip_torques: str = typer.Option("0:100:3", "--hip-torques",
+                                    help="START:STOP:NUM hip-torque bounds [N·m] for --trunk"),
+    trunk_range: Optional[str] = typer.Option(
+        None, "--trunk-range", help="MIN:MAX trunk angle [rad] for --trunk; MIN is the backrest (assumed 0:0.52)"),
+    objective: str = typer.Option("effort", "--objective", help="effort | peak: what --trunk minimises"),
     out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
-    """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor."""
+    """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor;
+    --trunk adds the motor size with and without the user's trunk motion."""
     from rich.progress import Progress
 
+    from wheeliekit.errors import UnknownNameError
     from wheeliekit.reports.fitting_pages import write_fitting
+    from wheeliekit.reports.trunk_pages import write_trunk_fitting
     from wheeliekit.robustness.fitting import fitting_table
+    from wheeliekit.robustness.trunk_fitting import trunk_design_table
 
     grid = _offset_grid(offsets)
+    if objective not in ("effort", "peak"):
+        raise UnknownNameError("objective", objective, ["effort", "peak"])
+    if not trunk and trunk_range is not None:
+        raise ConfigError("--trunk-range needs --trunk")
+    hips = _hip_grid(hip_torques) if trunk else None
+    limits = _trunk_limits(None, trunk_range) if trunk else None
     if torque_max <= 0:
         raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
     if not -0.5 <= margin <= 0.5:
@@ -638,10 +784,20 @@ def fitting(
         table = fitting_table(base, users, torque_max, margin, grid,
                               progress=lambda i, n: bar.update(task, completed=i))
     files = write_fitting(table, out)
+    design = None
+    if trunk:
+        with Progress(console=err_console, transient=True) as bar:
+            task = bar.add_task("with and without the trunk", total=len(users) * len(grid))
+            design = trunk_design_table(base, users, hips, grid, objective, torque_max, limits,
+                                        {"nodes": 50, "nodes_phase1": 20},
+                                        progress=lambda i, n: bar.update(task, completed=i))
+        files.update(write_trunk_fitting(design, out))
     if as_json:
-        _print_json({**table.to_dict(), "outputs": files})
+        _print_json({**table.to_dict(), **({"trunk": design.to_dict()} if design else {}), "outputs": files})
         return
     _print_frame(table.ranges)
+    if design is not None:
+        _print_frame(design.motor_sizes().round(2))
     out_console.print(_kv_table("Written", files))
 
 
