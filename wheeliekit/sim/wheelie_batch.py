@@ -41,7 +41,7 @@ from wheeliekit.sim.scenario import Scenario
 NO_EVENT, LIFTOFF, TOUCHDOWN, FALL, SATURATION = 0, 1, 2, 3, 4
 RUNNING, FELL, FINISHED = 0, 1, 2
 ADVANCES = 4  # located events per step; the rest of the step after each is checked again
-SLOT = 5  # per sample slot of a step: t_j, on the sample grid, three dense-output weights
+SLOT = 6  # per sample slot of a step: t_j, on the grid, at the step's end, three dense-output weights
 
 
 @dataclass(frozen=True)
@@ -56,8 +56,9 @@ class WheelieBatchOptions:
     event_tolerance: float = 1e-3  # s, bracket of an event after the bisections
     event_iterations: int = 6  # Illinois iterations after the bisections
     steps_per_call: int = 100  # RK4 steps folded into one compiled call
-    lanes_per_chunk: int = 1024
-    threads: int = 2  # threads of one call (1 in a sweep worker: the workers use the cores)
+    lanes_per_call: int = 64  # lanes looped over inside the compiled code (a block)
+    lanes_per_chunk: int = 1024  # lanes held at once
+    threads: int = 2  # threads over a chunk's blocks (1 in a sweep worker: the workers use the cores)
     compiled: bool = True  # False: CasADi's interpreter (slow; no C compiler needed)
 
     @property
@@ -67,7 +68,7 @@ class WheelieBatchOptions:
     def code(self) -> "_Code":
         """What the generated code depends on (the rest are inputs of each call)."""
         return _Code(self.samples_per_step, max(0, math.ceil(math.log2(self.step / self.event_tolerance))),
-                     self.event_iterations, self.steps_per_call, self.compiled)
+                     self.event_iterations, self.steps_per_call, self.lanes_per_call, self.compiled)
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,7 @@ class _Code:
     bisections: int
     event_iterations: int
     steps_per_call: int
+    lanes_per_call: int
     compiled: bool
 
 
@@ -225,7 +227,7 @@ class _Step:
     def __init__(self, model: _Lane, lane: _Layout, n_ref: int, n_push: int, code: _Code, record: bool):
         self.m, self.lane, self.o, self.record = model, lane, code, record
         self.n_ref, self.n_push = n_ref, n_push
-        self.n_slots = code.samples_per_step + 1
+        self.n_slots = code.samples_per_step
         self.n_info = 3 + SLOT * self.n_slots
         self.n_rows = len(ROW) * (self.n_slots + 1)  # the slots, then the fall point
         self.bisections = code.bisections
@@ -241,7 +243,8 @@ class _Step:
         return _steps_at(t, L["push_on"], L["push_value"], L["push_off"], self.n_push)
 
     def slots(self, info):
-        """(t_j, on the sample grid, the three dense-output weights at t_j over the whole step)."""
+        """(t_j, on the sample grid, t_j = t1, the three dense-output weights at t_j over the step);
+        an unused slot has t_j = −1 and is on no grid."""
         return [tuple(info[3 + SLOT * j + k] for k in range(SLOT)) for j in range(self.n_slots)]
 
     # samples -------------------------------------------------------------------------------
@@ -249,10 +252,10 @@ class _Step:
         """A sample at t (what case_metrics reads of one row of the frame), if ``inside``."""
         tau = self.m.tau(x5, q, r)
         phi, dtheta = x5[0], x5[3]
-        s["peak_torque"] = ca.if_else(inside, ca.fmax(s["peak_torque"], ca.fabs(tau)), s["peak_torque"])
+        s["peak_torque"] = ca.fmax(s["peak_torque"], ca.if_else(inside, ca.fabs(tau), 0))  # peaks ≥ 0
         in_rise = ca.logic_and(inside, t <= L["t_rise"])
         after = ca.logic_and(inside, t >= L["push_start"])
-        peak = ca.if_else(after, ca.fmax(s["peak_phi_after_push"], ca.fabs(phi)), s["peak_phi_after_push"])
+        peak = ca.fmax(s["peak_phi_after_push"], ca.if_else(after, ca.fabs(phi), 0))
         s["peak_phi_after_push"] = peak
         _monitor(s, "rise", in_rise, ca.fabs(phi), L["phi_band"], t)
         in_speed = ca.logic_and(inside, ca.logic_and(t >= L["step_start"], t <= L["step_end"]))
@@ -270,15 +273,16 @@ class _Step:
         """The slots in (lo, hi] of a stretch integrated from x0 at ta over h (stages K); ``whole``:
         the stretch is the whole step, whose dense-output weights come with the step."""
         t1, tf = info[1], L["t_final"]
-        r_end = self.reference(L, t1)
-        for j, (tj, on_grid, *weights) in enumerate(self.slots(info)):
-            valid = ca.logic_and(tj >= 0, ca.logic_or(ca.logic_and(on_grid == 1, tj < tf), tj == tf))
-            inside = ca.logic_and(valid, ca.logic_and(tj > lo, tj <= hi))
+        r_jump = self.reference(L, t1) - r_in  # a reference step at t1 is already on at t1
+        for j, (tj, on_grid, at_end, *weights) in enumerate(self.slots(info)):
+            # a running lane's slots lie at or before its t_final: its samples are the grid's and t_final
+            inside = ca.logic_or(on_grid == 1, tj == tf)
             if not whole:
+                inside = ca.logic_and(inside, ca.logic_and(tj > lo, tj <= hi))
                 theta = ca.if_else(h > 0, (tj - ta) / ca.if_else(h > 0, h, 1), 0)
                 weights = dense_weights(ca.fmin(ca.fmax(theta, 0), 1))
             xj = _dense(x0, K, h, weights)
-            self.sample(s, L, q, tj, xj, ca.if_else(tj == t1, r_end, r_in), inside, rows, j)
+            self.sample(s, L, q, tj, xj, r_in + at_end * r_jump, inside, rows, j)
 
     def end(self, s, L, info, running, t_reached):
         """∫τ² and the peak torque at the end of the rise (a step boundary); a state that is not
@@ -465,9 +469,9 @@ def _monitor(s: dict, name: str, inside, value, band, t):
     """Streaming form of wheelie_families.settling_time: the sample after the last one outside."""
     out = value > band
     pend, t_after = s[f"{name}_pending"], s[f"{name}_t_after"]
-    s[f"{name}_pending"] = ca.if_else(inside, out, pend)
-    back = ca.logic_and(ca.logic_and(inside, pend == 1), ca.logic_not(out))
-    s[f"{name}_t_after"] = ca.if_else(back, t, t_after)
+    s[f"{name}_pending"] = pend + inside * (out - pend)  # 0/1 flags and finite times: blends, not branches
+    back = inside * pend * (1 - out)
+    s[f"{name}_t_after"] = t_after + back * (t - t_after)
 
 
 @dataclass(frozen=True)
@@ -493,7 +497,9 @@ def _structure(controller) -> tuple:
 
 @lru_cache(maxsize=16)
 def _block(structure: tuple, n_ref: int, n_push: int, record: bool, code: _Code):
-    """``steps_per_call`` steps of one lane, folded with mapaccum and compiled (cached per key)."""
+    """``steps_per_call`` steps of ``lanes_per_call`` lanes: the step folded with mapaccum, mapped
+    over the lanes inside the generated code (CasADi's run-time map over a loaded library costs
+    several times the step itself), compiled (cached per key)."""
     law = _LawTemplate(*structure)
     lane = _lane_layout(len(law.outputs), n_ref, n_push)
     step = _Step(_Lane(law, lane), lane, n_ref, n_push, code, record)
@@ -503,7 +509,10 @@ def _block(structure: tuple, n_ref: int, n_push: int, record: bool, code: _Code)
     out = list(out) if isinstance(out, (list, tuple)) else [out]
     name = f"wheelie_block_r{n_ref}_p{n_push}" + ("_record" if record else "")  # the code hash tells more
     outs = [out[0][:, -1]] + ([ca.reshape(out[1], -1, 1)] if record else [])
-    block = ca.Function(name, [z, info, q], outs)
+    one = ca.Function("wheelie_lane", [z, info, q], outs)
+    Z, Q = ca.MX.sym("Z", STATE.size, code.lanes_per_call), ca.MX.sym("Q", lane.size, code.lanes_per_call)
+    many = one.map(code.lanes_per_call, "serial")(Z, info, Q)
+    block = ca.Function(name, [Z, info, Q], list(many) if isinstance(many, (list, tuple)) else [many])
     return compiled(block) if code.compiled else block, step.n_info, step.n_slots
 
 
@@ -530,7 +539,7 @@ def _scenario_rows(sc: Scenario, n_ref: int, n_push: int, bands: Bands) -> dict:
 
 def _steps(scenarios: list[Scenario], o: WheelieBatchOptions, n_slots: int) -> np.ndarray:
     """Per step (columns): t0, t1, force, then per sample slot in (t0, t1] its time (−1: unused),
-    whether it is on sim.hybrid's sample grid and its dense-output weights. The first step is
+    whether it is on sim.hybrid's sample grid, whether it is t1, and its dense-output weights. The first step is
     [0, 0] (the lift-off test and the sample at t = 0); steps end every samples_per_step samples
     (transient_samples_per_step for transient_window after t = 0 and after every breakpoint) and at
     every breakpoint, t_rise and t_final."""
@@ -544,20 +553,25 @@ def _steps(scenarios: list[Scenario], o: WheelieBatchOptions, n_slots: int) -> n
     for jump in {0.0} | {t for sc in scenarios for t in sc.breakpoints()}:  # transients: shorter steps
         after = grid[np.searchsorted(grid, jump)::k0]
         ends |= set(after[(after > 0.0) & (after < jump + o.transient_window)].tolist())
-    ends = np.array(sorted(ends))
-    starts = np.concatenate([[0.0], ends[:-1]])
-    unused = [-1.0, 0.0, 0.0, 0.0, 0.0]
-    cols = [np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0] + unused * (n_slots - 1))]
-    lo, hi = np.searchsorted(grid, starts, side="right"), np.searchsorted(grid, ends, side="right")
-    for t0, t1, a, b in zip(starts, ends, lo, hi):
+    ends = sorted(ends)
+    unused = [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    cols = [np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0] + unused * (n_slots - 1))]
+    t0, k = 0.0, 0
+    while k < len(ends):
+        t1 = ends[k]
+        a, b = np.searchsorted(grid, t0, side="right"), np.searchsorted(grid, t1, side="right")
         times, on = list(grid[a:b]), [1.0] * (b - a)
-        if t1 in finals and (not times or times[-1] != t1):
+        if t1 in finals and (not times or times[-1] != t1):  # an off-grid final time is a sample too
             times.append(t1)
             on.append(0.0)
+        if len(times) > n_slots:  # more samples than slots: end a step earlier
+            ends.insert(k, times[n_slots - 1])
+            continue
         slots = []
         for tj, g in zip(times, on):
-            slots += [tj, g, *dense_weights((tj - t0) / (t1 - t0))]
+            slots += [tj, g, float(tj == t1), *dense_weights((tj - t0) / (t1 - t0))]
         cols.append(np.array([t0, t1, 0.0] + slots + unused * (n_slots - len(times))))
+        t0, k = t1, k + 1
     return np.column_stack(cols)
 
 
@@ -620,7 +634,7 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
     lane = _lane_layout(len(structure[0]), n_ref, n_push)
     lanes = _lane_matrix(lane, bodies, controllers, scenarios, o, bands, n_ref, n_push)
     block, n_info, n_slots = _block(structure, n_ref, n_push, record, o.code())
-    info = _steps(scenarios, o, n_slots)
+    info = _steps(list({id(sc): sc for sc in scenarios}.values()), o, n_slots)
     S = o.steps_per_call
     n_calls = -(-info.shape[1] // S)
     last = info[:, -1:].copy()
@@ -659,7 +673,7 @@ def _initial_state(lanes: np.ndarray, lane: _Layout) -> np.ndarray:
     z = np.zeros((STATE.size, lanes.shape[1]))
     z[STATE.slices["x"].start] = lane.get(lanes, "phi0")
     z[STATE.slices["phase"].start] = 1
-    for name in ("liftoff_s", "last_liftoff_s", "touchdown_s", "peak_phi_after_push", "rise_t_after",
+    for name in ("liftoff_s", "last_liftoff_s", "touchdown_s", "rise_t_after",
                  "speed_t_after", "push_t_after"):
         z[STATE.slices[name].start] = -1.0
     z[STATE.slices["finite"].start] = 1.0
@@ -672,8 +686,12 @@ def _mapped(block, n: int, threads: int):
 
 
 def _run_chunk(block, q, lane, calls, o, record, n_slots):
+    """One chunk of lanes through all calls; padded to whole blocks with copies of its first lane."""
+    used, L = q.shape[1], o.lanes_per_call
+    blocks = -(-used // L)
+    q = np.hstack([q, np.repeat(q[:, :1], blocks * L - used, axis=1)])
     n = q.shape[1]
-    fn = _mapped(block, n, o.threads)
+    fn = _mapped(block, blocks, o.threads)
     z = _initial_state(q, lane)
     rows = [[] for _ in range(n)] if record else []
     for cols in calls:
@@ -689,7 +707,7 @@ def _run_chunk(block, q, lane, calls, o, record, n_slots):
             z = np.asarray(out)
         if (STATE.get(z, "status") != RUNNING).all():
             break
-    return z, rows
+    return z[:, :used], rows[:used] if record else rows
 
 
 def _has_sample(grid: np.ndarray, t_end: np.ndarray, lo, hi) -> np.ndarray:
@@ -730,7 +748,9 @@ def _result(z, lanes, lane, n_ref, rows, grid) -> WheelieBatchResult:
         liftoff_s=none_is_nan(g("liftoff_s")), last_liftoff_s=none_is_nan(g("last_liftoff_s")),
         touchdowns=g("touchdowns").astype(int), touchdown_s=none_is_nan(g("touchdown_s")),
         fall_s=np.where(fell, t_end, np.nan), J_rise=g("J_rise"), peak_torque=g("peak_torque"),
-        peak_torque_rise=g("peak_torque_rise"), peak_phi_after_push=none_is_nan(g("peak_phi_after_push")),
+        peak_torque_rise=g("peak_torque_rise"),
+        peak_phi_after_push=np.where(_has_sample(grid, t_end, W("push_start"), W("t_final")),
+                                     g("peak_phi_after_push"), np.nan),
         settle_rise_s=_settle(z, "rise", _has_sample(grid, t_end, 0.0, W("t_rise")), 0.0),
         settle_speed_s=_settle(z, "speed", _has_sample(grid, t_end, W("step_start"), W("step_end")),
                                W("step_start")),
