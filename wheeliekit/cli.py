@@ -315,9 +315,14 @@ def tune(
     horizon: float = typer.Option(5.0, help="cost horizon: the rise [s]"),
     settle_time: float = typer.Option(4.0, "--settle-time", help="states settled from here [s]"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
+    users: Optional[list[str]] = typer.Option(
+        None, "--users", help="NAME=LOW:HIGH, repeatable (e.g. user.mass=60:90): one K for a box of users"),
+    scenarios: int = typer.Option(27, "--scenarios", help="--users: S users (a grid when S = n^d, else a Latin hypercube)"),
+    objective: str = typer.Option("mean", "--objective", help="--users: mean | worst (epigraph) effort"),
     as_json: bool = JSON,
 ):
-    """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair."""
+    """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair; --users for
+    one K over a box of users (regret against each user's own K, and the paper's K)."""
     from wheeliekit.models import compose
     from wheeliekit.ocp.gain_tuning import TuningOptions, tune_gains
     from wheeliekit.params.validation import validated
@@ -325,6 +330,8 @@ def tune(
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     options = validated(TuningOptions, {"nodes": nodes, "horizon": horizon,
                                         "settle_time": settle_time, "torque_max": torque_max})
+    if users:
+        return _tune_robust(params, users, scenarios, objective, options, as_json)
     with err_console.status("tuning K (closed-loop collocation)", spinner="dots"):
         result = tune_gains(compose(params), options)
     payload = {**result.to_dict(), "preset": params.name, "J_paper_published": 1000.2}
@@ -336,6 +343,31 @@ def tune(
         "J tuned [N²·s]": result.J, "J open loop [N²·s]": result.J_open,
         "J tuned / J open": result.J / result.J_open,
         "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
+
+
+def _tune_robust(params, users, scenarios, objective, options, as_json):
+    from wheeliekit.ocp.robust_tuning import OBJECTIVES, robust_tune
+
+    try:
+        box = _box(users)
+    except ConfigError as e:
+        raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
+    if objective not in OBJECTIVES:
+        raise ConfigError(f"--objective {objective!r} is not allowed; expected mean or worst")
+    with err_console.status(f"tuning one K for {scenarios} users ({objective})", spinner="dots"):
+        result = robust_tune(box, scenarios, objective, options, base=params)
+    if as_json:
+        _print_json({**result.to_dict(), "preset": params.name})
+    else:
+        out_console.print(_kv_table(f"One K for {scenarios} users, {objective} effort", {
+            "status": result.message, "K": ", ".join(f"{k:.5g}" for k in result.K),
+            "J mean / worst [N²·s]": f"{result.J_mean:.1f} / {result.J_worst:.1f}",
+            "paper's K: J mean / worst [N²·s]": f"{result.J_mean_paper:.1f} / {result.J_worst_paper:.1f}",
+            "paper's K meets the constraints on": f"{result.paper_settled} of {scenarios} users",
+            "regret max / mean [%]": f"{result.regret_max:.2f} / {result.regret_mean:.2f}",
+            "solve time [s]": result.solve_time_s}))
+    if not result.success:
+        raise typer.Exit(1)
 
 
 simulate_app = typer.Typer(**TYPER, help="Closed-loop simulations.")
