@@ -1,0 +1,132 @@
+"""The φ-sensor calibration claim of seed 000 §3.2, measured (issue 18).
+
+The paper says its law τ = −K·(φ, φ̇, θ̇) "provides tolerance to calibration errors of the φ angle
+sensor" because φ̇, not only φ, is a state. Here the law sees φ_m = φ + δ (a constant calibration
+offset δ [rad]) and gains scaled by a factor c (gain error), τ = −c·K·(φ + δ, φ̇, θ̇), from rest with
+four wheels down through lift-off and the hold (``rise_scenario(t_final)``), on the batch simulator.
+
+The offset is simulated exactly as a constant reference on the φ output: StateFeedback with
+``reference_output = 0`` computes −K·(y − r·e_φ), so r = −δ gives −K·(φ + δ, φ̇, θ̇). (The test
+checks this against ``sim.hybrid.simulate_wheelie`` with a plain Python law that adds δ to φ.)
+
+What an offset does at steady state (phase 2, no rolling resistance, no wind): the upper body can
+only hold still upright (true φ = 0; a constant lean needs a constant acceleration, which a
+proportional θ̇ term cannot sustain), so τ = 0 there and −K_φ·δ − K_θ̇·θ̇ = 0: the chair rolls at the
+constant wheel speed θ̇_ss = −K_φ·δ / K_θ̇ [rad/s] (v = R·θ̇_ss [m/s]) while the sensor reads δ. The
+study reports the simulated final lean φ(tf) and θ̇(tf) beside that prediction.
+
+A run fails by a fall (φ < −fall angle), a touchdown, no lift-off, a lean not settled at tf
+(|φ(tf)| > ``phi_band``), or a runaway wheel speed (|R·θ̇(tf)| > ``speed_max``, default 1.0 m/s).
+The tolerated offset of a law is the largest |δ| of the grid up to which every offset of both signs
+(and, with gain errors, every gain scale) succeeds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.control.state_feedback import StateFeedback
+from wheeliekit.models import WheelieBody
+from wheeliekit.sim.scenario import Scenario, Step
+from wheeliekit.sim.wheelie_batch import WheelieBatchOptions, simulate_wheelie_batch
+
+OFFSETS = tuple(s * v for v in (0.01, 0.02, 0.03, 0.05, 0.07, 0.10) for s in (-1.0, 1.0))  # rad
+GAIN_SCALES = (0.8, 1.0, 1.2)  # −
+COLUMNS = {
+    "law": ("-", "which K (paper, tuned, robust, ...)"),
+    "offset": ("rad", "φ-sensor calibration offset δ (the law sees φ + δ)"),
+    "gain_scale": ("-", "gain error: the law uses gain_scale·K"),
+    "ok": ("-", "lifted, no fall, no touchdown, settled lean, wheel speed within speed_max"),
+    "reason": ("-", "why not, or 'ok'"),
+    "final_phi": ("rad", "true lean φ(tf)"),
+    "final_dtheta": ("rad/s", "wheel speed θ̇(tf)"),
+    "final_speed": ("m/s", "R·θ̇(tf)"),
+    "predicted_dtheta": ("rad/s", "steady state −K_φ·δ / K_θ̇ (module docstring)"),
+    "peak_torque": ("N·m", "largest |τ| over the run"),
+    "liftoff_s": ("s", "lift-off time (NaN: none)"),
+}
+
+
+def offset_law(K, torque_max: float | None = None, name: str = "law") -> StateFeedback:
+    """τ = −K·(φ − r, φ̇, θ̇): with r = −δ, the law of a φ sensor reading φ + δ."""
+    return StateFeedback(np.asarray(K, float), (0, 1, 3), 0, torque_max, name)
+
+
+def offset_scenario(offset: float, t_final: float = 20.0) -> Scenario:
+    """Rise and hold from rest with the φ-sensor offset as the φ reference r = −δ from t = 0."""
+    return Scenario(f"sensor offset {offset:+.3f} rad", t_final=t_final, t_rise=min(5.0, t_final),
+                    reference=(Step(0.0, -float(offset)),), meta={"phi_sensor_offset": float(offset)})
+
+
+@dataclass(frozen=True)
+class SensorErrorStudy:
+    """Runs of each law over the offsets × gain scales, and the offset each law tolerates."""
+
+    frame: pd.DataFrame  # one row per run, COLUMNS
+    tolerated: dict  # law → largest tolerated |δ| [rad] (0.0: not even the smallest)
+    first_failure: dict  # law → the failing run at the next |δ| (dict), or None
+    gains: dict  # law → K
+    speed_max: float  # m/s
+    t_final: float  # s
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.frame.copy()
+
+    def to_dict(self) -> dict:
+        return {"tolerated_offset": self.tolerated, "first_failure": self.first_failure,
+                "gains": {k: [float(v) for v in K] for k, K in self.gains.items()},
+                "speed_max": self.speed_max, "t_final": self.t_final,
+                "runs": self.frame.to_dict(orient="records"),
+                "columns": {k: f"{d} [{u}]" for k, (u, d) in COLUMNS.items()}}
+
+
+def _reason(fell, t_end, lifted, touchdown_s, phi, speed, phi_band, speed_max) -> str:
+    if fell:
+        return f"fall at t = {t_end:.2f} s"
+    if not lifted:
+        return "no lift-off"
+    if np.isfinite(touchdown_s):
+        return f"touchdown at t = {touchdown_s:.2f} s"
+    if not np.isfinite(phi) or abs(phi) > phi_band:
+        return f"lean not settled: |φ(tf)| = {abs(phi):.4f} rad"
+    if abs(speed) > speed_max:
+        return f"runaway wheel speed: |v(tf)| = {abs(speed):.2f} m/s"
+    return "ok"
+
+
+def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_scales=GAIN_SCALES,
+                       torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
+                       t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> SensorErrorStudy:
+    """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run."""
+    cases = [(name, float(d), float(c)) for name in gains for d in offsets for c in gain_scales]
+    scenarios = {d: offset_scenario(d, t_final) for d in {c[1] for c in cases}}
+    laws = [offset_law(c * np.asarray(gains[name], float), torque_max, name) for name, _, c in cases]
+    run = simulate_wheelie_batch([body] * len(cases), laws, [scenarios[d] for _, d, _ in cases], options)
+    rows = []
+    for i, (name, d, c) in enumerate(cases):
+        K = c * np.asarray(gains[name], float)
+        phi, dth = float(run.final[0, i]), float(run.final[3, i])
+        speed = body.R * dth
+        reason = _reason(bool(run.fell[i]), float(run.t_end[i]), bool(np.isfinite(run.liftoff_s[i])),
+                         float(run.touchdown_s[i]), phi, speed, phi_band, speed_max)
+        rows.append({"law": name, "offset": d, "gain_scale": c, "ok": reason == "ok", "reason": reason,
+                     "final_phi": phi, "final_dtheta": dth, "final_speed": speed,
+                     "predicted_dtheta": -K[0] * d / K[2], "peak_torque": float(run.peak_torque[i]),
+                     "liftoff_s": float(run.liftoff_s[i])})
+    frame = pd.DataFrame(rows)
+    tolerated, first = {}, {}
+    for name in gains:
+        sub = frame[frame["law"] == name]
+        ok_by = sub.groupby(sub["offset"].abs())["ok"].all().sort_index()
+        bad = ok_by[~ok_by]
+        limit = ok_by.index[ok_by.index < bad.index[0]].max() if len(bad) else ok_by.index.max()
+        tolerated[name] = float(limit) if np.isfinite(limit) else 0.0
+        if len(bad):
+            fail = sub[(sub["offset"].abs() == bad.index[0]) & ~sub["ok"]].iloc[0]
+            first[name] = {k: (v.item() if hasattr(v, "item") else v) for k, v in fail.items()}
+        else:
+            first[name] = None
+    return SensorErrorStudy(frame, tolerated, first, dict(gains), speed_max, t_final)
