@@ -70,17 +70,16 @@ def test_dsmc_in_the_batch_matches_the_single_run_simulator(mode):
     params = plant_params("derived")
     law = design_balance("dsmc", mode, "derived")
     case = {"theta3_0": 0.08}
-    res = simulate_batch(law, *batch_inputs(params, mode, [case]), 5.0)
-    # one period more, sampled at Ts: the single run's last row is the state at 5.0 s
-    run = simulate_balance(params, law, BalanceScenario("case", 5.02, x0=(0.0, 0.0, 0.0, 0.08)),
+    res = simulate_batch(law, *batch_inputs(params, mode, [case]), 6.0)  # whole blocks of 100 periods
+    # one period more, sampled at Ts: the single run's last row is the state at 6.0 s
+    run = simulate_balance(params, law, BalanceScenario("case", 6.02, x0=(0.0, 0.0, 0.0, 0.08)),
                            BalanceOptions(sample_dt=0.02))
     assert not run.reason.startswith("fall") and not res.fell[0]
     single = np.array([run.frame[k].iloc[-1] for k in ("v", "omega", "dtheta3", "theta3")])
     diff = np.max(np.abs(single - res.final[:, 0]))
-    print(f"{mode}: batch − single run at 5 s: {diff:.2e} (tolerance 1e-3: the batch's integrator, "
-          "tested in tests/sim/test_batch.py)")
-    assert run.frame["t"].iloc[-1] == pytest.approx(5.0)
-    assert diff < 1e-3
+    print(f"{mode}: batch − single run at 6 s: {diff:.2e} (tolerance 1e-4, as tests/sim/test_batch.py)")
+    assert run.frame["t"].iloc[-1] == pytest.approx(6.0)
+    assert diff < 1e-4
     assert res.max_abs_theta3[0] == pytest.approx(run.max_abs_theta3, abs=1e-3)
 
 

@@ -23,9 +23,17 @@ def _scenario():
                            v_ref=Profile((Ramp(1.0, 3.0, 0.3),)), omega_ref=Profile((Ramp(2.0, 4.0, 0.2),)))
 
 
+class _Laws(dict):
+    """Designed on first use, so one failing design fails only its own cases."""
+
+    def __missing__(self, key):
+        self[key] = design_balance(key[0], key[1], "derived", 0.02)
+        return self[key]
+
+
 @pytest.fixture(scope="module")
 def laws():
-    return {(c, m): design_balance(c, m, "derived", 0.02) for c in CONTROLLERS for m in MODES}
+    return _Laws()
 
 
 @pytest.mark.parametrize("mode", list(MODES))
