@@ -2,7 +2,8 @@
 search by bisection — for the wheelie (seed 000) or the self-balancing chair (seed 001).
 
 ``evaluate_chunk`` runs in a worker process (local pool or Dask); it designs each controller once
-per chunk and never raises: a failing point comes back as failed with its reason.
+per chunk and never raises: a failing point comes back as failed with its reason. A chunk of wheelie
+scenario points is one call of the batch hybrid simulator (sim.wheelie_batch).
 """
 
 from __future__ import annotations
@@ -80,6 +81,12 @@ class _Context:
     def __init__(self, spec: StudySpec):
         self.spec, self.base = spec, base_params(spec)
         self._controllers = {}
+        self._scenario = None
+
+    def wheelie_scenario(self):
+        if self._scenario is None:
+            self._scenario = _wheelie_scenario(self.spec)
+        return self._scenario
 
     def controller(self, name: str, mode: str | None):
         key = (name, mode)
@@ -102,25 +109,79 @@ def _params_of(ctx: _Context, inputs: dict, extra: dict | None = None):
 
 
 def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
-    from wheeliekit.models import compose
-    params = _params_of(ctx, inputs, extra)
     spec = ctx.spec
+    if spec.task == "scenario":
+        found = _wheelie_batch(ctx, [(inputs, extra)])[0]  # one lane of the batch simulator
+        if isinstance(found, Exception):
+            raise found
+        return found
+    params = _params_of(ctx, inputs, extra)
     if spec.task == "liftoff-torque":
         from wheeliekit.robustness.liftoff_torque import liftoff_torque
         lt = liftoff_torque(params)
         return {k: getattr(lt, k) for k in TORQUE_METRICS}
-    if spec.task == "liftoff":
-        from wheeliekit.ocp import LiftoffProblem
-        if "problem" not in ctx._controllers:
-            ctx._controllers["problem"] = LiftoffProblem()
-        r = ctx._controllers["problem"].solve(params)
-        return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
-                "solver_iterations": r.iterations}  # to_dict: no numbers from a failed solve
-    from wheeliekit.robustness.wheelie_families import StabilityCriterion, case_metrics
-    from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
-    scenario = {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
-    run = simulate_wheelie(compose(params), ctx.controller(inputs["controller"], None), scenario)
-    return case_metrics(run, scenario, StabilityCriterion())
+    from wheeliekit.ocp import LiftoffProblem  # the lift-off task
+    if "problem" not in ctx._controllers:
+        ctx._controllers["problem"] = LiftoffProblem()
+    r = ctx._controllers["problem"].solve(params)
+    return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
+            "solver_iterations": r.iterations}  # to_dict: no numbers from a failed solve
+
+
+def _wheelie_scenario(spec: StudySpec):
+    from wheeliekit.sim import rise_scenario, seed000_scenario
+    return {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
+
+
+def _batch_options():
+    from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
+    return WheelieBatchOptions(threads=1)  # in a worker: the workers use the cores
+
+
+def _wheelie_batch(ctx: _Context, cases: list[tuple[dict, dict | None]]) -> list:
+    """Scenario metrics (case_metrics' keys) of many points in one call of the batch hybrid
+    simulator; a point whose parameters or controller fail comes back as its exception."""
+    from wheeliekit.models import compose
+    from wheeliekit.robustness.wheelie_families import StabilityCriterion, simulate_cases_batch
+    found, bodies, laws, where = [None] * len(cases), [], [], []
+    for i, (inputs, extra) in enumerate(cases):
+        try:
+            body = compose(_params_of(ctx, inputs, extra))
+            laws.append(ctx.controller(inputs["controller"], None))
+            bodies.append(body)
+            where.append(i)
+        except Exception as exc:  # recorded per point by the caller
+            found[i] = exc
+    if where:
+        metrics, _ = simulate_cases_batch(bodies, laws, ctx.wheelie_scenario(), StabilityCriterion(),
+                                          _batch_options())
+        for i, m in zip(where, metrics):
+            found[i] = m
+    return found
+
+
+def _error(exc: Exception) -> str:
+    return f"{type(exc).__name__}: {exc}".splitlines()[0]
+
+
+def _wheelie_scenario_chunk(ctx: _Context, points: list[dict], keep) -> list[dict]:
+    """A chunk of wheelie scenario points in one batch call; the wall time is shared evenly."""
+    start = time.perf_counter()
+    try:
+        found = _wheelie_batch(ctx, [(p["inputs"], None) for p in points])
+    except Exception as exc:  # the batch itself failed: every point records the reason
+        found = [exc] * len(points)
+        if os.environ.get("WHEELIEKIT_DEBUG"):
+            traceback.print_exc()
+    wall = (time.perf_counter() - start) / max(1, len(points))
+    out = []
+    for p, r in zip(points, found):
+        failed = isinstance(r, Exception)
+        out.append({"point_id": p["point_id"], "status": "failed" if failed else "done",
+                    "metrics": {} if failed else {k: r.get(k) for k in keep}, "error": _error(r) if failed else "",
+                    "wall_s": wall, "host": socket.gethostname(), "worker": str(os.getpid()),
+                    "finished": time.time()})
+    return out
 
 
 def _balance(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
@@ -201,6 +262,10 @@ def warm_up(spec_json: str) -> None:
     else:
         from wheeliekit.models.wheelie import front_normal_force, liftoff, phase1, phase2
         phase1(), phase2(), front_normal_force(), liftoff()
+        if spec.task == "scenario":  # compile (or load) the batch simulator once, before the fork
+            from wheeliekit.control.wheelie import paper_gains
+            from wheeliekit.sim.wheelie_batch import prepare
+            prepare(paper_gains(), _wheelie_scenario(spec), _batch_options())
 
 
 def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
@@ -210,6 +275,8 @@ def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
     keep = spec.metrics or metric_names(spec)
     if spec.task == "limits":
         return _limit_chunk(ctx, points, keep)
+    if spec.plant == "wheelie" and spec.task == "scenario" and spec.limit is None:
+        return _wheelie_scenario_chunk(ctx, points, keep)
     out = []
     for p in points:
         start = time.perf_counter()

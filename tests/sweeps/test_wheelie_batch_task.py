@@ -1,0 +1,58 @@
+"""The wheelie scenario task of a sweep: a chunk of points is one call of the batch hybrid
+simulator, with the exact simulator's verdicts and J_rise (within 0.5 %), and a bad point fails
+alone."""
+
+import numpy as np
+
+from wheeliekit.control.wheelie import paper_gains
+from wheeliekit.models import compose
+from wheeliekit.robustness.wheelie_families import StabilityCriterion, case_metrics
+from wheeliekit.sim import seed000_scenario, simulate_wheelie
+from wheeliekit.sweeps import expand, load_spec
+from wheeliekit.sweeps.shipped import describe_shipped
+from wheeliekit.sweeps.tasks import WHEELIE_SCENARIO_METRICS, evaluate_chunk
+
+STUDY = """
+[study]
+name = "wheelie-corners"
+plant = "wheelie"
+task = "scenario"
+controllers = ["paper"]
+scenario = "seed000"
+[[axes]]
+name = "user.mass"
+values = [60.0, 90.0]
+[[axes]]
+name = "user.offset"
+values = [-0.05, 0.1]
+"""
+
+
+def test_a_chunk_is_one_batch_call_with_the_exact_verdicts(tmp_path, nominal):
+    path = tmp_path / "study.toml"
+    path.write_text(STUDY)
+    spec = load_spec(path)
+    points = [{"point_id": p.point_id, "inputs": p.inputs} for p in expand(spec)]
+    bad = {"point_id": "bad", "inputs": {**points[0]["inputs"], "user.mass": 500.0}}
+    results = evaluate_chunk(spec.model_dump_json(), [bad, *points])
+    assert results[0]["status"] == "failed" and "user.mass" in results[0]["error"]
+    walls = {r["wall_s"] for r in results}
+    assert len(walls) == 1  # one call: its wall time shared by the points
+    scenario, criterion = seed000_scenario(), StabilityCriterion()
+    for p, r in zip(points, results[1:]):
+        assert r["status"] == "done" and set(r["metrics"]) == set(WHEELIE_SCENARIO_METRICS)
+        params = nominal.replace(**{k: v for k, v in p["inputs"].items() if k.startswith("user.")})
+        exact = case_metrics(simulate_wheelie(compose(params), paper_gains(), scenario), scenario, criterion)
+        m = r["metrics"]
+        rel = abs(m["J_rise"] / exact["J_rise"] - 1)
+        print(p["inputs"], f"J_rise batch {m['J_rise']:.6g} exact {exact['J_rise']:.6g} (rel {rel:.1e}, tol 5e-3);",
+              m["reason"], "/", exact["reason"])
+        assert m["stable"] == exact["stable"] and m["reason"] == exact["reason"]
+        assert rel < 5e-3
+        assert np.isclose(m["peak_torque"], exact["peak_torque"], atol=1e-3)
+
+
+def test_the_64k_population_study_is_shipped():
+    rows = {r["name"]: r for r in describe_shipped()}
+    row = rows["wheelie_population_64k"]
+    assert row["points"] == 65_536 and (row["plant"], row["task"]) == ("wheelie", "scenario")
