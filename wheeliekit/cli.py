@@ -319,6 +319,10 @@ def tune(
         None, "--users", help="NAME=LOW:HIGH, repeatable (e.g. user.mass=60:90): one K for a box of users"),
     scenarios: int = typer.Option(27, "--scenarios", help="--users: S users (a grid when S = n^d, else a Latin hypercube)"),
     objective: str = typer.Option("mean", "--objective", help="--users: mean | worst (epigraph) effort"),
+    population: int = typer.Option(0, "--population", help="--users: also the success rate over this many "
+                                   "random users of the box and of the box widened ×1.5 and ×2 (batch simulator)"),
+    sensor: bool = typer.Option(False, "--sensor", help="--users: also the φ-sensor offset study (±0.01…±0.10 rad, "
+                                "gain ×0.8/1/1.2) for the paper's, the nominal tuned and the robust K"),
     as_json: bool = JSON,
 ):
     """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair; --users for
@@ -331,7 +335,9 @@ def tune(
     options = validated(TuningOptions, {"nodes": nodes, "horizon": horizon,
                                         "settle_time": settle_time, "torque_max": torque_max})
     if users:
-        return _tune_robust(params, users, scenarios, objective, options, as_json)
+        return _tune_robust(params, users, scenarios, objective, options, as_json, population, sensor)
+    if population or sensor:
+        raise ConfigError("--population and --sensor need --users")
     with err_console.status("tuning K (closed-loop collocation)", spinner="dots"):
         result = tune_gains(compose(params), options)
     payload = {**result.to_dict(), "preset": params.name, "J_paper_published": 1000.2}
@@ -345,7 +351,7 @@ def tune(
         "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
 
 
-def _tune_robust(params, users, scenarios, objective, options, as_json):
+def _tune_robust(params, users, scenarios, objective, options, as_json, population=0, sensor=False):
     from wheeliekit.ocp.robust_tuning import OBJECTIVES, robust_tune
 
     try:
@@ -354,10 +360,30 @@ def _tune_robust(params, users, scenarios, objective, options, as_json):
         raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
     if objective not in OBJECTIVES:
         raise ConfigError(f"--objective {objective!r} is not allowed; expected mean or worst")
+    if not 0 <= population <= 200_000:
+        raise ConfigError(f"--population = {population} is not allowed; expected an integer in [0, 200000]")
     with err_console.status(f"tuning one K for {scenarios} users ({objective})", spinner="dots"):
         result = robust_tune(box, scenarios, objective, options, base=params)
+    extra = {}
+    if population or sensor:
+        from wheeliekit.control.wheelie import PAPER_K
+        from wheeliekit.models import compose
+        from wheeliekit.ocp.gain_tuning import tune_gains
+        with err_console.status("tuning K for the nominal user", spinner="dots"):
+            gains = {"paper": PAPER_K, "tuned": tune_gains(compose(params), options).K, "robust": result.K}
+        if population:
+            from wheeliekit.robustness.population import success_rates
+            with err_console.status(f"simulating {population} users × 3 regions × 3 laws", spinner="dots"):
+                pop = success_rates(gains, box, population, (1.0, 1.5, 2.0), base=params,
+                                    torque_max=options.torque_max)
+            extra["population"] = pop.to_dict()
+        if sensor:
+            from wheeliekit.robustness.sensor_error import sensor_error_study
+            with err_console.status("φ-sensor offset runs", spinner="dots"):
+                extra["sensor"] = sensor_error_study(compose(params), gains,
+                                                     torque_max=options.torque_max).to_dict()
     if as_json:
-        _print_json({**result.to_dict(), "preset": params.name})
+        _print_json({**result.to_dict(), "preset": params.name, **extra})
     else:
         out_console.print(_kv_table(f"One K for {scenarios} users, {objective} effort", {
             "status": result.message, "K": ", ".join(f"{k:.5g}" for k in result.K),
@@ -366,6 +392,11 @@ def _tune_robust(params, users, scenarios, objective, options, as_json):
             "paper's K meets the constraints on": f"{result.paper_settled} of {scenarios} users",
             "regret max / mean [%]": f"{result.regret_max:.2f} / {result.regret_mean:.2f}",
             "solve time [s]": result.solve_time_s}))
+        if "population" in extra:
+            import pandas as pd
+            _print_frame(pd.DataFrame(extra["population"]["rows"]))
+        if "sensor" in extra:
+            out_console.print(_kv_table("Tolerated φ-sensor offset [rad]", extra["sensor"]["tolerated_offset"]))
     if not result.success:
         raise typer.Exit(1)
 

@@ -75,11 +75,17 @@ def run(capsys, *args):
 
 def test_tune_users_json_fields(capsys):
     code, out, _ = run(capsys, "tune", "--users", "user.mass=60:90", "--users", "user.offset=-0.05:0.1",
-                       "--scenarios", "4", "--objective", "worst", "--nodes", "30", "--json")
+                       "--scenarios", "4", "--objective", "worst", "--nodes", "30", "--population", "20",
+                       "--sensor", "--json")
     payload = json.loads(out)
     assert code == 0 and payload["success"] and payload["S"] == 4 and payload["objective"] == "worst"
     assert {"J_mean", "J_worst", "regret_max", "J_worst_paper", "J_mean_paper", "K"} <= payload.keys()
     assert payload["J_worst"] >= payload["J_mean"] and len(payload["scenarios"]) == 4
+    rows = payload["population"]["rows"]
+    assert len(rows) == 9 and {r["law"] for r in rows} == {"paper", "tuned", "robust"}
+    assert all(r["users"] == 20 and 0 <= r["success"] <= 20 for r in rows)
+    assert set(payload["sensor"]["tolerated_offset"]) == {"paper", "tuned", "robust"}
+    assert len(payload["sensor"]["runs"]) == 3 * 12 * 3
 
 
 @pytest.mark.parametrize("args, message", [
@@ -89,6 +95,8 @@ def test_tune_users_json_fields(capsys):
     (["--users", "user.weight=60:90"], "weight"),
     (["--users", "user.mass=60:90", "--objective", "median"], "--objective 'median'"),
     (["--users", "user.mass=60:90", "--scenarios", "0"], "--scenarios = 0"),
+    (["--users", "user.mass=60:90", "--population", "-1"], "--population = -1"),
+    (["--population", "10"], "need --users"),
 ])
 def test_tune_users_bad_input_exits_2_with_one_line(capsys, args, message):
     code, out, err = run(capsys, "tune", *args)
