@@ -2,12 +2,17 @@ import re
 
 import pandas as pd
 import plotly.graph_objects as go
-import plotly.offline
 
-from wheeliekit.reports.html import Page, dumps
+from wheeliekit.reports.html import Page, dumps, header_unit, report_folder
 
 
-def test_page_is_self_contained_and_escapes_labels():
+def _chart_page(title="chart page"):
+    page = Page(title)
+    page.chart("chart", go.Figure(go.Scatter(x=[0, 1], y=[1, 2])))
+    return page
+
+
+def test_page_is_offline_and_escapes_labels():
     nasty = '<script>alert("x")</script>'
     page = Page(f"title {nasty}")
     page.chart("chart", go.Figure(go.Scatter(x=[0, 1], y=[1, 2], name=nasty)))
@@ -15,10 +20,52 @@ def test_page_is_self_contained_and_escapes_labels():
     html = page.render()
     assert nasty not in html  # neither in the title, the table nor the chart JSON
     assert "&lt;script&gt;" in html
-    assert not re.search(r"<script[^>]+src=", html)  # Plotly is inline, nothing fetched
-    own = html.replace(plotly.offline.get_plotlyjs().replace("</script", "<\\/script"), "")
-    assert len(own) < 100_000 and not re.search(r"(href|src)=\"https?://", own)
-    assert "Plotly.newPlot" in html and "default-src 'none'" in html
+    assert len(html) < 100_000 and not re.search(r"(href|src)=\"(https?:)?//", html)
+    scripts = re.findall(r"<script([^>]*)>", html)
+    # every executable script is a file of the folder; the rest are inert JSON data blocks
+    assert all('src="assets/' in s or 'type="application/json"' in s for s in scripts), scripts
+    csp = re.search(r'Content-Security-Policy" content="([^"]+)"', html).group(1)
+    assert "default-src 'none'" in csp and "script-src 'self';" in csp
+    assert "unsafe-eval" not in csp and "'unsafe-inline'" not in csp.split("script-src")[1].split(";")[0]
+
+
+def test_one_plotly_copy_per_report_folder_and_none_without_charts(tmp_path):
+    with report_folder(tmp_path):
+        (tmp_path / "a").mkdir()
+        _chart_page().write(tmp_path / "a" / "a.html")
+        (tmp_path / "b" / "c").mkdir(parents=True)
+        _chart_page().write(tmp_path / "b" / "c" / "c.html")
+        Page("no charts").table("t", pd.DataFrame({"x": [1]})).write(tmp_path / "plain.html")
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*.js")) == [
+        "assets/plotly.min.js", "assets/report.js"]
+    assert 'src="../../assets/plotly.min.js"' in (tmp_path / "b" / "c" / "c.html").read_text()
+    plain = (tmp_path / "plain.html").read_text()
+    assert "plotly.min.js" not in plain and 'src="assets/report.js"' in plain
+
+
+def test_a_standalone_page_gets_its_own_assets(tmp_path):
+    _chart_page().write(tmp_path / "liftoff.html")
+    assert (tmp_path / "assets" / "plotly.min.js").stat().st_size > 1_000_000
+    assert 'src="assets/plotly.min.js"' in (tmp_path / "liftoff.html").read_text()
+
+
+def test_headers_show_real_units_only_and_parameters_are_rounded():
+    assert header_unit("N·m") == "N·m"
+    for placeholder in ("-", "", "(unit)", "(as the searched quantity)", "rad, kg or m", "(parameter)"):
+        assert header_unit(placeholder) == ""
+    page = Page("p").table("t", pd.DataFrame({"published": [1.0], "tau": [2.0]}),
+                           {"published": ("(unit)", "printed value"), "tau": ("N·m", "torque")})
+    page.parameters("coefficients", {"a": 0.1 + 0.2, "K": [-346.42000000000002, 1 / 3]})
+    html = page.render()
+    assert "[(" not in html and "tau [N·m]" in html
+    assert "0.30000000000000004" not in html and "0.3</td>" in html and "[-346.42, 0.333333]" in html
+
+
+def test_wide_tables_scroll_in_their_own_box_and_rows_filter():
+    frame = pd.DataFrame({"verdict": ["within", "differs"], "x": [1.0, 2.0]})
+    html = Page("p").table("t", frame, filter_by="verdict", row_class="verdict").render()
+    assert re.search(r'<div class="scroll">\s*<table', html)
+    assert 'data-filter-col="0"' in html and '<tr class="row-differs">' in html
 
 
 def test_dumps_is_strict_json():
