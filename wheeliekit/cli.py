@@ -416,6 +416,9 @@ def simulate_wheelie_cmd(
     gains: str = typer.Option("paper", help="paper | tuned | lqr"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="saturation [N·m]"),
     fall_angle: float = typer.Option(0.6, "--fall-angle", help="rearward fall angle [rad]"),
+    engine: Optional[str] = typer.Option(
+        None, "--engine", help="batch (all cases in one compiled call; the default for more than one "
+        "case) | exact (event-located DOP853, case by case; the default for one)"),
     out: Path = typer.Option(Path("wheeliekit-out/wheelie"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
@@ -424,7 +427,7 @@ def simulate_wheelie_cmd(
 
     from wheeliekit.models import compose
     from wheeliekit.reports.writers import write_family_run
-    from wheeliekit.robustness.wheelie_families import GAINS, run_cases, study_cases, wheelie_controller
+    from wheeliekit.robustness.wheelie_families import ENGINES, GAINS, run_cases, study_cases, wheelie_controller
     from wheeliekit.sim import HybridOptions, rise_scenario, seed000_scenario
     from wheeliekit.errors import UnknownNameError
 
@@ -437,18 +440,25 @@ def simulate_wheelie_cmd(
         raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
     if not 0.05 <= fall_angle <= 1.5:
         raise ConfigError(f"--fall-angle = {fall_angle} is not allowed; expected a number in [0.05, 1.5] rad")
+    if engine is not None and engine not in ENGINES:
+        raise UnknownNameError("engine", engine, list(ENGINES))
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     cases = study_cases(params, family, grid)
+    engine = engine or ("batch" if len(cases) > 1 else "exact")
     out = _out_dir(out)
     with err_console.status(f"designing the {gains} controller", spinner="dots"):
         controller = wheelie_controller(gains, compose(params), torque_max)
+    if engine == "batch":
+        from wheeliekit.sim.wheelie_batch import prepare
+        with err_console.status("compiling the batch simulator (cached after the first time)", spinner="dots"):
+            prepare(controller, scenarios[scenario](), record=True)
     with Progress(console=err_console, transient=True) as bar:
-        task = bar.add_task("simulating", total=len(cases))
+        task = bar.add_task(f"simulating ({engine})", total=len(cases))
         run = run_cases(cases, controller, scenarios[scenario](), options=HybridOptions(fall_angle=fall_angle),
-                        progress=lambda i, n: bar.update(task, completed=i))
+                        progress=lambda i, n: bar.update(task, completed=i), engine=engine)
     files = write_family_run(run, out)
     if as_json:
-        _print_json({**run.to_dict(), "outputs": files})
+        _print_json({**run.to_dict(), "engine": engine, "outputs": files})
         return
     shown = ["family", "value", "stable", "reason", "J_rise", "peak_torque", "peak_phi_after_push",
              "settle_rise_s", "settle_speed_s"]
