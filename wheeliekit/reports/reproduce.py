@@ -107,7 +107,7 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     for i, k in enumerate(PAPER_K):
         rows.append(_row("000 closed loop", f"tuned K{i + 1}", "000", "paper §3.2", float(k), float(tuned.K[i]),
                          "N·m per unit", "our settling restrictions"))
-    fam = run_cases(family_cases(nominal, "all"), paper_gains(), seed000_scenario())
+    fam = run_cases(family_cases(nominal, "all"), paper_gains(), seed000_scenario(), engine="batch")
     write_family_run(fam, out / "wheelie")
     pages.append(("Closed loop, families (Figs. 5–7)", "wheelie/wheelie.html"))
 
