@@ -71,7 +71,8 @@ class FirmwareChain:
         cfg = _Config(int(comma), int(not self.encoder_quantisation), int(not self.velocity_filter),
                       int(not self.kalman), int(not self.finite_difference), int(not self.ki_ramp))
         if design is not None:
-            if design.mode.name != "freerun" or design.K.shape != (2, 3) or not design.Ts:
+            K = getattr(design, "K", None)
+            if design.mode.name != "freerun" or not hasattr(K, "shape") or K.shape != (2, 3) or not design.Ts:
                 raise ValueError("the firmware runs a sampled Freerun law: K over (ω, θ̇3, θ3), Ki over (ξω, ξθ3)")
             cfg.design_law, cfg.Ts = 1, float(design.Ts)
             for i in range(2):
