@@ -230,7 +230,7 @@ def liftoff(
     out = _out_dir(out)
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
         result = LiftoffProblem(options).solve(params)
-    files = write_liftoff(result, out, drawing=compose_trunk(params).points)
+    files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
@@ -557,9 +557,8 @@ def simulate_balance_cmd(
             raise ConfigError("--firmware-law expects printed or design; --firmware-reading decimal or comma")
         if wiring not in (None, 1.0, -1.0):
             raise ConfigError(f"--wiring = {wiring} is not allowed; expected -1 or 1")
-        if firmware_law == "design" and (not discrete or controller not in ("pi", "lqr", "robust", "scheduled")):
-            raise ConfigError("--firmware-law design runs a sampled linear law: --controller pi, lqr, robust or "
-                              "scheduled with --discrete TS")
+        if firmware_law == "design" and not discrete:
+            raise ConfigError("--firmware-law design: give the design's sampling period with --discrete")
     out = _out_dir(out)
     params = plant_params(plant)
     if empty_chair:

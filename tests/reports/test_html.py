@@ -70,3 +70,19 @@ def test_wide_tables_scroll_in_their_own_box_and_rows_filter():
 
 def test_dumps_is_strict_json():
     assert dumps({"a": float("nan"), "b": [float("inf")]}) == '{"a": null, "b": [null]}'
+
+
+def test_a_custom_users_liftoff_page_states_the_user_and_skips_the_paper(nominal, nominal_liftoff):
+    from wheeliekit.models.trunk import compose_trunk
+    from wheeliekit.ocp import solve_liftoff
+    from wheeliekit.reports.liftoff_pages import liftoff_page
+
+    html = liftoff_page(nominal_liftoff, drawing=compose_trunk(nominal).points, params=nominal).render()
+    assert "agile2009-nominal: 75 kg, 1.75 m" in html and "Beside the paper (§5.2)" in html
+    assert "upper-bound" in html  # 'less than a second' is a bound
+    me = nominal.replace(**{"user.mass": 95.0, "user.offset": 0.04})
+    html = liftoff_page(solve_liftoff(me), drawing=compose_trunk(me).points, params=me).render()
+    assert "your user and chair (based on agile2009-nominal): 95 kg, 1.75 m, shoulder–axle offset +4 cm" in html
+    assert "Beside the paper (§5.2)" not in html and "Not compared" in html
+    assert "Computed for this user and chair" in html and "user.mass" in html
+    assert html.count('data-chart="plotly"') == 2 and "Fig. 4" in html

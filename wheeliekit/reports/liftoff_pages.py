@@ -8,13 +8,42 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
-from wheeliekit.reference import SEED000_LIFTOFF
+from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.chair_drawing import chair_animation
 from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
 from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
 
 _PLOTTED = ("phi", "dphi", "theta", "dtheta", "tau")
+FIG4 = ("Paper Fig. 4, for comparison: the torque starts at its peak, about 90 N·m, and falls away; φ "
+        "drops from φ0 to upright in less than a second with a slight overshoot behind the axle; the "
+        "wheels turn nearly once by tf = 5 s.")
+_USER_KEYS = ("user.mass", "user.stature", "user.bmi", "user.offset", "chair.name", "chair.wheel_radius",
+              "chair.wheelbase", "chair.frame_mass", "reading.jc_scale")
+
+
+def user_and_chair(params) -> pd.DataFrame:
+    """The user and chair a lift-off was computed for (name, value, unit), and whether it is a preset."""
+    d = params.describe().set_index("name")
+    rows = [{"quantity": k, "value": d.loc[k, "value"], "unit": d.loc[k, "unit"], "meaning": d.loc[k, "meaning"]}
+            for k in _USER_KEYS if k in d.index]
+    return pd.DataFrame(rows)
+
+
+def is_preset(params) -> bool:
+    """True when ``params`` is exactly a shipped preset (not a customised user or chair)."""
+    from wheeliekit.params import preset
+    try:
+        return params == preset(params.name)
+    except Exception:  # an unknown name: the user's own file
+        return False
+
+
+def _who(params) -> str:
+    u = params.user
+    mass = f"{u.mass:g} kg" if getattr(u, "mass", None) is not None else f"BMI {u.bmi:g}"
+    label = params.name if is_preset(params) else f"your user and chair (based on {params.name})"
+    return f"{label}: {mass}, {u.stature:g} m, shoulder–axle offset {100 * u.offset:+g} cm"
 
 
 def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
@@ -22,16 +51,21 @@ def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
     rows = []
     for key, (published, unit, where) in SEED000_LIFTOFF.items():
         ours = getattr(result, key) if result.success else float("nan")
-        rows.append({"quantity": key, "unit": unit, "published": published, "ours": ours,
+        rows.append({"quantity": key, "unit": unit, "published": published,
+                     "published_kind": PUBLISHED_KIND.get(key, "value"), "ours": ours,
                      "rel_diff": ours / published - 1.0, "where": where})
     return pd.DataFrame(rows)
 
 
 def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
-                 drawing: dict | None = None) -> Page:
-    """φ, φ̇, θ, θ̇ and τ against t, the summary beside the paper, and the coefficients used;
-    ``drawing`` (models.trunk.compose_trunk(...).points) adds the animated chair."""
+                 drawing: dict | None = None, params=None) -> Page:
+    """φ, φ̇, θ, θ̇ and τ against t beside the animated chair (``drawing``:
+    models.trunk.compose_trunk(...).points), the user and chair it was computed for (``params``),
+    the summary beside the paper (only for the paper's own preset users) and the coefficients used."""
     traj = result.trajectory
+    compare = params is None or (is_preset(params) and params.name.startswith("agile2009"))
+    if params is not None:
+        title = f"{title}: {_who(params)}"
     fig = make_subplots(rows=len(_PLOTTED), cols=1, shared_xaxes=True, vertical_spacing=0.03)
     for i, col in enumerate(_PLOTTED, start=1):
         unit = TRAJECTORY_COLUMNS[col][0]
@@ -42,12 +76,25 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
     if result.success:
         page = Page(title, f"{result.method}, N = {result.nodes}; solved: {result.message}; "
                            f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s")
-        page.chart("Optimal pattern (compare paper Fig. 4)", fig)
         if drawing is not None:
-            page.chart("The chair and its user (press play)",
-                       chair_animation(drawing, result.phi0, traj["t"], traj["phi"], traj["theta"]),
-                       note="rear wheel, caster, frame (blue), lower body (red), trunk (orange): one rigid body")
-        page.table("Beside the paper (§5.2)", liftoff_summary(result))
+            page.figures("The lift-off: the chair drawn to scale, and its states and torque", [
+                ("The chair and its user to scale (press play, or drag the time slider): rear wheel with a "
+                 "spoke, caster, frame (blue), lower body (red), trunk and head (orange), one rigid body "
+                 "pitching about the axle by φ(t) − φ0. " + FIG4, chair_animation(
+                     drawing, result.phi0, traj["t"], traj["phi"], traj["theta"])),
+                ("Optimal pattern: φ, φ̇, θ, θ̇ and τ against t (compare paper Fig. 4)", fig)])
+        else:
+            page.chart("Optimal pattern (compare paper Fig. 4)", fig, note=FIG4)
+        if params is not None:
+            page.table("Computed for this user and chair", user_and_chair(params))
+        if compare:
+            page.table("Beside the paper (§5.2)", liftoff_summary(result),
+                       {"published": ("-", "the paper's value, in the row's unit"),
+                        "ours": ("-", "ours, in the row's unit"), "rel_diff": ("-", "ours / published − 1")})
+        else:
+            page.text("Beside the paper", ["Not compared: the paper's 964.3 N²·s, 90 N·m and 'less than a "
+                                           "second' are for its nominal user (75 kg, 1.75 m, offset 0), not this "
+                                           "one. Run `wheeliekit reproduce` for the comparison."])
     else:
         page = Page(f"{title}: the solve failed", f"{result.method}, N = {result.nodes}; NO SOLUTION "
                     f"after {result.iterations} iterations: {result.message}. The curves below are "
@@ -65,6 +112,12 @@ def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None,
     grid = torque_map.grid()
     fig = go.Figure(go.Contour(z=grid.to_numpy(), x=grid.columns * 100.0, y=grid.index,
                                contours=dict(showlabels=True), colorbar=dict(title="τ_nf [N·m]")))
+    if params and "user.stature" in params and "user.offset" in params:
+        x, y = 100.0 * float(params["user.offset"]), float(params["user.stature"])
+        tau = f", τ_nf = {nominal.tau_liftoff:.1f} N·m" if nominal is not None else ""
+        fig.add_trace(go.Scatter(x=[x], y=[y], mode="markers+text", text=[f"nominal user{tau}"],
+                                 textposition="top right", name="nominal user", showlegend=False,
+                                 marker=dict(symbol="x", size=14, color="black", line=dict(width=2))))
     fig.update_layout(xaxis_title="shoulder–axle offset [cm]", yaxis_title="stature [m]",
                       height=520, margin=dict(l=70, r=20, t=20, b=50))
     page = Page("Lift-off torque", f"eq 62 at BMI {torque_map.bmi:g} (mass = BMI·stature²)")

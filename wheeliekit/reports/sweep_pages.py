@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pandas as pd
-import plotly.graph_objects as go
 
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
@@ -34,19 +33,23 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
     if len(summary):
         title = "Beside the thesis (rows controller × quantity, columns mode-condition)" \
             if spec.task == "limits" else "Summary"
-        page.table(title, summary)
+        if spec.task == "limits":
+            from wheeliekit.reports.thesis_tables import with_units
+            page.table(title, with_units(summary), note="Each value in the row's unit; '≥ x (search bound)': "
+                       "still stable at the top of the search, a bound and not a limit. Columns are "
+                       "mode-condition: see the legend below.")
+        else:
+            page.table(title, summary)
     if spec.task == "limits":
+        from wheeliekit.reports.thesis_tables import legend
+        for heading, frame in legend(spec.table):
+            page.table(heading, frame)
         _limit_sections(page, spec)
     metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and metric in frame:
-        x = spec.axes[0].name
-        fig = go.Figure()
-        keys = [c for c in ("controller", "mode", "condition") if c in frame]
-        for label, g in frame.groupby(keys):
-            y = pd.to_numeric(g[metric], errors="coerce")
-            fig.add_trace(go.Scatter(x=g[x], y=y, mode="markers", name=" / ".join(map(str, label if isinstance(label, tuple) else (label,)))))
-        fig.update_layout(xaxis_title=x, yaxis_title=metric, height=460)
-        page.chart(f"{metric} against {x}", fig)
+        from wheeliekit.reports.html import header_unit
+        from wheeliekit.reports.sweep_charts import metric_chart
+        page.chart(*metric_chart(spec, frame, metric, header_unit(columns.get(metric, ("", ""))[0])))
     shown = frame.head(MAX_ROWS_IN_PAGE)
     if spec.task == "limits":  # a censored value is shown as its bound, never as a number
         from wheeliekit.robustness.balance_limits import shown as bounds_shown

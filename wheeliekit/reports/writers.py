@@ -22,11 +22,12 @@ def prepare_dir(out: str | Path) -> Path:
     return out
 
 
-def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None) -> dict:
+def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None, params=None) -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths. A failed
     solve writes last_iterate.csv instead, and a solution and a last iterate never sit side by side:
     the other name's files from an earlier run in ``out`` are removed. ``drawing``: the chair's
-    points (models.trunk.compose_trunk(...).points) for the animation."""
+    points (models.trunk.compose_trunk(...).points) for the animation; ``params``: the user and chair
+    solved for, listed on the page (a user other than the paper's is not compared with the paper)."""
     out = prepare_dir(out)
     stem, other = ("trajectory", "last_iterate") if result.success else ("last_iterate", "trajectory")
     for stale in (f"{other}.csv", f"{other}.columns.csv", f"{other}.parquet"):
@@ -34,7 +35,7 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     columns = TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in TRAJECTORY_COLUMNS.items()}
     csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
-    html = liftoff_page(result, drawing=drawing).write(out / "liftoff.html")
+    html = liftoff_page(result, drawing=drawing, params=params).write(out / "liftoff.html")
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
@@ -51,14 +52,16 @@ def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | P
     return {**files, "html": str(html)}
 
 
-def write_family_run(run: FamilyRun, out: str | Path) -> dict:
-    """summary.csv, series.csv (each with a column dictionary) and wheelie.html in ``out``."""
+def write_family_run(run: FamilyRun, out: str | Path, drawing: dict | None = None,
+                     phi0: float | None = None) -> dict:
+    """summary.csv, series.csv (each with a column dictionary) and wheelie.html in ``out``;
+    ``drawing`` and ``phi0`` (the nominal chair's points and initial angle) animate its nominal case."""
     out = prepare_dir(out)
     summary = write_table(run.summary, out / "summary.csv", SUMMARY_COLUMNS)
     series_columns = {**SERIES_COLUMNS, "case": ("-", "case id (summary.csv)"),
                       "family": ("-", "family of the case"), "value": ("-", "family value")}
     series = write_table(run.series, out / "series.csv", series_columns)
-    html = families_page(run).write(out / "wheelie.html")
+    html = families_page(run, drawing=drawing, phi0=phi0).write(out / "wheelie.html")
     return {"summary_csv": str(summary), "series_csv": str(series), "html": str(html)}
 
 

@@ -1,0 +1,59 @@
+"""What a reader of a thesis-style table (Tables 6.1–6.4) needs beside it: each row's unit and a
+legend of the operating modes and of the test conditions the columns are named after."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+QUANTITY_UNITS = {"user_longitudinal_lean": "rad", "user_lateral_lean": "rad",
+                  "chassis_longitudinal_lean": "rad", "user_mass": "kg", "chassis_mass": "kg",
+                  "l3": "m", "l4": "m"}
+QUANTITY_MEANING = {
+    "user_longitudinal_lean": "the user's forward lean θ4 the chair survives",
+    "user_lateral_lean": "the user's sideways lean α4 ('-' in the thesis: no influence)",
+    "chassis_longitudinal_lean": "the chassis's initial tilt θ3 the loop recovers from",
+    "user_mass": "user mass m4", "chassis_mass": "chassis mass m3",
+    "l3": "chassis centre-of-mass height l3", "l4": "user centre-of-mass height l4",
+}
+MODES = {
+    "freerun": "output ω and the tilt θ3 (eq 5.1): the speed v is not controlled, the chair rolls freely",
+    "indoor": "output ω (eq 5.2): the turning rate is held, the speed follows the user",
+    "joystick": "outputs v and ω (eq 5.3): the joystick sets speed and turning rate",
+}
+
+
+def with_units(summary: pd.DataFrame) -> pd.DataFrame:
+    """The layout with a unit column after ``quantity`` (rad, kg or m per row)."""
+    if "quantity" not in summary or "unit" in summary:
+        return summary
+    out = summary.copy()
+    out.insert(list(out.columns).index("quantity") + 1, "unit", out["quantity"].map(QUANTITY_UNITS).fillna("-"))
+    return out
+
+
+def conditions(table: str) -> pd.DataFrame:
+    """The §6.1 test conditions of ``table`` (the number after the mode in a column's name)."""
+    from wheeliekit.robustness.balance_limits import ROBUSTNESS_CONDITIONS, SPEED_CONDITIONS
+
+    if table == "6.4":
+        text = {"theta4": lambda v: f"user leaned forward {np.degrees(v):.0f}°",
+                "theta3_0": lambda v: f"chassis released from a {np.degrees(v):.0f}° tilt",
+                "v_ref": lambda v: f"speed reference {v:g} m/s"}
+        rows = [{"condition": k, "what is set": "; ".join(text.get(n, lambda v, n=n: f"{n} = {v:g}")(v)
+                                                          for n, v in fixed.items()) + ", the rest nominal"}
+                for k, fixed in ROBUSTNESS_CONDITIONS.items()]
+    else:
+        rows = [{"condition": k, "what is set": f"speed v = {v:g} m/s, turning rate ω = {w:g} rad/s"
+                 + (" (at rest)" if v == 0 and w == 0 else "")} for k, (v, w) in SPEED_CONDITIONS.items()]
+    return pd.DataFrame(rows)
+
+
+def legend(table: str) -> list[tuple[str, pd.DataFrame]]:
+    """(heading, frame) tables: the columns' modes and conditions, and the rows' quantities."""
+    return [
+        ("Legend: columns 'mode-condition' — the modes", pd.DataFrame({"mode": list(MODES), "what is controlled": list(MODES.values())})),
+        (f"Legend: the conditions of Table {table} (thesis §6.1)", conditions(table)),
+        ("Legend: the rows", pd.DataFrame({"quantity": list(QUANTITY_UNITS), "unit": list(QUANTITY_UNITS.values()),
+                                           "meaning": [QUANTITY_MEANING[q] for q in QUANTITY_UNITS]})),
+    ]
