@@ -557,8 +557,9 @@ def simulate_balance_cmd(
             raise ConfigError("--firmware-law expects printed or design; --firmware-reading decimal or comma")
         if wiring not in (None, 1.0, -1.0):
             raise ConfigError(f"--wiring = {wiring} is not allowed; expected -1 or 1")
-        if firmware_law == "design" and not discrete:
-            raise ConfigError("--firmware-law design: give the design's sampling period with --discrete")
+        if firmware_law == "design" and (not discrete or controller not in ("pi", "lqr", "robust", "scheduled")):
+            raise ConfigError("--firmware-law design runs a sampled linear law: --controller pi, lqr, robust or "
+                              "scheduled with --discrete TS")
     out = _out_dir(out)
     params = plant_params(plant)
     if empty_chair:
