@@ -1,6 +1,9 @@
-"""Numbers the seeds publish, for side-by-side comparison (never used as inputs to a computation).
+"""Numbers the seeds publish, for side-by-side comparison (never used as inputs to a computation,
+except the calibration target J = 964.3 N²·s, see README "Parameter interpretation").
 
 Each entry: value, unit, where it is printed (seed 000: the report and its MSI 2016 paper).
+``PUBLISHED_KIND`` says how a printed number is meant: a value, a lower or upper bound ("less than
+a second"), an approximate value ("about 90 N.m") or one derived from two printed values.
 """
 
 from __future__ import annotations
@@ -19,3 +22,9 @@ SEED000_LIFTOFF = {
     "t_final": (5.0, "s", "paper §5.2, final conditions reached at 5 s"),
 }
 SEED000_TORQUE_PER_5CM = (20.0, "N·m", "paper §5.1 / report §3.3.6, '5 cm more offset ≈ +20 N·m'")
+PUBLISHED_KIND = {  # key of the entries above → kind; anything not listed is a "value"
+    "peak_torque": "approximate",  # 'about 90 N.m'
+    "rise_time": "upper-bound",  # 'less than a second': 1.0 s is a bound, not a value
+    "tau_liftoff per +5 cm offset": "approximate",  # '≈ +20 N·m'
+    "tuned J / open-loop J": "derived",  # 1000.2 / 964.3, two printed values
+}

@@ -4,27 +4,28 @@ import pytest
 from conftest import report
 from wheeliekit.ocp import LiftoffProblem, solve_liftoff
 from wheeliekit.ocp.convergence import mesh_convergence
+from wheeliekit.reports.verdicts import TOLERANCES  # the reproduction table's, too
 
 PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
 
 
 def test_nominal_J_within_3_percent_of_paper(nominal_liftoff):
     r = nominal_liftoff
-    report("J (calibrated preset)", PUBLISHED_J, r.J, "±3 %")
-    assert r.success and r.J == pytest.approx(PUBLISHED_J, rel=0.03)
+    report("J (calibrated preset)", PUBLISHED_J, r.J, TOLERANCES["J"].text())
+    assert r.success and r.J == pytest.approx(PUBLISHED_J, rel=TOLERANCES["J"].rel)
 
 
 def test_peak_torque_at_start_about_90(nominal_liftoff):
     r = nominal_liftoff
     report("peak torque", 90.0, r.peak_torque, "±10 %, at t = 0")
     assert r.peak_torque_time == 0.0
-    assert r.peak_torque == pytest.approx(90.0, rel=0.10)
+    assert r.peak_torque == pytest.approx(90.0, rel=TOLERANCES["peak_torque"].rel)
 
 
 def test_rise_takes_about_a_second_and_wheel_nearly_one_turn(nominal_liftoff):
     r = nominal_liftoff
     report("rise time (|φ| ≤ 5 % φ0)", "'less than a second'", r.rise_time, "0.4–1.2 s")
-    assert 0.4 < r.rise_time < 1.2
+    assert TOLERANCES["rise_time"].low < r.rise_time < TOLERANCES["rise_time"].high
     report("wheel angle at tf", "'nearly one full turn' (2π)", r.wheel_angle_final, "0.6–1.0 turn")
     assert 0.6 * 2 * np.pi < r.wheel_angle_final < 1.0 * 2 * np.pi
     assert r.t_final == pytest.approx(5.0, abs=1e-6)  # free tf ends at its bound, as the paper's

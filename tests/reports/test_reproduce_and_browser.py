@@ -19,8 +19,8 @@ def report(installed):
 
 def test_reproduction_table_covers_both_seeds(report):
     table = pd.read_csv(report / "reproduction.csv", dtype={"seed": str})
-    assert list(table.columns) == ["quantity", "seed", "where", "published", "reproduced", "unit",
-                                   "rel_diff", "interpretation"]
+    assert list(table.columns) == ["quantity", "seed", "where", "published", "published_kind", "reproduced",
+                                   "unit", "rel_diff", "tolerance", "verdict", "explanation", "interpretation"]
     assert set(table["seed"]) == {"000", "001"}
     needed = ["J", "peak_torque", "tau_liftoff", "accel_liftoff", "closed-loop J with the paper's K",
               "tuned J / open-loop J", "open-loop pole"]
@@ -29,8 +29,8 @@ def test_reproduction_table_covers_both_seeds(report):
     for prefix in ("LQR K", "LQR closed-loop poles", "A_d", "SMC surface", "Table 6.1", "Table 6.4"):
         assert table["quantity"].str.startswith(prefix).any(), prefix
     computed = table["reproduced"].notna()
-    # the only empty cells are table cells unstable at nominal (Table 6.4 Indoor-1, see README)
-    assert table.loc[~computed, "quantity"].str.contains("indoor-1").all()
+    # the only empty cells are censored limits (a search bound, not a value; see README)
+    assert table.loc[~computed, "interpretation"].str.contains("censored").all()
     assert (table.loc[table["seed"] == "000", "rel_diff"].abs() < 0.25).all()
     assert (report / "reproduction.parquet").exists() and (report / "reproduction.columns.csv").exists()
 
@@ -77,4 +77,147 @@ def test_sorting_a_table_in_the_browser(report):
         cells = page.locator("table").first.locator("tbody tr td:nth-child(5)")
         values = [float(v) for v in cells.evaluate_all("els => els.map(e => e.dataset.v)") if v not in ("", None)]
         assert values == sorted(values)
+        browser.close()
+
+
+def test_every_row_is_judged_by_its_kind_and_the_tests_tolerance(report):
+    from wheeliekit.reports.verdicts import KINDS, TOLERANCES, VERDICTS
+
+    table = pd.read_csv(report / "reproduction.csv", dtype={"seed": str}, keep_default_na=False,
+                        na_values={"reproduced": [""], "rel_diff": [""], "published": [""]})
+    assert set(table["published_kind"]) <= set(KINDS) and set(table["verdict"]) <= set(VERDICTS)
+    assert (table["tolerance"] != "").all()
+    for _, r in table[table["seed"] == "000"].iterrows():  # recomputed here from the values
+        tol = TOLERANCES.get(r["quantity"])
+        if tol is None:
+            assert r["verdict"] == "explained" and r["explanation"], r["quantity"]
+            continue
+        assert r["tolerance"] == tol.text(r["unit"]), r["quantity"]
+        ok = tol.holds(r["published"], r["reproduced"], r["published_kind"])
+        assert r["verdict"] == ("within" if ok else ("explained" if r["explanation"] else "differs")), r["quantity"]
+    kind = table.set_index("quantity")["published_kind"]
+    assert kind["rise_time"] == "upper-bound" and kind["peak_torque"] == "approximate"
+    assert kind["tuned J / open-loop J"] == "derived"
+    assert kind["Table 6.4 smc chassis_mass [joystick-1]"] == "lower-bound"  # printed '+2000'
+    assert kind["Table 6.4 smc chassis_mass [indoor-1]"] == "lower-bound"
+    assert (table.loc[table["verdict"] == "explained", "explanation"] != "").all()
+    calibrated = ["J", "closed-loop J with the paper's K", "tuned J / open-loop J", "tuned K1", "tuned K2",
+                  "tuned K3", "open-loop pole"]
+    for q in calibrated:
+        assert table.loc[table["quantity"] == q, "interpretation"].str.contains("calibrated").all(), q
+    assert table.loc[table["quantity"].str.startswith("Table 6."), "interpretation"].str.contains("calibrated").all()
+
+
+def _browser(sync_api, pw):
+    return pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+
+
+def _cells(page, table):
+    return page.locator(table).locator("tbody tr").evaluate_all(
+        "rows => rows.map(r => Array.from(r.cells).map(c => c.textContent))")
+
+
+def test_index_opens_with_a_summary_that_counts_the_table(report):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    table = pd.read_csv(report / "reproduction.csv", dtype={"seed": str})
+    with sync_api.sync_playwright() as pw:
+        browser = _browser(sync_api, pw)
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto((report / "index.html").as_uri(), wait_until="load")
+        headings = page.locator("h2").all_text_contents()
+        assert headings[0] == "The pages of this report" and headings[1].startswith("Summary")
+        full = headings.index("Reproduction table (grouped by seed and section)")
+        assert full > headings.index("The five largest differences") > 1
+        links = page.locator("nav.top a")
+        assert links.count() >= 10
+        link_top = links.first.bounding_box()["y"]
+        assert link_top < 900  # the links are on the first screen (they sat ~14,000 px down)
+        summary = _cells(page, "table >> nth=0")
+        total = summary[-1]
+        assert total[0] == "all" and int(total[2]) == len(table)
+        for k, v in enumerate(("within", "explained", "differs")):
+            assert int(total[3 + k]) == (table["verdict"] == v).sum()
+        rows = page.locator("table >> nth=2").locator("tbody tr")
+        assert rows.count() == len(table)
+        page.select_option("select[data-filter-table]", "differs")
+        visible = rows.evaluate_all("rs => rs.filter(r => !r.hidden).length")
+        assert visible == (table["verdict"] == "differs").sum()
+        browser.close()
+
+
+def test_pages_fit_a_1280_px_window_and_show_no_placeholder_units(report):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        browser = _browser(sync_api, pw)
+        for path in _pages(report):
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.goto(path.as_uri(), wait_until="load")
+            page.wait_for_timeout(200)
+            width = page.evaluate("document.documentElement.scrollWidth")
+            assert width <= 1280, f"{path.relative_to(report)}: {width} px wide"
+            headers = page.locator("th").all_text_contents()
+            bad = [h for h in headers if "[(" in h or "[-]" in h or h.endswith("[]")]
+            assert not bad, f"{path.relative_to(report)}: {bad[:3]}"
+            page.close()
+        browser.close()
+
+
+def test_report_folder_shares_one_plotly_and_stays_small(report):
+    plotly_copies = list(report.rglob("plotly*.js"))
+    assert [p.relative_to(report).as_posix() for p in plotly_copies] == ["assets/plotly.min.js"]
+    size = sum(p.stat().st_size for p in report.rglob("*") if p.is_file())
+    assert size <= 15_000_000, f"{size / 1e6:.1f} MB"
+    for path in _pages(report):
+        html = path.read_text(encoding="utf-8")
+        assert ("plotly.min.js" in html) == ('data-chart="plotly"' in html), path
+        assert "function(" not in html.split("</head>")[0] or "plotly.min.js" in html
+
+
+def test_the_lift_off_animation_advances_when_played(report):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        browser = _browser(sync_api, pw)
+        for page_path in ("liftoff/liftoff.html", "wheelie/wheelie.html"):
+            page = browser.new_page(viewport={"width": 1280, "height": 900})
+            page.goto((report / page_path).as_uri(), wait_until="load")
+            chart = page.locator("figure div[data-chart=plotly]").first
+            chart.wait_for()
+            assert page.locator("figure").first.locator("figcaption").text_content().count("Fig.") >= 1
+            before = chart.evaluate("el => [el._fullLayout.sliders[0].active, el.data[1].x[0]]")
+            chart.locator(".updatemenu-button", has_text="play").click()
+            page.wait_for_timeout(1500)
+            after = chart.evaluate("el => [el._fullLayout.sliders[0].active, el.data[1].x[0]]")
+            assert after[0] > before[0] and after[1] != before[1], (page_path, before, after)
+            page.close()
+        browser.close()
+
+
+def test_a_two_axis_sweep_draws_a_heat_map(tmp_path):
+    import itertools
+
+    import numpy as np
+
+    from wheeliekit.reports.sweep_pages import sweep_page
+    from wheeliekit.sweeps.shipped import load_shipped
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    spec = load_shipped("quick")
+    frame = pd.DataFrame([{"point": i, "status": "done", "controller": "lqr", "mode": "joystick", "m4": m,
+                           "l4": l, "stable": bool(m * l < 60), "max_abs_theta3": 0.1 * m * l}
+                          for i, (m, l) in enumerate(itertools.product(np.linspace(50, 190, 15),
+                                                                       np.linspace(0.2, 0.72, 14)))])
+    summary = pd.DataFrame([{"metric": "stable", "share": float(frame["stable"].mean())}])
+    sweep_page(spec, frame, summary, {}).write(tmp_path / "results.html")
+    with sync_api.sync_playwright() as pw:
+        browser = _browser(sync_api, pw)
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        errors = []
+        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+        page.goto((tmp_path / "results.html").as_uri(), wait_until="load")
+        chart = page.locator("div[data-chart=plotly]").first
+        chart.wait_for()
+        assert chart.evaluate("el => el.data[0].type") == "heatmap"
+        assert chart.evaluate("el => el.data[0].z.length") == 14
+        assert chart.locator(".hm image, .heatmaplayer image, .hm").count() > 0
+        assert not errors
         browser.close()

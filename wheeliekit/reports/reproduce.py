@@ -10,16 +10,28 @@ import numpy as np
 import pandas as pd
 
 from wheeliekit import reference_seed001 as printed001
-from wheeliekit.reference import SEED000_LIFTOFF, SEED000_TABLE1, SEED000_TORQUE_PER_5CM
-from wheeliekit.reports.html import Page
+from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF, SEED000_TABLE1, SEED000_TORQUE_PER_5CM
+from wheeliekit.reports import verdicts
+from wheeliekit.reports.html import report_folder
+from wheeliekit.reports.reproduction_index import index_page, ordered, row as _judged_row, table_order
 from wheeliekit.reports.tables import write_table
 
 REPRODUCTION_COLUMNS = {
     "quantity": ("-", "what is compared"), "seed": ("-", "000 (wheelie) or 001 (self-balancing)"),
-    "where": ("-", "where the seed prints it"), "published": ("(unit)", "printed value"),
-    "reproduced": ("(unit)", "computed by wheeliekit"), "unit": ("-", "unit"),
-    "rel_diff": ("-", "reproduced / published − 1"), "interpretation": ("-", "reading or plant used"),
+    "where": ("-", "where the seed prints it"), "published": ("see unit", "printed value, in the row's unit"),
+    "published_kind": ("-", "value | lower-bound (printed '+2000': more than) | upper-bound ('less than a "
+                            "second') | approximate ('about 90') | derived (a ratio of printed values)"),
+    "reproduced": ("see unit", "computed by wheeliekit, in the row's unit"),
+    "unit": ("-", "unit of published and reproduced"),
+    "rel_diff": ("-", "reproduced / published − 1 (a fraction)"),
+    "tolerance": ("-", "the tolerance the tests use for the row (reports.verdicts.TOLERANCES)"),
+    "verdict": ("-", "within (the tolerance holds, judged by kind: a lower bound is met by any value above "
+                     "it) | explained (outside it or not comparable, for the reason in explanation) | differs"),
+    "explanation": ("-", "why an explained row is not within its tolerance"),
+    "interpretation": ("-", "reading or plant used; 'calibrated' when computed on a calibrated preset or plant"),
 }
+CALIBRATED = "agile2009-nominal (Jc calibrated)"
+DERIVED_FIT = "derived-fit (calibrated inertias)"
 EXPLANATIONS = {
     "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, README 'Parameter "
                     "interpretation'); the literal reconstruction gives 856.1 N²·s. The rise is the "
@@ -39,16 +51,60 @@ EXPLANATIONS = {
 }
 
 
-def _row(category, quantity, seed, where, published, reproduced, unit, interpretation):
-    rel = (reproduced / published - 1.0) if published not in (0, None) and reproduced is not None \
-        and np.isfinite(reproduced) else np.nan
-    return {"category": category, "quantity": quantity, "seed": seed, "where": where,
-            "published": published, "reproduced": reproduced, "unit": unit, "rel_diff": rel,
-            "interpretation": interpretation}
+def _row(category, quantity, seed, where, published, reproduced, unit, interpretation, **judged):
+    """A row judged by the tolerance of ``quantity`` in reports.verdicts.TOLERANCES (seed 000) or
+    the ``tol`` given, and the published kind of reference.PUBLISHED_KIND unless ``kind`` is given."""
+    judged.setdefault("kind", PUBLISHED_KIND.get(quantity, "value"))
+    judged.setdefault("tol", verdicts.TOLERANCES.get(quantity))
+    return _judged_row(category, quantity, seed, where, published, reproduced, unit, interpretation, **judged)
+
+
+def _table_row(number: str, r, quantities) -> dict:
+    """A Table 6.x cell: censored limits are bounds (≥ top / ≤ bottom of the search), never values."""
+    from wheeliekit import reference_seed001 as printed
+    from wheeliekit.robustness.balance_limits import censored_text
+
+    censored = r.get("limit_censored") if isinstance(r.get("limit_censored"), str) else ""
+    table = f"{number[0]}.{number[1]}"
+    unit = "rad" if number != "64" else ("kg" if "mass" in r["quantity"] else "m")
+    kind = "value"
+    if number == "64":
+        kinds = printed.TABLE_6_4_ROBUSTNESS.get("kind", {})
+        kind = kinds.get({"pi": "PI", "lqr": "LQR", "smc": "MD"}.get(r["controller"], ""), {}).get(
+            r["quantity"], {}).get(f"{str(r['mode']).title()}-{r['condition']}", "value")
+    tol = verdicts.ROBUSTNESS_LIMIT if number == "64" else verdicts.OPERATING_LIMIT
+    pub = float(r["printed"])
+    ours = np.nan if censored or pd.isna(r["limit"]) else float(r["limit"])
+    interpretation = f"{DERIVED_FIT}, bisection, our criterion"
+    explanation, within = "", None
+    if censored:
+        bound = float(r["limit"])
+        interpretation += f"; censored: {censored_text(bound, censored)}"
+        if censored == "upper":  # ours ≥ bound
+            if kind == "lower-bound" and bound >= pub:
+                within = True
+            elif bound <= pub * (1 + (tol.rel or 0)) + (tol.abs or 0):
+                explanation = (f"our search stops at {bound:.4g} {unit} (the parameter's allowed range) and is "
+                               f"still stable there; the thesis prints {'more than ' if kind == 'lower-bound' else ''}"
+                               f"{pub:g} {unit}: not comparable beyond the bound")
+        elif number == "64" and r["mode"] == "indoor" and str(r["condition"]) == "1":
+            explanation = ("unstable at nominal (15° lean), as the thesis's own Table 6.2 implies "
+                           "(its Indoor lean limit is below 15°)")
+    return _row("001 tables", f"Table {table} {r['controller']} {r['quantity']} [{r['mode']}-{r['condition']}]",
+                "001", f"Table {table}", pub, ours, unit, interpretation, kind=kind, tol=tol,
+                explanation=explanation, within=within,
+                order=table_order(table, r["controller"], r["quantity"], r["mode"], r["condition"], quantities))
 
 
 def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, workers: int | None = None) -> dict:
-    """Recompute everything into ``out``; returns the written files."""
+    """Recompute everything into ``out``; returns the written files. Every page shares one copy of
+    its scripts in ``out/assets``."""
+    Path(out).mkdir(parents=True, exist_ok=True)
+    with report_folder(out):
+        return _reproduce(out, progress, workers)
+
+
+def _reproduce(out, progress, workers) -> dict:
     from wheeliekit.control.balance_reproduction import linearisation_beside_printed, thesis_linear_reproduction
     from wheeliekit.control.wheelie import PAPER_K, paper_gains
     from wheeliekit.models import compose
@@ -76,11 +132,13 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     for key, (pub, unit, where) in SEED000_TABLE1.items():
         ours = lt.h_cg_hip_level if key == "h_cg" else getattr(lt, key)
         rows.append(_row("000 Table 1", key, "000", where, pub, ours, unit,
-                         "h_cg with the axle at hip level" if key == "h_cg" else "agile2009-nominal"))
+                         ("h_cg with the axle at hip level; " if key == "h_cg" else "") +
+                         f"{CALIBRATED}; Jc does not enter this quantity"))
     tmap = liftoff_torque_map(nominal)
     pub, unit, where = SEED000_TORQUE_PER_5CM
     rows.append(_row("000 Table 1", "tau_liftoff per +5 cm offset", "000", where, pub,
-                     tmap.torque_per_offset(0.05), unit, "least-squares slope over the map, BMI 25"))
+                     tmap.torque_per_offset(0.05), unit, f"least-squares slope over the map, BMI 25; {CALIBRATED}, "
+                     "Jc does not enter τ_nf"))
     flat = {f"{k}": v for k, v in nominal.describe().set_index("name")["value"].items()}
     write_torque_map(tmap, lt, out / "liftoff-torque", flat)
     pages.append(("Lift-off torque map (Fig. 35)", "liftoff-torque/liftoff_torque_map.html"))
@@ -92,8 +150,11 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
         rows.append(_row("000 lift-off", key, "000", where, pub, getattr(lift, key), unit,
                          "agile2009-nominal (Jc calibrated)"))
     rows.append(_row("000 lift-off", "J (literal reconstruction)", "000", SEED000_LIFTOFF["J"][2],
-                     SEED000_LIFTOFF["J"][0], literal.J, "N²·s", "agile2009-literal (no calibration)"))
-    write_liftoff(lift, out / "liftoff")
+                     SEED000_LIFTOFF["J"][0], literal.J, "N²·s", "agile2009-literal (no calibration)",
+                     tol=None, explanation="the uncalibrated reconstruction (Winter Jc = 11.85 kg·m²); "
+                     "calibrating Jc is what the calibrated row reproduces (README 'Parameter interpretation')"))
+    from wheeliekit.models.trunk import compose_trunk
+    write_liftoff(lift, out / "liftoff", drawing=compose_trunk(nominal).points, params=nominal)
     pages.append(("Minimum-effort lift-off (Fig. 4)", "liftoff/liftoff.html"))
 
     say("seed 000: closed loop, tuning and families")
@@ -101,25 +162,32 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     tuned = tune_gains(body)
     paper_J = simulate_wheelie(body, paper_gains(), rise_scenario()).effort(0.0, 5.0)
     rows.append(_row("000 closed loop", "closed-loop J with the paper's K", "000", "paper §5.3", 1000.2,
-                     paper_J, "N²·s", "hybrid simulation of the rise"))
+                     paper_J, "N²·s", f"hybrid simulation of the rise; {CALIBRATED}"))
     rows.append(_row("000 closed loop", "tuned J / open-loop J", "000", "paper §5.3 (1000.2 / 964.3)",
-                     1000.2 / 964.3, tuned.J / tuned.J_open, "-", "our settling restrictions"))
+                     1000.2 / 964.3, tuned.J / tuned.J_open, "-", f"our settling restrictions; {CALIBRATED}"))
     for i, k in enumerate(PAPER_K):
         rows.append(_row("000 closed loop", f"tuned K{i + 1}", "000", "paper §3.2", float(k), float(tuned.K[i]),
-                         "N·m per unit", "our settling restrictions"))
+                         "N·m per unit", f"our settling restrictions; {CALIBRATED}"))
     fam = run_cases(family_cases(nominal, "all"), paper_gains(), seed000_scenario(), engine="batch")
-    write_family_run(fam, out / "wheelie")
+    write_family_run(fam, out / "wheelie", drawing=compose_trunk(nominal).points, phi0=body.phi0)
     pages.append(("Closed loop, families (Figs. 5–7)", "wheelie/wheelie.html"))
 
     say("seed 001: designs from the printed A, B")
     designs = thesis_linear_reproduction()
     for _, r in designs.iterrows():
+        judged = pd.notna(r["tolerance"]) and r["within"] is not None
         rows.append(_row("001 designs", f"{r['quantity']} [{r['mode']}] ({r['entry']})", "001", r["where"],
-                         float(r["printed"]), float(r["ours"]), "-", "plant thesis-linear"))
+                         float(r["printed"]), float(r["ours"]), "-", "plant thesis-linear (the printed A, B)",
+                         tol=verdicts.design_tolerance(float(r["tolerance"])) if judged else None,
+                         within=bool(r["within"]) if judged else False,
+                         explanation="" if judged else "two inputs leave the PI placement gain free: the "
+                         "placed poles are judged instead (README)"))
     linear = {p: linearisation_beside_printed(p) for p in ("derived", "derived-fit")}
     for _, r in linear["derived-fit"][1].iterrows():
         rows.append(_row("001 poles", "open-loop pole", "001", printed001.TF_POLES_EQ_4_66_73["where"],
-                         float(r["printed"]), float(r["ours"]), "1/s", "derived-fit (calibrated inertias)"))
+                         float(r["printed"]), float(r["ours"]), "1/s", DERIVED_FIT, tol=verdicts.POLES,
+                         explanation="the printed poles are not the eigenvalues of the printed A (those are "
+                         "−23.19, −16.20, −0.90, +7.78)"))
     write_designs(designs, linear, out / "designs")
     pages.append(("Seed 001 designs beside the thesis", "designs/designs.html"))
 
@@ -130,13 +198,10 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
         run_study(spec, folder, workers=workers, resume=(folder / "study.sqlite").exists())
         export_study(folder)
         frame = pd.read_csv(folder / "results.csv")
+        quantities = list(dict.fromkeys(frame["quantity"]))
         for _, r in frame.iterrows():
             if pd.notna(r.get("printed")):
-                rows.append(_row("001 tables", f"Table {number[0]}.{number[1]} {r['controller']} {r['quantity']} "
-                                 f"[{r['mode']}-{r['condition']}]", "001", f"Table {number[0]}.{number[1]}",
-                                 float(r["printed"]), float(r["limit"]) if pd.notna(r["limit"]) else np.nan,
-                                 "rad" if number != "64" else ("kg" if "mass" in r["quantity"] else "m"),
-                                 "derived-fit, bisection, our criterion"))
+                rows.append(_table_row(number, r, quantities))
         pages.append((f"Table {number[0]}.{number[1]}", f"tables/table{number}/results.html"))
 
     say("certificates of every controller (LMIs)")
@@ -152,26 +217,9 @@ def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, wo
     pages.append(("Fitting: rear-axle offsets for 75 kg, 1.75 m, 60 N·m", "fitting/fitting.html"))
 
     say("writing the reproduction table and the index")
-    table = pd.DataFrame(rows)
+    table = ordered(rows)
     csv = write_table(table.drop(columns="category"), out / "reproduction.csv", REPRODUCTION_COLUMNS)
-    index = _index_page(table, pages)
+    index = index_page(table, pages, EXPLANATIONS)
     index.write(out / "index.html")
     return {"index": str(out / "index.html"), "reproduction_csv": str(csv), "rows": len(table),
             "pages": [str(out / href) for _, href in pages] + [str(out / "index.html")]}
-
-
-def _index_page(table: pd.DataFrame, pages) -> Page:
-    page = Page("wheeliekit: both studies reproduced",
-                f"{len(table)} published numbers recomputed; every value in 'reproduced' is computed")
-    page.table("Reproduction table", table.drop(columns="category"), REPRODUCTION_COLUMNS)
-    worst = []
-    for category, g in table.groupby("category", sort=False):
-        g = g.dropna(subset=["rel_diff"])
-        if not len(g):
-            continue
-        w = g.loc[g["rel_diff"].abs().idxmax()]
-        worst.append(f"{category}: worst {w['quantity']} — published {w['published']:.4g}, ours "
-                     f"{w['reproduced']:.4g} ({100 * w['rel_diff']:+.1f} %). {EXPLANATIONS.get(category, '')}")
-    page.text("Worst differences, explained", worst)
-    page.links("The other pages", pages)
-    return page
