@@ -3,9 +3,9 @@ and the design table of the two-phase lift-off against the user's hip torque and
 
 Static: the trunk held at ψ makes the upper body one rigid body again (TrunkBody.rigid_at), so
 eqs 42 and 62 apply as they are. Dynamic: ocp/trunk_liftoff.py, solved for each offset with the
-trunk locked (today's body, 'without') and for each hip-torque bound ('with'), from several warm
-starts — the problems have local optima — keeping the best, and never reporting a looser bound as
-costlier than a tighter one without having re-solved from the tighter one's answer.
+trunk locked (today's body, 'without') and for each hip-torque bound ('with'). The problems have
+local optima, so each bound is solved from the locked answer and from its neighbours' (going up from
+the tighter bound's, then down from the looser one's) and the best objective is kept.
 """
 
 from __future__ import annotations
@@ -182,12 +182,16 @@ def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | Non
             rigid = locked_problem.solve(body, limits, warm_start=rigid_warm)
             rigid_warm = rigid if rigid.success else None
             previous, by_hip = None, {}
-            for h in hips:
+            for h in hips:  # up: from the tighter bound's answer (feasible here) and from the locked trunk
                 bound = limits.model_copy(update={"hip_torque_max": h})
                 tries = [free_problem.solve(body, bound, warm_start=w) for w in (previous, rigid)
                          if w is not None and w.success]
                 best = _best(tries or [free_problem.solve(body, bound)])
                 by_hip[h], previous = best, best
+            for lower, upper in zip(hips[-2::-1], hips[:0:-1]):  # down: from the looser bound's answer
+                if by_hip[upper].success:
+                    bound = limits.model_copy(update={"hip_torque_max": lower})
+                    by_hip[lower] = _best([by_hip[lower], free_problem.solve(body, bound, warm_start=by_hip[upper])])
             m = params.user.body_mass
             for h, r in by_hip.items():
                 ok = r.success
