@@ -323,6 +323,8 @@ def tune(
                                    "random users of the box and of the box widened ×1.5 and ×2 (batch simulator)"),
     sensor: bool = typer.Option(False, "--sensor", help="--users: also the φ-sensor offset study (±0.01…±0.10 rad, "
                                 "gain ×0.8/1/1.2) for the paper's, the nominal tuned and the robust K"),
+    out: Optional[Path] = typer.Option(None, "--out", help="--users: write robust_tuning.html (the regret "
+                                       "map) and scenarios.csv here"),
     as_json: bool = JSON,
 ):
     """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair; --users for
@@ -335,9 +337,9 @@ def tune(
     options = validated(TuningOptions, {"nodes": nodes, "horizon": horizon,
                                         "settle_time": settle_time, "torque_max": torque_max})
     if users:
-        return _tune_robust(params, users, scenarios, objective, options, as_json, population, sensor)
-    if population or sensor:
-        raise ConfigError("--population and --sensor need --users")
+        return _tune_robust(params, users, scenarios, objective, options, as_json, population, sensor, out)
+    if population or sensor or out is not None:
+        raise ConfigError("--population, --sensor and --out need --users")
     with err_console.status("tuning K (closed-loop collocation)", spinner="dots"):
         result = tune_gains(compose(params), options)
     payload = {**result.to_dict(), "preset": params.name, "J_paper_published": 1000.2}
@@ -351,7 +353,7 @@ def tune(
         "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
 
 
-def _tune_robust(params, users, scenarios, objective, options, as_json, population=0, sensor=False):
+def _tune_robust(params, users, scenarios, objective, options, as_json, population=0, sensor=False, out=None):
     from wheeliekit.ocp.robust_tuning import OBJECTIVES, robust_tune
 
     try:
@@ -362,6 +364,8 @@ def _tune_robust(params, users, scenarios, objective, options, as_json, populati
         raise ConfigError(f"--objective {objective!r} is not allowed; expected mean or worst")
     if not 0 <= population <= 200_000:
         raise ConfigError(f"--population = {population} is not allowed; expected an integer in [0, 200000]")
+    if out is not None:
+        out = _out_dir(out)
     with err_console.status(f"tuning one K for {scenarios} users ({objective})", spinner="dots"):
         result = robust_tune(box, scenarios, objective, options, base=params)
     extra = {}
@@ -382,6 +386,9 @@ def _tune_robust(params, users, scenarios, objective, options, as_json, populati
             with err_console.status("φ-sensor offset runs", spinner="dots"):
                 extra["sensor"] = sensor_error_study(compose(params), gains,
                                                      torque_max=options.torque_max).to_dict()
+    if out is not None:
+        from wheeliekit.reports.robust_pages import write_robust_tuning
+        extra["outputs"] = write_robust_tuning(result, out, extra.get("population"), extra.get("sensor"))
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, **extra})
     else:
@@ -397,6 +404,8 @@ def _tune_robust(params, users, scenarios, objective, options, as_json, populati
             _print_frame(pd.DataFrame(extra["population"]["rows"]))
         if "sensor" in extra:
             out_console.print(_kv_table("Tolerated φ-sensor offset [rad]", extra["sensor"]["tolerated_offset"]))
+        if "outputs" in extra:
+            out_console.print(_kv_table("Written", extra["outputs"]))
     if not result.success:
         raise typer.Exit(1)
 

@@ -1,0 +1,89 @@
+"""The page of one K tuned over a box of users (issue 18): the regret map, the per-user table, the
+success rates over random users and the φ-sensor offset runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import plotly.graph_objects as go
+
+from wheeliekit.ocp.robust_tuning import SCENARIO_COLUMNS, RobustTuningResult
+from wheeliekit.reports.html import Page
+
+_UNITS = {"J_robust": ("N²·s", SCENARIO_COLUMNS["J_robust"]), "J_own": ("N²·s", SCENARIO_COLUMNS["J_own"]),
+          "J_paper": ("N²·s", SCENARIO_COLUMNS["J_paper"]), "regret_pct": ("%", SCENARIO_COLUMNS["regret_pct"]),
+          "paper_vs_robust_pct": ("%", SCENARIO_COLUMNS["paper_vs_robust_pct"]),
+          "peak_torque_robust": ("N·m", SCENARIO_COLUMNS["peak_torque_robust"]),
+          "paper_settled": ("-", SCENARIO_COLUMNS["paper_settled"]),
+          "own_success": ("-", SCENARIO_COLUMNS["own_success"])}
+
+
+def regret_figures(result: RobustTuningResult) -> list[tuple[str, go.Figure]]:
+    """Regret [%] over the first two box parameters, one panel per value of the third (a grid),
+    or a scatter of the first two coloured by regret (a sample or fewer parameters)."""
+    f = result.to_frame()
+    names = list(result.box)
+    if len(names) == 1:
+        fig = go.Figure(go.Scatter(x=f[names[0]], y=f["regret_pct"], mode="markers+lines"))
+        fig.update_layout(xaxis_title=names[0], yaxis_title="regret [%]")
+        return [("Regret against each user's own K", fig)]
+    x, y = names[0], names[-1]
+    rest = [n for n in names if n not in (x, y)]
+    groups = f.groupby(rest[0]) if rest and f[rest[0]].nunique() <= 6 else [("all users", f)]
+    panels = []
+    for value, sub in groups:
+        grid = sub.pivot_table(index=y, columns=x, values="regret_pct", aggfunc="mean")
+        if grid.isna().to_numpy().any() or len(grid) < 2 or len(grid.columns) < 2:
+            fig = go.Figure(go.Scatter(x=sub[x], y=sub[y], mode="markers", marker=dict(
+                color=sub["regret_pct"], colorscale="Viridis", size=12, colorbar=dict(title="regret [%]"))))
+        else:
+            fig = go.Figure(go.Heatmap(x=grid.columns, y=grid.index, z=grid.to_numpy(), colorscale="Viridis",
+                                       colorbar=dict(title="regret [%]"), text=grid.round(1).to_numpy(),
+                                       texttemplate="%{text}"))
+        fig.update_layout(xaxis_title=x, yaxis_title=y, height=380, margin=dict(l=70, r=20, t=20, b=50))
+        label = f"{rest[0]} = {value:g}" if rest and not isinstance(value, str) else str(value)
+        panels.append((f"Regret [%], {label}", fig))
+    return panels
+
+
+def robust_tuning_page(result: RobustTuningResult, population: dict | None = None,
+                       sensor: dict | None = None) -> Page:
+    page = Page(f"One K for {len(result.scenarios)} users ({result.objective} effort)",
+                f"{result.message}; K = {', '.join(f'{k:.5g}' for k in result.K)}; J_mean = {result.J_mean:.1f}, "
+                f"J_worst = {result.J_worst:.1f} N²·s (paper's K: {result.J_mean_paper:.1f} / "
+                f"{result.J_worst_paper:.1f}); regret max {result.regret_max:.2f} %")
+    page.figures("The price of robustness: each user's effort with the robust K against its own tuned K",
+                 regret_figures(result))
+    page.table("Per user", result.to_frame(), _UNITS,
+               note=f"The paper's K meets the same constraints on {result.paper_settled} of "
+                    f"{len(result.scenarios)} users.")
+    if population:
+        page.table("Success over random users (batch simulator, paper §5.3 run)", pd.DataFrame(population["rows"]),
+                   {"success_rate": ("%", "users whose run succeeded")})
+    if sensor:
+        runs = pd.DataFrame(sensor["runs"])
+        fig = go.Figure()
+        for law, sub in runs[runs["gain_scale"] == 1.0].groupby("law"):
+            sub = sub.sort_values("offset")
+            fig.add_trace(go.Scatter(x=sub["offset"], y=sub["final_speed"], mode="lines+markers", name=law))
+        fig.update_layout(xaxis_title="φ-sensor offset δ [rad]", yaxis_title="steady speed R·θ̇(tf) [m/s]")
+        page.chart("φ-sensor offset: the lean settles, the chair drifts", fig,
+                   note=f"Tolerated |δ| [rad] (no fall, touchdown, unsettled lean or drift above "
+                        f"{sensor['speed_max']} m/s): " + ", ".join(f"{k} {v:g}" for k, v in
+                                                                    sensor["tolerated_offset"].items()))
+        page.table("φ-sensor offset runs", runs, {k: v for k, v in {
+            "offset": ("rad", ""), "final_phi": ("rad", ""), "final_dtheta": ("rad/s", ""),
+            "final_speed": ("m/s", ""), "predicted_dtheta": ("rad/s", "−K_φ·δ / K_θ̇"),
+            "peak_torque": ("N·m", ""), "liftoff_s": ("s", "")}.items()}, filter_by="law")
+    page.parameters("Options", result.options)
+    return page
+
+
+def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, sensor=None) -> dict:
+    """robust_tuning.html and scenarios.csv in ``out``; returns {name: path}."""
+    out = Path(out)
+    csv = out / "scenarios.csv"
+    result.to_frame().to_csv(csv, index=False)
+    html = robust_tuning_page(result, population, sensor).write(out / "robust_tuning.html")
+    return {"page": str(html), "scenarios": str(csv)}
