@@ -216,6 +216,19 @@ def _reproduce(out, progress, workers) -> dict:
     write_fitting(fit, out / "fitting")
     pages.append(("Fitting: rear-axle offsets for 75 kg, 1.75 m, 60 N·m", "fitting/fitting.html"))
 
+    say("beyond the paper: one K for a box of users, the φ-sensor claim")
+    from wheeliekit.ocp.robust_tuning import robust_tune
+    from wheeliekit.reports.robust_pages import write_robust_tuning
+    from wheeliekit.robustness.population import success_rates
+    from wheeliekit.robustness.sensor_error import sensor_error_study
+    from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX
+    robust = robust_tune(WHEELIE_BOX, 8, "mean", base=nominal)  # README's 27 users: `wheeliekit tune --users`
+    gains = {"paper": PAPER_K, "tuned": tuned.K, "robust": robust.K}
+    population = success_rates(gains, WHEELIE_BOX, 2000, (1.0, 1.5, 2.0), base=nominal).to_dict()
+    write_robust_tuning(robust, out / "robust", population, sensor_error_study(body, gains).to_dict())
+    pages.append(("Beyond the paper: one K for a box of users, its success rates, the φ-sensor claim",
+                  "robust/robust_tuning.html"))
+
     say("writing the reproduction table and the index")
     table = ordered(rows)
     csv = write_table(table.drop(columns="category"), out / "reproduction.csv", REPRODUCTION_COLUMNS)
