@@ -51,7 +51,8 @@ def test_a_standalone_page_gets_its_own_assets(tmp_path):
 
 def test_headers_show_real_units_only_and_parameters_are_rounded():
     assert header_unit("N·m") == "N·m"
-    for placeholder in ("-", "", "(unit)", "(as the searched quantity)", "rad, kg or m", "(parameter)"):
+    for placeholder in ("-", "", "(unit)", "(as the searched quantity)", "rad, kg or m", "(parameter)",
+                        "as the parameter", "see unit"):
         assert header_unit(placeholder) == ""
     page = Page("p").table("t", pd.DataFrame({"published": [1.0], "tau": [2.0]}),
                            {"published": ("(unit)", "printed value"), "tau": ("N·m", "torque")})

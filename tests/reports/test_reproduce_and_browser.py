@@ -183,10 +183,12 @@ def test_the_lift_off_animation_advances_when_played(report):
             chart = page.locator("figure div[data-chart=plotly]").first
             chart.wait_for()
             assert page.locator("figure").first.locator("figcaption").text_content().count("Fig.") >= 1
-            before = chart.evaluate("el => [el._fullLayout.sliders[0].active, el.data[1].x[0]]")
+            probe = ("el => [el._fullLayout.sliders[0].active, el.querySelectorAll('.scatterlayer .trace')[1]"
+                     ".querySelector('path.js-line').getAttribute('d')]")  # the slider and the drawn wheel
+            before = chart.evaluate(probe)
             chart.locator(".updatemenu-button", has_text="play").click()
             page.wait_for_timeout(1500)
-            after = chart.evaluate("el => [el._fullLayout.sliders[0].active, el.data[1].x[0]]")
+            after = chart.evaluate(probe)
             assert after[0] > before[0] and after[1] != before[1], (page_path, before, after)
             page.close()
         browser.close()
@@ -217,7 +219,8 @@ def test_a_two_axis_sweep_draws_a_heat_map(tmp_path):
         chart = page.locator("div[data-chart=plotly]").first
         chart.wait_for()
         assert chart.evaluate("el => el.data[0].type") == "heatmap"
-        assert chart.evaluate("el => el.data[0].z.length") == 14
-        assert chart.locator(".hm image, .heatmaplayer image, .hm").count() > 0
+        assert chart.evaluate("el => el._fullData[0].z.length") == 14  # l4 rows × m4 columns
+        assert chart.evaluate("el => el._fullData[0].z[0].length") == 15
+        assert chart.locator(".hm image").count() > 0  # drawn
         assert not errors
         browser.close()

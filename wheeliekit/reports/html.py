@@ -93,9 +93,10 @@ def _short(value):
 
 
 def header_unit(unit: str) -> str:
-    """The unit a header shows in brackets; '' for none or a placeholder ('-', '(unit)', 'rad, kg or m')."""
+    """The unit a header shows in brackets; '' for none or a placeholder ('-', '(unit)', 'rad, kg or m',
+    'as the parameter', 'see unit')."""
     unit = (unit or "").strip()
-    if unit in ("", "-") or unit.startswith("(") or " or " in unit or "," in unit:
+    if unit in ("", "-") or unit.startswith(("(", "as ", "see ")) or " or " in unit or "," in unit:
         return ""
     return unit
 
@@ -147,7 +148,7 @@ class Page:
             unit, meaning = units.get(name, ("", ""))
             shown_unit = header_unit(unit)
             label = f"{name} [{shown_unit}]" if shown_unit else str(name)
-            title = meaning if not unit or unit == "-" or shown_unit or unit.startswith("(") \
+            title = meaning if not unit or unit == "-" or shown_unit or unit.startswith(("(", "see ")) \
                 else f"{meaning} [{unit}]"
             columns.append({"name": label, "title": title,
                             "cls": "" if pd.api.types.is_numeric_dtype(frame[name]) else "text"})

@@ -27,7 +27,8 @@ FITTING_COLUMNS = {
     "margin": ("m", "centre of mass ahead of the rear axle (static rearward margin)"),
     "margin_ok": ("-", "margin ≥ required"), "ok": ("-", "all three"),
 }
-RANGE_COLUMNS = {"user": ("-", "user"), "stature": ("m", "stature"), "mass": ("kg", "mass"),
+RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
+                 "mass": ("kg", "the user's body mass"),
                  "offset_min": ("m", "smallest offset meeting all three"),
                  "offset_max": ("m", "largest offset meeting all three"),
                  "n_ok": ("-", "offsets meeting all three")}

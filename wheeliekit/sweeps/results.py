@@ -82,12 +82,14 @@ def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
     from wheeliekit.sim.balance import BALANCE_COLUMNS
     from wheeliekit.sweeps.tasks import LIFTOFF_COLUMNS
 
-    known = {**SUMMARY_COLUMNS, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("(as the searched quantity)", f"largest stable {spec.limit.name}" if spec.limit else ""),
+    known = {**SUMMARY_COLUMNS, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
              "limit_evaluations": ("-", "simulations the bisection used"),
+             "table": ("-", "the thesis table the cell belongs to (6.1–6.4)"),
              "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),
              **{f"final_{k}": (BALANCE_COLUMNS[k][0], f"{BALANCE_COLUMNS[k][1]} at the end") for k in ("v", "omega", "dtheta3", "theta3")}}
     out = {**FIXED_COLUMNS, **RUN_COLUMNS}
     for c in frame.columns:
         if c not in out:
-            out[c] = known.get(c, ("(parameter)" if c in spec.parameter_names() else "-", c))
+            out[c] = known.get(c, ("as the parameter" if c in spec.parameter_names() else "-",
+                                   f"the swept parameter {c}" if c in spec.parameter_names() else f"{c} (see the study's task)"))
     return out
