@@ -549,10 +549,19 @@ def _steps(scenarios: list[Scenario], o: WheelieBatchOptions, n_slots: int) -> n
     finals = {sc.t_final for sc in scenarios}
     bounds = {t for sc in scenarios for t in (*sc.breakpoints(), sc.t_rise, sc.t_final) if 0.0 < t <= t_max}
     k, k0 = o.samples_per_step, o.transient_samples_per_step
-    ends = set(grid[k::k].tolist()) | bounds | {t_max}
-    for jump in {0.0} | {t for sc in scenarios for t in sc.breakpoints()}:  # transients: shorter steps
-        after = grid[np.searchsorted(grid, jump)::k0]
-        ends |= set(after[(after > 0.0) & (after < jump + o.transient_window)].tolist())
+    windows = []  # transients: [jump, jump + transient_window), overlapping ones merged
+    for jump in sorted({0.0} | {t for sc in scenarios for t in sc.breakpoints()}):
+        if windows and jump <= windows[-1][1]:
+            windows[-1][1] = jump + o.transient_window
+        else:
+            windows.append([jump, jump + o.transient_window])
+    regular = grid[k::k]
+    for a, b in windows:
+        regular = regular[(regular < a) | (regular >= b)]
+    ends = set(regular.tolist()) | bounds | {t_max}
+    for a, b in windows:
+        short = grid[np.searchsorted(grid, a)::k0]
+        ends |= set(short[(short > 0.0) & (short < b)].tolist())
     ends = sorted(ends)
     unused = [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     cols = [np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0] + unused * (n_slots - 1))]
