@@ -87,3 +87,18 @@ def test_a_custom_users_liftoff_page_states_the_user_and_skips_the_paper(nominal
     assert "Beside the paper (§5.2)" not in html and "Not compared" in html
     assert "Computed for this user and chair" in html and "user.mass" in html
     assert html.count('data-chart="plotly"') == 2 and "Fig. 4" in html
+
+
+def test_thesis_tables_in_the_thesis_order_with_units_and_legends():
+    from wheeliekit.reports.thesis_tables import legend, thesis_order, with_units
+
+    frame = pd.DataFrame({"controller": ["smc", "pi", "pi", "lqr"], "quantity": ["l3", "l3", "user_mass", "l4"],
+                          "mode": ["indoor", "joystick", "freerun", "indoor"], "condition": ["1", "2", "2", "1"]})
+    ordered = thesis_order(frame)
+    assert list(zip(ordered["controller"], ordered["quantity"])) == [
+        ("pi", "user_mass"), ("pi", "l3"), ("lqr", "l4"), ("smc", "l3")]
+    assert list(with_units(ordered)["unit"]) == ["kg", "m", "m", "m"]
+    headings = [h for h, _ in legend("6.4")]
+    assert any("modes" in h for h in headings) and any("conditions of Table 6.4" in h for h in headings)
+    conditions = dict(legend("6.4")[1][1].values.tolist())
+    assert conditions["1"].startswith("user leaned forward 15°")

@@ -34,8 +34,8 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         title = "Beside the thesis (rows controller × quantity, columns mode-condition)" \
             if spec.task == "limits" else "Summary"
         if spec.task == "limits":
-            from wheeliekit.reports.thesis_tables import with_units
-            page.table(title, with_units(summary), note="Each value in the row's unit; '≥ x (search bound)': "
+            from wheeliekit.reports.thesis_tables import thesis_order, with_units
+            page.table(title, with_units(thesis_order(summary)), note="Each value in the row's unit; '≥ x (search bound)': "
                        "still stable at the top of the search, a bound and not a limit. Columns are "
                        "mode-condition: see the legend below.")
         else:
@@ -51,9 +51,10 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         from wheeliekit.reports.sweep_charts import metric_chart
         page.chart(*metric_chart(spec, frame, metric, header_unit(columns.get(metric, ("", ""))[0])))
     shown = frame.head(MAX_ROWS_IN_PAGE)
-    if spec.task == "limits":  # a censored value is shown as its bound, never as a number
+    if spec.task == "limits":  # a censored value is shown as its bound, never as a number; thesis order
+        from wheeliekit.reports.thesis_tables import thesis_order
         from wheeliekit.robustness.balance_limits import shown as bounds_shown
-        shown = bounds_shown(shown)
+        shown = bounds_shown(thesis_order(frame).head(MAX_ROWS_IN_PAGE))
     note = f"first {MAX_ROWS_IN_PAGE} of {len(frame)} rows; all are in results.csv" if len(frame) > MAX_ROWS_IN_PAGE else ""
     page.table("Results", shown.drop(columns=[c for c in shown if c.startswith("run_")]), columns, note)
     page.parameters("Specification", {k: v for k, v in spec.model_dump().items() if v not in (None, [], {})})

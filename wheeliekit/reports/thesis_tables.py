@@ -57,3 +57,21 @@ def legend(table: str) -> list[tuple[str, pd.DataFrame]]:
         ("Legend: the rows", pd.DataFrame({"quantity": list(QUANTITY_UNITS), "unit": list(QUANTITY_UNITS.values()),
                                            "meaning": [QUANTITY_MEANING[q] for q in QUANTITY_UNITS]})),
     ]
+
+
+def thesis_order(frame: pd.DataFrame) -> pd.DataFrame:
+    """Rows in the thesis's order: controller (PI, LQR, SMC, then ours), quantity as printed, mode
+    (Freerun, Indoor, Joystick), condition — not the order the study's points happened to finish."""
+    from wheeliekit.robustness.balance_limits import CONTROLLER_ORDER
+
+    ranks = {"controller": list(CONTROLLER_ORDER), "quantity": list(QUANTITY_UNITS), "mode": list(MODES)}
+    keys = [c for c in ("controller", "quantity", "mode", "condition") if c in frame]
+    if not keys:
+        return frame
+
+    def rank(col):
+        order = ranks.get(col.name)
+        if order is None:
+            return col.astype(str)
+        return col.map(lambda v: order.index(v) if v in order else len(order))
+    return frame.sort_values(keys, key=rank, kind="stable").reset_index(drop=True)
