@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 
 CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
-FLAGS = ("-O2", "-fno-math-errno", "-fPIC", "-shared")
+FLAGS = ("-O3", "-fno-math-errno", "-fno-semantic-interposition", "-fPIC", "-shared")
 
 
 @lru_cache(maxsize=None)
