@@ -14,6 +14,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
+
 
 def _median_time(fn, repeat: int) -> float:
     times = []
@@ -191,6 +193,8 @@ def table64_wall_s() -> dict:
 BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,
               "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb,
               "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s}
+BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solve_ivp,
+                  wheelie_population_64k=wheelie_bench.wheelie_population_64k)
 
 
 def main(argv=None) -> int:
