@@ -83,6 +83,7 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
 def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, sensor=None) -> dict:
     """robust_tuning.html and scenarios.csv in ``out``; returns {name: path}."""
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     csv = out / "scenarios.csv"
     result.to_frame().to_csv(csv, index=False)
     html = robust_tuning_page(result, population, sensor).write(out / "robust_tuning.html")
