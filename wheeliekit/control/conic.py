@@ -189,16 +189,21 @@ def _scs(objective, psd, nonneg) -> ConicSolution:
     return ConicSolution(np.array(result["x"]) if status.startswith("optimal") else None, status)
 
 
-def solve_lmis(objective: Affine, psd: list[Affine], nonneg: list[Affine] = ()) -> ConicSolution:
+def solve_lmis(objective: Affine, psd: list[Affine], nonneg: list[Affine] = (),
+               scs_when_inconclusive: bool = False) -> ConicSolution:
     """min objective subject to every (batched) ``psd`` matrix ≽ 0 and every ``nonneg`` entry ≥ 0.
 
     Clarabel; SCS (bounded budget) only when Clarabel cannot run at all (it panics on some badly
     conditioned data). Clarabel's own verdict is final, inconclusive ones included: over every
     certificate of Tables 6.2–6.4 and the overview, none of the 165 SCS answers that used to follow
-    them passed the NumPy checks. Callers check what they use independently (eigenvalues in NumPy)."""
+    them passed the NumPy checks. A design (not a certificate) may ask for SCS after an inconclusive
+    Clarabel (``scs_when_inconclusive``): the robust synthesis does, and checks its gains itself.
+    Callers check what they use independently (eigenvalues in NumPy)."""
     nonneg = list(nonneg)
     try:
-        return _clarabel(objective, psd, nonneg)
+        result = _clarabel(objective, psd, nonneg)
+        if result.found or result.status in ("infeasible", "unbounded") or not scs_when_inconclusive:
+            return result
     except (KeyboardInterrupt, SystemExit):
         raise
     except BaseException:  # noqa: B036 — a Rust PanicException is not an Exception

@@ -56,7 +56,7 @@ def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, f
         psd.append(bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], X]]))
         for j in range(m):
             psd.append(bmat([[np.array([[u_max ** 2]]), Y[j:j + 1]], [Y[j:j + 1].T, X]]))
-    solution = solve_lmis(W.trace(), psd)
+    solution = solve_lmis(W.trace(), psd, scs_when_inconclusive=True)  # a design: SCS may finish it
     if not solution.found:
         raise ValueError(f"robust synthesis infeasible for box {box} ({solution.status})")
     Xv, Yv = X.value(solution.x), Y.value(solution.x)
