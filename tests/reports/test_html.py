@@ -102,3 +102,13 @@ def test_thesis_tables_in_the_thesis_order_with_units_and_legends():
     assert any("modes" in h for h in headings) and any("conditions of Table 6.4" in h for h in headings)
     conditions = dict(legend("6.4")[1][1].values.tolist())
     assert conditions["1"].startswith("user leaned forward 15°")
+
+
+def test_a_printed_bound_is_shown_as_printed():
+    from wheeliekit.reports.thesis_tables import printed_bounds
+
+    layout = pd.DataFrame({"controller": ["smc", "pi"], "quantity": ["chassis_mass", "chassis_mass"],
+                           "indoor-1 printed": [2000.0, 269.0], "joystick-1 printed": [2000.0, 945.0]})
+    shown = printed_bounds(layout, "6.4")
+    assert list(shown["indoor-1 printed"]) == ["+2000 (more than 2000)", 269.0]
+    assert list(shown["joystick-1 printed"]) == ["+2000 (more than 2000)", 945.0]

@@ -34,8 +34,8 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         title = "Beside the thesis (rows controller × quantity, columns mode-condition)" \
             if spec.task == "limits" else "Summary"
         if spec.task == "limits":
-            from wheeliekit.reports.thesis_tables import thesis_order, with_units
-            page.table(title, with_units(thesis_order(summary)), note="Each value in the row's unit; '≥ x (search bound)': "
+            from wheeliekit.reports.thesis_tables import printed_bounds, thesis_order, with_units
+            page.table(title, with_units(printed_bounds(thesis_order(summary), spec.table)), note="Each value in the row's unit; '≥ x (search bound)': "
                        "still stable at the top of the search, a bound and not a limit. Columns are "
                        "mode-condition: see the legend below.")
         else:

@@ -75,3 +75,23 @@ def thesis_order(frame: pd.DataFrame) -> pd.DataFrame:
             return col.astype(str)
         return col.map(lambda v: order.index(v) if v in order else len(order))
     return frame.sort_values(keys, key=rank, kind="stable").reset_index(drop=True)
+
+
+def printed_bounds(summary: pd.DataFrame, table: str) -> pd.DataFrame:
+    """The layout with a printed bound as the thesis prints it ('+2000': more than 2000), not as a
+    plain number (reference: TABLE_6_4_ROBUSTNESS["kind"])."""
+    if table != "6.4" or "controller" not in summary or "quantity" not in summary:
+        return summary
+    from wheeliekit import reference_seed001 as printed
+
+    names = {"PI": "pi", "LQR": "lqr", "MD": "smc"}
+    out = summary.copy()
+    for controller, quantities in printed.TABLE_6_4_ROBUSTNESS.get("kind", {}).items():
+        for quantity, cells in quantities.items():
+            for cell, kind in cells.items():
+                column = f"{cell.lower()} printed"
+                rows = (out["controller"] == names.get(controller)) & (out["quantity"] == quantity)
+                if column in out and rows.any() and kind == "lower-bound":
+                    out[column] = out[column].astype(object)
+                    out.loc[rows, column] = [f"+{float(v):g} (more than {float(v):g})" for v in out.loc[rows, column]]
+    return out
