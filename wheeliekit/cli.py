@@ -203,11 +203,15 @@ def liftoff(
         None, "--trunk-range", help="MIN:MAX trunk angle [rad] relative to the frame; MIN is the backrest "
         "(--model trunk; assumed 0:0.52)"),
     objective: str = typer.Option("effort", "--objective", help="effort (∫τ²) | peak (largest |τ|)"),
+    users: Optional[list[str]] = typer.Option(
+        None, "--users", help="NAME=LOW:HIGH, repeatable: one open-loop pattern for a box of users (T = --tf-max "
+        "fixed; every user's ∫τ² is the same, so mean = worst)"),
+    scenarios: int = typer.Option(8, "--scenarios", help="--users: S users (a grid when S = n^d)"),
     out: Path = typer.Option(Path("wheeliekit-out/liftoff"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
     """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page; --model trunk
-    lets the user's trunk help the motor."""
+    lets the user's trunk help the motor; --users one pattern for a box of users."""
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.models.trunk import compose_trunk
     from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
@@ -223,6 +227,9 @@ def liftoff(
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     common = {"method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
               "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max}
+    if users:
+        return _liftoff_robust(params, users, scenarios, model, objective, validated(LiftoffOptions, common),
+                               out, as_json)
     if model == "trunk" or objective == "peak":
         return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range),
                               common, out, as_json)
@@ -246,6 +253,33 @@ def liftoff(
             "iterations": result.iterations, "phi0 [rad]": result.phi0,
             "solve time [s]": result.solve_time_s, **written}))
     if not result.success:  # the solver failed, the input was fine: exit code 1, not 2
+        raise typer.Exit(1)
+
+
+def _liftoff_robust(params, users, scenarios, model, objective, options, out, as_json):
+    from wheeliekit.ocp.robust_liftoff import robust_liftoff
+    from wheeliekit.ocp.robust_tuning import scenario_points
+
+    if model != "rigid" or objective != "effort":
+        raise ConfigError("--users needs --model rigid and --objective effort")
+    try:
+        box = _box(users)
+    except ConfigError as e:
+        raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
+    scenario_points(box, scenarios)  # validates S before any work
+    out = _out_dir(out)
+    with err_console.status(f"one pattern for {scenarios} users", spinner="dots"):
+        result = robust_liftoff(box, scenarios, options.nodes, options.tf_max, options.torque_max, base=params)
+    files = {"scenarios": str(out / "scenarios.csv"), "pattern": str(out / "pattern.csv")}
+    result.to_frame().to_csv(files["scenarios"], index=False)
+    result.pattern.to_csv(files["pattern"], index=False)
+    if as_json:
+        _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
+    else:
+        out_console.print(_kv_table(f"One lift-off pattern for {scenarios} users", {
+            "status": result.message, "J (every user) [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
+            "regret max / mean [%]": f"{result.regret_max:.1f} / {result.regret_mean:.1f}", **files}))
+    if not result.success:
         raise typer.Exit(1)
 
 

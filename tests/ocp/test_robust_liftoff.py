@@ -1,7 +1,11 @@
 """One open-loop pattern for many users (issue 18): exact for one user, and the measured price of
 sharing it between two (open-loop instability: no continuous limit)."""
 
+import json
+
 import pytest
+
+from wheeliekit.cli import main
 
 from wheeliekit.ocp.robust_liftoff import robust_liftoff
 
@@ -28,3 +32,17 @@ def test_two_identical_users_cost_one_and_two_close_users_cost_hundreds_of_times
     assert close.success and far.success
     assert close.J > 50 * close.scenarios["J_own"].max()
     assert close.J == pytest.approx(far.J, rel=0.2)
+
+
+def test_liftoff_users_writes_the_pattern_and_rejects_bad_input(capsys, tmp_path):
+    code = main(["liftoff", "--users", "user.mass=75:75.000000001", "--scenarios", "1", "--nodes", "30",
+                 "--out", str(tmp_path), "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert code == 0 and payload["success"] and payload["J_mean"] == payload["J_worst"] == payload["J"]
+    assert (tmp_path / "pattern.csv").exists() and (tmp_path / "scenarios.csv").exists()
+    for args, message in ((["--users", "user.mass=90:60"], "LOW must be below HIGH"),
+                          (["--users", "user.mass=60:90", "--objective", "peak"], "--objective effort"),
+                          (["--users", "user.mass=60:90", "--scenarios", "0"], "--scenarios = 0")):
+        code = main(["liftoff", *args, "--out", str(tmp_path / "never")])
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and err.count("\n") == 1 and not (tmp_path / "never").exists()
