@@ -665,16 +665,23 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
 
 
 def _lane_matrix(lane, bodies, controllers, scenarios, o, bands, n_ref, n_push) -> np.ndarray:
+    """The lanes' inputs (columns): body, law, fall angle and scenario rows, filled per field."""
     q = np.zeros((lane.size, len(bodies)))
-    per_scenario = {}
-    for i, (b, c, sc) in enumerate(zip(bodies, controllers, scenarios)):
-        if id(sc) not in per_scenario:
-            per_scenario[id(sc)] = _scenario_rows(sc, n_ref, n_push, bands)
-        values = {"p": b.to_vector(), "phi0": b.phi0, "wheelbase": b.wheelbase, "K": np.asarray(c.K, float),
-                  "torque_max": np.inf if c.torque_max is None else c.torque_max,
-                  "fall_angle": o.fall_angle, **per_scenario[id(sc)]}
-        for name, v in values.items():
-            q[lane.slices[name], i] = v
+    q[lane.slices["p"]] = np.array([b.to_vector() for b in bodies]).T
+    q[lane.slices["phi0"]] = [b.phi0 for b in bodies]
+    q[lane.slices["wheelbase"]] = [b.wheelbase for b in bodies]
+    laws = {id(c): c for c in controllers}
+    which = [id(c) for c in controllers]
+    K = {k: np.asarray(c.K, float) for k, c in laws.items()}
+    q[lane.slices["K"]] = np.array([K[k] for k in which]).T
+    q[lane.slices["torque_max"]] = [np.inf if laws[k].torque_max is None else laws[k].torque_max for k in which]
+    q[lane.slices["fall_angle"]] = o.fall_angle
+    rows = {id(sc): _scenario_rows(sc, n_ref, n_push, bands) for sc in scenarios}
+    index = {k: j for j, k in enumerate(rows)}
+    which = [index[id(sc)] for sc in scenarios]
+    for name in next(iter(rows.values())):
+        per_scenario = np.array([np.atleast_1d(r[name]) for r in rows.values()]).T  # (rows, scenarios)
+        q[lane.slices[name]] = per_scenario[:, which]
     return q
 
 
