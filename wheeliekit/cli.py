@@ -268,6 +268,7 @@ def _liftoff_robust(params, users, scenarios, model, objective, options, out, as
         raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
     scenario_points(box, scenarios)  # validates S before any work
     out = _out_dir(out)
+    out.mkdir(parents=True, exist_ok=True)
     with err_console.status(f"one pattern for {scenarios} users", spinner="dots"):
         result = robust_liftoff(box, scenarios, options.nodes, options.tf_max, options.torque_max, base=params)
     files = {"scenarios": str(out / "scenarios.csv"), "pattern": str(out / "pattern.csv")}

@@ -19,6 +19,7 @@ def test_one_user_is_the_single_lift_off_relaxed_to_the_terminal_neighbourhood()
     assert r.peak_torque < 120.0
 
 
+@pytest.mark.slow  # about 25 s idle, 65 s on a loaded machine
 def test_two_identical_users_cost_one_and_two_close_users_cost_hundreds_of_times_more():
     """Identical users: J within 0.1 % of the single-user relaxed J. Users 0.02 kg apart: one pattern
     must steer the unstable difference between them, whose response to τ is as small as the
@@ -36,10 +37,11 @@ def test_two_identical_users_cost_one_and_two_close_users_cost_hundreds_of_times
 
 def test_liftoff_users_writes_the_pattern_and_rejects_bad_input(capsys, tmp_path):
     code = main(["liftoff", "--users", "user.mass=75:75.000000001", "--scenarios", "1", "--nodes", "30",
-                 "--out", str(tmp_path), "--json"])
+                 "--out", str(tmp_path / "new" / "folder"), "--json"])
     payload = json.loads(capsys.readouterr().out)
     assert code == 0 and payload["success"] and payload["J_mean"] == payload["J_worst"] == payload["J"]
-    assert (tmp_path / "pattern.csv").exists() and (tmp_path / "scenarios.csv").exists()
+    assert (tmp_path / "new" / "folder" / "pattern.csv").exists()
+    assert (tmp_path / "new" / "folder" / "scenarios.csv").exists()
     for args, message in ((["--users", "user.mass=90:60"], "LOW must be below HIGH"),
                           (["--users", "user.mass=60:90", "--objective", "peak"], "--objective effort"),
                           (["--users", "user.mass=60:90", "--scenarios", "0"], "--scenarios = 0")):

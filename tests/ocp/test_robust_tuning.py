@@ -76,7 +76,7 @@ def run(capsys, *args):
 def test_tune_users_json_fields_and_the_regret_page(capsys, tmp_path):
     code, out, _ = run(capsys, "tune", "--users", "user.mass=60:90", "--users", "user.offset=-0.05:0.1",
                        "--scenarios", "4", "--objective", "worst", "--nodes", "30", "--population", "20",
-                       "--sensor", "--out", str(tmp_path), "--json")
+                       "--sensor", "--out", str(tmp_path / "page"), "--json")
     payload = json.loads(out)
     assert code == 0 and payload["success"] and payload["S"] == 4 and payload["objective"] == "worst"
     assert {"J_mean", "J_worst", "regret_max", "J_worst_paper", "J_mean_paper", "K"} <= payload.keys()
@@ -86,9 +86,9 @@ def test_tune_users_json_fields_and_the_regret_page(capsys, tmp_path):
     assert all(r["users"] == 20 and 0 <= r["success"] <= 20 for r in rows)
     assert set(payload["sensor"]["tolerated_offset"]) == {"paper", "tuned", "robust"}
     assert len(payload["sensor"]["runs"]) == 3 * 12 * 3
-    html = (tmp_path / "robust_tuning.html").read_text()
+    html = (tmp_path / "page" / "robust_tuning.html").read_text()
     assert "heatmap" in html and "Regret [%]" in html and "φ-sensor offset runs" in html
-    assert len((tmp_path / "scenarios.csv").read_text().splitlines()) == 1 + 4
+    assert len((tmp_path / "page" / "scenarios.csv").read_text().splitlines()) == 1 + 4
 
 
 @pytest.mark.parametrize("args, message", [
