@@ -176,25 +176,144 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
 
 def table64_wall_s() -> dict:
     """Wall time to regenerate the shipped Table 6.4 study (`table64`) on 2 workers, and
-    the share the certificates take (baseline: the same study with certify = false, same run)."""
+    the share the certificates take (baseline: the same study with certify = false, same run);
+    CPU times too (this process and its workers), since the machine's cores are shared."""
     import tempfile
 
+    from wheeliekit.reports.stages import cpu_s
     from wheeliekit.sweeps import run_study
     from wheeliekit.sweeps.shipped import load_shipped
     spec = load_shipped("table64")
+    load = _load()
     with tempfile.TemporaryDirectory() as tmp:
+        cpu0 = cpu_s()
         summary = run_study(spec, f"{tmp}/t64", workers=2)
+        cpu1 = cpu_s()
         simulated_only = run_study(spec.model_copy(update={"certify": False}), f"{tmp}/t64s", workers=2)
+        cpu2 = cpu_s()
     return {"value": summary.wall_s, "unit": "s", "goal": 120.0, "points": summary.total,
             "failed": summary.failed, "simulated_only_s": simulated_only.wall_s,
-            "with_certificates_vs_simulated_only": summary.wall_s / simulated_only.wall_s}
+            "with_certificates_vs_simulated_only": summary.wall_s / simulated_only.wall_s,
+            "cpu_s": cpu1 - cpu0, "simulated_only_cpu_s": cpu2 - cpu1,
+            "cpu_with_certificates_vs_simulated_only": (cpu1 - cpu0) / (cpu2 - cpu1),
+            "load_average_at_start": load}
+
+
+def lmi_build_vs_dpp(repeat: int = 3) -> dict:
+    """The common-P LMIs of a Table 6.4 cell (LQR, Joystick, user mass 80–250 kg, 6 grid systems) over
+    a decay-rate bisection's α values, per solve: assembled in NumPy for Clarabel (control.conic, what
+    the package does) against cvxpy with Parameters in DPP form (compiled once, re-solved) and
+    against cvxpy rebuilt at every solve (the package before); same problem, same solver."""
+    import warnings
+
+    import cvxpy as cp
+    import numpy as np
+
+    from wheeliekit.control.balance_designs import design_balance, plant_params
+    from wheeliekit.control.conic import solve_lmis, variables
+    from wheeliekit.robustness.certificates import loop_of
+    from wheeliekit.robustness.lyapunov import LMI_MARGIN, conditioning
+
+    system = loop_of(design_balance("lqr", "joystick", "derived-fit"), plant_params("derived-fit"))
+    systems = np.array([system({"m4": float(m)}) for m in np.linspace(80.0, 250.0, 6)])
+    n, alphas = systems.shape[1], [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0]
+    data = []
+    for a in alphas:
+        R = conditioning(systems, a)
+        S = R @ systems @ np.linalg.inv(R)
+        data.append((a, S, LMI_MARGIN * max(1.0, np.linalg.norm(S, 2, axis=(1, 2)).max())))
+
+    def ours(a, S, margin):
+        (P,) = variables(("sym", n))
+        lmi = -(np.swapaxes(S, 1, 2) @ P + P @ S + 2 * a * P) - margin * np.eye(n)
+        sol = solve_lmis(P.trace(), [P - np.eye(n), lmi], [1e6 - P.trace()])
+        return float(np.trace(P.value(sol.x))) if sol.found else None
+
+    def problem(S_list, a, margin):
+        P = cp.Variable((n, n), symmetric=True)
+        cons = [P >> np.eye(n), cp.trace(P) <= 1e6]
+        cons += [A.T @ P + P @ A + 2 * a * P << -margin * np.eye(n) for A in S_list]
+        return P, cp.Problem(cp.Minimize(cp.trace(P)), cons)
+
+    def rebuilt(a, S, margin):
+        P, prob = problem(list(S), a, margin)
+        prob.solve(solver=cp.CLARABEL)
+        return prob.value if prob.status.startswith("optimal") else None
+
+    params = [cp.Parameter((n, n)) for _ in range(len(systems))]
+    alpha, margin_p = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
+    _, dpp_problem = problem(params, alpha, margin_p)
+
+    def dpp(a, S, margin):
+        for p, A in zip(params, S):
+            p.value = A
+        alpha.value, margin_p.value = a, margin
+        dpp_problem.solve(solver=cp.CLARABEL)
+        return dpp_problem.value if dpp_problem.status.startswith("optimal") else None
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+        start = time.perf_counter()
+        dpp(*data[0])  # compiles
+        dpp_first = time.perf_counter() - start
+        per_solve, values = {}, {}
+        for name, fn in (("ours", ours), ("dpp", dpp), ("rebuilt", rebuilt)):
+            times = []
+            for _ in range(repeat):
+                start = time.perf_counter()
+                values[name] = [fn(*d) for d in data]
+                times.append((time.perf_counter() - start) / len(data))
+            per_solve[name] = min(times)
+    agree = max(abs(x - y) / abs(x) for x, y in zip(values["ours"], values["rebuilt"]) if x and y)
+    return {"value": per_solve["ours"] * 1e3, "unit": "ms per solve (assembled in NumPy, Clarabel)",
+            "dpp_ms_per_solve": per_solve["dpp"] * 1e3, "dpp_first_solve_with_compile_s": dpp_first,
+            "rebuilt_ms_per_solve": per_solve["rebuilt"] * 1e3, "ratio_dpp_over_ours": per_solve["dpp"] / per_solve["ours"],
+            "ratio_rebuilt_over_ours": per_solve["rebuilt"] / per_solve["ours"], "solves": len(data),
+            "feasible": sum(v is not None for v in values["ours"]), "max_rel_objective_difference": agree}
+
+
+def _load() -> float:
+    """The machine's 1-minute load average (2 cores: above 2, others share them)."""
+    return float(Path("/proc/loadavg").read_text().split()[0])
+
+
+def reproduce_wall_s() -> dict:
+    """Wall time of `wheeliekit reproduce --workers 2` (a fresh process, as a user runs it), split by
+    the stages the command reports (its JSON's stage_s), with each stage's CPU time (stage_cpu_s:
+    the process and its workers) and the machine's load when it started."""
+    import resource
+    import subprocess
+    import tempfile
+    load = _load()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "wheeliekit", "reproduce", "--out", f"{tmp}/report",
+                               "--workers", "2", "--json"], capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = json.loads(done.stdout)
+    stages = out["stage_s"]
+    return {"value": wall, "unit": "s", "goal": 60.0, "stage_s": stages, "stage_cpu_s": out.get("stage_cpu_s"),
+            "stages_total_s": sum(stages.values()), "startup_and_exit_s": wall - sum(stages.values()),
+            "cpu_s": (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime),
+            "load_average_at_start": load}
 
 
 BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,
               "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb,
-              "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s}
+              "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s,
+              "lmi_build_vs_dpp": lmi_build_vs_dpp, "reproduce_wall_s": reproduce_wall_s}
 BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solve_ivp,
                   wheelie_population_64k=wheelie_bench.wheelie_population_64k)
+
+
+def _short(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_short(v)}" for k, v in value.items()) + "}"
+    return str(value)
 
 
 def main(argv=None) -> int:
@@ -208,8 +327,7 @@ def main(argv=None) -> int:
         print(json.dumps(results))
     else:
         for name, res in results.items():
-            print(name, ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
-                                  for k, v in res.items()))
+            print(name, ", ".join(f"{k} = {_short(v)}" for k, v in res.items()))
     return 0
 
 

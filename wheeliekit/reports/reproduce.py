@@ -14,6 +14,7 @@ from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF, SEED000_TABLE1
 from wheeliekit.reports import verdicts
 from wheeliekit.reports.html import report_folder
 from wheeliekit.reports.reproduction_index import index_page, ordered, row as _judged_row, table_order
+from wheeliekit.reports.stages import StageClock
 from wheeliekit.reports.tables import write_table
 
 REPRODUCTION_COLUMNS = {
@@ -123,7 +124,7 @@ def _reproduce(out, progress, workers) -> dict:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    say = progress or (lambda step: None)
+    say = StageClock(progress)  # each message starts a stage; say.finish() gives their wall times
     rows, pages = [], []
     nominal = preset("agile2009-nominal")
 
@@ -191,8 +192,8 @@ def _reproduce(out, progress, workers) -> dict:
     write_designs(designs, linear, out / "designs")
     pages.append(("Seed 001 designs beside the thesis", "designs/designs.html"))
 
-    say("seed 001: Tables 6.1–6.4 (sweeps)")
     for number in ("61", "62", "63", "64"):
+        say(f"seed 001: Table {number[0]}.{number[1]} (sweep)")
         folder = out / "tables" / f"table{number}"
         spec = load_shipped(f"table{number}")
         run_study(spec, folder, workers=workers, resume=(folder / "study.sqlite").exists())
@@ -235,4 +236,5 @@ def _reproduce(out, progress, workers) -> dict:
     index = index_page(table, pages, EXPLANATIONS)
     index.write(out / "index.html")
     return {"index": str(out / "index.html"), "reproduction_csv": str(csv), "rows": len(table),
-            "pages": [str(out / href) for _, href in pages] + [str(out / "index.html")]}
+            "pages": [str(out / href) for _, href in pages] + [str(out / "index.html")],
+            "stage_s": say.finish(), "stage_cpu_s": say.stage_cpu_s}
