@@ -7,7 +7,7 @@ import re
 import pandas as pd
 import pytest
 
-KNOWN_UNCOMPUTED = "indoor-1"  # Table 6.4 Indoor-1: unstable at the nominal parameters (README)
+CENSORED = "censored"  # a limit at its search's edge is a bound ('≥ 1.0 (search bound)'), not a value
 
 
 def test_readme_first_command_writes_the_full_report(installed):
@@ -16,9 +16,10 @@ def test_readme_first_command_writes_the_full_report(installed):
     print(f"reproduction rows: published 324, ours {len(table)}, tolerance exact")
     assert len(table) == 324
     assert set(table["seed"]) == {"000", "001"}
-    for _, row in table.iterrows():  # every row: a published value and, but for the known cells, ours
+    for _, row in table.iterrows():  # every row: a published value and, but for censored cells, ours
         assert math.isfinite(row["published"]), row["quantity"]
-        assert math.isfinite(row["reproduced"]) or KNOWN_UNCOMPUTED in row["quantity"], row["quantity"]
+        assert math.isfinite(row["reproduced"]) or CENSORED in row["interpretation"], row["quantity"]
+        assert row["verdict"] in ("within", "explained", "differs"), row["quantity"]
     index = (report / "index.html").read_text(encoding="utf-8")
     links = re.findall(r'href="([^"#]+\.html)"', index)
     assert len(links) >= 9
