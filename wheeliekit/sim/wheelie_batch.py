@@ -676,7 +676,7 @@ def _lane_matrix(lane, bodies, controllers, scenarios, o, bands, n_ref, n_push) 
     q[lane.slices["K"]] = np.array([K[k] for k in which]).T
     q[lane.slices["torque_max"]] = [np.inf if laws[k].torque_max is None else laws[k].torque_max for k in which]
     q[lane.slices["fall_angle"]] = o.fall_angle
-    rows = {id(sc): _scenario_rows(sc, n_ref, n_push, bands) for sc in scenarios}
+    rows = {k: _scenario_rows(sc, n_ref, n_push, bands) for k, sc in {id(sc): sc for sc in scenarios}.items()}
     index = {k: j for j, k in enumerate(rows)}
     which = [index[id(sc)] for sc in scenarios]
     for name in next(iter(rows.values())):
