@@ -650,7 +650,7 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
     last[0], last[2:] = last[1], 0.0
     last[3::SLOT] = -1.0
     info = np.hstack([info, np.repeat(last, n_calls * S - info.shape[1], axis=1)])  # zero-length padding
-    calls = [info[:, k * S:(k + 1) * S] for k in range(n_calls)]
+    calls = [ca.DM(info[:, k * S:(k + 1) * S]) for k in range(n_calls)]
     finals, rows = [], []
     for start in range(0, n, o.lanes_per_chunk):
         q = lanes[:, start:start + o.lanes_per_chunk]
@@ -708,22 +708,23 @@ def _run_chunk(block, q, lane, calls, o, record, n_slots):
     q = np.hstack([q, np.repeat(q[:, :1], blocks * L - used, axis=1)])
     n = q.shape[1]
     fn = _mapped(block, blocks, o.threads)
-    z = _initial_state(q, lane)
+    z, q = ca.DM(_initial_state(q, lane)), ca.DM(q)  # kept as DM between calls: no conversions
+    status = STATE.slices["status"].start
     rows = [[] for _ in range(n)] if record else []
     for cols in calls:
         out = fn(z, cols, q)
         if record:
-            z = np.asarray(out[0])
+            z = out[0]
             r = np.asarray(out[1]).reshape(len(ROW), -1, n, order="F")  # row, slot of a step, lane
             for i in range(n):
                 keep = r[-1, :, i] == 1
                 if keep.any():
                     rows[i].append(r[:-1, keep, i])
         else:
-            z = np.asarray(out)
-        if (STATE.get(z, "status") != RUNNING).all():
+            z = out
+        if (np.asarray(z[status, :]) != RUNNING).all():
             break
-    return z[:, :used], rows[:used] if record else rows
+    return np.asarray(z)[:, :used], rows[:used] if record else rows
 
 
 def _has_sample(grid: np.ndarray, t_end: np.ndarray, lo, hi) -> np.ndarray:
