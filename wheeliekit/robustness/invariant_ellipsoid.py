@@ -106,9 +106,10 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
     m = loops[0].B.shape[1]
     u_max = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
     R = conditioning([lp.A + lp.B @ lp.G for lp in loops])
+    lmi_loops = _distinct(loops)  # identical loops (e.g. a symmetric plant's Jacobians at ±x) once
 
     def attempt(reach):
-        solution, status = _solve_lmis(loops, R, u_max, d, bounds, reach)
+        solution, status = _solve_lmis(lmi_loops, R, u_max, d, bounds, reach)
         if solution is None:
             return RegionCertificate.refused(status, u_max, d, loops, bounds)
         P, H = solution
@@ -133,6 +134,18 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
         else:
             hi = mid
     return found or best
+
+
+def _distinct(loops: list[LoopVertex]) -> list[LoopVertex]:
+    """The loops without exact repeats (their LMIs would be imposed twice); the certificate is still
+    checked on every loop."""
+    seen, out = set(), []
+    for lp in loops:
+        key = b"".join(np.ascontiguousarray(m).tobytes() for m in (lp.A, lp.B, lp.G, 0 if lp.E is None else lp.E))
+        if key not in seen:
+            seen.add(key)
+            out.append(lp)
+    return out
 
 
 def _solve_lmis(loops, R, u_max, d, bounds, reach):
