@@ -75,8 +75,8 @@ def certified_search(params: BalanceParams, name: str, bracket: tuple[float, flo
 
 
 def _searched(value: float, end: float) -> tuple[float, str]:
-    """(value, censoring) of an interval search: the whole range certified → (end, upper); not even
-    its first step → (start is unknown here: NaN, lower)."""
+    """(value, censoring) of an interval search: the whole range certified → (end, "upper"); not even
+    its first step → (NaN, "lower"), for which the caller reports the search's start."""
     if math.isnan(value):
         return value, "lower"
     return value, "upper" if value >= end else ""
