@@ -122,6 +122,22 @@ def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.0
     return float(t[k - 1] + (a - limit) / (a - b) * (t[k] - t[k - 1]))
 
 
+
+def run_ipopt(solver, x0, lbx, ubx, lbg, ubg, p) -> tuple[np.ndarray, str, bool, str, int, float]:
+    """One IPOPT solve that never raises: (w, status, success, message, iterations, wall s); an
+    evaluation error (NaN, Inf) inside IPOPT comes back as status "error" with the start x0."""
+    start = time.perf_counter()
+    try:
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+        stats = solver.stats()
+        status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
+        message, iters = _message(status), int(stats.get("iter_count", -1))
+        w = np.asarray(sol["x"]).ravel()
+    except RuntimeError as exc:
+        status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
+    return w, status, success, message, iters, time.perf_counter() - start
+
+
 class LiftoffProblem:
     """The transcribed NLP for one set of options; solve it for any body, many times."""
 
@@ -215,16 +231,7 @@ class LiftoffProblem:
         lbx, ubx, lbg, ubg = self._bounds(body)
         x0 = self._guess(body, warm_start)
         pv = body.to_vector()
-        start = time.perf_counter()
-        try:
-            sol = self._solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=pv)
-            stats = self._solver.stats()
-            status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
-            message, iters = _message(status), int(stats.get("iter_count", -1))
-            w = np.asarray(sol["x"]).ravel()
-        except RuntimeError as exc:  # evaluation errors (NaN, Inf) inside IPOPT
-            status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
-        elapsed = time.perf_counter() - start
+        w, status, success, message, iters, elapsed = run_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
         return self._result(body, w, status, success, message, iters, elapsed)
 
     def _result(self, body, w, status, success, message, iters, elapsed) -> LiftoffResult:

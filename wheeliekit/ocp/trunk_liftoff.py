@@ -15,7 +15,6 @@ Locked (ψ ≡ ψ_start, the hip holding whatever it must), phase 2 is today's p
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -28,7 +27,7 @@ from wheeliekit.errors import ParameterError
 from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
                                      compose_trunk, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
-from wheeliekit.ocp.liftoff import LiftoffResult, _message, rise_time
+from wheeliekit.ocp.liftoff import LiftoffResult, rise_time, run_ipopt
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.params.validation import validated
@@ -352,16 +351,7 @@ class TrunkLiftoffProblem:
         lbx, ubx, lbg, ubg = self._bounds(body, limits)
         x0 = np.clip(self._guess(body, warm_start), lbx, ubx)
         pv = body.to_vector()
-        start = time.perf_counter()
-        try:
-            sol = self._solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=pv)
-            stats = self._solver.stats()
-            status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
-            message, iters = _message(status), int(stats.get("iter_count", -1))
-            w = np.asarray(sol["x"]).ravel()
-        except RuntimeError as exc:  # evaluation errors (NaN, Inf) inside IPOPT
-            status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
-        elapsed = time.perf_counter() - start
+        w, status, success, message, iters, elapsed = run_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
         return self._result(body, limits, pv, w, status, success, message, iters, elapsed)
 
     def _result(self, body, limits, pv, w, status, success, message, iters, elapsed) -> TrunkLiftoffResult:
