@@ -60,7 +60,8 @@ def compiled(f: ca.Function) -> ca.Function:
     library = folder / f"{name}-{key}.so"
     if not library.exists():
         stem = folder / f"{name}-{key}.{os.getpid()}"
-        c_file, partial = stem.with_suffix(".c"), stem.with_suffix(".so.part")
+        c_file, partial = Path(f"{stem}.c"), Path(f"{stem}.so.part")  # per process (with_suffix
+        # would drop the pid, and two workers compiling the same code would share one file)
         c_file.write_text(source)
         done = subprocess.run([cc, *FLAGS, str(c_file), "-o", str(partial), "-lm"],
                               capture_output=True, text=True)
