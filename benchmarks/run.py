@@ -139,9 +139,12 @@ def sweep_100k_peak_memory_mb() -> dict:
 
 
 def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
-    """Per-point throughput: the batch simulator (RK4, 2 ms, compiled, 2 threads) against a loop of
-    scipy solve_ivp (LSODA, rtol 1e-7) on the same closed loop (LQR, Joystick, released at 0.1 rad,
-    10 s, user mass varied); accuracy = largest final-state difference between the two."""
+    """Per-point throughput of the batch simulator (Rosenbrock ROS34PW2 at 20 ms with located kinks
+    and error-controlled substeps, compiled, 2 threads; the median of 3 calls) against a loop of scipy
+    solve_ivp (LSODA, rtol 1e-7) on the same closed loop (Joystick, released at 0.1 rad, 10 s, user
+    mass varied), for the LQR and for the sliding mode, on the chair with geometric inertias (the
+    benchmark's plant since it exists) and on the fitted one (the tables'); accuracy = the largest
+    final-state difference between the two. ``value`` is the smaller of the two laws' ratios."""
     import numpy as np
 
     from wheeliekit.control.balance_designs import design_balance, plant_params
@@ -150,28 +153,37 @@ def batch_vs_solve_ivp(n_batch: int = 256, n_single: int = 8) -> dict:
     from wheeliekit.sim.balance_scenarios import balance_scenario
     from wheeliekit.sim.batch import simulate_batch
 
-    params = plant_params("derived")
-    controller = design_balance("lqr", "joystick")
+    out = {}
     masses = np.linspace(60.0, 140.0, n_batch)
-    inputs = batch_inputs(params, "joystick", [{"m4": m, "theta3_0": 0.1} for m in masses])
-    start = time.perf_counter()
-    simulate_batch(controller, *inputs, 10.0)  # compiles
-    first = time.perf_counter() - start
-    start = time.perf_counter()
-    res = simulate_batch(controller, *inputs, 10.0)
-    batch = (time.perf_counter() - start) / n_batch
     picks = np.linspace(0, n_batch - 1, n_single).astype(int)
-    start = time.perf_counter()
-    diffs = []
-    for k in picks:
-        run = simulate_balance(params.model_copy(update={"m4": float(masses[k])}), controller,
-                               balance_scenario("initial-tilt", "joystick"))
-        diffs.append(np.max(np.abs(np.array(list(run.final_state().values())) - res.final[:, k])))
-    single = (time.perf_counter() - start) / n_single
-    return {"value": single / batch, "unit": "throughput ratio", "goal": 100.0,
-            "batch_per_point_ms": 1e3 * batch, "solve_ivp_per_point_ms": 1e3 * single,
-            "first_call_with_compile_s": first, "max_final_state_difference": float(max(diffs)),
-            "points": n_batch}
+    for plant, tag in (("derived", ""), ("derived-fit", "_fit")):
+        params = plant_params(plant)
+        inputs = batch_inputs(params, "joystick", [{"m4": m, "theta3_0": 0.1} for m in masses])
+        for law in ("lqr", "smc"):
+            controller = design_balance(law, "joystick", plant)
+            start = time.perf_counter()
+            simulate_batch(controller, *inputs, 10.0)  # compiles, or loads the cached code
+            first = time.perf_counter() - start
+            calls = []
+            for _ in range(3):
+                start = time.perf_counter()
+                res = simulate_batch(controller, *inputs, 10.0)
+                calls.append(time.perf_counter() - start)
+            batch = statistics.median(calls) / n_batch
+            start = time.perf_counter()
+            diffs = []
+            for k in picks:
+                run = simulate_balance(params.model_copy(update={"m4": float(masses[k])}), controller,
+                                       balance_scenario("initial-tilt", "joystick"))
+                diffs.append(np.max(np.abs(np.array(list(run.final_state().values())) - res.final[:, k])))
+            single = (time.perf_counter() - start) / n_single
+            out.update({f"ratio_{law}{tag}": single / batch, f"batch_per_point_ms_{law}{tag}": 1e3 * batch,
+                        f"solve_ivp_per_point_ms_{law}{tag}": 1e3 * single,
+                        f"max_final_state_difference_{law}{tag}": float(max(diffs)),
+                        f"steps_per_point_{law}{tag}": float(np.mean(res.steps)),
+                        f"first_call_s_{law}{tag}": first})
+    return {"value": min(out["ratio_lqr"], out["ratio_smc"]), "unit": "throughput ratio", "goal": 100.0,
+            **out, "points": n_batch}
 
 
 def table64_wall_s() -> dict:
