@@ -2,11 +2,13 @@
 
 No Python extension is built: the sources (generated controllers, the appendix-C firmware) are
 written to a per-process temporary folder, compiled to a shared library, and loaded. One library
-per distinct source text and flags, kept for the life of the process.
+per distinct source text and flags, kept for the life of the process; the folder is removed when
+the process that made it exits.
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import os
@@ -29,7 +31,15 @@ def compiler() -> str:
 
 @lru_cache(maxsize=None)
 def _folder() -> Path:
-    return Path(tempfile.mkdtemp(prefix="wheeliekit-native-"))
+    folder, owner = Path(tempfile.mkdtemp(prefix="wheeliekit-native-")), os.getpid()
+    atexit.register(_remove, folder, owner)
+    return folder
+
+
+def _remove(folder: Path, owner: int) -> None:
+    """Remove the folder at exit, in the process that made it only (not in forked children)."""
+    if os.getpid() == owner:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def compile_check(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> str:
