@@ -164,6 +164,7 @@ def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
     assert payload["J"] < payload["locked"]["J"] and payload["limits"]["hip_torque_max"] == 50
     html = (tmp_path / "liftoff.html").read_text()
     assert (tmp_path / "trajectory.csv").exists() and '"frames"' in html and "press play" in html
+    assert "Computed for this user and chair" in html and "user.stature" in html
 
 
 def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):

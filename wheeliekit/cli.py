@@ -161,7 +161,7 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
     if model == "trunk":
         with err_console.status("solving lift-off with the trunk moving", spinner="dots"):
             result = TrunkLiftoffProblem(free_options).solve(body, limits, warm_start=locked if locked.success else None)
-    files = write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None)
+    files = write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None, params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         compared = {k: locked.to_dict()[k] for k in ("J", "peak_torque", "peak_hip_torque", "success")}

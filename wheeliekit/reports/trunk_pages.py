@@ -13,6 +13,7 @@ from plotly.subplots import make_subplots
 from wheeliekit.ocp.trunk_liftoff import TRUNK_TRAJECTORY_COLUMNS, TrunkLiftoffResult
 from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.reports.chair_drawing import chair_animation
+from wheeliekit.reports.liftoff_pages import user_and_chair
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
 from wheeliekit.robustness.trunk_fitting import DESIGN_COLUMNS, TrunkDesignTable
@@ -54,8 +55,9 @@ def trunk_summary(result: TrunkLiftoffResult, locked: TrunkLiftoffResult | None 
 
 def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
                        locked: TrunkLiftoffResult | None = None,
-                       title: str = "User-assisted lift-off (trunk and motor)") -> Page:
-    """The two-phase pattern, the animated chair, the numbers beside the locked trunk, the limits."""
+                       title: str = "User-assisted lift-off (trunk and motor)", params=None) -> Page:
+    """The two-phase pattern, the animated chair, the numbers beside the locked trunk, the user and
+    chair it was computed for (``params``, WheelieParams), the limits."""
     traj = result.trajectory
     limits = result.limits
     head = (f"{result.method}, N = {result.nodes} (phase 1: {result.nodes_phase1}); objective "
@@ -75,6 +77,8 @@ def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
         page = Page(f"{title}: the solve failed", f"{head}; NO SOLUTION after {result.iterations} "
                     f"iterations: {result.message}. The curves are IPOPT's last iterate, not a lift-off.")
         page.chart("Last iterate of the failed solve (not a solution)", _pattern_figure(traj))
+    if params is not None:
+        page.table("Computed for this user and chair", user_and_chair(params))
     described = TrunkParams(**limits).describe().drop(columns="name")
     described.insert(0, "name", list(limits))
     page.table("The user's limits (assumed unless a source is given)", described)
@@ -85,7 +89,7 @@ def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
 
 
 def write_trunk_liftoff(result: TrunkLiftoffResult, out: str | Path, drawing: dict | None = None,
-                        locked: TrunkLiftoffResult | None = None) -> dict:
+                        locked: TrunkLiftoffResult | None = None, params=None) -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; a failed solve writes
     last_iterate.csv instead and removes an earlier run's trajectory (as write_liftoff)."""
     out = Path(out)
@@ -96,7 +100,7 @@ def write_trunk_liftoff(result: TrunkLiftoffResult, out: str | Path, drawing: di
     columns = TRUNK_TRAJECTORY_COLUMNS if result.success else {
         k: (u, f"{m} (last iterate of a failed solve)") for k, (u, m) in TRUNK_TRAJECTORY_COLUMNS.items()}
     csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
-    html = trunk_liftoff_page(result, drawing, locked).write(out / "liftoff.html")
+    html = trunk_liftoff_page(result, drawing, locked, params=params).write(out / "liftoff.html")
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
