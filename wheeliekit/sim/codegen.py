@@ -3,7 +3,8 @@
 The generated C source is hashed (with the compiler and its flags); the shared library is kept in
 a content-addressed cache, so a second process — a sweep worker, the next command — loads it in
 milliseconds instead of compiling again. Writes go to a temporary name and are renamed into place,
-so concurrent processes never load a half-written library.
+so concurrent processes never load a half-written library. A load marks the library as used; each
+new compile removes the libraries unused for ``MAX_AGE_DAYS`` and the leftovers of killed compiles.
 """
 
 from __future__ import annotations
@@ -13,12 +14,14 @@ import os
 import shutil
 import subprocess
 import tempfile
+import time
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 
 CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
+MAX_AGE_DAYS = 30  # a cached library unused this long is removed at the next compile
 FLAGS = ("-O3", "-fno-math-errno", "-fno-semantic-interposition", "-fPIC", "-shared")
 
 
@@ -70,4 +73,25 @@ def compiled(f: ca.Function) -> ca.Function:
             partial.unlink(missing_ok=True)
             raise RuntimeError(f"compiling {name} failed: {done.stderr.strip()[:500]}")
         os.replace(partial, library)
+        evict(folder)
+    else:
+        try:
+            os.utime(library)  # used: keeps it from eviction
+        except OSError:
+            pass
     return ca.external(name, str(library))
+
+
+def evict(folder: Path, max_age_days: float = MAX_AGE_DAYS) -> list[Path]:
+    """Remove the libraries of ``folder`` unused for ``max_age_days`` and any partial compile older
+    than a day (a killed process's); return what was removed."""
+    now, removed = time.time(), []
+    for path in folder.iterdir():
+        limit = max_age_days if path.suffix == ".so" else 1.0
+        try:
+            if path.suffix in (".so", ".part", ".c") and now - path.stat().st_mtime > limit * 86400.0:
+                path.unlink()
+                removed.append(path)
+        except OSError:  # removed by another process meanwhile
+            continue
+    return removed
