@@ -133,14 +133,31 @@ class RobustTuningProblem:
         samples = col.samples()
         settled = [x for x, _, t in samples if t * o.horizon >= o.settle_time - 1e-12]
         Xs = ca.vertcat(*col.X)
-        J = col.integral(lambda x, u: law(x) ** 2, o.horizon)
         parts = {"defects": ca.vertcat(*col.defects), "phi": ca.vertcat(*(x[0] for x, _, _ in samples)),
                  "settled": ca.vertcat(*(ca.vertcat(x[0], x[1], x[3]) for x in settled)),
                  "tau": ca.vertcat(*(law(x) for x, _, _ in samples))}
-        one = ca.Function("scenario", [Xs, K, p], [J, *parts.values()])
-        self._one, self._nx = one, Xs.numel()
+        if objective == "worst":
+            # J_s as a running sum C_k of its Simpson panels (N more variables and equalities per
+            # scenario): t ≥ J_s = C_N then touches one column instead of all 4(N+1) states, which
+            # keeps the constraint Jacobian's colouring at a few directions (the S = 27 solve went
+            # from 12 s to 4 s, same optimum)
+            h = o.horizon / o.nodes
+
+            def L(x):
+                return law(x) ** 2
+
+            panels = ca.vertcat(*(h / 6 * (L(col.X[k]) + 4 * L(col.points[2 * k + 1][0]) + L(col.X[k + 1]))
+                                  for k in range(o.nodes)))
+            C = ca.SX.sym("C", o.nodes)
+            parts["defects"] = ca.vertcat(parts["defects"], C - ca.vertcat(0, C[:-1]) - panels)
+            J, V = C[-1], ca.vertcat(Xs, C)
+            self._running = ca.Function("running_effort", [Xs, K, p], [ca.cumsum(panels)])
+        else:
+            J, V = col.integral(lambda x, u: law(x) ** 2, o.horizon), Xs
+        one = ca.Function("scenario", [V, K, p], [J, *parts.values()])
+        self._one, self._nx = one, V.numel()
         self._n = {k: v.numel() for k, v in parts.items()}
-        self._peak = ca.Function("peak", [Xs, K, p], [ca.mmax(ca.fabs(parts["tau"]))])
+        self._peak = ca.Function("peak", [V, K, p], [ca.mmax(ca.fabs(parts["tau"]))])
 
         # S copies as one mapped call (MX): the build stays seconds for S in the tens
         Xall = ca.MX.sym("X", self._nx, S)
@@ -187,6 +204,12 @@ class RobustTuningProblem:
             ubg.append(np.full(self.S, inf))
         return lbx, ubx, np.concatenate(lbg), np.concatenate(ubg)
 
+    def _start(self, states, K, body):
+        """One scenario's block of the initial guess: its states (and, for worst, its running effort)."""
+        if self.objective != "worst":
+            return states
+        return np.concatenate([states, np.asarray(self._running(states, K, body.to_vector())).ravel()])
+
     def _settled(self, body, states) -> bool:
         """Does a simulated closed loop meet the NLP's constraints (at the mesh nodes)?"""
         o = self.options
@@ -204,11 +227,12 @@ class RobustTuningProblem:
         K0 = np.asarray(PAPER_K if K0 is None else K0, float)
         P = np.array([b.to_vector() for b in bodies]).T.ravel(order="F")
         paper_states = [self.single._states(b, PAPER_K) for b in bodies]
-        x0 = [np.concatenate([st.ravel() for st in paper_states]) if np.allclose(K0, PAPER_K) else
-              np.concatenate([self.single._states(b, K0).ravel() for b in bodies]), K0]
+        start_states = paper_states if np.allclose(K0, PAPER_K) else [self.single._states(b, K0) for b in bodies]
+        blocks = [self._start(st.ravel(), K0, b) for st, b in zip(start_states, bodies)]
+        x0 = [np.concatenate(blocks), K0]
         J_paper = np.array([self.single.closed_loop_cost(b, PAPER_K) for b in bodies])
         if self.objective == "worst":
-            x0.append([float(np.max(J_paper)) if np.allclose(K0, PAPER_K) else 1e6])
+            x0.append([max(float(block[-1]) for block in blocks)])  # t = the largest J_s of the start
         lbx, ubx, lbg, ubg = self._bounds([b.phi0 for b in bodies])
         start = time.perf_counter()
         sol = self._solver(x0=np.concatenate([np.ravel(v) for v in x0]), lbx=lbx, ubx=ubx,
