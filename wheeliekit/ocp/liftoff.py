@@ -3,6 +3,11 @@
 min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
 φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free; REFERENCE "known gaps"), tf ≤ tf_max, and φ ≤ φ0 (the front
 wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
+
+A warm start from a converged result of the same problem restarts IPOPT from that result's primal
+and dual solution (``warm_start_init_point``, a small barrier parameter): about 4–5 iterations
+instead of 13 for a neighbouring user; if that fails, the solve falls back to a start from the
+result's trajectory (interpolated, φ scaled to the new φ0) with the ordinary options.
 """
 
 from __future__ import annotations
@@ -87,6 +92,12 @@ class LiftoffResult:
     params: dict  # phase-2 coefficients used, named as in eqs 34/38
     options: dict
     trajectory: pd.DataFrame = field(repr=False)
+    # how IPOPT started: "cold" (the default guess), "guess" (the warm start's trajectory, ordinary
+    # options) or "warm" (the warm start's primal and dual solution); iterations and solve_time_s
+    # count every attempt (a failed warm attempt included)
+    start: str = "cold"
+    # the NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts; not in to_dict
+    nlp_solution: dict | None = field(default=None, repr=False, compare=False)
 
     def to_frame(self) -> pd.DataFrame:
         return self.trajectory.copy()
@@ -126,16 +137,31 @@ def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.0
 def run_ipopt(solver, x0, lbx, ubx, lbg, ubg, p) -> tuple[np.ndarray, str, bool, str, int, float]:
     """One IPOPT solve that never raises: (w, status, success, message, iterations, wall s); an
     evaluation error (NaN, Inf) inside IPOPT comes back as status "error" with the start x0."""
+    w, _, status, success, message, iters, elapsed = _ipopt_call(solver, x0, lbx, ubx, lbg, ubg, p)
+    return w, status, success, message, iters, elapsed
+
+
+def _ipopt_call(solver, x0, lbx, ubx, lbg, ubg, p, duals: dict | None = None):
+    """run_ipopt, started from ``duals`` ({lam_x, lam_g}) too when given; returns (w, the solution's
+    {x, lam_x, lam_g} or None, status, success, message, iterations, wall s)."""
     start = time.perf_counter()
+    given = {"lam_x0": duals["lam_x"], "lam_g0": duals["lam_g"]} if duals is not None else {}
     try:
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p, **given)
         stats = solver.stats()
         status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
         message, iters = _message(status), int(stats.get("iter_count", -1))
         w = np.asarray(sol["x"]).ravel()
+        solution = {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
     except RuntimeError as exc:
-        status, success, message, iters, w = "error", False, str(exc).splitlines()[0], -1, x0
-    return w, status, success, message, iters, time.perf_counter() - start
+        status, success, message, iters, w, solution = "error", False, str(exc).splitlines()[0], -1, x0, None
+    return w, solution, status, success, message, iters, time.perf_counter() - start
+
+
+# IPOPT options of a restart from a neighbour's primal–dual solution (measured on a 10 × 10 user
+# mass × offset grid, HS N = 100: mu_init 1e-4 → 5.1 iterations, 1e-6 → 4.2; smaller bound pushes
+# did not help); everything else as the ordinary solver's
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6}
 
 
 class LiftoffProblem:
@@ -173,6 +199,7 @@ class LiftoffProblem:
                  "honor_original_bounds": "yes"}  # bounds (tf, |τ|) hold exactly
         self._solver = ca.nlpsol("liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
                                                            "error_on_fail": False})
+        self._nlp, self._ipopt, self._warm_solver = nlp, ipopt, None
         xs = ca.horzcat(*[x for x, _, _ in samples])
         us = ca.horzcat(*[u for _, u, _ in samples])
         self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf])
@@ -180,6 +207,19 @@ class LiftoffProblem:
         self.nx_vars = 4 * len(col.X)
         self.nu_vars = len(col.U)
         self.n_vars = w.numel()
+
+    @property
+    def warm_solver(self):
+        """The same NLP with IPOPT's warm-start options (WARM_IPOPT); built on first use from the
+        ordinary solver's derivative functions (about 0.07 s instead of its 0.45 s)."""
+        if self._warm_solver is None:
+            shared = {"grad_f": self._solver.get_function("nlp_grad_f"),
+                      "jac_g": self._solver.get_function("nlp_jac_g"),
+                      "hess_lag": self._solver.get_function("nlp_hess_l")}
+            self._warm_solver = ca.nlpsol("liftoff_warm", "ipopt", self._nlp,
+                                          {"ipopt": {**self._ipopt, **WARM_IPOPT}, "print_time": False,
+                                           "error_on_fail": False, **shared})
+        return self._warm_solver
 
     # -- bounds and guesses ----------------------------------------------------------------
     def _bounds(self, body: WheelieBody):
@@ -225,16 +265,40 @@ class LiftoffProblem:
 
     # -- solve -----------------------------------------------------------------------------
     def solve(self, target: WheelieParams | WheelieBody,
-              warm_start: LiftoffResult | None = None) -> LiftoffResult:
-        """Solve for a parameter set or composed body; failures come back as a result."""
+              warm_start: LiftoffResult | None = None, duals: bool = True) -> LiftoffResult:
+        """Solve for a parameter set or composed body; failures come back as a result.
+
+        A converged ``warm_start`` of this problem (same options) is a primal–dual restart
+        (``duals``; result.start "warm"); any other, or a failed restart, starts IPOPT from its
+        trajectory ("guess")."""
         body = compose(target) if isinstance(target, WheelieParams) else target
         lbx, ubx, lbg, ubg = self._bounds(body)
-        x0 = self._guess(body, warm_start)
         pv = body.to_vector()
-        w, status, success, message, iters, elapsed = run_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
-        return self._result(body, w, status, success, message, iters, elapsed)
+        spent, its = 0.0, 0
+        if duals and self._restartable(warm_start):
+            x0 = self._scaled(warm_start, body)
+            w, sol, status, success, message, iters, elapsed = _ipopt_call(
+                self.warm_solver, x0, lbx, ubx, lbg, ubg, pv, duals=warm_start.nlp_solution)
+            if success:
+                return self._result(body, w, status, success, message, iters, elapsed, "warm", sol)
+            spent, its = elapsed, max(0, iters)
+        x0 = self._guess(body, warm_start)
+        w, sol, status, success, message, iters, elapsed = _ipopt_call(self._solver, x0, lbx, ubx, lbg, ubg, pv)
+        return self._result(body, w, status, success, message, its + iters if iters >= 0 else iters,
+                            spent + elapsed, "cold" if warm_start is None else "guess", sol)
 
-    def _result(self, body, w, status, success, message, iters, elapsed) -> LiftoffResult:
+    def _restartable(self, warm: LiftoffResult | None) -> bool:
+        return (warm is not None and warm.success and warm.nlp_solution is not None
+                and warm.options == self.options.model_dump() and len(warm.nlp_solution["x"]) == self.n_vars)
+
+    def _scaled(self, warm: LiftoffResult, body: WheelieBody) -> np.ndarray:
+        """The warm start's decision vector with φ at the nodes scaled by the φ0 ratio (φ ≤ φ0 holds)."""
+        x0 = np.array(warm.nlp_solution["x"], dtype=float)
+        x0[0:self.nx_vars:4] *= body.phi0 / warm.phi0
+        return x0
+
+    def _result(self, body, w, status, success, message, iters, elapsed, start="cold",
+                solution=None) -> LiftoffResult:
         xs, us, dd, J, tf = (np.asarray(v) for v in self._samples_fn(w, body.to_vector()))
         J, tf = J.item(), tf.item()
         t = self._sample_time * tf
@@ -248,7 +312,8 @@ class LiftoffProblem:
             phi0=body.phi0, rise_time=rise_time(t, traj["phi"].to_numpy(), body.phi0, o.rise_fraction),
             wheel_angle_final=float(traj["theta"].iloc[-1]), status=status, success=success,
             message=message, method=o.method, nodes=o.nodes, solve_time_s=elapsed, iterations=iters,
-            params=body.coefficients(), options=o.model_dump(), trajectory=traj)
+            params=body.coefficients(), options=o.model_dump(), trajectory=traj, start=start,
+            nlp_solution=solution)
 
 
 _MESSAGES = {
