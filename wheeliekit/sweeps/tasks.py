@@ -29,7 +29,9 @@ LIFTOFF_COLUMNS = {  # the solver's fields are named solver_*: "status" is the p
     "wheel_angle_final": ("rad", "rear wheel angle θ(tf); empty when IPOPT failed"),
     "solver_success": ("-", "IPOPT converged (the numbers above are a solution)"),
     "solver_status": ("-", "IPOPT's return status, e.g. Solve_Succeeded, Infeasible_Problem_Detected"),
-    "solver_iterations": ("-", "IPOPT iterations"),
+    "solver_iterations": ("-", "IPOPT iterations (every attempt: a failed warm start and the cold solve after it)"),
+    "solver_start": ("-", "warm: IPOPT restarted from the nearest point its worker had solved; guess: from "
+                          "that point's trajectory; cold: the default start"),
 }
 LIFTOFF_METRICS = tuple(LIFTOFF_COLUMNS)
 TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
@@ -120,12 +122,10 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
         from wheeliekit.robustness.liftoff_torque import liftoff_torque
         lt = liftoff_torque(params)
         return {k: getattr(lt, k) for k in TORQUE_METRICS}
-    from wheeliekit.ocp import LiftoffProblem  # the lift-off task
-    if "problem" not in ctx._controllers:
-        ctx._controllers["problem"] = LiftoffProblem()
-    r = ctx._controllers["problem"].solve(params)
+    from wheeliekit.sweeps.liftoff_worker import solve_point  # the lift-off task
+    r = solve_point(spec, params, {**inputs, **(extra or {})})  # one problem per process, warm-started
     return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
-            "solver_iterations": r.iterations}  # to_dict: no numbers from a failed solve
+            "solver_iterations": r.iterations, "solver_start": r.start}  # to_dict: no numbers from a failed solve
 
 
 def _wheelie_scenario(spec: StudySpec):
@@ -262,6 +262,9 @@ def warm_up(spec_json: str) -> None:
     else:
         from wheeliekit.models.wheelie import front_normal_force, liftoff, phase1, phase2
         phase1(), phase2(), front_normal_force(), liftoff()
+        if spec.task == "liftoff":  # the lift-off NLP and its warm-start solver, built once
+            from wheeliekit.sweeps.liftoff_worker import problem
+            problem()
         if spec.task == "scenario":  # compile (or load) the batch simulator once, before the fork
             from wheeliekit.control.wheelie import paper_gains
             from wheeliekit.sim.wheelie_batch import prepare
