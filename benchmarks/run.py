@@ -14,6 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users (issue 18)
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
 
@@ -320,6 +321,7 @@ BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1"
 BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solve_ivp,
                   wheelie_population_64k=wheelie_bench.wheelie_population_64k)
 BENCHMARKS.update(robust_tuning_s27=robust_tuning_bench.robust_tuning_s27)
+BENCHMARKS.update(liftoff_grid_vs_opti=liftoff_grid_bench.liftoff_grid_vs_opti)
 
 
 def _short(value) -> str:
