@@ -757,7 +757,8 @@ def sweep_run(
     if as_json:
         _print_json(payload)
         return
-    out_console.print(_kv_table(f"Study {spec.name}", payload | {"outputs": ", ".join(files.values())}))
+    shown = {k: v for k, v in payload.items() if k != "stages"}  # the time split: in --json
+    out_console.print(_kv_table(f"Study {spec.name}", shown | {"outputs": ", ".join(files.values())}))
 
 
 @app.command()

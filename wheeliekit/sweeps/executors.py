@@ -39,6 +39,8 @@ class LocalExecutor:
         self.workers = workers or default_workers()
         if self.workers < 1:
             raise ConfigError(f"--workers = {self.workers} is not allowed; expected an integer ≥ 1")
+        # the coordinator's seconds in warm_up, starting the pool (first window) and shutting it down
+        self.stats = {"warm_up_s": 0.0, "pool_start_s": 0.0, "shutdown_s": 0.0}
 
     def describe(self) -> str:
         return f"local pool, {self.workers} worker{'s' if self.workers > 1 else ''}"
@@ -49,10 +51,14 @@ class LocalExecutor:
             for chunk in chunks:
                 yield evaluate_chunk(spec_json, chunk)
             return
-        warm_up(spec_json)  # fork-started workers inherit the built models
+        start = time.perf_counter()
+        warm_up(spec_json)  # fork-started workers inherit the built models and designs
+        self.stats["warm_up_s"] += time.perf_counter() - start
         chunks, window = iter(chunks), 2 * self.workers
         pending, unsent = {}, []  # future → chunk; a chunk a broken pool refused
+        start = time.perf_counter()
         pool = ProcessPoolExecutor(self.workers)
+        first = True
         try:
             while True:
                 while len(pending) < window and (chunk := unsent.pop() if unsent else next(chunks, None)):
@@ -61,6 +67,9 @@ class LocalExecutor:
                     except BrokenProcessPool:
                         unsent.append(chunk)
                         break
+                if first:  # the pool's processes start with the first submit
+                    self.stats["pool_start_s"] += time.perf_counter() - start
+                    first = False
                 if not pending and not unsent:
                     return
                 done = wait(pending, return_when=FIRST_COMPLETED)[0] if pending else set()
@@ -80,7 +89,9 @@ class LocalExecutor:
                         yield _alone(spec_json, chunk)
                     pool = ProcessPoolExecutor(self.workers)
         finally:
+            start = time.perf_counter()
             pool.shutdown(cancel_futures=True)
+            self.stats["shutdown_s"] += time.perf_counter() - start
 
     def close(self) -> None:
         pass

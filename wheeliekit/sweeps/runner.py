@@ -8,7 +8,7 @@ from __future__ import annotations
 import itertools
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -30,6 +30,7 @@ class RunSummary:
     computed: int
     wall_s: float
     executor: str
+    stages: dict = field(default_factory=dict)  # where the time went: see _stages
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -59,12 +60,27 @@ def _chunk_size(spec: StudySpec, pending: int, workers: int) -> int:
     return max(1, min(32, pending // max(1, 8 * workers)))
 
 
+def _chunked(points, size: int, pending: int, workers: int, taper: bool):
+    """Chunks of ``size`` points; with ``taper`` (several workers, no spec.chunk) the last ones
+    shrink to about remaining / (2 × workers), down to one point, so the workers finish together
+    instead of one waiting out the other's last full chunk (measured: 0.4–0.7 s of a 7–9 s run)."""
+    remaining = pending
+    while True:
+        n = max(1, min(size, -(-remaining // (2 * workers)))) if taper else size
+        chunk = list(itertools.islice(points, n))
+        if not chunk:
+            return
+        remaining -= len(chunk)
+        yield chunk
+
+
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False,
               progress: Progress | None = None, spec_file: str | Path | None = None) -> RunSummary:
     """Run (or resume) ``spec`` into ``out``; every finished point is committed before it counts.
 
     ``spec_file`` only names the spec in the resume hint of RunInterrupted (a lost Dask scheduler)."""
+    entered = time.perf_counter()
     out = Path(out)
     check_folder(spec, out, resume)
     executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
@@ -75,7 +91,7 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
         mine = store.lock()  # atomic: of two coordinators that both passed check_folder, one runs
         heartbeat = Heartbeat(store, mine)
         heartbeat.start()
-        return _run(spec, out, executor, store, total, progress, spec_file)
+        return _run(spec, out, executor, store, total, progress, spec_file, entered)
     finally:
         if heartbeat:
             heartbeat.stop()
@@ -86,7 +102,7 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
 
 
 def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progress: Progress | None,
-         spec_file: str | Path | None) -> RunSummary:
+         spec_file: str | Path | None, entered: float | None = None) -> RunSummary:
     """The run proper, under the lock: claim the folder, skip what is committed, run the rest."""
     spec_json = spec.model_dump_json()
     store.claim(spec.spec_hash, json.dumps(json.loads(spec_json), sort_keys=True), total)
@@ -101,15 +117,30 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
             yield {"point_id": point.point_id, "inputs": point.inputs}
 
     n_pending = total - len(done_before)
-    size = _chunk_size(spec, n_pending, getattr(executor, "workers", 2))
-    chunks = iter(lambda it=pending(): list(itertools.islice(it, size)), [])
+    workers = getattr(executor, "workers", 2)
+    size = _chunk_size(spec, n_pending, workers)
+    chunks = _chunked(pending(), size, n_pending, workers, taper=workers > 1 and not spec.chunk)
     start, computed = time.perf_counter(), 0
+    startup = start - (entered if entered is not None else start)
+    wait_s, commit_s, chunk_stats, ends = 0.0, 0.0, [], {}
     counts = store.counts()
     if progress:
         progress(counts["done"], counts["failed"], total)
     try:
-        for results in executor.map_chunks(spec_json, chunks):
+        results_of = iter(executor.map_chunks(spec_json, chunks))
+        while True:
+            t = time.perf_counter()
+            results = next(results_of, None)
+            wait_s += time.perf_counter() - t
+            if results is None:
+                break
+            if results and "chunk" in results[0]:
+                chunk_stats.append(results[0].pop("chunk"))
+            for r in results:
+                ends[r.get("worker", "")] = max(ends.get(r.get("worker", ""), 0.0), r.get("finished", 0.0))
+            t = time.perf_counter()
             store.commit(seq_of, inputs_of, results)
+            commit_s += time.perf_counter() - t
             for r in results:
                 seq_of.pop(r["point_id"], None)
                 inputs_of.pop(r["point_id"], None)
@@ -124,8 +155,35 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
                              f"{out}; resume with: wheeliekit sweep run {spec_file or 'SPEC'} --out {out} "
                              "--resume") from None
     final = store.counts()
-    return RunSummary(total, final["done"], final["failed"], len(done_before), computed,
-                      time.perf_counter() - start, executor.describe())
+    wall = time.perf_counter() - start
+    stages = _stages(wall, startup, wait_s, commit_s, getattr(executor, "stats", {}), chunk_stats, ends, size)
+    return RunSummary(total, final["done"], final["failed"], len(done_before), computed, wall,
+                      executor.describe(), stages)
+
+
+def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executor_stats: dict,
+            chunks: list[dict], ends: dict, size: int) -> dict:
+    """Where a run's time went. The coordinator's wall_s is the sum of warm_up_s, pool_start_s,
+    wait_s (waiting for results: with one worker, the points themselves), commit_s (inside
+    store.commit), shutdown_s and other_s (bookkeeping, progress); startup_s (folder checks, lock,
+    claim) comes before wall_s. The workers' side, summed over chunks: worker_s = chunk_setup_s +
+    design_s + compute_s (worker_cpu_s: their CPU time; below worker_s when others share the cores); idle_s = workers × span − worker_s, span from the first chunk's start to
+    the last chunk's end; tail_s: from the first worker's last result to the last worker's."""
+    warm, pool, shut = (executor_stats.get(k, 0.0) for k in ("warm_up_s", "pool_start_s", "shutdown_s"))
+    wait = max(0.0, wait_s - warm - pool - shut)
+    worker = sum(c["wall_s"] for c in chunks)
+    setup, design = sum(c["setup_s"] for c in chunks), sum(c["design_s"] for c in chunks)
+    workers = {c["worker"] for c in chunks}
+    span = (max(ends.values()) - min(c["started"] for c in chunks)) if chunks and ends else 0.0
+    last = [ends[w] for w in workers if w in ends]
+    return {"startup_s": startup, "warm_up_s": warm, "pool_start_s": pool, "wait_s": wait,
+            "commit_s": commit_s, "shutdown_s": shut,
+            "other_s": max(0.0, wall - warm - pool - wait - commit_s - shut),
+            "chunks": len(chunks), "chunk_size": size, "workers_used": len(workers),
+            "worker_s": worker, "worker_cpu_s": sum(c.get("cpu_s", 0.0) for c in chunks), "chunk_setup_s": setup, "design_s": design,
+            "compute_s": max(0.0, worker - setup - design), "span_s": span,
+            "idle_s": max(0.0, len(workers) * span - worker),
+            "tail_s": (max(last) - min(last)) if last else 0.0}
 
 
 def study_status(out: str | Path) -> dict:

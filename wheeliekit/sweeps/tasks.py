@@ -2,8 +2,11 @@
 search by bisection — for the wheelie (seed 000) or the self-balancing chair (seed 001).
 
 ``evaluate_chunk`` runs in a worker process (local pool or Dask); it designs each controller once
-per chunk and never raises: a failing point comes back as failed with its reason. A chunk of wheelie
-scenario points is one call of the batch hybrid simulator (sim.wheelie_batch).
+per process (a design is deterministic: the memo ``_DESIGNS`` keeps it across chunks, and the local
+pool's ``warm_up`` designs them before the fork) and never raises: a failing point comes back as
+failed with its reason. A chunk of wheelie scenario points is one call of the batch hybrid simulator
+(sim.wheelie_batch). Its first result carries the chunk's timing under ``chunk`` (setup, designs,
+whole chunk), which the runner sums into RunSummary.stages.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ LIMIT_METRICS = ("limit", "limit_evaluations", "stable_at_low", "stable_at_high"
 TABLE_METRICS = ("limit", "limit_censored", "printed", "diff", "reason_above", "certified", "certified_censored",
                  "certified_by")
 NOISE_SCALE = (0.01, 0.01, 0.01, 0.002)  # σ of v, ω, θ̇3, θ3 measurement noise per unit sensor_noise
+_DESIGNS: dict = {}  # (spec JSON, design key) → controller, per process; designs are deterministic
+_DESIGNS_MAX = 64  # a long-lived Dask worker running many studies keeps at most this many
 
 
 def metric_names(spec: StudySpec) -> tuple[str, ...]:
@@ -78,12 +83,29 @@ def with_values(spec: StudySpec, base, values: dict):
 
 
 class _Context:
-    """Per-chunk state: the spec, the base parameters and the controllers designed on them."""
+    """Per-chunk state: the spec, the base parameters and the controllers designed on them (from the
+    process's memo when an earlier chunk of the same spec designed them); design_s: time designing."""
 
-    def __init__(self, spec: StudySpec):
+    def __init__(self, spec: StudySpec, spec_json: str | None = None):
         self.spec, self.base = spec, base_params(spec)
+        self.spec_json = spec_json if spec_json is not None else spec.model_dump_json()
         self._controllers = {}
         self._scenario = None
+        self.design_s = 0.0
+
+    def designed(self, key, build):
+        """``build()``, once per process for this spec and key (a failed design is not kept)."""
+        memo = (self.spec_json, key)
+        if memo not in _DESIGNS:
+            start = time.perf_counter()
+            try:
+                design = build()
+            finally:
+                self.design_s += time.perf_counter() - start
+            if len(_DESIGNS) >= _DESIGNS_MAX:
+                _DESIGNS.clear()
+            _DESIGNS[memo] = design
+        return _DESIGNS[memo]
 
     def wheelie_scenario(self):
         if self._scenario is None:
@@ -93,15 +115,17 @@ class _Context:
     def controller(self, name: str, mode: str | None):
         key = (name, mode)
         if key not in self._controllers:
-            if self.spec.plant == "wheelie":
-                from wheeliekit.models import compose
-                from wheeliekit.robustness.wheelie_families import wheelie_controller
-                self._controllers[key] = wheelie_controller(name, compose(self.base))
-            else:
-                from wheeliekit.control.balance_designs import design_balance
-                self._controllers[key] = design_balance(name, mode, self.spec.design_plant or self.spec.model,
-                                                        self.spec.discrete, self.base)
+            self._controllers[key] = self.designed(key, lambda: self._design(name, mode))
         return self._controllers[key]
+
+    def _design(self, name: str, mode: str | None):
+        if self.spec.plant == "wheelie":
+            from wheeliekit.models import compose
+            from wheeliekit.robustness.wheelie_families import wheelie_controller
+            return wheelie_controller(name, compose(self.base))
+        from wheeliekit.control.balance_designs import design_balance
+        return design_balance(name, mode, self.spec.design_plant or self.spec.model, self.spec.discrete,
+                              self.base)
 
 
 def _params_of(ctx: _Context, inputs: dict, extra: dict | None = None):
@@ -224,14 +248,17 @@ def _firmware_run(ctx: _Context, params, sc, controller: str):
     design = None
     if spec.firmware_law == "design":
         key = ("firmware-design", controller, spec.empty_chair)
-        if key not in ctx._controllers:
+
+        def build():
             from wheeliekit.control.balance_designs import design_balance
             base = ctx.base
             if spec.empty_chair:
                 from wheeliekit.sim.firmware import empty_chair
                 base = empty_chair(base)
-            ctx._controllers[key] = design_balance(controller, "freerun", spec.design_plant or spec.model,
-                                                   spec.discrete, base)
+            return design_balance(controller, "freerun", spec.design_plant or spec.model, spec.discrete, base)
+
+        if key not in ctx._controllers:
+            ctx._controllers[key] = ctx.designed(key, build)
         design = ctx._controllers[key]
         if hasattr(design, "at"):
             design = design.at(params.m4)
@@ -254,11 +281,20 @@ def evaluate_point(ctx: _Context, inputs: dict) -> dict:
 
 
 def warm_up(spec_json: str) -> None:
-    """Build the symbolic models once, so forked workers inherit them instead of each rebuilding."""
+    """Build the symbolic models and design the controllers once, so forked workers inherit them
+    instead of each rebuilding (a design that fails here is left to the points, which record it)."""
     spec = StudySpec.model_validate_json(spec_json)
     if spec.plant == "balance":
         from wheeliekit.models.balance import plant
         plant(False)
+        if not spec.firmware:
+            ctx = _Context(spec, spec_json)
+            for name in spec.controllers:
+                for mode in spec.modes:
+                    try:
+                        ctx.controller(name, mode)
+                    except Exception:  # the points record it
+                        pass
     else:
         from wheeliekit.models.wheelie import front_normal_force, liftoff, phase1, phase2
         phase1(), phase2(), front_normal_force(), liftoff()
@@ -272,10 +308,24 @@ def warm_up(spec_json: str) -> None:
 
 
 def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
-    """Evaluate points ({point_id, inputs}); each result carries status, metrics, error, timing."""
+    """Evaluate points ({point_id, inputs}); each result carries status, metrics, error, timing; the
+    first also ``chunk``: {setup_s (spec, context), design_s, wall_s and cpu_s (the whole chunk), started,
+    worker, points}."""
+    started, start, cpu = time.time(), time.perf_counter(), time.process_time()
     spec = StudySpec.model_validate_json(spec_json)
-    ctx = _Context(spec)
+    ctx = _Context(spec, spec_json)
     keep = spec.metrics or metric_names(spec)
+    setup = time.perf_counter() - start
+    out = _evaluate(ctx, points, keep)
+    if out:
+        out[0]["chunk"] = {"setup_s": setup, "design_s": ctx.design_s, "wall_s": time.perf_counter() - start,
+                           "cpu_s": time.process_time() - cpu, "started": started, "worker": str(os.getpid()),
+                           "points": len(points)}
+    return out
+
+
+def _evaluate(ctx: _Context, points: list[dict], keep) -> list[dict]:
+    spec = ctx.spec
     if spec.task == "limits":
         return _limit_chunk(ctx, points, keep)
     if spec.plant == "wheelie" and spec.task == "scenario" and spec.limit is None:
