@@ -90,18 +90,30 @@ grid = { start = -0.1, stop = 0.2, num = 250 }
 
 def sweep_workers_2_vs_1() -> dict:
     """Throughput of a 100-point closed-loop study (run_study, exports excluded), 2 workers vs 1;
-    the better of two runs each, since this machine's cores are shared."""
+    the better of two runs each, since this machine's cores are shared. With each kept run's time
+    split (RunSummary.stages: the coordinator's warm_up, pool start, wait, commits, shutdown; the
+    workers' chunk setup, designs, point work, idle and tail), the per-point work time (wall and
+    CPU) with one core busy and with both, and the load average at start and end."""
     import tempfile
 
     from wheeliekit.sweeps import load_spec, run_study
+    load = _load()
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "study.toml"
         path.write_text(SWEEP_POINTS)
         spec = load_spec(path)
-        one = min(run_study(spec, f"{tmp}/one{k}", workers=1).wall_s for k in range(2))
-        two = min(run_study(spec, f"{tmp}/two{k}", workers=2).wall_s for k in range(2))
-    return {"value": one / two, "unit": "throughput ratio", "goal": 1.7, "points": 100,
-            "wall_1_worker_s": one, "wall_2_workers_s": two}
+        one = min((run_study(spec, f"{tmp}/one{k}", workers=1) for k in range(2)), key=lambda s: s.wall_s)
+        two = min((run_study(spec, f"{tmp}/two{k}", workers=2) for k in range(2)), key=lambda s: s.wall_s)
+    point = [s.stages["compute_s"] / max(1, s.computed) for s in (one, two)]  # [1 worker, 2 workers]
+    cpu = [s.stages["worker_cpu_s"] / max(1, s.computed) for s in (one, two)]
+    return {"value": one.wall_s / two.wall_s, "unit": "throughput ratio", "goal": 1.7, "points": 100,
+            "wall_1_worker_s": one.wall_s, "wall_2_workers_s": two.wall_s,
+            "stages_1_worker": one.stages, "stages_2_workers": two.stages,
+            "point_s_1_worker": point[0], "point_s_2_workers": point[1],
+            "point_cpu_s_1_worker": cpu[0], "point_cpu_s_2_workers": cpu[1],
+            "point_slowdown_2_workers": point[1] / point[0],
+            "busy_fraction_2_workers": two.stages["worker_s"] / (2 * two.wall_s),
+            "load_average_at_start": load, "load_average_at_end": _load()}
 
 
 def _tree_rss_mb(pid: int) -> float:
