@@ -93,3 +93,18 @@ def test_the_nearest_solved_point_is_measured_in_the_box_of_swept_values(spec):
     for k in range(liftoff_worker.RECENT):
         recent.add(recent.coord({"user.mass": 110.0, "user.offset": 0.1}), k)
     assert len(recent.results) == liftoff_worker.RECENT and "a" not in recent.results
+
+
+@pytest.mark.slow
+def test_the_100_point_benchmark_study_converges_everywhere_with_cold_optima(tmp_path, fresh):
+    path = tmp_path / "study.toml"  # the box of benchmarks/liftoff_grid_bench.py, 10 × 10
+    path.write_text(GRID_STUDY.replace("num = 3", "num = 10").replace("chunk = 3\n", ""))
+    summary = run_study(load_spec(path), tmp_path / "grid", workers=2)
+    frame, _ = results_frame(tmp_path / "grid")
+    assert summary.done == 100 and frame["solver_success"].astype(bool).all()
+    problem = LiftoffProblem()
+    for _, row in frame.iterrows():
+        cold_J = problem.solve(preset().replace(**{"user.mass": row["user.mass"],
+                                                   "user.offset": row["user.offset"]})).J
+        assert row["J"] == pytest.approx(cold_J, rel=1e-6)
+    assert (frame["solver_start"] == "warm").sum() >= 98
