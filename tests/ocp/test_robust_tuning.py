@@ -105,3 +105,29 @@ def test_tune_users_json_fields_and_the_regret_page(capsys, tmp_path):
 def test_tune_users_bad_input_exits_2_with_one_line(capsys, args, message):
     code, out, err = run(capsys, "tune", *args)
     assert code == 2 and out == "" and message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("objective, torque_max", [("mean", None), ("worst", None), ("mean", 150.0), ("worst", 150.0)])
+def test_assembled_derivatives_equal_casadis_own_of_the_whole_nlp(objective, torque_max):
+    """The gradient, Jacobian and Hessian built scenario by scenario equal CasADi's AD of the whole
+    mapped NLP at a random point (random multipliers)."""
+    import casadi as ca
+
+    opts = TuningOptions(nodes=10, horizon=1.0, settle_time=0.8, torque_max=torque_max)
+    problem = RobustTuningProblem(3, objective, opts)
+    nlp = problem._nlp
+    x, p = nlp["x"], nlp["p"]
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel())
+    lagrangian = lam_f * nlp["f"] + ca.dot(lam_g, nlp["g"])
+    own = {"nlp_grad_f": ca.Function("gf", [x, p], [nlp["f"], ca.gradient(nlp["f"], x)]),
+           "nlp_jac_g": ca.Function("jg", [x, p], [nlp["g"], ca.jacobian(nlp["g"], x)]),
+           "nlp_hess_l": ca.Function("hl", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(lagrangian, x)[0])])}
+    rng = np.random.default_rng(1)
+    bodies = [compose(q) for q in scenario_params(preset(), scenario_points({"user.mass": (60.0, 90.0)}, 3))]
+    point = [rng.normal(size=x.numel()), np.concatenate([b.to_vector() for b in bodies]), 0.7,
+             rng.normal(size=lam_g.numel())]
+    for name, reference in own.items():
+        args = point[:reference.n_in()]
+        ours, theirs = problem._solver.get_function(name).call(args), reference.call(args)
+        for a, b in zip(ours, theirs):
+            np.testing.assert_allclose(np.asarray(ca.densify(a)), np.asarray(ca.densify(b)), rtol=1e-10, atol=1e-10)

@@ -136,28 +136,11 @@ class RobustTuningProblem:
         parts = {"defects": ca.vertcat(*col.defects), "phi": ca.vertcat(*(x[0] for x, _, _ in samples)),
                  "settled": ca.vertcat(*(ca.vertcat(x[0], x[1], x[3]) for x in settled)),
                  "tau": ca.vertcat(*(law(x) for x, _, _ in samples))}
-        if objective == "worst":
-            # J_s as a running sum C_k of its Simpson panels (N more variables and equalities per
-            # scenario): t ≥ J_s = C_N then touches one column instead of all 4(N+1) states, which
-            # keeps the constraint Jacobian's colouring at a few directions (the S = 27 solve went
-            # from 12 s to 4 s, same optimum)
-            h = o.horizon / o.nodes
-
-            def L(x):
-                return law(x) ** 2
-
-            panels = ca.vertcat(*(h / 6 * (L(col.X[k]) + 4 * L(col.points[2 * k + 1][0]) + L(col.X[k + 1]))
-                                  for k in range(o.nodes)))
-            C = ca.SX.sym("C", o.nodes)
-            parts["defects"] = ca.vertcat(parts["defects"], C - ca.vertcat(0, C[:-1]) - panels)
-            J, V = C[-1], ca.vertcat(Xs, C)
-            self._running = ca.Function("running_effort", [Xs, K, p], [ca.cumsum(panels)])
-        else:
-            J, V = col.integral(lambda x, u: law(x) ** 2, o.horizon), Xs
-        one = ca.Function("scenario", [V, K, p], [J, *parts.values()])
-        self._one, self._nx = one, V.numel()
+        J = col.integral(lambda x, u: law(x) ** 2, o.horizon)
+        one = ca.Function("scenario", [Xs, K, p], [J, *parts.values()])
+        self._one, self._nx = one, Xs.numel()
         self._n = {k: v.numel() for k, v in parts.items()}
-        self._peak = ca.Function("peak", [V, K, p], [ca.mmax(ca.fabs(parts["tau"]))])
+        self._peak = ca.Function("peak", [Xs, K, p], [ca.mmax(ca.fabs(parts["tau"]))])
 
         # S copies as one mapped call (MX): the build stays seconds for S in the tens
         Xall = ca.MX.sym("X", self._nx, S)
@@ -179,8 +162,10 @@ class RobustTuningProblem:
         self._efforts = ca.Function("efforts", [self._w, ca.vec(P)], [Js])
         nlp = {"x": self._w, "f": f, "g": ca.vertcat(*g), "p": ca.vec(P)}
         ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": 3000}
-        self._solver = ca.nlpsol("robust_tuning", "ipopt", nlp,
-                                 {"ipopt": ipopt, "print_time": False, "error_on_fail": False})
+        keep = list(parts.values()) if o.torque_max is not None else list(parts.values())[:3]
+        self._nlp, derivatives = nlp, self._derivatives(Xs, K, p, J, ca.vertcat(*keep), nlp)
+        self._solver = ca.nlpsol("robust_tuning", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
+                                                                 "error_on_fail": False, **derivatives})
         self.single = GainTuningProblem(o)  # each user's own optimum, same mesh and constraints
         self.build_time_s = time.perf_counter() - start
 
@@ -204,11 +189,47 @@ class RobustTuningProblem:
             ubg.append(np.full(self.S, inf))
         return lbx, ubx, np.concatenate(lbg), np.concatenate(ubg)
 
-    def _start(self, states, K, body):
-        """One scenario's block of the initial guess: its states (and, for worst, its running effort)."""
-        if self.objective != "worst":
-            return states
-        return np.concatenate([states, np.asarray(self._running(states, K, body.to_vector())).ravel()])
+    def _derivatives(self, V, K, p, J, G, nlp) -> dict:
+        """IPOPT's gradient, constraint Jacobian and Lagrangian Hessian, assembled from one scenario's
+        (SX, sparse, in its states V and K) mapped S times: block-diagonal in the scenarios, with K's
+        columns stacked (and K's Hessian block summed). CasADi's own derivatives of the mapped MX
+        graph colour the whole NLP at once: generating them took most of the build, and the worst
+        objective's rows t ≥ J_s, which touch all of a scenario's states, took 400+ directions
+        (S = 27: build 2.9 → 0.7 s; solve, mean 2.3 → 1.6 s, worst 11.9 → 1.7 s; same iterations)."""
+        S, worst = self.S, self.objective == "worst"
+        z = ca.vertcat(V, K)
+        nv, ng, nz = V.numel(), G.numel(), V.numel() + 3
+        jac = ca.Function("scenario_jac", [V, K, p], [ca.jacobian(G, z), ca.jacobian(J, z)]).map(S)
+        lam, c = ca.SX.sym("lam", ng), ca.SX.sym("c")
+        hess = ca.Function("scenario_hess", [V, K, p, lam, c],
+                           [ca.hessian(c * J + ca.dot(lam, G), z)[0]]).map(S)
+        x, P = ca.MX.sym("x", nlp["x"].numel()), ca.MX.sym("p", nlp["p"].numel())
+        args = [ca.reshape(x[:nv * S], nv, S), ca.repmat(x[nv * S: nv * S + 3], 1, S),
+                ca.reshape(P, nlp["p"].numel() // S, S)]
+        cuts = list(range(0, nz * S + 1, nz))
+        dG, dJ = jac(*args)
+        rows = [[ca.diagcat(*(b[:, :nv] for b in ca.horzsplit(dG, cuts))),
+                 ca.vertcat(*(b[:, nv:] for b in ca.horzsplit(dG, cuts)))]]
+        if worst:  # the epigraph rows t − J_s ≥ 0, and t's column
+            rows[0].append(ca.MX(ng * S, 1))
+            rows.append([-ca.diagcat(*(b[:, :nv] for b in ca.horzsplit(dJ, cuts))),
+                         -ca.vertcat(*(b[:, nv:] for b in ca.horzsplit(dJ, cuts))), ca.MX.ones(S, 1)])
+        grads = ca.reshape(dJ, nz, S)  # column s: J_s's gradient in (V_s, K)
+        grad = (ca.vertcat(ca.MX(nv * S + 3, 1), 1) if worst
+                else ca.vertcat(ca.vec(grads[:nv, :]), ca.sum2(grads[nv:, :])) / S)
+        fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+        f, g = fg(x, P)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel())
+        # scenario s's Lagrangian: c_s·J_s + λ_sᵀ·G_s, c_s = λ_f / S (mean) or −(t − J_s's multiplier)
+        cs = -lam_g[ng * S:].T if worst else ca.repmat(lam_f / S, 1, S)
+        H = ca.horzsplit(hess(*args, ca.reshape(lam_g[:ng * S], ng, S), cs), cuts)
+        VK = ca.vertcat(*(b[:nv, nv:] for b in H))
+        full = ca.blockcat([[ca.diagcat(*(b[:nv, :nv] for b in H)), VK], [VK.T, sum(b[nv:, nv:] for b in H)]])
+        if worst:
+            full = ca.diagcat(full, ca.MX(1, 1))
+        return {"grad_f": ca.Function("nlp_grad_f", [x, P], [f, ca.densify(grad)]),
+                "jac_g": ca.Function("nlp_jac_g", [x, P], [g, ca.blockcat(rows)]),
+                "hess_lag": ca.Function("nlp_hess_l", [x, P, lam_f, lam_g], [ca.triu(full)])}
 
     def _settled(self, body, states) -> bool:
         """Does a simulated closed loop meet the NLP's constraints (at the mesh nodes)?"""
@@ -228,11 +249,10 @@ class RobustTuningProblem:
         P = np.array([b.to_vector() for b in bodies]).T.ravel(order="F")
         paper_states = [self.single._states(b, PAPER_K) for b in bodies]
         start_states = paper_states if np.allclose(K0, PAPER_K) else [self.single._states(b, K0) for b in bodies]
-        blocks = [self._start(st.ravel(), K0, b) for st, b in zip(start_states, bodies)]
-        x0 = [np.concatenate(blocks), K0]
+        x0 = [np.concatenate([st.ravel() for st in start_states]), K0]
         J_paper = np.array([self.single.closed_loop_cost(b, PAPER_K) for b in bodies])
-        if self.objective == "worst":
-            x0.append([max(float(block[-1]) for block in blocks)])  # t = the largest J_s of the start
+        if self.objective == "worst":  # t = the largest J_s of the start
+            x0.append([float(np.asarray(self._efforts(np.concatenate([x0[0], K0, [0.0]]), P)).max())])
         lbx, ubx, lbg, ubg = self._bounds([b.phi0 for b in bodies])
         start = time.perf_counter()
         sol = self._solver(x0=np.concatenate([np.ravel(v) for v in x0]), lbx=lbx, ubx=ubx,
