@@ -97,17 +97,17 @@ def _reason(fell, t_end, lifted, touchdown_s, phi, speed, phi_band, speed_max) -
     return "ok"
 
 
-def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_scales=GAIN_SCALES,
-                       torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
-                       t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> SensorErrorStudy:
-    """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run."""
-    cases = [(name, float(d), float(c)) for name in gains for d in offsets for c in gain_scales]
-    scenarios = {d: offset_scenario(d, t_final) for d in {c[1] for c in cases}}
-    laws = [offset_law(c * np.asarray(gains[name], float), torque_max, name) for name, _, c in cases]
-    run = simulate_wheelie_batch([body] * len(cases), laws, [scenarios[d] for _, d, _ in cases], options)
+def offset_runs(cases, torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
+                t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> list[dict]:
+    """One row (COLUMNS) per case (body, law name, K, offset δ [rad], gain scale c), all in one batch
+    run: the law τ = −c·K·(φ + δ, φ̇, θ̇) from rest through lift-off and the hold."""
+    scenarios = {d: offset_scenario(d, t_final) for d in {float(c[3]) for c in cases}}
+    Ks = [float(c) * np.asarray(K, float) for _, _, K, _, c in cases]
+    laws = [offset_law(K, torque_max, name) for K, (_, name, _, _, _) in zip(Ks, cases)]
+    run = simulate_wheelie_batch([c[0] for c in cases], laws, [scenarios[float(c[3])] for c in cases], options)
     rows = []
-    for i, (name, d, c) in enumerate(cases):
-        K = c * np.asarray(gains[name], float)
+    for i, ((body, name, _, d, c), K) in enumerate(zip(cases, Ks)):
+        d, c = float(d), float(c)
         phi, dth = float(run.final[0, i]), float(run.final[3, i])
         speed = body.R * dth
         reason = _reason(bool(run.fell[i]), float(run.t_end[i]), bool(np.isfinite(run.liftoff_s[i])),
@@ -116,6 +116,15 @@ def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_sca
                      "final_phi": phi, "final_dtheta": dth, "final_speed": speed,
                      "predicted_dtheta": -K[0] * d / K[2], "peak_torque": float(run.peak_torque[i]),
                      "liftoff_s": float(run.liftoff_s[i])})
+    return rows
+
+
+def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_scales=GAIN_SCALES,
+                       torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
+                       t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> SensorErrorStudy:
+    """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run."""
+    cases = [(body, name, gains[name], float(d), float(c)) for name in gains for d in offsets for c in gain_scales]
+    rows = offset_runs(cases, torque_max, speed_max, phi_band, t_final, options)
     frame = pd.DataFrame(rows)
     tolerated, first = {}, {}
     for name in gains:

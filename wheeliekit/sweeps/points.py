@@ -116,6 +116,11 @@ def validate_names(spec: StudySpec, path: Path | str = "spec") -> None:
                 with_values(spec, base, {name: value})
             except ParameterError as exc:
                 raise ConfigError(f"{path}: {exc}") from None
+    from wheeliekit.sweeps import robust_tasks
+    try:
+        robust_tasks.validate(spec, base, with_values)
+    except ParameterError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     if spec.limit is not None:
         name = spec.limit.name
         if not (spec.plant == "balance" and name in BALANCE_INITIAL):

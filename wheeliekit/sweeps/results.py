@@ -80,9 +80,13 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
     from wheeliekit.sim.balance import BALANCE_COLUMNS
+    from wheeliekit.robustness.sensor_error import COLUMNS as SENSOR_COLUMNS
+    from wheeliekit.sweeps.robust_tasks import INPUT_COLUMNS, ROBUST_TUNE_COLUMNS, SENSOR_SCENARIO
     from wheeliekit.sweeps.tasks import LIFTOFF_COLUMNS
 
-    known = {**SUMMARY_COLUMNS, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
+    issue18 = {**INPUT_COLUMNS, **(ROBUST_TUNE_COLUMNS if spec.task == "robust-tune" else {}),
+               **(SENSOR_COLUMNS if spec.scenario == SENSOR_SCENARIO else {})}
+    known = {**SUMMARY_COLUMNS, **issue18, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
              "limit_evaluations": ("-", "simulations the bisection used"),
              "table": ("-", "the thesis table the cell belongs to (6.1–6.4)"),
              "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),

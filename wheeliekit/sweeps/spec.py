@@ -6,8 +6,9 @@ Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
     [study]
     name = "quick"
     plant = "balance"            # wheelie | balance
-    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque; balance: scenario
-    controllers = ["lqr"]        # wheelie: paper | tuned | lqr; balance: pi | lqr | smc | dsmc | robust | scheduled
+    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune; balance: scenario | limits
+    controllers = ["lqr"]        # wheelie: paper | tuned | lqr | robust (robust-tune: robust-mean | robust-worst);
+                                 # balance: pi | lqr | smc | dsmc | robust | scheduled
     modes = ["joystick"]         # balance only
     scenario = "initial-tilt"
     metrics = ["stable", "max_abs_theta3"]
@@ -32,11 +33,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from wheeliekit.errors import ConfigError
 from wheeliekit.params.toml_io import read_toml
 
-PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque"), "balance": ("scenario", "limits")}
-CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr"),
+PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque", "robust-tune"), "balance": ("scenario", "limits")}
+CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr", "robust"),
                "balance": ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")}
+# task "robust-tune" (issue 18): each point tunes one K over a box of users, with this objective
+ROBUST_TUNE_CONTROLLERS = ("robust-mean", "robust-worst")
+ROBUST_DEFAULTS = {"robust_box": None, "robust_scenarios": 27, "robust_objective": None}
 MODES = ("freerun", "indoor", "joystick")
-WHEELIE_SCENARIOS = ("seed000", "rise")
+WHEELIE_SCENARIOS = ("seed000", "rise", "sensor-offset")
 BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",
                      "push-50N", "initial-tilt")
 BALANCE_INITIAL = ("theta3_0", "theta4", "alpha4")  # limit-search targets besides parameters
@@ -141,6 +145,11 @@ class StudySpec(BaseModel):
     firmware_reading: Literal["decimal", "comma"] = "decimal"  # L3944/L3950: decimal or comma operators
     firmware_ideal: list[str] = Field(default_factory=list)  # chain elements replaced by their ideal
     empty_chair: bool = False  # balance: the chair without its user (m4 = 0), as the prototype was tested
+    # wheelie, issue 18: the box of users the "robust" K is tuned over ({dotted name: [low, high]};
+    # none: mass 60–90 kg, stature 1.60–1.90 m, offset −0.05…+0.10 m), its S users and objective
+    robust_box: dict[str, tuple[float, float]] | None = None
+    robust_scenarios: int = Field(27, ge=1, le=400)
+    robust_objective: Literal["mean", "worst"] | None = None  # none: mean
     description: str = ""
 
     @model_validator(mode="after")
@@ -149,10 +158,12 @@ class StudySpec(BaseModel):
         if self.task not in tasks:
             raise ValueError(f"task = {self.task!r} is not allowed for plant {self.plant!r}; "
                              f"expected one of {', '.join(tasks)}")
+        allowed = ROBUST_TUNE_CONTROLLERS if self.task == "robust-tune" else CONTROLLERS[self.plant]
         for c in self.controllers:
-            if c not in CONTROLLERS[self.plant]:
-                raise ValueError(f"controllers: {c!r} is not allowed for plant {self.plant!r}; "
-                                 f"expected one of {', '.join(CONTROLLERS[self.plant])}")
+            if c not in allowed:
+                raise ValueError(f"controllers: {c!r} is not allowed for plant {self.plant!r}"
+                                 f"{' and task robust-tune' if self.task == 'robust-tune' else ''}; "
+                                 f"expected one of {', '.join(allowed)}")
         if self.plant == "balance":
             if not self.modes:
                 raise ValueError("modes: a balance study needs at least one of " + ", ".join(MODES))
@@ -190,8 +201,29 @@ class StudySpec(BaseModel):
             raise ValueError("firmware_law, firmware_reading and firmware_ideal need firmware = \"appendix-c\"")
         if self.plant == "balance" and not self.conditions:
             raise ValueError("conditions: a balance study needs at least one of " + ", ".join(CONDITIONS))
+        self._robust_consistent()
         self._each_parameter_once()
         return self
+
+    def _robust_consistent(self) -> None:
+        """robust_* belong to a wheelie study that uses them: controller "robust" or task robust-tune."""
+        uses = self.plant == "wheelie" and ("robust" in self.controllers or self.task == "robust-tune")
+        given = [k for k, v in ROBUST_DEFAULTS.items() if getattr(self, k) != v]
+        if given and not uses:
+            raise ValueError(f"{given[0]}: only a wheelie study with controller \"robust\" or task "
+                             "\"robust-tune\" tunes a robust K")
+        if self.task == "robust-tune":
+            if self.robust_objective is not None:
+                raise ValueError("robust_objective: a robust-tune study names its objectives in controllers "
+                                 f"({', '.join(ROBUST_TUNE_CONTROLLERS)})")
+            if self.limit is not None:
+                raise ValueError("limit: a robust-tune study has no limit search")
+        if self.robust_box is not None:
+            if not self.robust_box:
+                raise ValueError("robust_box is empty; give at least one \"user.mass\" = [low, high]")
+            for k, (lo, hi) in self.robust_box.items():
+                if not lo < hi:
+                    raise ValueError(f"robust_box.{k} = [{lo}, {hi}]: low must be below high")
 
     def _firmware_consistent(self) -> None:
         """The firmware is Freerun's (appendix C): a balance scenario study in that mode."""
@@ -228,7 +260,11 @@ class StudySpec(BaseModel):
         return names + list(self.base)
 
     def canonical(self) -> str:
-        return json.dumps(self.model_dump(mode="json"), sort_keys=True)
+        data = self.model_dump(mode="json")
+        for k, v in ROBUST_DEFAULTS.items():  # added later: unset, they leave older studies' hashes alone
+            if data.get(k) == v:
+                data.pop(k)
+        return json.dumps(data, sort_keys=True)
 
     @property
     def spec_hash(self) -> str:

@@ -1,5 +1,7 @@
-"""What one point computes: a closed-loop scenario, a lift-off OCP, the lift-off torque, or a limit
-search by bisection — for the wheelie (seed 000) or the self-balancing chair (seed 001).
+"""What one point computes: a closed-loop scenario, a lift-off OCP, the lift-off torque, a robust
+tuning over a box of users (issue 18: ``robust_tasks``, also the "robust" K and the φ-sensor offset
+scenario), or a limit search by bisection — for the wheelie (seed 000) or the self-balancing chair
+(seed 001).
 
 ``evaluate_chunk`` runs in a worker process (local pool or Dask); it designs each controller once
 per process (a design is deterministic: the memo ``_DESIGNS`` keeps it across chunks, and the local
@@ -55,7 +57,10 @@ def metric_names(spec: StudySpec) -> tuple[str, ...]:
         return LIMIT_METRICS
     if spec.plant == "balance":
         return BALANCE_METRICS
-    return {"scenario": WHEELIE_SCENARIO_METRICS, "liftoff": LIFTOFF_METRICS,
+    from wheeliekit.sweeps.robust_tasks import ROBUST_TUNE_METRICS, SENSOR_METRICS, SENSOR_SCENARIO
+    if spec.task == "scenario" and spec.scenario == SENSOR_SCENARIO:
+        return SENSOR_METRICS
+    return {"scenario": WHEELIE_SCENARIO_METRICS, "robust-tune": ROBUST_TUNE_METRICS, "liftoff": LIFTOFF_METRICS,
             "liftoff-torque": TORQUE_METRICS}[spec.task]
 
 
@@ -70,6 +75,11 @@ def base_params(spec: StudySpec):
 def with_values(spec: StudySpec, base, values: dict):
     """The base parameters with named values set, validated (ParameterError names the field)."""
     values = {k: v for k, v in values.items() if not (spec.plant == "balance" and k in ("theta3_0", "theta4", "alpha4"))}
+    if spec.plant == "wheelie":  # issue 18: phi_sensor_offset, gain_scale, box_scale are not parameters
+        from wheeliekit.sweeps import robust_tasks
+        special = robust_tasks.special_inputs(spec)
+        for k in [k for k in values if k in special]:
+            robust_tasks.check_special(spec, base, k, float(values.pop(k)), with_values)
     if not values:
         return base
     if spec.plant == "wheelie":
@@ -120,9 +130,7 @@ class _Context:
 
     def _design(self, name: str, mode: str | None):
         if self.spec.plant == "wheelie":
-            from wheeliekit.models import compose
-            from wheeliekit.robustness.wheelie_families import wheelie_controller
-            return wheelie_controller(name, compose(self.base))
+            return _wheelie_design(self.spec, name, self.base)
         from wheeliekit.control.balance_designs import design_balance
         return design_balance(name, mode, self.spec.design_plant or self.spec.model, self.spec.discrete,
                               self.base)
@@ -146,14 +154,30 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
         from wheeliekit.robustness.liftoff_torque import liftoff_torque
         lt = liftoff_torque(params)
         return {k: getattr(lt, k) for k in TORQUE_METRICS}
+    if spec.task == "robust-tune":
+        from wheeliekit.sweeps.robust_tasks import robust_tune_point
+        return robust_tune_point(spec, ctx.base, {**spec.base, **inputs, **(extra or {})})
     from wheeliekit.sweeps.liftoff_worker import solve_point  # the lift-off task
     r = solve_point(spec, params, {**inputs, **(extra or {})})  # one problem per process, warm-started
     return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
             "solver_iterations": r.iterations, "solver_start": r.start}  # to_dict: no numbers from a failed solve
 
 
+def _wheelie_design(spec: StudySpec, name: str, base):
+    """A wheelie controller by name; "robust" is the K tuned over the study's robust_box (issue 18)."""
+    if name == "robust":
+        from wheeliekit.sweeps.robust_tasks import robust_controller
+        return robust_controller(spec, base)
+    from wheeliekit.models import compose
+    from wheeliekit.robustness.wheelie_families import wheelie_controller
+    return wheelie_controller(name, compose(base))
+
+
 def _wheelie_scenario(spec: StudySpec):
     from wheeliekit.sim import rise_scenario, seed000_scenario
+    if spec.scenario == "sensor-offset":  # each point's own offset: robust_tasks.sensor_batch
+        from wheeliekit.robustness.sensor_error import offset_scenario
+        return offset_scenario(0.0)
     return {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
 
 
@@ -165,6 +189,10 @@ def _batch_options():
 def _wheelie_batch(ctx: _Context, cases: list[tuple[dict, dict | None]]) -> list:
     """Scenario metrics (case_metrics' keys) of many points in one call of the batch hybrid
     simulator; a point whose parameters or controller fail comes back as its exception."""
+    if ctx.spec.scenario == "sensor-offset":  # issue 18: the φ-sensor offset runs (sensor_error)
+        from wheeliekit.sweeps.robust_tasks import sensor_batch
+        return sensor_batch(ctx.spec, cases, lambda name: ctx.controller(name, None),
+                            lambda inputs, extra: _params_of(ctx, inputs, extra), _batch_options())
     from wheeliekit.models import compose
     from wheeliekit.robustness.wheelie_families import StabilityCriterion, simulate_cases_batch
     found, bodies, laws, where = [None] * len(cases), [], [], []
@@ -304,7 +332,18 @@ def warm_up(spec_json: str) -> None:
         if spec.task == "scenario":  # compile (or load) the batch simulator once, before the fork
             from wheeliekit.control.wheelie import paper_gains
             from wheeliekit.sim.wheelie_batch import prepare
-            prepare(paper_gains(), _wheelie_scenario(spec), _batch_options())
+            law = paper_gains()
+            if spec.scenario == "sensor-offset":
+                from wheeliekit.robustness.sensor_error import offset_law
+                law = offset_law(law.K)
+            prepare(law, _wheelie_scenario(spec), _batch_options())
+        if spec.task == "scenario":  # design each law once (the robust K: an NLP), before the fork
+            ctx = _Context(spec, spec_json)
+            for name in spec.controllers:
+                try:
+                    ctx.controller(name, None)
+                except Exception:  # the points record it
+                    pass
 
 
 def evaluate_chunk(spec_json: str, points: list[dict]) -> list[dict]:
