@@ -51,3 +51,12 @@ def test_results_of_other_options_or_without_duals_start_from_their_trajectory(p
     r = problem.solve(body, warm_start=other)
     assert r.start == "guess" and r.J == pytest.approx(cold[(85.0, 0.04)].J, rel=1e-6)
     assert "nlp_solution" not in r.to_dict()
+
+
+def test_a_restart_of_an_infeasible_point_gives_up_early_and_solves_cold(problem, cold):
+    from wheeliekit.ocp.liftoff import WARM_MAX_ITER
+    heavy = preset().replace(**{"user.offset": -0.1, "user.mass": 200.0})  # φ0 < 0: no lift-off
+    alone = problem.solve(heavy)
+    r = problem.solve(heavy, warm_start=cold[GRID[0]], fallback="cold")
+    assert not alone.success and not r.success and r.start == "cold" and r.status == alone.status
+    assert r.iterations <= alone.iterations + WARM_MAX_ITER

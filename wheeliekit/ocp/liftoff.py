@@ -160,8 +160,11 @@ def _ipopt_call(solver, x0, lbx, ubx, lbg, ubg, p, duals: dict | None = None):
 
 # IPOPT options of a restart from a neighbour's primal–dual solution (measured on a 10 × 10 user
 # mass × offset grid, HS N = 100: mu_init 1e-4 → 5.1 iterations, 1e-6 → 4.2; smaller bound pushes
-# did not help); everything else as the ordinary solver's
+# did not help); everything else as the ordinary solver's. A restart that has not converged in
+# WARM_MAX_ITER iterations (they take 4–9) gives up: an infeasible point then costs about 50
+# iterations more than a cold solve, not a second full solve (0.9 s at 200 kg)
 WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6}
+WARM_MAX_ITER = 50
 
 
 class LiftoffProblem:
@@ -217,7 +220,9 @@ class LiftoffProblem:
                       "jac_g": self._solver.get_function("nlp_jac_g"),
                       "hess_lag": self._solver.get_function("nlp_hess_l")}
             self._warm_solver = ca.nlpsol("liftoff_warm", "ipopt", self._nlp,
-                                          {"ipopt": {**self._ipopt, **WARM_IPOPT}, "print_time": False,
+                                          {"ipopt": {**self._ipopt, **WARM_IPOPT,
+                                                     "max_iter": min(self.options.max_iter, WARM_MAX_ITER)},
+                                           "print_time": False,
                                            "error_on_fail": False, **shared})
         return self._warm_solver
 
@@ -265,12 +270,13 @@ class LiftoffProblem:
 
     # -- solve -----------------------------------------------------------------------------
     def solve(self, target: WheelieParams | WheelieBody,
-              warm_start: LiftoffResult | None = None, duals: bool = True) -> LiftoffResult:
+              warm_start: LiftoffResult | None = None, duals: bool = True,
+              fallback: Literal["guess", "cold"] = "guess") -> LiftoffResult:
         """Solve for a parameter set or composed body; failures come back as a result.
 
         A converged ``warm_start`` of this problem (same options) is a primal–dual restart
-        (``duals``; result.start "warm"); any other, or a failed restart, starts IPOPT from its
-        trajectory ("guess")."""
+        (``duals``; result.start "warm"); any other starts IPOPT from its trajectory ("guess"), and
+        so does a failed restart, or from the default guess with ``fallback`` "cold"."""
         body = compose(target) if isinstance(target, WheelieParams) else target
         lbx, ubx, lbg, ubg = self._bounds(body)
         pv = body.to_vector()
@@ -282,6 +288,8 @@ class LiftoffProblem:
             if success:
                 return self._result(body, w, status, success, message, iters, elapsed, "warm", sol)
             spent, its = elapsed, max(0, iters)
+            if fallback == "cold":
+                warm_start = None
         x0 = self._guess(body, warm_start)
         w, sol, status, success, message, iters, elapsed = _ipopt_call(self._solver, x0, lbx, ubx, lbg, ubg, pv)
         return self._result(body, w, status, success, message, its + iters if iters >= 0 else iters,

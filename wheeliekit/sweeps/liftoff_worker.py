@@ -10,9 +10,6 @@ order (grid row-major, chunks of neighbouring points) makes the nearest point us
 
 from __future__ import annotations
 
-import time
-from dataclasses import replace
-
 import numpy as np
 
 RECENT = 64  # solved points kept per study and process
@@ -78,17 +75,11 @@ def _recent(spec) -> _Recent:
 
 def solve_point(spec, params, values: dict):
     """The lift-off of one point (``params``; ``values``: its swept values), warm-started from the
-    nearest point this process solved for the study, cold when that fails; iterations and
-    solve_time_s count every attempt."""
+    nearest point this process solved for the study, cold when that fails (the restart gives up
+    after liftoff.WARM_MAX_ITER iterations); iterations and solve_time_s count both attempts."""
     prob, recent = problem(), _recent(spec)
     c = recent.coord(values)
-    warm = recent.nearest(c)
-    result = prob.solve(params, warm_start=warm)
-    if warm is not None and not result.success:
-        start = time.perf_counter()
-        cold = prob.solve(params)
-        result = replace(cold, iterations=max(0, result.iterations) + cold.iterations,
-                         solve_time_s=result.solve_time_s + time.perf_counter() - start)
+    result = prob.solve(params, warm_start=recent.nearest(c), fallback="cold")
     if result.success:
         recent.add(c, result)
     return result
