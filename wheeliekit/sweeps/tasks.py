@@ -35,8 +35,8 @@ LIFTOFF_COLUMNS = {  # the solver's fields are named solver_*: "status" is the p
     "solver_success": ("-", "IPOPT converged (the numbers above are a solution)"),
     "solver_status": ("-", "IPOPT's return status, e.g. Solve_Succeeded, Infeasible_Problem_Detected"),
     "solver_iterations": ("-", "IPOPT iterations (every attempt: a failed warm start and the cold solve after it)"),
-    "solver_start": ("-", "warm: IPOPT restarted from the nearest point its worker had solved; guess: from "
-                          "that point's trajectory; cold: the default start"),
+    "solver_start": ("-", "warm: IPOPT restarted from the nearest point its worker had solved; cold: the "
+                          "default start (a worker's first point, or after a restart that failed)"),
 }
 LIFTOFF_METRICS = tuple(LIFTOFF_COLUMNS)
 TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
