@@ -89,6 +89,14 @@ def test_infeasible_bound_returns_status_not_traceback(nominal):
     assert r.to_dict()["status"] == r.status
 
 
+def test_a_body_with_no_four_wheel_rest_is_not_solved(nominal):
+    """φ0 ≤ 0 (centre of mass behind the axle): IPOPT used to "succeed" here with J ≈ 1.3e9 N²·s."""
+    body = nominal.replace(**{"user.offset": -0.12})
+    r = solve_liftoff(body, {"nodes": 20})
+    assert r.phi0 < 0 and not r.success and r.status == "No_Four_Wheel_Rest" and r.iterations == 0
+    assert "behind the rear axle" in r.message and r.to_dict()["J"] is None
+
+
 def test_bad_options_are_refused():
     from wheeliekit.errors import ParameterError
     with pytest.raises(ParameterError, match="nodes = 1"):

@@ -278,6 +278,8 @@ class LiftoffProblem:
         (``duals``; result.start "warm"); any other starts IPOPT from its trajectory ("guess"), and
         so does a failed restart, or from the default guess with ``fallback`` "cold"."""
         body = compose(target) if isinstance(target, WheelieParams) else target
+        if body.phi0 <= 0.0:  # not a problem IPOPT should be asked: there is nothing to lift
+            return self._result(body, self._guess(body, None), NO_REST, False, no_rest_message(body.phi0), 0, 0.0)
         lbx, ubx, lbg, ubg = self._bounds(body)
         pv = body.to_vector()
         spent, its = 0.0, 0
@@ -331,6 +333,14 @@ _MESSAGES = {
     "Maximum_Iterations_Exceeded": "iteration limit reached before convergence",
     "Restoration_Failed": "restoration phase failed (likely infeasible)",
 }
+
+
+NO_REST = "No_Four_Wheel_Rest"  # solver status of a body with φ0 ≤ 0, which is never solved
+
+
+def no_rest_message(phi0: float) -> str:
+    return (f"no lift-off: φ0 = {phi0:.4f} rad ≤ 0, the centre of mass is at or behind the rear axle, so the "
+            "chair has no rest on four wheels to lift from (move the axle back or the user forward)")
 
 
 def _message(status: str) -> str:

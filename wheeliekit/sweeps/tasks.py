@@ -33,7 +33,7 @@ LIFTOFF_COLUMNS = {  # the solver's fields are named solver_*: "status" is the p
     "t_final": ("s", "final time of the lift-off; empty when IPOPT failed"),
     "wheel_angle_final": ("rad", "rear wheel angle θ(tf); empty when IPOPT failed"),
     "solver_success": ("-", "IPOPT converged (the numbers above are a solution)"),
-    "solver_status": ("-", "IPOPT's return status, e.g. Solve_Succeeded, Infeasible_Problem_Detected"),
+    "solver_status": ("-", "IPOPT's return status, e.g. Solve_Succeeded, Infeasible_Problem_Detected; No_Four_Wheel_Rest when φ0 ≤ 0 (not solved)"),
     "solver_iterations": ("-", "IPOPT iterations (every attempt: a failed warm start and the cold solve after it)"),
     "solver_start": ("-", "warm: IPOPT restarted from the nearest point its worker had solved; cold: the "
                           "default start (a worker's first point, or after a restart that failed)"),
