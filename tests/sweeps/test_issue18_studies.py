@@ -4,6 +4,7 @@ versions run through run_study and give the numbers of the direct functions, bad
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from wheeliekit.cli import main
@@ -250,3 +251,20 @@ def test_a_box_that_cannot_lift_has_no_robust_K(tmp_path):
     """Offsets −0.2…−0.15 m put the centre of mass behind the axle (φ0 ≤ 0): IPOPT finds no K and
     the robust points record why, the paper's points run (about 20 s of IPOPT)."""
     assert _failed_points(tmp_path)
+
+
+@pytest.mark.slow
+def test_reproduces_sensor_table_is_the_shipped_study_and_equals_the_direct_study(tmp_path):
+    """reproduce's 'beyond the paper' sensor table comes from the shipped study (robust K over the
+    8 corners); it equals sensor_error_study with the same three Ks, run by run and in its verdicts."""
+    from wheeliekit.ocp.gain_tuning import tune_gains
+    from wheeliekit.reports.reproduce import _sensor_offset_study
+
+    body = compose(preset())
+    robust = robust_tune(WHEELIE_BOX, S, "mean", base=preset(), own=False)
+    direct = sensor_error_study(body, {"paper": PAPER_K, "tuned": tune_gains(body).K, "robust": robust.K}).to_dict()
+    study = _sensor_offset_study(tmp_path / "wheelie_sensor_offset")
+    assert study["tolerated_offset"] == direct["tolerated_offset"] == {"paper": 0.07, "tuned": 0.05, "robust": 0.07}
+    assert study["first_failure"] == direct["first_failure"]
+    a, b = pd.DataFrame(direct["runs"]), pd.DataFrame(study["runs"])
+    pd.testing.assert_frame_equal(a[b.columns].reset_index(drop=True), b.reset_index(drop=True), check_dtype=False)

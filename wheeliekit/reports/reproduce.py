@@ -97,6 +97,48 @@ def _table_row(number: str, r, quantities) -> dict:
                 order=table_order(table, r["controller"], r["quantity"], r["mode"], r["condition"], quantities))
 
 
+ROBUST_STUDIES = [  # the beyond-the-paper page's tables (issue 18) and the shipped studies behind them
+    {"table": "per user", "came_from": "robust_tune over the box's 8 corners, run here",
+     "shipped_study": "wheelie_robust_tuning", "full_run": "wheeliekit sweep run wheelie_robust_tuning --out DIR",
+     "in_full": "the box ×0.25, ×0.5, ×1, ×1.5, mean and worst effort, 8 corner users each: K, efforts, "
+                "regret (its ×1 mean point is this page's K)"},
+    {"table": "success", "came_from": "success_rates, 2000 users per region (box, ×1.5, ×2), seed 0, run here",
+     "shipped_study": "wheelie_robust_population",
+     "full_run": "wheeliekit sweep run wheelie_robust_population --out DIR",
+     "in_full": "10,000 users of the box ×2 (the box and ×1.5 are subsets) with the robust K over 27 users"},
+    {"table": "sensor", "came_from": "the shipped study wheelie_sensor_offset run here with robust_scenarios = 8 "
+                                     "(this page's K), folder robust/wheelie_sensor_offset",
+     "shipped_study": "wheelie_sensor_offset", "full_run": "wheeliekit sweep run wheelie_sensor_offset --out DIR",
+     "in_full": "the same 108 runs with the robust K over 27 users"},
+]
+
+
+def _sensor_offset_study(folder: Path) -> dict:
+    """The shipped study wheelie_sensor_offset with its robust K over the box's 8 corners (the
+    beyond-the-paper page's K), as sensor_error_study's dict: runs in its order, tolerated offsets."""
+    import inspect
+
+    from wheeliekit.reports.sweep_pages import export_study
+    from wheeliekit.robustness.sensor_error import OFFSETS, offset_runs, tolerated_offsets
+    from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.results import results_frame
+    from wheeliekit.sweeps.robust_tasks import SENSOR_METRICS
+    from wheeliekit.sweeps.shipped import load_shipped
+
+    spec = load_shipped("wheelie_sensor_offset").model_copy(update={"robust_scenarios": 8})
+    run_study(spec, folder, workers=1, resume=(folder / "study.sqlite").exists())  # 108 cheap runs: no pool
+    export_study(folder)
+    frame, _ = results_frame(folder)
+    runs = frame.rename(columns={"controller": "law", "phi_sensor_offset": "offset"})
+    runs = runs.assign(_law=runs["law"].map({c: i for i, c in enumerate(spec.controllers)}),
+                       _offset=runs["offset"].map({d: i for i, d in enumerate(OFFSETS)}))
+    runs = runs.sort_values(["_law", "_offset", "gain_scale"])[["law", "offset", "gain_scale", *SENSOR_METRICS]]
+    tolerated, first = tolerated_offsets(runs.reset_index(drop=True))
+    return {"runs": runs.to_dict(orient="records"), "tolerated_offset": tolerated, "first_failure": first,
+            "speed_max": inspect.signature(offset_runs).parameters["speed_max"].default,
+            "study": "wheelie_sensor_offset"}
+
+
 def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, workers: int | None = None) -> dict:
     """Recompute everything into ``out``; returns the written files. Every page shares one copy of
     its scripts in ``out/assets``."""
@@ -221,14 +263,17 @@ def _reproduce(out, progress, workers) -> dict:
     from wheeliekit.ocp.robust_tuning import robust_tune
     from wheeliekit.reports.robust_pages import write_robust_tuning
     from wheeliekit.robustness.population import success_rates
-    from wheeliekit.robustness.sensor_error import sensor_error_study
     from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX
     robust = robust_tune(WHEELIE_BOX, 8, "mean", base=nominal)  # README's 27 users: `wheeliekit tune --users`
     gains = {"paper": PAPER_K, "tuned": tuned.K, "robust": robust.K}
     population = success_rates(gains, WHEELIE_BOX, 2000, (1.0, 1.5, 2.0), base=nominal).to_dict()
-    write_robust_tuning(robust, out / "robust", population, sensor_error_study(body, gains).to_dict())
-    pages.append(("Beyond the paper: one K for a box of users, its success rates, the φ-sensor claim",
+    sensor = _sensor_offset_study(out / "robust" / "wheelie_sensor_offset")  # the shipped study, S = 8
+    write_robust_tuning(robust, out / "robust", population, sensor, ROBUST_STUDIES)
+    pages.append(("Beyond the paper: one K for a box of users, its success rates, the φ-sensor claim "
+                  "(studies wheelie_robust_tuning, wheelie_robust_population, wheelie_sensor_offset)",
                   "robust/robust_tuning.html"))
+    pages.append(("Beyond the paper: study wheelie_sensor_offset (robust K over the box's 8 corners)",
+                  "robust/wheelie_sensor_offset/results.html"))
 
     say("writing the reproduction table and the index")
     table = ordered(rows)

@@ -47,8 +47,21 @@ def regret_figures(result: RobustTuningResult) -> list[tuple[str, go.Figure]]:
     return panels
 
 
+STUDY_COLUMNS = {"table": ("-", "the table of this page"), "came_from": ("-", "what computed it here"),
+                 "shipped_study": ("-", "the shipped study that gives it in full (`wheeliekit studies`)"),
+                 "full_run": ("-", "the command that runs it in full"),
+                 "in_full": ("-", "what the full run computes")}
+
+
 def robust_tuning_page(result: RobustTuningResult, population: dict | None = None,
-                       sensor: dict | None = None) -> Page:
+                       sensor: dict | None = None, studies: list[dict] | None = None) -> Page:
+    """``studies``: one row per table (STUDY_COLUMNS): where it came from and its shipped study."""
+    source = {r["table"]: r for r in studies or []}
+
+    def came_from(table: str) -> str:
+        r = source.get(table)
+        return f" Source: {r['came_from']}; in full: `{r['full_run']}` ({r['in_full']})." if r else ""
+
     page = Page(f"One K for {len(result.scenarios)} users ({result.objective} effort)",
                 f"{result.message}; K = {', '.join(f'{k:.5g}' for k in result.K)}; J_mean = {result.J_mean:.1f}, "
                 f"J_worst = {result.J_worst:.1f} N²·s (paper's K: {result.J_mean_paper:.1f} / "
@@ -57,10 +70,10 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
                  regret_figures(result))
     page.table("Per user", result.to_frame(), _UNITS,
                note=f"The paper's K meets the same constraints on {result.paper_settled} of "
-                    f"{len(result.scenarios)} users.")
+                    f"{len(result.scenarios)} users." + came_from("per user"))
     if population:
         page.table("Success over random users (batch simulator, paper §5.3 run)", pd.DataFrame(population["rows"]),
-                   {"success_rate": ("%", "users whose run succeeded")})
+                   {"success_rate": ("%", "users whose run succeeded")}, note=came_from("success").strip())
     if sensor:
         runs = pd.DataFrame(sensor["runs"])
         fig = go.Figure()
@@ -75,16 +88,21 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
         page.table("φ-sensor offset runs", runs, {k: v for k, v in {
             "offset": ("rad", ""), "final_phi": ("rad", ""), "final_dtheta": ("rad/s", ""),
             "final_speed": ("m/s", ""), "predicted_dtheta": ("rad/s", "−K_φ·δ / K_θ̇"),
-            "peak_torque": ("N·m", ""), "liftoff_s": ("s", "")}.items()}, filter_by="law")
+            "peak_torque": ("N·m", ""), "liftoff_s": ("s", "")}.items()}, filter_by="law",
+            note=came_from("sensor").strip())
+    if studies:
+        page.table("Shipped studies behind these tables", pd.DataFrame(studies)[list(STUDY_COLUMNS)],
+                   STUDY_COLUMNS, note="Each runs, resumes and exports like any study (README 'Sweeps').")
     page.parameters("Options", result.options)
     return page
 
 
-def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, sensor=None) -> dict:
+def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, sensor=None,
+                        studies: list[dict] | None = None) -> dict:
     """robust_tuning.html and scenarios.csv in ``out``; returns {name: path}."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "scenarios.csv"
     result.to_frame().to_csv(csv, index=False)
-    html = robust_tuning_page(result, population, sensor).write(out / "robust_tuning.html")
+    html = robust_tuning_page(result, population, sensor, studies).write(out / "robust_tuning.html")
     return {"page": str(html), "scenarios": str(csv)}

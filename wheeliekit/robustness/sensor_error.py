@@ -124,10 +124,16 @@ def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_sca
                        t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> SensorErrorStudy:
     """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run."""
     cases = [(body, name, gains[name], float(d), float(c)) for name in gains for d in offsets for c in gain_scales]
-    rows = offset_runs(cases, torque_max, speed_max, phi_band, t_final, options)
-    frame = pd.DataFrame(rows)
+    frame = pd.DataFrame(offset_runs(cases, torque_max, speed_max, phi_band, t_final, options))
+    tolerated, first = tolerated_offsets(frame)
+    return SensorErrorStudy(frame, tolerated, first, dict(gains), speed_max, t_final)
+
+
+def tolerated_offsets(frame: pd.DataFrame) -> tuple[dict, dict]:
+    """Per law of a frame of runs (law, offset, ok, ...): the largest |δ| up to which every run of
+    both signs and every gain scale is ok (0.0: not even the smallest), and the first failing run."""
     tolerated, first = {}, {}
-    for name in gains:
+    for name in dict.fromkeys(frame["law"]):
         sub = frame[frame["law"] == name]
         ok_by = sub.groupby(sub["offset"].abs())["ok"].all().sort_index()
         bad = ok_by[~ok_by]
@@ -138,4 +144,4 @@ def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_sca
             first[name] = {k: (v.item() if hasattr(v, "item") else v) for k, v in fail.items()}
         else:
             first[name] = None
-    return SensorErrorStudy(frame, tolerated, first, dict(gains), speed_max, t_final)
+    return tolerated, first
