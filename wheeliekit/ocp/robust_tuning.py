@@ -199,7 +199,10 @@ class RobustTuningProblem:
         S, worst = self.S, self.objective == "worst"
         z = ca.vertcat(V, K)
         nv, ng, nz = V.numel(), G.numel(), V.numel() + 3
-        jac = ca.Function("scenario_jac", [V, K, p], [ca.jacobian(G, z), ca.jacobian(J, z)]).map(S)
+        # the worst objective's Jacobian has J_s's gradient in its rows; the mean's gradient alone
+        dJdz = ca.jacobian(J, z)
+        jac = ca.Function("scenario_jac", [V, K, p], [ca.jacobian(G, z), *([dJdz] if worst else [])]).map(S)
+        grad_one = ca.Function("scenario_grad", [V, K, p], [dJdz]).map(S)
         lam, c = ca.SX.sym("lam", ng), ca.SX.sym("c")
         hess = ca.Function("scenario_hess", [V, K, p, lam, c],
                            [ca.hessian(c * J + ca.dot(lam, G), z)[0]]).map(S)
@@ -207,7 +210,8 @@ class RobustTuningProblem:
         args = [ca.reshape(x[:nv * S], nv, S), ca.repmat(x[nv * S: nv * S + 3], 1, S),
                 ca.reshape(P, nlp["p"].numel() // S, S)]
         cuts = list(range(0, nz * S + 1, nz))
-        dG, dJ = jac(*args)
+        dG, *dJ = jac.call(args)
+        dJ = dJ[0] if worst else grad_one(*args)
         rows = [[ca.diagcat(*(b[:, :nv] for b in ca.horzsplit(dG, cuts))),
                  ca.vertcat(*(b[:, nv:] for b in ca.horzsplit(dG, cuts)))]]
         if worst:  # the epigraph rows t − J_s ≥ 0, and t's column
@@ -217,8 +221,8 @@ class RobustTuningProblem:
         grads = ca.reshape(dJ, nz, S)  # column s: J_s's gradient in (V_s, K)
         grad = (ca.vertcat(ca.MX(nv * S + 3, 1), 1) if worst
                 else ca.vertcat(ca.vec(grads[:nv, :]), ca.sum2(grads[nv:, :])) / S)
-        fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
-        f, g = fg(x, P)
+        f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])(x, P)
+        g = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])(x, P)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].numel())
         # scenario s's Lagrangian: c_s·J_s + λ_sᵀ·G_s, c_s = λ_f / S (mean) or −(t − J_s's multiplier)
         cs = -lam_g[ng * S:].T if worst else ca.repmat(lam_f / S, 1, S)
