@@ -268,3 +268,29 @@ def test_reproduces_sensor_table_is_the_shipped_study_and_equals_the_direct_stud
     assert study["first_failure"] == direct["first_failure"]
     a, b = pd.DataFrame(direct["runs"]), pd.DataFrame(study["runs"])
     pd.testing.assert_frame_equal(a[b.columns].reset_index(drop=True), b.reset_index(drop=True), check_dtype=False)
+
+
+def test_a_limit_search_bisects_the_tolerated_sensor_offset(tmp_path):
+    """[limit] on phi_sensor_offset: the largest δ whose run is ok (drift ≤ 1 m/s) for the paper's K,
+    between the grid's 0.07 rad (0.97 m/s) and 0.10 rad (1.39 m/s)."""
+    text = """
+[study]
+name = "offset-limit"
+plant = "wheelie"
+controllers = ["paper"]
+scenario = "sensor-offset"
+[[axes]]
+name = "gain_scale"
+values = [1.0]
+[limit]
+name = "phi_sensor_offset"
+low = 0.0
+high = 0.2
+tol = 0.002
+"""
+    run_study(load_spec(write(tmp_path, text)), tmp_path / "out", workers=1)
+    row = results_frame(tmp_path / "out")[0].iloc[0]
+    assert row["status"] == "done" and row["stable_at_low"] and not row["stable_at_high"]
+    assert 0.07 < row["limit"] < 0.075
+    speed = sensor_error_study(compose(preset()), {"paper": PAPER_K}, offsets=(row["limit"],), gain_scales=(1.0,))
+    assert speed.frame.iloc[0]["ok"] and abs(speed.frame.iloc[0]["final_speed"]) == pytest.approx(1.0, abs=0.03)
