@@ -184,6 +184,8 @@ values = [0.5]
      "controllers: 'paper' is not allowed for plant 'wheelie' and task robust-tune"),
     ('task = "robust-tune"\ncontrollers = ["robust-mean"]\n[[axes]]\nname = "box_scale"\nvalues = [10.0]',
      "box_scale = 10.0 is not allowed"),
+    ('task = "robust-tune"\ncontrollers = ["robust-mean"]\n[[axes]]\nname = "user.mass"\nvalues = [70.0]',
+     "user.mass: a robust-tune study's robust_box sets it"),
     ('task = "robust-tune"\ncontrollers = ["robust-mean"]\nrobust_objective = "worst"\n[[axes]]\nname = "box_scale"\nvalues = [1.0]',
      "robust_objective: a robust-tune study names its objectives in controllers"),
 ])

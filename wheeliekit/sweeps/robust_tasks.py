@@ -104,7 +104,14 @@ def check_special(spec: StudySpec, base, name: str, value: float, with_values) -
 
 
 def validate(spec: StudySpec, base, with_values) -> None:
-    """robust_box (when used) names parameters and its ends are allowed; raises ParameterError."""
+    """robust_box (when used) names parameters and its ends are allowed, and a robust-tune study
+    sweeps or fixes no parameter of its box (the box sets them); raises ParameterError."""
+    if spec.task == "robust-tune":
+        clash = [n for n in spec.parameter_names() if n in robust_box(spec)]
+        if clash:
+            raise ParameterError(clash[0], "swept or fixed", "a parameter outside the robust_box",
+                                 message=f"{clash[0]}: a robust-tune study's robust_box sets it for each "
+                                         "of its users; sweep box_scale, or parameters outside the box")
     if spec.plant == "wheelie" and ("robust" in spec.controllers or spec.task == "robust-tune"):
         try:
             check_box(spec, base, robust_box(spec), with_values)
@@ -141,7 +148,8 @@ def robust_controller(spec: StudySpec, base):
 
 
 def robust_tune_point(spec: StudySpec, base, values: dict) -> dict:
-    """One point of task robust-tune: robust_tune over the scaled box, with each user's own K."""
+    """One point of task robust-tune: robust_tune over the scaled box about ``base`` (the study's
+    parameters at this point: base and axes outside the box), with each user's own K."""
     from wheeliekit.ocp.robust_tuning import robust_tune
 
     objective = values["controller"].split("-", 1)[1]

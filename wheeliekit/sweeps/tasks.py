@@ -156,7 +156,7 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
         return {k: getattr(lt, k) for k in TORQUE_METRICS}
     if spec.task == "robust-tune":
         from wheeliekit.sweeps.robust_tasks import robust_tune_point
-        return robust_tune_point(spec, ctx.base, {**spec.base, **inputs, **(extra or {})})
+        return robust_tune_point(spec, params, {**spec.base, **inputs, **(extra or {})})  # the box about params
     from wheeliekit.sweeps.liftoff_worker import solve_point  # the lift-off task
     r = solve_point(spec, params, {**inputs, **(extra or {})})  # one problem per process, warm-started
     return {**r.to_dict(), "solver_success": r.success, "solver_status": r.status,
