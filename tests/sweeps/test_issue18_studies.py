@@ -296,3 +296,28 @@ tol = 0.002
     assert 0.07 < row["limit"] < 0.075
     speed = sensor_error_study(compose(preset()), {"paper": PAPER_K}, offsets=(row["limit"],), gain_scales=(1.0,))
     assert speed.frame.iloc[0]["ok"] and abs(speed.frame.iloc[0]["final_speed"]) == pytest.approx(1.0, abs=0.03)
+
+
+def test_warm_up_tunes_the_robust_K_before_the_fork(tmp_path, robust_K, monkeypatch):
+    """The local pool's warm_up designs "robust" in the coordinator: the forked workers find it in
+    the process memo (keyed by box, S, objective and base) and never tune it again."""
+    from wheeliekit.sweeps.tasks import warm_up
+
+    text = f"""
+[study]
+name = "warm"
+plant = "wheelie"
+controllers = ["robust"]
+robust_scenarios = {S}
+{BOX}
+[[axes]]
+name = "user.mass"
+values = [70.0]
+"""
+    spec = load_spec(write(tmp_path, text))
+    monkeypatch.setattr(robust_tasks, "_DESIGNS", {})
+    warm_up(spec.model_dump_json())
+    assert len(robust_tasks._DESIGNS) == 1
+    (tuned,) = robust_tasks._DESIGNS.values()
+    assert robust_tasks.robust_design(spec, preset()) is tuned  # what a forked worker finds
+    np.testing.assert_allclose(tuned.K, robust_K, rtol=1e-12)

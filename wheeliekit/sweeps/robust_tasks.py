@@ -3,8 +3,9 @@ robust-tuning task. ``sweeps.tasks`` calls these; the numbers come from ``ocp.ro
 ``robustness.sensor_error`` (nothing is recomputed another way here).
 
 * controller ``"robust"`` (wheelie scenario studies): the K of ``robust_tune(robust_box,
-  robust_scenarios, robust_objective)`` on the study's base parameters — tuned once per process and
-  kept (it is deterministic), before the fork in the local pool's warm-up so the workers inherit it.
+  robust_scenarios, robust_objective)`` about the preset (like ``"tuned"``, designed on the preset,
+  not on the study's ``base``) — tuned once per process and kept (it is deterministic), before the
+  fork in the local pool's warm-up so the workers inherit it.
 * scenario ``"sensor-offset"``: the law sees φ + δ and uses gain_scale·K (``sensor_error.offset_runs``);
   δ = ``phi_sensor_offset`` [rad] and ``gain_scale`` [-] are inputs of the point (an axis, a sampling
   range or base), not parameters of the chair.
