@@ -309,3 +309,29 @@ def test_a_ten_million_point_sobol_study_streams_its_first_points():
     assert first[0].inputs == {"controller": "lqr", "scenario": None, "user.offset": 0.0,
                                **one_shot_samples(sampled("sobol", 1))[0]}
     assert elapsed < 10.0 and peak < 100e6, (elapsed, peak)
+
+
+def test_a_chunk_dask_gave_up_on_is_stored_failed_and_the_others_pass_through():
+    """KilledWorker (the chunk's workers died as often as the scheduler allows) → failed points,
+    not the end of the run; a finished chunk's results are returned unchanged."""
+    distributed = pytest.importorskip("distributed")
+    from types import SimpleNamespace
+
+    class Future:
+        def __init__(self, value=None, error=None):
+            self.value, self.error = value, error
+
+        def result(self):
+            if self.error:
+                raise self.error
+            return self.value
+
+    chunk = [{"point_id": "a", "inputs": {}}, {"point_id": "b", "inputs": {}}]
+    killed = distributed.KilledWorker("evaluate_chunk-1", SimpleNamespace(address="tcp://10.0.0.7:4000"), 3)
+    failed = executors.dask_result(Future(error=killed), chunk)
+    assert [r["point_id"] for r in failed] == ["a", "b"] and {r["status"] for r in failed} == {"failed"}
+    assert failed[0]["error"] == "Dask workers died running this chunk (KilledWorker; the last was tcp://10.0.0.7:4000)"
+    done = [{"point_id": "a", "status": "done"}]
+    assert executors.dask_result(Future(value=done), chunk) is done
+    with pytest.raises(OSError):  # a lost scheduler still ends the run (RunInterrupted upstream)
+        executors.dask_result(Future(error=OSError("connection lost")), chunk)

@@ -109,9 +109,24 @@ def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
                 return solo.submit(evaluate_chunk, spec_json, chunk).result()
             except BrokenProcessPool:
                 continue
-    error = f"worker process died (attempt {ATTEMPTS} of {ATTEMPTS})"
+    return failed_chunk(chunk, f"worker process died (attempt {ATTEMPTS} of {ATTEMPTS})")
+
+
+def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
+    """Every point of ``chunk`` as failed with ``error`` (a chunk no worker could finish)."""
     return [{"point_id": p["point_id"], "status": "failed", "metrics": {}, "error": error, "wall_s": 0.0,
              "host": socket.gethostname(), "worker": "", "finished": time.time()} for p in chunk]
+
+
+def dask_result(future, chunk: list[dict]) -> list[dict]:
+    """A Dask chunk's results; one whose workers the cluster gave up on (KilledWorker: they died
+    running it as often as the scheduler's allowed-failures) comes back as failed points."""
+    from distributed import KilledWorker
+    try:
+        return future.result()
+    except KilledWorker as exc:
+        worker = getattr(getattr(exc, "last_worker", None), "address", "?")
+        return failed_chunk(chunk, f"Dask workers died running this chunk (KilledWorker; the last was {worker})")
 
 
 class DaskExecutor:
@@ -137,7 +152,7 @@ class DaskExecutor:
             try:
                 yield from _windowed(lambda c: self.client.submit(evaluate_chunk, spec_json, c, pure=False),
                                      chunks, 2 * self.n_workers,
-                                     lambda fs: dwait(fs, return_when="FIRST_COMPLETED").done)
+                                     lambda fs: dwait(fs, return_when="FIRST_COMPLETED").done, dask_result)
             except (OSError, TimeoutError, concurrent.futures.CancelledError, asyncio.CancelledError) as exc:
                 raise RunInterrupted(f"lost the Dask scheduler at {self.address} ({type(exc).__name__})") from None
             finally:
@@ -165,17 +180,14 @@ def _quiet(name: str):
             logger.setLevel(level)
 
 
-def _windowed(submit, chunks, window: int, wait_some) -> Iterator[list[dict]]:
-    pending = set()
+def _windowed(submit, chunks, window: int, wait_some, result) -> Iterator[list[dict]]:
+    """At most ``window`` chunks in flight; each chunk's ``result(future, chunk)`` as it finishes."""
+    pending = {}  # future → chunk
     for chunk in chunks:
-        pending.add(submit(chunk))
+        pending[submit(chunk)] = chunk
         if len(pending) >= window:
-            done = wait_some(pending)
-            for f in done:
-                pending.discard(f)
-                yield f.result()
+            for f in wait_some(set(pending)):
+                yield result(f, pending.pop(f))
     while pending:
-        done = wait_some(pending)
-        for f in done:
-            pending.discard(f)
-            yield f.result()
+        for f in wait_some(set(pending)):
+            yield result(f, pending.pop(f))
