@@ -155,7 +155,9 @@ values = [0.5]
     row = frame.iloc[0]
     assert row["status"] == "done" and set(ROBUST_TUNE_METRICS) <= set(frame.columns)
     box = {"user.mass": (67.5, 82.5), "user.stature": (1.675, 1.825), "user.offset": (-0.0125, 0.0625)}
-    assert scaled_box(WHEELIE_BOX, 0.5) == pytest.approx(box)
+    scaled = scaled_box(WHEELIE_BOX, 0.5)
+    assert scaled.keys() == box.keys()
+    assert all(scaled[k] == pytest.approx(v) for k, v in box.items())
     r = robust_tune(box, 2, "mean", base=preset())
     assert bool(row["solver_success"]) == r.success and row["solver_status"] == r.status
     np.testing.assert_allclose([row["K_phi"], row["K_dphi"], row["K_dtheta"]], r.K, rtol=1e-9)
