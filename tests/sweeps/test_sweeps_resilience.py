@@ -335,3 +335,20 @@ def test_a_chunk_dask_gave_up_on_is_stored_failed_and_the_others_pass_through():
     assert executors.dask_result(Future(value=done), chunk) is done
     with pytest.raises(OSError):  # a lost scheduler still ends the run (RunInterrupted upstream)
         executors.dask_result(Future(error=OSError("connection lost")), chunk)
+
+
+def test_a_pool_that_misses_its_dead_worker_is_found_stuck_and_a_slow_live_one_is_waited_for(monkeypatch):
+    """CPython 3.11 can leave a killed worker's futures pending for ever; _wait reports that pool
+    stuck after two checks, and keeps waiting while the workers live."""
+    import concurrent.futures
+    import threading
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(executors, "WATCH_S", 0.05)
+    never = concurrent.futures.Future()
+    dead_pool = SimpleNamespace(_processes={1: SimpleNamespace(exitcode=-9)})
+    assert executors._wait(dead_pool, {never}, concurrent.futures.FIRST_COMPLETED) == (set(), True)
+    slow = concurrent.futures.Future()
+    threading.Timer(0.3, slow.set_result, args=([],)).start()
+    live_pool = SimpleNamespace(_processes={1: SimpleNamespace(exitcode=None)})
+    assert executors._wait(live_pool, {slow}, concurrent.futures.ALL_COMPLETED) == ({slow}, False)

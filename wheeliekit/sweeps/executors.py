@@ -5,8 +5,10 @@ finishes, so a 100,000-point study never holds more than a window of pending wor
 
 A local worker that dies (SIGKILL, out of memory) costs only its chunks: the pool is rebuilt and the
 chunks that were in flight are retried one at a time, each alone in a fresh process, so a chunk that
-kills its worker every time is found; after ``ATTEMPTS`` tries its points come back failed. A lost
-Dask scheduler ends the run with RunInterrupted (the committed chunks stay).
+kills its worker every time is found; after ``ATTEMPTS`` tries its points come back failed. A pool
+that misses a dead worker (its futures pending for ever) is found by a watchdog and treated the same.
+A lost Dask scheduler ends the run with RunInterrupted (the committed chunks stay); a chunk Dask
+gave up on (KilledWorker) comes back failed.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import logging
 import os
 import socket
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterable, Iterator
 
@@ -27,6 +29,7 @@ from wheeliekit.sweeps.tasks import evaluate_chunk, warm_up
 
 
 ATTEMPTS = 3  # tries of a chunk whose worker process died, the first one included
+WATCH_S = 5.0  # s between checks of a pool whose futures are slow to finish (see _wait)
 log = logging.getLogger(__name__)
 
 
@@ -72,17 +75,17 @@ class LocalExecutor:
                     first = False
                 if not pending and not unsent:
                     return
-                done = wait(pending, return_when=FIRST_COMPLETED)[0] if pending else set()
-                broken = bool(unsent) or any(_died(f) for f in done)
-                if broken:  # every future of a broken pool ends: collect the ones that finished
-                    done = wait(pending)[0]
-                lost = [pending[f] for f in done if _died(f)]
-                for f in done:
-                    chunk = pending.pop(f)
-                    if not _died(f):
-                        yield f.result()
-                if broken:
-                    pool.shutdown(cancel_futures=True)
+                done, stuck = _wait(pool, pending, FIRST_COMPLETED) if pending else (set(), False)
+                broken = stuck or bool(unsent) or any(_died(f) for f in done)
+                if broken and not stuck:  # every future of a broken pool ends: collect the finished
+                    done, stuck = _wait(pool, pending, ALL_COMPLETED)
+                for f in [f for f in done if not _died(f)]:
+                    pending.pop(f)
+                    yield f.result()
+                if broken:  # what is still pending died with its worker (or a stuck pool)
+                    lost = list(pending.values())
+                    pending.clear()
+                    _discard(pool, stuck)
                     log.warning("wheeliekit: a worker process died (killed or out of memory); retrying "
                                 "the %d chunk(s) in flight one at a time", len(lost))
                     for chunk in lost:
@@ -101,14 +104,50 @@ def _died(future) -> bool:
     return isinstance(future.exception(), BrokenProcessPool)
 
 
+def _wait(pool, futures, return_when) -> tuple[set, bool]:
+    """concurrent.futures.wait that also reports a pool stuck on a dead worker: (done, stuck).
+
+    CPython's pool can miss a worker killed at an unlucky moment and leave its futures pending for
+    ever (seen here under Python 3.11: gh-115642, gh-132969); a worker that has exited abnormally
+    for two checks ``WATCH_S`` apart while nothing completes counts as stuck."""
+    suspect = False
+    while True:
+        done, not_done = wait(futures, timeout=WATCH_S, return_when=return_when)
+        if not not_done or (done and return_when == FIRST_COMPLETED):
+            return done, False
+        dead = _dead_worker(pool)
+        if dead and suspect:
+            return done, True
+        suspect = dead
+
+
+def _dead_worker(pool) -> bool:
+    try:
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+    except RuntimeError:  # the pool's manager thread changed it meanwhile: look again next time
+        return False
+    return any(p.exitcode not in (None, 0) for p in processes)
+
+
+def _discard(pool, stuck: bool) -> None:
+    """Shut a broken pool down; a stuck one's processes are killed and its threads not waited for."""
+    if stuck:
+        for p in list((getattr(pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                p.kill()
+    pool.shutdown(wait=not stuck, cancel_futures=True)
+
+
 def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
     """Retry a chunk whose worker died, alone in a fresh process; failed points if it dies every time."""
     for _ in range(ATTEMPTS - 1):
-        with ProcessPoolExecutor(1) as solo:
-            try:
-                return solo.submit(evaluate_chunk, spec_json, chunk).result()
-            except BrokenProcessPool:
-                continue
+        solo = ProcessPoolExecutor(1)
+        future = solo.submit(evaluate_chunk, spec_json, chunk)
+        done, stuck = _wait(solo, {future}, ALL_COMPLETED)
+        if done and not _died(future):
+            solo.shutdown()
+            return future.result()
+        _discard(solo, stuck)
     return failed_chunk(chunk, f"worker process died (attempt {ATTEMPTS} of {ATTEMPTS})")
 
 
