@@ -127,7 +127,6 @@ class RobustTuningProblem:
         def law(x):
             return -ca.dot(K, ca.vertcat(x[0], x[1], x[3]))
 
-        dummy = ca.SX.sym("unused")
         col = hermite_simpson(lambda x, u: model(x, law(x), p, ca.DM.zeros(2)), 4, 1, o.nodes,
                               ca.SX(o.horizon))
         samples = col.samples()
