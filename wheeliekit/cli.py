@@ -787,13 +787,16 @@ def studies(
 
 @sweep_app.command("status")
 def sweep_status(out: Path = typer.Argument(..., help="study folder"), as_json: bool = JSON):
-    """Points done, failed and missing in a study folder."""
+    """Points done, failed and missing in a study folder, and whether a coordinator runs it now."""
     from wheeliekit.sweeps import study_status
 
     status = study_status(out)
     if as_json:
         _print_json(status)
         return
+    running = status.pop("running")
+    status["running"] = (f"yes: host {running['host']}, pid {running['pid']}, since {running['since']}"
+                         if running else "no")
     out_console.print(_kv_table(f"Study {status['name']}", status))
 
 

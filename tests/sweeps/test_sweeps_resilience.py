@@ -20,7 +20,7 @@ from scipy.stats import qmc
 
 from wheeliekit.cli import main
 from wheeliekit.errors import ConfigError, RunInterrupted
-from wheeliekit.sweeps import count_points, executors, expand, load_spec, run_study, store as store_module
+from wheeliekit.sweeps import count_points, executors, expand, load_spec, run_study, store as store_module, study_status
 from wheeliekit.sweeps.points import _samples
 from wheeliekit.sweeps.results import results_frame
 from wheeliekit.sweeps.spec import StudySpec
@@ -204,6 +204,7 @@ def test_a_second_coordinator_is_refused_and_a_killed_ones_lock_blocks_nothing(t
         assert wait_for_points(out, 1, first)
         code = main(["sweep", "run", str(spec_file), "--out", str(out), "--resume", "--workers", "1"])
         err = capsys.readouterr().err
+        running = study_status(out)["running"]  # status names the live coordinator
         with sqlite3.connect(out / "study.sqlite") as db:
             holder = db.execute("SELECT host, pid FROM lock").fetchone()
         os.killpg(first.pid, signal.SIGKILL)
@@ -217,6 +218,8 @@ def test_a_second_coordinator_is_refused_and_a_killed_ones_lock_blocks_nothing(t
     assert len(errors) == 1 and "being run by another coordinator" in errors[0], err
     assert f"host {socket.gethostname()}, pid {first.pid}, since " in errors[0]
     assert holder == (socket.gethostname(), first.pid)  # the refused one took nothing
+    assert running["host"] == socket.gethostname() and running["pid"] == first.pid
+    assert study_status(out)["running"] is None  # finished: nobody runs it
     assert summary.skipped >= 1 and summary.done == summary.total == BALANCE_POINTS
     with sqlite3.connect(out / "study.sqlite") as db:
         assert db.execute("SELECT COUNT(*) FROM lock").fetchone()[0] == 0  # released at the end

@@ -187,12 +187,20 @@ def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executo
 
 
 def study_status(out: str | Path) -> dict:
+    """Name, hash, point counts and the coordinator running it now (``running``: host, pid, since,
+    heartbeat_s_ago; None when no live coordinator holds the study)."""
     out = Path(out)
     if not Store.exists(out):
         raise ConfigError(f"{out}: no study here (no {out / 'study.sqlite'})")
     store = Store(out)
     try:
-        meta = store.meta()
-        return {"name": meta.get("name"), "spec_hash": meta.get("spec_hash"), **store.counts()}
+        meta, holder = store.meta(), store.holder()
+        running = None
+        if holder:  # a live coordinator: where, since when, and its last heartbeat [s ago]
+            running = {"host": holder["host"], "pid": holder["pid"],
+                       "since": time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(holder["started"])),
+                       "heartbeat_s_ago": round(time.time() - holder["heartbeat"], 1)}
+        return {"name": meta.get("name"), "spec_hash": meta.get("spec_hash"), **store.counts(),
+                "running": running}
     finally:
         store.close()
