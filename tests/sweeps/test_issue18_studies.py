@@ -295,7 +295,11 @@ tol = 0.002
     run_study(load_spec(write(tmp_path, text)), tmp_path / "out", workers=1)
     row = results_frame(tmp_path / "out")[0].iloc[0]
     assert row["status"] == "done" and row["stable_at_low"] and not row["stable_at_high"]
-    assert 0.07 < row["limit"] < 0.075
+    assert 0.07 < row["limit"] < 0.075 and row["limit_censored"] == ""
+    censored = text.replace("high = 0.2", "high = 0.03").replace("offset-limit", "offset-limit-censored")
+    run_study(load_spec(write(tmp_path, censored)), tmp_path / "censored", workers=1)
+    row_c = results_frame(tmp_path / "censored")[0].iloc[0]  # stable at the top: at least 0.03, not a result
+    assert row_c["limit"] == 0.03 and row_c["stable_at_high"] and row_c["limit_censored"] == "upper"
     speed = sensor_error_study(compose(preset()), {"paper": PAPER_K}, offsets=(row["limit"],), gain_scales=(1.0,))
     assert speed.frame.iloc[0]["ok"] and abs(speed.frame.iloc[0]["final_speed"]) == pytest.approx(1.0, abs=0.03)
 

@@ -88,6 +88,8 @@ def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
                **(SENSOR_COLUMNS if spec.scenario == SENSOR_SCENARIO else {})}
     known = {**SUMMARY_COLUMNS, **issue18, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
              "limit_evaluations": ("-", "simulations the bisection used"),
+             "limit_censored": ("-", "upper: stable at the search's high end (the limit is at least that); "
+                                "lower: unstable at its low end (at most that); empty: a result"),
              "table": ("-", "the thesis table the cell belongs to (6.1–6.4)"),
              "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),
              **{f"final_{k}": (BALANCE_COLUMNS[k][0], f"{BALANCE_COLUMNS[k][1]} at the end") for k in ("v", "omega", "dtheta3", "theta3")}}

@@ -42,7 +42,7 @@ LIFTOFF_METRICS = tuple(LIFTOFF_COLUMNS)
 TORQUE_METRICS = ("tau_liftoff", "accel_liftoff", "dx_cg", "h_cg")
 BALANCE_METRICS = ("stable", "reason", "max_abs_theta3", "max_abs_voltage", "final_v", "final_omega",
                    "final_dtheta3", "final_theta3")
-LIMIT_METRICS = ("limit", "limit_evaluations", "stable_at_low", "stable_at_high")
+LIMIT_METRICS = ("limit", "limit_censored", "limit_evaluations", "stable_at_low", "stable_at_high")
 TABLE_METRICS = ("limit", "limit_censored", "printed", "diff", "reason_above", "certified", "certified_censored",
                  "certified_by")
 NOISE_SCALE = (0.01, 0.01, 0.01, 0.002)  # σ of v, ω, θ̇3, θ3 measurement noise per unit sensor_noise
@@ -304,7 +304,8 @@ def evaluate_point(ctx: _Context, inputs: dict) -> dict:
     found = bisect_limit(lambda value: bool(run(ctx, inputs, {lim.name: value}).get("stable")),
                          lim.low, lim.high, lim.tol)
     d = found.to_dict()
-    return {"limit": d["limit"], "limit_evaluations": d["evaluations"],
+    censored = "upper" if d["stable_at_high"] else "lower" if not d["stable_at_low"] else ""  # as the tables
+    return {"limit": d["limit"], "limit_censored": censored, "limit_evaluations": d["evaluations"],
             "stable_at_low": d["stable_at_low"], "stable_at_high": d["stable_at_high"]}
 
 
