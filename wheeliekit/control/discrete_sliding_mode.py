@@ -27,7 +27,7 @@ import numpy as np
 
 from wheeliekit.control.design import LinearController, back_calculation, zoh
 from wheeliekit.control.modes import Mode
-from wheeliekit.control.sliding_mode import REDUCED, SMC_Q, _NAMES, lq_surface, reduced_model
+from wheeliekit.control.sliding_mode import REDUCED, SMC_Q, _NAMES, ReducedSurfaceLaw, lq_surface, reduced_model
 
 DEFAULT_TS = 0.02  # s: the prototype's loop (appendix C, line 3623: `timeChange >= 20` ms)
 REACHING_Q_TS = 0.25  # q·Ts: the share of the surface error the reaching law removes per sample
@@ -35,7 +35,7 @@ BAND_RATE = 0.5  # μ: s[k+1] = μ·s[k] inside the boundary layer
 
 
 @dataclass(frozen=True)
-class DiscreteSlidingModeController:
+class DiscreteSlidingModeController(ReducedSurfaceLaw):
     """u = u_ω + V_a with V_a = K_lin·x̂ − c_sw·sat(s/φ) + K_ref·r (reaching law solved for V_a);
     x̂ = (reduced states, their integrators); integrators: the reduced one (if any), then ω's."""
 
@@ -54,23 +54,9 @@ class DiscreteSlidingModeController:
 
     kind = "dsmc"
 
-    @property
-    def n_integrators(self) -> int:
-        return len(self.integrated) + 1
-
-    def _omega_gains(self):
-        states, outputs = self.omega.mode.states, self.omega.mode.outputs
-        return self.omega.K[:, states.index(1)], self.omega.Ki[:, outputs.index(1)]
-
-    def _xa(self, x, z) -> np.ndarray:
-        return np.append(np.asarray(x, float)[list(self.reduced)], np.asarray(z, float)[: len(self.integrated)])
-
     def _refs(self, r) -> np.ndarray:
         r = np.asarray(r, float)
         return np.array([r[self.mode.outputs.index(i)] for i in self.integrated])
-
-    def sigma(self, x, z) -> float:
-        return float(self.S @ self._xa(x, z))
 
     def output(self, x, r, z):
         """(saturated u, unsaturated u) [V] for x = (v, ω, θ̇3, θ3), references r, integrators z."""

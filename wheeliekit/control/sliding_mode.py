@@ -46,8 +46,27 @@ def lq_surface(A, B, Q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.hstack([M, np.eye(m)]) @ T, M, T
 
 
+class ReducedSurfaceLaw:
+    """What the continuous and the discrete sliding mode share: the surface σ = S·x̂ over the mode's
+    reduced states and their integrators, and u_ω from the LQR's ω column and ω integrator."""
+
+    @property
+    def n_integrators(self) -> int:
+        return len(self.integrated) + 1
+
+    def _omega_gains(self):
+        states, outputs = self.omega.mode.states, self.omega.mode.outputs
+        return self.omega.K[:, states.index(1)], self.omega.Ki[:, outputs.index(1)]
+
+    def _xa(self, x, z) -> np.ndarray:
+        return np.append(np.asarray(x, float)[list(self.reduced)], np.asarray(z, float)[: len(self.integrated)])
+
+    def sigma(self, x, z) -> float:
+        return float(self.S @ self._xa(x, z))
+
+
 @dataclass(frozen=True)
-class SlidingModeController:
+class SlidingModeController(ReducedSurfaceLaw):
     """u = u_ω + u_eq + u_un for one mode; integrators: the mode's reduced one (if any), then ω's."""
 
     mode: Mode
@@ -63,20 +82,8 @@ class SlidingModeController:
     Ts: float | None = None
     meta: dict = field(default_factory=dict)
 
-    @property
-    def n_integrators(self) -> int:
-        return len(self.integrated) + 1
-
-    def _omega_gains(self):
-        states, outputs = self.omega.mode.states, self.omega.mode.outputs
-        return self.omega.K[:, states.index(1)], self.omega.Ki[:, outputs.index(1)]
-
-    def sigma(self, x, z) -> float:
-        xa = np.append(np.asarray(x)[list(self.reduced)], z[: len(self.integrated)])
-        return float(self.S @ xa)
-
     def output(self, x, r, z):
-        xa = np.append(np.asarray(x)[list(self.reduced)], z[: len(self.integrated)])
+        xa = self._xa(x, z)
         s = float(self.S @ xa)
         common = float(self.K_eq @ xa) - self.rho * self.SB_sign * s / (abs(s) + self.eps)
         k_w, ki_w = self._omega_gains()
