@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
 import subprocess
 import tempfile
 import time
@@ -19,6 +18,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
+
+from wheeliekit.sim.native import compiler
 
 CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
 MAX_AGE_DAYS = 30  # a cached library unused this long is removed at the next compile
@@ -42,13 +43,6 @@ def cache_dir() -> Path:
         return Path(tempfile.mkdtemp(prefix="wheeliekit-codegen-"))
 
 
-def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise RuntimeError("no C compiler found (set CC); the compiled batch simulator needs one")
-    return cc
-
-
 def compiled(f: ca.Function) -> ca.Function:
     """``f`` as native code: generated, compiled (or found in the cache) and loaded."""
     name = f.name()
@@ -57,7 +51,7 @@ def compiled(f: ca.Function) -> ca.Function:
         gen.add(f)
         gen.generate(tmp + os.sep)
         source = Path(tmp, f"{name}.c").read_text()
-    cc = _compiler()
+    cc = compiler()
     key = hashlib.sha256("\n".join([source, cc, *FLAGS]).encode()).hexdigest()[:20]
     folder = cache_dir()
     library = folder / f"{name}-{key}.so"

@@ -9,6 +9,7 @@ the process that made it exits.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
 import hashlib
 import os
@@ -42,40 +43,42 @@ def _remove(folder: Path, owner: int) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def compile_check(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> str:
-    """Compile every ``.c`` of ``files`` (name → text, headers alongside) to an object file; return
-    the compiler's messages; raise RuntimeError with them when it fails (warnings fail under -Werror)."""
+@contextlib.contextmanager
+def _objects(files: dict[str, str], flags, extra):
+    """Write ``files`` (name → text) to a temporary folder and compile each ``.c`` to ``NAME.o``;
+    yields (folder, the compiler's messages per .c); RuntimeError with them when one fails."""
     with tempfile.TemporaryDirectory(dir=_folder()) as tmp:
         for name, text in files.items():
             Path(tmp, name).write_text(text, encoding="utf-8")
-        messages = []
-        for name in files:
-            if name.endswith(".c"):
-                done = subprocess.run([compiler(), *flags, *extra, "-c", name, "-o", name + ".o"],
-                                      cwd=tmp, capture_output=True, text=True)
-                messages.append(done.stderr)
-                if done.returncode != 0:
-                    raise RuntimeError(f"compiling {name} failed: {done.stderr.strip()[:2000]}")
-        return "".join(messages)
+        messages = {}
+        for name in (n for n in files if n.endswith(".c")):
+            done = subprocess.run([compiler(), *flags, *extra, "-c", name, "-o", name + ".o"],
+                                  cwd=tmp, capture_output=True, text=True)
+            messages[name] = done.stderr
+            if done.returncode != 0:
+                raise RuntimeError(f"compiling {name} failed: {done.stderr.strip()[:2000]}")
+        yield Path(tmp), messages
+
+
+def compile_check(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> str:
+    """Compile every ``.c`` of ``files`` (name → text, headers alongside) to an object file; return
+    the compiler's messages; raise RuntimeError with them when it fails (warnings fail under -Werror)."""
+    with _objects(files, flags, extra) as (_, messages):
+        return "".join(messages.values())
 
 
 def undefined_symbols(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> list[str]:
     """Symbols the compiled objects need from outside (libc, libm…): empty for a bare-metal build."""
-    with tempfile.TemporaryDirectory(dir=_folder()) as tmp:
-        for name, text in files.items():
-            Path(tmp, name).write_text(text, encoding="utf-8")
-        found = []
-        for name in files:
-            if name.endswith(".c"):
-                subprocess.run([compiler(), *flags, *extra, "-c", name, "-o", name + ".o"], cwd=tmp,
-                               check=True, capture_output=True)
-                nm = shutil.which("nm")
-                if nm is None:
-                    raise RuntimeError("nm not found: cannot list undefined symbols")
-                out = subprocess.run([nm, "-u", name + ".o"], cwd=tmp, capture_output=True, text=True,
-                                     check=True).stdout
-                found += [line.split()[-1] for line in out.splitlines() if line.strip()]
-        return found
+    nm = shutil.which("nm")
+    if nm is None:
+        raise RuntimeError("nm not found: cannot list undefined symbols")
+    found = []
+    with _objects(files, flags, extra) as (tmp, messages):
+        for name in messages:
+            out = subprocess.run([nm, "-u", name + ".o"], cwd=tmp, capture_output=True, text=True,
+                                 check=True).stdout
+            found += [line.split()[-1] for line in out.splitlines() if line.strip()]
+    return found
 
 
 def load(files: dict[str, str], flags=("-std=c99", "-O2"), libs=()) -> ctypes.CDLL:
