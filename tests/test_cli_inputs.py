@@ -164,3 +164,38 @@ def test_every_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, caps
         assert len(lines) == 1 and lines[0].startswith("wheeliekit: error:"), (args, err)
         assert fragment in lines[0], (args, lines[0])
         assert sorted(p.name for p in tmp_path.iterdir()) == before, args
+
+
+def _refused(capsys, out, *args):
+    """Run a command that must be refused: exit code 2, the one line on stderr (returned), and its
+    --out folder never created."""
+    code, _, err = run(capsys, *args, "--out", out)
+    lines = err.strip().splitlines()
+    assert code == 2, (args, err)
+    assert len(lines) == 1 and lines[0].startswith("wheeliekit: error:"), (args, err)
+    assert not out.exists(), args
+    return lines[0]
+
+
+@pytest.mark.parametrize("command", ["tune", "liftoff"])
+def test_users_refuses_an_unknown_parameter_and_lists_the_known_ones(tmp_path, capsys, command):
+    line = _refused(capsys, tmp_path / "out", command, "--users", "nope.x=1:2")
+    assert "--users" in line and "unknown parameter 'nope.x'" in line and "user.mass" in line
+
+
+@pytest.mark.parametrize("command", ["tune", "liftoff"])
+def test_users_with_an_unknown_user_field_creates_no_output_folder(tmp_path, capsys, command):
+    line = _refused(capsys, tmp_path / "out", command, "--users", "user.foo=1:2")
+    assert "unknown parameter 'user.foo'" in line
+
+
+@pytest.mark.parametrize("command", ["tune", "liftoff"])
+def test_users_refuses_the_same_parameter_twice(tmp_path, capsys, command):
+    line = _refused(capsys, tmp_path / "out", command, "--users", "user.mass=60:90", "--users", "user.mass=70:80")
+    assert "--users 'user.mass' is given twice" in line
+
+
+@pytest.mark.parametrize("option", [["--firmware-law", "design"], ["--firmware-reading", "comma"], ["--wiring", "1"]])
+def test_simulate_balance_refuses_firmware_options_without_firmware(tmp_path, capsys, option):
+    line = _refused(capsys, tmp_path / "out", "simulate", "balance", *option)
+    assert f"{option[0]} needs --firmware" in line

@@ -117,7 +117,8 @@ def _trunk_range(text: str | None) -> dict:
     """MIN:MAX → {psi_min, psi_max} [rad]: the backrest (MIN ≤ 0) and the forward limit (MAX ≥ 0)."""
     if text is None:
         return {}
-    example = "expected MIN:MAX in rad, MIN in [-1.2, 0] (the backrest), MAX in [0, 1.5], e.g. 0:0.52"
+    example = ("expected MIN:MAX in rad, MIN in [-1.2, 0] (the backrest), MAX in [0, 1.5], e.g. 0:0.52, "
+               "or A:A with A in [-1.2, 1.5] (the trunk held at A)")
     parts = text.split(":")
     try:
         low, high = (float(v) for v in parts) if len(parts) == 2 else (None, None)
@@ -125,19 +126,28 @@ def _trunk_range(text: str | None) -> dict:
         low = high = None
     if low is None or not (math.isfinite(low) and math.isfinite(high)):
         raise ConfigError(f"--trunk-range {text!r} is not allowed; {example}")
-    if not (-1.2 <= low <= 0.0 and 0.0 <= high <= 1.5):
+    held = low == high and -1.2 <= low <= 1.5
+    if not (held or (-1.2 <= low <= 0.0 and 0.0 <= high <= 1.5)):
         raise ConfigError(f"--trunk-range {text!r}: {example}")
     return {"psi_min": low, "psi_max": high}
 
 
-def _trunk_limits(hip_torque_max: float | None, trunk_range: str | None):
-    """The user's trunk limits from the options (TrunkParams' assumed defaults where not given)."""
+def _trunk_limits(hip_torque_max: float | None, trunk_range: str | None, hip_rate_max: float | None = None,
+                  free_hip_rate: bool = False):
+    """The user's trunk limits from the options (TrunkParams' assumed defaults where not given);
+    free_hip_rate lifts the bound on the hip torque's rate."""
     from wheeliekit.params.trunk import TrunkParams
     from wheeliekit.params.validation import validated
 
     if hip_torque_max is not None and not 0.0 <= hip_torque_max <= 500.0:
         raise ConfigError(f"--hip-torque-max = {hip_torque_max} is not allowed; expected a number in [0, 500] N·m")
+    if hip_rate_max is not None and free_hip_rate:
+        raise ConfigError("--hip-rate-max and --free-hip-rate exclude each other")
+    if hip_rate_max is not None and not 0.0 < hip_rate_max <= 1e5:
+        raise ConfigError(f"--hip-rate-max = {hip_rate_max} is not allowed; expected a number in (0, 1e5] N·m/s")
     given = {"hip_torque_max": hip_torque_max} if hip_torque_max is not None else {}
+    if hip_rate_max is not None or free_hip_rate:
+        given["hip_rate_max"] = hip_rate_max
     return validated(TrunkParams, {**given, **_trunk_range(trunk_range)})
 
 
@@ -149,7 +159,8 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
     from wheeliekit.reports.trunk_pages import write_trunk_liftoff
 
     options = {**common, "objective": objective}
-    locked_options = validated(TrunkLiftoffOptions, {**options, "locked": True})
+    locked_options = validated(TrunkLiftoffOptions, {**options, "locked": True,
+                                                     "psi_start": limits.psi_min if limits.locked else 0.0})
     free_options = validated(TrunkLiftoffOptions, options)
     check_limits(free_options, limits)
     body = compose_trunk(params, limits)
@@ -158,19 +169,24 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
                             spinner="dots"):
         locked = TrunkLiftoffProblem(locked_options).solve(body, limits)
     result = locked
-    if model == "trunk":
+    if model == "trunk" and not limits.locked:  # a range A:A is the locked solve at A
         with err_console.status("solving lift-off with the trunk moving", spinner="dots"):
             result = TrunkLiftoffProblem(free_options).solve(body, limits, warm_start=locked if locked.success else None)
     files = write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None, params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         compared = {k: locked.to_dict()[k] for k in ("J", "peak_torque", "peak_hip_torque", "success")}
-        _print_json({**result.to_dict(), "model": model, "locked": compared, "preset": params.name,
+        held = {"trunk_held_at": limits.psi_min} if limits.locked else {}
+        _print_json({**result.to_dict(), "model": result.model if limits.locked else model, **held,
+                     "locked": compared, "preset": params.name,
                      "outputs": files})
     elif result.success:
         out_console.print(_kv_table(f"Lift-off ({model} model, {objective}), {params.name}", {
             "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
             "peak hip torque [N·m]": result.peak_hip_torque,
+            "J_hip, user's ∫τ_h² [N²·s]": result.J_hip, "hip work [J]": result.hip_work,
+            "peak hip torque rate [N·m/s]": result.peak_hip_rate,
+            "hip rate bound [N·m/s]": limits.hip_rate_max if limits.hip_rate_max is not None else "none",
             "trunk starts before lift-off [s]": result.trunk_start_s,
             "psi range used [rad]": "{:.3f} … {:.3f}".format(*result.psi_range_used),
             "J, trunk locked [N²·s]": locked.J if locked.success else "no solution",
@@ -201,7 +217,14 @@ def liftoff(
         None, "--hip-torque-max", help="the user's hip torque bound [N·m] (--model trunk; assumed 50)"),
     trunk_range: Optional[str] = typer.Option(
         None, "--trunk-range", help="MIN:MAX trunk angle [rad] relative to the frame; MIN is the backrest "
-        "(--model trunk; assumed 0:0.52)"),
+        "(--model trunk; assumed 0:0.52); A:A holds the trunk at A (the locked solve)"),
+    hip_rate_max: Optional[float] = typer.Option(
+        None, "--hip-rate-max", help="bound on the hip torque's rate |dτ_h/dt| [N·m/s] (--model trunk; assumed "
+        "250)"),
+    free_hip_rate: bool = typer.Option(False, "--free-hip-rate", help="no bound on the hip torque's rate: the "
+                                       "idealised user whose torque may step (--model trunk)"),
+    hip_weight: Optional[float] = typer.Option(
+        None, "--hip-weight", help="weight of the user's ∫τ_h² beside the motor's ∫τ² [-] (--model trunk; 0.01)"),
     objective: str = typer.Option("effort", "--objective", help="effort (∫τ²) | peak (largest |τ|)"),
     users: Optional[list[str]] = typer.Option(
         None, "--users", help="NAME=LOW:HIGH, repeatable: one open-loop pattern for a box of users (T = --tf-max "
@@ -222,8 +245,14 @@ def liftoff(
         raise UnknownNameError("model", model, ["rigid", "trunk"])
     if objective not in ("effort", "peak"):
         raise UnknownNameError("objective", objective, ["effort", "peak"])
-    if model == "rigid" and (hip_torque_max is not None or trunk_range is not None):
-        raise ConfigError("--hip-torque-max and --trunk-range need --model trunk")
+    trunk_given = [name for name, value in (("--hip-torque-max", hip_torque_max), ("--trunk-range", trunk_range),
+                                            ("--hip-rate-max", hip_rate_max), ("--hip-weight", hip_weight),
+                                            ("--free-hip-rate", free_hip_rate or None))
+                   if value is not None]
+    if model == "rigid" and trunk_given:
+        raise ConfigError(f"{', '.join(trunk_given)} need{'s' if len(trunk_given) == 1 else ''} --model trunk")
+    if hip_weight is not None and not 0.0 <= hip_weight <= 100.0:
+        raise ConfigError(f"--hip-weight = {hip_weight} is not allowed; expected a number in [0, 100]")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     common = {"method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
               "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max}
@@ -231,8 +260,9 @@ def liftoff(
         return _liftoff_robust(params, users, scenarios, model, objective, validated(LiftoffOptions, common),
                                out, as_json)
     if model == "trunk" or objective == "peak":
-        return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range),
-                              common, out, as_json)
+        weight = {"hip_weight": hip_weight} if hip_weight is not None else {}
+        return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range, hip_rate_max, free_hip_rate),
+                              {**common, **weight}, out, as_json)
     options = validated(LiftoffOptions, common)
     out = _out_dir(out)
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
@@ -262,10 +292,7 @@ def _liftoff_robust(params, users, scenarios, model, objective, options, out, as
 
     if model != "rigid" or objective != "effort":
         raise ConfigError("--users needs --model rigid and --objective effort")
-    try:
-        box = _box(users)
-    except ConfigError as e:
-        raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
+    box = _users_box(users, params)
     scenario_points(box, scenarios)  # validates S before any work
     out = _out_dir(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -391,10 +418,7 @@ def tune(
 def _tune_robust(params, users, scenarios, objective, options, as_json, population=0, sensor=False, out=None):
     from wheeliekit.ocp.robust_tuning import OBJECTIVES, robust_tune
 
-    try:
-        box = _box(users)
-    except ConfigError as e:
-        raise ConfigError(str(e).replace("--box", "--users").replace("m4=60:120", "user.mass=60:90")) from None
+    box = _users_box(users, params)
     if objective not in OBJECTIVES:
         raise ConfigError(f"--objective {objective!r} is not allowed; expected mean or worst")
     if not 0 <= population <= 200_000:
@@ -558,6 +582,7 @@ def reproduce_designs(
 
 @simulate_app.command("balance")
 def simulate_balance_cmd(
+    ctx: typer.Context,
     controller: str = typer.Option("lqr", help="pi | lqr | smc | dsmc | robust | scheduled "
                                    "(dsmc: discrete sliding mode, Ts 0.02 s unless --discrete)"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
@@ -592,6 +617,11 @@ def simulate_balance_cmd(
     from wheeliekit.sim.balance import BalanceOptions, simulate_balance
     from wheeliekit.sim.balance_scenarios import balance_scenario
 
+    if firmware is None:  # these set how the firmware runs: without it they would do nothing
+        given = [f"--{name.replace('_', '-')}" for name in ("firmware_law", "firmware_reading", "wiring")
+                 if ctx.get_parameter_source(name).name != "DEFAULT"]
+        if given:
+            raise ConfigError(f"{', '.join(given)} {'needs' if len(given) == 1 else 'need'} --firmware appendix-c")
     if firmware is not None:
         if firmware != "appendix-c":
             raise ConfigError(f"--firmware {firmware!r} is not allowed; expected appendix-c")
@@ -948,19 +978,36 @@ robust_app = typer.Typer(**TYPER, help="LMI certificates and robust / scheduled 
 app.add_typer(robust_app, name="robust")
 
 
-def _box(items: list[str]) -> dict:
-    box = {}
+def _box(items: list[str], option: str = "--box", example: str = "m4=60:120") -> dict:
+    """NAME=LOW:HIGH items of a repeatable option → {NAME: (LOW, HIGH)}; each NAME at most once."""
+    box, given = {}, {}
     for item in items:
         try:
             name, rng = item.split("=")
             lo, hi = (float(v) for v in rng.split(":"))
         except ValueError:
-            raise ConfigError(f"--box {item!r} is not allowed; expected NAME=LOW:HIGH, e.g. m4=60:120") from None
+            raise ConfigError(f"{option} {item!r} is not allowed; expected NAME=LOW:HIGH, e.g. {example}") from None
         if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ConfigError(f"--box {item!r}: LOW and HIGH must be finite numbers")
+            raise ConfigError(f"{option} {item!r}: LOW and HIGH must be finite numbers")
         if not lo < hi:
-            raise ConfigError(f"--box {item!r}: LOW must be below HIGH")
-        box[name] = (lo, hi)
+            raise ConfigError(f"{option} {item!r}: LOW must be below HIGH")
+        if name in box:
+            raise ConfigError(f"{option} {name!r} is given twice ({given[name]!r} and {item!r}); "
+                              "give one range per parameter")
+        box[name], given[name] = (lo, hi), item
+    return box
+
+
+def _users_box(users: list[str], params) -> dict:
+    """The --users box, refused before any work or output if an item is malformed, a name repeats,
+    is not a parameter of ``params`` or has an end that parameter does not allow."""
+    from wheeliekit.ocp.robust_tuning import check_user_box
+
+    box = _box(users, "--users", "user.mass=60:90")
+    try:
+        check_user_box(box, params)
+    except WheeliekitError as e:
+        raise ConfigError(f"--users: {e}") from None
     return box
 
 

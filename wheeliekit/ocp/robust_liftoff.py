@@ -23,7 +23,7 @@ import pandas as pd
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
 from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem, _message
-from wheeliekit.ocp.robust_tuning import scenario_params, scenario_points
+from wheeliekit.ocp.robust_tuning import check_user_box, scenario_params, scenario_points
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.params import WheelieParams
 
@@ -71,9 +71,7 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
     from wheeliekit.params import preset
 
     base = base or preset()
-    for name, (lo, hi) in box.items():
-        for v in (lo, hi):
-            base.replace(**{name: v})
+    check_user_box(box, base)
     points = scenario_points(box, scenarios, seed)
     bodies = [compose(q) for q in scenario_params(base, points)]
     S, N, inf = scenarios, nodes, np.inf

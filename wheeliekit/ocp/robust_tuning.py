@@ -27,7 +27,7 @@ import pandas as pd
 from scipy.stats import qmc
 
 from wheeliekit.control.wheelie import PAPER_K
-from wheeliekit.errors import ConfigError
+from wheeliekit.errors import ConfigError, UnknownNameError
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
 from wheeliekit.ocp.gain_tuning import GainTuningProblem, TuningOptions
@@ -71,6 +71,23 @@ def scenario_points(box: dict, scenarios: int, seed: int = 0) -> pd.DataFrame:
 def scenario_params(base: WheelieParams, points: pd.DataFrame) -> list[WheelieParams]:
     """The validated parameter set of each point (a one-line ParameterError if one is not allowed)."""
     return [base.replace(**{k: float(v) for k, v in row.items()}) for _, row in points.iterrows()]
+
+
+def check_user_box(box: dict, base: WheelieParams) -> None:
+    """Refuse a box of users before any work: every name must be a numeric dotted parameter of
+    ``base`` and both ends of its range values that parameter allows.
+
+    box: {dotted name: (low, high)}, e.g. ``{"user.mass": (60.0, 90.0)}``.
+    base: the parameter set the users vary around.
+    Raises UnknownNameError (listing the parameter names) or ParameterError (naming the end).
+    """
+    table = base.describe()
+    names = [n for n, v in zip(table["name"], table["value"]) if not isinstance(v, str)]
+    for name, (lo, hi) in box.items():
+        if name not in names:
+            raise UnknownNameError("parameter", name, names)
+        for v in (lo, hi):
+            base.replace(**{name: v})
 
 
 @dataclass(frozen=True)
@@ -288,9 +305,7 @@ def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
     from wheeliekit.params import preset
 
     base = base or preset()
-    for name, (lo, hi) in box.items():  # names and ranges validated before any work
-        for v in (lo, hi):
-            base.replace(**{name: v})
+    check_user_box(box, base)
     points = scenario_points(box, scenarios, seed)
     params = scenario_params(base, points)
     problem = RobustTuningProblem(scenarios, objective, options)
