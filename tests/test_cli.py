@@ -2,6 +2,7 @@ import json
 
 import pytest
 
+from conftest import report
 from wheeliekit.cli import main
 
 LIFTOFF_KEYS = {"J", "peak_torque", "t_final", "phi0", "rise_time", "wheel_angle_final", "status",
@@ -152,7 +153,7 @@ def test_liftoff_failed_solve_prints_no_solution_and_exits_1(tmp_path, capsys):
     assert code == 1 and "no solution" in out and "J [N²·s]" not in out and "rise time [s]" not in out
 
 
-# -- the trunk model (issue 16) ------------------------------------------------------------------
+# -- the trunk model ------------------------------------------------------------------------------
 
 def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
     code, out, _ = run(capsys, "liftoff", "--model", "trunk", "--hip-torque-max", "50", "--trunk-range",
@@ -167,6 +168,31 @@ def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
     assert "Computed for this user and chair" in html and "user.stature" in html
 
 
+def test_liftoff_trunk_reports_the_users_effort_within_the_rate_bound(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", "--model", "trunk", "--nodes", "40", "--hip-weight", "0.02", "--json",
+                       "--out", str(tmp_path))
+    payload = json.loads(out)
+    assert code == 0 and payload["success"] and payload["options"]["hip_weight"] == 0.02
+    bound = payload["limits"]["hip_rate_max"]
+    assert bound == 250.0 and payload["peak_hip_rate"] <= bound * (1 + 1e-6)
+    assert payload["J_hip"] > 0 and payload["hip_work"] > 0 and payload["hip_jump_at_liftoff"] < 1e-6
+    assert {"delta_E", "motor_work", "hip_work", "backrest_work", "residual"} <= payload["energy"].keys()
+    html = (tmp_path / "liftoff.html").read_text()
+    assert "hip work" in html and "|dτ_h/dt| ≤ 250 N·m/s" in html
+
+
+def test_liftoff_trunk_range_of_one_angle_is_the_rigid_liftoff(tmp_path, capsys):
+    """--trunk-range 0:0 holds the trunk: the rigid body's J (seed 000 paper: 964.3 N²·s, ±0.1 %)."""
+    code, out, _ = run(capsys, "liftoff", "--model", "trunk", "--trunk-range", "0:0", "--json",
+                       "--out", str(tmp_path / "held"))
+    held = json.loads(out)
+    code_rigid, out_rigid, _ = run(capsys, "liftoff", "--json", "--out", str(tmp_path / "rigid"))
+    rigid = json.loads(out_rigid)
+    report("J, --trunk-range 0:0", 964.3, held["J"], "±0.1 % (and rigid J ±0.1 %)")
+    assert code == code_rigid == 0 and held["model"] == "locked" and held["trunk_held_at"] == 0.0
+    assert held["J"] == pytest.approx(rigid["J"], rel=1e-3) and held["J"] == pytest.approx(964.3, rel=1e-3)
+
+
 def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):
     code, out, _ = run(capsys, "liftoff", "--nodes", "30", "--json", "--out", str(tmp_path))
     payload = json.loads(out)
@@ -178,7 +204,12 @@ def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):
     (["--model", "trunk", "--trunk-range", "0.1:0.5"], "--trunk-range '0.1:0.5'"),
     (["--model", "trunk", "--trunk-range", "-0.2"], "--trunk-range '-0.2' is not allowed"),
     (["--model", "trunk", "--hip-torque-max", "600"], "--hip-torque-max = 600.0 is not allowed"),
-    (["--hip-torque-max", "30"], "need --model trunk"),
+    (["--hip-torque-max", "30"], "--hip-torque-max needs --model trunk"),
+    (["--hip-weight", "1", "--hip-rate-max", "100"], "--hip-rate-max, --hip-weight need --model trunk"),
+    (["--model", "trunk", "--hip-rate-max", "0"], "--hip-rate-max = 0.0 is not allowed"),
+    (["--model", "trunk", "--hip-rate-max", "10", "--free-hip-rate"], "exclude each other"),
+    (["--model", "trunk", "--hip-weight", "-1"], "--hip-weight = -1.0 is not allowed"),
+    (["--model", "trunk", "--trunk-range", "2:2"], "--trunk-range '2:2'"),
     (["--model", "body"], "unknown model 'body'"),
     (["--objective", "fast"], "unknown objective 'fast'"),
 ])

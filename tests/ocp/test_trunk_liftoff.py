@@ -3,11 +3,16 @@ the trunk only helps the motor, within the user's limits."""
 
 import numpy as np
 import pytest
+from scipy.integrate import simpson
 
 from conftest import report
 from wheeliekit.errors import ParameterError
+from wheeliekit.models.trunk import compose_trunk, trunk_lagrangian
+from wheeliekit.ocp.liftoff import solve_liftoff
 from wheeliekit.ocp.trunk_liftoff import (SOLUTION_FIELDS, TrunkLiftoffOptions, TrunkLiftoffProblem,
                                           solve_trunk_liftoff)
+from wheeliekit.params.trunk import TrunkParams
+from wheeliekit.sim.trunk_replay import replay_trunk_liftoff
 
 PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
 COARSE = {"nodes": 40, "nodes_phase1": 15}
@@ -76,8 +81,8 @@ def test_constraints_hold_along_the_solution(helped):
         two.iloc[0][["theta", "dtheta", "psi", "dpsi"]].tolist(), abs=1e-9)
 
 
-def test_more_hip_torque_never_costs_more(nominal, free_problem, helped):
-    strong = free_problem.solve(nominal, {"hip_torque_max": 100.0}, warm_start=helped)
+def test_more_hip_torque_never_costs_more(nominal, free_problem, helped, locked_coarse):
+    strong = free_problem.solve(nominal, {"hip_torque_max": 100.0}, warm_start=locked_coarse)
     assert strong.success and strong.J <= helped.J
 
 
@@ -99,11 +104,86 @@ def test_failed_solve_reports_no_solution(nominal):
 def test_bad_options_and_limits_are_refused(nominal):
     with pytest.raises(ParameterError, match="lead_min"):
         solve_trunk_liftoff(nominal, options={"lead_min": 2.0, "lead_max": 1.0})
-    with pytest.raises(ParameterError, match="psi_min = 0.1"):
+    with pytest.raises(ParameterError, match=r"trunk range \[0.1, 0.52\]"):
         solve_trunk_liftoff(nominal, {"psi_min": 0.1})
+    with pytest.raises(ParameterError, match="hip_rate_max = 0"):
+        solve_trunk_liftoff(nominal, {"hip_rate_max": 0})
     with pytest.raises(ParameterError, match="hip_torque_max = -1"):
         solve_trunk_liftoff(nominal, {"hip_torque_max": -1})
     with pytest.raises(ParameterError, match="psi_final"):
         solve_trunk_liftoff(nominal, {"psi_max": 0.2}, {"psi_final": 0.4})
     with pytest.raises(ParameterError, match="locked trunk"):
         solve_trunk_liftoff(nominal, options={"locked": True, "psi_final": 0.1})
+
+
+def test_a_range_of_one_angle_locks_the_trunk(nominal, free_problem, locked_coarse):
+    """psi_min = psi_max = A holds the trunk at A: at 0 it is the locked solve (the rigid body's J);
+    at A = −10° it is the rigid lift-off of the body with the trunk held leaned (eqs 34/38)."""
+    at_zero = free_problem.solve(nominal, {"psi_min": 0.0, "psi_max": 0.0})
+    report("J, trunk range 0:0", f"locked {locked_coarse.J:.2f}", at_zero.J, "±1e-6")
+    assert at_zero.success and at_zero.model == "locked"
+    assert at_zero.J == pytest.approx(locked_coarse.J, rel=1e-6)
+    assert at_zero.psi_range_used == pytest.approx((0.0, 0.0), abs=1e-12)
+    lean = -0.1745
+    leaned = free_problem.solve(nominal, {"psi_min": lean, "psi_max": lean})
+    rigid = solve_liftoff(compose_trunk(nominal).rigid_at(lean), {"nodes": COARSE["nodes"]})
+    report("J, trunk held at −10°", f"rigid body leaned {rigid.J:.2f}", leaned.J, "±1e-4")
+    assert leaned.success and leaned.J == pytest.approx(rigid.J, rel=1e-4) and leaned.J < 0.8 * at_zero.J
+    assert leaned.psi_range_used == pytest.approx((lean, lean), abs=1e-12)
+
+
+def test_hip_rate_bound_is_respected_and_the_torque_continuous(helped):
+    """The default user builds hip torque at most at 250 N·m/s, without a step at lift-off, from
+    the torque that holds the trunk at rest (0 with the HAT upright)."""
+    bound = TrunkParams().hip_rate_max
+    r, t = helped, helped.trajectory
+    report("peak hip torque rate", f"≤ {bound:g} N·m/s", r.peak_hip_rate, "bound + 1e-6")
+    assert r.limits["hip_rate_max"] == bound and r.peak_hip_rate <= bound * (1 + 1e-6)
+    assert r.hip_jump_at_liftoff == pytest.approx(0.0, abs=1e-6)
+    assert t.tau_h.iloc[0] == pytest.approx(0.0, abs=1e-6)
+    assert r.J_hip > 0 and r.hip_work > 0  # the user works: J_hip and hip_work reported beside J
+
+
+def test_free_hip_rate_is_the_idealised_user(nominal, free_problem, helped):
+    """Without the rate bound the optimum steps the hip torque faster than any muscle and saves at
+    most a little more effort than with it."""
+    free = free_problem.solve(nominal, {"hip_torque_max": 50.0, "hip_rate_max": None}, warm_start=helped)
+    report("J, hip rate free vs ≤ 250 N·m/s", f"bounded {helped.J:.1f}", free.J, "free ≤ bounded")
+    assert free.success and free.peak_hip_rate > TrunkParams().hip_rate_max
+    assert free.J <= helped.J * (1 + 1e-3)
+
+
+def test_energy_balance_along_the_optimum(nominal):
+    """Motor + hip + backrest work equals the change of T + V along the optimum (within 1 %), each
+    work recomputed here by Simpson's rule on the trajectory and E from the Lagrangian."""
+    fine = {"nodes": 200, "nodes_phase1": 60}
+    locked = solve_trunk_liftoff(nominal, options={"locked": True, **fine})
+    r = solve_trunk_liftoff(nominal, {"hip_torque_max": 50.0}, fine, warm_start=locked)
+    assert r.success
+    t = r.trajectory
+    work = 0.0
+    for _, part in t.groupby("phase"):
+        power = (part.tau * (part.dtheta - part.dphi) + (part.tau_h + part.tau_backrest) * part.dpsi)
+        work += simpson(power.to_numpy(), x=part.t.to_numpy())
+    body = compose_trunk(nominal)
+
+    def energy(row):
+        return float(trunk_lagrangian()([row.theta, row.phi, row.psi], [row.dtheta, row.dphi, row.dpsi],
+                                        body.to_vector())[2])
+
+    delta = energy(t.iloc[-1]) - energy(t.iloc[0])
+    report("energy balance: Σ work vs ΔE [J]", f"ΔE {delta:.4f}", work, "±1 %")
+    assert work == pytest.approx(delta, rel=0.01)
+    assert r.energy["residual"] == pytest.approx(0.0, abs=0.01 * abs(delta))
+    assert r.energy["hip_work"] == pytest.approx(r.hip_work) and r.energy["backrest_work"] < 0  # the cushion absorbs
+
+
+def test_exact_simulator_replays_the_optimum_to_balance(nominal, locked):
+    """The optimum's torques (default mesh), with light feedback, drive the exact hybrid model
+    (adaptive steps, located lift-off) to balance on the rear wheels, close to the optimum."""
+    r = solve_trunk_liftoff(nominal, {"hip_torque_max": 50.0}, warm_start=locked)
+    replay = replay_trunk_liftoff(r, compose_trunk(nominal), hold_s=0.5)
+    report("replay: feedback / feedforward (RMS)", "light", replay.feedback_share, "< 5 %")
+    assert replay.balanced() and abs(replay.liftoff_time) < 0.02
+    assert replay.feedback_share < 0.05
+    assert replay.max_phi_error < 0.01 and replay.max_psi_error < 0.02

@@ -27,6 +27,7 @@ from wheeliekit.errors import ParameterError
 from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
                                      compose_trunk, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
+from wheeliekit.models.wheelie import SIGN_SMOOTHING
 from wheeliekit.ocp.liftoff import LiftoffResult, rise_time, run_ipopt
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
@@ -50,7 +51,8 @@ TRUNK_TRAJECTORY_COLUMNS = {
     "com_x": ("m", "upper body's centre of mass forward of the axle (0: balanced)"),
 }
 SOLUTION_FIELDS = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
-                   "peak_hip_torque", "peak_backrest_torque", "trunk_start_s", "lead_time", "t_final",
+                   "peak_hip_torque", "peak_backrest_torque", "hip_work", "peak_hip_rate",
+                   "hip_jump_at_liftoff", "trunk_start_s", "lead_time", "t_final",
                    "rise_time", "wheel_angle_final", "psi_range_used")
 
 
@@ -114,6 +116,9 @@ class TrunkLiftoffResult:
     peak_torque_time: float  # s from lift-off
     peak_hip_torque: float  # N·m, largest |τ_h| of the muscles (locked: of the holding torque)
     peak_backrest_torque: float  # N·m, largest push of the backrest
+    hip_work: float  # J, ∫τ_h·ψ̇ dt, the work of the user's muscles on the trunk (locked: 0)
+    peak_hip_rate: float  # N·m/s, largest |dτ_h/dt| between samples within a phase
+    hip_jump_at_liftoff: float  # N·m, |τ_h| step at lift-off (0 with a rate bound)
     trunk_start_s: float  # s, how long before lift-off the trunk starts to move (NaN: never)
     lead_time: float  # s, phase 1's duration
     t_final: float  # s, phase 2's duration (from lift-off to balance)
@@ -133,6 +138,7 @@ class TrunkLiftoffResult:
     iterations: int
     params: dict  # the two bodies' coefficients (TRUNK_PARAM_NAMES) and the rigid body's (eqs 34/38)
     options: dict
+    energy: dict  # J, energy_balance(): ΔE, the work of each force, the residual
     trajectory: pd.DataFrame = field(repr=False)
 
     def to_frame(self) -> pd.DataFrame:
@@ -145,14 +151,16 @@ class TrunkLiftoffResult:
             return None if isinstance(v, float) and not np.isfinite(v) else v
 
         keys = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
-                "peak_hip_torque", "peak_backrest_torque", "trunk_start_s", "lead_time", "t_final", "phi0", "rise_time",
+                "peak_hip_torque", "peak_backrest_torque", "hip_work", "peak_hip_rate",
+                "hip_jump_at_liftoff", "trunk_start_s", "lead_time", "t_final", "phi0", "rise_time",
                 "wheel_angle_final", "psi_range_used", "model", "status", "success", "message", "method",
                 "nodes", "nodes_phase1", "solve_time_s", "iterations")
         out = {k: finite(getattr(self, k)) for k in keys}
         out["psi_range_allowed"] = [self.limits["psi_min"], self.limits["psi_max"]]
         if not self.success:
             out.update({"last_iterate": {k: out[k] for k in SOLUTION_FIELDS}, **dict.fromkeys(SOLUTION_FIELDS)})
-        return {**out, "limits": self.limits, "params": self.params, "options": self.options}
+        return {**out, "energy": self.energy if self.success else None, "limits": self.limits,
+                "params": self.params, "options": self.options}
 
 
 class TrunkLiftoffProblem:
@@ -161,6 +169,7 @@ class TrunkLiftoffProblem:
     def __init__(self, options: TrunkLiftoffOptions | None = None):
         self.options = o = options or TrunkLiftoffOptions()
         p = ca.SX.sym("p", len(TRUNK_PARAM_NAMES))
+        phi0_p = p[TRUNK_PARAM_NAMES.index("phi0")]
         zero_w = ca.DM.zeros(2)
         ph1, ph2 = trunk_phase1(o.locked), trunk_phase2(o.locked)
         t1 = ca.SX.sym("t1")
@@ -207,6 +216,16 @@ class TrunkLiftoffProblem:
         gravity = trunk_lagrangian()(ca.vertcat(xN[2], xN[0], xN[4]), ca.DM.zeros(3), p)[1][2]
         add("hold", [] if o.locked else [gravity - push])
         add("ddphi", [f2(x, u)[1] for x, u, _ in s2] if o.phi_ddot_max is not None else [])
+        # The hip torque's rate, sample to sample in each phase, |dτ_h/dt| ≤ hip_rate_max; with a rate
+        # bound the torque is continuous at lift-off and starts at the one that holds the user at rest.
+        def rates(samples, T):
+            return [(b[1][1] - a[1][1]) / ((b[2] - a[2]) * T) for a, b in zip(samples, samples[1:])]
+
+        rest1 = ca.vertcat(0, 0, o.psi_start, 0)
+        start_hold = (trunk_lagrangian()(ca.vertcat(0, phi0_p, o.psi_start), ca.DM.zeros(3), p)[1][2]
+                      - ph1(rest1, ca.DM.zeros(2), p, zero_w)[2])
+        add("hip_rate", [] if o.locked else rates(s1, t1) + rates(s2, t2))
+        add("hip_continuity", [] if o.locked else [s2[0][1][1] - s1[-1][1][1], s1[0][1][1] - start_hold])
         taus = [u[0] for _, u, _ in s1] + [u[0] for _, u, _ in s2]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
         self._sizes = {name: g.numel() for name, g in groups}
@@ -241,6 +260,14 @@ class TrunkLiftoffProblem:
         self._times = (np.array([t for _, _, t in s1]), np.array([t for _, _, t in s2]))
         self.n_vars = w.numel()
 
+    def _held_at(self, psi: float) -> "TrunkLiftoffProblem":
+        """The locked problem of these options with the trunk held at ψ [rad]."""
+        held = self.__dict__.setdefault("_held", {})
+        if psi not in held:
+            held[psi] = TrunkLiftoffProblem(self.options.model_copy(
+                update={"locked": True, "psi_start": psi, "psi_final": None}))
+        return held[psi]
+
     # -- bounds and guesses ----------------------------------------------------------------
     def _bounds(self, body: TrunkBody, limits: TrunkParams):
         o, inf = self.options, np.inf
@@ -251,6 +278,9 @@ class TrunkLiftoffProblem:
             pmin, pmax = limits.psi_min - o.backrest_travel, limits.psi_max
             rate = limits.psi_rate_max if limits.psi_rate_max is not None else inf
             hip = limits.hip_torque_max
+        hip_rate = limits.hip_rate_max if limits.hip_rate_max is not None and not o.locked else inf
+        # (with no hip torque the bounds fix τ_h ≡ 0 already: a repeated equality would break LICQ)
+        continuity = (0.0, 0.0) if np.isfinite(hip_rate) and hip > 0.0 else (-inf, inf)
         n1, n2 = len(self._c1.X), len(self._c2.X)
         lx1 = np.tile([-inf, -inf, pmin, -rate], n1)
         ux1 = np.tile([inf, inf, pmax, rate], n1)
@@ -277,7 +307,7 @@ class TrunkLiftoffProblem:
             lbx.append([0.0]), ubx.append([inf])
         rows = {"defects": (0, 0), "junction": (0, 0), "N_f": (0, inf),
                 "psi": (pmin, pmax), "dpsi": (-rate, rate), "phi": (-inf, phi0), "balance": (0, 0),
-                "hold": (-hip, hip),
+                "hold": (-hip, hip), "hip_rate": (-hip_rate, hip_rate), "hip_continuity": continuity,
                 "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
         lbg, ubg = [], []
         for name, size in self._sizes.items():
@@ -341,8 +371,13 @@ class TrunkLiftoffProblem:
     # -- solve -----------------------------------------------------------------------------
     def solve(self, target: WheelieParams | TrunkBody, limits: TrunkParams | dict | None = None,
               warm_start: TrunkLiftoffResult | LiftoffResult | None = None) -> TrunkLiftoffResult:
-        """Solve for a parameter set or composed trunk body; failures come back as a result."""
+        """Solve for a parameter set or composed trunk body; failures come back as a result.
+
+        A range of one angle (limits.psi_min = psi_max = A) holds the trunk there: the locked problem
+        with ψ_start = A is solved instead (built once per angle and kept)."""
         limits = check_limits(self.options, limits)
+        if limits.locked and not (self.options.locked and self.options.psi_start == limits.psi_min):
+            return self._held_at(limits.psi_min).solve(target, limits, warm_start)
         if isinstance(target, WheelieParams):
             body = compose_trunk(target, limits)
         else:  # the backrest is the limits' (a composed body keeps its inertia share)
@@ -363,13 +398,11 @@ class TrunkLiftoffProblem:
         names = [*TRUNK_STATES, "tau", "tau_h", "tau_backrest", "N_f", "ddphi", "com_x"]
         traj = pd.DataFrame({"t": t, "phase": np.r_[np.ones(len(s1), int), np.full(len(s2), 2)],
                              **{c: rows[i] for i, c in enumerate(names)}})[list(TRUNK_TRAJECTORY_COLUMNS)]
-        # ∫τ_h² of the user's muscles (locked: of the holding torque) by the same quadrature
-        weights1, weights2 = self._c1.weights * t1, self._c2.weights * t2
+        # ∫τ_h² of the user's muscles (locked: of the holding torque) and the works by the NLP's quadrature
+        integral = _quadrature(self._c1.weights * t1, self._c2.weights * t2, len(s1))
         tau_h = traj["tau_h"].to_numpy()
-        h1, h2 = tau_h[: len(s1)], tau_h[len(s1):]
-        if len(weights1) < len(h1):  # LGR: t = 0 is a sample but not a quadrature point
-            h1, h2 = h1[1:], h2[1:]
-        J_hip = float(weights1 @ h1 ** 2 + weights2 @ h2 ** 2)
+        J_hip = integral(tau_h ** 2)
+        energy = energy_balance(traj, body, integral)
         tau, psi = traj["tau"].to_numpy(), traj["psi"].to_numpy()
         k = int(np.nanargmax(np.abs(tau)))
         moved = np.flatnonzero(np.abs(psi - o.psi_start) >= o.start_threshold)
@@ -380,7 +413,9 @@ class TrunkLiftoffProblem:
             J=J.item(), J_phase1=J1.item(), J_hip=J_hip, objective_value=obj.item(),
             peak_torque=float(abs(tau[k])), peak_torque_time=float(t[k]),
             peak_hip_torque=float(np.nanmax(np.abs(tau_h))),
-            peak_backrest_torque=float(np.nanmax(traj["tau_backrest"])), trunk_start_s=start,
+            peak_backrest_torque=float(np.nanmax(traj["tau_backrest"])),
+            hip_work=energy["hip_work"], peak_hip_rate=peak_rate(traj, "tau_h"),
+            hip_jump_at_liftoff=float(abs(tau_h[len(s1)] - tau_h[len(s1) - 1])), trunk_start_s=start,
             lead_time=t1, t_final=t2, phi0=phi0,
             rise_time=rise_time(two["t"].to_numpy(), two["phi"].to_numpy(), phi0, o.rise_fraction),
             wheel_angle_final=float(two["theta"].iloc[-1]),
@@ -388,7 +423,65 @@ class TrunkLiftoffProblem:
             limits=limits.model_dump(), status=status, success=success, message=message,
             method=o.method, nodes=o.nodes, nodes_phase1=o.nodes_phase1, solve_time_s=elapsed,
             iterations=iters, params={**body.coefficients(), "rigid": body.rigid.coefficients()},
-            options=o.model_dump(), trajectory=traj)
+            options=o.model_dump(), energy=energy, trajectory=traj)
+
+
+def _quadrature(weights1: np.ndarray, weights2: np.ndarray, n1: int):
+    """∫ v dt over both phases of a column v sampled as the trajectory (phase 1's n1 samples, then
+    phase 2's), by the transcription's own quadrature (weights in s)."""
+    skip = n1 - len(weights1)  # LGR: t = 0 is a sample but not a quadrature point
+
+    def integral(values: np.ndarray) -> float:
+        v = np.asarray(values, dtype=float)
+        return float(weights1 @ v[skip:n1] + weights2 @ v[n1 + skip:])
+
+    return integral
+
+
+def peak_rate(traj: pd.DataFrame, column: str) -> float:
+    """Largest |dv/dt| between consecutive samples of a column within each phase (unit of v per s)."""
+    peaks = [0.0]
+    for _, one in traj.groupby("phase"):
+        dt, dv = np.diff(one["t"].to_numpy()), np.diff(one[column].to_numpy())
+        if dt.size:
+            peaks.append(float(np.max(np.abs(dv) / np.maximum(dt, 1e-15))))
+    return max(peaks)
+
+
+def energy_balance(traj: pd.DataFrame, body: TrunkBody, integral) -> dict:
+    """The work of every force along a lift-off beside the change of the mechanical energy (J).
+
+    Power of the generalised forces of models/trunk.py (Q·q̇): the motor τ·(θ̇ − φ̇) (wheel against
+    frame), the hip τ_h·ψ̇ and the backrest τ_b·ψ̇ (HAT against frame), rolling resistance (eq 43)
+    and, on the casters, air drag (eq 44). E = T + V of the Lagrangian, plus the casters' spin
+    ½·J_r/r²·R²·θ̇² on the casters, which leaves with them at lift-off (``caster_loss``).
+    ``residual`` = ΔE + caster_loss − Σ work: zero for an exact solution of the dynamics."""
+    pv = body.to_vector()
+    P = body.coefficients()
+    th, dth, dphi, dpsi = (traj[c].to_numpy() for c in ("theta", "dtheta", "dphi", "dpsi"))
+    one = traj["phase"].to_numpy() == 1
+    rolling = P["f_w"] * (P["Mb"] + P["mh"] + P["Mr"]) * P["g"] * np.tanh(dth / SIGN_SMOOTHING) * P["R"] * dth
+    v = P["R"] * dth
+    drag = np.where(one, P["drag_factor"] * v * np.abs(v) * P["R"] * dth, 0.0)
+    work = {"motor_work": integral(traj["tau"].to_numpy() * (dth - dphi)),
+            "hip_work": integral(traj["tau_h"].to_numpy() * dpsi),
+            "backrest_work": integral(traj["tau_backrest"].to_numpy() * dpsi),
+            "resistance_work": -integral(rolling + drag)}
+    lagrangian = trunk_lagrangian()
+
+    def energy(i: int) -> float:
+        row = traj.iloc[i]
+        q, qd = [row.theta, row.phi, row.psi], [row.dtheta, row.dphi, row.dpsi]
+        return float(lagrangian(q, qd, pv)[2])
+
+    caster = 0.5 * P["caster_term"] * P["R"] ** 2
+    first_two = int(np.argmin(one))
+    e_start = energy(0) + caster * dth[0] ** 2
+    caster_loss = caster * dth[first_two - 1] ** 2
+    delta = energy(len(traj) - 1) - e_start
+    total = sum(work.values())
+    return {"delta_E": delta, **work, "caster_loss": caster_loss, "total_work": total,
+            "residual": delta + caster_loss - total}
 
 
 def check_limits(options: TrunkLiftoffOptions, limits: TrunkParams | dict | None) -> TrunkParams:
@@ -396,7 +489,7 @@ def check_limits(options: TrunkLiftoffOptions, limits: TrunkParams | dict | None
     if isinstance(limits, dict):
         limits = validated(TrunkParams, limits)
     limits = limits or TrunkParams()
-    if not options.locked:
+    if not options.locked and not limits.locked:
         low = limits.psi_min - options.backrest_travel
         for name, value in (("psi_start", options.psi_start), ("psi_final", options.psi_final)):
             if value is not None and not low <= value <= limits.psi_max:

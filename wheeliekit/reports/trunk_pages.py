@@ -39,7 +39,10 @@ def _pattern_figure(traj: pd.DataFrame) -> go.Figure:
 def trunk_summary(result: TrunkLiftoffResult, locked: TrunkLiftoffResult | None = None) -> pd.DataFrame:
     """The numbers with the trunk moving beside the locked trunk's (NaN where a solve failed)."""
     rows = [("J (motor ∫τ²)", "N²·s", "J"), ("peak motor torque", "N·m", "peak_torque"),
-            ("peak hip torque", "N·m", "peak_hip_torque"), ("peak backrest push", "N·m", "peak_backrest_torque"),
+            ("peak hip torque", "N·m", "peak_hip_torque"), ("J_hip (the user's ∫τ_h²)", "N²·s", "J_hip"),
+            ("hip work (∫τ_h·ψ̇)", "J", "hip_work"), ("peak hip torque rate", "N·m/s", "peak_hip_rate"),
+            ("hip torque step at lift-off", "N·m", "hip_jump_at_liftoff"),
+            ("peak backrest push", "N·m", "peak_backrest_torque"),
             ("trunk starts before lift-off", "s", "trunk_start_s"), ("phase 1 (before lift-off)", "s", "lead_time"),
             ("lift-off to balance", "s", "t_final"), ("rise time", "s", "rise_time"),
             ("wheel angle at balance", "rad", "wheel_angle_final")]
@@ -61,7 +64,10 @@ def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
     traj = result.trajectory
     limits = result.limits
     head = (f"{result.method}, N = {result.nodes} (phase 1: {result.nodes_phase1}); objective "
-            f"{result.options['objective']}; |τ_h| ≤ {limits['hip_torque_max']:g} N·m, ψ in "
+            f"{result.options['objective']} (hip weight {result.options['hip_weight']:g}); "
+            f"|τ_h| ≤ {limits['hip_torque_max']:g} N·m, "
+            + (f"|dτ_h/dt| ≤ {limits['hip_rate_max']:g} N·m/s" if limits.get("hip_rate_max") else "no hip rate bound")
+            + f", ψ in "
             f"[{limits['psi_min']:g}, {limits['psi_max']:g}] rad (backrest at ψ_min)")
     if result.success:
         page = Page(title, f"{head}; solved: {result.message}; J = {result.J:.1f} N²·s, peak "
