@@ -1,5 +1,5 @@
 """The README's trunk numbers, recomputed: how much a trunk motion lowers the nominal user's motor
-torque and effort, for a range of hip-torque capacities (issue 16; about 10 min on 2 cores).
+torque and effort, for a range of hip-torque capacities and rate bounds (about 12 min on 2 cores).
 
     python examples/trunk_motor_size.py [OUT]    # default wheeliekit-out/trunk
 """
@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from wheeliekit.ocp.trunk_liftoff import TrunkLiftoffOptions, TrunkLiftoffProblem, solve_trunk_liftoff
 from wheeliekit.params import preset
 from wheeliekit.reports.tables import write_table
 from wheeliekit.reports.trunk_pages import write_trunk_fitting
@@ -51,6 +52,34 @@ for label, limits, options in (("as above", {}, {}), ("HAT takes the calibrated 
     r = trunk_design_table(nominal, user, [50], [0.0], limits=limits, options=options).frame.iloc[0]
     print(f"  {label:34s} J {r.J:8.1f}  peak {r.peak_torque:6.1f}  start {r.trunk_start_s:5.2f} s  "
           f"(locked J {r.J_rigid:.1f}, peak {r.peak_rigid:.1f})")
+
+print("\nthe hip torque's rate bound at |τ_h| ≤ 50 N·m (effort): the full range and the backrest's cushion alone")
+rates = [None, 1000, 500, 250, 100, 50]
+problem = TrunkLiftoffProblem(TrunkLiftoffOptions())
+locked = solve_trunk_liftoff(nominal, options={"locked": True})
+for label, limits in (("range 0:0.52", {}), ("cushion only, range 0:0.01", {"psi_max": 0.01})):
+    starts = {rate: [locked] for rate in rates}
+    for _ in range(2):  # a non-convex problem: each bound from the locked answer and its neighbours'
+        solved = {}
+        for i, rate in enumerate(rates):
+            tries = [problem.solve(nominal, {**limits, "hip_torque_max": 50.0, "hip_rate_max": rate}, warm_start=w)
+                     for w in starts[rate]]
+            solved[rate] = min((t for t in tries if t.success), key=lambda t: t.J)
+            if i + 1 < len(rates):
+                starts[rates[i + 1]].append(solved[rate])
+        for i, rate in enumerate(rates):
+            starts[rate] = [solved[rate]] + ([solved[rates[i + 1]]] if i + 1 < len(rates) else [])
+    for rate in rates:
+        r = solved[rate]
+        print(f"  {label:28s} |dτ_h/dt| ≤ {rate or 'free':>5} N·m/s: J {r.J:7.1f}  peak {r.peak_torque:5.1f}  "
+              f"J_hip {r.J_hip:7.1f}  hip work {r.hip_work:5.2f} J  peak rate {r.peak_hip_rate:6.0f}  "
+              f"start {r.trunk_start_s:5.2f} s")
+
+print("\nthe user's effort's weight at |τ_h| ≤ 50 N·m (effort, rate bound as assumed)")
+for weight in (0.01, 0.1, 1.0):
+    r = trunk_design_table(nominal, user, [50], [0.0], options={"hip_weight": weight}).frame.iloc[0]
+    print(f"  hip weight {weight:5.2f}: J {r.J:7.1f}  peak {r.peak_torque:5.1f}  J_hip {r.J_hip:7.1f}  "
+          f"hip work {r.hip_work:5.2f} J")
 
 start = time.perf_counter()
 design = trunk_design_table(nominal, user, [0, 25, 50, 100], [-0.05, 0.0, 0.05, 0.10],

@@ -6,8 +6,11 @@ reaction) and the motor off, τ = 0, as in today's problem, which starts the mot
 wheels roll freely under the trunk's reaction; a motor run-up before lift-off is not modelled).
 Lift-off: phase 2 starts at φ = φ0, φ̇ = 0 with (θ, θ̇, ψ, ψ̇) continuous. Phase 2 (duration ≤ tf_max):
 φ ≤ φ0, and at its end balance — the upper body's centre of mass above the axle — with φ̇ = θ̇ = ψ̇ = 0
-and ψ = ψ_final (default: resting on the backrest), held still by the hip within its bound. The user's hip torque is bounded, |τ_h| ≤ hip_torque_max; the backrest at ψ_min (a
-cushion in the model) pushes the trunk forward when it presses into it, ψ ≥ ψ_min − backrest travel.
+and ψ = ψ_final (default: resting on the backrest), held still by the hip within its bound. The user's hip torque is bounded, |τ_h| ≤ hip_torque_max, and so is
+its rate, |dτ_h/dt| ≤ hip_rate_max between consecutive samples (when set: then τ_h is continuous at
+lift-off and starts at the torque that holds the user at rest); the backrest at ψ_min (a cushion in
+the model) pushes the trunk forward when it presses into it, ψ ≥ ψ_min − backrest travel. A range of
+one angle (ψ_min = ψ_max = A) is the trunk locked at A.
 Objective 'effort': ∫τ² + w_h·∫τ_h² over both phases (seed 000 paper eq 6 plus a small hip term);
 'peak': s² + w_τ·∫τ² + w_h·∫τ_h² with |τ| ≤ s everywhere (an epigraph variable).
 Locked (ψ ≡ ψ_start, the hip holding whatever it must), phase 2 is today's problem (liftoff.py; tests).

@@ -43,6 +43,9 @@ DESIGN_COLUMNS = {
     "J": ("N²·s", "motor effort ∫τ² with the trunk moving"),
     "peak_torque": ("N·m", "largest motor |τ| with the trunk moving"),
     "peak_hip_torque": ("N·m", "largest hip |τ_h| used"),
+    "J_hip": ("N²·s", "the user's own effort ∫τ_h² with the trunk moving"),
+    "hip_work": ("J", "the work of the user's hip on the trunk, ∫τ_h·ψ̇ dt"),
+    "peak_hip_rate": ("N·m/s", "largest |dτ_h/dt| used (≤ trunk.hip_rate_max when bounded)"),
     "trunk_start_s": ("s", "how long before lift-off the trunk starts to move"),
     "psi_min_used": ("rad", "most backward trunk angle along the motion"),
     "psi_max_used": ("rad", "most forward trunk angle along the motion"),
@@ -160,6 +163,19 @@ def _best(results):
     return min(ok, key=lambda r: r.objective_value) if ok else next(r for r in results if r is not None)
 
 
+def _better_than(result, rigid) -> bool:
+    """True if a solved trunk motion costs no more than the locked trunk (the trunk never has to hurt)."""
+    return result.success and (not rigid.success or result.objective_value <= rigid.objective_value)
+
+
+def _via_free_rate(problem, body, bound: TrunkParams, rigid):
+    """The bound solved from its own answer without the hip-rate bound: a start the rate-bounded
+    solve misses from the locked trunk (e.g. 1509 instead of 61.6 N²·s for a reclined backrest, 10 N·m)."""
+    free = problem.solve(body, bound.model_copy(update={"hip_rate_max": None}),
+                         warm_start=rigid if rigid.success else None)
+    return problem.solve(body, bound, warm_start=free) if free.success else None
+
+
 def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | None]], hip_torques,
                        offsets=None, objective: str = "effort", torque_max: float | None = None,
                        limits: TrunkParams | dict | None = None, options: dict | None = None,
@@ -187,6 +203,8 @@ def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | Non
                 tries = [free_problem.solve(body, bound, warm_start=w) for w in (previous, rigid)
                          if w is not None and w.success]
                 best = _best(tries or [free_problem.solve(body, bound)])
+                if limits.hip_rate_max is not None and not _better_than(best, rigid):
+                    best = _best([best, _via_free_rate(free_problem, body, bound, rigid)])
                 by_hip[h], previous = best, best
             for lower, upper in zip(hips[-2::-1], hips[:0:-1]):  # down: from the looser bound's answer
                 if by_hip[upper].success:
@@ -200,6 +218,8 @@ def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | Non
                     "offset": d, "hip_torque_max": h, "objective": objective, "success": ok,
                     "J": r.J if ok else np.nan, "peak_torque": r.peak_torque if ok else np.nan,
                     "peak_hip_torque": r.peak_hip_torque if ok else np.nan,
+                    "J_hip": r.J_hip if ok else np.nan, "hip_work": r.hip_work if ok else np.nan,
+                    "peak_hip_rate": r.peak_hip_rate if ok else np.nan,
                     "trunk_start_s": r.trunk_start_s if ok else np.nan,
                     "psi_min_used": r.psi_range_used[0] if ok else np.nan,
                     "psi_max_used": r.psi_range_used[1] if ok else np.nan,
