@@ -330,7 +330,7 @@ def liftoff_torque_cmd(
     import numpy as np
 
     from wheeliekit.reports.writers import write_torque_map
-    from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+    from wheeliekit.models.liftoff_torque import liftoff_torque, liftoff_torque_map
     from wheeliekit.robustness.trunk_fitting import lean_liftoff_torque, lean_torque_table
 
     params = _params(preset_name, params_file, mass, stature, bmi, offset)

@@ -2,7 +2,7 @@ import pytest
 
 from conftest import report
 from wheeliekit.models import compose
-from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.liftoff_torque import liftoff_torque_of
 
 
 def test_table1_geometry_reproduced(nominal_body):

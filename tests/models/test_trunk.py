@@ -13,7 +13,7 @@ from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, _positions, compose_trun
                                      trunk_lagrangian, trunk_phase1, trunk_phase2)
 from wheeliekit.models.wheelie import front_normal_force, phase1, phase2
 from wheeliekit.params.trunk import TrunkParams
-from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.liftoff_torque import liftoff_torque_of
 
 RNG = np.random.default_rng(16)
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wheeliekit.robustness.liftoff_torque import liftoff_torque
+from wheeliekit.models.liftoff_torque import liftoff_torque
 from wheeliekit.robustness.trunk_fitting import lean_liftoff_torque, lean_torque_table
 
 

@@ -42,7 +42,7 @@ def test_liftoff_switches_at_the_event_not_the_next_step(nominal_body):
 
 def test_eq_62_against_the_exact_lift_off(nominal_body):
     """Eq 62 puts the wheels' weight at the centre of mass and omits their spin: 45.1 vs 43.6."""
-    from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+    from wheeliekit.models.liftoff_torque import liftoff_torque_of
     exact, seed = exact_liftoff_torque(nominal_body), liftoff_torque_of(nominal_body).tau_liftoff
     print(f"lift-off torque: eq 62 {seed:.2f} N·m, constrained phase 2 {exact:.2f} N·m")
     assert 0.9 < exact / seed < 1.0

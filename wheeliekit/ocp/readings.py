@@ -11,7 +11,7 @@ import pandas as pd
 from wheeliekit.models import compose
 from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
 from wheeliekit.params.presets import CALIBRATED_JC_SCALE, preset
-from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.liftoff_torque import liftoff_torque_of
 from wheeliekit.reference import SEED000_LIFTOFF, SEED000_TABLE1
 
 READINGS = {

@@ -11,7 +11,7 @@ from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
 from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.chair_drawing import chair_animation
-from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+from wheeliekit.models.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
 from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
 
 _PLOTTED = ("phi", "dphi", "theta", "dtheta", "tau")

@@ -9,7 +9,7 @@ from wheeliekit.reports.liftoff_pages import liftoff_page, torque_map_page
 from wheeliekit.reports.tables import write_table
 from wheeliekit.reports.balance_pages import balance_run_page, designs_page
 from wheeliekit.reports.wheelie_pages import families_page
-from wheeliekit.robustness.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
+from wheeliekit.models.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
 from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
 from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS, FamilyRun
 from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceRun

@@ -17,7 +17,7 @@ import pandas as pd
 from wheeliekit.models import compose
 from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
 from wheeliekit.params.wheelie import WheelieParams
-from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.liftoff_torque import liftoff_torque_of
 
 FITTING_COLUMNS = {
     "user": ("-", "user label: stature/mass"), "stature": ("m", "user stature"), "mass": ("kg", "user mass"),

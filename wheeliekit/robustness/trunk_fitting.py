@@ -19,7 +19,7 @@ from wheeliekit.models.trunk import TrunkBody, compose_trunk, trunk_phase1
 from wheeliekit.ocp.trunk_liftoff import TrunkLiftoffOptions, TrunkLiftoffProblem, check_limits
 from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.params.wheelie import WheelieParams
-from wheeliekit.robustness.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.liftoff_torque import liftoff_torque_of
 
 LEAN_COLUMNS = {
     "offset": ("m", "shoulder–rear axle offset, shoulder forward > 0"),

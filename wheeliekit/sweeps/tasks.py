@@ -151,7 +151,7 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
         return found
     params = _params_of(ctx, inputs, extra)
     if spec.task == "liftoff-torque":
-        from wheeliekit.robustness.liftoff_torque import liftoff_torque
+        from wheeliekit.models.liftoff_torque import liftoff_torque
         lt = liftoff_torque(params)
         return {k: getattr(lt, k) for k in TORQUE_METRICS}
     if spec.task == "robust-tune":
