@@ -1,11 +1,13 @@
-"""Certified values before and after the LMIs were rebuilt as conic data (issue 14).
+"""Certified values before and after the LMIs were rebuilt as conic data.
 
 data/certified_before.csv was recorded from the code before the change (commit cf846ce: cvxpy
 problems rebuilt at every solve): Table 6.4 and 6.2/6.3 cells of `wheeliekit reproduce` and rows of
 the certificates overview. Each is recomputed here and must agree within its search's tolerance
 (``tol``: the bisection step of that search). Table 6.4 cells above the parameter's allowed range
 were found with the old search end (2500 kg, 3 m); they are recomputed with that end, and the
-table itself now reports them censored at the allowed maximum.
+table itself now reports them censored at the allowed maximum. The two robust Joystick rows are
+recorded from the synthesis solved to optimality (K = −154.1, 70.5, −91.35, −362.0; trace 56,508 at
+every conditioning scale from 30 to 1000); the values first recorded came from an inaccurate solve.
 
 Left out, on purpose: the sliding mode's certified masses. They are not reproducible even with the
 old code — perturbing its closed loops by 1e-13 (relative) moves Joystick's chassis mass between

@@ -28,6 +28,12 @@ def _augmented(params: BalanceParams, mode: Mode):
     return augment(A[np.ix_(idx, idx)], B[idx, :], mode.C)
 
 
+# y = T x with T Tᵀ = ROBUST_SCALE·S/‖S‖: Clarabel solves the Joystick synthesis (derived-fit,
+# four vertices) to optimality at 100, and ends in NumericalError at 1 (SCS then returns an
+# inaccurate point whose gains let a 140 kg user fall); Freerun and Indoor solve at both.
+ROBUST_SCALE = 100.0
+
+
 def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, float]], Q, R,
                   u_max: float = 24.0, x0_design=None) -> LinearController:
     """Guaranteed-cost state feedback over the box's vertices (LMIs, every vertex in one batch)."""
@@ -39,7 +45,7 @@ def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, f
     # Condition the LMIs: work in y = T x with T from the nominal LQR's Riccati matrix.
     A0, B0 = _augmented(base, mode)
     S = solve_continuous_are(A0, B0, np.atleast_2d(Q), np.atleast_2d(R))
-    T = cholesky(S / np.linalg.norm(S, 2))
+    T = cholesky(ROBUST_SCALE * S / np.linalg.norm(S, 2))
     Tinv = np.linalg.inv(T)
     A = np.array([T @ Av @ Tinv for Av, _ in raw])
     B = np.array([T @ Bv for _, Bv in raw])
