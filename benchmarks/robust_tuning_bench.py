@@ -1,4 +1,4 @@
-"""Benchmark of the robust gain tuning (issue 18; registered in run.py).
+"""Benchmark of the robust gain tuning (registered in run.py).
 
 ``robust_tuning_s27``: one K for the 27 users of the 3×3×3 grid of the README's box (mass 60–90 kg,
 stature 1.60–1.90 m, offset −0.05…+0.10 m; default tuning options, N = 100), built and solved by

@@ -15,7 +15,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
-import robust_tuning_bench  # noqa: E402 — one K for many users (issue 18)
+import robust_tuning_bench  # noqa: E402 — one K for many users
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
 
 

@@ -42,7 +42,7 @@ def test_installed_version_and_studies(installed, tmp_path):
     assert done.returncode == 0 and done.stdout.strip() == f"wheeliekit {version('wheeliekit')}"
     done = installed.run("studies", "--json", cwd=tmp_path)
     assert done.returncode == 0 and '"table64"' in done.stdout
-    for name in ("wheelie_robust_population", "wheelie_sensor_offset", "wheelie_robust_tuning"):  # issue 18
+    for name in ("wheelie_robust_population", "wheelie_sensor_offset", "wheelie_robust_tuning"):  # one K for many users
         assert f'"{name}"' in done.stdout, name
     assert not any(tmp_path.iterdir())  # listing writes nothing
 

@@ -3,7 +3,7 @@ import pytest
 from wheeliekit.reports.verdicts import TOLERANCES  # the reproduction table's, too
 
 from conftest import report
-from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+from wheeliekit.models.liftoff_torque import liftoff_torque, liftoff_torque_map
 
 
 def test_nominal_liftoff_torque_and_acceleration_beside_table1(nominal):

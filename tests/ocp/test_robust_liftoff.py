@@ -1,4 +1,4 @@
-"""One open-loop pattern for many users (issue 18): exact for one user, and the measured price of
+"""One open-loop pattern for many users: exact for one user, and the measured price of
 sharing it between two (open-loop instability: no continuous limit)."""
 
 import json

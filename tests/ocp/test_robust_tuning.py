@@ -1,4 +1,4 @@
-"""One K over a box of users (issue 18): the S-scenario gain-tuning NLP, its regret and the CLI."""
+"""One K over a box of users: the S-scenario gain-tuning NLP, its regret and the CLI."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""Success rates over random users (issue 18) against the exact simulator's verdicts."""
+"""Success rates over random users against the exact simulator's verdicts."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Issue 18's shipped studies (robust K, φ-sensor offset, robust tuning): they load and expand, tiny
+"""The shipped studies of one K for many users (robust K, φ-sensor offset, robust tuning): they load and expand, tiny
 versions run through run_study and give the numbers of the direct functions, bad input is refused."""
 
 import json
@@ -42,7 +42,7 @@ def robust_K():
     return r.K
 
 
-def test_the_issue18_studies_are_shipped_and_expand():
+def test_the_robust_studies_are_shipped_and_expand():
     rows = {r["name"]: r for r in describe_shipped()}
     assert rows["wheelie_robust_population"]["points"] == 3 * 10_000
     assert rows["wheelie_sensor_offset"]["points"] == 3 * len(OFFSETS) * len(GAIN_SCALES) == 108

@@ -1,4 +1,4 @@
-"""One open-loop torque pattern for many users (issue 18): the lift-off of ``ocp.liftoff`` over S
+"""One open-loop torque pattern for many users: the lift-off of ``ocp.liftoff`` over S
 scenarios at once.
 
 The pattern τ(t) on [0, T] (T = ``horizon``, fixed; Hermite–Simpson controls at nodes and

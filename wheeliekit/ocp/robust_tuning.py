@@ -1,4 +1,4 @@
-"""One feedback K for many users (issue 18): the gain-tuning NLP of ``ocp.gain_tuning`` over S
+"""One feedback K for many users: the gain-tuning NLP of ``ocp.gain_tuning`` over S
 scenarios at once.
 
 Each scenario s is a user (a point of a box of dotted parameters, e.g. ``user.mass=60:90``) with its

@@ -1,4 +1,4 @@
-"""Success rate of wheelie gains over a population of users (issue 18).
+"""Success rate of wheelie gains over a population of users.
 
 ``n`` users drawn uniformly (seeded) from a box of dotted parameters ({name: (low, high)}), or from
 the box widened about its centre by ``widen`` (each half-width × widen, clipped to the parameter's

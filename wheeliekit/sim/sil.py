@@ -1,6 +1,6 @@
 """Software in the loop: a generated C controller drives the derived chair, and the Python law it
 was generated from runs alongside on the same samples, with its own integrators; the largest
-difference of their voltages over the scenario is the check (DESIGN.md principle 8).
+difference of their voltages over the scenario is the check.
 """
 
 from __future__ import annotations

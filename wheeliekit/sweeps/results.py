@@ -84,9 +84,9 @@ def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
     from wheeliekit.sweeps.robust_tasks import INPUT_COLUMNS, ROBUST_TUNE_COLUMNS, SENSOR_SCENARIO
     from wheeliekit.sweeps.tasks import LIFTOFF_COLUMNS
 
-    issue18 = {**INPUT_COLUMNS, **(ROBUST_TUNE_COLUMNS if spec.task == "robust-tune" else {}),
+    robust_columns = {**INPUT_COLUMNS, **(ROBUST_TUNE_COLUMNS if spec.task == "robust-tune" else {}),
                **(SENSOR_COLUMNS if spec.scenario == SENSOR_SCENARIO else {})}
-    known = {**SUMMARY_COLUMNS, **issue18, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
+    known = {**SUMMARY_COLUMNS, **robust_columns, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
              "limit_evaluations": ("-", "simulations the bisection used"),
              "limit_censored": ("-", "upper: stable at the search's high end (the limit is at least that); "
                                 "lower: unstable at its low end (at most that); empty: a result"),

@@ -1,4 +1,4 @@
-"""Issue 18 in sweeps: the robust K as a wheelie controller, the φ-sensor offset scenario and the
+"""Sweeps over one K for many users: the robust K as a wheelie controller, the φ-sensor offset scenario and the
 robust-tuning task. ``sweeps.tasks`` calls these; the numbers come from ``ocp.robust_tuning`` and
 ``robustness.sensor_error`` (nothing is recomputed another way here).
 

@@ -36,7 +36,7 @@ from wheeliekit.params.toml_io import read_toml
 PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque", "robust-tune"), "balance": ("scenario", "limits")}
 CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr", "robust"),
                "balance": ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")}
-# task "robust-tune" (issue 18): each point tunes one K over a box of users, with this objective
+# task "robust-tune": each point tunes one K over a box of users, with this objective
 ROBUST_TUNE_CONTROLLERS = ("robust-mean", "robust-worst")
 ROBUST_DEFAULTS = {"robust_box": None, "robust_scenarios": 27, "robust_objective": None}
 MODES = ("freerun", "indoor", "joystick")
@@ -145,7 +145,7 @@ class StudySpec(BaseModel):
     firmware_reading: Literal["decimal", "comma"] = "decimal"  # L3944/L3950: decimal or comma operators
     firmware_ideal: list[str] = Field(default_factory=list)  # chain elements replaced by their ideal
     empty_chair: bool = False  # balance: the chair without its user (m4 = 0), as the prototype was tested
-    # wheelie, issue 18: the box of users the "robust" K is tuned over ({dotted name: [low, high]};
+    # wheelie: the box of users the "robust" K is tuned over ({dotted name: [low, high]};
     # none: mass 60–90 kg, stature 1.60–1.90 m, offset −0.05…+0.10 m), its S users and objective
     robust_box: dict[str, tuple[float, float]] | None = None
     robust_scenarios: int = Field(27, ge=1, le=400)

@@ -1,5 +1,5 @@
 """What one point computes: a closed-loop scenario, a lift-off OCP, the lift-off torque, a robust
-tuning over a box of users (issue 18: ``robust_tasks``, also the "robust" K and the φ-sensor offset
+tuning over a box of users (``robust_tasks``, also the "robust" K and the φ-sensor offset
 scenario), or a limit search by bisection — for the wheelie (seed 000) or the self-balancing chair
 (seed 001).
 
@@ -75,7 +75,7 @@ def base_params(spec: StudySpec):
 def with_values(spec: StudySpec, base, values: dict):
     """The base parameters with named values set, validated (ParameterError names the field)."""
     values = {k: v for k, v in values.items() if not (spec.plant == "balance" and k in ("theta3_0", "theta4", "alpha4"))}
-    if spec.plant == "wheelie":  # issue 18: phi_sensor_offset, gain_scale, box_scale are not parameters
+    if spec.plant == "wheelie":  # phi_sensor_offset, gain_scale, box_scale are not parameters
         from wheeliekit.sweeps import robust_tasks
         special = robust_tasks.special_inputs(spec)
         for k in [k for k in values if k in special]:
@@ -164,7 +164,7 @@ def _wheelie(ctx: _Context, inputs: dict, extra: dict | None = None) -> dict:
 
 
 def _wheelie_design(spec: StudySpec, name: str, base):
-    """A wheelie controller by name; "robust" is the K tuned over the study's robust_box (issue 18)."""
+    """A wheelie controller by name; "robust" is the K tuned over the study's robust_box."""
     if name == "robust":
         from wheeliekit.sweeps.robust_tasks import robust_controller
         return robust_controller(spec, base)
@@ -189,7 +189,7 @@ def _batch_options():
 def _wheelie_batch(ctx: _Context, cases: list[tuple[dict, dict | None]]) -> list:
     """Scenario metrics (case_metrics' keys) of many points in one call of the batch hybrid
     simulator; a point whose parameters or controller fail comes back as its exception."""
-    if ctx.spec.scenario == "sensor-offset":  # issue 18: the φ-sensor offset runs (sensor_error)
+    if ctx.spec.scenario == "sensor-offset":  # the φ-sensor offset runs (sensor_error)
         from wheeliekit.sweeps.robust_tasks import sensor_batch
         return sensor_batch(ctx.spec, cases, lambda name: ctx.controller(name, None),
                             lambda inputs, extra: _params_of(ctx, inputs, extra), _batch_options())
