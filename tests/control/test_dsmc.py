@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from wheeliekit.control.balance_designs import design_balance, linear_plant, plant_params
-from wheeliekit.control.discrete_sliding_mode import DEFAULT_TS, discrete_reduced
+from wheeliekit.control.discrete_sliding_mode import DEFAULT_TS, boundary_layer_rate, discrete_reduced
 from wheeliekit.control.modes import MODES
 from wheeliekit.robustness.balance_limits import BalanceCriterion, batch_inputs
 from wheeliekit.sim.batch import simulate_batch
@@ -23,6 +23,46 @@ def test_surface_is_the_thesis_one_and_the_band_loop_is_stable(plant, mode):
     assert max(abs(p) for p in dsmc.meta["band_poles"]) < 1.0
     assert dsmc.meta["band_rate"] == pytest.approx(0.5)
     assert dsmc.phi > dsmc.meta["quasi_sliding_band"]  # wider than Gao's chattering band
+
+
+BOUNDARY_LAYER_RATES = {"derived-fit": (3090.0, 3400.0), "derived": (779.0, 902.0)}  # 1/s, README
+
+
+@pytest.mark.parametrize("plant", list(BOUNDARY_LAYER_RATES))
+@pytest.mark.parametrize("mode", list(MODES))
+def test_the_continuous_boundary_layer_is_far_too_fast_for_the_sample(plant, mode):
+    """σ̇/σ of the continuous law near its surface, by its own output on the reduced model, is
+    −ρ·|SB|/ε (to 1e-4 relative) inside the README's range (derived-fit 3,090–3,400 1/s, derived 780–900);
+    q·Ts is then far above the first-order discrete limit 2, and the sampled loop's spectral
+    radius is of the order of q·Ts (within 20 %)."""
+    from wheeliekit.control.sliding_mode import reduced_model
+    from wheeliekit.robustness.discrete_lyapunov import sampled_closed_loop
+    smc = design_balance("smc", mode, plant)
+    A, B = linear_plant(plant)
+    A3, B3 = reduced_model(A, B)
+    keep = [[0, 2, 3].index(i) for i in smc.reduced]
+    Ar, Br = A3[np.ix_(keep, keep)], B3[keep, 0]
+    x = np.zeros(4)
+    x[list(smc.reduced)] = 1e-3 * np.linspace(1.0, 2.0, len(smc.reduced))
+    z = np.zeros(smc.n_integrators)
+    x *= 1e-9 / abs(smc.sigma(x, z))  # |σ| = 1e-9 ≪ ε = 0.01: σ̇/σ is the linear rate to 1e-7
+    sigma = smc.sigma(x, z)
+    u = smc.output(x, np.zeros(len(smc.mode.outputs)), z)[1][0]  # ω = 0: both motors share u
+    n = len(smc.reduced)
+    xr = x[list(smc.reduced)]
+    xi_dot = -x[list(smc.integrated)]  # ξ̇ = r − y at r = 0
+    sigma_dot = float(smc.S[:n] @ (Ar @ xr + Br * u) + smc.S[n:] @ xi_dot)
+    q = boundary_layer_rate(smc)
+    low, high = BOUNDARY_LAYER_RATES[plant]
+    print(f"{plant}/{mode}: σ̇/σ = {sigma_dot / sigma:.1f} 1/s, ρ|SB|/ε = {q:.1f} 1/s (expected {low:g}–{high:g}), "
+          f"q·Ts = {q * DEFAULT_TS:.1f}")
+    assert -sigma_dot / sigma == pytest.approx(q, rel=1e-4)
+    assert low <= q <= high
+    assert q * DEFAULT_TS > 15 > 2  # 62–68 on derived-fit, 16–18 on derived
+    sampled = design_balance("smc", mode, plant, DEFAULT_TS)
+    radius = np.abs(np.linalg.eigvals(sampled_closed_loop(sampled, plant_params(plant)))).max()
+    print(f"   sampled loop |z| = {radius:.1f}")
+    assert radius == pytest.approx(q * DEFAULT_TS, rel=0.2)
 
 
 def _reduced_discrete(dsmc, plant):

@@ -108,6 +108,31 @@ def test_every_row_is_judged_by_its_kind_and_the_tests_tolerance(report):
     assert table.loc[table["quantity"].str.startswith("Table 6."), "interpretation"].str.contains("calibrated").all()
 
 
+def test_every_row_computed_on_a_calibrated_preset_or_plant_says_calibrated(report):
+    """Each row's interpretation opens with the preset or plant it was computed on; 'calibrated'
+    appears exactly when that preset or plant is calibrated (reports.reproduce.calibrated)."""
+    import re
+
+    from wheeliekit.reports.reproduce import PLANT_DESCRIPTIONS, calibrated
+
+    table = pd.read_csv(report / "reproduction.csv", dtype={"seed": str}, keep_default_na=False)
+    names = sorted(PLANT_DESCRIPTIONS, key=len, reverse=True)  # 'derived-fit' before 'derived'
+    opening = re.compile(r"^(" + "|".join(map(re.escape, names)) + r") \(")
+    used = {}
+    for _, r in table.iterrows():
+        found = opening.match(r["interpretation"])
+        assert found, f"{r['quantity']}: no preset or plant named first in {r['interpretation']!r}"
+        plant = used[r["quantity"]] = found.group(1)
+        says = re.search(r"\bcalibrated\b", r["interpretation"]) is not None
+        assert says is calibrated(plant), f"{r['quantity']} on {plant}: {r['interpretation']!r}"
+    for q in ("J", "closed-loop J with the paper's K", "tuned J / open-loop J", "tuned K1", "tuned K2", "tuned K3"):
+        assert used[q] == "agile2009-nominal", q
+    assert used["J (literal reconstruction)"] == "agile2009-literal"
+    assert used["open-loop pole"] == "derived-fit"
+    assert {used[q] for q in used if q.startswith("Table 6.")} == {"derived-fit"}
+    assert {used[q] for q in used if q.startswith("LQR K")} == {"thesis-linear"}
+
+
 def _browser(sync_api, pw):
     return pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
 

@@ -3,7 +3,11 @@ on small hand-made rows (the installed report is checked in test_reproduce_and_b
 
 import pandas as pd
 
-from wheeliekit.reports.reproduce import EXPLANATIONS, _row, _table_row
+import re
+
+import pytest
+
+from wheeliekit.reports.reproduce import EXPLANATIONS, PLANT_DESCRIPTIONS, _row, _table_row, calibrated
 from wheeliekit.reports.reproduction_index import index_page, ordered, summary
 from wheeliekit.reports.verdicts import TOLERANCES, Tolerance, verdict
 
@@ -17,13 +21,14 @@ def test_a_bound_is_judged_as_a_bound():
 
 
 def test_seed000_rows_take_the_tests_tolerance_and_the_published_kind():
-    r = _row("000 lift-off", "J", "000", "paper §5.2", 964.3, 964.3 * 1.029, "N²·s", "calibrated")
+    r = _row("000 lift-off", "J", "000", "paper §5.2", 964.3, 964.3 * 1.029, "N²·s", "agile2009-nominal")
     assert (r["tolerance"], r["verdict"], r["published_kind"]) == ("±3 %", "within", "value")
-    r = _row("000 lift-off", "J", "000", "paper §5.2", 964.3, 964.3 * 1.031, "N²·s", "calibrated")
+    r = _row("000 lift-off", "J", "000", "paper §5.2", 964.3, 964.3 * 1.031, "N²·s", "agile2009-nominal")
     assert r["verdict"] == "differs"
-    r = _row("000 lift-off", "rise_time", "000", "paper §5.2", 1.0, 0.77, "s", "calibrated")
+    r = _row("000 lift-off", "rise_time", "000", "paper §5.2", 1.0, 0.77, "s", "agile2009-nominal")
     assert r["published_kind"] == "upper-bound" and r["verdict"] == "within"
-    r = _row("000 closed loop", "tuned J / open-loop J", "000", "§5.3", 1000.2 / 964.3, 1.029, "-", "calibrated")
+    r = _row("000 closed loop", "tuned J / open-loop J", "000", "§5.3", 1000.2 / 964.3, 1.029, "-",
+             "agile2009-nominal")
     assert r["published_kind"] == "derived" and r["tolerance"] == "1–1.06" and r["verdict"] == "within"
 
 
@@ -42,9 +47,34 @@ def test_table_cells_censored_or_printed_as_more_than():
     assert (r["tolerance"], r["verdict"], r["unit"]) == ("±0.02 rad", "within", "rad")
 
 
+CALIBRATED_WORD = re.compile(r"\bcalibrated\b")
+
+
+@pytest.mark.parametrize("plant, expected", [("agile2009-nominal", True), ("agile2009-literal", False),
+                                             ("thesis-linear", False), ("derived", False), ("derived-fit", True)])
+def test_a_row_says_calibrated_exactly_when_its_plant_is(plant, expected):
+    # agile2009-nominal carries Jc ×1.2706 and derived-fit three fitted inertias; the others none
+    assert calibrated(plant) is expected
+    r = _row("000 closed loop", "tuned K1", "000", "§3.2", -200.0, -190.0, "N·m per unit", plant, "our restrictions")
+    assert r["interpretation"].startswith(plant + " (")
+    assert bool(CALIBRATED_WORD.search(r["interpretation"])) is expected, r["interpretation"]
+    cell = pd.Series({"controller": "pi", "mode": "freerun", "condition": "1", "quantity": "chassis_longitudinal_lean",
+                      "printed": 0.229, "limit": 0.222, "limit_censored": ""})
+    if plant in ("derived", "derived-fit"):
+        r = _table_row("61", cell, ["chassis_longitudinal_lean"], plant=plant)
+        assert bool(CALIBRATED_WORD.search(r["interpretation"])) is expected, r["interpretation"]
+
+
+def test_every_known_plant_is_described_and_an_unknown_one_is_refused():
+    assert set(PLANT_DESCRIPTIONS) == {"agile2009-nominal", "agile2009-literal", "thesis-linear", "derived",
+                                       "derived-fit"}
+    with pytest.raises(KeyError):
+        _row("000 lift-off", "J", "000", "§5.2", 964.3, 964.3, "N²·s", "calibrated")
+
+
 def _rows():
-    rows = [_row("000 lift-off", "J", "000", "§5.2", 964.3, 964.3, "N²·s", "calibrated"),
-            _row("000 lift-off", "J (literal reconstruction)", "000", "§5.2", 964.3, 856.1, "N²·s", "literal",
+    rows = [_row("000 lift-off", "J", "000", "§5.2", 964.3, 964.3, "N²·s", "agile2009-nominal"),
+            _row("000 lift-off", "J (literal reconstruction)", "000", "§5.2", 964.3, 856.1, "N²·s", "agile2009-literal",
                  tol=None, explanation="uncalibrated")]
     for ctrl, mode, lim in (("lqr", "joystick", 0.30), ("pi", "indoor", 0.10), ("pi", "freerun", 0.2)):
         rows.append(_table_row("62", pd.Series({"controller": ctrl, "mode": mode, "condition": "1",

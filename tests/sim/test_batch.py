@@ -75,7 +75,8 @@ def test_batch_matches_the_single_run_simulator(controller, Ts):
 
 def test_the_sampled_sliding_mode_matches_on_the_derived_chair():
     """The continuous sliding mode sampled at 20 ms chatters (a 20 ms sample cannot follow its
-    ~2000 1/s layer); on the fitted chair chaotically — LSODA at rtol 1e-7 and 1e-10 part by 1e-3 —
+    boundary layer's ρ·|SB|/ε ≈ 780–900 1/s here, 3,090–3,400 1/s on the fitted chair); on the
+    fitted chair chaotically — LSODA at rtol 1e-7 and 1e-10 part by 1e-3 —
     so it is compared on the chair with geometric inertias, in runs whose orbit is regular there
     (LSODA at both tolerances within 2e-8; driven at 0.3 m/s it is chaotic there too)."""
     _compare("derived", "smc", 0.02, [{"m4": 70.0, "theta3_0": 0.1}, {"m4": 120.0, "theta3_0": 0.05},

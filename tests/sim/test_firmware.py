@@ -185,6 +185,73 @@ def test_the_printed_law_is_unstable_by_hand_too():
     assert restored == pytest.approx(design, abs=0.01) and design > 1.0
 
 
+def test_the_missing_ts_on_the_integral_not_the_signs_makes_the_printed_law_unstable():
+    """Ranked causes (README): on the empty derived / derived-fit chairs (wiring −1) dividing the
+    print's integral increments by 375 (Ts·Ki) alone gives |z| = 1.038 / 1.056, within 0.025 of the
+    design's own 1.030 / 1.036; the design's signs with the ×375 integral kept stay at
+    1.169 / 12.71; both restored 1.032 / 1.039. Tolerance 0.002 on each stated |z|."""
+    from wheeliekit.robustness.discrete_lyapunov import sampled_closed_loop
+    from wheeliekit.robustness.firmware_limits import eq_7_design_on, printed_law_radius
+    expected = {"derived": (1.038, 1.169, 1.032, 1.030), "derived-fit": (1.056, 12.71, 1.039, 1.036)}
+    for plant, (ts_ki, signs, both, design) in expected.items():
+        chair = empty_chair(plant_params(plant))
+        ours_ts_ki = printed_law_radius(chair, -1.0, integral_scale=1 / 375)
+        ours_signs = printed_law_radius(chair, 1.0, tilt_sign=-1.0, integral_sign=-1.0)
+        ours_both = printed_law_radius(chair, 1.0, tilt_sign=-1.0, integral_sign=-1.0, integral_scale=1 / 375)
+        ours_design = np.abs(np.linalg.eigvals(sampled_closed_loop(eq_7_design_on(chair), chair))).max()
+        print(f"{plant}: Ts·Ki alone expected {ts_ki}, ours {ours_ts_ki:.4f}; signs alone expected {signs}, "
+              f"ours {ours_signs:.4f}; both expected {both}, ours {ours_both:.4f}; design expected {design}, "
+              f"ours {ours_design:.4f} (tolerance 0.002; 0.01 on 12.71)")
+        assert ours_ts_ki == pytest.approx(ts_ki, abs=0.002)
+        assert ours_signs == pytest.approx(signs, abs=0.01 if signs > 10 else 0.002)
+        assert ours_both == pytest.approx(both, abs=0.002)
+        assert ours_design == pytest.approx(design, abs=0.002)
+        assert ours_ts_ki - ours_design < 0.025 < ours_signs - ours_design
+
+
+def test_eq_5_5s_integral_sign_leaves_the_printed_gains_further_from_stable():
+    """u = −K·x + k_I·ξ (eq 5.5 as printed, the firmware's sign) against u = −K·x − Ki·ξ (the
+    design's): expected |z| = 1.048 / 1.060 against 1.030 / 1.036 (derived / derived-fit, empty),
+    tolerance 0.002."""
+    from wheeliekit.control.design import LinearController
+    from wheeliekit.robustness.discrete_lyapunov import sampled_closed_loop
+    from wheeliekit.robustness.firmware_limits import eq_7_design_on
+    for plant, (printed_sign, design_sign) in {"derived": (1.048, 1.030), "derived-fit": (1.060, 1.036)}.items():
+        chair = empty_chair(plant_params(plant))
+        law = eq_7_design_on(chair)
+        flipped = LinearController(law.kind, law.mode, law.K, -law.Ki, law.poles, law.Ts, meta=law.meta)
+        radius = [np.abs(np.linalg.eigvals(sampled_closed_loop(c, chair))).max() for c in (flipped, law)]
+        print(f"{plant}: eq 5.5's sign expected {printed_sign}, ours {radius[0]:.4f}; the design's expected "
+              f"{design_sign}, ours {radius[1]:.4f}")
+        assert radius == pytest.approx([printed_sign, design_sign], abs=0.002)
+        assert radius[0] > radius[1]
+
+
+def _integrals_after(pass_ms, design=None, theta=0.01, seconds=1.0):
+    """(ξ_θ3, Output_I_L) after ``seconds`` of passes at a constant tilt, every element ideal."""
+    fw = Firmware(plant_params("derived"), FirmwareReading(pass_ms=pass_ms), FirmwareChain.ideal(), design=design)
+    for k in range(int(round(seconds * 1000 / pass_ms)) + 1):
+        fw(Sample(k, k * pass_ms / 1000, np.array([0.0, 0.0, 0.0, theta]), np.array([theta, theta]), np.zeros(4),
+                  {"v_ref": 0.0, "omega_ref": 0.0}))
+    return fw.state.xi[1], fw.state.Output_I_L
+
+
+@pytest.mark.parametrize("pass_ms", [10, 5, 1])
+def test_passes_shorter_than_20_ms_over_integrate(pass_ms):
+    """Both laws integrate per pass: the design law adds Ts·e with Ts = 20 ms on every pass, so
+    20/pass_ms times the 20 ms passes' integral (to 2 %); the printed law adds KI·k·e/timeChange,
+    expected 3.0 / 8.3 / 72× at 10 / 5 / 1 ms (Σ 20/timeChange over a block; to 2 %)."""
+    law = design_balance("pi", "freerun", "derived", 0.02)
+    base_xi, base_I = _integrals_after(20, law)[0], _integrals_after(20)[1]
+    xi, out_I = _integrals_after(pass_ms, law)[0], _integrals_after(pass_ms)[1]
+    printed_ratio = 1 + sum(20 / (j * pass_ms) for j in range(1, 20 // pass_ms))
+    print(f"pass {pass_ms} ms: design law ×{xi / base_xi:.3f} (expected {20 / pass_ms:g}), printed law "
+          f"×{out_I / base_I:.3f} (expected {printed_ratio:.2f})")
+    assert xi / base_xi == pytest.approx(20 / pass_ms, rel=0.02)
+    assert out_I / base_I == pytest.approx(printed_ratio, rel=0.02)
+    assert printed_ratio == pytest.approx({10: 3.0, 5: 8.33, 1: 71.95}[pass_ms], abs=0.01)
+
+
 def test_a_design_through_the_whole_chain_holds_the_loaded_chair():
     params = plant_params("derived")
     law = design_balance("pi", "freerun", "derived", 0.02)

@@ -1,11 +1,17 @@
 """Discrete sliding-mode control designed for the sampling period (seed 001 ch. 8, future work 4).
 
 The thesis designs its sliding mode in continuous time (§5.4) and runs it at 50 Hz on the
-prototype; its boundary layer −ρ·σ/(|σ| + ε) reaches the surface at a rate ρ/(ε·|SB|) ≈ 2000 1/s,
-far beyond what a 20 ms sample can follow. This law keeps the thesis's reduced model (eq 5.57),
-its integrators (eq 5.86) and its LQ surface S (eqs 5.65–5.79, the Q of eqs 5.77/5.89/5.95), and
-replaces the reaching phase by Gao's discrete reaching law (Gao, Wang & Homaifa 1995, IEEE TIE
-42(2)) on the ZOH model of the same reduced system:
+prototype; its boundary layer u_un = −ρ·sgn(SB)·σ/(|σ| + ε) (eq 5.83), once u_eq has cancelled the
+rest of σ̇, leaves σ̇ = −ρ·|SB|·σ/(|σ| + ε): near the surface it pulls σ in at the rate
+q = ρ·|SB|/ε [1/s] (``boundary_layer_rate``), 3,090–3,400 1/s on ``derived-fit`` and 780–900 1/s on
+``derived`` (ρ = 24 V, ε = 0.01; the three modes). Sampled at Ts = 20 ms that is q·Ts ≈ 62–68
+(16–18 on ``derived``), where the first-order discrete loop σ[k+1] ≈ (1 − q·Ts)·σ[k] is stable only
+for q·Ts < 2: inside the layer each sample overshoots the surface and multiplies σ by about
+1 − q·Ts (the sampled loop's spectral radius is 62–73 per sample on ``derived-fit``, 16–20 on
+``derived``), so the sampled law chatters across the whole layer. This law keeps the thesis's
+reduced model (eq 5.57), its integrators (eq 5.86) and its LQ surface S (eqs 5.65–5.79, the Q of
+eqs 5.77/5.89/5.95), and replaces the reaching phase by Gao's discrete reaching law (Gao, Wang &
+Homaifa 1995, IEEE TIE 42(2)) on the ZOH model of the same reduced system:
 
     s[k+1] = λ·s[k] − η·sat(s[k]/φ),   λ = 1 − q·Ts,  η = ε·Ts,
 
@@ -109,6 +115,13 @@ class DiscreteSlidingModeController(ReducedSurfaceLaw):
                 "K": self.K_matrix().tolist(), "Ki": self.Ki_matrix().tolist(),
                 "poles": [[float(p.real), float(p.imag)] for p in self.meta.get("band_poles", [])],
                 **{k: v for k, v in self.meta.items() if k != "band_poles"}}
+
+
+def boundary_layer_rate(smc) -> float:
+    """q = ρ·|SB|/ε [1/s]: the rate at which the continuous sliding mode's boundary layer (eq 5.83)
+    pulls σ to the surface near it (σ̇ = −q·σ for |σ| ≪ ε); a period Ts [s] follows it only if
+    q·Ts < 2."""
+    return float(smc.rho * abs(smc.meta["SB"]) / smc.eps)
 
 
 def discrete_reduced(Ar, Br, n_plant: int, Ts: float):

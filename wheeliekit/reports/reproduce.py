@@ -29,10 +29,44 @@ REPRODUCTION_COLUMNS = {
     "verdict": ("-", "within (the tolerance holds, judged by kind: a lower bound is met by any value above "
                      "it) | explained (outside it or not comparable, for the reason in explanation) | differs"),
     "explanation": ("-", "why an explained row is not within its tolerance"),
-    "interpretation": ("-", "reading or plant used; 'calibrated' when computed on a calibrated preset or plant"),
+    "interpretation": ("-", "the preset or plant used, then the reading; 'calibrated' when that preset or "
+                            "plant is calibrated (agile2009-nominal: Jc ×1.2706; derived-fit: fitted inertias)"),
 }
-CALIBRATED = "agile2009-nominal (Jc calibrated)"
-DERIVED_FIT = "derived-fit (calibrated inertias)"
+# What each preset (seed 000) or plant (seed 001) a row is computed on is; whether it is calibrated
+# is decided by calibrated(), never written here.
+PLANT_DESCRIPTIONS = {
+    "agile2009-nominal": "Jc ×{jc_scale:g}",
+    "agile2009-literal": "Jc as composed, the Winter posture inertia",
+    "thesis-linear": "the printed A, B",
+    "derived": "geometric inertias",
+    "derived-fit": "three inertias fitted to eq 4.63",
+}
+CALIBRATED_BALANCE_PLANTS = ("derived-fit",)  # balance_designs.FITTED_INERTIAS
+
+
+def calibrated(plant: str) -> bool:
+    """Whether a preset (seed 000) or balance plant (seed 001) carries a calibrated value: a preset
+    whose Jc scale is not 1, or a plant with fitted inertias."""
+    from wheeliekit.params import preset, preset_names
+
+    if plant in preset_names():
+        return preset(plant).reading.jc_scale != 1.0
+    if plant not in PLANT_DESCRIPTIONS:
+        raise KeyError(f"unknown preset or plant {plant!r}")
+    return plant in CALIBRATED_BALANCE_PLANTS
+
+
+def interpretation(plant: str, detail: str = "") -> str:
+    """The ``interpretation`` cell of a row computed on ``plant``: the plant, 'calibrated' or 'no
+    calibration' by calibrated(), what the plant is, then ``detail`` (the reading)."""
+    from wheeliekit.params import preset, preset_names
+
+    described = PLANT_DESCRIPTIONS[plant]
+    if plant in preset_names():
+        described = described.format(jc_scale=preset(plant).reading.jc_scale)
+    head = f"{plant} ({'calibrated' if calibrated(plant) else 'no calibration'}: {described})"
+    return f"{head}; {detail}" if detail else head
+
 EXPLANATIONS = {
     "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, README 'Parameter "
                     "interpretation'); the literal reconstruction gives 856.1 N²·s. The rise is the "
@@ -52,16 +86,20 @@ EXPLANATIONS = {
 }
 
 
-def _row(category, quantity, seed, where, published, reproduced, unit, interpretation, **judged):
-    """A row judged by the tolerance of ``quantity`` in reports.verdicts.TOLERANCES (seed 000) or
-    the ``tol`` given, and the published kind of reference.PUBLISHED_KIND unless ``kind`` is given."""
+def _row(category, quantity, seed, where, published, reproduced, unit, plant, detail="", **judged):
+    """A row computed on ``plant`` (a preset or balance plant name; its interpretation() opens the
+    row's interpretation, followed by ``detail``), judged by the tolerance of ``quantity`` in
+    reports.verdicts.TOLERANCES (seed 000) or the ``tol`` given, and the published kind of
+    reference.PUBLISHED_KIND unless ``kind`` is given."""
     judged.setdefault("kind", PUBLISHED_KIND.get(quantity, "value"))
     judged.setdefault("tol", verdicts.TOLERANCES.get(quantity))
-    return _judged_row(category, quantity, seed, where, published, reproduced, unit, interpretation, **judged)
+    return _judged_row(category, quantity, seed, where, published, reproduced, unit,
+                       interpretation(plant, detail), **judged)
 
 
-def _table_row(number: str, r, quantities) -> dict:
-    """A Table 6.x cell: censored limits are bounds (≥ top / ≤ bottom of the search), never values."""
+def _table_row(number: str, r, quantities, plant: str = "derived-fit") -> dict:
+    """A Table 6.x cell computed on ``plant`` (the study's model): censored limits are bounds
+    (≥ top / ≤ bottom of the search), never values."""
     from wheeliekit import reference_seed001 as printed
     from wheeliekit.robustness.balance_limits import censored_text
 
@@ -76,11 +114,11 @@ def _table_row(number: str, r, quantities) -> dict:
     tol = verdicts.ROBUSTNESS_LIMIT if number == "64" else verdicts.OPERATING_LIMIT
     pub = float(r["printed"])
     ours = np.nan if censored or pd.isna(r["limit"]) else float(r["limit"])
-    interpretation = f"{DERIVED_FIT}, bisection, our criterion"
+    detail = "bisection, our criterion"
     explanation, within = "", None
     if censored:
         bound = float(r["limit"])
-        interpretation += f"; censored: {censored_text(bound, censored)}"
+        detail += f"; censored: {censored_text(bound, censored)}"
         if censored == "upper":  # ours ≥ bound
             if kind == "lower-bound" and bound >= pub:
                 within = True
@@ -92,12 +130,12 @@ def _table_row(number: str, r, quantities) -> dict:
             explanation = ("unstable at nominal (15° lean), as the thesis's own Table 6.2 implies "
                            "(its Indoor lean limit is below 15°)")
     return _row("001 tables", f"Table {table} {r['controller']} {r['quantity']} [{r['mode']}-{r['condition']}]",
-                "001", f"Table {table}", pub, ours, unit, interpretation, kind=kind, tol=tol,
+                "001", f"Table {table}", pub, ours, unit, plant, detail, kind=kind, tol=tol,
                 explanation=explanation, within=within,
                 order=table_order(table, r["controller"], r["quantity"], r["mode"], r["condition"], quantities))
 
 
-ROBUST_STUDIES = [  # the beyond-the-paper page's tables (issue 18) and the shipped studies behind them
+ROBUST_STUDIES = [  # the beyond-the-paper page's tables and the shipped studies behind them
     {"table": "per user", "came_from": "robust_tune over the box's 8 corners, run here",
      "shipped_study": "wheelie_robust_tuning", "full_run": "wheeliekit sweep run wheelie_robust_tuning --out DIR",
      "in_full": "the box ×0.25, ×0.5, ×1, ×1.5, mean and worst effort, 8 corner users each: K, efforts, "
@@ -158,7 +196,7 @@ def _reproduce(out, progress, workers) -> dict:
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.reports.writers import write_designs, write_family_run, write_liftoff, write_torque_map
     from wheeliekit.robustness.fitting import fitting_table
-    from wheeliekit.robustness.liftoff_torque import liftoff_torque, liftoff_torque_map
+    from wheeliekit.models.liftoff_torque import liftoff_torque, liftoff_torque_map
     from wheeliekit.robustness.wheelie_families import family_cases, run_cases
     from wheeliekit.sim import rise_scenario, seed000_scenario, simulate_wheelie
     from wheeliekit.sweeps import run_study
@@ -174,26 +212,26 @@ def _reproduce(out, progress, workers) -> dict:
     lt = liftoff_torque(nominal)
     for key, (pub, unit, where) in SEED000_TABLE1.items():
         ours = lt.h_cg_hip_level if key == "h_cg" else getattr(lt, key)
-        rows.append(_row("000 Table 1", key, "000", where, pub, ours, unit,
+        rows.append(_row("000 Table 1", key, "000", where, pub, ours, unit, nominal.name,
                          ("h_cg with the axle at hip level; " if key == "h_cg" else "") +
-                         f"{CALIBRATED}; Jc does not enter this quantity"))
+                         "Jc does not enter this quantity"))
     tmap = liftoff_torque_map(nominal)
     pub, unit, where = SEED000_TORQUE_PER_5CM
     rows.append(_row("000 Table 1", "tau_liftoff per +5 cm offset", "000", where, pub,
-                     tmap.torque_per_offset(0.05), unit, f"least-squares slope over the map, BMI 25; {CALIBRATED}, "
-                     "Jc does not enter τ_nf"))
+                     tmap.torque_per_offset(0.05), unit, nominal.name,
+                     "least-squares slope over the map, BMI 25; Jc does not enter τ_nf"))
     flat = {f"{k}": v for k, v in nominal.describe().set_index("name")["value"].items()}
     write_torque_map(tmap, lt, out / "liftoff-torque", flat)
     pages.append(("Lift-off torque map (Fig. 35)", "liftoff-torque/liftoff_torque_map.html"))
 
     say("seed 000: minimum-effort lift-off")
     lift = solve_liftoff(nominal)
-    literal = solve_liftoff(preset("agile2009-literal"))
+    literal_params = preset("agile2009-literal")
+    literal = solve_liftoff(literal_params)
     for key, (pub, unit, where) in SEED000_LIFTOFF.items():
-        rows.append(_row("000 lift-off", key, "000", where, pub, getattr(lift, key), unit,
-                         "agile2009-nominal (Jc calibrated)"))
+        rows.append(_row("000 lift-off", key, "000", where, pub, getattr(lift, key), unit, nominal.name))
     rows.append(_row("000 lift-off", "J (literal reconstruction)", "000", SEED000_LIFTOFF["J"][2],
-                     SEED000_LIFTOFF["J"][0], literal.J, "N²·s", "agile2009-literal (no calibration)",
+                     SEED000_LIFTOFF["J"][0], literal.J, "N²·s", literal_params.name,
                      tol=None, explanation="the uncalibrated reconstruction (Winter Jc = 11.85 kg·m²); "
                      "calibrating Jc is what the calibrated row reproduces (README 'Parameter interpretation')"))
     from wheeliekit.models.trunk import compose_trunk
@@ -205,12 +243,12 @@ def _reproduce(out, progress, workers) -> dict:
     tuned = tune_gains(body)
     paper_J = simulate_wheelie(body, paper_gains(), rise_scenario()).effort(0.0, 5.0)
     rows.append(_row("000 closed loop", "closed-loop J with the paper's K", "000", "paper §5.3", 1000.2,
-                     paper_J, "N²·s", f"hybrid simulation of the rise; {CALIBRATED}"))
+                     paper_J, "N²·s", nominal.name, "hybrid simulation of the rise"))
     rows.append(_row("000 closed loop", "tuned J / open-loop J", "000", "paper §5.3 (1000.2 / 964.3)",
-                     1000.2 / 964.3, tuned.J / tuned.J_open, "-", f"our settling restrictions; {CALIBRATED}"))
+                     1000.2 / 964.3, tuned.J / tuned.J_open, "-", nominal.name, "our settling restrictions"))
     for i, k in enumerate(PAPER_K):
         rows.append(_row("000 closed loop", f"tuned K{i + 1}", "000", "paper §3.2", float(k), float(tuned.K[i]),
-                         "N·m per unit", f"our settling restrictions; {CALIBRATED}"))
+                         "N·m per unit", nominal.name, "our settling restrictions"))
     fam = run_cases(family_cases(nominal, "all"), paper_gains(), seed000_scenario(), engine="batch")
     write_family_run(fam, out / "wheelie", drawing=compose_trunk(nominal).points, phi0=body.phi0)
     pages.append(("Closed loop, families (Figs. 5–7)", "wheelie/wheelie.html"))
@@ -220,7 +258,7 @@ def _reproduce(out, progress, workers) -> dict:
     for _, r in designs.iterrows():
         judged = pd.notna(r["tolerance"]) and r["within"] is not None
         rows.append(_row("001 designs", f"{r['quantity']} [{r['mode']}] ({r['entry']})", "001", r["where"],
-                         float(r["printed"]), float(r["ours"]), "-", "plant thesis-linear (the printed A, B)",
+                         float(r["printed"]), float(r["ours"]), "-", "thesis-linear",
                          tol=verdicts.design_tolerance(float(r["tolerance"])) if judged else None,
                          within=bool(r["within"]) if judged else False,
                          explanation="" if judged else "two inputs leave the PI placement gain free: the "
@@ -228,7 +266,7 @@ def _reproduce(out, progress, workers) -> dict:
     linear = {p: linearisation_beside_printed(p) for p in ("derived", "derived-fit")}
     for _, r in linear["derived-fit"][1].iterrows():
         rows.append(_row("001 poles", "open-loop pole", "001", printed001.TF_POLES_EQ_4_66_73["where"],
-                         float(r["printed"]), float(r["ours"]), "1/s", DERIVED_FIT, tol=verdicts.POLES,
+                         float(r["printed"]), float(r["ours"]), "1/s", "derived-fit", tol=verdicts.POLES,
                          explanation="the printed poles are not the eigenvalues of the printed A (those are "
                          "−23.19, −16.20, −0.90, +7.78)"))
     write_designs(designs, linear, out / "designs")
@@ -244,7 +282,7 @@ def _reproduce(out, progress, workers) -> dict:
         quantities = list(dict.fromkeys(frame["quantity"]))
         for _, r in frame.iterrows():
             if pd.notna(r.get("printed")):
-                rows.append(_table_row(number, r, quantities))
+                rows.append(_table_row(number, r, quantities, plant=spec.model))
         pages.append((f"Table {number[0]}.{number[1]}", f"tables/table{number}/results.html"))
 
     say("certificates of every controller (LMIs)")

@@ -1,4 +1,4 @@
-"""The page of one K tuned over a box of users (issue 18): the regret map, the per-user table, the
+"""The page of one K tuned over a box of users: the regret map, the per-user table, the
 success rates over random users and the φ-sensor offset runs."""
 
 from __future__ import annotations
@@ -82,12 +82,17 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
             fig.add_trace(go.Scatter(x=sub["offset"], y=sub["final_speed"], mode="lines+markers", name=law))
         fig.update_layout(xaxis_title="φ-sensor offset δ [rad]", yaxis_title="steady speed R·θ̇(tf) [m/s]")
         page.chart("φ-sensor offset: the lean settles, the chair drifts", fig,
-                   note=f"Tolerated |δ| [rad] (no fall, touchdown, unsettled lean or drift above "
+                   note="δ > 0 rolls the chair backward (θ̇ < 0; θ > 0 is forward), δ < 0 forward. Without "
+                        "rolling resistance (f_w = 0, the presets' value) the lean settles to 0 and the speed to "
+                        "−K_φ·δ / K_θ̇; with f_w > 0 the upper body leans into the roll, sin φ = τ_ss / (Mc·g·l) "
+                        "with τ_ss = f_w·(Mc + Mr)·g·R, and θ̇ = −(K_φ·(φ + δ) + τ_ss) / K_θ̇ "
+                        "(robustness.sensor_error.steady_state). "
+                        f"Tolerated |δ| [rad] (no fall, touchdown, unsettled lean or drift above "
                         f"{sensor['speed_max']} m/s): " + ", ".join(f"{k} {v:g}" for k, v in
                                                                     sensor["tolerated_offset"].items()))
         page.table("φ-sensor offset runs", runs, {k: v for k, v in {
             "offset": ("rad", ""), "final_phi": ("rad", ""), "final_dtheta": ("rad/s", ""),
-            "final_speed": ("m/s", ""), "predicted_dtheta": ("rad/s", "−K_φ·δ / K_θ̇"),
+            "final_speed": ("m/s", ""), "predicted_dtheta": ("rad/s", "−K_φ·δ / K_θ̇ (f_w = 0)"),
             "peak_torque": ("N·m", ""), "liftoff_s": ("s", "")}.items()}, filter_by="law",
             note=came_from("sensor").strip())
     if studies:

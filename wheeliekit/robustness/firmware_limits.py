@@ -168,11 +168,15 @@ def eq_7_design_on(params: BalanceParams, Ts: float = 0.02):
 def printed_law_radius(params: BalanceParams, wiring: float = -1.0, Ts: float = 0.02,
                        tilt_sign: float = 1.0, integral_sign: float = 1.0, integral_scale: float = 1.0) -> float:
     """Spectral radius of the printed law's sampled loop, linearised by hand from L3944–3962 (every
-    element of the chain ideal, KI = 150, no clamp), on the ZOH model of ``params`` — a check of
-    the simulated verdict independent of the C code. State (v, ω, θ̇3, θ3, Output_I_R, Output_I_L);
-    V = wiring·(24/25)·(−Output_P + Output_I), Output_I += KI·(k_ω·Err_ω + k_θ·Err_θ)/20.
-    ``tilt_sign``, ``integral_sign``, ``integral_scale`` alter the print (−1, −1, 1/375 with
-    wiring +1 restore eq 7.1–7.2's law: u = −K·x − Ki·ξ, ξ += Ts·error)."""
+    element of the chain ideal, KI = 150, no clamp, the decimal reading), on the ZOH model of
+    ``params`` — a check of the simulated verdict independent of the C code. State (v, ω, θ̇3, θ3,
+    Output_I_R, Output_I_L); V = wiring·(24/25)·(−Output_P + Output_I) [V], Output_I +=
+    KI·(k_ω·Err_ω + k_θ·Err_θ)/20 per 20 ms pass. ``tilt_sign``, ``integral_sign``,
+    ``integral_scale`` alter the print: −1, −1 with wiring +1 give eq 7.1–7.2's signs (u = −K·x −
+    Ki·ξ), integral_scale = 1/375 its Ts·Ki (ξ += Ts·error: the print's 150/20 per pass is 375×
+    Ts = 0.02 s); all three restore the sampled design up to the firmware's 24/25 gain. On the
+    empty chairs (derived / derived-fit): as printed 1.196 / 12.01 (wiring −1); Ts·Ki alone 1.038 /
+    1.056; the design's signs alone 1.169 / 12.71; both 1.032 / 1.039 (the design 1.030 / 1.036)."""
     from wheeliekit.control.balance_fit import linear_model
     from wheeliekit.control.design import zoh
     from wheeliekit.sim.firmware import FIRMWARE_RADIUS, V_BUS

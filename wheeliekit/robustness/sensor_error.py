@@ -1,4 +1,4 @@
-"""The φ-sensor calibration claim of seed 000 §3.2, measured (issue 18).
+"""The φ-sensor calibration claim of seed 000 §3.2, measured.
 
 The paper says its law τ = −K·(φ, φ̇, θ̇) "provides tolerance to calibration errors of the φ angle
 sensor" because φ̇, not only φ, is a state. Here the law sees φ_m = φ + δ (a constant calibration
@@ -9,11 +9,21 @@ The offset is simulated exactly as a constant reference on the φ output: StateF
 ``reference_output = 0`` computes −K·(y − r·e_φ), so r = −δ gives −K·(φ + δ, φ̇, θ̇). (The test
 checks this against ``sim.hybrid.simulate_wheelie`` with a plain Python law that adds δ to φ.)
 
-What an offset does at steady state (phase 2, no rolling resistance, no wind): the upper body can
-only hold still upright (true φ = 0; a constant lean needs a constant acceleration, which a
-proportional θ̇ term cannot sustain), so τ = 0 there and −K_φ·δ − K_θ̇·θ̇ = 0: the chair rolls at the
-constant wheel speed θ̇_ss = −K_φ·δ / K_θ̇ [rad/s] (v = R·θ̇_ss [m/s]) while the sensor reads δ. The
-study reports the simulated final lean φ(tf) and θ̇(tf) beside that prediction.
+What an offset does at steady state (phase 2, no wind; ``steady_state``). Without rolling
+resistance (f_w = 0, the presets' value, paper §2.2) the upper body can only hold still upright
+(true φ = 0; a constant lean needs a constant acceleration, which a proportional θ̇ term cannot
+sustain), so τ = 0 there and −K_φ·δ − K_θ̇·θ̇ = 0: the chair rolls at the constant wheel speed
+θ̇_ss = −K_φ·δ / K_θ̇ [rad/s] (v = R·θ̇_ss [m/s]) while the sensor reads δ. The drift has a sign: with
+K_φ and K_θ̇ of the same sign (the paper's, the tuned and the robust K: all gains negative) δ > 0 —
+the sensor reads the lean too far forward — rolls the chair backward (θ̇_ss < 0; θ > 0 is forward),
+δ < 0 forward. With rolling resistance f_w > 0 the steady state is no longer τ = 0: the wheels must
+push against the resistance, τ_ss = f_w·(Mc + Mr)·g·R·sgn(θ̇) [N·m], and the upper body balances
+that torque's reaction by leaning into the roll, sin φ_ss = τ_ss / (Mc·g·l), so
+θ̇_ss = −(K_φ·(φ_ss + δ) + τ_ss) / K_θ̇ (for |θ̇_ss| well above the model's 0.01 rad/s sign
+smoothing). With the paper's K, the nominal user and f_w = 0.01, δ = +0.01 rad gives
+φ_ss = −0.0086 rad and θ̇_ss = −0.430 rad/s (−0.455 rad/s with f_w = 0); the lean is the same for
+every δ of one sign and uses 86 % of the default settled band ``phi_band`` = 0.01 rad. The study
+reports the simulated final lean φ(tf) and θ̇(tf) beside the f_w = 0 prediction.
 
 A run fails by a fall (φ < −fall angle), a touchdown, no lift-off, a lean not settled at tf
 (|φ(tf)| > ``phi_band``), or a runaway wheel speed (|R·θ̇(tf)| > ``speed_max``, default 1.0 m/s).
@@ -44,10 +54,23 @@ COLUMNS = {
     "final_phi": ("rad", "true lean φ(tf)"),
     "final_dtheta": ("rad/s", "wheel speed θ̇(tf)"),
     "final_speed": ("m/s", "R·θ̇(tf)"),
-    "predicted_dtheta": ("rad/s", "steady state −K_φ·δ / K_θ̇ (module docstring)"),
+    "predicted_dtheta": ("rad/s", "steady state −K_φ·δ / K_θ̇ without rolling resistance (module docstring)"),
     "peak_torque": ("N·m", "largest |τ| over the run"),
     "liftoff_s": ("s", "lift-off time (NaN: none)"),
 }
+
+
+def steady_state(body: WheelieBody, K, offset: float) -> dict:
+    """The hold's steady state under a φ-sensor offset δ = ``offset`` [rad] and τ = −K·(φ + δ, φ̇, θ̇)
+    (module docstring): {"phi" [rad], "dtheta" [rad/s], "speed" [m/s], "torque" [N·m]}, with the
+    body's rolling resistance f_w (0: φ = 0, τ = 0, θ̇ = −K_φ·δ / K_θ̇). The direction of the roll
+    is that of the f_w = 0 drift."""
+    K = np.asarray(K, float)
+    direction = float(np.sign(-K[0] * offset / K[2]))
+    torque = body.f_w * (body.Mc + body.Mr) * body.g * body.R * direction
+    phi = float(np.arcsin(torque / (body.Mc * body.g * body.l)))
+    dtheta = float(-(K[0] * (phi + offset) + torque) / K[2])
+    return {"phi": phi, "dtheta": dtheta, "speed": body.R * dtheta, "torque": torque}
 
 
 def offset_law(K, torque_max: float | None = None, name: str = "law") -> StateFeedback:

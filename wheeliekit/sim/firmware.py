@@ -95,7 +95,12 @@ class FirmwareReading:
     # printed law (the wiring under which its tilt terms restore), +1 for a design law (its convention)
     imu_height: float = 0.35  # m: the MPU-6050 above the axle, on the chassis (not printed)
     gyro_bias: float = 0.0  # °/s, zero-rate offset (the sketch has no calibration)
-    pass_ms: int = 20  # ms per loop() pass (1 pass per 20 ms block)
+    # ms per loop() pass (1 pass per 20 ms block). Erro(), Freerun() and Output() run on every pass,
+    # and both laws integrate per pass: the printed Freerun() adds KI·k·e/timeChange (timeChange:
+    # ms since the last 20 ms block), 3.0× / 8.3× / 72× the 20 ms passes' integral per block at
+    # 10 / 5 / 1 ms passes; the design law (Freerun_design, not the print) adds (KI/150)·Ts·e with
+    # Ts the design's period (20 ms), so a pass_ms < Ts over-integrates by Ts/pass_ms (20/pass_ms).
+    pass_ms: int = 20
     seed: int = 0  # IMU noise
 
     def __post_init__(self):
@@ -279,8 +284,11 @@ def simulate_firmware(params: BalanceParams, scenario: BalanceScenario, reading:
                       chain: FirmwareChain | None = None, options: SampledOptions | None = None,
                       design=None) -> FirmwareRun:
     """The appendix-C firmware balancing the chair ``params`` (use ``empty_chair`` for the
-    prototype as tested) through ``scenario``; one loop() pass every ``reading.pass_ms``.
-    ``design``: a sampled Freerun law run by the firmware in place of its printed one."""
+    prototype as tested) through ``scenario``; one loop() pass every ``reading.pass_ms`` [ms] (the
+    integrators advance on every pass: passes shorter than 20 ms over-integrate, see
+    ``FirmwareReading.pass_ms``). ``design``: a sampled Freerun law run by the firmware in place of
+    its printed one; it adds (KI/150)·design.Ts·e to each integrator per pass (e in rad/s for ω,
+    rad for θ3; design.Ts in s)."""
     fw = Firmware(params, reading, chain, design)
     law = ("eq 7.1-7.2 as printed in appendix C (L3944-3952)" if design is None else
            f"a {design.kind} design in place of L3944-3952")
