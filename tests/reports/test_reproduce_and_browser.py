@@ -2,7 +2,9 @@
 headless Chromium."""
 
 import shutil
+from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -33,6 +35,26 @@ def test_reproduction_table_covers_both_seeds(report):
     assert table.loc[~computed, "interpretation"].str.contains("censored").all()
     assert (table.loc[table["seed"] == "000", "rel_diff"].abs() < 0.25).all()
     assert (report / "reproduction.parquet").exists() and (report / "reproduction.columns.csv").exists()
+
+
+RECORDED = Path(__file__).parent / "data" / "reproduction_recorded.csv"
+
+
+def test_reproduction_table_equals_the_recorded_one(report):
+    """Every row of reproduction.csv — the quantity, its value (1e-6 relative; 1e-12 absolute near 0)
+    and its verdict — equals the table recorded from the released program (data/), so that a change
+    of the code's structure cannot move a published comparison unseen."""
+    keys = ["quantity", "seed", "where", "published"]  # unique: the four open-loop poles share a where
+    ours = pd.read_csv(report / "reproduction.csv", dtype={"seed": str}).set_index(keys)
+    recorded = pd.read_csv(RECORDED, dtype={"seed": str}).set_index(keys)
+    assert ours.index.is_unique and sorted(ours.index) == sorted(recorded.index)
+    ours = ours.loc[recorded.index]
+    assert (ours["verdict"] == recorded["verdict"]).all(), ours.index[ours["verdict"] != recorded["verdict"]].tolist()
+    both = ours["reproduced"].notna() & recorded["reproduced"].notna()
+    assert (ours["reproduced"].notna() == recorded["reproduced"].notna()).all()
+    a, b = ours.loc[both, "reproduced"].to_numpy(), recorded.loc[both, "reproduced"].to_numpy()
+    moved = np.abs(a - b) > 1e-6 * np.abs(b) + 1e-12
+    assert not moved.any(), list(zip(ours.index[both][moved], a[moved], b[moved]))
 
 
 def _pages(report):
