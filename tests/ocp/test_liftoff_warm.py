@@ -54,7 +54,7 @@ def test_results_of_other_options_or_without_duals_start_from_their_trajectory(p
 
 
 def test_a_restart_of_an_infeasible_point_gives_up_early_and_solves_cold(problem, cold):
-    from wheeliekit.ocp.liftoff import WARM_MAX_ITER
+    from wheeliekit.ocp.core import WARM_MAX_ITER
     heavy = preset().replace(**{"user.offset": -0.1, "user.mass": 200.0})  # φ0 < 0: no lift-off
     alone = problem.solve(heavy)
     r = problem.solve(heavy, warm_start=cold[GRID[0]], fallback="cold")

@@ -1,6 +1,5 @@
 """Success rates over random users against the exact simulator's verdicts."""
 
-import numpy as np
 import pytest
 
 from wheeliekit.control.state_feedback import StateFeedback

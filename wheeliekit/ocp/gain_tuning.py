@@ -19,7 +19,8 @@ from wheeliekit.control.state_feedback import StateFeedback
 from wheeliekit.control.wheelie import PAPER_K, wheelie_lqr
 from wheeliekit.models import PARAM_NAMES, WheelieBody
 from wheeliekit.models.wheelie import phase2
-from wheeliekit.ocp.liftoff import LiftoffProblem, _message
+from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
+from wheeliekit.ocp.liftoff import LiftoffProblem
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.sim.trajectory import simulate_phase2
 
@@ -98,9 +99,7 @@ class GainTuningProblem:
         self._n = {"defects": 4 * o.nodes, "phi": len(samples), "settled": 3 * len(settled),
                    "tau": len(samples) if o.torque_max is not None else 0}
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": 3000}
-        self._solver = ca.nlpsol("gain_tuning", "ipopt", nlp,
-                                 {"ipopt": ipopt, "print_time": False, "error_on_fail": False})
+        self._solver = ipopt_solver("gain_tuning", nlp, ipopt_options(o.tol, exact_bounds=False))
         self._cost = ca.Function("closed_loop_cost", [w, p], [J])
         self._grid = np.linspace(0.0, o.horizon, o.nodes + 1)
 
@@ -136,7 +135,7 @@ class GainTuningProblem:
             J_open = LiftoffProblem().solve(body).J
         return TuningResult(K=K, J=float(sol["f"]), J_open=J_open,
                             J_paper=self.closed_loop_cost(body, PAPER_K), status=stats["return_status"],
-                            success=bool(stats["success"]), message=_message(stats["return_status"]),
+                            success=bool(stats["success"]), message=solver_message(stats["return_status"]),
                             solve_time_s=elapsed, options=o.model_dump())
 
 

@@ -1,7 +1,7 @@
 """Minimum-effort lift-off of the front wheels (seed 000 paper §3.1, eq 6) by direct collocation.
 
 min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
-φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free; REFERENCE "known gaps"), tf ≤ tf_max, and φ ≤ φ0 (the front
+φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free: the paper fixes no final wheel angle), tf ≤ tf_max, and φ ≤ φ0 (the front
 wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
 
 A warm start from a converged result of the same problem restarts IPOPT from that result's primal
@@ -12,17 +12,17 @@ result's trajectory (interpolated, φ scaled to the new φ0) with the ordinary o
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import PHASE2_STATES, phase2
+from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess,
+                                 ipopt_options, ipopt_solver, warm_restart_solver)
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
@@ -38,42 +38,21 @@ TRAJECTORY_COLUMNS = {
 }
 
 
-class LiftoffOptions(BaseModel):
-    """Transcription, mesh and bounds of the lift-off problem (SI units)."""
+class LiftoffOptions(CollocationOptions):
+    """Transcription, mesh and bounds of the lift-off problem (SI units; CollocationOptions' fields)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    method: Literal["trapezoidal", "hermite-simpson", "radau"] = Field(
-        "hermite-simpson", description="collocation scheme")
-    nodes: int = Field(100, ge=4, le=5000, description="mesh intervals N")
-    radau_degree: int = Field(3, ge=1, le=9, description="LGR points per interval")
-    tf_max: float = Field(5.0, gt=0.0, le=60.0, description="upper bound on tf [s]")
-    tf_min: float = Field(0.5, gt=0.0, le=60.0, description="lower bound on tf [s] when free")
-    free_tf: bool = Field(True, description="tf a decision variable in [tf_min, tf_max]")
-    torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m] (saturation)")
-    phi_ddot_max: float | None = Field(None, gt=0.0, description="|φ̈| bound [rad/s²] (comfort)")
-    tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
-    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
-    rise_fraction: float = Field(0.05, gt=0.0, lt=1.0,
-                                 description="rise ends when |φ| first reaches this fraction of φ0")
-
-    @model_validator(mode="after")
-    def _tf_order(self):
-        if self.free_tf and self.tf_min > self.tf_max:
-            raise ValueError(f"tf_min = {self.tf_min} must not exceed tf_max = {self.tf_max}")
-        return self
+N_CONTROLS = 1  # the rear wheels' torque τ (both motors together)
 
 
 SOLUTION_FIELDS = ("J", "peak_torque", "peak_torque_time", "t_final", "rise_time", "wheel_angle_final")
 
 
-@dataclass(frozen=True)
-class LiftoffResult:
-    """Outcome of one lift-off solve; a solver failure keeps IPOPT's status and message.
-
-    When ``success`` is False the attributes (J, peak_torque, trajectory, …) are IPOPT's last
-    iterate, kept for diagnosis and warm starts; ``to_dict`` and the reports give them only under
-    ``last_iterate``, never as results."""
+@dataclass(frozen=True, kw_only=True)
+class LiftoffResult(OcpResult):
+    """Outcome of one lift-off solve (and OcpResult's status, message, trajectory, …); a solver
+    failure keeps IPOPT's status and message and its last iterate (``to_dict`` then gives
+    SOLUTION_FIELDS as None and the raw values under ``last_iterate``)."""
 
     J: float  # N²·s
     peak_torque: float  # N·m, largest |τ|
@@ -82,16 +61,7 @@ class LiftoffResult:
     phi0: float  # rad
     rise_time: float  # s, first time |φ| ≤ rise_fraction·φ0
     wheel_angle_final: float  # rad, θ(tf)
-    status: str
-    success: bool
-    message: str
-    method: str
-    nodes: int
-    solve_time_s: float
-    iterations: int
     params: dict  # phase-2 coefficients used, named as in eqs 34/38
-    options: dict
-    trajectory: pd.DataFrame = field(repr=False)
     # how IPOPT started: "cold" (the default guess), "guess" (the warm start's trajectory, ordinary
     # options) or "warm" (the warm start's primal and dual solution); iterations and solve_time_s
     # count every attempt (a failed warm attempt included)
@@ -99,21 +69,12 @@ class LiftoffResult:
     # the NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts; not in to_dict
     nlp_solution: dict | None = field(default=None, repr=False, compare=False)
 
-    def to_frame(self) -> pd.DataFrame:
-        return self.trajectory.copy()
-
     def to_dict(self) -> dict:
         """The result's numbers; a failed solve has None for each of SOLUTION_FIELDS and its raw
         values under ``last_iterate``."""
-        def finite(v):
-            return None if isinstance(v, float) and not np.isfinite(v) else v
-
-        out = {k: finite(getattr(self, k)) for k in (
-            "J", "peak_torque", "peak_torque_time", "t_final", "phi0", "rise_time",
-            "wheel_angle_final", "status", "success", "message", "method", "nodes",
-            "solve_time_s", "iterations")}
-        if not self.success:
-            out.update({"last_iterate": {k: out[k] for k in SOLUTION_FIELDS}, **dict.fromkeys(SOLUTION_FIELDS)})
+        out = self.solution_dict(("J", "peak_torque", "peak_torque_time", "t_final", "phi0", "rise_time",
+                                  "wheel_angle_final", "status", "success", "message", "method", "nodes",
+                                  "solve_time_s", "iterations"), SOLUTION_FIELDS)
         return {**out, "params": self.params, "options": self.options}
 
 
@@ -134,39 +95,6 @@ def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.0
 
 
 
-def run_ipopt(solver, x0, lbx, ubx, lbg, ubg, p) -> tuple[np.ndarray, str, bool, str, int, float]:
-    """One IPOPT solve that never raises: (w, status, success, message, iterations, wall s); an
-    evaluation error (NaN, Inf) inside IPOPT comes back as status "error" with the start x0."""
-    w, _, status, success, message, iters, elapsed = _ipopt_call(solver, x0, lbx, ubx, lbg, ubg, p)
-    return w, status, success, message, iters, elapsed
-
-
-def _ipopt_call(solver, x0, lbx, ubx, lbg, ubg, p, duals: dict | None = None):
-    """run_ipopt, started from ``duals`` ({lam_x, lam_g}) too when given; returns (w, the solution's
-    {x, lam_x, lam_g} or None, status, success, message, iterations, wall s)."""
-    start = time.perf_counter()
-    given = {"lam_x0": duals["lam_x"], "lam_g0": duals["lam_g"]} if duals is not None else {}
-    try:
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p, **given)
-        stats = solver.stats()
-        status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
-        message, iters = _message(status), int(stats.get("iter_count", -1))
-        w = np.asarray(sol["x"]).ravel()
-        solution = {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
-    except RuntimeError as exc:
-        status, success, message, iters, w, solution = "error", False, str(exc).splitlines()[0], -1, x0, None
-    return w, solution, status, success, message, iters, time.perf_counter() - start
-
-
-# IPOPT options of a restart from a neighbour's primal–dual solution (measured on a 10 × 10 user
-# mass × offset grid, HS N = 100: mu_init 1e-4 → 5.1 iterations, 1e-6 → 4.2; smaller bound pushes
-# did not help); everything else as the ordinary solver's. A restart that has not converged in
-# WARM_MAX_ITER iterations (they take 4–9) gives up: an infeasible point then costs about 50
-# iterations more than a cold solve, not a second full solve (0.9 s at 200 kg)
-WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6}
-WARM_MAX_ITER = 50
-
-
 class LiftoffProblem:
     """The transcribed NLP for one set of options; solve it for any body, many times."""
 
@@ -180,7 +108,7 @@ class LiftoffProblem:
         def f(x, u):
             return f_model(x, u, p, ca.DM.zeros(2))
 
-        col = transcribe(o.method, f, 4, 1, o.nodes, tf, radau_degree=o.radau_degree)
+        col = transcribe(o.method, f, len(PHASE2_STATES), N_CONTROLS, o.nodes, tf, radau_degree=o.radau_degree)
         self._col = col
         samples = col.samples()
         w = col.variables()
@@ -198,16 +126,14 @@ class LiftoffProblem:
             g += ddphi
         J = col.integral(lambda x, u: u[0] ** 2, tf)
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter,
-                 "honor_original_bounds": "yes"}  # bounds (tf, |τ|) hold exactly
-        self._solver = ca.nlpsol("liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
-                                                           "error_on_fail": False})
+        ipopt = ipopt_options(o.tol, o.max_iter)  # bounds (tf, |τ|) hold exactly
+        self._solver = ipopt_solver("liftoff", nlp, ipopt)
         self._nlp, self._ipopt, self._warm_solver = nlp, ipopt, None
         xs = ca.horzcat(*[x for x, _, _ in samples])
         us = ca.horzcat(*[u for _, u, _ in samples])
         self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf])
         self._sample_time = np.array([t for _, _, t in samples])
-        self.nx_vars = 4 * len(col.X)
+        self.nx_vars = len(PHASE2_STATES) * len(col.X)
         self.nu_vars = len(col.U)
         self.n_vars = w.numel()
 
@@ -216,14 +142,8 @@ class LiftoffProblem:
         """The same NLP with IPOPT's warm-start options (WARM_IPOPT); built on first use from the
         ordinary solver's derivative functions (about 0.07 s instead of its 0.45 s)."""
         if self._warm_solver is None:
-            shared = {"grad_f": self._solver.get_function("nlp_grad_f"),
-                      "jac_g": self._solver.get_function("nlp_jac_g"),
-                      "hess_lag": self._solver.get_function("nlp_hess_l")}
-            self._warm_solver = ca.nlpsol("liftoff_warm", "ipopt", self._nlp,
-                                          {"ipopt": {**self._ipopt, **WARM_IPOPT,
-                                                     "max_iter": min(self.options.max_iter, WARM_MAX_ITER)},
-                                           "print_time": False,
-                                           "error_on_fail": False, **shared})
+            self._warm_solver = warm_restart_solver("liftoff_warm", self._solver, self._nlp, self._ipopt,
+                                                    self.options.max_iter)
         return self._warm_solver
 
     # -- bounds and guesses ----------------------------------------------------------------
@@ -261,9 +181,7 @@ class LiftoffProblem:
             xs[:, 0] *= body.phi0 / warm.phi0
             us = np.interp(tu / tf, s_old, traj["tau"].fillna(0.0))
         else:
-            rate = 4.0  # 1/s: the paper's rise takes about a second
-            xs = np.column_stack([body.phi0 * np.exp(-rate * tx), -rate * body.phi0 * np.exp(-rate * tx),
-                                  np.zeros_like(tx), np.zeros_like(tx)])
+            xs = np.column_stack([*decay_guess(body.phi0, tx), np.zeros_like(tx), np.zeros_like(tx)])
             us = np.zeros_like(tu)
         guess = np.concatenate([xs.ravel(), us])
         return np.append(guess, tf) if o.free_tf else guess
@@ -285,17 +203,18 @@ class LiftoffProblem:
         spent, its = 0.0, 0
         if duals and self._restartable(warm_start):
             x0 = self._scaled(warm_start, body)
-            w, sol, status, success, message, iters, elapsed = _ipopt_call(
-                self.warm_solver, x0, lbx, ubx, lbg, ubg, pv, duals=warm_start.nlp_solution)
-            if success:
-                return self._result(body, w, status, success, message, iters, elapsed, "warm", sol)
-            spent, its = elapsed, max(0, iters)
+            run = call_ipopt(self.warm_solver, x0, lbx, ubx, lbg, ubg, pv, duals=warm_start.nlp_solution)
+            if run.success:
+                return self._result(body, run.w, run.status, run.success, run.message, run.iterations,
+                                    run.elapsed_s, "warm", run.solution)
+            spent, its = run.elapsed_s, max(0, run.iterations)
             if fallback == "cold":
                 warm_start = None
         x0 = self._guess(body, warm_start)
-        w, sol, status, success, message, iters, elapsed = _ipopt_call(self._solver, x0, lbx, ubx, lbg, ubg, pv)
-        return self._result(body, w, status, success, message, its + iters if iters >= 0 else iters,
-                            spent + elapsed, "cold" if warm_start is None else "guess", sol)
+        run = call_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
+        iters = its + run.iterations if run.iterations >= 0 else run.iterations
+        return self._result(body, run.w, run.status, run.success, run.message, iters, spent + run.elapsed_s,
+                            "cold" if warm_start is None else "guess", run.solution)
 
     def _restartable(self, warm: LiftoffResult | None) -> bool:
         return (warm is not None and warm.success and warm.nlp_solution is not None
@@ -304,7 +223,7 @@ class LiftoffProblem:
     def _scaled(self, warm: LiftoffResult, body: WheelieBody) -> np.ndarray:
         """The warm start's decision vector with φ at the nodes scaled by the φ0 ratio (φ ≤ φ0 holds)."""
         x0 = np.array(warm.nlp_solution["x"], dtype=float)
-        x0[0:self.nx_vars:4] *= body.phi0 / warm.phi0
+        x0[0:self.nx_vars:len(PHASE2_STATES)] *= body.phi0 / warm.phi0
         return x0
 
     def _result(self, body, w, status, success, message, iters, elapsed, start="cold",
@@ -326,25 +245,13 @@ class LiftoffProblem:
             nlp_solution=solution)
 
 
-_MESSAGES = {
-    "Solve_Succeeded": "optimal solution found",
-    "Solved_To_Acceptable_Level": "solved to an acceptable level only",
-    "Infeasible_Problem_Detected": "infeasible: no trajectory meets the bounds",
-    "Maximum_Iterations_Exceeded": "iteration limit reached before convergence",
-    "Restoration_Failed": "restoration phase failed (likely infeasible)",
-}
-
-
 NO_REST = "No_Four_Wheel_Rest"  # solver status of a body with φ0 ≤ 0, which is never solved
 
 
 def no_rest_message(phi0: float) -> str:
+    """Why a body with φ0 ≤ 0 [rad] has no lift-off (its centre of mass at or behind the axle)."""
     return (f"no lift-off: φ0 = {phi0:.4f} rad ≤ 0, the centre of mass is at or behind the rear axle, so the "
             "chair has no rest on four wheels to lift from (move the axle back or the user forward)")
-
-
-def _message(status: str) -> str:
-    return f"IPOPT {status}: {_MESSAGES.get(status, 'see IPOPT documentation')}"
 
 
 def solve_liftoff(target: WheelieParams | WheelieBody, options: LiftoffOptions | dict | None = None,

@@ -22,7 +22,8 @@ import pandas as pd
 
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
-from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem, _message
+from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
+from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
 from wheeliekit.ocp.robust_tuning import check_user_box, scenario_params, scenario_points
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.params import WheelieParams
@@ -86,9 +87,8 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
     defects, phis = one.map(S)(X, ca.repmat(U, 1, S), P)
     g = ca.vec(ca.vertcat(defects, phis))
     w = ca.vertcat(ca.vec(X), U)
-    solver = ca.nlpsol("robust_liftoff", "ipopt", {"x": w, "f": J_fn(U), "g": g, "p": ca.vec(P)},
-                       {"ipopt": {"print_level": 0, "sb": "yes", "tol": tol, "max_iter": 3000},
-                        "print_time": False, "error_on_fail": False})
+    solver = ipopt_solver("robust_liftoff", {"x": w, "f": J_fn(U), "g": g, "p": ca.vec(P)},
+                          ipopt_options(tol, exact_bounds=False))
     own_problem = LiftoffProblem(LiftoffOptions(nodes=N, tf_max=horizon, free_tf=False, torque_max=torque_max))
     own = [own_problem.solve(b) for b in bodies]
     lbx, ubx = np.full(w.numel(), -inf), np.full(w.numel(), inf)
@@ -126,7 +126,7 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
         J=J, peak_torque=float(np.max(np.abs(tau))), regret_max=float(frame["regret_pct"].max()),
         regret_mean=float(frame["regret_pct"].mean()),
         pattern=pd.DataFrame({"t": col.u_time * horizon, "tau": tau}), scenarios=frame,
-        status=stats["return_status"], success=bool(stats["success"]), message=_message(stats["return_status"]),
+        status=stats["return_status"], success=bool(stats["success"]), message=solver_message(stats["return_status"]),
         solve_time_s=elapsed, options={"nodes": N, "horizon": horizon, "torque_max": torque_max,
                                        "phi_tol": phi_tol, "dphi_tol": dphi_tol, "dtheta_tol": dtheta_tol,
                                        "seed": seed, "box": {k: list(v) for k, v in box.items()}})

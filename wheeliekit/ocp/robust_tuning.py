@@ -31,7 +31,7 @@ from wheeliekit.errors import ConfigError, UnknownNameError
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
 from wheeliekit.ocp.gain_tuning import GainTuningProblem, TuningOptions
-from wheeliekit.ocp.liftoff import _message
+from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.params import WheelieParams
 
@@ -177,11 +177,9 @@ class RobustTuningProblem:
         self._w = ca.vertcat(*w)
         self._efforts = ca.Function("efforts", [self._w, ca.vec(P)], [Js])
         nlp = {"x": self._w, "f": f, "g": ca.vertcat(*g), "p": ca.vec(P)}
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": 3000}
         keep = list(parts.values()) if o.torque_max is not None else list(parts.values())[:3]
         self._nlp, derivatives = nlp, self._derivatives(Xs, K, p, J, ca.vertcat(*keep), nlp)
-        self._solver = ca.nlpsol("robust_tuning", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
-                                                                 "error_on_fail": False, **derivatives})
+        self._solver = ipopt_solver("robust_tuning", nlp, ipopt_options(o.tol, exact_bounds=False), **derivatives)
         self.single = GainTuningProblem(o)  # each user's own optimum, same mesh and constraints
         self.build_time_s = time.perf_counter() - start
 
@@ -319,6 +317,6 @@ def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
         regret_mean=float(np.nanmean(frame["regret_pct"])) if own else float("nan"),
         paper_settled=int(frame["paper_settled"].sum()), scenarios=frame,
         status=stats["return_status"], success=bool(stats["success"]),
-        message=_message(stats["return_status"]), solve_time_s=elapsed,
+        message=solver_message(stats["return_status"]), solve_time_s=elapsed,
         build_time_s=problem.build_time_s, box={k: tuple(map(float, v)) for k, v in box.items()},
         options={**problem.options.model_dump(), "seed": seed})

@@ -18,25 +18,28 @@ Locked (ψ ≡ ψ_start, the hip holding whatever it must), phase 2 is today's p
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import casadi as ca
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from wheeliekit.errors import ParameterError
 from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
                                      compose_trunk, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
-from wheeliekit.ocp.liftoff import LiftoffResult, rise_time, run_ipopt
+from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess, ipopt_options,
+                                 ipopt_solver)
+from wheeliekit.ocp.liftoff import LiftoffResult, rise_time
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
 
+TRUNK_CONTROLS = ("tau", "tau_h")  # the motor's torque on the wheels, the user's hip torque on the trunk
 TRUNK_TRAJECTORY_COLUMNS = {
     "t": ("s", "time from lift-off (phase 1 < 0)"),
     "phase": ("-", "1: frame on the casters, 2: on the rear wheels"),
@@ -59,23 +62,13 @@ SOLUTION_FIELDS = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "
                    "rise_time", "wheel_angle_final", "psi_range_used")
 
 
-class TrunkLiftoffOptions(BaseModel):
-    """Transcription, meshes, objective and bounds of the two-phase lift-off (SI units)."""
+class TrunkLiftoffOptions(CollocationOptions):
+    """The two-phase lift-off's options (SI): CollocationOptions' (``nodes``, ``tf_min``/``tf_max``
+    and ``phi_ddot_max`` are phase 2's) and the phases, objective and trunk's own."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    method: Literal["trapezoidal", "hermite-simpson", "radau"] = Field("hermite-simpson",
-                                                                       description="collocation scheme")
-    nodes: int = Field(100, ge=4, le=5000, description="phase-2 mesh intervals N")
     nodes_phase1: int = Field(30, ge=2, le=2000, description="phase-1 mesh intervals")
-    radau_degree: int = Field(3, ge=1, le=9, description="LGR points per interval")
-    tf_max: float = Field(5.0, gt=0.0, le=60.0, description="upper bound on phase 2's duration [s]")
-    tf_min: float = Field(0.5, gt=0.0, le=60.0, description="lower bound on phase 2's duration [s] when free")
-    free_tf: bool = Field(True, description="phase 2's duration a decision variable in [tf_min, tf_max]")
     lead_max: float = Field(1.5, gt=0.0, le=10.0, description="upper bound on phase 1's duration [s]")
     lead_min: float = Field(0.05, gt=0.0, le=10.0, description="lower bound on phase 1's duration [s]")
-    torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m]")
-    phi_ddot_max: float | None = Field(None, gt=0.0, description="|φ̈| bound in phase 2 [rad/s²]")
     objective: Literal["effort", "peak"] = Field("effort", description="minimise ∫τ² or the peak |τ|")
     hip_weight: float = Field(0.01, ge=0.0, le=100.0, description="weight on ∫τ_h² beside ∫τ² [-]")
     peak_effort_weight: float = Field(0.01, ge=0.0, le=100.0,
@@ -88,15 +81,9 @@ class TrunkLiftoffOptions(BaseModel):
     locked: bool = Field(False, description="trunk held at ψ_start throughout (today's rigid body)")
     start_threshold: float = Field(0.01, gt=0.0, le=0.5,
                                    description="|ψ − ψ_start| at which the trunk counts as moving [rad]")
-    tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
-    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
-    rise_fraction: float = Field(0.05, gt=0.0, lt=1.0,
-                                 description="rise ends when |φ| first reaches this fraction of φ0")
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.free_tf and self.tf_min > self.tf_max:
-            raise ValueError(f"tf_min = {self.tf_min} must not exceed tf_max = {self.tf_max}")
         if self.lead_min > self.lead_max:
             raise ValueError(f"lead_min = {self.lead_min} must not exceed lead_max = {self.lead_max}")
         if self.locked and self.psi_final not in (None, self.psi_start):
@@ -105,11 +92,11 @@ class TrunkLiftoffOptions(BaseModel):
         return self
 
 
-@dataclass(frozen=True)
-class TrunkLiftoffResult:
-    """Outcome of one two-phase solve; a failure keeps IPOPT's status and its last iterate (as
-    LiftoffResult: ``to_dict`` then gives SOLUTION_FIELDS as None and the raw values under
-    ``last_iterate``)."""
+@dataclass(frozen=True, kw_only=True)
+class TrunkLiftoffResult(OcpResult):
+    """Outcome of one two-phase solve (and OcpResult's status, message, trajectory, …); a failure
+    keeps IPOPT's status and its last iterate (``to_dict`` then gives SOLUTION_FIELDS as None and
+    the raw values under ``last_iterate``)."""
 
     J: float  # N²·s, motor ∫τ² over both phases
     J_phase1: float  # N²·s, the part before lift-off
@@ -131,37 +118,20 @@ class TrunkLiftoffResult:
     psi_range_used: tuple  # rad, (min ψ, max ψ) along the motion
     model: str  # "trunk" or "locked"
     limits: dict  # TrunkParams used
-    status: str
-    success: bool
-    message: str
-    method: str
-    nodes: int
     nodes_phase1: int
-    solve_time_s: float
-    iterations: int
     params: dict  # the two bodies' coefficients (TRUNK_PARAM_NAMES) and the rigid body's (eqs 34/38)
-    options: dict
     energy: dict  # J, energy_balance(): ΔE, the work of each force, the residual
-    trajectory: pd.DataFrame = field(repr=False)
-
-    def to_frame(self) -> pd.DataFrame:
-        return self.trajectory.copy()
 
     def to_dict(self) -> dict:
-        def finite(v):
-            if isinstance(v, tuple):
-                return [finite(x) for x in v]
-            return None if isinstance(v, float) and not np.isfinite(v) else v
-
+        """The result's numbers, the limits, parameters and options; a failed solve has None for
+        each of SOLUTION_FIELDS and their raw values under ``last_iterate``."""
         keys = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
                 "peak_hip_torque", "peak_backrest_torque", "hip_work", "peak_hip_rate",
                 "hip_jump_at_liftoff", "trunk_start_s", "lead_time", "t_final", "phi0", "rise_time",
                 "wheel_angle_final", "psi_range_used", "model", "status", "success", "message", "method",
                 "nodes", "nodes_phase1", "solve_time_s", "iterations")
-        out = {k: finite(getattr(self, k)) for k in keys}
+        out = self.solution_dict(keys, SOLUTION_FIELDS)
         out["psi_range_allowed"] = [self.limits["psi_min"], self.limits["psi_max"]]
-        if not self.success:
-            out.update({"last_iterate": {k: out[k] for k in SOLUTION_FIELDS}, **dict.fromkeys(SOLUTION_FIELDS)})
         return {**out, "energy": self.energy if self.success else None, "limits": self.limits,
                 "params": self.params, "options": self.options}
 
@@ -184,8 +154,9 @@ class TrunkLiftoffProblem:
         def f2(x, u):
             return ph2(x, u, p, zero_w)[0]
 
-        c1 = transcribe(o.method, f1, 4, 2, o.nodes_phase1, t1, radau_degree=o.radau_degree)
-        c2 = transcribe(o.method, f2, 6, 2, o.nodes, t2, radau_degree=o.radau_degree)
+        c1 = transcribe(o.method, f1, len(TRUNK_PHASE1_STATES), len(TRUNK_CONTROLS), o.nodes_phase1, t1,
+                        radau_degree=o.radau_degree)
+        c2 = transcribe(o.method, f2, len(TRUNK_STATES), len(TRUNK_CONTROLS), o.nodes, t2, radau_degree=o.radau_degree)
         self._c1, self._c2 = c1, c2
         s1, s2 = c1.samples(), c2.samples()
         w = [c1.variables(), c2.variables(), t1]
@@ -246,10 +217,7 @@ class TrunkLiftoffProblem:
         else:
             J = s ** 2 + o.peak_effort_weight * effort + o.hip_weight * hip
         nlp = {"x": w, "f": J, "g": g, "p": p}
-        ipopt = {"print_level": 0, "sb": "yes", "tol": o.tol, "max_iter": o.max_iter,
-                 "honor_original_bounds": "yes"}
-        self._solver = ca.nlpsol("trunk_liftoff", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
-                                                                 "error_on_fail": False})
+        self._solver = ipopt_solver("trunk_liftoff", nlp, ipopt_options(o.tol, o.max_iter))
         # Trajectory at every sample: phase-1 states lifted to the 6 states of phase 2.
         phi0 = p[TRUNK_PARAM_NAMES.index("phi0")]
         rows = []
@@ -331,7 +299,7 @@ class TrunkLiftoffProblem:
         x1, u1 = np.zeros((len(c1.X), 4)), np.zeros((len(c1.U), 2))
         x2, u2 = np.zeros((len(c2.X), 6)), np.zeros((len(c2.U), 2))
         x1[:, 2] = x2[:, 4] = o.psi_start
-        controls = ("tau", "tau_h")
+        controls = TRUNK_CONTROLS
         if isinstance(warm, TrunkLiftoffResult):
             traj, lead_w, tf_w = warm.trajectory.fillna(0.0), warm.lead_time, warm.t_final
             tf = min(max(tf_w, o.tf_min if o.free_tf else tf_w), o.tf_max)
@@ -362,8 +330,7 @@ class TrunkLiftoffProblem:
             x2[:, 0] *= phi0 / warm.phi0
             u2[:, 0] = np.interp(c2.u_time, s_two, traj["tau"])
         else:
-            t = c2.x_time * tf
-            x2[:, 0], x2[:, 1] = phi0 * np.exp(-4.0 * t), -4.0 * phi0 * np.exp(-4.0 * t)
+            x2[:, 0], x2[:, 1] = decay_guess(phi0, c2.x_time * tf)
         guess = [x1.ravel(), u1.ravel(), x2.ravel(), u2.ravel(), [lead]]
         if o.free_tf:
             guess.append([tf])
@@ -389,8 +356,9 @@ class TrunkLiftoffProblem:
         lbx, ubx, lbg, ubg = self._bounds(body, limits)
         x0 = np.clip(self._guess(body, warm_start), lbx, ubx)
         pv = body.to_vector()
-        w, status, success, message, iters, elapsed = run_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
-        return self._result(body, limits, pv, w, status, success, message, iters, elapsed)
+        run = call_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pv)
+        return self._result(body, limits, pv, run.w, run.status, run.success, run.message, run.iterations,
+                            run.elapsed_s)
 
     def _result(self, body, limits, pv, w, status, success, message, iters, elapsed) -> TrunkLiftoffResult:
         o = self.options

@@ -1,0 +1,166 @@
+"""What every optimal-control problem of the package shares: the options of a collocated problem,
+one IPOPT set-up (with its primal–dual warm restart), one call that never raises, the solver's
+messages, and the result's common fields and failure-aware serialisation.
+
+A problem module (ocp/liftoff.py, ocp/trunk_liftoff.py, ocp/gain_tuning.py, the robust problems)
+states its variables, dynamics, constraints and cost; how IPOPT is built, called and reported is here.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+# IPOPT options of a restart from a neighbour's primal–dual solution (measured on a 10 × 10 user
+# mass × offset grid, HS N = 100: mu_init 1e-4 → 5.1 iterations, 1e-6 → 4.2; smaller bound pushes
+# did not help); everything else as the ordinary solver's. A restart that has not converged in
+# WARM_MAX_ITER iterations (they take 4–9) gives up: an infeasible point then costs about 50
+# iterations more than a cold solve, not a second full solve (0.9 s at 200 kg)
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6}
+WARM_MAX_ITER = 50
+GUESS_DECAY_RATE = 4.0  # 1/s, of the default φ guess φ0·e^(−rate·t): the paper's rise takes about a second
+
+_MESSAGES = {
+    "Solve_Succeeded": "optimal solution found",
+    "Solved_To_Acceptable_Level": "solved to an acceptable level only",
+    "Infeasible_Problem_Detected": "infeasible: no trajectory meets the bounds",
+    "Maximum_Iterations_Exceeded": "iteration limit reached before convergence",
+    "Restoration_Failed": "restoration phase failed (likely infeasible)",
+}
+
+
+class CollocationOptions(BaseModel):
+    """Transcription, mesh, time and actuator bounds and solver settings of a collocated lift-off
+    (SI units); a problem's own options add to these."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    method: Literal["trapezoidal", "hermite-simpson", "radau"] = Field(
+        "hermite-simpson", description="collocation scheme")
+    nodes: int = Field(100, ge=4, le=5000, description="mesh intervals N (after lift-off)")
+    radau_degree: int = Field(3, ge=1, le=9, description="LGR points per interval")
+    tf_max: float = Field(5.0, gt=0.0, le=60.0, description="upper bound on tf [s]")
+    tf_min: float = Field(0.5, gt=0.0, le=60.0, description="lower bound on tf [s] when free")
+    free_tf: bool = Field(True, description="tf a decision variable in [tf_min, tf_max]")
+    torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m] (saturation)")
+    phi_ddot_max: float | None = Field(None, gt=0.0, description="|φ̈| bound [rad/s²] (comfort)")
+    tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
+    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
+    rise_fraction: float = Field(0.05, gt=0.0, lt=1.0,
+                                 description="rise ends when |φ| first reaches this fraction of φ0")
+
+    @model_validator(mode="after")
+    def _tf_order(self):
+        if self.free_tf and self.tf_min > self.tf_max:
+            raise ValueError(f"tf_min = {self.tf_min} must not exceed tf_max = {self.tf_max}")
+        return self
+
+
+def ipopt_options(tol: float = 1e-8, max_iter: int = 3000, exact_bounds: bool = True) -> dict:
+    """IPOPT's options for every problem: quiet, ``tol``, ``max_iter``; ``exact_bounds`` keeps the
+    variables' bounds (tf, |τ|) exactly at the solution (honor_original_bounds)."""
+    out = {"print_level": 0, "sb": "yes", "tol": tol, "max_iter": max_iter}
+    return {**out, "honor_original_bounds": "yes"} if exact_bounds else out
+
+
+def ipopt_solver(name: str, nlp: dict, ipopt: dict, **extra) -> ca.Function:
+    """An IPOPT nlpsol for ``nlp`` ({x, f, g, p}) that reports failures as statuses, not errors;
+    ``extra`` are further nlpsol options (e.g. shared derivative functions)."""
+    return ca.nlpsol(name, "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra})
+
+
+def warm_restart_solver(name: str, solver: ca.Function, nlp: dict, ipopt: dict, max_iter: int) -> ca.Function:
+    """The same NLP with IPOPT's warm-start options (WARM_IPOPT, at most WARM_MAX_ITER iterations),
+    reusing ``solver``'s derivative functions (a fraction of a full build)."""
+    shared = {"grad_f": solver.get_function("nlp_grad_f"), "jac_g": solver.get_function("nlp_jac_g"),
+              "hess_lag": solver.get_function("nlp_hess_l")}
+    return ipopt_solver(name, nlp, {**ipopt, **WARM_IPOPT, "max_iter": min(max_iter, WARM_MAX_ITER)}, **shared)
+
+
+@dataclass(frozen=True)
+class IpoptOutcome:
+    """One IPOPT call: the decision vector ``w`` (the start x0 after an evaluation error), the
+    solution {x, lam_x, lam_g} for warm restarts (None after an error), IPOPT's status, whether it
+    succeeded, a one-line message, its iterations (−1 after an error) and the wall time [s]."""
+
+    w: np.ndarray
+    solution: dict | None
+    status: str
+    success: bool
+    message: str
+    iterations: int
+    elapsed_s: float
+
+
+def call_ipopt(solver: ca.Function, x0, lbx, ubx, lbg, ubg, p, duals: dict | None = None) -> IpoptOutcome:
+    """One IPOPT solve that never raises, started from ``duals`` ({lam_x, lam_g}) too when given;
+    an evaluation error (NaN, Inf) inside IPOPT comes back as status "error" with the start x0."""
+    start = time.perf_counter()
+    given = {"lam_x0": duals["lam_x"], "lam_g0": duals["lam_g"]} if duals is not None else {}
+    try:
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p, **given)
+        stats = solver.stats()
+        status, success = stats.get("return_status", "unknown"), bool(stats.get("success"))
+        w = np.asarray(sol["x"]).ravel()
+        solution = {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
+        return IpoptOutcome(w, solution, status, success, solver_message(status), int(stats.get("iter_count", -1)),
+                            time.perf_counter() - start)
+    except RuntimeError as exc:
+        return IpoptOutcome(np.asarray(x0, dtype=float), None, "error", False, str(exc).splitlines()[0], -1,
+                            time.perf_counter() - start)
+
+
+def solver_message(status: str) -> str:
+    """A one-line reading of IPOPT's return status."""
+    return f"IPOPT {status}: {_MESSAGES.get(status, 'see IPOPT documentation')}"
+
+
+def decay_guess(phi0: float, t: np.ndarray, rate: float = GUESS_DECAY_RATE) -> tuple[np.ndarray, np.ndarray]:
+    """The default guess of a lift-off's frame angle: φ = φ0·e^(−rate·t) [rad] and its rate φ̇ [rad/s]
+    at times t [s] from lift-off."""
+    phi = phi0 * np.exp(-rate * np.asarray(t, dtype=float))
+    return phi, -rate * phi
+
+
+def json_safe(value):
+    """A value for JSON: a non-finite float becomes None, tuples become lists (recursively)."""
+    if isinstance(value, tuple):
+        return [json_safe(v) for v in value]
+    return None if isinstance(value, float) and not np.isfinite(value) else value
+
+
+@dataclass(frozen=True, kw_only=True)
+class OcpResult:
+    """What every solve reports beside its own numbers: IPOPT's status, whether it succeeded, its
+    message, iterations and wall time [s], the transcription, the options and the sampled trajectory.
+
+    When ``success`` is False the problem's numbers are IPOPT's last iterate, kept for diagnosis and
+    warm starts; ``solution_dict`` gives them only under ``last_iterate``, never as results."""
+
+    status: str
+    success: bool
+    message: str
+    method: str
+    nodes: int
+    solve_time_s: float
+    iterations: int
+    options: dict
+    trajectory: pd.DataFrame = field(repr=False)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The sampled trajectory (a copy; the columns' units are the problem's column dictionary)."""
+        return self.trajectory.copy()
+
+    def solution_dict(self, keys, solution_fields) -> dict:
+        """``keys`` as JSON-safe values; a failed solve has None for each of ``solution_fields`` and
+        their raw values under ``last_iterate``."""
+        out = {k: json_safe(getattr(self, k)) for k in keys}
+        if not self.success:
+            out.update({"last_iterate": {k: out[k] for k in solution_fields}, **dict.fromkeys(solution_fields)})
+        return out
