@@ -898,6 +898,9 @@ def fitting(
     trunk_range: Optional[str] = typer.Option(
         None, "--trunk-range", help="MIN:MAX trunk angle [rad] for --trunk; MIN is the backrest (assumed 0:0.52)"),
     objective: str = typer.Option("effort", "--objective", help="effort | peak: what --trunk minimises"),
+    fitting_hip_rate_max: Optional[float] = typer.Option(
+        None, "--hip-rate-max", help="bound on the hip torque's rate [N·m/s] for --trunk (assumed 250)"),
+    fitting_free_hip_rate: bool = typer.Option(False, "--free-hip-rate", help="no hip-rate bound for --trunk"),
     out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
@@ -914,10 +917,12 @@ def fitting(
     grid = _offset_grid(offsets)
     if objective not in ("effort", "peak"):
         raise UnknownNameError("objective", objective, ["effort", "peak"])
+    if not trunk and (fitting_hip_rate_max is not None or fitting_free_hip_rate):
+        raise ConfigError("--hip-rate-max and --free-hip-rate need --trunk")
     if not trunk and trunk_range is not None:
         raise ConfigError("--trunk-range needs --trunk")
     hips = _hip_grid(hip_torques) if trunk else None
-    limits = _trunk_limits(None, trunk_range) if trunk else None
+    limits = _trunk_limits(None, trunk_range, fitting_hip_rate_max, fitting_free_hip_rate) if trunk else None
     if torque_max <= 0:
         raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
     if not -0.5 <= margin <= 0.5:
