@@ -117,7 +117,7 @@ def wheelie_population_64k(plain_sample: int = 50) -> dict:
     from wheeliekit.sim.wheelie_batch import prepare
     from wheeliekit.sweeps import count_points, expand
     from wheeliekit.sweeps.shipped import load_shipped
-    from wheeliekit.sweeps.tasks import _batch_options
+    from wheeliekit.sweeps.tasks.wheelie_simulate import batch_options as _batch_options
 
     spec = load_shipped("wheelie_population_64k")
     n = count_points(spec)

@@ -9,9 +9,6 @@ import wheeliekit
 
 LAYERS = ("params", "models", "control", "sim", "ocp", "robustness", "sweeps", "reports", "cli")
 PACKAGE = Path(wheeliekit.__file__).parent
-# The sweep engine's modules still import each other in a circle (points ⇄ spec, tasks → robust_tasks
-# → spec); they are listed here until the engine's tasks become a registry.
-KNOWN_CYCLE_PACKAGES = ("wheeliekit.sweeps",)
 
 
 def _module_name(path: Path) -> str:
@@ -50,7 +47,7 @@ def test_no_module_imports_a_layer_above_it():
     assert upward == [], f"upward imports: {upward}"
 
 
-def test_no_import_cycle_outside_the_sweep_engine():
+def test_no_import_cycle():
     graph = _imports()
     modules = {m: {t for t in targets if t in graph and t != m} for m, targets in graph.items()}
     state, cycles = {}, []
@@ -67,5 +64,4 @@ def test_no_import_cycle_outside_the_sweep_engine():
     for m in sorted(modules):
         if m not in state:
             visit(m, [m])
-    real = [c for c in cycles if not all(x.startswith(KNOWN_CYCLE_PACKAGES) for x in c)]
-    assert real == [], f"import cycles: {real}"
+    assert cycles == [], f"import cycles: {cycles}"

@@ -9,7 +9,7 @@ from wheeliekit.control.discrete_sliding_mode import DEFAULT_TS, boundary_layer_
 from wheeliekit.control.modes import MODES
 from wheeliekit.robustness.balance_limits import BalanceCriterion, batch_inputs
 from wheeliekit.sim.batch import simulate_batch
-from wheeliekit.sweeps.tasks import NOISE_SCALE
+from wheeliekit.sweeps.tasks.balance import NOISE_SCALE
 
 
 @pytest.mark.parametrize("plant", ["thesis-linear", "derived", "derived-fit"])

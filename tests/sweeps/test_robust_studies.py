@@ -18,9 +18,12 @@ from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX
 from wheeliekit.robustness.wheelie_families import simulate_cases_batch
 from wheeliekit.sim.scenario import seed000_scenario
 from wheeliekit.sweeps import count_points, expand, load_spec, run_study
-from wheeliekit.sweeps import robust_tasks
+from wheeliekit.sweeps import designs
 from wheeliekit.sweeps.results import results_frame
-from wheeliekit.sweeps.robust_tasks import DEFAULT_BOX, ROBUST_TUNE_METRICS, SENSOR_METRICS, scaled_box
+from wheeliekit.sweeps.tasks import robust_k
+from wheeliekit.sweeps.tasks.robust_k import DEFAULT_BOX, scaled_box
+from wheeliekit.sweeps.tasks.wheelie_robust_tune import ROBUST_TUNE_METRICS
+from wheeliekit.sweeps.tasks.wheelie_simulate import SENSOR_METRICS
 from wheeliekit.sweeps.shipped import describe_shipped, load_shipped
 from wheeliekit.sweeps.spec import ROBUST_DEFAULTS
 
@@ -246,7 +249,7 @@ def test_a_failed_robust_design_fails_its_points_not_the_study(tmp_path, monkeyp
         success, status, K = False, "Infeasible_Problem_Detected", np.zeros(3)
 
     monkeypatch.setattr(rt, "robust_tune", lambda *a, **k: Failed())
-    monkeypatch.setattr(robust_tasks, "_DESIGNS", {})  # the fake result must not outlive the test
+    monkeypatch.setattr(designs, "CACHE", designs.DesignCache())  # the fake result must not outlive the test
     assert "did not converge (IPOPT: Infeasible_Problem_Detected)" in _failed_points(tmp_path)
 
 
@@ -307,7 +310,7 @@ tol = 0.002
 def test_warm_up_tunes_the_robust_K_before_the_fork(tmp_path, robust_K, monkeypatch):
     """The local pool's warm_up designs "robust" in the coordinator: the forked workers find it in
     the process memo (keyed by box, S, objective and base) and never tune it again."""
-    from wheeliekit.sweeps.tasks import warm_up
+    from wheeliekit.sweeps.worker import warm_up
 
     text = f"""
 [study]
@@ -321,9 +324,9 @@ name = "user.mass"
 values = [70.0]
 """
     spec = load_spec(write(tmp_path, text))
-    monkeypatch.setattr(robust_tasks, "_DESIGNS", {})
+    monkeypatch.setattr(designs, "CACHE", designs.DesignCache())
     warm_up(spec.model_dump_json())
-    assert len(robust_tasks._DESIGNS) == 1
-    (tuned,) = robust_tasks._DESIGNS.values()
-    assert robust_tasks.robust_design(spec, preset()) is tuned  # what a forked worker finds
+    assert len(designs.entries(robust_k.ROBUST_KIND)) == 1
+    (tuned,) = designs.entries(robust_k.ROBUST_KIND).values()
+    assert robust_k.robust_design(spec, preset()) is tuned  # what a forked worker finds
     np.testing.assert_allclose(tuned.K, robust_K, rtol=1e-12)

@@ -5,7 +5,6 @@ import sqlite3
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -15,7 +14,7 @@ from wheeliekit.errors import ConfigError, UnknownNameError
 from wheeliekit.sweeps import count_points, expand, load_spec, run_study
 from wheeliekit.sweeps.results import results_frame
 from wheeliekit.sweeps.shipped import describe_shipped, load_shipped, resolve_spec
-from wheeliekit.sweeps.tasks import evaluate_chunk
+from wheeliekit.sweeps.worker import evaluate_chunk
 
 TORQUE_STUDY = """
 [study]

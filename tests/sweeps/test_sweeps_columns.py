@@ -7,8 +7,12 @@ from wheeliekit.params import preset
 from wheeliekit.reports.sweep_pages import export_study
 from wheeliekit.sweeps import load_spec, run_study, study_status
 from wheeliekit.sweeps.results import FIXED_COLUMNS, RUN_COLUMNS, metric_columns
-from wheeliekit.sweeps.tasks import (BALANCE_METRICS, LIFTOFF_METRICS, LIMIT_METRICS, TABLE_METRICS,
-                                     TORQUE_METRICS, WHEELIE_SCENARIO_METRICS)
+from wheeliekit.sweeps.tasks.balance_limits import TABLE_METRICS
+from wheeliekit.sweeps.tasks.balance_simulate import BALANCE_METRICS
+from wheeliekit.sweeps.tasks.base import LIMIT_METRICS
+from wheeliekit.sweeps.tasks.wheelie_liftoff import LIFTOFF_METRICS
+from wheeliekit.sweeps.tasks.wheelie_simulate import WHEELIE_SCENARIO_METRICS
+from wheeliekit.sweeps.tasks.wheelie_torque import TORQUE_METRICS
 
 # With the shoulder 10 cm behind the axle, the heaviest user puts the centre of mass behind the
 # rear axle (φ0 < 0): no lift-off meets φ ≤ φ0 and IPOPT reports the problem infeasible.

@@ -25,7 +25,7 @@ from wheeliekit.sweeps.points import _samples
 from wheeliekit.sweeps.results import results_frame
 from wheeliekit.sweeps.spec import StudySpec
 from wheeliekit.sweeps.store import Heartbeat, Store
-from wheeliekit.sweeps.tasks import evaluate_chunk
+from wheeliekit.sweeps.worker import evaluate_chunk
 
 CLI = [sys.executable, "-m", "wheeliekit", "sweep", "run"]
 

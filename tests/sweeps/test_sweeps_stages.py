@@ -6,7 +6,7 @@ import math
 import pytest
 
 from wheeliekit.control import balance_designs
-from wheeliekit.sweeps import load_spec, run_study, tasks
+from wheeliekit.sweeps import designs as design_cache, load_spec, run_study
 from wheeliekit.sweeps.runner import _chunked
 from wheeliekit.sweeps.store import Store
 
@@ -38,7 +38,7 @@ def spec(tmp_path):
 @pytest.fixture
 def designs(monkeypatch):
     """A fresh per-process design memo, and a count of the designs made in this process."""
-    monkeypatch.setattr(tasks, "_DESIGNS", {})
+    monkeypatch.setattr(design_cache, "CACHE", design_cache.DesignCache())
     calls = []
     real = balance_designs.design_balance
 
@@ -82,7 +82,7 @@ def test_one_worker_splits_its_time_and_designs_once_across_chunks(tmp_path, spe
 
 def test_two_workers_inherit_the_design_and_store_the_same_results(tmp_path, spec, designs):
     one = run_study(spec, tmp_path / "one", workers=1)
-    tasks._DESIGNS.clear()
+    design_cache.clear()
     designs.clear()
     two = run_study(spec, tmp_path / "two", workers=2)
     _consistent(two, 2)

@@ -10,7 +10,8 @@ from wheeliekit.robustness.wheelie_families import StabilityCriterion, case_metr
 from wheeliekit.sim import seed000_scenario, simulate_wheelie
 from wheeliekit.sweeps import expand, load_spec
 from wheeliekit.sweeps.shipped import describe_shipped
-from wheeliekit.sweeps.tasks import WHEELIE_SCENARIO_METRICS, evaluate_chunk
+from wheeliekit.sweeps.tasks.wheelie_simulate import WHEELIE_SCENARIO_METRICS
+from wheeliekit.sweeps.worker import evaluate_chunk
 
 STUDY = """
 [study]

@@ -160,7 +160,7 @@ def _sensor_offset_study(folder: Path) -> dict:
     from wheeliekit.robustness.sensor_error import OFFSETS, offset_runs, tolerated_offsets
     from wheeliekit.sweeps import run_study
     from wheeliekit.sweeps.results import results_frame
-    from wheeliekit.sweeps.robust_tasks import SENSOR_METRICS
+    from wheeliekit.sweeps.tasks.wheelie_simulate import SENSOR_METRICS
     from wheeliekit.sweeps.shipped import load_shipped
 
     spec = load_shipped("wheelie_sensor_offset").model_copy(update={"robust_scenarios": 8})

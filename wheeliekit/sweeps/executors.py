@@ -18,14 +18,14 @@ import concurrent.futures
 import contextlib
 import logging
 import os
-import socket
 import time
 from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterable, Iterator
 
 from wheeliekit.errors import ConfigError, RunInterrupted
-from wheeliekit.sweeps.tasks import evaluate_chunk, warm_up
+from wheeliekit.sweeps.records import record
+from wheeliekit.sweeps.worker import evaluate_chunk, warm_up
 
 
 ATTEMPTS = 3  # tries of a chunk whose worker process died, the first one included
@@ -34,10 +34,14 @@ log = logging.getLogger(__name__)
 
 
 def default_workers() -> int:
+    """The CPU cores this process may run on (its affinity; all cores where that is unknown)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 class LocalExecutor:
+    """A local process pool of ``workers`` processes (default: all cores); one worker runs the
+    chunks in this process, without a pool."""
+
     def __init__(self, workers: int | None = None):
         self.workers = workers or default_workers()
         if self.workers < 1:
@@ -46,6 +50,7 @@ class LocalExecutor:
         self.stats = {"warm_up_s": 0.0, "pool_start_s": 0.0, "shutdown_s": 0.0}
 
     def describe(self) -> str:
+        """One line naming the executor, for the run's summary."""
         return f"local pool, {self.workers} worker{'s' if self.workers > 1 else ''}"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
@@ -97,6 +102,7 @@ class LocalExecutor:
             self.stats["shutdown_s"] += time.perf_counter() - start
 
     def close(self) -> None:
+        """Nothing to release: each map_chunks call shuts its own pool down."""
         pass
 
 
@@ -153,8 +159,7 @@ def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
 
 def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
     """Every point of ``chunk`` as failed with ``error`` (a chunk no worker could finish)."""
-    return [{"point_id": p["point_id"], "status": "failed", "metrics": {}, "error": error, "wall_s": 0.0,
-             "host": socket.gethostname(), "worker": "", "finished": time.time()} for p in chunk]
+    return [record(p["point_id"], "failed", {}, error, 0.0, worker="") for p in chunk]
 
 
 def dask_result(future, chunk: list[dict]) -> list[dict]:
@@ -169,6 +174,9 @@ def dask_result(future, chunk: list[dict]) -> list[dict]:
 
 
 class DaskExecutor:
+    """A Dask distributed cluster at scheduler ``address`` (tcp://HOST:PORT); ConfigError when it
+    cannot connect."""
+
     def __init__(self, address: str):
         try:
             from distributed import Client
@@ -182,6 +190,7 @@ class DaskExecutor:
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def describe(self) -> str:
+        """One line naming the cluster and its workers, for the run's summary."""
         return f"Dask cluster at {self.address}, {self.n_workers} workers"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
@@ -198,6 +207,7 @@ class DaskExecutor:
                 self.close()
 
     def close(self) -> None:
+        """Close the client (a scheduler already gone is fine)."""
         try:
             self.client.close()
         except (OSError, TimeoutError):  # the scheduler is gone already

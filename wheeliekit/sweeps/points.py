@@ -1,7 +1,9 @@
 """Deterministic expansion of a study into points with stable ids.
 
-Order: controllers × modes × conditions (outer) × axes grid (row-major) × samples. A point's id
-is a hash of its inputs alone, so the same spec gives the same ids in any run, on any machine.
+Order: controllers × the task's outer combinations (the chair's modes × conditions) × axes grid
+(row-major) × samples; a task that fixes its own points (balance/limits: the table's cells) gives
+them itself. A point's id is a hash of its inputs alone, so the same spec gives the same ids in any
+run, on any machine.
 """
 
 from __future__ import annotations
@@ -10,26 +12,29 @@ import hashlib
 import itertools
 import json
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Iterator
 
 import numpy as np
 from scipy.stats import qmc
 
-from wheeliekit.errors import ConfigError, ParameterError
-from wheeliekit.sweeps.spec import BALANCE_INITIAL, StudySpec
+from wheeliekit.sweeps.registry import task_of
+from wheeliekit.sweeps.spec import StudySpec
 
 
 @dataclass(frozen=True)
 class Point:
+    """One point of a study: its stable id and its inputs."""
+
     point_id: str
     inputs: dict  # controller, mode, condition, scenario and each parameter value
 
     def to_dict(self) -> dict:
+        """The point as one flat dict: point_id and the inputs."""
         return {"point_id": self.point_id, **self.inputs}
 
 
 def point_id(inputs: dict) -> str:
+    """16 hex digits of the sha256 of the inputs as sorted, compact JSON."""
     canon = json.dumps(inputs, sort_keys=True, separators=(",", ":"), default=float)
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -64,75 +69,31 @@ def _samples(spec: StudySpec) -> Iterator[dict]:
             yield {n: round(v, 12) for n, v in zip(names, row)}
 
 
-def _limit_points(spec: StudySpec) -> Iterator[Point]:
-    from wheeliekit.robustness.balance_limits import limit_cases
-    for controller, mode in itertools.product(spec.controllers, spec.modes):
-        for cell in limit_cases(spec.table, mode):
-            inputs = {"controller": controller, "mode": mode, "table": spec.table,
-                      "condition": cell["condition"], "quantity": cell["quantity"]}
-            yield Point(point_id(inputs), inputs)
-
-
 def count_points(spec: StudySpec) -> int:
-    if spec.task == "limits":
-        return sum(1 for _ in _limit_points(spec))
-    outer = len(spec.controllers) * max(1, len(spec.modes)) * (len(spec.conditions) if spec.plant == "balance" else 1)
+    """How many points ``expand(spec)`` yields (computed, not expanded, unless the task fixes its points)."""
+    task = task_of(spec)
+    cells = task.cells(spec)
+    if cells is not None:
+        return sum(1 for _ in cells)
+    outer = len(spec.controllers) * len(task.outer(spec))
     grid = int(np.prod([len(a.points()) for a in spec.axes])) if spec.axes else 1
     return outer * grid * (spec.sampling.n if spec.sampling else 1)
 
 
 def expand(spec: StudySpec) -> Iterator[Point]:
     """Every point of the study, lazily, in the deterministic order."""
-    if spec.task == "limits":
-        yield from _limit_points(spec)
+    task = task_of(spec)
+    cells = task.cells(spec)
+    if cells is not None:
+        for inputs in cells:
+            yield Point(point_id(inputs), inputs)
         return
-    modes = spec.modes or [None]
-    conditions = spec.conditions if spec.plant == "balance" else [None]
+    outer = task.outer(spec)
     grids = [a.points() for a in spec.axes]
     names = [a.name for a in spec.axes]
-    for controller, mode, condition in itertools.product(spec.controllers, modes, conditions):
+    for controller, extra in itertools.product(spec.controllers, outer):
         for combo in itertools.product(*grids):
             for sample in _samples(spec):  # re-drawn per combination: same samples, no list
-                inputs = {"controller": controller, "scenario": spec.scenario,
-                          **({"mode": mode} if mode else {}),
-                          **({"condition": condition} if condition else {}),
+                inputs = {"controller": controller, "scenario": spec.scenario, **extra,
                           **dict(zip(names, combo)), **sample}
                 yield Point(point_id(inputs), inputs)
-
-
-def validate_names(spec: StudySpec, path: Path | str = "spec") -> None:
-    """Every swept or fixed parameter exists and each value (and range end) is allowed."""
-    from wheeliekit.sweeps.tasks import base_params, with_values
-
-    base = base_params(spec)
-    candidates = {name: [value] for name, value in spec.base.items()}
-    for axis in spec.axes:
-        candidates.setdefault(axis.name, []).extend(axis.points())
-    for name, (lo, hi) in (spec.sampling.ranges.items() if spec.sampling else []):
-        candidates.setdefault(name, []).extend([lo, hi])
-    for name, values in candidates.items():
-        for value in values:
-            try:
-                with_values(spec, base, {name: value})
-            except ParameterError as exc:
-                raise ConfigError(f"{path}: {exc}") from None
-    from wheeliekit.sweeps import robust_tasks
-    try:
-        robust_tasks.validate(spec, base, with_values)
-    except ParameterError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
-    if spec.limit is not None:
-        name = spec.limit.name
-        if not (spec.plant == "balance" and name in BALANCE_INITIAL):
-            for value in (spec.limit.low, spec.limit.high):
-                try:
-                    with_values(spec, base, {name: value})
-                except ParameterError as exc:
-                    raise ConfigError(f"{path}: limit: {exc}") from None
-    from wheeliekit.sweeps.tasks import metric_names
-
-    known = metric_names(spec)
-    for m in spec.metrics:
-        if m not in known:
-            raise ConfigError(f"{path}: metrics: {m!r} is not recorded by {spec.plant}/{spec.task}; "
-                              f"expected some of {', '.join(known)}")

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from wheeliekit.errors import ConfigError
+from wheeliekit.sweeps.registry import task_of
 from wheeliekit.sweeps.spec import StudySpec
 from wheeliekit.sweeps.store import Store
 
@@ -23,13 +24,15 @@ FIXED_COLUMNS = {"point_id": ("-", "stable id: hash of the point's inputs"),
 
 
 def metric_columns(metrics: dict, inputs: dict) -> dict:
-    """A point's metrics as columns; one named like a fixed, run or input column (a store written
-    when lift-off metrics included IPOPT's "status") becomes metric_<name>, never overwriting it."""
+    """A point's ``metrics`` (name → value) as columns; one named like a fixed, run or input column
+    (of ``inputs``), such as a stored "status" metric, becomes metric_<name>, never overwriting it."""
     taken = {*FIXED_COLUMNS, *RUN_COLUMNS, *inputs}
     return {(f"metric_{k}" if k in taken else k): v for k, v in metrics.items()}
 
 
 def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
+    """The study folder ``out``'s points as a frame (one row per point, sorted by point_id, run_
+    columns last) and its StudySpec; ConfigError when the folder holds no study."""
     out = Path(out)
     if not Store.exists(out):
         raise ConfigError(f"{out}: no study here (no {out / 'study.sqlite'})")
@@ -53,13 +56,14 @@ def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
 
 
 def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
-    """Rows: controller (× mode × condition) × all axes but the last; columns: the last axis;
-    values: the first recorded metric (mean over samples)."""
+    """The summary of ``frame`` (results_frame's) for ``spec``. Rows: controller (× mode × condition) × all axes but the last; columns: the last axis;
+    values: the first recorded metric (mean over samples); a task with its own layout (the limit
+    tables) gives it instead."""
     if frame.empty:
         return frame
-    if spec.task == "limits":  # rows controller × quantity, columns mode-condition, as the thesis
-        from wheeliekit.robustness.balance_limits import thesis_layout
-        return thesis_layout(frame[frame["status"] == "done"])
+    own = task_of(spec).summary(frame)
+    if own is not None:
+        return own
     metric = next((m for m in (spec.metrics or []) if m in frame), None)
     metric = metric or next(c for c in frame.columns if c not in FIXED_COLUMNS and c not in RUN_COLUMNS
                             and c not in spec.parameter_names() and c != "reason")
@@ -78,21 +82,12 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
 
 
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
+    """Each column of ``frame`` → (unit, meaning): the fixed and run columns, the verdict columns
+    every scenario shares (wheelie_families.SUMMARY_COLUMNS), the study's task's own columns, then
+    the swept parameters."""
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
-    from wheeliekit.sim.balance import BALANCE_COLUMNS
-    from wheeliekit.robustness.sensor_error import COLUMNS as SENSOR_COLUMNS
-    from wheeliekit.sweeps.robust_tasks import INPUT_COLUMNS, ROBUST_TUNE_COLUMNS, SENSOR_SCENARIO
-    from wheeliekit.sweeps.tasks import LIFTOFF_COLUMNS
 
-    robust_columns = {**INPUT_COLUMNS, **(ROBUST_TUNE_COLUMNS if spec.task == "robust-tune" else {}),
-               **(SENSOR_COLUMNS if spec.scenario == SENSOR_SCENARIO else {})}
-    known = {**SUMMARY_COLUMNS, **robust_columns, **(LIFTOFF_COLUMNS if spec.task == "liftoff" else {}), "limit": ("as the searched quantity", f"largest stable {spec.limit.name}" if spec.limit else ""),
-             "limit_evaluations": ("-", "simulations the bisection used"),
-             "limit_censored": ("-", "upper: stable at the search's high end (the limit is at least that); "
-                                "lower: unstable at its low end (at most that); empty: a result"),
-             "table": ("-", "the thesis table the cell belongs to (6.1–6.4)"),
-             "max_abs_theta3": ("rad", "largest |θ3|"), "max_abs_voltage": ("V", "largest |V|"),
-             **{f"final_{k}": (BALANCE_COLUMNS[k][0], f"{BALANCE_COLUMNS[k][1]} at the end") for k in ("v", "omega", "dtheta3", "theta3")}}
+    known = {**SUMMARY_COLUMNS, **task_of(spec).columns(spec)}
     out = {**FIXED_COLUMNS, **RUN_COLUMNS}
     for c in frame.columns:
         if c not in out:

@@ -23,6 +23,9 @@ Progress = Callable[[int, int, int], None]  # (done, failed, total)
 
 @dataclass(frozen=True)
 class RunSummary:
+    """What a run did: points in the study, done and failed in the store, skipped (found there on
+    resume), computed now, the coordinator's wall time [s], the executor and ``stages`` [s]."""
+
     total: int
     done: int
     failed: int
@@ -33,6 +36,7 @@ class RunSummary:
     stages: dict = field(default_factory=dict)  # where the time went: see _stages
 
     def to_dict(self) -> dict:
+        """The summary as a plain dict (for --json)."""
         return dict(self.__dict__)
 
 

@@ -10,7 +10,9 @@ from pathlib import Path
 from typing import Iterator
 
 from wheeliekit.errors import UnknownNameError
-from wheeliekit.sweeps.spec import StudySpec, load_spec
+from wheeliekit.sweeps.load import load_spec
+from wheeliekit.sweeps.points import count_points
+from wheeliekit.sweeps.spec import StudySpec
 
 STUDY_COLUMNS = {"name": ("-", "what `sweep run NAME` accepts"),
                  "study": ("-", "the study's own name (its [study] name)"),
@@ -61,8 +63,6 @@ def resolve_spec(name_or_path: str | Path) -> StudySpec:
 
 def describe_shipped() -> list[dict]:
     """One row per shipped study: name, study, plant, task, points, description."""
-    from wheeliekit.sweeps.points import count_points
-
     rows = []
     for name in shipped_names():
         spec = load_shipped(name)

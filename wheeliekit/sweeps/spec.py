@@ -25,36 +25,27 @@ from __future__ import annotations
 
 import hashlib
 import json
-from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from wheeliekit.errors import ConfigError
-from wheeliekit.params.toml_io import read_toml
+from wheeliekit.sweeps.registry import PLANTS, task_of
 
-PLANT_TASKS = {"wheelie": ("scenario", "liftoff", "liftoff-torque", "robust-tune"), "balance": ("scenario", "limits")}
-CONTROLLERS = {"wheelie": ("paper", "tuned", "lqr", "robust"),
-               "balance": ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")}
-# task "robust-tune": each point tunes one K over a box of users, with this objective
-ROBUST_TUNE_CONTROLLERS = ("robust-mean", "robust-worst")
-ROBUST_DEFAULTS = {"robust_box": None, "robust_scenarios": 27, "robust_objective": None}
-MODES = ("freerun", "indoor", "joystick")
-WHEELIE_SCENARIOS = ("seed000", "rise", "sensor-offset")
-BALANCE_SCENARIOS = ("trajectory", "chassis-pulses", "terrain-pulses", "terrain-noise", "slopes",
-                     "push-50N", "initial-tilt")
-BALANCE_INITIAL = ("theta3_0", "theta4", "alpha4")  # limit-search targets besides parameters
+ROBUST_DEFAULTS = {"robust_box": None, "robust_scenarios": 27, "robust_objective": None}  # unset robust_*
 MAX_POINTS = 10_000_000  # points one study may expand to (a study folder holds one SQLite store)
-CONDITIONS = {"still": (0.0, 0.0), "vmax": (0.5, 0.0), "wmax": (0.0, 0.3), "both": (0.5, 0.3)}
+FIRMWARE_OPTIONS_DEFAULTS = {"firmware_ideal": [], "firmware_law": "printed", "firmware_reading": "decimal"}
 
 
 class Grid(BaseModel):
+    """``num`` evenly spaced values from ``start`` to ``stop`` (both included)."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     start: float
     stop: float
     num: int = Field(ge=1, le=100_000)
 
     def values(self) -> list[float]:
+        """The grid's values, each rounded to 12 decimals."""
         if self.num == 1:
             return [self.start]
         step = (self.stop - self.start) / (self.num - 1)
@@ -78,6 +69,7 @@ class Axis(BaseModel):
         return self
 
     def points(self) -> list[float]:
+        """The axis's values in order."""
         return list(self.values) if self.values is not None else self.grid.values()
 
 
@@ -121,7 +113,7 @@ class StudySpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str = Field(min_length=1)
-    plant: Literal["wheelie", "balance"]
+    plant: Literal[PLANTS]
     task: str = "scenario"
     controllers: list[str] = Field(default_factory=lambda: ["lqr"], min_length=1)
     modes: list[str] = Field(default_factory=list)
@@ -154,94 +146,38 @@ class StudySpec(BaseModel):
 
     @model_validator(mode="after")
     def _consistent(self):
-        tasks = PLANT_TASKS[self.plant]
-        if self.task not in tasks:
-            raise ValueError(f"task = {self.task!r} is not allowed for plant {self.plant!r}; "
-                             f"expected one of {', '.join(tasks)}")
-        allowed = ROBUST_TUNE_CONTROLLERS if self.task == "robust-tune" else CONTROLLERS[self.plant]
+        """The fields every study shares are checked here; the plant's and task's by its Task."""
+        task = task_of(self)
         for c in self.controllers:
-            if c not in allowed:
+            if c not in task.controllers:
                 raise ValueError(f"controllers: {c!r} is not allowed for plant {self.plant!r}"
-                                 f"{' and task robust-tune' if self.task == 'robust-tune' else ''}; "
-                                 f"expected one of {', '.join(allowed)}")
-        if self.plant == "balance":
-            if not self.modes:
-                raise ValueError("modes: a balance study needs at least one of " + ", ".join(MODES))
-            for m in self.modes:
-                if m not in MODES:
-                    raise ValueError(f"modes: {m!r} is not allowed; expected one of {', '.join(MODES)}")
-            for c in self.conditions:
-                if c not in CONDITIONS:
-                    raise ValueError(f"conditions: {c!r} is not allowed; expected one of {', '.join(CONDITIONS)}")
-        elif self.modes:
-            raise ValueError("modes: only balance studies have modes")
-        scenarios = WHEELIE_SCENARIOS if self.plant == "wheelie" else BALANCE_SCENARIOS
-        if self.task == "scenario":
-            if self.scenario is None:
-                self.scenario = scenarios[0] if self.plant == "wheelie" else "initial-tilt"
-            elif self.scenario not in scenarios:
-                raise ValueError(f"scenario = {self.scenario!r} is not allowed; expected one of "
-                                 f"{', '.join(scenarios)}")
+                                 f"{' and task ' + self.task if task.own_controllers else ''}; "
+                                 f"expected one of {', '.join(task.controllers)}")
+        task.validate(self)
         names = [a.name for a in self.axes]
         if len(set(names)) != len(names):
             raise ValueError(f"axes: a name appears twice in {names}")
-        if self.task == "limits":
-            if self.table is None:
-                raise ValueError("table: a limits study names the table: 6.1, 6.2, 6.3 or 6.4")
-            if self.axes or self.sampling:
-                raise ValueError("a limits study has no [[axes]] or [sampling]: the table fixes its cells")
-        elif not self.axes and self.sampling is None:
-            raise ValueError("a study needs [[axes]] or [sampling]")
-        if self.empty_chair and (self.plant != "balance" or "m4" in self.parameter_names()
-                                 or (self.limit is not None and self.limit.name == "m4")):
-            raise ValueError("empty_chair: a balance study without a user cannot also set or search m4")
-        if self.firmware is not None:
-            self._firmware_consistent()
-        elif self.firmware_ideal or self.firmware_law != "printed" or self.firmware_reading != "decimal":
+        task.check_layout(self)
+        task.check_options(self)
+        if self.firmware is None and any(getattr(self, k) != v for k, v in FIRMWARE_OPTIONS_DEFAULTS.items()):
             raise ValueError("firmware_law, firmware_reading and firmware_ideal need firmware = \"appendix-c\"")
-        if self.plant == "balance" and not self.conditions:
-            raise ValueError("conditions: a balance study needs at least one of " + ", ".join(CONDITIONS))
-        self._robust_consistent()
+        self._robust_consistent(task)
         self._each_parameter_once()
         return self
 
-    def _robust_consistent(self) -> None:
-        """robust_* belong to a wheelie study that uses them: controller "robust" or task robust-tune."""
-        uses = self.plant == "wheelie" and ("robust" in self.controllers or self.task == "robust-tune")
+    def _robust_consistent(self, task) -> None:
+        """robust_* belong to a study whose task tunes a robust K (controller "robust", task robust-tune)."""
         given = [k for k, v in ROBUST_DEFAULTS.items() if getattr(self, k) != v]
-        if given and not uses:
+        if given and not task.uses_robust_k(self):
             raise ValueError(f"{given[0]}: only a wheelie study with controller \"robust\" or task "
                              "\"robust-tune\" tunes a robust K")
-        if self.task == "robust-tune":
-            if self.robust_objective is not None:
-                raise ValueError("robust_objective: a robust-tune study names its objectives in controllers "
-                                 f"({', '.join(ROBUST_TUNE_CONTROLLERS)})")
-            if self.limit is not None:
-                raise ValueError("limit: a robust-tune study has no limit search")
+        task.check_robust(self)
         if self.robust_box is not None:
             if not self.robust_box:
                 raise ValueError("robust_box is empty; give at least one \"user.mass\" = [low, high]")
             for k, (lo, hi) in self.robust_box.items():
                 if not lo < hi:
                     raise ValueError(f"robust_box.{k} = [{lo}, {hi}]: low must be below high")
-
-    def _firmware_consistent(self) -> None:
-        """The firmware is Freerun's (appendix C): a balance scenario study in that mode."""
-        from wheeliekit.sim.firmware import CHAIN_ELEMENTS
-        if self.plant != "balance" or self.task != "scenario":
-            raise ValueError("firmware: only balance studies with task = \"scenario\" run the firmware")
-        if self.modes != ["freerun"]:
-            raise ValueError(f"firmware: the appendix-C firmware runs Freerun; modes = {self.modes} must be [\"freerun\"]")
-        if self.firmware_law == "printed" and self.controllers != ["pi"]:
-            raise ValueError("firmware_law = \"printed\" runs the firmware's own PI: controllers must be [\"pi\"]")
-        if self.firmware_law == "design" and (self.discrete is None or any(
-                c not in ("pi", "lqr", "robust", "scheduled") for c in self.controllers)):
-            raise ValueError("firmware_law = \"design\" runs a sampled linear law (pi, lqr, robust, scheduled) "
-                             "with discrete = Ts")
-        for name in self.firmware_ideal:
-            if name not in CHAIN_ELEMENTS:
-                raise ValueError(f"firmware_ideal: {name!r} is not an element of the chain; expected some of "
-                                 f"{', '.join(CHAIN_ELEMENTS)}")
 
     def _each_parameter_once(self) -> None:
         """A parameter is an axis, a sampling range or a fixed base value — only one of them."""
@@ -256,54 +192,19 @@ class StudySpec(BaseModel):
                 places[name] = where
 
     def parameter_names(self) -> list[str]:
+        """The names the study sets on the plant or as inputs: axes, sampling ranges, then base."""
         names = [a.name for a in self.axes] + list((self.sampling.ranges if self.sampling else {}))
         return names + list(self.base)
 
     def canonical(self) -> str:
+        """The spec as sorted JSON, without robust_* left at their defaults (what spec_hash hashes)."""
         data = self.model_dump(mode="json")
-        for k, v in ROBUST_DEFAULTS.items():  # added later: unset, they leave older studies' hashes alone
+        for k, v in ROBUST_DEFAULTS.items():  # unset, they stay out of the hash
             if data.get(k) == v:
                 data.pop(k)
         return json.dumps(data, sort_keys=True)
 
     @property
     def spec_hash(self) -> str:
+        """The study's identity in its folder: 16 hex digits of the canonical form's sha256."""
         return hashlib.sha256(self.canonical().encode()).hexdigest()[:16]
-
-
-def _error_text(exc: ValidationError, path: Path) -> str:
-    err = exc.errors()[0]
-    loc = ".".join(str(k) for k in err["loc"])
-    value = err.get("input")
-    if err["type"] == "extra_forbidden":
-        known = ", ".join(StudySpec.model_fields)
-        return f"{path}: unknown key {loc!r} (= {value!r}); known keys: {known}"
-    if err["type"] == "value_error":
-        return f"{path}: {err['ctx']['error'] if 'ctx' in err else err['msg']}"
-    where = f"{loc} = {value!r}" if loc else repr(value)
-    return f"{path}: {where} is not allowed; {err['msg'].lower()}"
-
-
-def load_spec(path: str | Path) -> StudySpec:
-    """Read and validate a study; errors name the file and line, or the key, value and allowed."""
-    path = Path(path)
-    data = read_toml(path)
-    study = data.pop("study", None)
-    if not isinstance(study, dict):
-        raise ConfigError(f"{path}: missing [study] table")
-    merged = {**study, **data}
-    try:
-        spec = StudySpec.model_validate(merged)
-    except ValidationError as exc:
-        raise ConfigError(_error_text(exc, path)) from None
-    from wheeliekit.sweeps.points import count_points, validate_names
-
-    points = count_points(spec)
-    if points == 0:
-        raise ConfigError(f"{path}: the study has no points (an empty list of controllers, modes, "
-                          "conditions or axis values)")
-    if points > MAX_POINTS:
-        raise ConfigError(f"{path}: the study expands to {points:,} points, more than the limit of "
-                          f"{MAX_POINTS:,}; split it into several studies")
-    validate_names(spec, path)
-    return spec

@@ -52,9 +52,11 @@ class Store:
 
     @staticmethod
     def exists(folder: str | Path) -> bool:
+        """Whether ``folder`` holds a study store."""
         return (Path(folder) / STORE_NAME).exists()
 
     def meta(self) -> dict:
+        """The study's metadata: spec_hash, spec (JSON), name, total, created."""
         return dict(self.db.execute("SELECT key, value FROM meta"))
 
     def claim(self, spec_hash: str, spec_json: str, total: int) -> None:
@@ -71,9 +73,12 @@ class Store:
                     ("total", str(total)), ("created", str(time.time()))])
 
     def done_ids(self) -> set[str]:
+        """The ids of every committed point (done or failed)."""
         return {row[0] for row in self.db.execute("SELECT point_id FROM results")}
 
     def commit(self, seq_of: dict, inputs_of: dict, results: list[dict]) -> None:
+        """Commit point records in one transaction (``seq_of``, ``inputs_of``: point_id → expansion
+        position, inputs); a point already stored is kept as it was."""
         with self.db:
             self.db.executemany(
                 "INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -82,12 +87,15 @@ class Store:
                   r["finished"]) for r in results])
 
     def counts(self) -> dict:
+        """Points done, failed, in the study (total) and not yet stored (missing)."""
         rows = dict(self.db.execute("SELECT status, COUNT(*) FROM results GROUP BY status"))
         total = int(self.meta().get("total", 0))
         return {"done": rows.get("done", 0), "failed": rows.get("failed", 0),
                 "total": total, "missing": total - rows.get("done", 0) - rows.get("failed", 0)}
 
     def rows(self):
+        """Every stored point as (point_id, seq, inputs, status, metrics, error, wall_s, host,
+        worker, finished), by point_id."""
         return self.db.execute("SELECT point_id, seq, inputs, status, metrics, error, wall_s, host, "
                                "worker, finished FROM results ORDER BY point_id")
 
@@ -98,6 +106,7 @@ class Store:
         return holder if holder and _alive(holder) else None
 
     def refuse_if_running(self) -> None:
+        """Raise ConfigError naming the live coordinator holding the study, if any."""
         holder = self.holder()
         if holder:
             since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(holder["started"]))
@@ -120,10 +129,12 @@ class Store:
         return mine
 
     def unlock(self, mine: dict) -> None:
+        """Release the lock ``mine`` (from ``lock``) if it is still ours."""
         with self.db:
             self.db.execute("DELETE FROM lock WHERE host = :host AND pid = :pid AND started = :started", mine)
 
     def close(self) -> None:
+        """Close the database connection."""
         self.db.close()
 
 
@@ -135,6 +146,7 @@ class Heartbeat(threading.Thread):
         self.path, self.mine, self.stopped = store.path, mine, threading.Event()
 
     def run(self) -> None:
+        """The thread's loop: refresh the heartbeat every HEARTBEAT_S [s] until stopped."""
         with _FORK_GUARD:
             db = sqlite3.connect(self.path, timeout=5)
         try:
@@ -151,6 +163,7 @@ class Heartbeat(threading.Thread):
                 db.close()
 
     def stop(self) -> None:
+        """Stop the thread and wait for it."""
         self.stopped.set()
         self.join()
 

@@ -1,0 +1,46 @@
+"""The task registry: (plant, task) → the Task object that runs it.
+
+Every task is one module under ``wheeliekit.sweeps.tasks`` defining ``TASK``; ``TASKS`` below lists
+them, and is the one place a new task is registered. The order of ``TASKS`` is the order the
+plants and their tasks are offered in (and named in error messages).
+"""
+
+from __future__ import annotations
+
+from wheeliekit.sweeps.tasks.balance_limits import TASK as BALANCE_LIMITS
+from wheeliekit.sweeps.tasks.balance_simulate import TASK as BALANCE_SIMULATE
+from wheeliekit.sweeps.tasks.base import Task
+from wheeliekit.sweeps.tasks.wheelie_liftoff import TASK as WHEELIE_LIFTOFF
+from wheeliekit.sweeps.tasks.wheelie_robust_tune import TASK as WHEELIE_ROBUST_TUNE
+from wheeliekit.sweeps.tasks.wheelie_simulate import TASK as WHEELIE_SIMULATE
+from wheeliekit.sweeps.tasks.wheelie_torque import TASK as WHEELIE_TORQUE
+
+TASKS: tuple[Task, ...] = (
+    WHEELIE_SIMULATE,     # wheelie/scenario (seed000, rise, sensor-offset)
+    WHEELIE_LIFTOFF,      # wheelie/liftoff
+    WHEELIE_TORQUE,       # wheelie/liftoff-torque
+    WHEELIE_ROBUST_TUNE,  # wheelie/robust-tune
+    BALANCE_SIMULATE,     # balance/scenario (and the appendix-C firmware in the loop)
+    BALANCE_LIMITS,       # balance/limits
+)
+REGISTRY: dict[tuple[str, str], Task] = {(t.plant, t.name): t for t in TASKS}
+PLANTS: tuple[str, ...] = tuple(dict.fromkeys(t.plant for t in TASKS))
+
+
+def task_names(plant: str) -> tuple[str, ...]:
+    """The tasks of ``plant`` (e.g. "wheelie"), in registration order."""
+    return tuple(name for p, name in REGISTRY if p == plant)
+
+
+def lookup(plant: str, task: str) -> Task:
+    """The Task of ``plant``/``task``; ValueError (one line, naming the allowed tasks) if none."""
+    try:
+        return REGISTRY[(plant, task)]
+    except KeyError:
+        raise ValueError(f"task = {task!r} is not allowed for plant {plant!r}; "
+                         f"expected one of {', '.join(task_names(plant))}") from None
+
+
+def task_of(spec) -> Task:
+    """The Task that runs a StudySpec (its plant and task)."""
+    return lookup(spec.plant, spec.task)

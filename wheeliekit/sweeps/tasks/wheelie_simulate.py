@@ -1,0 +1,175 @@
+"""Task wheelie/scenario: closed-loop wheelie runs. A chunk of points is one call of a batch engine:
+the batch hybrid simulator (``sim.wheelie_batch``, scenarios seed000 and rise) or, for scenario
+"sensor-offset", ``robustness.sensor_error.offset_runs``, where the law sees φ + δ and uses
+gain_scale·K; δ = ``phi_sensor_offset`` [rad] and ``gain_scale`` [-] are inputs of the point (an
+axis, a sampling range or base), not parameters of the chair. A limit search runs its lanes one at a
+time through the same engine."""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+
+from wheeliekit.errors import ParameterError
+from wheeliekit.sweeps.tasks.base import Input, finite, shared_records
+from wheeliekit.sweeps.tasks.wheelie import WheelieTask
+
+SCENARIOS = ("seed000", "rise", "sensor-offset")
+SENSOR_SCENARIO = "sensor-offset"
+MAX_OFFSET = 0.5  # rad: a larger φ-sensor offset is not a calibration error
+WHEELIE_SCENARIO_METRICS = ("stable", "reason", "J_rise", "peak_torque", "peak_torque_rise",
+                            "peak_phi_after_push", "settle_rise_s", "settle_speed_s", "settle_push_s",
+                            "liftoff_s", "touchdowns", "fall_s")
+SENSOR_METRICS = ("ok", "reason", "final_phi", "final_dtheta", "final_speed", "predicted_dtheta",
+                  "peak_torque", "liftoff_s")
+
+
+def _check_offset(value: float) -> None:
+    finite("phi_sensor_offset", value)
+    if abs(value) > MAX_OFFSET:
+        raise ParameterError("phi_sensor_offset", value, f"an offset in [−{MAX_OFFSET}, {MAX_OFFSET}] rad")
+
+
+def _check_gain_scale(value: float) -> None:
+    finite("gain_scale", value)
+    if not 0.0 < value <= 10.0:
+        raise ParameterError("gain_scale", value, "a gain scale in (0, 10]")
+
+
+SENSOR_INPUTS = {
+    "phi_sensor_offset": Input(0.0, "rad", "φ-sensor calibration offset δ: the law sees φ + δ", _check_offset),
+    "gain_scale": Input(1.0, "-", "gain error: the law uses gain_scale·K", _check_gain_scale),
+}
+
+
+def batch_options():
+    """The batch engines' options in a sweep worker: one thread (the workers use the cores)."""
+    from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
+    return WheelieBatchOptions(threads=1)  # in a worker: the workers use the cores
+
+
+class WheelieSimulate(WheelieTask):
+    """wheelie/scenario: metrics WHEELIE_SCENARIO_METRICS (SENSOR_METRICS for sensor-offset)."""
+
+    name = "scenario"
+
+    def inputs(self, spec) -> dict[str, Input]:
+        """phi_sensor_offset [rad] and gain_scale [-] in scenario sensor-offset; none otherwise."""
+        return dict(SENSOR_INPUTS) if spec.scenario == SENSOR_SCENARIO else {}
+
+    def metrics(self, spec) -> tuple[str, ...]:
+        """The run's verdict and figures (wheelie_families.case_metrics, or sensor_error's runs)."""
+        return SENSOR_METRICS if spec.scenario == SENSOR_SCENARIO else WHEELIE_SCENARIO_METRICS
+
+    def columns(self, spec) -> dict[str, tuple[str, str]]:
+        """sensor-offset: its inputs and sensor_error's columns; the other scenarios' metrics are
+        the results' shared verdict columns (wheelie_families.SUMMARY_COLUMNS)."""
+        out = super().columns(spec)
+        if spec.scenario == SENSOR_SCENARIO:
+            from wheeliekit.robustness.sensor_error import COLUMNS
+            out = {**{k: (i.unit, i.meaning) for k, i in SENSOR_INPUTS.items()}, **COLUMNS, **out}
+        return out
+
+    def check_scenario(self, spec) -> None:
+        """A scenario of SCENARIOS; none given: seed000."""
+        if spec.scenario is None:
+            spec.scenario = SCENARIOS[0]
+        elif spec.scenario not in SCENARIOS:
+            raise ValueError(f"scenario = {spec.scenario!r} is not allowed; expected one of {', '.join(SCENARIOS)}")
+
+    def scenario(self, spec):
+        """The simulated scenario (sensor-offset: its zero-offset base; each point sets its own δ)."""
+        from wheeliekit.sim import rise_scenario, seed000_scenario
+        if spec.scenario == SENSOR_SCENARIO:
+            from wheeliekit.robustness.sensor_error import offset_scenario
+            return offset_scenario(0.0)
+        return {"seed000": seed000_scenario, "rise": rise_scenario}[spec.scenario]()
+
+    def warm_up(self, spec, ctx) -> None:
+        """The models, the batch simulator compiled (or loaded) once and each law designed (the
+        robust K: an NLP), before the fork."""
+        super().warm_up(spec, ctx)
+        from wheeliekit.control.wheelie import paper_gains
+        from wheeliekit.sim.wheelie_batch import prepare
+        law = paper_gains()
+        if spec.scenario == SENSOR_SCENARIO:
+            from wheeliekit.robustness.sensor_error import offset_law
+            law = offset_law(law.K)
+        prepare(law, self.scenario(spec), batch_options())
+        for name in spec.controllers:
+            try:
+                ctx.controller(name, None)
+            except Exception:  # the points record it
+                pass
+
+    def batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
+        """Scenario metrics of many points (inputs, extra) in one batch call; a point whose
+        parameters or controller fail comes back as its exception."""
+        if ctx.spec.scenario == SENSOR_SCENARIO:
+            return self._sensor_batch(ctx, cases)
+        from wheeliekit.models import compose
+        from wheeliekit.robustness.wheelie_families import StabilityCriterion, simulate_cases_batch
+        found, bodies, laws, where = [None] * len(cases), [], [], []
+        for i, (inputs, extra) in enumerate(cases):
+            try:
+                body = compose(ctx.params(inputs, extra))
+                laws.append(ctx.controller(inputs["controller"], None))
+                bodies.append(body)
+                where.append(i)
+            except Exception as exc:  # recorded per point by the caller
+                found[i] = exc
+        if where:
+            scenario = ctx.once("scenario", lambda: self.scenario(ctx.spec))
+            metrics, _ = simulate_cases_batch(bodies, laws, scenario, StabilityCriterion(), batch_options())
+            for i, m in zip(where, metrics):
+                found[i] = m
+        return found
+
+    def _sensor_batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
+        """SENSOR_METRICS (plus "stable" = ok, for a limit search) of many sensor-offset points in one
+        ``offset_runs`` call; a point whose parameters or controller fail comes back as its exception."""
+        from wheeliekit.models import compose
+        from wheeliekit.robustness.sensor_error import offset_runs
+
+        spec = ctx.spec
+        defaults = {k: i.default for k, i in SENSOR_INPUTS.items()}
+        found, runs, where = [None] * len(cases), [], []
+        for i, (inputs, extra) in enumerate(cases):
+            try:
+                values = {**defaults, **spec.base, **inputs, **(extra or {})}
+                body = compose(ctx.params(inputs, extra))
+                name = inputs["controller"]
+                runs.append((body, name, ctx.controller(name, None).K, float(values["phi_sensor_offset"]),
+                             float(values["gain_scale"])))
+                where.append(i)
+            except Exception as exc:  # recorded per point by the caller
+                found[i] = exc
+        if runs:
+            for i, row in zip(where, offset_runs(runs, options=batch_options())):
+                found[i] = {**{k: row[k] for k in SENSOR_METRICS}, "stable": row["ok"]}
+        return found
+
+    def run(self, ctx, inputs: dict, extra: dict | None = None) -> dict:
+        """One point's metrics: one lane of the batch engine (raises the point's exception)."""
+        found = self.batch(ctx, [(inputs, extra)])[0]
+        if isinstance(found, Exception):
+            raise found
+        return found
+
+    def evaluate(self, ctx, chunk: list[dict], keep: tuple[str, ...]) -> list[dict]:
+        """Without a limit search, the whole chunk in one batch call (the wall time shared evenly; a
+        failing batch fails every point with its reason); with one, point by point."""
+        if ctx.spec.limit is not None:
+            return super().evaluate(ctx, chunk, keep)
+        start = time.perf_counter()
+        try:
+            found = self.batch(ctx, [(p["inputs"], None) for p in chunk])
+        except Exception as exc:  # the batch itself failed: every point records the reason
+            found = [exc] * len(chunk)
+            if os.environ.get("WHEELIEKIT_DEBUG"):
+                traceback.print_exc()
+        return shared_records(chunk, found, keep, (time.perf_counter() - start) / max(1, len(chunk)))
+
+
+TASK = WheelieSimulate()
