@@ -1,3 +1,3 @@
 """wheeliekit: trajectory optimisation and robustness analysis of wheelchairs on two wheels."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -7,9 +7,13 @@ from wheeliekit.sim.balance import simulate_balance
 from wheeliekit.sim.balance_scenarios import SCENARIO_NAMES, balance_scenario
 
 
-@pytest.mark.parametrize("Ts", [None, 0.02], ids=["continuous", "discrete"])
-@pytest.mark.parametrize("mode", list(MODES))
-@pytest.mark.parametrize("controller", CONTROLLERS)
+# the sampled sliding mode takes 15 s a mode on 2 cores: an extra (slow), the rest run by default
+TILT_CASES = [pytest.param(c, m, Ts, id=f"{c}-{m}-{'discrete' if Ts else 'continuous'}",
+                           marks=[pytest.mark.slow] if c == "smc" and Ts else [])
+              for c in CONTROLLERS for m in MODES for Ts in (None, 0.02)]
+
+
+@pytest.mark.parametrize("controller, mode, Ts", TILT_CASES)
 def test_every_controller_and_mode_recovers_from_initial_tilt(controller, mode, Ts):
     params = plant_params("derived")
     run = simulate_balance(params, design_balance(controller, mode, "derived", Ts),

@@ -73,6 +73,7 @@ def test_batch_matches_the_single_run_simulator(controller, Ts):
     _compare("derived-fit", controller, Ts, cases, 6.0)
 
 
+@pytest.mark.slow  # 25 s on 2 cores; the derived-fit chair's sampled laws stay in the default run
 def test_the_sampled_sliding_mode_matches_on_the_derived_chair():
     """The continuous sliding mode sampled at 20 ms chatters (a 20 ms sample cannot follow its
     boundary layer's ρ·|SB|/ε ≈ 780–900 1/s here, 3,090–3,400 1/s on the fitted chair); on the
