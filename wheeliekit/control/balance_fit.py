@@ -38,6 +38,8 @@ def lumped(params: BalanceParams, wheel_spin: float, yaw: float, pitch: float) -
 
 @dataclass(frozen=True)
 class InertiaFit:
+    """The three inertias fitted to eq 4.63's A, B (kg·m²) and the fit's largest relative error [-]."""
+
     wheel_spin: float  # kg·m², one wheel about its axle
     yaw: float  # kg·m², chassis + user about z
     pitch: float  # kg·m², chassis + user about y

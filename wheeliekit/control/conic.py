@@ -141,6 +141,8 @@ def _rows(expr: Affine, solver: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ConicSolution:
+    """A conic solve's outcome: the variables' values (None when no optimum came back) and the status."""
+
     x: np.ndarray | None  # the variables' values; None when no (possibly inaccurate) optimum came back
     status: str  # in cvxpy's words: optimal, optimal_inaccurate, infeasible, ...
 

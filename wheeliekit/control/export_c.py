@@ -57,6 +57,8 @@ def _ints(values) -> str:
 
 
 def law_kind(law) -> str:
+    """The kind of a seed-001 law for C export: scheduled, dsmc, smc or a linear law's own kind (pi, lqr,
+    robust); any other law is refused (TypeError)."""
     if hasattr(law, "gains_at"):
         return "scheduled"
     if hasattr(law, "K_lin"):

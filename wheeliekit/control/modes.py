@@ -18,6 +18,9 @@ STATE_NAMES = ("v", "omega", "dtheta3", "theta3")
 
 @dataclass(frozen=True)
 class Mode:
+    """An operating mode of seed 001 (Freerun, Indoor, Joystick): the fed-back states, the integrated outputs
+    and where the thesis defines it."""
+
     name: str
     states: tuple[int, ...]  # indices of x fed back
     outputs: tuple[int, ...]  # indices of x whose error is integrated (rows of C)
@@ -43,6 +46,7 @@ MODES = {
 
 
 def mode(name: str) -> Mode:
+    """The operating mode by name (freerun, indoor, joystick); an unknown name is refused (UnknownNameError)."""
     if name not in MODES:
         raise UnknownNameError("mode", name, list(MODES))
     return MODES[name]

@@ -56,6 +56,8 @@ class LiftoffTorque:
 
 
 def liftoff_torque_of(body: WheelieBody) -> LiftoffTorque:
+    """τ_nf [N·m] and x_nf [m/s²] (eqs 62, 42) of a composed body, with the quantities of Table 1 they come
+    from."""
     accel, tau = liftoff()(body.to_vector(), body.dx_cg, body.h_cg)
     return LiftoffTorque(float(tau), float(accel), body.dx_cg, body.h_cg, body.M_total, body.Mc,
                          body.h_cg - body.hip_above_axle)

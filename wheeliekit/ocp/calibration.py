@@ -19,6 +19,9 @@ PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
 
 @dataclass(frozen=True)
 class Calibration:
+    """The calibrated Jc factor [-] that makes J equal the target [N²·s], beside J at the literal Jc, and the
+    mesh it was found on."""
+
     jc_scale: float
     J: float  # N²·s at the calibrated factor
     J_literal: float  # N²·s at jc_scale = 1

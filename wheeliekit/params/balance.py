@@ -91,4 +91,5 @@ def prototype_preset() -> BalanceParams:
 
 
 def describe_balance(params: BalanceParams | None = None) -> pd.DataFrame:
+    """One row per parameter of seed 001's chair (default the prototype's): name, value, unit, meaning."""
     return (params or prototype_preset()).describe()

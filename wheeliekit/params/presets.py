@@ -60,6 +60,7 @@ DEFAULT_PRESET = "agile2009-nominal"
 
 
 def preset_names() -> list[str]:
+    """The names of the shipped wheelie parameter sets."""
     return list(_PRESETS)
 
 

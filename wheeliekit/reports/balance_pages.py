@@ -13,6 +13,8 @@ _PANELS = (("v", "v_ref"), ("omega", "omega_ref"), ("theta3", "theta4"), ("V1", 
 
 
 def balance_run_page(run: BalanceRun, title: str | None = None) -> Page:
+    """The page of one closed-loop balance run: tilt, wheel speeds and voltages against time, and its
+    verdict."""
     c = run.controller
     page = Page(title or f"{c['kind'].upper()} in {c['mode']}: scenario {run.scenario}",
                 f"{'stable' if run.stable else 'NOT stable'} ({run.reason}); max |θ3| = "

@@ -52,6 +52,8 @@ def _legend(page: Page) -> None:
 
 
 def certificate_page(run: Certification) -> Page:
+    """The page of one certificate: every vertex and grid system's slowest mode and slack, the region and the
+    verdict."""
     cert, summary = run.certificate, run.summary()
     verdict = f"certified, α = {cert.alpha:.3f} 1/s" if cert.certified else "NOT certified"
     page = Page(f"Certificate: {run.controller}{f' in {run.mode}' if run.mode else ''} ({run.plant})",
@@ -83,6 +85,7 @@ def write_certification(run: Certification, out: str | Path) -> dict:
 
 
 def overview_page(frame: pd.DataFrame) -> Page:
+    """The page of every controller's certificate (α [1/s], regions, reasons) over both seeds."""
     page = Page("Certificates of every controller",
                 "Seed 000: the wheelie's gains over the §5.3 users; seed 001: the five controllers over "
                 "users of 60–120 kg with centre of mass 0.30–0.40 m high (plant derived-fit)")
@@ -103,6 +106,8 @@ def overview_page(frame: pd.DataFrame) -> Page:
 
 
 def write_overview(frame: pd.DataFrame, out: str | Path) -> dict:
+    """Write the certificates overview as CSV (with its column dictionary) and HTML into ``out``; returns the
+    paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = write_table(frame, out / "certificates.csv", CERTIFICATE_COLUMNS)

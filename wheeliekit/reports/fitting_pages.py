@@ -12,6 +12,8 @@ from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, Fittin
 
 
 def fitting_page(table: FittingTable) -> Page:
+    """The fitting table's page: which shoulder–axle offsets fit each user (heat map with τ_nf [N·m]) and the
+    ranges."""
     f = table.frame
     grid = f.pivot_table(index="user", columns="offset", values="ok", aggfunc="first", sort=False).astype(float)
     tau = f.pivot_table(index="user", columns="offset", values="tau_liftoff", aggfunc="first", sort=False)
@@ -31,6 +33,8 @@ def fitting_page(table: FittingTable) -> Page:
 
 
 def write_fitting(table: FittingTable, out: str | Path) -> dict:
+    """Write the fitting table, its ranges (CSV with column dictionaries) and its page into ``out``; returns
+    the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = write_table(table.frame, out / "fitting.csv", FITTING_COLUMNS)

@@ -27,6 +27,8 @@ _VERSION_OF = ("wheeliekit", "casadi", "numpy", "scipy", "pandas", "plotly")
 
 
 def software_versions() -> dict:
+    """The installed versions of the packages a page's results depend on ({name: version or 'not
+    installed'})."""
     out = {}
     for name in _VERSION_OF:
         try:

@@ -27,6 +27,7 @@ SEARCH_RANGE_COLUMNS = {
 
 
 def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, columns: dict) -> Page:
+    """A study's page: its summary table, and maps or curves of its metric over the swept axes."""
     n_done = int((frame["status"] == "done").sum()) if len(frame) else 0
     page = Page(f"Study {spec.name}", f"{spec.plant} / {spec.task}; {len(frame)} points stored, "
                                       f"{n_done} done, {len(frame) - n_done} failed. {spec.description}")

@@ -17,6 +17,7 @@ from wheeliekit.sim.hybrid import SERIES_COLUMNS
 
 
 def prepare_dir(out: str | Path) -> Path:
+    """The output folder ``out`` as a Path, created (with its parents) if missing."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     return out

@@ -42,6 +42,9 @@ MODEL_OF = {  # column → the model its certificate holds for (the legend of th
 
 @dataclass(frozen=True)
 class Certification:
+    """A controller's certificate over a parameter box and its regions of attraction (nominal and over the
+    box), as the CLI and reports show them."""
+
     plant: str
     controller: str
     mode: str | None

@@ -36,6 +36,9 @@ RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": 
 
 @dataclass(frozen=True)
 class FittingTable:
+    """The fitting design table: one row per user × offset with each criterion, the offset ranges that fit,
+    the motor limit [N·m] and the margin [m]."""
+
     frame: pd.DataFrame = field(repr=False)
     ranges: pd.DataFrame = field(repr=False)
     torque_max: float

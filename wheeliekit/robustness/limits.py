@@ -8,6 +8,9 @@ from typing import Callable
 
 @dataclass(frozen=True)
 class Limit:
+    """A bisected stability limit: the largest stable value, whether the bracket's ends were stable, the
+    evaluations, the bracket and its tolerance."""
+
     value: float  # largest value found stable (the bracket's low end if none was)
     stable_at_low: bool
     stable_at_high: bool

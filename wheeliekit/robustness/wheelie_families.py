@@ -99,6 +99,8 @@ def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) 
 
 
 def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> dict:
+    """The stability metrics of one closed-loop wheelie run (rise, step, push and final bands of the
+    criterion; rad, rad/s, N²·s)."""
     f, ev = run.frame, run.events
     t = f["t"].to_numpy()
     push_start = min((s.start for s in scenario.push), default=scenario.t_final)
@@ -129,6 +131,9 @@ def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCrit
 
 @dataclass(frozen=True)
 class Case:
+    """One member of a scenario family: the family, the varied value, its parameter set and whether it is the
+    nominal user."""
+
     family: str
     value: object
     params: WheelieParams
@@ -196,6 +201,7 @@ BATCH_FLOATS = ("J_rise", "peak_torque", "peak_torque_rise", "peak_phi_after_pus
 
 
 def bands(criterion: StabilityCriterion) -> Bands:
+    """The batch simulator's bands (φ [rad], speed [rad/s], push) of a stability criterion."""
     return Bands(criterion.phi_band, criterion.speed_band, criterion.push_band)
 
 

@@ -30,6 +30,9 @@ BALANCE_COLUMNS = {
 
 @dataclass(frozen=True)
 class BalanceOptions:
+    """Integration and verdict settings of the balance closed loop (SI): fall angle, motor inductance,
+    sampling, tolerances, settled bands."""
+
     theta3_limit: float = 0.5  # rad: |θ3| beyond this is a fall
     inductance: bool = False  # motor currents as states (eq 4.51) instead of eq 4.58
     sample_dt: float = 0.01  # s

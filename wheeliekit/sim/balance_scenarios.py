@@ -36,6 +36,8 @@ class Ramp:
 
 @dataclass(frozen=True)
 class Profile:
+    """A signal built from ramps plus a constant level; ``eval`` gives its value and first two derivatives."""
+
     ramps: tuple[Ramp, ...] = ()
     level: float = 0.0  # constant added to the ramps
 
@@ -87,6 +89,10 @@ class Noise:
 
 @dataclass(frozen=True)
 class BalanceScenario:
+    """A seed-001 scenario: duration [s]; the user's lean θ4 and lateral lean α4 [rad], the speed
+    references and the slope as profiles; pushes on the chassis and the terrain (N), terrain noise,
+    and the initial state (v, ω, θ̇3, θ3)."""
+
     name: str
     t_final: float
     lean: Profile = Profile()  # θ4(t)

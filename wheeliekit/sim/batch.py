@@ -175,6 +175,9 @@ PERIOD_SUBSTEPS = (1 / 4, 1 / 4, 1 / 2)  # fractions of Ts, short first after th
 
 @dataclass(frozen=True)
 class BatchOptions:
+    """Settings of the compiled balance batch simulator: step of a continuous law [s], a sampled law's
+    substeps, the Rosenbrock method, Jacobian and tolerance."""
+
     dt: float = 0.02  # s, step of a continuous law (the first one graded: GRADED_START)
     period_substeps: tuple[float, ...] = PERIOD_SUBSTEPS  # a discrete law's substeps, fractions of Ts
     method: str = "ros34pw2"  # a key of ROSENBROCK

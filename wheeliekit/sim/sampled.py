@@ -39,6 +39,9 @@ class Sample:
 
 @dataclass(frozen=True)
 class SampledOptions:
+    """Settings of the zero-order-hold loop of a sampled law: RK4 substep [s], fall angle and settled bands
+    (rad, rad/s)."""
+
     substep: float = 0.002  # s, largest RK4 step inside a period (Ts is split into equal steps)
     theta3_limit: float = 0.5  # rad, a fall
     final_theta3: float = 0.02  # rad, settled (as sim.balance)
