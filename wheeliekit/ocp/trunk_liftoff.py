@@ -141,6 +141,7 @@ class TrunkLiftoffProblem:
 
     def __init__(self, options: TrunkLiftoffOptions | None = None):
         self.options = o = options or TrunkLiftoffOptions()
+        self._held = {}  # ψ [rad] → the locked problem of these options held there (built on first use)
         p = ca.SX.sym("p", len(TRUNK_PARAM_NAMES))
         phi0_p = p[TRUNK_PARAM_NAMES.index("phi0")]
         zero_w = ca.DM.zeros(2)
@@ -233,11 +234,10 @@ class TrunkLiftoffProblem:
 
     def _held_at(self, psi: float) -> "TrunkLiftoffProblem":
         """The locked problem of these options with the trunk held at ψ [rad]."""
-        held = self.__dict__.setdefault("_held", {})
-        if psi not in held:
-            held[psi] = TrunkLiftoffProblem(self.options.model_copy(
+        if psi not in self._held:
+            self._held[psi] = TrunkLiftoffProblem(self.options.model_copy(
                 update={"locked": True, "psi_start": psi, "psi_final": None}))
-        return held[psi]
+        return self._held[psi]
 
     # -- bounds and guesses ----------------------------------------------------------------
     def _bounds(self, body: TrunkBody, limits: TrunkParams):

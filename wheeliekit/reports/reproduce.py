@@ -3,6 +3,7 @@ beside the published value, as DIR/reproduction.csv and DIR/index.html (with the
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Callable
 
@@ -44,13 +45,20 @@ PLANT_DESCRIPTIONS = {
 CALIBRATED_BALANCE_PLANTS = ("derived-fit",)  # balance_designs.FITTED_INERTIAS
 
 
+@lru_cache(maxsize=None)
+def _jc_scale(plant: str) -> float | None:
+    """The Jc scale [-] of a shipped preset, None for a name that is not one (a balance plant)."""
+    from wheeliekit.params import preset, preset_names
+
+    return preset(plant).reading.jc_scale if plant in preset_names() else None
+
+
 def calibrated(plant: str) -> bool:
     """Whether a preset (seed 000) or balance plant (seed 001) carries a calibrated value: a preset
     whose Jc scale is not 1, or a plant with fitted inertias."""
-    from wheeliekit.params import preset, preset_names
-
-    if plant in preset_names():
-        return preset(plant).reading.jc_scale != 1.0
+    scale = _jc_scale(plant)
+    if scale is not None:
+        return scale != 1.0
     if plant not in PLANT_DESCRIPTIONS:
         raise KeyError(f"unknown preset or plant {plant!r}")
     return plant in CALIBRATED_BALANCE_PLANTS
@@ -59,13 +67,13 @@ def calibrated(plant: str) -> bool:
 def interpretation(plant: str, detail: str = "") -> str:
     """The ``interpretation`` cell of a row computed on ``plant``: the plant, 'calibrated' or 'no
     calibration' by calibrated(), what the plant is, then ``detail`` (the reading)."""
-    from wheeliekit.params import preset, preset_names
-
     described = PLANT_DESCRIPTIONS[plant]
-    if plant in preset_names():
-        described = described.format(jc_scale=preset(plant).reading.jc_scale)
+    scale = _jc_scale(plant)
+    if scale is not None:
+        described = described.format(jc_scale=scale)
     head = f"{plant} ({'calibrated' if calibrated(plant) else 'no calibration'}: {described})"
     return f"{head}; {detail}" if detail else head
+
 
 EXPLANATIONS = {
     "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, README 'Parameter "

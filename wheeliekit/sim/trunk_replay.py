@@ -101,11 +101,13 @@ def replay_trunk_liftoff(result, body: TrunkBody, hold_s: float = 1.0, gains: Re
     t1, t2, phi0 = result.lead_time, result.t_final, result.phi0
     states2 = ["phi", "dphi", "theta", "dtheta", "psi", "dpsi"]
 
-    tables = {id(part): (part["t"].to_numpy(), {c: part[c].to_numpy() for c in part.columns})
-              for part in (one, two)}
+    def table(part):
+        return part["t"].to_numpy(), {c: part[c].to_numpy() for c in part.columns}
 
-    def ref(part, t, columns):
-        tt, cols = tables[id(part)]
+    one_table, two_table = table(one), table(two)
+
+    def ref(columns_of, t, columns):
+        tt, cols = columns_of
         return np.array([np.interp(t, tt, cols[c]) for c in columns])
 
     x_bal = two[states2].iloc[-1].to_numpy()
@@ -113,15 +115,15 @@ def replay_trunk_liftoff(result, body: TrunkBody, hold_s: float = 1.0, gains: Re
     K = _lqr(pv, x_bal, u_bal, gains)
 
     def control1(t, x):
-        psi_ref, dpsi_ref, tau_h_ref = ref(one, min(t, 0.0), ["psi", "dpsi", "tau_h"])
+        psi_ref, dpsi_ref, tau_h_ref = ref(one_table, min(t, 0.0), ["psi", "dpsi", "tau_h"])
         fb_h = -gains.psi_kp * (x[2] - psi_ref) - gains.psi_kd * (x[3] - dpsi_ref)
-        tau_ff = float(ref(two, t, ["tau"])[0]) if t >= 0.0 else 0.0
+        tau_ff = float(ref(two_table, t, ["tau"])[0]) if t >= 0.0 else 0.0
         return np.array([tau_ff, tau_h_ref + fb_h]), np.array([0.0, fb_h])
 
     def control2(t, x):
         tr = min(t, t2)
-        x_ref = ref(two, tr, states2)
-        u_ff = ref(two, tr, ["tau", "tau_h"]) if t <= t2 else u_bal
+        x_ref = ref(two_table, tr, states2)
+        u_ff = ref(two_table, tr, ["tau", "tau_h"]) if t <= t2 else u_bal
         err = (x - x_ref)[list(_PHASE2_FEEDBACK_STATES)]
         fb = -K @ err
         return u_ff + fb, fb
