@@ -227,18 +227,20 @@ def table64_wall_s() -> dict:
 
 def lmi_build_vs_dpp(repeat: int = 3) -> dict:
     """The common-P LMIs of a Table 6.4 cell (LQR, Joystick, user mass 80–250 kg, 6 grid systems) over
-    a decay-rate bisection's α values, per solve: assembled in NumPy for Clarabel (control.conic, what
-    the package does) against cvxpy with Parameters in DPP form (compiled once, re-solved) and
-    against cvxpy rebuilt at every solve (the package before); same problem, same solver."""
+    a decay-rate bisection's α values, per solve: the package's cached cvxpy problem with DPP
+    parameters (control.lmi: compiled once per shape, re-solved with new data) against the plain
+    cvxpy script a user would write, the problem rebuilt with constants at every solve; same LMIs,
+    same solver (Clarabel). The first solve of the cached problem (with its compilation) is timed
+    on its own."""
     import warnings
 
     import cvxpy as cp
     import numpy as np
 
+    from wheeliekit.control import lmi
     from wheeliekit.control.balance_designs import design_balance, plant_params
-    from wheeliekit.control.conic import solve_lmis, variables
     from wheeliekit.robustness.certificates import loop_of
-    from wheeliekit.robustness.lyapunov import LMI_MARGIN, conditioning
+    from wheeliekit.robustness.lyapunov import LMI_MARGIN, _common_lyapunov_problem, conditioning
 
     system = loop_of(design_balance("lqr", "joystick", "derived-fit"), plant_params("derived-fit"))
     systems = np.array([system({"m4": float(m)}) for m in np.linspace(80.0, 250.0, 6)])
@@ -249,41 +251,28 @@ def lmi_build_vs_dpp(repeat: int = 3) -> dict:
         S = R @ systems @ np.linalg.inv(R)
         data.append((a, S, LMI_MARGIN * max(1.0, np.linalg.norm(S, 2, axis=(1, 2)).max())))
 
-    def ours(a, S, margin):
-        (P,) = variables(("sym", n))
-        lmi = -(np.swapaxes(S, 1, 2) @ P + P @ S + 2 * a * P) - margin * np.eye(n)
-        sol = solve_lmis(P.trace(), [P - np.eye(n), lmi], [1e6 - P.trace()])
-        return float(np.trace(P.value(sol.x))) if sol.found else None
+    start = time.perf_counter()
+    cached = _common_lyapunov_problem(n, len(systems))  # what lmi.cached keeps for this shape
+    first = cached.solve({"A": data[0][1], "alpha": data[0][0], "margin": data[0][2]})
+    first_s = time.perf_counter() - start
 
-    def problem(S_list, a, margin):
-        P = cp.Variable((n, n), symmetric=True)
-        cons = [P >> np.eye(n), cp.trace(P) <= 1e6]
-        cons += [A.T @ P + P @ A + 2 * a * P << -margin * np.eye(n) for A in S_list]
-        return P, cp.Problem(cp.Minimize(cp.trace(P)), cons)
+    def ours(a, S, margin):
+        sol = cached.solve({"A": S, "alpha": a, "margin": margin})
+        return float(np.trace(sol.values["P"])) if sol.found else None
 
     def rebuilt(a, S, margin):
-        P, prob = problem(list(S), a, margin)
+        P = cp.Variable((n, n), symmetric=True)
+        cons = [P >> np.eye(n)]
+        cons += [A.T @ P + P @ A + 2 * a * P << -margin * np.eye(n) for A in S]
+        cons.append(cp.trace(P) <= 1e6)
+        prob = cp.Problem(cp.Minimize(cp.trace(P)), cons)
         prob.solve(solver=cp.CLARABEL)
         return prob.value if prob.status.startswith("optimal") else None
 
-    params = [cp.Parameter((n, n)) for _ in range(len(systems))]
-    alpha, margin_p = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
-    _, dpp_problem = problem(params, alpha, margin_p)
-
-    def dpp(a, S, margin):
-        for p, A in zip(params, S):
-            p.value = A
-        alpha.value, margin_p.value = a, margin
-        dpp_problem.solve(solver=cp.CLARABEL)
-        return dpp_problem.value if dpp_problem.status.startswith("optimal") else None
-
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Solution may be inaccurate")
-        start = time.perf_counter()
-        dpp(*data[0])  # compiles
-        dpp_first = time.perf_counter() - start
         per_solve, values = {}, {}
-        for name, fn in (("ours", ours), ("dpp", dpp), ("rebuilt", rebuilt)):
+        for name, fn in (("ours", ours), ("rebuilt", rebuilt)):
             times = []
             for _ in range(repeat):
                 start = time.perf_counter()
@@ -291,11 +280,13 @@ def lmi_build_vs_dpp(repeat: int = 3) -> dict:
                 times.append((time.perf_counter() - start) / len(data))
             per_solve[name] = min(times)
     agree = max(abs(x - y) / abs(x) for x, y in zip(values["ours"], values["rebuilt"]) if x and y)
-    return {"value": per_solve["ours"] * 1e3, "unit": "ms per solve (assembled in NumPy, Clarabel)",
-            "dpp_ms_per_solve": per_solve["dpp"] * 1e3, "dpp_first_solve_with_compile_s": dpp_first,
-            "rebuilt_ms_per_solve": per_solve["rebuilt"] * 1e3, "ratio_dpp_over_ours": per_solve["dpp"] / per_solve["ours"],
+    same_verdicts = [x is None for x in values["ours"]] == [y is None for y in values["rebuilt"]]
+    return {"value": per_solve["ours"] * 1e3, "unit": "ms per solve (cached cvxpy DPP problem, Clarabel)",
+            "first_solve_with_compile_s": first_s, "first_status": first.status,
+            "rebuilt_ms_per_solve": per_solve["rebuilt"] * 1e3,
             "ratio_rebuilt_over_ours": per_solve["rebuilt"] / per_solve["ours"], "solves": len(data),
-            "feasible": sum(v is not None for v in values["ours"]), "max_rel_objective_difference": agree}
+            "feasible": sum(v is not None for v in values["ours"]), "same_verdicts": same_verdicts,
+            "max_rel_objective_difference": agree, "problems_built_in_process": lmi.BUILDS["count"]}
 
 
 def _load() -> float:

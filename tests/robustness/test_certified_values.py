@@ -1,7 +1,7 @@
-"""Certified values before and after the LMIs were rebuilt as conic data.
+"""Certified values against recorded reference values.
 
-data/certified_before.csv was recorded from the code before the change (commit cf846ce: cvxpy
-problems rebuilt at every solve): Table 6.4 and 6.2/6.3 cells of `wheeliekit reproduce` and rows of
+data/certified_before.csv holds reference values (recorded with cvxpy problems rebuilt at every
+solve; the package now solves cached cvxpy problems with DPP parameters): Table 6.4 and 6.2/6.3 cells of `wheeliekit reproduce` and rows of
 the certificates overview. Each is recomputed here and must agree within its search's tolerance
 (``tol``: the bisection step of that search). Table 6.4 cells above the parameter's allowed range
 were found with the old search end (2500 kg, 3 m); they are recomputed with that end, and the

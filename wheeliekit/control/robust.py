@@ -1,7 +1,7 @@
-"""Controllers for a whole user population (issue "Robustness you can certify", part 3).
+"""Controllers for a whole user population.
 
 * ``design_robust``: state feedback with integral action minimising a guaranteed LQ cost over the
-  vertices of a parameter box (LMI synthesis, Q = P⁻¹, Y = K·Q), with the input bound |u| ≤ u_max
+  vertices of a parameter box (LMI synthesis in cvxpy, X = P⁻¹, Y = K·X, solved by Clarabel), with the input bound |u| ≤ u_max
   as an ellipsoid constraint for initial states in the design set.
 * ``design_scheduled``: LQR gains on a grid of user masses, interpolated linearly (the thesis's
   future work 3: load cells under the seat measure the mass).
@@ -13,12 +13,13 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
+import cvxpy as cp
 import numpy as np
 
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.control.design import LinearController, augment, design_lqr
+from wheeliekit.control.lmi import LMIProblem, cached
 from wheeliekit.control.modes import Mode
-from wheeliekit.control.conic import bmat, solve_lmis, variables
 from wheeliekit.params.balance import BalanceParams
 
 
@@ -28,15 +29,65 @@ def _augmented(params: BalanceParams, mode: Mode):
     return augment(A[np.ix_(idx, idx)], B[idx, :], mode.C)
 
 
-# y = T x with T Tᵀ = ROBUST_SCALE·S/‖S‖: Clarabel solves the Joystick synthesis (derived-fit,
-# four vertices) to optimality at 100, and ends in NumericalError at 1 (SCS then returns an
-# inaccurate point whose gains let a 140 kg user fall); Freerun and Indoor solve at both.
+# y = T x with T Tᵀ = ROBUST_SCALE·S/‖S‖: at 100 Clarabel solves every synthesis (Freerun, Indoor,
+# Joystick; derived-fit and derived) to optimality. At 1 (cvxpy's own scaling alone) it ends the
+# Joystick synthesis inaccurate on derived-fit (K₁₁ −610 instead of −154) and in NumericalError on
+# derived, and Indoor derived-fit in NumericalError.
 ROBUST_SCALE = 100.0
+
+
+def _synthesis_problem(n: int, m: int, count: int, design_set: bool) -> LMIProblem:
+    """Guaranteed-cost synthesis over ``count`` vertices (Aᵥ, Bᵥ) in X = Q⁻¹ ≽ 10⁻⁶·I, Y = K·X and
+    W ≽ X⁻¹ ([[W, I], [I, X]] ≽ 0): min trace W subject to, per vertex,
+
+        [[AᵥX + XAᵥᵀ + BᵥY + YᵀBᵥᵀ, X·Qs, Yᵀ·Rs], [Qs·X, −I, 0], [Rs·Y, 0, −I]] ≼ 0,
+
+    and with ``design_set`` the design point x0 inside {xᵀX⁻¹x ≤ 1} and |u_j| ≤ u_max on it.
+    Parameters "A", "B" (lists), "Qs" (n × n), "Rs" (m × m), "x0" (n × 1), "u_max2" (u_max²)."""
+    W = cp.Variable((n, n), symmetric=True)
+    X = cp.Variable((n, n), symmetric=True)
+    Y = cp.Variable((m, n))
+    A = [cp.Parameter((n, n)) for _ in range(count)]
+    B = [cp.Parameter((n, m)) for _ in range(count)]
+    Qs, Rs = cp.Parameter((n, n)), cp.Parameter((m, m))
+    parameters = {"A": A, "B": B, "Qs": Qs, "Rs": Rs}
+    In, Im = np.eye(n), np.eye(m)
+    constraints = [X >> 1e-6 * In, cp.bmat([[W, In], [In, X]]) >> 0]
+    for Av, Bv in zip(A, B):
+        top = Av @ X + X @ Av.T + Bv @ Y + Y.T @ Bv.T
+        constraints.append(cp.bmat([[top, X @ Qs, Y.T @ Rs], [Qs @ X, -In, np.zeros((n, m))],
+                                    [Rs @ Y, np.zeros((m, n)), -Im]]) << 0)
+    if design_set:
+        x0 = parameters["x0"] = cp.Parameter((n, 1))
+        u_max2 = parameters["u_max2"] = cp.Parameter((1, 1), nonneg=True)
+        constraints.append(cp.bmat([[np.ones((1, 1)), x0.T], [x0, X]]) >> 0)
+        for j in range(m):
+            constraints.append(cp.bmat([[u_max2, Y[j:j + 1]], [Y[j:j + 1].T, X]]) >> 0)
+    problem = cp.Problem(cp.Minimize(cp.trace(W)), constraints)
+    return LMIProblem(problem, parameters, {"W": W, "X": X, "Y": Y})
 
 
 def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, float]], Q, R,
                   u_max: float = 24.0, x0_design=None) -> LinearController:
-    """Guaranteed-cost state feedback over the box's vertices (LMIs, every vertex in one batch)."""
+    """Guaranteed-cost state feedback with integral action over the box's vertices (LMIs).
+
+    Parameters
+    ----------
+    base : BalanceParams
+        The nominal chair and user.
+    mode : Mode
+        The operating mode (its states and integrators).
+    box : dict
+        name → (low, high) of the parameters varied, in their units (kg, m).
+    Q, R : array_like
+        LQ weights of the augmented state and of the inputs (V).
+    u_max : float
+        Input bound (V) imposed on the design set.
+    x0_design : array_like, optional
+        A point of the augmented state that must lie in the cost ellipsoid with |u| ≤ u_max on it.
+
+    Returns the law u = −(K·x + Ki·ξ) as a LinearController; raises ValueError if the LMIs have no
+    solution."""
     from scipy.linalg import cholesky, solve_continuous_are, sqrtm
 
     names = list(box)
@@ -52,27 +103,23 @@ def design_robust(base: BalanceParams, mode: Mode, box: dict[str, tuple[float, f
     Q = Tinv.T @ np.atleast_2d(Q) @ Tinv
     n, m = B.shape[1:]
     Qs, Rs = np.real(sqrtm(np.atleast_2d(Q))), np.real(sqrtm(np.atleast_2d(R)))
-    W, X, Y = variables(("sym", n), ("sym", n), ("full", m, n))
-    top = A @ X + X @ np.swapaxes(A, 1, 2) + B @ Y + Y.T @ np.swapaxes(B, 1, 2)
-    cost = bmat([[top, X @ Qs, Y.T @ Rs], [Qs @ X, -np.eye(n), np.zeros((n, m))],
-                 [Rs @ Y, np.zeros((m, n)), -np.eye(m)]])
-    psd = [X - 1e-6 * np.eye(n), bmat([[W, np.eye(n)], [np.eye(n), X]]), -cost]
     x0 = np.zeros(n) if x0_design is None else T @ np.asarray(x0_design, float)
-    if x0.any():  # the design set {x0} inside the cost ellipsoid, and |u| ≤ u_max on it
-        psd.append(bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], X]]))
-        for j in range(m):
-            psd.append(bmat([[np.array([[u_max ** 2]]), Y[j:j + 1]], [Y[j:j + 1].T, X]]))
-    solution = solve_lmis(W.trace(), psd, scs_when_inconclusive=True)  # a design: SCS may finish it
+    design_set = bool(x0.any())  # the design set {x0} inside the cost ellipsoid, and |u| ≤ u_max on it
+    problem = cached(("robust_synthesis", n, m, len(A), design_set),
+                     lambda: _synthesis_problem(n, m, len(A), design_set))
+    values = {"A": A, "B": B, "Qs": Qs, "Rs": Rs}
+    if design_set:
+        values.update(x0=x0, u_max2=u_max ** 2)
+    solution = problem.solve(values, scs_when_inconclusive=True)  # a design: SCS may finish it
     if not solution.found:
         raise ValueError(f"robust synthesis infeasible for box {box} ({solution.status})")
-    Xv, Yv = X.value(solution.x), Y.value(solution.x)
+    Wv, Xv, Yv = (solution.values[k] for k in ("W", "X", "Y"))
     # u = Y X⁻¹ y = Y X⁻¹ T x; ours is u = −(K x + Ki ξ)
     K_hat = -(Yv @ np.linalg.inv(Xv)) @ T
     k = len(mode.states)
     return LinearController("robust", mode, K_hat[:, :k], K_hat[:, k:], np.linalg.eigvals(A0 - B0 @ K_hat),
                             meta={"box": {n_: list(b) for n_, b in box.items()}, "Q": np.diag(Q).tolist(),
-                                  "R": np.diag(R).tolist(),
-                                  "guaranteed_cost_trace": float(W.trace().value(solution.x)[0, 0]),
+                                  "R": np.diag(R).tolist(), "guaranteed_cost_trace": float(np.trace(Wv)),
                                   "status": solution.status})
 
 

@@ -7,8 +7,9 @@ at upright (eq 4.63's form, rolling resistance off as in §4.8), is the discrete
 
 with (Gx, Gz) the law's gains at the origin (central differences: PI, LQR, robust, scheduled, the
 discrete sliding mode inside its band, the sampled sliding mode's boundary layer) and the
-integrators ξ[k+1] = ξ[k] + Ts·(r − C·x[k]) as the simulators run them. Clarabel (``control.conic``)
-seeks P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for every vertex and grid system of a box; the decay radius ρ < 1 is bisected
+integrators ξ[k+1] = ξ[k] + Ts·(r − C·x[k]) as the simulators run them. Clarabel (through cvxpy,
+one DPP problem per number of systems and size, ``control.lmi``) seeks P ≻ 0 with
+AᵢᵀPAᵢ − ρ²P ≼ 0 for every vertex and grid system of a box; the decay radius ρ < 1 is bisected
 (α = −ln ρ / Ts is the equivalent continuous rate). Shared equilibria (Freerun's free rolling:
 Aᵢn = n) are factored out as in ``robustness.lyapunov``; every answer is re-checked in NumPy.
 """
@@ -18,13 +19,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cvxpy as cp
 import numpy as np
 import pandas as pd
 from scipy.linalg import cholesky, solve_discrete_lyapunov
 
 from wheeliekit.control.balance_fit import linear_model
 from wheeliekit.control.design import zoh
-from wheeliekit.control.conic import solve_lmis, variables
+from wheeliekit.control.lmi import LMIProblem, cached
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.robustness.certificates import controller_gains, integrator_output_matrix, law_for
 from wheeliekit.robustness.lyapunov import (Certificate, box_points, certified_interval_end, in_hull,
@@ -62,19 +64,42 @@ def _conditioning(systems) -> np.ndarray:
     return cholesky(P0 / np.linalg.norm(P0, 2))
 
 
+def _discrete_lyapunov_problem(n: int, count: int) -> LMIProblem:
+    """min trace P s.t. P ≽ I, trace P ≤ 10⁶, AᵢᵀPAᵢ − ρ²P ≼ −margin·I for ``count`` systems of
+    size n; parameters "AA" (per system Aᵢᵀ ⊗ Aᵢᵀ, n² × n²), "radius2" (ρ²) and "margin".
+
+    AᵢᵀPAᵢ is a product of the parameter with itself around P, which DPP does not allow; it is
+    written as the linear map it is, vec(AᵢᵀPAᵢ) = (Aᵢᵀ ⊗ Aᵢᵀ)·vec(P) (column-major vec)."""
+    P = cp.Variable((n, n), symmetric=True)  # P ≽ I fixes the scale (the LMIs are homogeneous)
+    AA = [cp.Parameter((n * n, n * n)) for _ in range(count)]
+    radius2, margin = cp.Parameter(nonneg=True), cp.Parameter(nonneg=True)
+
+    def congruence(K):  # AᵀPA, K = Aᵀ ⊗ Aᵀ
+        return cp.reshape(K @ cp.vec(P, order="F"), (n, n), order="F")
+    constraints = [P >> np.eye(n)]
+    constraints += [congruence(K) - radius2 * P << -margin * np.eye(n) for K in AA]
+    constraints.append(cp.trace(P) <= 1e6)
+    problem = cp.Problem(cp.Minimize(cp.trace(P)), constraints)
+    return LMIProblem(problem, {"AA": AA, "radius2": radius2, "margin": margin}, {"P": P})
+
+
 def discrete_lyapunov_feasible(systems, radius: float):
-    """P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for all i (checked in NumPy), or None."""
+    """P ≻ 0 with AᵢᵀPAᵢ − ρ²P ≼ 0 for all i (checked in NumPy), or None.
+
+    ``systems``: the sampled closed loops Aᵢ (n × n); ``radius``: the decay per period ρ. Solved in
+    the coordinates of the mean system's discrete Lyapunov matrix and, if that fails, unscaled."""
     for R in (_conditioning(systems), np.eye(systems[0].shape[0])):
         Rinv = np.linalg.inv(R)
         scaled = R @ np.asarray(systems) @ Rinv
-        n = scaled.shape[-1]
-        (Py,) = variables(("sym", n))
+        count, n = scaled.shape[0], scaled.shape[-1]
         margin = DISCRETE_MARGIN * max(1.0, np.linalg.norm(scaled, 2, axis=(1, 2)).max() ** 2)
-        decay = -(np.swapaxes(scaled, 1, 2) @ Py @ scaled - radius ** 2 * Py) - margin * np.eye(n)
-        solution = solve_lmis(Py.trace(), [Py - np.eye(n), decay], [1e6 - Py.trace()])
+        problem = cached(("discrete_lyapunov", n, count),
+                         lambda n=n, count=count: _discrete_lyapunov_problem(n, count))
+        solution = problem.solve({"AA": [np.kron(A.T, A.T) for A in scaled], "radius2": radius ** 2,
+                                  "margin": margin})
         if not solution.found:
             continue
-        Pv = Py.value(solution.x)
+        Pv = solution.values["P"]
         P = R.T @ (0.5 * (Pv + Pv.T)) @ R
         P = 0.5 * (P + P.T)
         if discrete_lyapunov_holds(P, systems, radius):

@@ -21,9 +21,10 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
+import cvxpy as cp
 import numpy as np
 
-from wheeliekit.control.conic import bmat, solve_lmis, variables
+from wheeliekit.control.lmi import LMIProblem, cached
 from wheeliekit.robustness.lyapunov import conditioning
 
 ELLIPSOID_MARGIN = 1e-3  # decay rate asked of the solver, relative to the largest ‖A‖₂ (conditioned)
@@ -148,9 +149,51 @@ def _distinct(loops: list[LoopVertex]) -> list[LoopVertex]:
     return out
 
 
+def _ellipsoid_problem(n: int, m: int, count: int, reach_given: bool, n_bounds: int) -> LMIProblem:
+    """The invariant-ellipsoid LMIs in (Q, Z = H·Q) for ``count`` vertex systems M_D (every loop ×
+    saturation pattern), with Q ≽ 10⁻⁹·I and
+
+        M_D·Q + Q·M_Dᵀ ≼ −margin·Q, written M_D·Q = [MQ  MZ]·[Q; Z] (MQ = A + B·D·G + E·(I − D)·G,
+        MZ = (B − E)·(I − D)),
+        [[corner, dᵀ], [d, Q]] ≽ 0 (t·d inside ℰ for |t| ≤ 1/√corner),
+        [[u_j², z_j], [z_jᵀ, Q]] ≽ 0 per input j (|h_j·x| ≤ u_j on ℰ), and the same for each bound.
+
+    ``reach_given``: the corner is a parameter ("corner" = 1/reach²) and trace Q is minimised;
+    otherwise the corner is a variable γ and γ is minimised. Parameters "M" (list of [MQ  MZ]), "d",
+    "corner", "u2" (per input), "c" (1 × n), "b2" (per bound: |c·x| ≤ b), "margin"."""
+    Q = cp.Variable((n, n), symmetric=True)
+    Z = cp.Variable((m, n))
+    M = [cp.Parameter((n, n + m)) for _ in range(count)]  # [MQ  MZ] per vertex system
+    d = cp.Parameter((n, 1))
+    margin = cp.Parameter(nonneg=True)
+    u2 = [cp.Parameter((1, 1), nonneg=True) for _ in range(m)]
+    c = [cp.Parameter((1, n)) for _ in range(n_bounds)]
+    b2 = [cp.Parameter((1, 1), nonneg=True) for _ in range(n_bounds)]
+    parameters = {"M": M, "d": d, "margin": margin, "u2": u2, "c": c, "b2": b2}
+    variables = {"Q": Q, "Z": Z}
+    if reach_given:
+        corner = parameters["corner"] = cp.Parameter((1, 1), nonneg=True)
+        objective = cp.trace(Q)
+    else:
+        corner = variables["gamma"] = cp.Variable((1, 1))
+        objective = corner[0, 0]
+    constraints = [Q >> 1e-9 * np.eye(n), cp.bmat([[corner, d.T], [d, Q]]) >> 0]
+    QZ = cp.vstack([Q, Z])
+    for MD in M:
+        MDQ = MD @ QZ  # M_D·Q
+        constraints.append(MDQ + MDQ.T << -margin * Q)
+    for j in range(m):
+        constraints.append(cp.bmat([[u2[j], Z[j:j + 1]], [Z[j:j + 1].T, Q]]) >> 0)
+    for ck, bk in zip(c, b2):
+        constraints.append(cp.bmat([[bk, ck @ Q], [(ck @ Q).T, Q]]) >> 0)
+    return LMIProblem(cp.Problem(cp.Minimize(objective), constraints), parameters, variables)
+
+
 def _solve_lmis(loops, R, u_max, d, bounds, reach):
-    """Solve the LMIs in y = R·x (every loop and saturation pattern in one batch); (P, H) in x, or
-    None and the solver's status."""
+    """Solve the LMIs in y = R·x, every loop and saturation pattern at once: ``loops`` (LoopVertex),
+    ``R`` (n × n conditioning), ``u_max`` (per input, the loops' input units), ``d`` (direction, n),
+    ``bounds`` ([(c, b)]: |c·x| ≤ b), ``reach`` (None: maximise it; else the reach asked for, units
+    of d). Returns ((P, H) in x, status), or (None, status)."""
     n, m = loops[0].B.shape
     Ri = np.linalg.inv(R)
     A = np.array([R @ lp.A @ Ri for lp in loops])
@@ -158,32 +201,31 @@ def _solve_lmis(loops, R, u_max, d, bounds, reach):
     G = np.array([lp.G @ Ri for lp in loops])
     E = np.array([np.zeros((n, m)) if lp.E is None else R @ lp.E for lp in loops])
     margin = ELLIPSOID_MARGIN * max(1.0, np.linalg.norm(A + B @ G, 2, axis=(1, 2)).max())
-    layout = [("scalar",)] if reach is None else []
-    *gamma, Q, Z = variables(*layout, ("sym", n), ("full", m, n))
-    dy = (R @ d)[:, None]
-    corner = gamma[0] if reach is None else np.array([[1.0 / reach ** 2]])
-    # M_D·Q + Q·M_Dᵀ with M_D·Q = (A + B·D·G + E·(I − D)·G)·Q + (B − E)·(I − D)·Z, per loop × pattern D
+    # M_D·Q = (A + B·D·G + E·(I − D)·G)·Q + (B − E)·(I − D)·Z, per loop × pattern D
     D = np.array([np.diag(p) for p in itertools.product((0.0, 1.0), repeat=m)])[None]
     Dm = np.eye(m) - D
     Bl, El, Gl = B[:, None], E[:, None], G[:, None]
-    MQ = (A[:, None] + Bl @ (D @ Gl) + (El @ Dm) @ Gl) @ Q + (Bl @ Dm - El @ Dm) @ Z
-    psd = [Q - 1e-9 * np.eye(n), bmat([[corner, dy.T], [dy, Q]]), -(MQ + MQ.T) - margin * Q]
-    for j in range(m):
-        tight = (u_max[j] * (1 - BOUND_MARGIN)) ** 2
-        psd.append(bmat([[np.array([[tight]]), Z[j:j + 1]], [Z[j:j + 1].T, Q]]))
-    for c, b in bounds:
-        cy = (np.asarray(c, float) @ Ri)[None, :]
-        psd.append(bmat([[np.array([[(b * (1 - BOUND_MARGIN)) ** 2]]), cy @ Q], [(cy @ Q).T, Q]]))
-    solution = solve_lmis(gamma[0] if reach is None else Q.trace(), psd)
+    MQ = (A[:, None] + Bl @ (D @ Gl) + (El @ Dm) @ Gl).reshape(-1, n, n)
+    MZ = (Bl @ Dm - El @ Dm).reshape(-1, n, m)
+    M = np.concatenate([MQ, MZ], axis=2)  # M_D·Q = [MQ  MZ]·[Q; Z]
+    key = ("invariant_ellipsoid", n, m, len(M), reach is not None, len(bounds))
+    problem = cached(key, lambda: _ellipsoid_problem(n, m, len(M), reach is not None, len(bounds)))
+    values = {"M": M, "d": R @ d, "margin": margin,
+              "u2": [(u_max[j] * (1 - BOUND_MARGIN)) ** 2 for j in range(m)],
+              "c": [np.asarray(c, float) @ Ri for c, _ in bounds],
+              "b2": [(b * (1 - BOUND_MARGIN)) ** 2 for _, b in bounds]}
+    if reach is not None:
+        values["corner"] = 1.0 / reach ** 2
+    solution = problem.solve(values)
     if not solution.found:
         return None, solution.status
-    Qy = Q.value(solution.x)
+    Qy = solution.values["Q"]
     Qy = 0.5 * (Qy + Qy.T)
     Qx = Ri @ Qy @ Ri.T
     if np.linalg.eigvalsh(Qx).min() <= 0:
         return None, f"{solution.status}; Q is not positive definite"
     P = np.linalg.inv(0.5 * (Qx + Qx.T))
-    return (0.5 * (P + P.T), Z.value(solution.x) @ np.linalg.inv(Qy) @ R), solution.status
+    return (0.5 * (P + P.T), solution.values["Z"] @ np.linalg.inv(Qy) @ R), solution.status
 
 
 def best_ellipsoid(candidates, u_max, direction, bisections: int = 4, at_least: float | None = None):

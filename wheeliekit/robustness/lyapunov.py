@@ -1,7 +1,8 @@
 """Common quadratic Lyapunov certificates for a family of linear systems (plant-independent).
 
 Given the closed-loop matrices Aᵢ of a parameter box (its vertices and a dense grid), Clarabel
-(``control.conic``: the conic problem assembled in NumPy, all systems in one batch) seeks P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for every i, α as large as bisection finds. Because a closed loop
+(through cvxpy, one DPP problem per number of systems and size, ``control.lmi``) seeks P ≻ 0 with
+AᵢᵀP + PAᵢ + 2αP ≼ 0 for every i, α as large as bisection finds. Because a closed loop
 depends nonlinearly on physical parameters, the vertices' convex hull need not contain the grid's
 systems (a linear program reports the fraction that it does); the certificate is taken over the
 polytope spanned by all vertex and grid systems — a polytopic over-bound of the parameter
@@ -18,12 +19,13 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Callable
 
+import cvxpy as cp
 import numpy as np
 import pandas as pd
 from scipy.linalg import cholesky, null_space, solve_continuous_lyapunov
 from scipy.optimize import linprog
 
-from wheeliekit.control.conic import solve_lmis, variables
+from wheeliekit.control.lmi import LMIProblem, cached
 
 # Strictness asked of the solver, relative to the largest ‖Aᵢ‖₂ of the conditioned systems, so that
 # the NumPy check (≤ 0) passes despite the interior-point solver's tolerance on stiff loops.
@@ -69,19 +71,32 @@ def lyapunov_feasible(systems, alpha: float):
     return None
 
 
+def _common_lyapunov_problem(n: int, count: int) -> LMIProblem:
+    """min trace P s.t. P ≽ I, trace P ≤ 10⁶, AᵢᵀP + PAᵢ + 2αP ≼ −margin·I for ``count`` systems
+    of size n; parameters "A" (the list of Aᵢ), "alpha" (1/s) and "margin"."""
+    P = cp.Variable((n, n), symmetric=True)  # P ≽ I fixes the scale (the LMIs are homogeneous)
+    A = [cp.Parameter((n, n)) for _ in range(count)]
+    alpha, margin = cp.Parameter(), cp.Parameter(nonneg=True)
+    constraints = [P >> np.eye(n)]
+    constraints += [Ai.T @ P + P @ Ai + 2 * alpha * P << -margin * np.eye(n) for Ai in A]
+    constraints.append(cp.trace(P) <= 1e6)
+    problem = cp.Problem(cp.Minimize(cp.trace(P)), constraints)
+    return LMIProblem(problem, {"A": A, "alpha": alpha, "margin": margin}, {"P": P})
+
+
 def _lyapunov_in(R, systems, alpha: float):
-    """The LMIs in y = R·x, all systems in one batch: min trace Py s.t. Py ≽ I, trace Py ≤ 10⁶,
-    −(AᵢᵀPy + PyAᵢ + 2αPy) ≽ margin·I; P in x, or None if it fails the NumPy check."""
+    """The LMIs in y = R·x: min trace Py s.t. Py ≽ I, trace Py ≤ 10⁶,
+    AᵢᵀPy + PyAᵢ + 2αPy ≼ −margin·I (Aᵢ the systems in y); P in x, or None if it fails the NumPy
+    check. ``R``: n × n conditioning; ``systems``: the Aᵢ in x; ``alpha``: decay rate (1/s)."""
     Rinv = np.linalg.inv(R)
     scaled = R @ np.asarray(systems) @ Rinv
-    n = scaled.shape[-1]
-    (Py,) = variables(("sym", n))  # Py ≽ I fixes the scale (the LMIs are homogeneous)
+    count, n = scaled.shape[0], scaled.shape[-1]
     margin = LMI_MARGIN * max(1.0, np.linalg.norm(scaled, 2, axis=(1, 2)).max())
-    decay = -(np.swapaxes(scaled, 1, 2) @ Py + Py @ scaled + 2 * alpha * Py) - margin * np.eye(n)
-    solution = solve_lmis(Py.trace(), [Py - np.eye(n), decay], [1e6 - Py.trace()])
+    problem = cached(("common_lyapunov", n, count), lambda: _common_lyapunov_problem(n, count))
+    solution = problem.solve({"A": scaled, "alpha": alpha, "margin": margin})
     if not solution.found:
         return None
-    Pv = Py.value(solution.x)
+    Pv = solution.values["P"]
     P = R.T @ (0.5 * (Pv + Pv.T)) @ R
     P = 0.5 * (P + P.T)
     return P if lyapunov_holds(P, systems, alpha) else None
