@@ -225,13 +225,15 @@ def table64_wall_s() -> dict:
             "load_average_at_start": load}
 
 
-def lmi_build_vs_dpp(repeat: int = 3) -> dict:
+def lmi_dpp_vs_rebuilt(repeat: int = 3) -> dict:
     """The common-P LMIs of a Table 6.4 cell (LQR, Joystick, user mass 80–250 kg, 6 grid systems) over
     a decay-rate bisection's α values, per solve: the package's cached cvxpy problem with DPP
     parameters (control.lmi: compiled once per shape, re-solved with new data) against the plain
     cvxpy script a user would write, the problem rebuilt with constants at every solve; same LMIs,
     same solver (Clarabel). The first solve of the cached problem (with its compilation) is timed
-    on its own."""
+    on its own, and so is loading that compiled problem from the machine's cache (what a later
+    process does instead of compiling)."""
+    import tempfile
     import warnings
 
     import cvxpy as cp
@@ -255,6 +257,13 @@ def lmi_build_vs_dpp(repeat: int = 3) -> dict:
     cached = _common_lyapunov_problem(n, len(systems))  # what lmi.cached keeps for this shape
     first = cached.solve({"A": data[0][1], "alpha": data[0][0], "margin": data[0][2]})
     first_s = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        cached.store = Path(tmp) / "common_lyapunov.pkl"
+        cached._keep_compiled()
+        start = time.perf_counter()
+        loaded = lmi._load(Path(tmp) / "common_lyapunov.pkl")
+        load_s = time.perf_counter() - start
+    assert loaded is not None
 
     def ours(a, S, margin):
         sol = cached.solve({"A": S, "alpha": a, "margin": margin})
@@ -283,6 +292,7 @@ def lmi_build_vs_dpp(repeat: int = 3) -> dict:
     same_verdicts = [x is None for x in values["ours"]] == [y is None for y in values["rebuilt"]]
     return {"value": per_solve["ours"] * 1e3, "unit": "ms per solve (cached cvxpy DPP problem, Clarabel)",
             "first_solve_with_compile_s": first_s, "first_status": first.status,
+            "load_compiled_from_cache_s": load_s,
             "rebuilt_ms_per_solve": per_solve["rebuilt"] * 1e3,
             "ratio_rebuilt_over_ours": per_solve["rebuilt"] / per_solve["ours"], "solves": len(data),
             "feasible": sum(v is not None for v in values["ours"]), "same_verdicts": same_verdicts,
@@ -320,7 +330,7 @@ def reproduce_wall_s() -> dict:
 BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1": sweep_workers_2_vs_1,
               "sweep_100k_peak_memory_mb": sweep_100k_peak_memory_mb,
               "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s,
-              "lmi_build_vs_dpp": lmi_build_vs_dpp, "reproduce_wall_s": reproduce_wall_s}
+              "lmi_dpp_vs_rebuilt": lmi_dpp_vs_rebuilt, "reproduce_wall_s": reproduce_wall_s}
 BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solve_ivp,
                   wheelie_population_64k=wheelie_bench.wheelie_population_64k)
 BENCHMARKS.update(robust_tuning_s27=robust_tuning_bench.robust_tuning_s27)

@@ -71,3 +71,39 @@ def test_lmi_problem_refuses_a_non_dpp_problem():
     problem = cp.Problem(cp.Minimize(cp.trace(P)), [A.T @ P @ A << 0])  # parameter on both sides
     with pytest.raises(ValueError, match="DPP"):
         lmi.LMIProblem(problem, {"A": A}, {"P": P})
+
+
+_TWO_PROCESSES = """
+import json, sys
+import numpy as np
+from wheeliekit.control import lmi
+from wheeliekit.robustness.lyapunov import lyapunov_feasible
+rng = np.random.default_rng(5)
+systems = [-2.0 * np.eye(3) + 0.3 * rng.standard_normal((3, 3)) for _ in range(5)]
+P = lyapunov_feasible(systems, 0.4)
+print(json.dumps({"builds": lmi.BUILDS["count"], "loads": lmi.LOADS["count"], "P": P.tolist()}))
+"""
+
+
+def _in_a_process(cache):
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "WHEELIEKIT_CACHE": str(cache)}
+    done = subprocess.run([sys.executable, "-c", _TWO_PROCESSES], capture_output=True, text=True, env=env,
+                          check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_a_second_process_loads_the_compiled_problem_and_gets_the_same_answer(tmp_path):
+    first = _in_a_process(tmp_path)
+    assert first["builds"] == 1 and first["loads"] == 0
+    stored = list(tmp_path.glob("cvxpy-*/lmi-common_lyapunov-*.pkl"))
+    assert len(stored) == 1
+    second = _in_a_process(tmp_path)
+    assert second["builds"] == 0 and second["loads"] == 1
+    assert second["P"] == first["P"]  # bit for bit
+    stored[0].write_bytes(b"not a pickle")  # a damaged cache file is rebuilt, not trusted
+    third = _in_a_process(tmp_path)
+    assert third["builds"] == 1 and third["P"] == first["P"]

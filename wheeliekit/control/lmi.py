@@ -6,22 +6,35 @@ margins — in disciplined parametrized form (DPP), so cvxpy compiles it to coni
 later solve only substitutes the parameters' values. ``cached`` keeps one ``LMIProblem`` per shape
 key (family, sizes, number of systems) in the process; ``LMIProblem.solve`` sets the values and asks
 Clarabel. No status is trusted by the callers: each answer is re-checked in NumPy where it is used.
+
+Compiling a shape takes 0.02–0.8 s (the 104-LMI invariant ellipsoids the most), and a command or a
+sweep worker meets up to twenty shapes; so each compiled problem is also kept in the machine's cache
+(``machine_cache``, folder ``cvxpy-<version>``), keyed by the shape, the wheeliekit version and the
+source of the module that builds it, and a later process loads it in milliseconds. A cache file that
+cannot be read is rebuilt.
 """
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 import warnings
 from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 from typing import Callable
 
 import cvxpy as cp
 import numpy as np
+
+from wheeliekit import __version__, machine_cache
 
 SCS_MAX_ITERS = 1000  # the fallback solver's budget: an inaccurate answer fails the NumPy checks anyway
 SCS_EPS = 1e-5  # SCS's absolute and relative tolerances
 
 _PROBLEMS: dict[tuple, "LMIProblem"] = {}
 BUILDS = {"count": 0}  # LMIProblem constructions in this process (one per shape key)
+LOADS = {"count": 0}  # LMIProblems loaded compiled from the machine's cache in this process
 
 
 @dataclass(frozen=True)
@@ -56,6 +69,7 @@ class LMIProblem:
         if not problem.is_dcp(dpp=True):
             raise ValueError("an LMI problem must be DPP, so that it is compiled once")
         self.problem, self.parameters, self.variables = problem, parameters, variables
+        self.store: Path | None = None  # where to keep the compiled problem after its first solve
         BUILDS["count"] += 1
 
     def solve(self, values: dict, scs_when_inconclusive: bool = False) -> LMISolution:
@@ -94,18 +108,75 @@ class LMIProblem:
                                    **options)
             except cp.error.SolverError:
                 return LMISolution("solver_error", None)
+            finally:
+                self._keep_compiled()
         status = self.problem.status
         if status not in ("optimal", "optimal_inaccurate"):
             return LMISolution(status, None)
         return LMISolution(status, {k: np.array(v.value) for k, v in self.variables.items()})
 
 
+    def _keep_compiled(self) -> None:
+        """Write the compiled problem (cvxpy's parametrized conic program, without the solver's
+        own state) to ``store``, once."""
+        if self.store is None or self.problem._cache.param_prog is None:
+            return
+        store, self.store = self.store, None
+        solver_state, self.problem._solver_cache = self.problem._solver_cache, {}
+        try:
+            data = pickle.dumps((self.problem, self.parameters, self.variables), pickle.HIGHEST_PROTOCOL)
+        finally:
+            self.problem._solver_cache = solver_state
+        machine_cache.write_atomically(store, data)
+        machine_cache.evict(store.parent, (".pkl",))
+
+
+@lru_cache(maxsize=None)
+def _store_folder() -> Path:
+    return machine_cache.folder(f"cvxpy-{cp.__version__}")
+
+
+@lru_cache(maxsize=None)
+def _source_digest(filename: str) -> str:
+    try:
+        return hashlib.sha256(Path(filename).read_bytes()).hexdigest()
+    except OSError:
+        return "unreadable"
+
+
+def _store_path(key: tuple, build: Callable[[], LMIProblem]) -> Path:
+    """The cache file of shape ``key`` built by ``build`` (its module's source is part of the key)."""
+    text = "\n".join([repr(key), __version__, _source_digest(build.__code__.co_filename)])
+    return _store_folder() / f"lmi-{key[0]}-{hashlib.sha256(text.encode()).hexdigest()[:20]}.pkl"
+
+
+def _load(path: Path) -> LMIProblem | None:
+    """The compiled problem kept at ``path``, or None if there is none or it cannot be read."""
+    try:
+        problem, parameters, variables = pickle.loads(path.read_bytes())
+    except FileNotFoundError:
+        return None
+    except Exception:  # noqa: BLE001 — a damaged or foreign cache file is rebuilt, never trusted
+        return None
+    loaded = LMIProblem.__new__(LMIProblem)
+    loaded.problem, loaded.parameters, loaded.variables, loaded.store = problem, parameters, variables, None
+    machine_cache.touch(path)
+    LOADS["count"] += 1
+    return loaded
+
+
 def cached(key: tuple, build: Callable[[], LMIProblem]) -> LMIProblem:
-    """The process's ``LMIProblem`` for shape ``key`` (a hashable tuple: family, sizes, counts),
-    built by ``build()`` the first time the key is asked for."""
+    """The process's ``LMIProblem`` for shape ``key`` (a hashable tuple: family, sizes, counts):
+    loaded compiled from the machine's cache, else built by ``build()`` (and kept in the cache once
+    its first solve has compiled it), the first time the key is asked for."""
     problem = _PROBLEMS.get(key)
     if problem is None:
-        problem = _PROBLEMS[key] = build()
+        path = _store_path(key, build)
+        problem = _load(path)
+        if problem is None:
+            problem = build()
+            problem.store = path
+        _PROBLEMS[key] = problem
     return problem
 
 

@@ -13,34 +13,22 @@ import hashlib
 import os
 import subprocess
 import tempfile
-import time
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 
+from wheeliekit import machine_cache
+from wheeliekit.machine_cache import CACHE_ENV, MAX_AGE_DAYS  # noqa: F401 — the settings, named here too
 from wheeliekit.sim.native import compiler
 
-CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
-MAX_AGE_DAYS = 30  # a cached library unused this long is removed at the next compile
 FLAGS = ("-O3", "-fno-math-errno", "-fno-semantic-interposition", "-fPIC", "-shared")
 
 
 @lru_cache(maxsize=None)
 def cache_dir() -> Path:
-    """$WHEELIEKIT_CACHE, else $XDG_CACHE_HOME/wheeliekit (~/.cache), else a temporary folder."""
-    base = os.environ.get(CACHE_ENV)
-    if base is None:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "wheeliekit"
-    folder = Path(base) / f"casadi-{ca.__version__}"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".probe-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-        return folder
-    except OSError:
-        return Path(tempfile.mkdtemp(prefix="wheeliekit-codegen-"))
+    """The machine cache's folder for this CasADi version (``machine_cache.folder``)."""
+    return machine_cache.folder(f"casadi-{ca.__version__}")
 
 
 def compiled(f: ca.Function) -> ca.Function:
@@ -69,23 +57,11 @@ def compiled(f: ca.Function) -> ca.Function:
         os.replace(partial, library)
         evict(folder)
     else:
-        try:
-            os.utime(library)  # used: keeps it from eviction
-        except OSError:
-            pass
+        machine_cache.touch(library)
     return ca.external(name, str(library))
 
 
 def evict(folder: Path, max_age_days: float = MAX_AGE_DAYS) -> list[Path]:
     """Remove the libraries of ``folder`` unused for ``max_age_days`` and any partial compile older
     than a day (a killed process's); return what was removed."""
-    now, removed = time.time(), []
-    for path in folder.iterdir():
-        limit = max_age_days if path.suffix == ".so" else 1.0
-        try:
-            if path.suffix in (".so", ".part", ".c") and now - path.stat().st_mtime > limit * 86400.0:
-                path.unlink()
-                removed.append(path)
-        except OSError:  # removed by another process meanwhile
-            continue
-    return removed
+    return machine_cache.evict(folder, (".so",), max_age_days)

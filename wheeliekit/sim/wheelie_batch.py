@@ -334,7 +334,7 @@ class _Step:
         z, info, q = self.syms()
         t, r_in, F_in = ca.MX.sym("t"), ca.MX.sym("r"), ca.MX.sym("F")
         rows_in = ca.MX.sym("rows", self.n_rows) if self.record else None
-        s, L = STATE.unpack(z), self.lane.unpack(q)
+        s = STATE.unpack(z)
         lift = ca.logic_and(s["phase"] == 1, self.m.normal(s["x"], q, r_in, F_in) <= 0)
         _liftoff(s, lift, t)
         s["phase"] = ca.if_else(lift, 2, s["phase"])
