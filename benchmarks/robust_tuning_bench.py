@@ -30,9 +30,9 @@ def _ours(objective, params, repeat):
         start = time.perf_counter()
         problem = RobustTuningProblem(len(params), objective)
         build = time.perf_counter() - start
-        frame, K, stats, solve = problem.solve(params, own=False)
-        runs.append({"build_s": build, "solve_s": solve, "K": K, "J": frame["J_robust"].to_numpy(),
-                     "iterations": stats["iter_count"], "success": bool(stats["success"]), "load": load})
+        frame, K, outcome = problem.solve(params, own=False)
+        runs.append({"build_s": build, "solve_s": outcome.elapsed_s, "K": K, "J": frame["J_robust"].to_numpy(),
+                     "iterations": outcome.iterations, "success": outcome.success, "load": load})
     return runs, problem
 
 

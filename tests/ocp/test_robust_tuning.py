@@ -60,9 +60,9 @@ def test_robust_k_meets_every_users_constraints_in_an_accurate_simulation(both):
 
 def test_one_scenario_is_the_single_user_tuning():
     q = scenario_params(preset(), scenario_points({"user.mass": (75.0, 75.0 + 1e-9)}, 1))
-    frame, K, stats, _ = RobustTuningProblem(1, "mean", OPTS).solve(q, own=False)
+    frame, K, outcome = RobustTuningProblem(1, "mean", OPTS).solve(q, own=False)
     single = GainTuningProblem(OPTS).solve(compose(q[0]), K0=PAPER_K, J_open=float("nan"))
-    assert stats["success"] and single.success
+    assert outcome.success and single.success
     np.testing.assert_allclose(K, single.K, rtol=1e-4)
     assert frame["J_robust"][0] == pytest.approx(single.J, rel=1e-6)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import ClassVar, Literal
 
 import casadi as ca
 import numpy as np
@@ -138,10 +138,18 @@ def json_safe(value):
 @dataclass(frozen=True, kw_only=True)
 class OcpResult:
     """What every solve reports beside its own numbers: IPOPT's status, whether it succeeded, its
-    message, iterations and wall time [s], the transcription, the options and the sampled trajectory.
+    message, iterations and wall time [s], the transcription, the options and a sampled trajectory.
 
-    When ``success`` is False the problem's numbers are IPOPT's last iterate, kept for diagnosis and
-    warm starts; ``solution_dict`` gives them only under ``last_iterate``, never as results."""
+    Each problem's result adds its numbers and names, as class attributes, the ones that are results
+    (``SOLUTION_FIELDS``: None in ``to_dict`` when the solve failed) and the frame ``to_frame`` gives
+    (``FRAME``: the trajectory, or the scenarios of a problem over many users). When ``success`` is
+    False the numbers are IPOPT's last iterate, kept for diagnosis and warm starts; ``solution_dict``
+    gives them only under ``last_iterate``, never as results."""
+
+    SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ()
+    FRAME: ClassVar[str] = "trajectory"
+    REPORT_FIELDS: ClassVar[tuple[str, ...]] = ("status", "success", "message", "method", "nodes",
+                                                "solve_time_s", "iterations")
 
     status: str
     success: bool
@@ -151,16 +159,18 @@ class OcpResult:
     solve_time_s: float
     iterations: int
     options: dict
-    trajectory: pd.DataFrame = field(repr=False)
+    trajectory: pd.DataFrame | None = field(repr=False)
 
     def to_frame(self) -> pd.DataFrame:
-        """The sampled trajectory (a copy; the columns' units are the problem's column dictionary)."""
-        return self.trajectory.copy()
+        """The result's table (a copy): the sampled trajectory, or what ``FRAME`` names; its columns'
+        units are the problem's column dictionary."""
+        return getattr(self, self.FRAME).copy()
 
-    def solution_dict(self, keys, solution_fields) -> dict:
-        """``keys`` as JSON-safe values; a failed solve has None for each of ``solution_fields`` and
-        their raw values under ``last_iterate``."""
-        out = {k: json_safe(getattr(self, k)) for k in keys}
+    def solution_dict(self, keys, solution_fields=None) -> dict:
+        """``keys`` and the report's fields as JSON-safe values; a failed solve has None for each of
+        ``solution_fields`` (default ``SOLUTION_FIELDS``) and their raw values under ``last_iterate``."""
+        solution_fields = self.SOLUTION_FIELDS if solution_fields is None else solution_fields
+        out = {k: json_safe(getattr(self, k)) for k in dict.fromkeys((*keys, *self.REPORT_FIELDS))}
         if not self.success:
             out.update({"last_iterate": {k: out[k] for k in solution_fields}, **dict.fromkeys(solution_fields)})
         return out

@@ -8,18 +8,19 @@ small neighbourhood of the upright equilibrium. φ ≤ φ0 throughout (the chair
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wheeliekit.control.state_feedback import StateFeedback
 from wheeliekit.control.wheelie import PAPER_K, wheelie_lqr
 from wheeliekit.models import PARAM_NAMES, WheelieBody
 from wheeliekit.models.wheelie import phase2
-from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
+from wheeliekit.ocp.core import OcpResult, call_ipopt, ipopt_options, ipopt_solver
 from wheeliekit.ocp.liftoff import LiftoffProblem
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.sim.trajectory import simulate_phase2
@@ -38,6 +39,7 @@ class TuningOptions(BaseModel):
     dtheta_tol: float = Field(0.1, gt=0.0, description="|θ̇| neighbourhood [rad/s]")
     torque_max: float | None = Field(None, gt=0.0, description="|τ| bound [N·m]")
     tol: float = Field(1e-8, gt=0.0, le=1e-2, description="IPOPT tolerance")
+    max_iter: int = Field(3000, ge=1, description="IPOPT iteration limit")
 
     @model_validator(mode="after")
     def _settle_in_horizon(self):
@@ -46,29 +48,44 @@ class TuningOptions(BaseModel):
         return self
 
 
-@dataclass(frozen=True)
-class TuningResult:
-    """Tuned gains and the efforts they are judged by (N²·s)."""
+TRAJECTORY_COLUMNS = {
+    "t": "time from lift-off [s]",
+    "phi": "frame angle φ [rad] (closed loop with the tuned K, collocated)",
+    "dphi": "φ̇ [rad/s]",
+    "theta": "wheel angle θ [rad]",
+    "dtheta": "θ̇ [rad/s]",
+    "tau": "motor torque τ = −K·(φ, φ̇, θ̇) [N·m]",
+}
 
-    K: np.ndarray
-    J: float  # closed-loop ∫τ² over the horizon with the tuned K (collocated)
-    J_open: float  # open-loop minimum effort (issue "Foundation") for the same body
-    J_paper: float  # closed-loop effort of the paper's K on the same mesh
-    status: str
-    success: bool
-    message: str
-    solve_time_s: float
-    options: dict
+
+@dataclass(frozen=True, kw_only=True)
+class TuningResult(OcpResult):
+    """Tuned gains and the efforts they are judged by (N²·s), with OcpResult's status, message and
+    the collocated closed-loop trajectory (TRAJECTORY_COLUMNS); a failed solve keeps IPOPT's last
+    iterate (``to_dict`` gives K and J only under ``last_iterate``)."""
+
+    SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ("K", "J", "J_ratio")
+
+    K: np.ndarray  # (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])
+    J: float  # closed-loop ∫τ² over the horizon with the tuned K (collocated) [N²·s]
+    J_open: float  # open-loop minimum effort for the same body [N²·s]
+    J_paper: float  # closed-loop effort of the paper's K on the same mesh [N²·s]
+
+    @property
+    def J_ratio(self) -> float:
+        """J / J_open: the tuned loop's effort relative to the open-loop optimum (≥ 1)."""
+        return self.J / self.J_open
 
     def controller(self, torque_max: float | None = None) -> StateFeedback:
+        """The tuned gains as a state-feedback law, saturated at ``torque_max`` [N·m] if given."""
         return StateFeedback(self.K.copy(), torque_max=torque_max, name="tuned",
                              meta={"J": self.J, "source": "wheeliekit tune"})
 
     def to_dict(self) -> dict:
-        return {"K": [float(k) for k in self.K], "J": self.J, "J_open": self.J_open,
-                "J_paper": self.J_paper, "J_ratio": self.J / self.J_open, "status": self.status,
-                "success": self.success, "message": self.message,
-                "solve_time_s": self.solve_time_s, "options": self.options}
+        """The gains, efforts and the solver's report, JSON-safe."""
+        out = self.solution_dict(("K", "J", "J_open", "J_paper", "J_ratio"))
+        (out if self.success else out["last_iterate"])["K"] = [float(k) for k in self.K]
+        return {**out, "options": self.options}
 
 
 class GainTuningProblem:
@@ -99,7 +116,7 @@ class GainTuningProblem:
         self._n = {"defects": 4 * o.nodes, "phi": len(samples), "settled": 3 * len(settled),
                    "tau": len(samples) if o.torque_max is not None else 0}
         nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
-        self._solver = ipopt_solver("gain_tuning", nlp, ipopt_options(o.tol, exact_bounds=False))
+        self._solver = ipopt_solver("gain_tuning", nlp, ipopt_options(o.tol, o.max_iter, exact_bounds=False))
         self._cost = ca.Function("closed_loop_cost", [w, p], [J])
         self._grid = np.linspace(0.0, o.horizon, o.nodes + 1)
 
@@ -126,17 +143,19 @@ class GainTuningProblem:
                               np.full(self._n["tau"], -tmax)])
         ubg = np.concatenate([np.zeros(self._n["defects"]), np.full(self._n["phi"], body.phi0), tol3,
                               np.full(self._n["tau"], tmax)])
-        start = time.perf_counter()
-        sol = self._solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=body.to_vector())
-        elapsed = time.perf_counter() - start
-        stats = self._solver.stats()
-        K = np.asarray(sol["x"]).ravel()[-3:]
+        run = call_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, body.to_vector())
+        K = run.w[-3:].copy()
+        states = run.w[:nX].reshape(-1, 4)
         if J_open is None:
             J_open = LiftoffProblem().solve(body).J
-        return TuningResult(K=K, J=float(sol["f"]), J_open=J_open,
-                            J_paper=self.closed_loop_cost(body, PAPER_K), status=stats["return_status"],
-                            success=bool(stats["success"]), message=solver_message(stats["return_status"]),
-                            solve_time_s=elapsed, options=o.model_dump())
+        trajectory = pd.DataFrame({"t": self._grid, "phi": states[:, 0], "dphi": states[:, 1],
+                                   "theta": states[:, 2], "dtheta": states[:, 3],
+                                   "tau": -states[:, [0, 1, 3]] @ K})
+        return TuningResult(K=K, J=float(self._cost(run.w, body.to_vector())), J_open=J_open,
+                            J_paper=self.closed_loop_cost(body, PAPER_K), status=run.status,
+                            success=run.success, message=run.message, method="hermite-simpson",
+                            nodes=o.nodes, solve_time_s=run.elapsed_s, iterations=run.iterations,
+                            options=o.model_dump(), trajectory=trajectory)
 
 
 def tune_gains(body: WheelieBody, options: TuningOptions | None = None, K0=None) -> TuningResult:

@@ -13,8 +13,8 @@ exact terminal state), in %.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
@@ -22,7 +22,7 @@ import pandas as pd
 
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
-from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
+from wheeliekit.ocp.core import OcpResult, call_ipopt, ipopt_options, ipopt_solver
 from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
 from wheeliekit.ocp.robust_tuning import check_user_box, scenario_params, scenario_points
 from wheeliekit.ocp.transcription import hermite_simpson
@@ -37,30 +37,42 @@ SCENARIO_COLUMNS = {
 }
 
 
-@dataclass(frozen=True)
-class RobustLiftoffResult:
-    """One torque pattern for S users; J is every user's ∫τ² [N²·s]."""
+@dataclass(frozen=True, kw_only=True)
+class RobustLiftoffResult(OcpResult):
+    """One torque pattern for S users, with OcpResult's status and message; J is every user's ∫τ²
+    [N²·s]. The trajectory is the pattern (t [s], tau [N·m]); ``to_frame`` gives the scenarios (the
+    box point and SCENARIO_COLUMNS). A failed solve keeps IPOPT's last iterate (``to_dict`` gives J
+    and the regrets only under ``last_iterate``)."""
 
-    J: float
+    SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ("J", "J_mean", "J_worst", "peak_torque", "regret_max",
+                                                  "regret_mean")
+    FRAME: ClassVar[str] = "scenarios"
+
+    J: float  # N²·s
     peak_torque: float  # N·m
     regret_max: float  # %
     regret_mean: float  # %
-    pattern: pd.DataFrame  # t [s], tau [N·m]
     scenarios: pd.DataFrame  # the box point and SCENARIO_COLUMNS
-    status: str
-    success: bool
-    message: str
-    solve_time_s: float
-    options: dict
 
-    def to_frame(self) -> pd.DataFrame:
-        return self.scenarios.copy()
+    @property
+    def J_mean(self) -> float:
+        """The mean of the users' efforts [N²·s]: every user's is J (one pattern, one effort)."""
+        return self.J
+
+    @property
+    def J_worst(self) -> float:
+        """The largest of the users' efforts [N²·s]: J."""
+        return self.J
+
+    @property
+    def pattern(self) -> pd.DataFrame:
+        """The shared torque pattern: t [s], tau [N·m]."""
+        return self.trajectory
 
     def to_dict(self) -> dict:
-        return {"J": self.J, "J_mean": self.J, "J_worst": self.J, "peak_torque": self.peak_torque,
-                "regret_max": self.regret_max, "regret_mean": self.regret_mean, "S": len(self.scenarios),
-                "status": self.status, "success": self.success, "message": self.message,
-                "solve_time_s": self.solve_time_s, "options": self.options,
+        """J, the peak torque and regrets, the scenarios and the solver's report, JSON-safe."""
+        out = self.solution_dict(("J", "J_mean", "J_worst", "peak_torque", "regret_max", "regret_mean"))
+        return {**out, "S": len(self.scenarios), "options": self.options,
                 "scenarios": self.scenarios.to_dict(orient="records"), "columns": SCENARIO_COLUMNS}
 
 
@@ -111,12 +123,9 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
     x0[nx * S:] = np.mean([np.interp(col.u_time * horizon, r.trajectory["t"], r.trajectory["tau"])
                            for r in own], axis=0)
     P_val = np.array([b.to_vector() for b in bodies]).T.ravel(order="F")
-    start = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), p=P_val)
-    elapsed = time.perf_counter() - start
-    stats = solver.stats()
-    wv = np.asarray(sol["x"]).ravel()
-    tau, J = wv[nx * S:], float(sol["f"])
+    run = call_ipopt(solver, x0, lbx, ubx, np.concatenate(lbg), np.concatenate(ubg), P_val)
+    wv = run.w
+    tau, J = wv[nx * S:], float(J_fn(wv[nx * S:]))
     J_own = np.array([r.J for r in own])
     ends = np.array([wv[s * nx + nx - 4: s * nx + nx] for s in range(S)])
     frame = pd.concat([points.reset_index(drop=True), pd.DataFrame({
@@ -125,8 +134,8 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
     return RobustLiftoffResult(
         J=J, peak_torque=float(np.max(np.abs(tau))), regret_max=float(frame["regret_pct"].max()),
         regret_mean=float(frame["regret_pct"].mean()),
-        pattern=pd.DataFrame({"t": col.u_time * horizon, "tau": tau}), scenarios=frame,
-        status=stats["return_status"], success=bool(stats["success"]), message=solver_message(stats["return_status"]),
-        solve_time_s=elapsed, options={"nodes": N, "horizon": horizon, "torque_max": torque_max,
+        trajectory=pd.DataFrame({"t": col.u_time * horizon, "tau": tau}), scenarios=frame,
+        status=run.status, success=run.success, message=run.message, method="hermite-simpson", nodes=N,
+        solve_time_s=run.elapsed_s, iterations=run.iterations, options={"nodes": N, "horizon": horizon, "torque_max": torque_max,
                                        "phi_tol": phi_tol, "dphi_tol": dphi_tol, "dtheta_tol": dtheta_tol,
                                        "seed": seed, "box": {k: list(v) for k, v in box.items()}})

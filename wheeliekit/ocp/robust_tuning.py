@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
@@ -31,7 +32,7 @@ from wheeliekit.errors import ConfigError, UnknownNameError
 from wheeliekit.models import PARAM_NAMES, compose
 from wheeliekit.models.wheelie import phase2
 from wheeliekit.ocp.gain_tuning import GainTuningProblem, TuningOptions
-from wheeliekit.ocp.core import ipopt_options, ipopt_solver, solver_message
+from wheeliekit.ocp.core import OcpResult, call_ipopt, ipopt_options, ipopt_solver
 from wheeliekit.ocp.transcription import hermite_simpson
 from wheeliekit.params import WheelieParams
 
@@ -90,41 +91,37 @@ def check_user_box(box: dict, base: WheelieParams) -> None:
             base.replace(**{name: v})
 
 
-@dataclass(frozen=True)
-class RobustTuningResult:
-    """One K for S users, with the efforts it is judged by (N²·s) and each user's regret (%)."""
+@dataclass(frozen=True, kw_only=True)
+class RobustTuningResult(OcpResult):
+    """One K for S users, with the efforts it is judged by (N²·s) and each user's regret (%), and
+    OcpResult's status and message; ``to_frame`` gives the scenarios (one row per user: the box
+    point and SCENARIO_COLUMNS). A failed solve keeps IPOPT's last iterate (``to_dict`` gives K and
+    the efforts only under ``last_iterate``)."""
 
-    K: np.ndarray
-    objective: str
+    SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ("K", "J_mean", "J_worst", "regret_max", "regret_mean")
+    FRAME: ClassVar[str] = "scenarios"
+
+    K: np.ndarray  # (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])
+    objective: str  # "mean" or "worst"
     J_mean: float  # mean over scenarios of J_s(K) [N²·s]
     J_worst: float  # max over scenarios of J_s(K) [N²·s]
     J_mean_paper: float  # the paper's K on the same scenarios [N²·s]
-    J_worst_paper: float
+    J_worst_paper: float  # [N²·s]
     regret_max: float  # max_s regret_s [%]
     regret_mean: float  # [%]
     paper_settled: int  # scenarios on which the paper's K meets the constraints
     scenarios: pd.DataFrame  # one row per user: the box point and SCENARIO_COLUMNS
-    status: str
-    success: bool
-    message: str
-    solve_time_s: float  # the robust NLP only [s]
     build_time_s: float  # building the robust NLP [s]
-    box: dict
-    options: dict
-
-    def to_frame(self) -> pd.DataFrame:
-        return self.scenarios.copy()
+    box: dict  # {dotted name: (low, high)}
 
     def to_dict(self) -> dict:
-        return {"K": [float(k) for k in self.K], "objective": self.objective,
-                "S": len(self.scenarios), "J_mean": self.J_mean, "J_worst": self.J_worst,
-                "J_mean_paper": self.J_mean_paper, "J_worst_paper": self.J_worst_paper,
-                "regret_max": self.regret_max, "regret_mean": self.regret_mean,
-                "paper_settled": self.paper_settled, "status": self.status, "success": self.success,
-                "message": self.message, "solve_time_s": self.solve_time_s,
-                "build_time_s": self.build_time_s,
-                "box": {k: list(v) for k, v in self.box.items()}, "options": self.options,
-                "scenarios": self.scenarios.to_dict(orient="records"), "columns": SCENARIO_COLUMNS}
+        """K, the efforts and regrets, the scenarios and the solver's report, JSON-safe."""
+        out = self.solution_dict(("K", "objective", "J_mean", "J_worst", "J_mean_paper", "J_worst_paper",
+                                  "regret_max", "regret_mean", "paper_settled", "build_time_s"))
+        (out if self.success else out["last_iterate"])["K"] = [float(k) for k in self.K]
+        return {**out, "S": len(self.scenarios), "box": {k: list(v) for k, v in self.box.items()},
+                "options": self.options, "scenarios": self.scenarios.to_dict(orient="records"),
+                "columns": SCENARIO_COLUMNS}
 
 
 class RobustTuningProblem:
@@ -179,7 +176,7 @@ class RobustTuningProblem:
         nlp = {"x": self._w, "f": f, "g": ca.vertcat(*g), "p": ca.vec(P)}
         keep = list(parts.values()) if o.torque_max is not None else list(parts.values())[:3]
         self._nlp, derivatives = nlp, self._derivatives(Xs, K, p, J, ca.vertcat(*keep), nlp)
-        self._solver = ipopt_solver("robust_tuning", nlp, ipopt_options(o.tol, exact_bounds=False), **derivatives)
+        self._solver = ipopt_solver("robust_tuning", nlp, ipopt_options(o.tol, o.max_iter, exact_bounds=False), **derivatives)
         self.single = GainTuningProblem(o)  # each user's own optimum, same mesh and constraints
         self.build_time_s = time.perf_counter() - start
 
@@ -259,7 +256,8 @@ class RobustTuningProblem:
         return bool(ok and np.all(np.abs(states[late][:, [0, 1, 3]]) <= tols * (1 + 1e-3)))
 
     def solve(self, params: list[WheelieParams], K0=None, own: bool = True):
-        """Robust K for the S users ``params``; with ``own`` also each user's own tuned K (regret)."""
+        """Robust K for the S users ``params``; with ``own`` also each user's own tuned K (regret).
+        Returns (the scenarios' frame of SCENARIO_COLUMNS, K, IPOPT's ``IpoptOutcome``)."""
         if len(params) != self.S:
             raise ConfigError(f"{len(params)} users given to a problem built for S = {self.S}")
         bodies = [compose(q) for q in params]
@@ -272,12 +270,8 @@ class RobustTuningProblem:
         if self.objective == "worst":  # t = the largest J_s of the start
             x0.append([float(np.asarray(self._efforts(np.concatenate([x0[0], K0, [0.0]]), P)).max())])
         lbx, ubx, lbg, ubg = self._bounds([b.phi0 for b in bodies])
-        start = time.perf_counter()
-        sol = self._solver(x0=np.concatenate([np.ravel(v) for v in x0]), lbx=lbx, ubx=ubx,
-                           lbg=lbg, ubg=ubg, p=P)
-        elapsed = time.perf_counter() - start
-        stats = self._solver.stats()
-        w = np.asarray(sol["x"]).ravel()
+        run = call_ipopt(self._solver, np.concatenate([np.ravel(v) for v in x0]), lbx, ubx, lbg, ubg, P)
+        w = run.w
         K = w[self._nx * self.S: self._nx * self.S + 3]
         Js = np.asarray(self._efforts(w, P)).ravel()
         peaks = [float(self._peak(w[s * self._nx:(s + 1) * self._nx], K, bodies[s].to_vector()))
@@ -293,7 +287,7 @@ class RobustTuningProblem:
                              paper_vs_robust_pct=(J_paper - Js) / Js * 100.0, peak_torque_robust=peaks,
                              paper_settled=[self._settled(b, st) for b, st in zip(bodies, paper_states)],
                              own_success=own_ok))
-        return frame, K, stats, elapsed
+        return frame, K.copy(), run
 
 
 def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
@@ -307,7 +301,7 @@ def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
     points = scenario_points(box, scenarios, seed)
     params = scenario_params(base, points)
     problem = RobustTuningProblem(scenarios, objective, options)
-    frame, K, stats, elapsed = problem.solve(params, K0, own)
+    frame, K, run = problem.solve(params, K0, own)
     frame = pd.concat([points.reset_index(drop=True), frame.reset_index(drop=True)], axis=1)
     Js, Jp = frame["J_robust"].to_numpy(), frame["J_paper"].to_numpy()
     return RobustTuningResult(
@@ -316,7 +310,7 @@ def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
         regret_max=float(np.nanmax(frame["regret_pct"])) if own else float("nan"),
         regret_mean=float(np.nanmean(frame["regret_pct"])) if own else float("nan"),
         paper_settled=int(frame["paper_settled"].sum()), scenarios=frame,
-        status=stats["return_status"], success=bool(stats["success"]),
-        message=solver_message(stats["return_status"]), solve_time_s=elapsed,
+        status=run.status, success=run.success, message=run.message, method="hermite-simpson",
+        nodes=problem.options.nodes, solve_time_s=run.elapsed_s, iterations=run.iterations, trajectory=None,
         build_time_s=problem.build_time_s, box={k: tuple(map(float, v)) for k, v in box.items()},
         options={**problem.options.model_dump(), "seed": seed})
