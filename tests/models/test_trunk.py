@@ -18,9 +18,11 @@ from wheeliekit.models.liftoff_torque import liftoff_torque_of
 RNG = np.random.default_rng(16)
 
 
-@pytest.fixture(scope="module", params=[0.0, 0.06], ids=["offset0", "offset6cm"])
+@pytest.fixture(scope="module", params=[(0.0, 0.0), (0.06, 0.0), (0.06, 0.12), (0.0, -0.3)],
+                ids=["offset0", "offset6cm", "offset6cm-uphill", "offset0-downhill"])
 def params(request, nominal):
-    return nominal.replace(**{"user.offset": request.param, "chair.rolling_resistance": 0.01,
+    offset, slope = request.param
+    return nominal.replace(**{"user.offset": offset, "chair.rolling_resistance": 0.01, "slope": slope,
                               "chair.frontal_area": 0.5, "chair.caster_inertia": 0.01})
 
 
@@ -55,9 +57,11 @@ def test_kinetic_energy_matches_the_positions_of_the_bodies(params):
         assert T == pytest.approx(float(T_pos(qv, qdv)), rel=1e-12)
 
 
-def test_unforced_energy_is_conserved(nominal):
-    """τ = τ_h = 0, no resistance, no backrest: E = T + V drifts < 1e-9 over 2 s."""
-    body = replace(compose_trunk(nominal), k_b=0.0, c_b=0.0)
+@pytest.mark.parametrize("slope", [0.0, 0.15])
+def test_unforced_energy_is_conserved(nominal, slope):
+    """τ = τ_h = 0, no resistance, no backrest: E = T + V drifts < 1e-9 over 2 s, on level ground
+    and on a slope (V then includes the climb along it)."""
+    body = replace(compose_trunk(nominal.replace(slope=slope)), k_b=0.0, c_b=0.0)
     p = body.to_vector()
     f = trunk_phase2()
     energy = trunk_lagrangian()

@@ -1,7 +1,9 @@
 """Composition of user + chair into the phase-2 upper body (seed 000 eqs 60–61, appendix 6.1).
 
 The upper body is the user plus the chair frame without rear wheels (paper §2.1). Its centre of
-mass relative to the rear axle gives l and φ0; its inertia about that centre of mass is Jc.
+mass relative to the rear axle gives l and φ0; its inertia about that centre of mass is Jc. Every
+position is in the chair's frame — x along the ground, y normal to it — so φ0 and l do not depend
+on the ground's slope, which the models take as the separate parameter ``slope``.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from wheeliekit.params.wheelie import WheelieParams
 
 # Order of the symbolic models' parameter vector p.
 PARAM_NAMES = ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "f_w", "caster_term", "drag_factor",
-               "M_total")
+               "M_total", "slope")
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,7 @@ class WheelieBody:
     drag_factor: float  # kg/m, ½·D·A·C_D (eq 44)
     wheelbase: float  # m
     hip_above_axle: float  # m
+    slope: float = 0.0  # rad, ground inclination α, + up the direction of travel
 
     def to_vector(self) -> list[float]:
         """The symbolic models' parameter vector, in PARAM_NAMES order."""
@@ -48,7 +51,7 @@ class WheelieBody:
 
     def coefficients(self) -> dict:
         """The phase-2 coefficients actually used, named as in eqs 34/38."""
-        return {k: float(getattr(self, k)) for k in ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0")}
+        return {k: float(getattr(self, k)) for k in ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0", "slope")}
 
 
 def compose(params: WheelieParams) -> WheelieBody:
@@ -73,5 +76,5 @@ def compose(params: WheelieParams) -> WheelieBody:
         M_total=Mc + Mr, f_w=chair.rolling_resistance,
         caster_term=2.0 * chair.caster_inertia / chair.caster_radius ** 2,
         drag_factor=0.5 * chair.air_density * chair.frontal_area * chair.drag_coefficient,
-        wheelbase=chair.wheelbase, hip_above_axle=chair.hip_height - R,
+        wheelbase=chair.wheelbase, hip_above_axle=chair.hip_height - R, slope=params.slope,
     )

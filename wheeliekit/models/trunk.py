@@ -13,7 +13,10 @@ pen = max(0, ψ_b − ψ) (Hunt–Crossley contact, n = 2). Phase 2 (eqs 34/38 e
 (φ ≡ φ0), the trunk is free, and the φ row gives the casters' normal force N_f (lift-off: N_f = 0,
 eqs 41–42 with the trunk's reaction). With ψ held the model is eqs 34/38 (tests, to 1e-12).
 Coordinates of points are in the frame, relative to the rear axle with four wheels down, x forward,
-y up, in metres; p is ordered as TRUNK_PARAM_NAMES.
+y up, in metres; p is ordered as TRUNK_PARAM_NAMES. On a slope α (p["slope"], + up the direction of
+travel) x runs along the ground and y normal to it, as in models/wheelie.py: gravity has components
+g·cos α along −y and g·sin α along −x, V = g·Σ m·(y·cos α + x·sin α), and rolling resistance acts
+on the normal force, g·cos α. With α = 0 every expression evaluates as on level ground.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.params.wheelie import WheelieParams
 
 TRUNK_PARAM_NAMES = ("Mb", "Jb", "xb", "yb", "mh", "Jh", "xh", "yh", "ch", "R", "Mr", "JR", "g",
-                     "f_w", "caster_term", "drag_factor", "L", "phi0", "psi_b", "k_b", "c_b")
+                     "f_w", "caster_term", "drag_factor", "L", "phi0", "psi_b", "k_b", "c_b", "slope")
 TRUNK_STATES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi")  # phase 2
 TRUNK_PHASE1_STATES = ("theta", "dtheta", "psi", "dpsi")  # φ = φ0, φ̇ = 0 on the casters
 
@@ -66,7 +69,7 @@ class TrunkBody:
         r = self.rigid
         values = {**asdict(self), "R": r.R, "Mr": r.Mr, "JR": r.JR, "g": r.g, "f_w": r.f_w,
                   "caster_term": r.caster_term, "drag_factor": r.drag_factor, "L": r.wheelbase,
-                  "phi0": r.phi0}
+                  "phi0": r.phi0, "slope": r.slope}
         return [float(values[name]) for name in TRUNK_PARAM_NAMES]
 
     def coefficients(self) -> dict:
@@ -194,7 +197,11 @@ def trunk_lagrangian() -> ca.Function:
                   + P["mh"] * (P["xh"] ** 2 + P["yh"] ** 2)) * dphi ** 2
          + 0.5 * (P["Jh"] + P["mh"] * P["ch"] ** 2) * dhat ** 2
          + P["mh"] * dphi * dhat * hip_dot_hat)
-    V = P["g"] * (P["Mb"] * base_y + P["mh"] * (hip_y + hat_y))
+    base_x = P["xb"] * ca.cos(alpha) + P["yb"] * ca.sin(alpha)  # along the ground from the axle
+    hat_x = P["xh"] * ca.cos(alpha) + P["yh"] * ca.sin(alpha) + P["ch"] * ca.sin(alpha + psi)
+    slope, travelled = P["slope"], P["R"] * q[0]
+    V = (P["g"] * ca.cos(slope) * (P["Mb"] * base_y + P["mh"] * (hip_y + hat_y))
+         + P["g"] * ca.sin(slope) * (P["Mb"] * base_x + P["mh"] * hat_x + (P["Mb"] + P["mh"] + P["Mr"]) * travelled))
     M = ca.hessian(T, qd)[0]
     b = ca.jtimes(M @ qd, q, qd) - ca.gradient(T, q) + ca.gradient(V, q)
     return ca.Function("trunk_lagrangian", [q, qd, p], [M, b, T + V], ["q", "qd", "p"], ["M", "b", "E"])
@@ -209,7 +216,7 @@ def _backrest(P, psi, dpsi):
 def _generalised_forces(P, q, qd, u, w):
     """Q of τ (wheel vs frame), τ_h and the backrest (HAT vs frame), rolling resistance (eq 43) and
     w = (F, d): a horizontal force F on the upper body at d from the axle along φ, as phase 2's w."""
-    rolling = P["f_w"] * (P["Mb"] + P["mh"] + P["Mr"]) * P["g"] * ca.tanh(qd[0] / SIGN_SMOOTHING)
+    rolling = P["f_w"] * (P["Mb"] + P["mh"] + P["Mr"]) * P["g"] * ca.cos(P["slope"]) * ca.tanh(qd[0] / SIGN_SMOOTHING)
     return ca.vertcat(u[0] - rolling * P["R"] + w[0] * P["R"], -u[0] + w[0] * w[1] * ca.cos(q[1]),
                       u[1] + _backrest(P, q[2], qd[2]))
 
@@ -274,3 +281,17 @@ def trunk_com() -> ca.Function:
     base, hat = _positions(P, ca.vertcat(0, phi, psi))
     com = (P["Mb"] * base + P["mh"] * hat) / (P["Mb"] + P["mh"]) - ca.vertcat(0, P["R"])
     return ca.Function("trunk_com", [phi, psi, p], [com[0], com[1]], ["phi", "psi", "p"], ["x", "y"])
+
+
+@lru_cache(maxsize=None)
+def trunk_balance() -> ca.Function:
+    """r = f(φ, ψ, p) [m]: zero when the upper body, at rest on the rear wheels, is balanced on the
+    slope α by the motor torque that holds the chair still (models.wheelie.slope_balance):
+    r = x·cos α − y·sin α − (Mb + mh + Mr)·R·sin α / (Mb + mh), with (x, y) trunk_com's centre of
+    mass. Level ground: r = x, the balance of the lift-off's final condition."""
+    phi, psi, p = ca.SX.sym("phi"), ca.SX.sym("psi"), ca.SX.sym("p", len(TRUNK_PARAM_NAMES))
+    P = _P(p)
+    x, y = trunk_com()(phi, psi, p)
+    slope, upper = P["slope"], P["Mb"] + P["mh"]
+    r = x * ca.cos(slope) - y * ca.sin(slope) - (upper + P["Mr"]) * P["R"] * ca.sin(slope) / upper
+    return ca.Function("trunk_balance", [phi, psi, p], [r], ["phi", "psi", "p"], ["r"])

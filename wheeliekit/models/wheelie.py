@@ -5,10 +5,20 @@ Phase 2 (rear wheels only, 2 DOF): eqs 34 and 38. Lift-off: eqs 42 and 62. Touch
 caster impact that keeps the wheel row of the generalised momentum.
 Signs: θ > 0 rolls forward; φ > 0 leans the upper body forward of the axle; τ > 0 drives forward
 and, by reaction, pitches the upper body back (eq 38).  p is ordered as composition.PARAM_NAMES.
+
+The ground may slope: α = p["slope"] [rad], + up the direction of travel. Every angle and position
+is in the chair's frame (x along the ground, y normal to it; φ from the ground's normal), so φ0, the
+casters' contact and the mass matrix are those of level ground, and gravity, turned into that
+frame, has components g·cos α normal to the ground and g·sin α down it. From the potential
+V = (Mc + Mr)·g·R·θ·sin α + Mc·g·l·cos(φ − α): the θ row gains −(Mc + Mr)·g·R·sin α, the φ row's
+Mc·g·l·sin φ becomes Mc·g·l·sin(φ − α), and the normal forces — and with them rolling resistance
+(eq 43) — carry cos α. With α = 0 every expression evaluates exactly as on level ground (cos 0 = 1,
+sin 0 = 0 multiply and add exactly).
 """
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import casadi as ca
@@ -40,10 +50,12 @@ def phase2() -> ca.Function:
     P = _params(p)
     phi, dphi, dtheta = x[0], x[1], x[3]
     F, d = w[0], w[1]
-    rolling = P["f_w"] * (P["Mc"] + P["Mr"]) * P["g"] * ca.tanh(dtheta / SIGN_SMOOTHING)
+    slope = P["slope"]
+    rolling = P["f_w"] * (P["Mc"] + P["Mr"]) * P["g"] * ca.cos(slope) * ca.tanh(dtheta / SIGN_SMOOTHING)
     rhs = ca.vertcat(
-        u - rolling * P["R"] + P["Mc"] * P["R"] * P["l"] * dphi ** 2 * ca.sin(phi) + F * P["R"],
-        -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi) + F * d * ca.cos(phi),
+        u - rolling * P["R"] + P["Mc"] * P["R"] * P["l"] * dphi ** 2 * ca.sin(phi) + F * P["R"]
+        - (P["Mc"] + P["Mr"]) * P["g"] * P["R"] * ca.sin(slope),
+        -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi - slope) + F * d * ca.cos(phi),
     )
     acc = ca.solve(_mass_matrix(P, phi), rhs)
     xdot = ca.vertcat(dphi, acc[1], dtheta, acc[0])
@@ -65,36 +77,49 @@ def caster_impact() -> ca.Function:
 
 @lru_cache(maxsize=None)
 def phase2_energy() -> ca.Function:
-    """Kinetic + potential energy of phase 2 (J): conserved when τ = F = f_w = 0."""
+    """Kinetic + potential energy of phase 2 (J): conserved when τ = F = f_w = 0. The potential is
+    measured from the axle's start along the slope: (Mc + Mr)·g·R·θ·sin α + Mc·g·l·cos(φ − α)."""
     x, p = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES))
     P = _params(p)
     qdot = ca.vertcat(x[3], x[1])
-    energy = 0.5 * ca.dot(qdot, _mass_matrix(P, x[0]) @ qdot) + P["Mc"] * P["g"] * P["l"] * ca.cos(x[0])
+    slope = P["slope"]
+    energy = (0.5 * ca.dot(qdot, _mass_matrix(P, x[0]) @ qdot) + P["Mc"] * P["g"] * P["l"] * ca.cos(x[0] - slope)
+              + (P["Mc"] + P["Mr"]) * P["g"] * P["R"] * x[2] * ca.sin(slope))
     return ca.Function("wheelie_phase2_energy", [x, p], [energy], ["x", "p"], ["E"])
 
 
 @lru_cache(maxsize=None)
 def phase1() -> ca.Function:
-    """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed, horizontal push F): eq 19, 43 and 44."""
+    """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed, push F along the ground): eqs 19, 43 and 44,
+    on a slope α: rolling resistance on the normal force M·g·cos α and the weight's component
+    M·g·sin α down the slope."""
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     P = _params(p)
     v = P["R"] * x[1]
+    slope = P["slope"]
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]  # eq 19
-    rolling = P["f_w"] * P["M_total"] * P["g"] * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
+    rolling = P["f_w"] * P["M_total"] * P["g"] * ca.cos(slope) * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
     drag = P["drag_factor"] * (v - w[0]) * ca.fabs(v - w[0])  # eq 44, signed
-    vdot = (u / P["R"] + w[1] - rolling - drag) / inertia
+    vdot = (u / P["R"] + w[1] - rolling - drag - P["M_total"] * P["g"] * ca.sin(slope)) / inertia
     return ca.Function("wheelie_phase1", [x, u, p, w], [ca.vertcat(x[1], vdot / P["R"])],
                        ["x", "tau", "p", "w"], ["xdot"])
 
 
 @lru_cache(maxsize=None)
 def liftoff() -> ca.Function:
-    """(a_nf, τ_nf) = f(p, dx_cg, h_cg): eq 42 and eq 62 with F_R + F_r = f_w·M·g (eq 43)."""
+    """(a_nf, τ_nf) = f(p, dx_cg, h_cg): eq 42 and eq 62 with F_R + F_r = f_w·M·g (eq 43).
+
+    On a slope α (dx_cg, h_cg in the chair's frame) the casters unload when the moment of the
+    weight's normal component about the rear contact, M·g·cos α·dx, is met by that of the inertial
+    force and the weight's component down the slope, M·(a + g·sin α)·h: a_nf = g·cos α·dx/h − g·sin α;
+    the torque adds the rolling resistance on g·cos α and the weight's pull down the slope."""
     p, dx, h = ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("dx_cg"), ca.SX.sym("h_cg")
     P = _params(p)
-    accel = P["g"] * dx / h
+    slope = P["slope"]
+    accel = P["g"] * ca.cos(slope) * dx / h - P["g"] * ca.sin(slope)
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]
-    torque = P["R"] * (inertia * accel + P["f_w"] * P["M_total"] * P["g"])
+    torque = P["R"] * (inertia * accel + P["f_w"] * P["M_total"] * P["g"] * ca.cos(slope)
+                       + P["M_total"] * P["g"] * ca.sin(slope))
     return ca.Function("wheelie_liftoff", [p, dx, h], [accel, torque],
                        ["p", "dx_cg", "h_cg"], ["accel", "tau"])
 
@@ -106,13 +131,35 @@ def front_normal_force() -> ca.Function:
     w = (F, d) as in phase 2. Phase 1 is phase 2 held at φ = φ0, φ̇ = 0 by the casters (at
     horizontal distance L from the axle): eq 38 with φ̈ = 0 and θ̈ from eq 19 gives the constraint
     force. N_f = 0 is lift-off; unlike eqs 41–42 this keeps the wheels' spin inertia and puts
-    their weight on the axle.
+    their weight on the axle. On a slope the weight's moment is Mc·g·l·sin(φ0 − α) (module docstring).
     """
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
     P = _params(p)
     theta_ddot = phase1()(x, u, p, ca.vertcat(0, w[0]))[1]  # eq 19, no wind
     m12 = _mass_matrix(P, phi0)[0, 1]
-    moment = -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi0) + w[0] * w[1] * ca.cos(phi0) - m12 * theta_ddot
+    moment = (-u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi0 - P["slope"]) + w[0] * w[1] * ca.cos(phi0)
+              - m12 * theta_ddot)
     return ca.Function("wheelie_front_normal", [x, u, p, w, phi0, L], [moment / L],
                        ["x", "tau", "p", "w", "phi0", "L"], ["N_f"])
+
+
+def slope_balance(body) -> tuple[float, float]:
+    """(φ*, τ*): the frame angle [rad, from the ground's normal] and the motor torque [N·m] that hold
+    the chair still on its rear wheels on the slope α = body.slope.
+
+    At rest the θ row needs τ* = (Mc + Mr)·g·R·sin α (the weight's pull down the slope) and the φ row
+    τ* = Mc·g·l·sin(φ* − α): φ* = α + asin((Mc + Mr)·R·sin α / (Mc·l)) — the upper body a little
+    forward of the vertical above the axle, so that its weight's moment balances the motor's
+    reaction. Level ground: (0, 0) exactly. NaN when the motor's reaction cannot be balanced."""
+    a = float(body.slope)
+    tau = (body.Mc + body.Mr) * body.g * body.R * math.sin(a)
+    ratio = tau / (body.Mc * body.g * body.l)
+    phi = a + math.asin(ratio) if abs(ratio) <= 1.0 else float("nan")
+    return phi, tau
+
+
+def four_wheel_holding_torque(body) -> float:
+    """The motor torque [N·m] that holds the chair still with four wheels down on the slope α
+    (eq 19 at rest): M_total·g·R·sin α (rolling resistance does not act at rest)."""
+    return body.M_total * body.g * body.R * math.sin(float(body.slope))

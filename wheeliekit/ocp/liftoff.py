@@ -3,6 +3,8 @@
 min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
 φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free: the paper fixes no final wheel angle), tf ≤ tf_max, and φ ≤ φ0 (the front
 wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
+On a slope α (``body.slope``) the final φ is the balance φ* of models.wheelie.slope_balance (the
+chair held still by the motor; φ measured from the ground's normal), 0 on level ground.
 
 A warm start from a converged result of the same problem restarts IPOPT from that result's primal
 and dual solution (``warm_start_init_point``, a small barrier parameter): about 4–5 iterations
@@ -20,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
-from wheeliekit.models.wheelie import PHASE2_STATES, phase2
+from wheeliekit.models.wheelie import PHASE2_STATES, phase2, slope_balance
 from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess,
                                  ipopt_options, ipopt_solver, warm_restart_solver)
 from wheeliekit.ocp.transcription import transcribe
@@ -154,8 +156,9 @@ class LiftoffProblem:
         ubx = np.tile([body.phi0, inf, inf, inf], nX)
         lbx[:4] = ubx[:4] = [body.phi0, 0.0, 0.0, 0.0]
         last = 4 * (nX - 1)
-        for i in (0, 1, 3):  # φ, φ̇, θ̇ at tf; θ free
+        for i in (1, 3):  # φ̇, θ̇ at tf; θ free
             lbx[last + i] = ubx[last + i] = 0.0
+        lbx[last] = ubx[last] = slope_balance(body)[0]  # φ at tf: balance (0 on level ground)
         tmax = o.torque_max if o.torque_max is not None else inf
         lbx = np.concatenate([lbx, np.full(self.nu_vars, -tmax)])
         ubx = np.concatenate([ubx, np.full(self.nu_vars, tmax)])

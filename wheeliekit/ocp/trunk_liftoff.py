@@ -28,7 +28,7 @@ from pydantic import Field, model_validator
 
 from wheeliekit.errors import ParameterError
 from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
-                                     compose_trunk, trunk_com, trunk_lagrangian, trunk_phase1,
+                                     compose_trunk, trunk_balance, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
 from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess, ipopt_options,
@@ -183,7 +183,7 @@ class TrunkLiftoffProblem:
         add("dpsi", [x[3] for x in extra1] + [x[5] for x in extra2])
         add("phi", [x[0] for x in extra2])
         xN = c2.X[-1]
-        add("balance", [trunk_com()(xN[0], xN[4], p)[0]])
+        add("balance", [trunk_balance()(xN[0], xN[4], p)])
         # Balance is an equilibrium: the hip holds the trunk still there, within its bound, with the
         # backrest's push: τ_h = ∂V/∂ψ − τ_b at rest (the ψ row of M·q̈ + b = Q with q̇ = q̈ = 0).
         rest = ca.vertcat(xN[0], 0, xN[2], 0, xN[4], 0)
@@ -431,7 +431,8 @@ def energy_balance(traj: pd.DataFrame, body: TrunkBody, integral) -> dict:
     P = body.coefficients()
     th, dth, dphi, dpsi = (traj[c].to_numpy() for c in ("theta", "dtheta", "dphi", "dpsi"))
     one = traj["phase"].to_numpy() == 1
-    rolling = P["f_w"] * (P["Mb"] + P["mh"] + P["Mr"]) * P["g"] * np.tanh(dth / SIGN_SMOOTHING) * P["R"] * dth
+    rolling = (P["f_w"] * (P["Mb"] + P["mh"] + P["Mr"]) * P["g"] * np.cos(P["slope"]) * np.tanh(dth / SIGN_SMOOTHING)
+               * P["R"] * dth)
     v = P["R"] * dth
     drag = np.where(one, P["drag_factor"] * v * np.abs(v) * P["R"] * dth, 0.0)
     work = {"motor_work": integral(traj["tau"].to_numpy() * (dth - dphi)),
