@@ -3,8 +3,10 @@
 min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
 φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free: the paper fixes no final wheel angle), tf ≤ tf_max, and φ ≤ φ0 (the front
 wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
-On a slope α (``body.slope``) the final φ is the balance φ* of models.wheelie.slope_balance (the
-chair held still by the motor; φ measured from the ground's normal), 0 on level ground.
+On a slope α (``body.slope``) the final φ is the balance φ* of models.wheelie.slope_balance (φ
+measured from the ground's normal) and the final torque the τ* that holds the chair still there, so
+that the end is an equilibrium; on level ground the paper's problem is kept as it is — φ(tf) = 0
+and τ(tf) free (it comes out at −0.03 N·m, an equilibrium to that).
 
 A warm start from a converged result of the same problem restarts IPOPT from that result's primal
 and dual solution (``warm_start_init_point``, a small barrier parameter): about 4–5 iterations
@@ -160,8 +162,10 @@ class LiftoffProblem:
             lbx[last + i] = ubx[last + i] = 0.0
         lbx[last] = ubx[last] = slope_balance(body)[0]  # φ at tf: balance (0 on level ground)
         tmax = o.torque_max if o.torque_max is not None else inf
-        lbx = np.concatenate([lbx, np.full(self.nu_vars, -tmax)])
-        ubx = np.concatenate([ubx, np.full(self.nu_vars, tmax)])
+        lbu, ubu = np.full(self.nu_vars, -tmax), np.full(self.nu_vars, tmax)
+        if body.slope != 0.0:  # held still at tf: τ(tf) = τ*, so that the balance is an equilibrium
+            lbu[-1] = ubu[-1] = slope_balance(body)[1]
+        lbx, ubx = np.concatenate([lbx, lbu]), np.concatenate([ubx, ubu])
         if o.free_tf:
             lbx, ubx = np.append(lbx, o.tf_min), np.append(ubx, o.tf_max)
         lbg = [np.zeros(self._n_defects), np.full(self._n_extra_phi, -inf)]
