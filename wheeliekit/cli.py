@@ -369,6 +369,53 @@ def liftoff_torque_cmd(
 
 
 @app.command()
+def stability(
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    trunk_lean: float = typer.Option(
+        0.0, "--trunk-lean", help="the user's trunk about the hip [rad], forward > 0, |ψ| ≤ 1.2"),
+    offsets: Optional[str] = typer.Option(
+        None, "--offsets", help="START:STOP:NUM [m]: also one row per shoulder–axle offset"),
+    as_json: bool = JSON,
+):
+    """Static stability: the platform slopes [°] at which the occupied chair tips backward (facing
+    up-slope, casters lift) and forward (facing down-slope, rear wheels lift), brakes on."""
+    from wheeliekit.models.stability import (STABILITY_COLUMNS, TRUNK_LEAN_LIMIT, stability_along_offsets,
+                                             static_stability)
+
+    if not abs(trunk_lean) <= TRUNK_LEAN_LIMIT:
+        raise ConfigError(f"--trunk-lean = {trunk_lean} is not allowed; expected an angle in "
+                          f"[-{TRUNK_LEAN_LIMIT}, {TRUNK_LEAN_LIMIT}] rad")
+    grid = _offset_grid(offsets) if offsets is not None else None
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    result = static_stability(params, trunk_lean)
+    rows = stability_along_offsets(params, grid, trunk_lean) if grid is not None else None
+    if as_json:
+        payload = result.to_dict()
+        if rows is not None:
+            payload["rows"] = rows.to_dict(orient="records")
+        _print_json(payload)
+        return
+    out_console.print(_kv_table(
+        f"Static stability, trunk at {trunk_lean:g} rad ({math.degrees(trunk_lean):.1f}°)", {
+            "rearward tipping angle [°]": result.rear_tip_deg,
+            "forward tipping angle [°]": result.forward_tip_deg,
+            "centre of mass ahead of the rear contact, com_x [m]": result.com_x,
+            "centre of mass above the ground, com_y [m]": result.com_y,
+            "mass: user + frame + rear wheels [kg]": result.mass,
+            "shoulder–axle offset [m]": result.offset}))
+    if rows is not None:
+        shown = ("offset", "rear_tip_deg", "forward_tip_deg", "com_x", "com_y")
+        table = Table(title="Along the shoulder–axle offsets")
+        for name in shown:
+            table.add_column(_safe(f"{name} [{STABILITY_COLUMNS[name][0]}]"), justify="right")
+        for row in rows.itertuples(index=False):
+            table.add_row(*(f"{getattr(row, name):.4g}" for name in shown))
+        out_console.print(table)
+
+
+@app.command()
 def tune(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
     mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
