@@ -937,6 +937,9 @@ def fitting(
     population: bool = typer.Option(False, "--population", help="statures 1.60–1.90 m × BMI 20, 25, 30"),
     torque_max: float = typer.Option(60.0, "--torque-max", help="motor torque limit at the wheels [N·m]"),
     margin: float = typer.Option(0.05, "--margin", help="required static rearward margin [m]"),
+    min_rear_stability: Optional[float] = typer.Option(
+        None, "--min-rear-stability", help="also require a rearward tipping angle of at least this [°] "
+        "(platform facing up-slope, brakes on; see `wheeliekit stability`)"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
     trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
                                "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
@@ -974,6 +977,9 @@ def fitting(
         raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
     if not -0.5 <= margin <= 0.5:
         raise ConfigError(f"--margin = {margin} is not allowed; expected a number in [-0.5, 0.5] m")
+    if min_rear_stability is not None and not -90.0 < min_rear_stability < 90.0:
+        raise ConfigError(f"--min-rear-stability = {min_rear_stability} is not allowed; expected an angle "
+                          "in (-90, 90) °")
     base = _params(preset_name, params_file, None, None, None, None)
     if population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
@@ -986,7 +992,8 @@ def fitting(
     with Progress(console=err_console, transient=True) as bar:
         task = bar.add_task("fitting", total=len(users))
         table = fitting_table(base, users, torque_max, margin, grid,
-                              progress=lambda i, n: bar.update(task, completed=i))
+                              progress=lambda i, n: bar.update(task, completed=i),
+                              min_rear_stability=min_rear_stability)
     files = write_fitting(table, out)
     design = None
     if trunk:

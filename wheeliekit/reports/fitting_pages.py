@@ -22,11 +22,14 @@ def fitting_page(table: FittingTable) -> Page:
                                colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
     fig.update_layout(xaxis_title="shoulder–axle offset [cm] (cell: lift-off torque, N·m)",
                       yaxis_title="user", height=max(320, 60 * len(grid) + 160))
+    stability = (f"; minimum rearward tipping angle {table.min_rear_stability:g}°"
+                 if table.min_rear_stability is not None else "")
     page = Page("Wheelchair fitting: where to put the rear axle",
-                f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m; "
-                "green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, and the "
-                "margin met")
-    page.chart("Offsets that meet all three (green)", fig)
+                f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m"
+                f"{stability}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "
+                "the margin met" + (" and the rearward tipping angle at least the minimum" if stability else "")
+                + "; every row also gives the chair's static tipping angles (platform, brakes on)")
+    page.chart("Offsets that meet all criteria (green)", fig)
     page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
     page.table("Every user × offset", f, FITTING_COLUMNS)
     return page

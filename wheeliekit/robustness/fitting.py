@@ -4,7 +4,9 @@ wheelie stays within the motor and the chair stays safe (seed 000's models, eqs 
 For each user and shoulder–axle offset: (a) the lift-off torque τ_nf ≤ the motor's limit;
 (b) the minimum-effort lift-off with |τ| ≤ the limit is feasible; (c) the rearward static
 stability margin — how far the centre of mass sits ahead of the rear axle with four wheels down,
-dx_cg — is at least the required margin.
+dx_cg — is at least the required margin. Each row also carries the occupied chair's static tipping
+angles (``models.stability``: platform slopes at which it tips backward and forward, brakes on); with
+a minimum rearward tipping angle, meeting it is a fourth criterion.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from wheeliekit.models import compose
 from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
 from wheeliekit.params.wheelie import WheelieParams
 from wheeliekit.models.liftoff_torque import liftoff_torque_of
+from wheeliekit.models.stability import stability_of
 
 FITTING_COLUMNS = {
     "user": ("-", "user label: stature/mass"), "stature": ("m", "user stature"), "mass": ("kg", "user mass"),
@@ -25,36 +28,53 @@ FITTING_COLUMNS = {
     "tau_liftoff": ("N·m", "lift-off torque (eq 62)"), "torque_ok": ("-", "τ_nf ≤ motor limit"),
     "J": ("N²·s", "minimum effort with the torque bound"), "ocp_feasible": ("-", "lift-off OCP solved"),
     "margin": ("m", "centre of mass ahead of the rear axle (static rearward margin)"),
-    "margin_ok": ("-", "margin ≥ required"), "ok": ("-", "all three"),
+    "margin_ok": ("-", "margin ≥ required"),
+    "rear_stability_deg": ("°", "rearward tipping angle of the occupied chair (platform facing up-slope, "
+                                "brakes on; models.stability)"),
+    "forward_stability_deg": ("°", "forward tipping angle of the occupied chair (platform facing "
+                                   "down-slope, brakes on)"),
+    "stability_ok": ("-", "rearward tipping angle ≥ the required minimum (only with a minimum)"),
+    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok with a minimum)"),
 }
 RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
                  "mass": ("kg", "the user's body mass"),
-                 "offset_min": ("m", "smallest offset meeting all three"),
-                 "offset_max": ("m", "largest offset meeting all three"),
-                 "n_ok": ("-", "offsets meeting all three")}
+                 "offset_min": ("m", "smallest offset meeting all criteria"),
+                 "offset_max": ("m", "largest offset meeting all criteria"),
+                 "n_ok": ("-", "offsets meeting all criteria")}
 
 
 @dataclass(frozen=True)
 class FittingTable:
     """The fitting design table: one row per user × offset with each criterion, the offset ranges that fit,
-    the motor limit [N·m] and the margin [m]."""
+    the motor limit [N·m], the margin [m] and the minimum rearward tipping angle [°] (None: not a
+    criterion)."""
 
     frame: pd.DataFrame = field(repr=False)
     ranges: pd.DataFrame = field(repr=False)
     torque_max: float
     margin: float
+    min_rear_stability: float | None = None
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The limits, the ranges and every user × offset row, as plain dicts."""
         return {"torque_max": self.torque_max, "margin": self.margin,
-                "ranges": self.ranges.to_dict(orient="records")}
+                "min_rear_stability": self.min_rear_stability,
+                "ranges": self.ranges.to_dict(orient="records"),
+                "rows": self.frame.to_dict(orient="records")}
 
 
 def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], torque_max: float,
-                  margin: float, offsets=None, progress=None) -> FittingTable:
-    """users = [(stature m, mass kg or None for BMI 25)]; offsets in m (default −0.05…+0.15, 21)."""
+                  margin: float, offsets=None, progress=None,
+                  min_rear_stability: float | None = None) -> FittingTable:
+    """The fitting table of ``users`` = [(stature m, mass kg or None for BMI 25)] in chair ``base`` over
+    ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
+    static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
+    ``min_rear_stability`` [°] (a fourth criterion, column stability_ok). ``progress(i, n)`` is called
+    after each user. Returns a FittingTable."""
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500))
     rows = []
@@ -68,18 +88,25 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
             result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
             warm = result
             m = params.user.body_mass
+            stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
             rows.append({"user": f"{stature:.2f} m / {m:.0f} kg", "stature": stature, "mass": m,
                          "offset": float(d), "tau_liftoff": tau, "torque_ok": tau <= torque_max,
                          "J": result.J if result.success else np.nan, "ocp_feasible": result.success,
-                         "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin})
+                         "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
+                         "rear_stability_deg": stability.rear_tip_deg,
+                         "forward_stability_deg": stability.forward_tip_deg})
         if progress:
             progress(i + 1, len(users))
     frame = pd.DataFrame(rows)
     frame["ok"] = frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]
+    if min_rear_stability is not None:
+        frame.insert(frame.columns.get_loc("ok"), "stability_ok",
+                     frame["rear_stability_deg"] >= min_rear_stability)
+        frame["ok"] &= frame["stability_ok"]
     ranges = []
     for user, g in frame.groupby("user", sort=False):
         good = g[g["ok"]]
         ranges.append({"user": user, "stature": g["stature"].iloc[0], "mass": g["mass"].iloc[0],
                        "offset_min": good["offset"].min() if len(good) else np.nan,
                        "offset_max": good["offset"].max() if len(good) else np.nan, "n_ok": len(good)})
-    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin)
+    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability)
