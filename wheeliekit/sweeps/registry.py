@@ -13,6 +13,7 @@ from wheeliekit.sweeps.tasks.base import Task
 from wheeliekit.sweeps.tasks.wheelie_liftoff import TASK as WHEELIE_LIFTOFF
 from wheeliekit.sweeps.tasks.wheelie_robust_tune import TASK as WHEELIE_ROBUST_TUNE
 from wheeliekit.sweeps.tasks.wheelie_simulate import TASK as WHEELIE_SIMULATE
+from wheeliekit.sweeps.tasks.wheelie_stability import TASK as WHEELIE_STABILITY
 from wheeliekit.sweeps.tasks.wheelie_torque import TASK as WHEELIE_TORQUE
 
 TASKS: tuple[Task, ...] = (
@@ -20,6 +21,7 @@ TASKS: tuple[Task, ...] = (
     WHEELIE_LIFTOFF,      # wheelie/liftoff
     WHEELIE_TORQUE,       # wheelie/liftoff-torque
     WHEELIE_ROBUST_TUNE,  # wheelie/robust-tune
+    WHEELIE_STABILITY,    # wheelie/stability
     BALANCE_SIMULATE,     # balance/scenario (and the appendix-C firmware in the loop)
     BALANCE_LIMITS,       # balance/limits
 )

@@ -6,7 +6,7 @@ Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
     [study]
     name = "quick"
     plant = "balance"            # wheelie | balance
-    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune; balance: scenario | limits
+    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune | stability; balance: scenario | limits
     controllers = ["lqr"]        # wheelie: paper | tuned | lqr | robust (robust-tune: robust-mean | robust-worst);
                                  # balance: pi | lqr | smc | dsmc | robust | scheduled
     modes = ["joystick"]         # balance only
