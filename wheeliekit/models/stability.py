@@ -15,7 +15,8 @@ none); the caster's ground contact lies directly below the caster axle, a horizo
 ahead of the rear contact (caster trail neglected); tyre deflection neglected.
 
 Coordinates: x [m] forward of the rear wheels' ground contact (directly below the rear axle), y [m]
-above the ground, four wheels down on level ground.
+above the ground, four wheels down on level ground. The parameters' ``slope`` does not enter: the
+tipping angle is itself the platform's slope, measured from level.
 """
 
 from __future__ import annotations
