@@ -316,6 +316,8 @@ def liftoff_torque_cmd(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
     mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
     offset: Optional[float] = OFFSET,
+    slope: Optional[float] = typer.Option(None, "--slope", help="ground slope [rad], + up the direction of "
+                                          "travel (1:12 is 0.0831)"),
     map_: bool = typer.Option(False, "--map", help="also the stature × offset map (Fig. 35)"),
     map_bmi: float = typer.Option(25.0, "--map-bmi", help="BMI of the map's users [kg/m²]"),
     trunk_lean: Optional[float] = typer.Option(
@@ -334,13 +336,15 @@ def liftoff_torque_cmd(
     from wheeliekit.robustness.trunk_fitting import lean_liftoff_torque, lean_torque_table
 
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    if slope is not None:
+        params = params.replace(slope=slope)
     if not 15.0 <= map_bmi <= 45.0:
         raise ConfigError(f"--map-bmi = {map_bmi} is not allowed; expected a number in [15, 45] kg/m²")
     if trunk_lean is not None and not -1.2 <= trunk_lean <= 1.5:
         raise ConfigError(f"--trunk-lean = {trunk_lean} is not allowed; expected an angle in [-1.2, 1.5] rad")
     out = _out_dir(out)
     nominal = liftoff_torque(params)
-    payload = nominal.to_dict()
+    payload = {**nominal.to_dict(), "slope": params.slope}
     if trunk_lean is not None:
         payload["trunk_lean"] = lean_liftoff_torque(params, trunk_lean).to_dict()
     if map_:
@@ -525,7 +529,12 @@ def simulate_wheelie_cmd(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
     mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
     offset: Optional[float] = OFFSET,
-    scenario: str = typer.Option("seed000", help="scenario: seed000 (paper §5.3) or rise"),
+    scenario: str = typer.Option("seed000", help="scenario: seed000 (paper §5.3), rise, or ramp (level "
+                                 "ground, then --slope at --ramp-at; --speed on it)"),
+    slope: Optional[float] = typer.Option(None, "--slope", help="ramp: the slope after the change [rad], "
+                                          "+ up, − down (1:12 is 0.0831)"),
+    speed: float = typer.Option(0.5, "--speed", help="ramp: reference speed [m/s]"),
+    ramp_at: float = typer.Option(2.0, "--ramp-at", help="ramp: the axle's travel to the change of slope [m]"),
     family: Optional[str] = typer.Option(None, help="mass | stature | offset | all"),
     grid: bool = typer.Option(False, "--grid", help="also mass × stature × offset together"),
     gains: str = typer.Option("paper", help="paper | tuned | lqr"),
@@ -546,9 +555,16 @@ def simulate_wheelie_cmd(
     from wheeliekit.sim import HybridOptions, rise_scenario, seed000_scenario
     from wheeliekit.errors import UnknownNameError
 
-    scenarios = {"seed000": seed000_scenario, "rise": rise_scenario}
+    scenarios = {"seed000": seed000_scenario, "rise": rise_scenario, "ramp": None}
     if scenario not in scenarios:
         raise UnknownNameError("scenario", scenario, list(scenarios))
+    if scenario == "ramp":
+        from wheeliekit.robustness.ramps import check_ramp
+        if slope is None:
+            raise ConfigError("--scenario ramp needs --slope [rad] (+ up, − down)")
+        check_ramp(slope, speed, ramp_at)
+    elif slope is not None:
+        raise ConfigError("--slope needs --scenario ramp (a constant slope is `slope = …` [rad] in a params file)")
     if gains not in GAINS:
         raise UnknownNameError("gains", gains, list(GAINS))
     if torque_max is not None and torque_max <= 0:
@@ -560,24 +576,42 @@ def simulate_wheelie_cmd(
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     cases = study_cases(params, family, grid)
     engine = engine or ("batch" if len(cases) > 1 else "exact")
+    body = compose(params)
+    criterion, limit = None, None
+    if scenario == "ramp":
+        from wheeliekit.robustness.ramps import HELD
+        from wheeliekit.sim.scenario import ramp_scenario
+        chosen, criterion = ramp_scenario(slope, speed, body.R, ramp_at), HELD
+    else:
+        chosen = scenarios[scenario]()
     out = _out_dir(out)
     with err_console.status(f"designing the {gains} controller", spinner="dots"):
-        controller = wheelie_controller(gains, compose(params), torque_max)
+        controller = wheelie_controller(gains, body, torque_max)
     if engine == "batch":
         from wheeliekit.sim.wheelie_batch import prepare
         with err_console.status("compiling the batch simulator (cached after the first time)", spinner="dots"):
-            prepare(controller, scenarios[scenario](), record=True)
+            prepare(controller, chosen, record=True)
     with Progress(console=err_console, transient=True) as bar:
         task = bar.add_task(f"simulating ({engine})", total=len(cases))
-        run = run_cases(cases, controller, scenarios[scenario](), options=HybridOptions(fall_angle=fall_angle),
+        run = run_cases(cases, controller, chosen, criterion, options=HybridOptions(fall_angle=fall_angle),
                         progress=lambda i, n: bar.update(task, completed=i), engine=engine)
+    if scenario == "ramp":
+        from wheeliekit.robustness.ramps import largest_ramp
+        with err_console.status("the steepest ramp held (batch)", spinner="dots"):
+            limit = largest_ramp(body, controller, speed, ramp_at=ramp_at)
     files = write_family_run(run, out)
     if as_json:
-        _print_json({**run.to_dict(), "engine": engine, "outputs": files})
+        extra = {"ramp_limit": {k: v for k, v in limit.to_dict().items() if k != "runs"}} if limit else {}
+        _print_json({**run.to_dict(), "engine": engine, **extra, "outputs": files})
         return
     shown = ["family", "value", "stable", "reason", "J_rise", "peak_torque", "peak_phi_after_push",
              "settle_rise_s", "settle_speed_s"]
     _print_frame(run.summary[shown])
+    if limit is not None:
+        out_console.print(_kv_table(f"Steepest ramp held at {speed:g} m/s (nominal user, {gains} gains)", {
+            "up [deg]": f"{'≥ ' if limit.censored_up else ''}{math.degrees(limit.up):.2f}",
+            "down [deg]": f"{'≥ ' if limit.censored_down else ''}{math.degrees(limit.down):.2f}",
+            "grid step [deg]": f"{math.degrees(limit.step):.2f}"}))
     out_console.print(_kv_table("Written", files))
 
 

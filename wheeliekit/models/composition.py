@@ -17,7 +17,7 @@ from wheeliekit.params.wheelie import WheelieParams
 
 # Order of the symbolic models' parameter vector p.
 PARAM_NAMES = ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "f_w", "caster_term", "drag_factor",
-               "M_total", "slope")
+               "M_total", "slope", "ramp_at", "ramp_change")
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,8 @@ class WheelieBody:
     wheelbase: float  # m
     hip_above_axle: float  # m
     slope: float = 0.0  # rad, ground inclination α, + up the direction of travel
+    ramp_at: float = 0.0  # m of the axle's travel from the start where the slope begins to change
+    ramp_change: float = 0.0  # rad, the slope's change there (a ramp: slope + ramp_change after it)
 
     def to_vector(self) -> list[float]:
         """The symbolic models' parameter vector, in PARAM_NAMES order."""

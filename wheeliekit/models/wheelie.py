@@ -14,6 +14,16 @@ V = (Mc + Mr)·g·R·θ·sin α + Mc·g·l·cos(φ − α): the θ row gains −
 Mc·g·l·sin φ becomes Mc·g·l·sin(φ − α), and the normal forces — and with them rolling resistance
 (eq 43) — carry cos α. With α = 0 every expression evaluates exactly as on level ground (cos 0 = 1,
 sin 0 = 0 multiply and add exactly).
+
+A ramp: the slope changes by Δα = p["ramp_change"] once the axle has travelled s = R·θ = p["ramp_at"].
+The change is rounded — the axle follows a circular arc of radius R over R·|Δα| of travel, which is
+exactly what it does when the wheel rolls over a convex edge (level to downhill), and an idealisation
+without impact for a concave one (level to uphill). Angles stay measured from the ground's normal at
+the start, so φ is continuous (it is the body's angle in a fixed frame); the ground there has turned
+by β(s) = sign(Δα)·clip((s − ramp_at)/R, 0, |Δα|), the local slope is α(s) = α + β(s), the casters
+touch down at φ + β = φ0, and on the arc the axle's path curves (β' = ±1/R): Lagrange's equations with
+m12 = Mc·R·l·cos(φ + β) gain the curvature term Mc·R·l·sin(φ + β)·β'·R·θ̇² in the φ row. Without a
+ramp (Δα = 0), β ≡ β' ≡ 0 exactly and nothing changes.
 """
 
 from __future__ import annotations
@@ -34,8 +44,44 @@ def _params(p):
     return {name: p[i] for i, name in enumerate(PARAM_NAMES)}
 
 
+def _ground(P, theta, ramp: bool = True):
+    """(α(s), β(s), β'(s)) at the axle's travel s = R·θ: the local slope [rad], the ground's turn
+    since the start [rad] and its rate along the path [rad/m] (module docstring); with ``ramp``
+    False, the constant slope (α, 0, 0): the expressions are then those of a constant slope, term
+    for term."""
+    if not ramp:
+        return P["slope"], 0, 0
+    change = P["ramp_change"]
+    turn = ca.sign(change)
+    arc = (P["R"] * theta - P["ramp_at"]) / P["R"]  # the arc's angle travelled so far [rad]
+    beta = turn * ca.fmin(ca.fmax(arc, 0), ca.fabs(change))
+    rate = ca.if_else(ca.logic_and(arc > 0, arc < ca.fabs(change)), turn / P["R"], 0)
+    return P["slope"] + beta, beta, rate
+
+
+def _height(P, theta, ramp: bool = True):
+    """The axle's rise [m] along the ground from the start, ∫ sin α(s) ds over s = 0 … R·θ."""
+    if not ramp:
+        return P["R"] * theta * ca.sin(P["slope"])
+    change, R, at = P["ramp_change"], P["R"], P["ramp_at"]
+    turn = ca.sign(change)
+    s = R * theta
+    arc = ca.fmin(ca.fmax(s - at, 0), R * ca.fabs(change))  # path length on the arc
+    on_arc = -(R / ca.if_else(turn == 0, 1, turn)) * (ca.cos(P["slope"] + turn * arc / R) - ca.cos(P["slope"]))
+    after = ca.fmax(s - at - R * ca.fabs(change), 0) * ca.sin(P["slope"] + change)
+    return ca.fmin(s, at) * ca.sin(P["slope"]) + on_arc + after
+
+
+@lru_cache(maxsize=None)
+def ground_turn() -> ca.Function:
+    """β = f(θ, p): how far the ground has turned [rad] since the start at wheel angle θ [rad]."""
+    theta, p = ca.SX.sym("theta"), ca.SX.sym("p", len(PARAM_NAMES))
+    return ca.Function("ground_turn", [theta, p], [_ground(_params(p), theta)[1]], ["theta", "p"], ["beta"])
+
+
 def _mass_matrix(P, phi):
-    """Eqs 34/38 left-hand side: M(φ) for q = (θ, φ)."""
+    """Eqs 34/38 left-hand side: M(φ) for q = (θ, φ); on a ramp φ is φ + β, the angle to the local
+    ground's normal."""
     m11 = P["JR"] + (P["Mr"] + P["Mc"]) * P["R"] ** 2
     m12 = P["Mc"] * P["R"] * P["l"] * ca.cos(phi)
     m22 = P["Jc"] + P["Mc"] * P["l"] ** 2
@@ -43,65 +89,69 @@ def _mass_matrix(P, phi):
 
 
 @lru_cache(maxsize=None)
-def phase2() -> ca.Function:
+def phase2(ramp: bool = False) -> ca.Function:
     """ẋ = f(x, τ, p, w), x = (φ, φ̇, θ, θ̇), w = (F, d): horizontal force F on the upper body
     at distance d from the axle along its axis, as generalised forces (F·R, F·d·cos φ)."""
     x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     P = _params(p)
     phi, dphi, dtheta = x[0], x[1], x[3]
     F, d = w[0], w[1]
-    slope = P["slope"]
-    rolling = P["f_w"] * (P["Mc"] + P["Mr"]) * P["g"] * ca.cos(slope) * ca.tanh(dtheta / SIGN_SMOOTHING)
+    slope, (local, beta, rate) = P["slope"], _ground(P, x[2], ramp)
+    rolling = P["f_w"] * (P["Mc"] + P["Mr"]) * P["g"] * ca.cos(local) * ca.tanh(dtheta / SIGN_SMOOTHING)
     rhs = ca.vertcat(
-        u - rolling * P["R"] + P["Mc"] * P["R"] * P["l"] * dphi ** 2 * ca.sin(phi) + F * P["R"]
-        - (P["Mc"] + P["Mr"]) * P["g"] * P["R"] * ca.sin(slope),
-        -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi - slope) + F * d * ca.cos(phi),
+        u - rolling * P["R"] + P["Mc"] * P["R"] * P["l"] * dphi ** 2 * ca.sin(phi + beta) + F * P["R"]
+        - (P["Mc"] + P["Mr"]) * P["g"] * P["R"] * ca.sin(local),
+        -u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi - slope) + F * d * ca.cos(phi)
+        + P["Mc"] * P["R"] * P["l"] * ca.sin(phi + beta) * rate * P["R"] * dtheta ** 2,
     )
-    acc = ca.solve(_mass_matrix(P, phi), rhs)
+    acc = ca.solve(_mass_matrix(P, phi + beta), rhs)
     xdot = ca.vertcat(dphi, acc[1], dtheta, acc[0])
-    return ca.Function("wheelie_phase2", [x, u, p, w], [xdot], ["x", "tau", "p", "w"], ["xdot"])
+    return ca.Function("wheelie_phase2" + ("_ramp" if ramp else ""), [x, u, p, w], [xdot], ["x", "tau", "p", "w"], ["xdot"])
 
 
 @lru_cache(maxsize=None)
-def caster_impact() -> ca.Function:
+def caster_impact(ramp: bool = False) -> ca.Function:
     """x⁺ = f(x, p, phi0): touchdown as a plastic caster impact at φ = φ0 (x = (φ, φ̇, θ, θ̇)).
 
     φ̇⁺ = 0 and the θ row of the generalised momentum M(φ0)·q̇ (eqs 34/38) is kept:
-    θ̇⁺ = θ̇⁻ + M12/M11·φ̇⁻.
+    θ̇⁺ = θ̇⁻ + M12/M11·φ̇⁻. On a ramp the casters land at φ0 from the local ground: φ⁺ = φ0 − β.
     """
     x, p, phi0 = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("phi0")
-    M = _mass_matrix(_params(p), phi0)
-    after = ca.vertcat(phi0, 0, x[2], x[3] + M[0, 1] / M[0, 0] * x[1])
-    return ca.Function("wheelie_caster_impact", [x, p, phi0], [after], ["x", "p", "phi0"], ["x_plus"])
+    P = _params(p)
+    M = _mass_matrix(P, phi0)
+    after = ca.vertcat(phi0 - _ground(P, x[2], ramp)[1], 0, x[2], x[3] + M[0, 1] / M[0, 0] * x[1])
+    return ca.Function("wheelie_caster_impact" + ("_ramp" if ramp else ""), [x, p, phi0], [after], ["x", "p", "phi0"], ["x_plus"])
 
 
 @lru_cache(maxsize=None)
-def phase2_energy() -> ca.Function:
+def phase2_energy(ramp: bool = False) -> ca.Function:
     """Kinetic + potential energy of phase 2 (J): conserved when τ = F = f_w = 0. The potential is
-    measured from the axle's start along the slope: (Mc + Mr)·g·R·θ·sin α + Mc·g·l·cos(φ − α)."""
+    measured from the axle's start along the ground: (Mc + Mr)·g·h(s) + Mc·g·l·cos(φ − α), h the
+    axle's rise (R·θ·sin α on a constant slope)."""
     x, p = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES))
     P = _params(p)
     qdot = ca.vertcat(x[3], x[1])
-    slope = P["slope"]
-    energy = (0.5 * ca.dot(qdot, _mass_matrix(P, x[0]) @ qdot) + P["Mc"] * P["g"] * P["l"] * ca.cos(x[0] - slope)
-              + (P["Mc"] + P["Mr"]) * P["g"] * P["R"] * x[2] * ca.sin(slope))
-    return ca.Function("wheelie_phase2_energy", [x, p], [energy], ["x", "p"], ["E"])
+    slope, beta = P["slope"], _ground(P, x[2], ramp)[1]
+    energy = (0.5 * ca.dot(qdot, _mass_matrix(P, x[0] + beta) @ qdot)
+              + P["Mc"] * P["g"] * P["l"] * ca.cos(x[0] - slope)
+              + (P["Mc"] + P["Mr"]) * P["g"] * _height(P, x[2], ramp))
+    return ca.Function("wheelie_phase2_energy" + ("_ramp" if ramp else ""), [x, p], [energy], ["x", "p"], ["E"])
 
 
 @lru_cache(maxsize=None)
-def phase1() -> ca.Function:
+def phase1(ramp: bool = False) -> ca.Function:
     """ẋ = f(x, τ, p, w), x = (θ, θ̇), w = (wind speed, push F along the ground): eqs 19, 43 and 44,
     on a slope α: rolling resistance on the normal force M·g·cos α and the weight's component
     M·g·sin α down the slope."""
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     P = _params(p)
     v = P["R"] * x[1]
-    slope = P["slope"]
+    local = _ground(P, x[0], ramp)[0]  # the slope under the rear wheels
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]  # eq 19
-    rolling = P["f_w"] * P["M_total"] * P["g"] * ca.cos(slope) * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
+    rolling = P["f_w"] * P["M_total"] * P["g"] * ca.cos(local) * ca.tanh(x[1] / SIGN_SMOOTHING)  # F_R + F_r
     drag = P["drag_factor"] * (v - w[0]) * ca.fabs(v - w[0])  # eq 44, signed
-    vdot = (u / P["R"] + w[1] - rolling - drag - P["M_total"] * P["g"] * ca.sin(slope)) / inertia
-    return ca.Function("wheelie_phase1", [x, u, p, w], [ca.vertcat(x[1], vdot / P["R"])],
+    vdot = (u / P["R"] + w[1] - rolling - drag - P["M_total"] * P["g"] * ca.sin(local)) / inertia
+    return ca.Function("wheelie_phase1" + ("_ramp" if ramp else ""), [x, u, p, w], [ca.vertcat(x[1], vdot / P["R"])],
                        ["x", "tau", "p", "w"], ["xdot"])
 
 
@@ -125,7 +175,7 @@ def liftoff() -> ca.Function:
 
 
 @lru_cache(maxsize=None)
-def front_normal_force() -> ca.Function:
+def front_normal_force(ramp: bool = False) -> ca.Function:
     """N_f = f(x, τ, p, w, phi0, L): caster normal force in phase 1 (N, both casters).
 
     w = (F, d) as in phase 2. Phase 1 is phase 2 held at φ = φ0, φ̇ = 0 by the casters (at
@@ -136,11 +186,12 @@ def front_normal_force() -> ca.Function:
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
     P = _params(p)
-    theta_ddot = phase1()(x, u, p, ca.vertcat(0, w[0]))[1]  # eq 19, no wind
+    theta_ddot = phase1(ramp)(x, u, p, ca.vertcat(0, w[0]))[1]  # eq 19, no wind
     m12 = _mass_matrix(P, phi0)[0, 1]
-    moment = (-u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi0 - P["slope"]) + w[0] * w[1] * ca.cos(phi0)
+    local = _ground(P, x[0], ramp)[0]  # the slope under the rear wheels
+    moment = (-u + P["Mc"] * P["g"] * P["l"] * ca.sin(phi0 - local) + w[0] * w[1] * ca.cos(phi0)
               - m12 * theta_ddot)
-    return ca.Function("wheelie_front_normal", [x, u, p, w, phi0, L], [moment / L],
+    return ca.Function("wheelie_front_normal" + ("_ramp" if ramp else ""), [x, u, p, w, phi0, L], [moment / L],
                        ["x", "tau", "p", "w", "phi0", "L"], ["N_f"])
 
 

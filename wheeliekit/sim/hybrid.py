@@ -16,7 +16,7 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 
 from wheeliekit.models import WheelieBody
-from wheeliekit.models.wheelie import caster_impact, front_normal_force, phase1, phase2
+from wheeliekit.models.wheelie import caster_impact, front_normal_force, ground_turn, phase1, phase2
 from wheeliekit.sim.scenario import Scenario
 
 Controller = Callable[[float, np.ndarray, float], float]  # τ = k(t, x, θ̇_r)
@@ -71,8 +71,12 @@ class _Plant:
     def __init__(self, body: WheelieBody, controller: Controller, scenario: Scenario):
         self.body, self.p = body, body.to_vector()
         self.controller, self.scenario = controller, scenario
-        self.f1, self.f2, self.fn = phase1(), phase2(), front_normal_force()
-        self.impact = caster_impact()
+        self.f1, self.f2, self.fn = phase1(ramp=True), phase2(ramp=True), front_normal_force(ramp=True)
+        self.impact, self.turn = caster_impact(ramp=True), ground_turn()
+
+    def touching(self, x) -> float:
+        """φ + β(θ) − φ0 [rad]: zero when the casters touch the local ground (β = 0 without a ramp)."""
+        return x[0] + float(self.turn(x[2], self.p)) - self.body.phi0 if self.body.ramp_change else x[0] - self.body.phi0
 
     def torque(self, t, x):
         return self.controller(t, x[:4], self.scenario.wheel_speed_reference(t))
@@ -107,6 +111,7 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
                      options: HybridOptions | None = None) -> HybridResult:
     """Run a scenario from rest with four wheels down (φ = φ0) through lift-off, touchdowns, falls."""
     o = options or HybridOptions()
+    body = scenario.on_ground(body)
     plant = _Plant(body, controller, scenario)
     x = np.array([body.phi0, 0.0, 0.0, 0.0, 0.0])
     t, phase, outcome = 0.0, 1, "completed"
@@ -121,7 +126,7 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
         if phase == 1:
             evs = [_event(lambda tt, xx: plant.normal(tt, xx), -1)]
         else:
-            evs = [_event(lambda tt, xx: xx[0] - body.phi0, 1),
+            evs = [_event(lambda tt, xx: plant.touching(xx), 1),
                    _event(lambda tt, xx: xx[0] + o.fall_angle, -1)]
         sol = solve_ivp(plant.rhs(phase), (t, t_stop), x, method="DOP853", events=evs,
                         dense_output=True, rtol=o.rtol, atol=o.atol, max_step=o.max_step)

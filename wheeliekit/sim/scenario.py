@@ -1,8 +1,9 @@
-"""Time-varying inputs of a wheelie run: wheel-speed reference and a push on the upper body."""
+"""What a wheelie run meets: the wheel-speed reference and a push on the upper body over time, and
+the ground along the way (a ramp: a change of slope at some distance)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 
 @dataclass(frozen=True)
@@ -20,7 +21,9 @@ class Step:
 @dataclass(frozen=True)
 class Scenario:
     """θ̇_r(t) (rad/s) as a sum of steps, a horizontal push F(t) (N) at ``push_height`` (m along
-    the upper body's axis from the axle), ``t_final`` (s) and the end of the rise ``t_rise`` (s)."""
+    the upper body's axis from the axle), ``t_final`` (s) and the end of the rise ``t_rise`` (s);
+    the ground's slope changes by ``ramp_change`` (rad, + steeper up) once the axle has travelled
+    ``ramp_at`` (m) — none by default (models.wheelie describes the rounded change)."""
 
     name: str
     t_final: float
@@ -29,6 +32,14 @@ class Scenario:
     push: tuple[Step, ...] = ()
     push_height: float = 1.0
     meta: dict = field(default_factory=dict)
+    ramp_at: float = 0.0
+    ramp_change: float = 0.0
+
+    def on_ground(self, body):
+        """The body (a WheelieBody) with this scenario's ramp; the same body without one."""
+        if self.ramp_change == 0.0:
+            return body
+        return replace(body, ramp_at=self.ramp_at, ramp_change=self.ramp_change)
 
     def wheel_speed_reference(self, t: float) -> float:
         return sum(s.at(t) for s in self.reference)
@@ -53,3 +64,21 @@ def seed000_scenario() -> Scenario:
 def rise_scenario(t_final: float = 5.0) -> Scenario:
     """The rise alone: all references zero, no push."""
     return Scenario("rise", t_final=t_final, t_rise=t_final)
+
+
+RAMP_AT = 2.0  # m of the axle's travel: the rise's own travel (under 1 m for the seed's users) is behind
+RAMP_TIME_ON = 6.0  # s driven on the ramp at the reference speed before the run ends
+
+
+def ramp_scenario(slope: float, speed: float, wheel_radius: float, ramp_at: float = RAMP_AT,
+                  t_rise: float = 5.0, time_on: float = RAMP_TIME_ON) -> Scenario:
+    """The wheelie balanced on level ground meets a ramp: the rise (0 … t_rise s, θ̇_r = 0), then
+    θ̇_r = speed / wheel_radius (``speed`` m/s, forward > 0), the slope changing by ``slope`` rad
+    (+ up, − down) once the axle has travelled ``ramp_at`` m, and ``time_on`` s beyond the time the
+    reference takes to get there. No push."""
+    rate = speed / wheel_radius
+    reach = ramp_at / abs(speed) if speed else 0.0
+    return Scenario("ramp", t_final=t_rise + reach + time_on, t_rise=t_rise,
+                    reference=(Step(t_rise, rate),), ramp_at=ramp_at, ramp_change=slope,
+                    meta={"slope": slope, "speed": speed, "ramp_at": ramp_at,
+                          "source": "ramp: level ground, then the slope (seed 000 §1: what a wheelie is for)"})

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from wheeliekit.models.composition import PARAM_NAMES, WheelieBody
-from wheeliekit.models.wheelie import caster_impact, front_normal_force, phase1, phase2
+from wheeliekit.models.wheelie import caster_impact, front_normal_force, ground_turn, phase1, phase2
 from wheeliekit.sim.codegen import compiled
 from wheeliekit.sim.hybrid import SERIES_COLUMNS
 from wheeliekit.sim.scenario import Scenario
@@ -187,16 +187,17 @@ class _Lane:
         phi0, L, limit = lane.get(q, "phi0"), lane.get(q, "wheelbase"), lane.get(q, "torque_max")
         tau = law.expression(x5[:4], r, lane.get(q, "K"), limit)
         tau_raw = law.expression(x5[:4], r, lane.get(q, "K"), None)
-        f1 = phase1()(x5[2:4], tau, p, ca.vertcat(0, F))  # eq 19: no wind, push F
-        f2 = phase2()(x5[:4], tau, p, ca.vertcat(F, d))  # eqs 34/38
+        f1 = phase1(ramp=True)(x5[2:4], tau, p, ca.vertcat(0, F))  # eq 19: no wind, push F
+        f2 = phase2(ramp=True)(x5[:4], tau, p, ca.vertcat(F, d))  # eqs 34/38, on the ground's profile
         args = [x5, q, r, F]
         self.tau = ca.Function("tau", [x5, q, r], [tau])
         self.rhs = {1: ca.Function("rhs1", args, [ca.vertcat(0, 0, f1, tau ** 2)]),
                     2: ca.Function("rhs2", args, [ca.vertcat(f2, tau ** 2)])}
-        self.normal = ca.Function("normal", args, [front_normal_force()(x5[2:4], tau, p, ca.vertcat(F, d),
-                                                                        phi0, L)])
-        self.impact = ca.Function("impact", [x5, q], [ca.vertcat(caster_impact()(x5[:4], p, phi0), x5[4])])
-        touchdown = ca.Function("g_touchdown", args, [x5[0] - phi0])
+        self.normal = ca.Function("normal", args, [front_normal_force(ramp=True)(x5[2:4], tau, p,
+                                                                                 ca.vertcat(F, d), phi0, L)])
+        self.impact = ca.Function("impact", [x5, q], [ca.vertcat(caster_impact(ramp=True)(x5[:4], p, phi0), x5[4])])
+        # the casters touch the local ground: φ + β(θ) = φ0 (β = 0 without a ramp)
+        touchdown = ca.Function("g_touchdown", args, [x5[0] + ground_turn()(x5[2], p) - phi0])
         fall = ca.Function("g_fall", args, [x5[0] + lane.get(q, "fall_angle")])
         kinks = [(ca.Function("g_saturation_high", args, [tau_raw - limit]), 0, SATURATION),
                  (ca.Function("g_saturation_low", args, [tau_raw + limit]), 0, SATURATION)]
@@ -634,6 +635,7 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
     if n == 0 or not len(controllers) == len(scenarios) == n:
         raise ValueError(f"need as many controllers and scenarios as bodies (≥ 1); got {n} bodies, "
                          f"{len(controllers)} controllers, {len(scenarios)} scenarios")
+    bodies = [sc.on_ground(b) for b, sc in zip(bodies, scenarios)]
     structures = {_structure(c) for c in controllers}
     if len(structures) > 1:
         raise ValueError("the controllers of one batch must share their structure (outputs, reference)")

@@ -1,0 +1,113 @@
+"""Ramps in a wheelie: does the closed loop, balanced on level ground, hold its wheelie when the
+ground turns into a ramp up or down, and what is the steepest ramp it holds?
+
+A run (``sim.scenario.ramp_scenario``) rises on level ground, drives off at the reference speed and
+meets the change of slope ``ramp_at`` metres on. It is *held* when the chair neither falls nor lets
+its casters touch down and the state stays finite to the end; on the ramp the wheelie's balance
+moves (``models.wheelie.slope_balance``: the body leans into the slope, the motor holds the chair),
+so the level-ground settling bands of the families do not apply. The exact engine (event-located
+DOP853, one run at a time) and the batch engine (every slope of a search in one compiled call) give
+the same verdicts (tests).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from wheeliekit.errors import ConfigError
+from wheeliekit.models import WheelieBody
+from wheeliekit.robustness.wheelie_families import (ENGINES, StabilityCriterion, case_metrics,
+                                                   simulate_cases_batch)
+from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
+from wheeliekit.sim.scenario import RAMP_AT, ramp_scenario
+
+# held: no fall, no touchdown, finite — the settling bands are those of level ground, not a ramp's
+HELD = StabilityCriterion(final_phi=np.inf, final_speed=np.inf)
+SLOPE_LIMIT = 0.6  # rad: |slope| must stay below this (the models' range)
+RAMP_COLUMNS = {
+    "slope": ("rad", "the ramp's slope after the change, + up the direction of travel"),
+    "slope_deg": ("deg", "the same in degrees"),
+    "speed": ("m/s", "the reference speed on the ramp"),
+    "held": ("-", "no fall, no touchdown, finite to the end"),
+    "reason": ("-", "why not, or 'ok'"),
+    "peak_torque": ("N·m", "largest |τ| of the run"),
+    "fall_s": ("s", "time of the fall, if any"),
+    "touchdowns": ("-", "times the casters came down"),
+}
+
+
+def check_ramp(slope: float, speed: float, ramp_at: float = RAMP_AT) -> None:
+    """Refuse a non-finite or out-of-range slope [rad], speed [m/s] or distance [m] (one line)."""
+    for name, value in (("slope", slope), ("speed", speed), ("ramp_at", ramp_at)):
+        if not np.isfinite(value):
+            raise ConfigError(f"{name} = {value} is not allowed; expected a finite number")
+    if not abs(slope) < SLOPE_LIMIT:
+        raise ConfigError(f"slope = {slope} is not allowed; expected |slope| < {SLOPE_LIMIT} rad")
+    if not 0.0 < speed <= 3.0:
+        raise ConfigError(f"speed = {speed} is not allowed; expected a number in (0, 3] m/s")
+    if ramp_at < 0.0:
+        raise ConfigError(f"ramp_at = {ramp_at} is not allowed; expected a distance ≥ 0 m")
+
+
+def ramp_runs(body: WheelieBody, controller, slopes, speed: float, engine: str = "batch",
+              ramp_at: float = RAMP_AT, options: HybridOptions | None = None) -> pd.DataFrame:
+    """One run per slope [rad] at ``speed`` [m/s] for ``body`` under ``controller``; columns
+    RAMP_COLUMNS. ``engine``: "batch" (all slopes in one compiled call) or "exact"."""
+    if engine not in ENGINES:
+        raise ConfigError(f"engine = {engine!r} is not allowed; expected one of {', '.join(ENGINES)}")
+    slopes = [float(a) for a in np.atleast_1d(slopes)]
+    for a in slopes:
+        check_ramp(a, speed, ramp_at)
+    scenarios = [ramp_scenario(a, speed, body.R, ramp_at) for a in slopes]
+    options = options or HybridOptions()
+    if engine == "batch":
+        from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
+        o = WheelieBatchOptions(sample_dt=options.sample_dt, fall_angle=options.fall_angle)
+        metrics, _ = simulate_cases_batch([body] * len(slopes), controller, scenarios, HELD, o)
+    else:
+        metrics = [case_metrics(simulate_wheelie(body, controller, sc, options), sc, HELD) for sc in scenarios]
+    rows = [{"slope": a, "slope_deg": float(np.degrees(a)), "speed": speed, "held": bool(m["stable"]),
+             "reason": m["reason"], "peak_torque": m["peak_torque"], "fall_s": m["fall_s"],
+             "touchdowns": m["touchdowns"]} for a, m in zip(slopes, metrics)]
+    return pd.DataFrame(rows, columns=list(RAMP_COLUMNS))
+
+
+@dataclass(frozen=True)
+class RampLimit:
+    """The steepest ramp held up and down at one speed [m/s], in rad and degrees, from a grid of
+    slopes ``step`` rad apart (the first slope not held ends the search on each side), and the runs."""
+
+    speed: float
+    up: float  # rad, steepest uphill slope held (0 if none)
+    down: float  # rad, steepest downhill slope held, as a positive number (0 if none)
+    step: float  # rad, the grid's spacing: the limits are within one step
+    censored_up: bool  # every uphill slope of the grid was held: the limit is at least ``up``
+    censored_down: bool
+    runs: pd.DataFrame = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """The limits in rad and degrees and every run."""
+        return {"speed": self.speed, "max_up": self.up, "max_down": self.down,
+                "max_up_deg": float(np.degrees(self.up)), "max_down_deg": float(np.degrees(self.down)),
+                "step": self.step, "censored_up": self.censored_up, "censored_down": self.censored_down,
+                "runs": self.runs.to_dict(orient="records")}
+
+
+def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float = 0.01,
+                 top: float = 0.4, engine: str = "batch", ramp_at: float = RAMP_AT) -> RampLimit:
+    """The steepest ramp held, up and down, at ``speed`` [m/s]: slopes step, 2·step, … ≤ ``top`` rad
+    each way, all simulated at once on the batch engine (or one by one on the exact one)."""
+    grid = np.arange(1, int(np.floor(top / step + 1e-9)) + 1) * step
+    runs = ramp_runs(body, controller, np.concatenate([grid, -grid]), speed, engine, ramp_at)
+
+    def limit(sign):
+        side = runs[np.sign(runs["slope"]) == sign].sort_values("slope", key=abs)
+        failed = np.flatnonzero(~side["held"].to_numpy())
+        held = side["slope"].abs().to_numpy()[: failed[0] if failed.size else len(side)]
+        return (float(held[-1]) if held.size else 0.0), not failed.size
+
+    (up, cu), (down, cd) = limit(1), limit(-1)
+    return RampLimit(speed, up, down, step, cu, cd, runs)
