@@ -3,7 +3,10 @@ the batch hybrid simulator (``sim.wheelie_batch``, scenarios seed000 and rise) o
 "sensor-offset", ``robustness.sensor_error.offset_runs``, where the law sees φ + δ and uses
 gain_scale·K; δ = ``phi_sensor_offset`` [rad] and ``gain_scale`` [-] are inputs of the point (an
 axis, a sampling range or base), not parameters of the chair. A limit search runs its lanes one at a
-time through the same engine."""
+time through the same engine. Scenario "ramp": level ground, then a change of slope; its inputs
+``slope`` [rad, + up], ``speed`` [m/s] and ``ramp_at`` [m] are inputs of the point (each lane its own
+ramp, one batch call), and "stable" is *held* (no fall, no touchdown: ``robustness.ramps.HELD``), so
+a limit search over ``slope`` finds the steepest ramp held."""
 
 from __future__ import annotations
 
@@ -15,8 +18,9 @@ from wheeliekit.errors import ParameterError
 from wheeliekit.sweeps.tasks.base import Input, finite, shared_records
 from wheeliekit.sweeps.tasks.wheelie import WheelieTask
 
-SCENARIOS = ("seed000", "rise", "sensor-offset")
+SCENARIOS = ("seed000", "rise", "sensor-offset", "ramp")
 SENSOR_SCENARIO = "sensor-offset"
+RAMP_SCENARIO = "ramp"
 MAX_OFFSET = 0.5  # rad: a larger φ-sensor offset is not a calibration error
 WHEELIE_SCENARIO_METRICS = ("stable", "reason", "J_rise", "peak_torque", "peak_torque_rise",
                             "peak_phi_after_push", "settle_rise_s", "settle_speed_s", "settle_push_s",
@@ -43,6 +47,32 @@ SENSOR_INPUTS = {
 }
 
 
+def _check_ramp_slope(value: float) -> None:
+    finite("slope", value)
+    if not abs(value) < 0.6:
+        raise ParameterError("slope", value, "a slope in (−0.6, 0.6) rad")
+
+
+def _check_speed(value: float) -> None:
+    finite("speed", value)
+    if not 0.0 < value <= 3.0:
+        raise ParameterError("speed", value, "a speed in (0, 3] m/s")
+
+
+def _check_ramp_at(value: float) -> None:
+    finite("ramp_at", value)
+    if not 0.0 <= value <= 50.0:
+        raise ParameterError("ramp_at", value, "a distance in [0, 50] m")
+
+
+RAMP_INPUTS = {
+    "slope": Input(0.0831, "rad", "the ramp's slope after the change, + up the direction of travel (1:12)",
+                   _check_ramp_slope),
+    "speed": Input(0.5, "m/s", "the reference speed, from the end of the rise", _check_speed),
+    "ramp_at": Input(2.0, "m", "the axle's travel from the start to the change of slope", _check_ramp_at),
+}
+
+
 def batch_options():
     """The batch engines' options in a sweep worker: one thread (the workers use the cores)."""
     from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
@@ -55,8 +85,9 @@ class WheelieSimulate(WheelieTask):
     name = "scenario"
 
     def inputs(self, spec) -> dict[str, Input]:
-        """phi_sensor_offset [rad] and gain_scale [-] in scenario sensor-offset; none otherwise."""
-        return dict(SENSOR_INPUTS) if spec.scenario == SENSOR_SCENARIO else {}
+        """phi_sensor_offset [rad] and gain_scale [-] in scenario sensor-offset; slope [rad], speed
+        [m/s] and ramp_at [m] in scenario ramp; none otherwise."""
+        return {SENSOR_SCENARIO: dict(SENSOR_INPUTS), RAMP_SCENARIO: dict(RAMP_INPUTS)}.get(spec.scenario, {})
 
     def metrics(self, spec) -> tuple[str, ...]:
         """The run's verdict and figures (wheelie_families.case_metrics, or sensor_error's runs)."""
@@ -69,6 +100,10 @@ class WheelieSimulate(WheelieTask):
         if spec.scenario == SENSOR_SCENARIO:
             from wheeliekit.robustness.sensor_error import COLUMNS
             out = {**{k: (i.unit, i.meaning) for k, i in SENSOR_INPUTS.items()}, **COLUMNS, **out}
+        elif spec.scenario == RAMP_SCENARIO:
+            out = {**{k: (i.unit, i.meaning) for k, i in RAMP_INPUTS.items()},
+                   "stable": ("-", "held: no fall and no touchdown to the end (on a ramp the level-ground "
+                                   "settling bands do not apply)"), **out}
         return out
 
     def check_scenario(self, spec) -> None:
@@ -81,6 +116,9 @@ class WheelieSimulate(WheelieTask):
     def scenario(self, spec):
         """The simulated scenario (sensor-offset: its zero-offset base; each point sets its own δ)."""
         from wheeliekit.sim import rise_scenario, seed000_scenario
+        if spec.scenario == RAMP_SCENARIO:
+            from wheeliekit.sim.scenario import ramp_scenario
+            return ramp_scenario(RAMP_INPUTS["slope"].default, RAMP_INPUTS["speed"].default, 0.305)
         if spec.scenario == SENSOR_SCENARIO:
             from wheeliekit.robustness.sensor_error import offset_scenario
             return offset_scenario(0.0)
@@ -110,21 +148,38 @@ class WheelieSimulate(WheelieTask):
             return self._sensor_batch(ctx, cases)
         from wheeliekit.models import compose
         from wheeliekit.robustness.wheelie_families import StabilityCriterion, simulate_cases_batch
-        found, bodies, laws, where = [None] * len(cases), [], [], []
+        ramp = ctx.spec.scenario == RAMP_SCENARIO
+        found, bodies, laws, where, scenarios = [None] * len(cases), [], [], [], []
         for i, (inputs, extra) in enumerate(cases):
             try:
                 body = compose(ctx.params(inputs, extra))
                 laws.append(ctx.controller(inputs["controller"], None))
+                if ramp:
+                    scenarios.append(self._ramp(ctx.spec, body, inputs, extra))
                 bodies.append(body)
                 where.append(i)
             except Exception as exc:  # recorded per point by the caller
                 found[i] = exc
         if where:
-            scenario = ctx.once("scenario", lambda: self.scenario(ctx.spec))
-            metrics, _ = simulate_cases_batch(bodies, laws, scenario, StabilityCriterion(), batch_options())
+            if ramp:
+                from wheeliekit.robustness.ramps import HELD
+                metrics, _ = simulate_cases_batch(bodies, laws, scenarios, HELD, batch_options())
+            else:
+                scenario = ctx.once("scenario", lambda: self.scenario(ctx.spec))
+                metrics, _ = simulate_cases_batch(bodies, laws, scenario, StabilityCriterion(), batch_options())
             for i, m in zip(where, metrics):
                 found[i] = m
         return found
+
+    @staticmethod
+    def _ramp(spec, body, inputs: dict, extra: dict | None):
+        """The point's ramp scenario from its inputs (defaults RAMP_INPUTS, the spec's base, the point,
+        a limit search's value), for its chair's wheel radius."""
+        from wheeliekit.sim.scenario import ramp_scenario
+        values = {**{k: i.default for k, i in RAMP_INPUTS.items()}, **spec.base, **inputs, **(extra or {})}
+        for name, inp in RAMP_INPUTS.items():
+            inp.check(float(values[name]))
+        return ramp_scenario(float(values["slope"]), float(values["speed"]), body.R, float(values["ramp_at"]))
 
     def _sensor_batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
         """SENSOR_METRICS (plus "stable" = ok, for a limit search) of many sensor-offset points in one
