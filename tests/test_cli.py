@@ -7,7 +7,7 @@ from wheeliekit.cli import main
 
 LIFTOFF_KEYS = {"J", "peak_torque", "t_final", "phi0", "rise_time", "wheel_angle_final", "status",
                 "method", "nodes", "solve_time_s", "params"}
-COEFFICIENTS = {"Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0"}
+COEFFICIENTS = {"Mc", "Jc", "l", "R", "Mr", "JR", "g", "phi0", "slope"}
 
 
 def run(capsys, *args):

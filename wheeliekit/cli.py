@@ -974,6 +974,9 @@ def fitting(
     min_rear_stability: Optional[float] = typer.Option(
         None, "--min-rear-stability", help="also require a rearward tipping angle of at least this [°] "
         "(platform facing up-slope, brakes on; see `wheeliekit stability`)"),
+    ramp: Optional[float] = typer.Option(
+        None, "--ramp", help="also require the wheelie to hold a ramp of this slope [°] up and down (the "
+        "paper's gains within --torque-max, 0.5 m/s; see `simulate wheelie --scenario ramp`)"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
     trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
                                "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
@@ -1014,6 +1017,8 @@ def fitting(
     if min_rear_stability is not None and not -90.0 < min_rear_stability < 90.0:
         raise ConfigError(f"--min-rear-stability = {min_rear_stability} is not allowed; expected an angle "
                           "in (-90, 90) °")
+    if ramp is not None and not 0.0 <= ramp < 34.0:
+        raise ConfigError(f"--ramp = {ramp} is not allowed; expected a slope in [0, 34) °")
     base = _params(preset_name, params_file, None, None, None, None)
     if population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
@@ -1027,7 +1032,7 @@ def fitting(
         task = bar.add_task("fitting", total=len(users))
         table = fitting_table(base, users, torque_max, margin, grid,
                               progress=lambda i, n: bar.update(task, completed=i),
-                              min_rear_stability=min_rear_stability)
+                              min_rear_stability=min_rear_stability, min_ramp=ramp)
     files = write_fitting(table, out)
     design = None
     if trunk:

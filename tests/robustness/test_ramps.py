@@ -97,3 +97,20 @@ def test_cli_ramp_scenario_and_its_refusals(capsys, tmp_path):
         code, out, err = run(capsys, "simulate", "wheelie", *args, "--out", str(folder))
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, (args, err)
         assert not folder.exists()
+
+
+def test_the_fitting_table_carries_the_steepest_ramps_and_their_criterion(nominal):
+    from wheeliekit.robustness.fitting import fitting_table
+    from wheeliekit.robustness.ramps import largest_ramps
+    from wheeliekit.control.state_feedback import StateFeedback
+    offsets = [-0.05, 0.0]
+    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=offsets, min_ramp=4.8)
+    f = table.frame
+    law = StateFeedback(paper_gains().K, torque_max=60.0)
+    bodies = [compose(nominal.replace(**{"user.offset": d})) for d in offsets]
+    for (_, row), ramp in zip(f.iterrows(), largest_ramps(bodies, law)):
+        assert row["max_ramp_up_deg"] == pytest.approx(math.degrees(ramp.up))
+        assert row["max_ramp_deg"] == pytest.approx(min(math.degrees(ramp.up), math.degrees(ramp.down)))
+    assert f["ramp_ok"].tolist() == (f["max_ramp_deg"] >= 4.8).tolist()
+    assert not f["ramp_ok"].iloc[0] and f["ramp_ok"].iloc[1]  # −5 cm holds only 4.0° uphill: fails 1:12
+    assert (f["ok"] == f["torque_ok"] & f["ocp_feasible"] & f["margin_ok"] & f["ramp_ok"]).all()

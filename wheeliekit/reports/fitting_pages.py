@@ -24,11 +24,14 @@ def fitting_page(table: FittingTable) -> Page:
                       yaxis_title="user", height=max(320, 60 * len(grid) + 160))
     stability = (f"; minimum rearward tipping angle {table.min_rear_stability:g}°"
                  if table.min_rear_stability is not None else "")
+    ramp = f"; a {table.min_ramp:g}° ramp held up and down" if table.min_ramp is not None else ""
     page = Page("Wheelchair fitting: where to put the rear axle",
                 f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m"
-                f"{stability}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "
+                f"{stability}{ramp}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "
                 "the margin met" + (" and the rearward tipping angle at least the minimum" if stability else "")
-                + "; every row also gives the chair's static tipping angles (platform, brakes on)")
+                + (" and the ramp held" if ramp else "")
+                + "; every row also gives the chair's static tipping angles (platform, brakes on) and the "
+                "steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)")
     page.chart("Offsets that meet all criteria (green)", fig)
     page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
     page.table("Every user × offset", f, FITTING_COLUMNS)

@@ -5,8 +5,10 @@ For each user and shoulder–axle offset: (a) the lift-off torque τ_nf ≤ the 
 (b) the minimum-effort lift-off with |τ| ≤ the limit is feasible; (c) the rearward static
 stability margin — how far the centre of mass sits ahead of the rear axle with four wheels down,
 dx_cg — is at least the required margin. Each row also carries the occupied chair's static tipping
-angles (``models.stability``: platform slopes at which it tips backward and forward, brakes on); with
-a minimum rearward tipping angle, meeting it is a fourth criterion.
+angles (``models.stability``: platform slopes at which it tips backward and forward, brakes on) and
+the steepest ramps the wheelie holds up and down (``robustness.ramps``: the paper's gains saturated at
+the motor's limit, 0.5 m/s, every offset of a user in one batch call); a minimum rearward tipping
+angle and a minimum ramp are further criteria when given.
 """
 
 from __future__ import annotations
@@ -34,7 +36,12 @@ FITTING_COLUMNS = {
     "forward_stability_deg": ("°", "forward tipping angle of the occupied chair (platform facing "
                                    "down-slope, brakes on)"),
     "stability_ok": ("-", "rearward tipping angle ≥ the required minimum (only with a minimum)"),
-    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok with a minimum)"),
+    "max_ramp_up_deg": ("°", "steepest uphill ramp the wheelie holds (robustness.ramps; 0: none, e.g. no "
+                             "lift-off within the motor)"),
+    "max_ramp_down_deg": ("°", "steepest downhill ramp the wheelie holds"),
+    "max_ramp_deg": ("°", "steepest ramp held both ways: the smaller of the two"),
+    "ramp_ok": ("-", "max_ramp_deg ≥ the required ramp (only with a required ramp)"),
+    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok, ramp_ok when required)"),
 }
 RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
                  "mass": ("kg", "the user's body mass"),
@@ -54,6 +61,7 @@ class FittingTable:
     torque_max: float
     margin: float
     min_rear_stability: float | None = None
+    min_ramp: float | None = None  # deg
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""
@@ -62,28 +70,35 @@ class FittingTable:
     def to_dict(self) -> dict:
         """The limits, the ranges and every user × offset row, as plain dicts."""
         return {"torque_max": self.torque_max, "margin": self.margin,
-                "min_rear_stability": self.min_rear_stability,
+                "min_rear_stability": self.min_rear_stability, "min_ramp": self.min_ramp,
                 "ranges": self.ranges.to_dict(orient="records"),
                 "rows": self.frame.to_dict(orient="records")}
 
 
 def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], torque_max: float,
                   margin: float, offsets=None, progress=None,
-                  min_rear_stability: float | None = None) -> FittingTable:
+                  min_rear_stability: float | None = None, min_ramp: float | None = None,
+                  ramp_speed: float = 0.5) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for BMI 25)] in chair ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
     static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
-    ``min_rear_stability`` [°] (a fourth criterion, column stability_ok). ``progress(i, n)`` is called
-    after each user. Returns a FittingTable."""
+    ``min_rear_stability`` [°] (a criterion, column stability_ok) and the ramp ``min_ramp`` [°] the
+    wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok).
+    ``progress(i, n)`` is called after each user. Returns a FittingTable."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.control.wheelie import PAPER_K
+    from wheeliekit.robustness.ramps import largest_ramps
+    ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=torque_max, name="paper")
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500))
     rows = []
     for i, (stature, mass) in enumerate(users):
-        warm = None
+        warm, bodies = None, []
         for d in offsets:
             params = base.replace(**{"user.stature": float(stature), "user.mass": mass,
                                      "user.offset": float(d)})
             body = compose(params)
+            bodies.append(body)
             tau = liftoff_torque_of(body).tau_liftoff
             result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
             warm = result
@@ -95,6 +110,9 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
                          "rear_stability_deg": stability.rear_tip_deg,
                          "forward_stability_deg": stability.forward_tip_deg})
+        for row, ramp in zip(rows[-len(bodies):], largest_ramps(bodies, ramp_law, ramp_speed)):
+            up, down = np.degrees(ramp.up), np.degrees(ramp.down)
+            row.update(max_ramp_up_deg=float(up), max_ramp_down_deg=float(down), max_ramp_deg=float(min(up, down)))
         if progress:
             progress(i + 1, len(users))
     frame = pd.DataFrame(rows)
@@ -103,10 +121,13 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
         frame.insert(frame.columns.get_loc("ok"), "stability_ok",
                      frame["rear_stability_deg"] >= min_rear_stability)
         frame["ok"] &= frame["stability_ok"]
+    if min_ramp is not None:
+        frame.insert(frame.columns.get_loc("ok"), "ramp_ok", frame["max_ramp_deg"] >= min_ramp)
+        frame["ok"] &= frame["ramp_ok"]
     ranges = []
     for user, g in frame.groupby("user", sort=False):
         good = g[g["ok"]]
         ranges.append({"user": user, "stature": g["stature"].iloc[0], "mass": g["mass"].iloc[0],
                        "offset_min": good["offset"].min() if len(good) else np.nan,
                        "offset_max": good["offset"].max() if len(good) else np.nan, "n_ok": len(good)})
-    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability)
+    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability, min_ramp)

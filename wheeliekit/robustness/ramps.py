@@ -96,13 +96,16 @@ class RampLimit:
                 "runs": self.runs.to_dict(orient="records")}
 
 
-def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float = 0.01,
-                 top: float = 0.4, engine: str = "batch", ramp_at: float = RAMP_AT) -> RampLimit:
-    """The steepest ramp held, up and down, at ``speed`` [m/s]: slopes step, 2·step, … ≤ ``top`` rad
-    each way, all simulated at once on the batch engine (or one by one on the exact one)."""
-    grid = np.arange(1, int(np.floor(top / step + 1e-9)) + 1) * step
-    runs = ramp_runs(body, controller, np.concatenate([grid, -grid]), speed, engine, ramp_at)
+def _slope_grid(step: float, top: float) -> np.ndarray:
+    """step, 2·step, … ≤ top [rad]."""
+    if not 0.0 < step <= top < SLOPE_LIMIT:
+        raise ConfigError(f"slope grid step = {step}, top = {top} is not allowed; expected 0 < step ≤ top < "
+                          f"{SLOPE_LIMIT} rad")
+    return np.arange(1, int(np.floor(top / step + 1e-9)) + 1) * step
 
+
+def _limits(runs: pd.DataFrame, speed: float, step: float) -> "RampLimit":
+    """The steepest slope held each way before the first one that is not (runs of one body)."""
     def limit(sign):
         side = runs[np.sign(runs["slope"]) == sign].sort_values("slope", key=abs)
         failed = np.flatnonzero(~side["held"].to_numpy())
@@ -110,4 +113,37 @@ def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float 
         return (float(held[-1]) if held.size else 0.0), not failed.size
 
     (up, cu), (down, cd) = limit(1), limit(-1)
-    return RampLimit(speed, up, down, step, cu, cd, runs)
+    return RampLimit(speed, up, down, step, cu, cd, runs.reset_index(drop=True))
+
+
+def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float = 0.01,
+                 top: float = 0.4, engine: str = "batch", ramp_at: float = RAMP_AT) -> RampLimit:
+    """The steepest ramp held, up and down, at ``speed`` [m/s]: slopes step, 2·step, … ≤ ``top`` rad
+    each way, all simulated at once on the batch engine (or one by one on the exact one)."""
+    grid = _slope_grid(step, top)
+    runs = ramp_runs(body, controller, np.concatenate([grid, -grid]), speed, engine, ramp_at)
+    return _limits(runs, speed, step)
+
+
+def largest_ramps(bodies: list[WheelieBody], controllers, speed: float = 0.5, step: float = 0.01,
+                  top: float = 0.4, ramp_at: float = RAMP_AT) -> list[RampLimit]:
+    """``largest_ramp`` for many bodies (each with its controller, or one for all) in one batch call:
+    len(bodies) × 2 × (top/step) lanes."""
+    from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
+    controllers = list(controllers) if isinstance(controllers, (list, tuple)) else [controllers] * len(bodies)
+    check_ramp(top, speed, ramp_at)
+    grid = _slope_grid(step, top)
+    slopes = np.concatenate([grid, -grid])
+    lanes = [(b, c, a) for b, c in zip(bodies, controllers) for a in slopes]
+    scenarios = [ramp_scenario(float(a), speed, b.R, ramp_at) for b, _, a in lanes]
+    o = WheelieBatchOptions(fall_angle=HybridOptions().fall_angle)
+    metrics, _ = simulate_cases_batch([b for b, _, _ in lanes], [c for _, c, _ in lanes], scenarios, HELD, o)
+    out = []
+    for k in range(len(bodies)):
+        chunk = metrics[k * len(slopes):(k + 1) * len(slopes)]
+        runs = pd.DataFrame([{"slope": float(a), "slope_deg": float(np.degrees(a)), "speed": speed,
+                              "held": bool(m["stable"]), "reason": m["reason"], "peak_torque": m["peak_torque"],
+                              "fall_s": m["fall_s"], "touchdowns": m["touchdowns"]}
+                             for a, m in zip(slopes, chunk)], columns=list(RAMP_COLUMNS))
+        out.append(_limits(runs, speed, step))
+    return out
