@@ -11,6 +11,22 @@ from wheeliekit.reports.tables import write_table
 from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, FittingTable
 
 
+# each criterion the combined verdict is made of, in the order of FITTING_COLUMNS
+CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasible": "Bounded lift-off feasible",
+            "margin_ok": "Static rearward margin", "stability_ok": "Rearward tipping angle",
+            "ramp_ok": "Ramp held up and down", "curb_ok": "Curb mounted"}
+
+
+def _criterion_map(f, column: str) -> go.Figure:
+    """A users × offsets heat map of one criterion (green: met); axis in cm as the main map."""
+    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=grid.columns * 100.0, y=list(grid.index), zmin=0, zmax=1,
+                               colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
+    fig.update_layout(xaxis_title="shoulder–axle offset [cm]", yaxis_title="user",
+                      height=max(220, 40 * len(grid) + 140))
+    return fig
+
+
 def fitting_page(table: FittingTable) -> Page:
     """The fitting table's page: which shoulder–axle offsets fit each user (heat map with τ_nf [N·m]) and the
     ranges."""
@@ -33,6 +49,9 @@ def fitting_page(table: FittingTable) -> Page:
                 + "; every row also gives the chair's static tipping angles (platform, brakes on) and the "
                 "steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)")
     page.chart("Offsets that meet all criteria (green)", fig)
+    for column, meaning in CRITERIA.items():
+        if column in f:
+            page.chart(f"{meaning} ({column}; green: met)", _criterion_map(f, column))
     page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
     page.table("Every user × offset", f, FITTING_COLUMNS)
     return page
