@@ -69,7 +69,12 @@ def ramp_runs(body: WheelieBody, controller, slopes, speed: float, engine: str =
         metrics, _ = simulate_cases_batch([body] * len(slopes), controller, scenarios, HELD, o)
     else:
         metrics = [case_metrics(simulate_wheelie(body, controller, sc, options), sc, HELD) for sc in scenarios]
-    rows = [{"slope": a, "slope_deg": float(np.degrees(a)), "speed": speed, "held": bool(m["stable"]),
+    return _runs_frame(slopes, metrics, speed)
+
+
+def _runs_frame(slopes, metrics: list[dict], speed: float) -> pd.DataFrame:
+    """RAMP_COLUMNS of runs at ``slopes`` [rad] from their metrics (wheelie_families.case_metrics)."""
+    rows = [{"slope": float(a), "slope_deg": float(np.degrees(a)), "speed": speed, "held": bool(m["stable"]),
              "reason": m["reason"], "peak_torque": m["peak_torque"], "fall_s": m["fall_s"],
              "touchdowns": m["touchdowns"]} for a, m in zip(slopes, metrics)]
     return pd.DataFrame(rows, columns=list(RAMP_COLUMNS))
@@ -141,9 +146,5 @@ def largest_ramps(bodies: list[WheelieBody], controllers, speed: float = 0.5, st
     out = []
     for k in range(len(bodies)):
         chunk = metrics[k * len(slopes):(k + 1) * len(slopes)]
-        runs = pd.DataFrame([{"slope": float(a), "slope_deg": float(np.degrees(a)), "speed": speed,
-                              "held": bool(m["stable"]), "reason": m["reason"], "peak_torque": m["peak_torque"],
-                              "fall_s": m["fall_s"], "touchdowns": m["touchdowns"]}
-                             for a, m in zip(slopes, chunk)], columns=list(RAMP_COLUMNS))
-        out.append(_limits(runs, speed, step))
+        out.append(_limits(_runs_frame(slopes, chunk, speed), speed, step))
     return out
