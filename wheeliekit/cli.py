@@ -206,11 +206,20 @@ def liftoff(
     mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
     offset: Optional[float] = OFFSET,
     method: str = typer.Option("hermite-simpson", help="trapezoidal | hermite-simpson | radau"),
-    nodes: int = typer.Option(100, help="mesh intervals N"),
+    nodes: Optional[int] = typer.Option(None, help="mesh intervals N (100; with --curb-height: 40 per phase "
+                                        "on the rear wheels)"),
     tf_max: float = typer.Option(5.0, "--tf-max", help="upper bound on the final time [s]"),
     fixed_tf: bool = typer.Option(False, "--fixed-tf", help="tf = tf-max instead of free"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
     phi_ddot_max: Optional[float] = typer.Option(None, "--phi-ddot-max", help="|φ̈| bound [rad/s²]"),
+    curb_height: Optional[float] = typer.Option(
+        None, "--curb-height", help="carry the casters over a curb this high [m] (with --curb-distance)"),
+    curb_distance: Optional[float] = typer.Option(
+        None, "--curb-distance", help="gap from the casters' leading point to the curb face at the start [m]"),
+    clearance: Optional[float] = typer.Option(
+        None, "--clearance", help="least height of the casters above the curb top over its face [m] (0.02)"),
+    approach_speed: Optional[float] = typer.Option(
+        None, "--approach-speed", help="speed at the start of the run-up to the curb [m/s] (0: at rest)"),
     model: str = typer.Option("rigid", "--model", help="rigid (one upper body, today's) | trunk (the HAT "
                               "moves at the hip, co-optimised with the motor)"),
     hip_torque_max: Optional[float] = typer.Option(
@@ -234,7 +243,8 @@ def liftoff(
     as_json: bool = JSON,
 ):
     """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page; --model trunk
-    lets the user's trunk help the motor; --users one pattern for a box of users."""
+    lets the user's trunk help the motor; --users one pattern for a box of users; --curb-height with
+    --curb-distance carries the casters over a curb."""
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.models.trunk import compose_trunk
     from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
@@ -243,6 +253,15 @@ def liftoff(
 
     if model not in ("rigid", "trunk"):
         raise UnknownNameError("model", model, ["rigid", "trunk"])
+    curb = {"curb_height": curb_height, "curb_distance": curb_distance, "clearance": clearance,
+            "approach_speed": approach_speed}
+    if any(v is not None for v in curb.values()):
+        if objective not in ("effort", "peak"):
+            raise UnknownNameError("objective", objective, ["effort", "peak"])
+        return _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf,
+                     torque_max, phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max,
+                     free_hip_rate, hip_weight, out, as_json)
+    nodes = 100 if nodes is None else nodes
     if objective not in ("effort", "peak"):
         raise UnknownNameError("objective", objective, ["effort", "peak"])
     trunk_given = [name for name, value in (("--hip-torque-max", hip_torque_max), ("--trunk-range", trunk_range),
@@ -284,6 +303,72 @@ def liftoff(
             "solve time [s]": result.solve_time_s, **written}))
     if not result.success:  # the solver failed, the input was fine: exit code 1, not 2
         raise typer.Exit(1)
+
+
+def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf, torque_max,
+          phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max, free_hip_rate,
+          hip_weight, out, as_json):
+    """liftoff --curb-height H --curb-distance D: the casters carried over a curb (ocp/curb.py)."""
+    from wheeliekit.models import compose
+    from wheeliekit.models.curb_climb import rear_climb_torque_of
+    from wheeliekit.ocp.curb import CurbOptions, CurbProblem, smallest_motor_for_curb
+    from wheeliekit.params.validation import validated
+    from wheeliekit.reports.writers import write_curb
+
+    if (curb["curb_height"] is None) != (curb["curb_distance"] is None):
+        raise ConfigError("--curb-height and --curb-distance go together: give both")
+    if curb["curb_height"] is None:
+        given = [f"--{k.replace('_', '-')}" for k in ("clearance", "approach_speed") if curb[k] is not None]
+        raise ConfigError(f"{', '.join(given)} need{'s' if len(given) == 1 else ''} --curb-height and --curb-distance")
+    refused = [name for name, value in (("--model trunk", model != "rigid" or None), ("--users", users or None),
+                                         ("--fixed-tf", fixed_tf or None), ("--hip-torque-max", hip_torque_max),
+                                         ("--trunk-range", trunk_range), ("--hip-rate-max", hip_rate_max),
+                                         ("--free-hip-rate", free_hip_rate or None), ("--hip-weight", hip_weight))
+               if value is not None]
+    if refused:
+        raise ConfigError(f"--curb-height does not go with {', '.join(refused)}")
+    params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    given = {k: v for k, v in curb.items() if v is not None}
+    options = validated(CurbOptions, {"method": method, "tf_max": tf_max, "torque_max": torque_max,
+                                      "phi_ddot_max": phi_ddot_max, "objective": objective, **given,
+                                      **({"nodes": nodes} if nodes is not None else {})})
+    body = compose(params)
+    climb = rear_climb_torque_of(body, options.curb_height)  # refuses a curb at or above the rear axle
+    out = _out_dir(out)
+    problem = CurbProblem(options)
+    with err_console.status(f"solving the curb ascent ({method}, N = {options.nodes} per phase)", spinner="dots"):
+        result = problem.solve(params)
+    bound = None
+    if not result.success and options.torque_max is not None:
+        with err_console.status("bisecting the torque bound", spinner="dots"):
+            bound = smallest_motor_for_curb(params, problem=problem, low=options.torque_max)
+    files = write_curb(result, out)
+    extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
+    if bound is not None:
+        extra["smallest_torque_max"] = bound.torque_max
+    if as_json:
+        _print_json({**result.to_dict(), **extra, "preset": params.name, "outputs": files})
+    elif result.success:
+        out_console.print(_kv_table(f"Curb ascent, {params.name}", {
+            "status": result.message, "curb height / distance [m]": f"{options.curb_height:g} / {options.curb_distance:g}",
+            "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
+            "torque bound [N·m]": options.torque_max if options.torque_max is not None else "none",
+            "time at the face [s]": result.time_at_face, "t_final [s]": result.t_final,
+            "least caster clearance over the face [m]": result.clearance_min,
+            "rear wheels' quasi-static climb torque [N·m]": climb,
+            "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
+    if result.success:
+        return
+    if bound is None:
+        sys.stderr.write(f"wheeliekit: no trajectory carries the casters over this curb "
+                         f"({_one_line(result.message)})\n")
+    elif bound.torque_max is None:
+        sys.stderr.write(f"wheeliekit: the casters cannot clear this curb at --torque-max {options.torque_max:g} "
+                         f"N·m, nor at any bound up to {bound.high:g} N·m\n")
+    else:
+        sys.stderr.write(f"wheeliekit: the casters cannot clear this curb at --torque-max {options.torque_max:g} "
+                         f"N·m; the smallest bound that can is {bound.torque_max:.1f} N·m\n")
+    raise typer.Exit(1)
 
 
 def _liftoff_robust(params, users, scenarios, model, objective, options, out, as_json):

@@ -40,6 +40,21 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
+def write_curb(result, out: str | Path) -> dict:
+    """curb_trajectory.csv (+ column dictionary, ocp.curb.CURB_TRAJECTORY_COLUMNS) in ``out``, or
+    curb_last_iterate.csv for a failed solve (the other name's files from an earlier run removed);
+    returns the path."""
+    from wheeliekit.ocp.curb import CURB_TRAJECTORY_COLUMNS
+
+    out = prepare_dir(out)
+    stem, other = ("curb_trajectory", "curb_last_iterate") if result.success else ("curb_last_iterate", "curb_trajectory")
+    for stale in (f"{other}.csv", f"{other}.columns.csv"):
+        (out / stale).unlink(missing_ok=True)
+    columns = CURB_TRAJECTORY_COLUMNS if result.success else {
+        k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in CURB_TRAJECTORY_COLUMNS.items()}
+    return {f"{stem}_csv": str(write_table(result.trajectory, out / f"{stem}.csv", columns))}
+
+
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
                      params: dict | None = None, lean: LeanTable | None = None) -> dict:
     """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``; with

@@ -1,0 +1,505 @@
+"""Curb ascent by the casters: a run-up on four wheels, a lift-off and the casters carried over a
+square curb edge, by direct collocation (three phases with free durations).
+
+Geometry (x forward from the rear axle's start, y up from the lower ground; φ0 the angle with four
+wheels down, α = φ0 − φ the frame's nose-up pitch): the rear axle is at (R·θ, R); the caster axle,
+(L, r_c − R) from it in the chair frame at φ = φ0 (L the wheelbase, r_c the caster radius), is at
+
+    x_c = R·θ + L·cos α − (r_c − R)·sin α,   y_c = R + L·sin α + (r_c − R)·cos α,
+
+its leading point at x_c + r_c and its lowest point at y_c − r_c. The casters are points of a circle
+of radius r_c rigidly attached to the frame (their swivel is ignored). The face is at
+x_face = L + r_c + d: ``curb_distance`` d is the gap between the casters' leading point and the face
+at the start; the curb is h high.
+
+Phase 1 (four wheels down, models.wheelie.phase1, duration t1 ≥ 0): θ = 0, θ̇ = v0/R at the start,
+the motor free within its bound, the casters' normal force N_f ≥ 0 along it and N_f = 0 at its end
+(lift-off). Phase 2a (on the rear wheels, models.wheelie.phase2): from φ = φ0, φ̇ = 0 with θ, θ̇
+continuous, the casters above the lower ground (φ ≤ φ0) and short of the face (x_c + r_c ≤ x_face),
+until their leading point reaches the face (x_c + r_c = x_face) with the lowest point at or above
+h + clearance. Phase 2b (the casters over the face): the lowest point ≥ h + clearance at every
+collocation point, until the caster axle is r_c past the face (x_c ≥ x_face + r_c: the whole caster
+above the curb's top), where |φ̇| ≤ ``phi_dot_final_max``: the chair ends with its casters held
+above the curb, ready to be set down on it, and not pitching fast. (Ending in balance instead would
+need the chair to travel on until it stops, far beyond the curb.) The rear wheels stay on the lower
+ground: with L > R + r_c they are still short of the face when the manoeuvre ends
+(``rear_wheel_gap``).
+
+Objective 'effort': ∫τ² over the three phases; 'peak': s² + w·∫τ² with |τ| ≤ s everywhere (an
+epigraph variable, w = ``peak_effort_weight``). Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
+the rear wheels, t1 + t2a + t2b ≤ tf_max.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+from pydantic import Field
+from scipy.optimize import brentq
+
+from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
+from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
+                                       phase1, phase2, phase2_energy)
+from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, ipopt_options, ipopt_solver)
+from wheeliekit.ocp.transcription import transcribe
+from wheeliekit.params.validation import validated
+from wheeliekit.params.wheelie import WheelieParams
+
+CURB_TRAJECTORY_COLUMNS = {
+    "t": ("s", "time from the start of the run-up"),
+    "phase": ("-", "1: four wheels down, 2: on the rear wheels short of the face, 3: casters over the face"),
+    "phi": ("rad", "upper-body angle from the vertical, forward > 0 (φ0 with four wheels down)"),
+    "dphi": ("rad/s", "upper-body angular velocity"),
+    "theta": ("rad", "rear wheel angle from the start, forward > 0"),
+    "dtheta": ("rad/s", "rear wheel angular velocity"),
+    "tau": ("N·m", "rear wheel torque (both motors together)"),
+    "N_f": ("N", "casters' normal force (phase 1; NaN on the rear wheels)"),
+    "ddphi": ("rad/s²", "upper-body angular acceleration (0 on four wheels)"),
+    "caster_x": ("m", "caster axle, horizontal, from the curb face (< 0 before it)"),
+    "caster_front": ("m", "casters' leading point, horizontal, from the curb face"),
+    "caster_bottom": ("m", "casters' lowest point above the lower ground"),
+}
+CURB_CONTROLS = ("tau",)
+PHASES = (1, 2, 3)  # run-up, on the rear wheels short of the face, over the face
+SOLUTION_FIELDS = ("J", "objective_value", "peak_torque", "peak_torque_time", "t_final", "liftoff_time",
+                   "time_at_face", "clearance_min", "clearance_at_face", "phi_dot_final",
+                   "rear_wheel_gap")
+# Infeasibility, as IPOPT reports it: the statuses at which the bisection calls a bound too small.
+# Options that enter only the NLP's parameters and bounds: a problem differing in these alone
+# shares the transcribed solver (CurbProblem.variant).
+BOUND_FIELDS = frozenset({"curb_height", "curb_distance", "clearance", "approach_speed", "torque_max",
+                          "phi_dot_final_max", "phase_min", "tf_max", "allow_reverse", "phi_ddot_max"})
+
+
+class CurbOptions(CollocationOptions):
+    """The curb problem's options (SI): the curb, the start, the objective and the phases' meshes,
+    beside CollocationOptions' (``nodes`` is the mesh of each phase on the rear wheels, ``tf_max``
+    bounds the whole manoeuvre, ``torque_max`` |τ| everywhere, ``phi_ddot_max`` |φ̈| on the rear
+    wheels; the durations are always free, so ``free_tf`` and ``tf_min`` are not used)."""
+
+    nodes: int = Field(40, ge=4, le=2000, description="mesh intervals of each phase on the rear wheels")
+    nodes_phase1: int = Field(30, ge=2, le=2000, description="mesh intervals of the run-up")
+    curb_height: float = Field(0.10, ge=0.0, le=0.5, description="curb height h [m]")
+    curb_distance: float = Field(0.5, gt=0.0, le=20.0, description=(
+        "gap d between the casters' leading point and the curb face at the start [m]"))
+    clearance: float = Field(0.02, ge=0.0, le=0.3, description=(
+        "least height of the casters' lowest point above the curb top over the face [m]"))
+    approach_speed: float = Field(0.0, ge=0.0, le=5.0, description="speed at the start of the run-up [m/s]")
+    objective: Literal["effort", "peak"] = Field("effort", description="minimise ∫τ² or the peak |τ|")
+    peak_effort_weight: float = Field(0.01, ge=0.0, le=100.0,
+                                      description="weight on ∫τ² beside s² in the peak objective [1/s]")
+    phi_dot_final_max: float = Field(1.0, gt=0.0, le=20.0, description=(
+        "|φ̇| bound when the casters are past the face [rad/s]"))
+    allow_reverse: bool = Field(False, description=(
+        "let the chair roll backwards (θ̇ < 0) to make room before the curb; off: θ̇ ≥ 0 at every node"))
+    phase_min: float = Field(0.02, ge=0.0, le=1.0, description=(
+        "lower bound on each phase's duration [s]"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class CurbResult(OcpResult):
+    """Outcome of one curb solve (and OcpResult's status, message, trajectory, …); a failure keeps
+    IPOPT's status and its last iterate (``to_dict`` then gives SOLUTION_FIELDS as None and the raw
+    values under ``last_iterate``)."""
+
+    SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = SOLUTION_FIELDS
+
+    J: float  # N²·s, ∫τ² over the whole manoeuvre
+    objective_value: float  # the minimised objective (effort: N²·s; peak: N²·m² + w·N²·s)
+    peak_torque: float  # N·m, largest |τ|
+    peak_torque_time: float  # s
+    t_final: float  # s, the whole manoeuvre
+    liftoff_time: float  # s, the run-up's duration (N_f = 0 there)
+    time_at_face: float  # s, when the casters' leading point reaches the face
+    clearance_min: float  # m, smallest caster lowest point above the curb top over the face
+    clearance_at_face: float  # m, the same when the leading point reaches the face
+    phi_dot_final: float  # rad/s, φ̇ at the end
+    rear_wheel_gap: float  # m, rear wheels' leading point short of the face at the end (> 0: on the lower ground)
+    curb_height: float  # m
+    curb_distance: float  # m
+    clearance: float  # m, the bound
+    approach_speed: float  # m/s
+    torque_max: float | None  # N·m, the bound solved with (None: unbounded)
+    face_x: float  # m, the face from the rear axle's start
+    phi0: float  # rad
+    caster_radius: float  # m
+    params: dict  # phase-2 coefficients used, named as in eqs 34/38
+    energy: dict  # J, energy balance along the optimum (see energy_balance)
+    nodes_phase1: int
+    nlp_solution: dict | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        """The result's numbers, the curb, the parameters and options; a failed solve has None for
+        each of SOLUTION_FIELDS and their raw values under ``last_iterate``."""
+        keys = (*SOLUTION_FIELDS, "curb_height", "curb_distance", "clearance", "approach_speed",
+                "torque_max", "face_x", "phi0", "caster_radius", "nodes_phase1")
+        out = self.solution_dict(keys)
+        return {**out, "energy": self.energy if self.success else None, "params": self.params,
+                "options": self.options}
+
+
+def caster_position(phi, theta, phi0, R, L, r_c):
+    """The caster axle's position (x, y) [m] for frame angle φ [rad] and wheel angle θ [rad]: x from
+    the rear axle's start, y above the lower ground; the chair frame pitched nose up by α = φ0 − φ.
+    Works on floats, NumPy arrays and CasADi expressions."""
+    lib = ca if isinstance(phi, (ca.SX, ca.MX)) or isinstance(theta, (ca.SX, ca.MX)) else np
+    a = phi0 - phi
+    x = R * theta + L * lib.cos(a) - (r_c - R) * lib.sin(a)
+    y = R + L * lib.sin(a) + (r_c - R) * lib.cos(a)
+    return x, y
+
+
+def face_position(body: WheelieBody, caster_radius: float, curb_distance: float) -> float:
+    """The curb face's x [m] from the rear axle's start: the casters' leading point at the start
+    (L + r_c) plus the gap d."""
+    return body.wheelbase + caster_radius + curb_distance
+
+
+def lift_angle(body: WheelieBody, caster_radius: float, height: float) -> float:
+    """The frame angle φ [rad] at which the casters' lowest point is ``height`` [m] above the lower
+    ground (nose up from φ0); φ0 − π/2 if the frame cannot lift them that high."""
+    def bottom(a):
+        return caster_position(body.phi0 - a, 0.0, body.phi0, body.R, body.wheelbase, caster_radius)[1] \
+            - caster_radius - height
+    if height <= 0.0:
+        return body.phi0
+    top = float(np.arctan2(body.wheelbase, body.R - caster_radius))  # the highest the casters get
+    if bottom(top) < 0.0:
+        return body.phi0 - np.pi / 2
+    return body.phi0 - brentq(bottom, 0.0, top)
+
+
+class CurbProblem:
+    """The transcribed three-phase NLP for one set of options; solve it for any body, and any
+    torque bound (the structure does not depend on it)."""
+
+    def __init__(self, options: CurbOptions | None = None):
+        self.options = o = options or CurbOptions()
+        p = ca.SX.sym("p", len(PARAM_NAMES))
+        # geometry: φ0, L, r_c, the face's x, the least caster height over it (h + clearance)
+        q = ca.SX.sym("q", 5)
+        phi0, L, r_c, face, lowest = q[0], q[1], q[2], q[3], q[4]
+        R = p[PARAM_NAMES.index("R")]
+        zero_w = ca.DM.zeros(2)
+        ph1, ph2, fn = phase1(), phase2(), front_normal_force()
+        t1, t2a, t2b = ca.SX.sym("t1"), ca.SX.sym("t2a"), ca.SX.sym("t2b")
+
+        def f1(x, u):
+            return ph1(x, u, p, zero_w)
+
+        def f2(x, u):
+            return ph2(x, u, p, zero_w)
+
+        def caster(x):
+            return caster_position(x[0], x[2], phi0, R, L, r_c)
+
+        c1 = transcribe(o.method, f1, len(PHASE1_STATES), 1, o.nodes_phase1, t1, radau_degree=o.radau_degree)
+        ca_ = transcribe(o.method, f2, len(PHASE2_STATES), 1, o.nodes, t2a, radau_degree=o.radau_degree)
+        cb = transcribe(o.method, f2, len(PHASE2_STATES), 1, o.nodes, t2b, radau_degree=o.radau_degree)
+        self._cols = (c1, ca_, cb)
+        s1, sa, sb = c1.samples(), ca_.samples(), cb.samples()
+        s = ca.SX.sym("s")
+        w = [c1.variables(), ca_.variables(), cb.variables(), t1, t2a, t2b]
+        if o.objective == "peak":
+            w.append(s)
+        w = ca.vertcat(*w)
+
+        groups = []  # (name, expressions): the order of g; bounds are filled per solve
+
+        def add(name, exprs):
+            groups.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+
+        add("defects", [*c1.defects, *ca_.defects, *cb.defects])
+        add("liftoff_junction", [ca_.X[0][2:] - c1.X[-1]])
+        add("face_junction", [cb.X[0] - ca_.X[-1]])
+        add("N_f", [fn(x, u, p, zero_w, phi0, L) for x, u, _ in s1[:-1]])
+        add("liftoff", [fn(s1[-1][0], s1[-1][1], p, zero_w, phi0, L)])
+        ids_a = {id(x) for x in ca_.X}
+        add("phi", [x[0] - phi0 for x, _, _ in sa if id(x) not in ids_a])  # φ ≤ φ0 off the nodes
+        add("short_of_face", [caster(x)[0] + r_c - face for x, _, _ in sa[:-1]])  # the last is at_face
+        xa = ca_.X[-1]
+        add("at_face", [caster(xa)[0] + r_c - face])
+        add("over_face", [caster(x)[1] - r_c - lowest for x, _, _ in sb])
+        xb = cb.X[-1]
+        add("past_face", [caster(xb)[0] - face - r_c])
+        add("rear_short_of_face", [R * x[2] + R - face for x, _, _ in sb])  # the rear wheels stay below
+        add("total_time", [t1 + t2a + t2b])
+        ddphi = [f2(x, u)[1] for x, u, _ in (*sa, *sb)]
+        add("ddphi", ddphi if o.phi_ddot_max is not None else [])
+        taus = [u[0] for _, u, _ in (*s1, *sa, *sb)]
+        add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
+        self._sizes = {name: g.numel() for name, g in groups}
+        g = ca.vertcat(*[g for _, g in groups])
+
+        def effort_of(col, T):
+            return col.integral(lambda x, u: u[0] ** 2, T)
+
+        effort = effort_of(c1, t1) + effort_of(ca_, t2a) + effort_of(cb, t2b)
+        J = effort if o.objective == "effort" else s ** 2 + o.peak_effort_weight * effort
+        pq = ca.vertcat(p, q)
+        nlp = {"x": w, "f": J, "g": g, "p": pq}
+        self._solver = ipopt_solver("curb", nlp, ipopt_options(o.tol, o.max_iter))
+        rows = []
+        for x, u, _ in s1:
+            x4 = ca.vertcat(phi0, 0, x)
+            cx, cy = caster(x4)
+            rows.append(ca.vertcat(x4, u[0], fn(x, u, p, zero_w, phi0, L), 0, cx - face, cx + r_c - face, cy - r_c))
+        for x, u, _ in (*sa, *sb):
+            cx, cy = caster(x)
+            rows.append(ca.vertcat(x, u[0], np.nan, f2(x, u)[1], cx - face, cx + r_c - face, cy - r_c))
+        self._samples_fn = ca.Function("samples", [w, pq], [ca.horzcat(*rows), effort, J, t1, t2a, t2b])
+        self._times = tuple(np.array([t for _, _, t in smp]) for smp in (s1, sa, sb))
+        self._weights = tuple(c.weights for c in self._cols)
+        self._skip = tuple(len(smp) - len(c.weights) for smp, c in zip((s1, sa, sb), self._cols))
+        self.n_vars = w.numel()
+
+    def variant(self, **changes) -> "CurbProblem":
+        """This problem with other options: the same transcribed solver when only BOUND_FIELDS
+        change (the curb, the start, the bounds; milliseconds), a new build otherwise."""
+        options = validated(CurbOptions, {**self.options.model_dump(), **changes})
+        if not set(changes) <= BOUND_FIELDS or (self.options.phi_ddot_max is None) != (options.phi_ddot_max is None):
+            return CurbProblem(options)
+        twin = copy.copy(self)
+        twin.options = options
+        return twin
+
+    # -- geometry, bounds and guesses --------------------------------------------------------
+    def _geometry(self, body: WheelieBody, caster_radius: float) -> list[float]:
+        o = self.options
+        return [body.phi0, body.wheelbase, caster_radius,
+                face_position(body, caster_radius, o.curb_distance), o.curb_height + o.clearance]
+
+    def _bounds(self, body: WheelieBody, torque_max: float | None):
+        o, inf = self.options, np.inf
+        c1, ca_, cb = self._cols
+        n1, na, nb = len(c1.X), len(ca_.X), len(cb.X)
+        lx1, ux1 = np.full(2 * n1, -inf), np.full(2 * n1, inf)
+        ahead = -inf if o.allow_reverse else 0.0  # the least θ̇ at the nodes
+        lx1[1::2] = ahead
+        lx1[:2] = ux1[:2] = [0.0, o.approach_speed / body.R]
+        lxa, uxa = np.tile([-inf, -inf, -inf, ahead], na), np.tile([body.phi0, inf, inf, inf], na)
+        lxa[:2] = uxa[:2] = [body.phi0, 0.0]
+        lxb, uxb = np.tile([-inf, -inf, -inf, ahead], nb), np.full(4 * nb, inf)
+        lxb[-3], uxb[-3] = -o.phi_dot_final_max, o.phi_dot_final_max
+        tmax = torque_max if torque_max is not None else inf
+
+        def torques(col):
+            return np.full(len(col.U), -tmax), np.full(len(col.U), tmax)
+
+        (lu1, uu1), (lua, uua), (lub, uub) = torques(c1), torques(ca_), torques(cb)
+        lbx = [lx1, lu1, lxa, lua, lxb, lub, [o.phase_min] * 3]
+        ubx = [ux1, uu1, uxa, uua, uxb, uub, [o.tf_max] * 3]
+        if o.objective == "peak":
+            lbx.append([0.0]), ubx.append([inf])
+        rows = {"defects": (0, 0), "liftoff_junction": (0, 0), "face_junction": (0, 0), "N_f": (0, inf),
+                "liftoff": (0, 0), "phi": (-inf, 0), "short_of_face": (-inf, 0), "at_face": (0, 0),
+                "over_face": (0, inf), "past_face": (0, inf), "rear_short_of_face": (-inf, 0), "total_time": (0, o.tf_max),
+                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
+        lbg, ubg = [], []
+        for name, size in self._sizes.items():
+            if name == "peak":  # τ − s ≤ 0, then τ + s ≥ 0
+                half = size // 2
+                lbg += [np.full(half, -inf), np.zeros(half)]
+                ubg += [np.zeros(half), np.full(half, inf)]
+                continue
+            lo, hi = rows[name]
+            lbg.append(np.full(size, lo)), ubg.append(np.full(size, hi))
+        return np.concatenate(lbx), np.concatenate(ubx), np.concatenate(lbg), np.concatenate(ubg)
+
+    def _guess(self, body: WheelieBody, caster_radius: float, torque_max: float | None) -> np.ndarray:
+        """A run-up of 0.3 s at the lift-off torque, the frame pitched linearly to the angle that
+        lifts the casters 3 cm above h + clearance by the face, held there over it."""
+        o = self.options
+        c1, ca_, cb = self._cols
+        R, L, r_c = body.R, body.wheelbase, caster_radius
+        face = face_position(body, r_c, o.curb_distance)
+        phi_up = max(lift_angle(body, r_c, o.curb_height + o.clearance + 0.03), body.phi0 - 1.2)
+        xc_up, _ = caster_position(phi_up, 0.0, body.phi0, R, L, r_c)
+        theta_face = (face - r_c - xc_up) / R  # the leading point at the face with φ = φ_up
+        theta_end = theta_face + 2 * r_c / R + 0.02 / R
+        t1, ta = 0.3, 0.6
+        tb = 0.3
+        v0 = o.approach_speed / R
+        theta_lift = v0 * t1
+        th_a = max(theta_face, theta_lift + 0.01)
+        wa = (th_a - theta_lift) / ta
+        x1 = np.column_stack([theta_lift * c1.x_time, np.full(len(c1.X), 0.5 * (v0 + wa))])
+        xa = np.column_stack([body.phi0 + (phi_up - body.phi0) * ca_.x_time,
+                              np.full(len(ca_.X), (phi_up - body.phi0) / ta),
+                              theta_lift + (th_a - theta_lift) * ca_.x_time, np.full(len(ca_.X), wa)])
+        wb = (theta_end - th_a) / tb
+        xb = np.column_stack([np.full(len(cb.X), phi_up), np.zeros(len(cb.X)),
+                              th_a + (theta_end - th_a) * cb.x_time, np.full(len(cb.X), wb)])
+        tau0 = 45.0 if torque_max is None else min(45.0, torque_max)
+        guess = [x1.ravel(), np.full(len(c1.U), tau0), xa.ravel(), np.full(len(ca_.U), tau0),
+                 xb.ravel(), np.full(len(cb.U), 0.0), [t1, ta, tb]]
+        if o.objective == "peak":
+            guess.append([tau0])
+        return np.concatenate(guess)
+
+    # -- solve -----------------------------------------------------------------------------
+    def solve(self, target: WheelieParams | WheelieBody, caster_radius: float | None = None,
+              torque_max: float | None = ..., warm_start: CurbResult | None = None) -> CurbResult:
+        """Solve for a parameter set or a composed body (then ``caster_radius`` [m] is needed; a
+        parameter set gives its chair's); ``torque_max`` [N·m] replaces the options' bound (None:
+        unbounded). A converged ``warm_start`` of this problem starts IPOPT from its solution.
+        Failures come back as a result."""
+        if isinstance(target, WheelieParams):
+            body, r_c = compose(target), target.chair.caster_radius
+        else:
+            body, r_c = target, caster_radius
+            if r_c is None:
+                raise TypeError("a composed body needs caster_radius [m]")
+        tmax = self.options.torque_max if torque_max is ... else torque_max
+        lbx, ubx, lbg, ubg = self._bounds(body, tmax)
+        pq = [*body.to_vector(), *self._geometry(body, r_c)]
+        if warm_start is not None and warm_start.nlp_solution is not None \
+                and len(warm_start.nlp_solution["x"]) == self.n_vars:
+            x0 = np.array(warm_start.nlp_solution["x"], dtype=float)
+        else:
+            x0 = self._guess(body, r_c, tmax)
+        x0 = np.clip(x0, lbx, ubx)
+        run = call_ipopt(self._solver, x0, lbx, ubx, lbg, ubg, pq)
+        return self._result(body, r_c, tmax, pq, run)
+
+    def _result(self, body, r_c, tmax, pq, run) -> CurbResult:
+        o = self.options
+        rows, effort, obj, t1, ta, tb = (np.asarray(v) for v in self._samples_fn(run.w, pq))
+        t1, ta, tb = t1.item(), ta.item(), tb.item()
+        s1, sa, sb = self._times
+        t = np.concatenate([s1 * t1, t1 + sa * ta, t1 + ta + sb * tb])
+        phase = np.concatenate([np.full(len(s), k) for k, s in zip(PHASES, self._times)])
+        names = [*PHASE2_STATES, "tau", "N_f", "ddphi", "caster_x", "caster_front", "caster_bottom"]
+        traj = pd.DataFrame({"t": t, "phase": phase, **{c: rows[i] for i, c in enumerate(names)}})
+        traj = traj[list(CURB_TRAJECTORY_COLUMNS)]
+        tau = traj["tau"].to_numpy()
+        k = int(np.nanargmax(np.abs(tau)))
+        over = traj[traj["phase"] == 3]
+        face = pq[-2]
+        last = traj.iloc[-1]
+        rear_front = body.R * last["theta"] + body.R
+        integral = self._quadrature((t1, ta, tb))
+        return CurbResult(
+            J=effort.item(), objective_value=obj.item(), peak_torque=float(abs(tau[k])),
+            peak_torque_time=float(t[k]), t_final=t1 + ta + tb, liftoff_time=t1, time_at_face=t1 + ta,
+            clearance_min=float(over["caster_bottom"].min() - o.curb_height),
+            clearance_at_face=float(over["caster_bottom"].iloc[0] - o.curb_height),
+            phi_dot_final=float(last["dphi"]), rear_wheel_gap=float(face - rear_front),
+            curb_height=o.curb_height, curb_distance=o.curb_distance, clearance=o.clearance,
+            approach_speed=o.approach_speed, torque_max=tmax, face_x=float(face), phi0=body.phi0,
+            caster_radius=r_c, params=body.coefficients(), energy=energy_balance(traj, body, integral),
+            nodes_phase1=o.nodes_phase1, status=run.status, success=run.success, message=run.message,
+            method=o.method, nodes=o.nodes, solve_time_s=run.elapsed_s, iterations=run.iterations,
+            options=o.model_dump(), trajectory=traj, nlp_solution=run.solution)
+
+    def _quadrature(self, durations):
+        """∫ v dt over the three phases of a column v sampled as the trajectory, by the
+        transcription's own quadrature (LGR: t = 0 of each phase is a sample, not a quadrature point)."""
+        sizes = [len(s) for s in self._times]
+        starts = np.cumsum([0, *sizes[:-1]])
+
+        def integral(values) -> float:
+            v = np.asarray(values, dtype=float)
+            return float(sum(wts * T @ v[a + skip:a + n] for wts, T, a, n, skip
+                             in zip(self._weights, durations, starts, sizes, self._skip)))
+
+        return integral
+
+
+def energy_balance(traj: pd.DataFrame, body: WheelieBody, integral) -> dict:
+    """The motor's and the resistances' work along the manoeuvre beside the change of T + V (J).
+
+    The motor's generalised forces are +τ on θ and −τ on φ (eq 38: wheel against frame), so its power
+    is τ·(θ̇ − φ̇); rolling resistance (eq 43) takes f_w·M·g·R·θ̇ (smoothed sign) and, on four wheels,
+    air drag (eq 44) its share. E = models.wheelie.phase2_energy, which on four wheels (φ = φ0,
+    φ̇ = 0) is the run-up's energy when the casters have no spin inertia. ``residual`` = ΔE − Σ work:
+    zero for an exact solution of the dynamics, the collocation error otherwise."""
+    pv = body.to_vector()
+    th, dth, dphi = (traj[c].to_numpy() for c in ("theta", "dtheta", "dphi"))
+    one = traj["phase"].to_numpy() == 1
+    mass = np.where(one, body.M_total, body.Mc + body.Mr)
+    rolling = body.f_w * mass * body.g * np.tanh(dth / SIGN_SMOOTHING) * body.R * dth
+    v = body.R * dth
+    drag = np.where(one, body.drag_factor * v * np.abs(v) * body.R * dth, 0.0)
+    motor = integral(traj["tau"].to_numpy() * (dth - dphi))
+    resistance = -integral(rolling + drag)
+    energy = phase2_energy()
+
+    def E(i: int) -> float:
+        row = traj.iloc[i]
+        return float(energy([row.phi, row.dphi, row.theta, row.dtheta], pv))
+
+    delta = E(len(traj) - 1) - E(0)
+    return {"delta_E": delta, "motor_work": motor, "resistance_work": resistance,
+            "residual": delta - motor - resistance}
+
+
+@dataclass(frozen=True)
+class MotorBound:
+    """The smallest torque bound that carries the casters over the curb, from a bisection: the bound
+    [N·m] (None if even ``high`` cannot), the bracket searched [N·m], the solves it took and the
+    result at the bound found (None if none)."""
+
+    torque_max: float | None
+    low: float
+    high: float
+    solves: int
+    result: CurbResult | None = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        return {"torque_max": self.torque_max, "low": self.low, "high": self.high, "solves": self.solves}
+
+
+def smallest_motor_for_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict | None = None,
+                            low: float = 0.0, high: float = 300.0, tol: float = 0.5,
+                            caster_radius: float | None = None,
+                            problem: CurbProblem | None = None) -> MotorBound:
+    """The smallest |τ| bound [N·m] in [low, high] at which the curb problem solves, by bisection
+    over torque_max to ``tol`` [N·m] (one solve each, warm-started from the last feasible one). The
+    options' own torque_max, when set and infeasible, raises ``low`` to it. A bound is feasible when
+    IPOPT converges; an infeasible or failed solve counts as too small."""
+    if isinstance(options, dict):
+        options = validated(CurbOptions, options)
+    problem = problem or CurbProblem(options)
+    solves = 0
+
+    def attempt(bound, warm=None):
+        nonlocal solves
+        solves += 1
+        return problem.solve(target, caster_radius, torque_max=bound, warm_start=warm)
+
+    given, best = problem.options.torque_max, None
+    if given is not None and low < given < high:
+        first = attempt(given)
+        if first.success:
+            high, best = given, first
+        else:
+            low = given
+    if best is None:
+        best = attempt(high)
+        if not best.success:
+            return MotorBound(None, low, high, solves, None)
+    lo, hi = low, high
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        run = attempt(mid, best)
+        if not run.success:  # a warm start can stall where a fresh one converges
+            run = attempt(mid)
+        if run.success:
+            hi, best = mid, run
+        else:
+            lo = mid
+    return MotorBound(hi, low, high, solves, best)
+
+
+def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict | None = None,
+               caster_radius: float | None = None) -> CurbResult:
+    """The curb ascent for a parameter set (builds the problem, then solves it once)."""
+    if isinstance(options, dict):
+        options = validated(CurbOptions, options)
+    return CurbProblem(options).solve(target, caster_radius)
