@@ -12,7 +12,7 @@ of radius r_c rigidly attached to the frame (their swivel is ignored). The face 
 x_face = L + r_c + d: ``curb_distance`` d is the gap between the casters' leading point and the face
 at the start; the curb is h high.
 
-Phase 1 (four wheels down, models.wheelie.phase1, duration t1 ≥ 0): θ = 0, θ̇ = v0/R at the start,
+Phase 1 (four wheels down, models.wheelie.phase1, duration t1): θ = 0, θ̇ = v0/R at the start,
 the motor free within its bound, the casters' normal force N_f ≥ 0 along it and N_f = 0 at its end
 (lift-off). Phase 2a (on the rear wheels, models.wheelie.phase2): from φ = φ0, φ̇ = 0 with θ, θ̇
 continuous, the casters above the lower ground (φ ≤ φ0) and short of the face (x_c + r_c ≤ x_face),
@@ -27,7 +27,8 @@ ground: with L > R + r_c they are still short of the face when the manoeuvre end
 
 Objective 'effort': ∫τ² over the three phases; 'peak': s² + w·∫τ² with |τ| ≤ s everywhere (an
 epigraph variable, w = ``peak_effort_weight``). Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
-the rear wheels, t1 + t2a + t2b ≤ tf_max.
+the rear wheels, each duration ≥ phase_min, t1 + t2a + t2b ≤ tf_max, and θ̇ ≥ 0 at every node
+unless ``allow_reverse`` (the chair does not back up to make room before the curb).
 """
 
 from __future__ import annotations
