@@ -453,6 +453,7 @@ class MotorBound:
     result: CurbResult | None = field(repr=False, default=None)
 
     def to_dict(self) -> dict:
+        """The bound found [N·m] (None: none up to ``high``), the bracket [N·m] and the solves."""
         return {"torque_max": self.torque_max, "low": self.low, "high": self.high, "solves": self.solves}
 
 
