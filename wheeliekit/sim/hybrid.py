@@ -71,8 +71,9 @@ class _Plant:
     def __init__(self, body: WheelieBody, controller: Controller, scenario: Scenario):
         self.body, self.p = body, body.to_vector()
         self.controller, self.scenario = controller, scenario
-        self.f1, self.f2, self.fn = phase1(ramp=True), phase2(ramp=True), front_normal_force(ramp=True)
-        self.impact, self.turn = caster_impact(ramp=True), ground_turn()
+        ramp = body.ramp_change != 0.0  # the ground's profile only when there is one (cheaper)
+        self.f1, self.f2, self.fn = phase1(ramp), phase2(ramp), front_normal_force(ramp)
+        self.impact, self.turn = caster_impact(ramp), ground_turn()
 
     def touching(self, x) -> float:
         """φ + β(θ) − φ0 [rad]: zero when the casters touch the local ground (β = 0 without a ramp)."""

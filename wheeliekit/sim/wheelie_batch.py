@@ -177,9 +177,11 @@ def _dense(x0, K, h, weights):
 
 
 class _Lane:
-    """One lane's closed loop as CasADi functions of (x5, q, r, F), x5 = (φ, φ̇, θ, θ̇, ∫τ²)."""
+    """One lane's closed loop as CasADi functions of (x5, q, r, F), x5 = (φ, φ̇, θ, θ̇, ∫τ²); with
+    ``ramp`` the ground's profile (a change of slope) enters the models, otherwise a constant slope
+    (cheaper: the profile's terms cost about 40 % of a step)."""
 
-    def __init__(self, law, lane: _Layout):
+    def __init__(self, law, lane: _Layout, ramp: bool = False):
         self.lane = lane
         x5, q = ca.MX.sym("x", 5), ca.MX.sym("q", lane.size)
         r, F = ca.MX.sym("r"), ca.MX.sym("F")
@@ -187,17 +189,18 @@ class _Lane:
         phi0, L, limit = lane.get(q, "phi0"), lane.get(q, "wheelbase"), lane.get(q, "torque_max")
         tau = law.expression(x5[:4], r, lane.get(q, "K"), limit)
         tau_raw = law.expression(x5[:4], r, lane.get(q, "K"), None)
-        f1 = phase1(ramp=True)(x5[2:4], tau, p, ca.vertcat(0, F))  # eq 19: no wind, push F
-        f2 = phase2(ramp=True)(x5[:4], tau, p, ca.vertcat(F, d))  # eqs 34/38, on the ground's profile
+        f1 = phase1(ramp)(x5[2:4], tau, p, ca.vertcat(0, F))  # eq 19: no wind, push F
+        f2 = phase2(ramp)(x5[:4], tau, p, ca.vertcat(F, d))  # eqs 34/38, on the ground's profile
         args = [x5, q, r, F]
         self.tau = ca.Function("tau", [x5, q, r], [tau])
         self.rhs = {1: ca.Function("rhs1", args, [ca.vertcat(0, 0, f1, tau ** 2)]),
                     2: ca.Function("rhs2", args, [ca.vertcat(f2, tau ** 2)])}
-        self.normal = ca.Function("normal", args, [front_normal_force(ramp=True)(x5[2:4], tau, p,
-                                                                                 ca.vertcat(F, d), phi0, L)])
-        self.impact = ca.Function("impact", [x5, q], [ca.vertcat(caster_impact(ramp=True)(x5[:4], p, phi0), x5[4])])
+        self.normal = ca.Function("normal", args, [front_normal_force(ramp)(x5[2:4], tau, p,
+                                                                           ca.vertcat(F, d), phi0, L)])
+        self.impact = ca.Function("impact", [x5, q], [ca.vertcat(caster_impact(ramp)(x5[:4], p, phi0), x5[4])])
         # the casters touch the local ground: φ + β(θ) = φ0 (β = 0 without a ramp)
-        touchdown = ca.Function("g_touchdown", args, [x5[0] + ground_turn()(x5[2], p) - phi0])
+        turn = ground_turn()(x5[2], p) if ramp else 0
+        touchdown = ca.Function("g_touchdown", args, [x5[0] + turn - phi0])
         fall = ca.Function("g_fall", args, [x5[0] + lane.get(q, "fall_angle")])
         kinks = [(ca.Function("g_saturation_high", args, [tau_raw - limit]), 0, SATURATION),
                  (ca.Function("g_saturation_low", args, [tau_raw + limit]), 0, SATURATION)]
@@ -497,18 +500,19 @@ def _structure(controller) -> tuple:
 
 
 @lru_cache(maxsize=16)
-def _block(structure: tuple, n_ref: int, n_push: int, record: bool, code: _Code):
+def _block(structure: tuple, n_ref: int, n_push: int, record: bool, code: _Code, ramp: bool = False):
     """``steps_per_call`` steps of ``lanes_per_call`` lanes: the step folded with mapaccum, mapped
     over the lanes inside the generated code (CasADi's run-time map over a loaded library costs
     several times the step itself), compiled (cached per key)."""
     law = _LawTemplate(*structure)
     lane = _lane_layout(len(law.outputs), n_ref, n_push)
-    step = _Step(_Lane(law, lane), lane, n_ref, n_push, code, record)
+    step = _Step(_Lane(law, lane, ramp), lane, n_ref, n_push, code, record)
     S = code.steps_per_call
     z, info, q = ca.MX.sym("z", STATE.size), ca.MX.sym("info", step.n_info, S), ca.MX.sym("q", lane.size)
     out = step.build().mapaccum("wheelie_steps", S)(z, info, q)
     out = list(out) if isinstance(out, (list, tuple)) else [out]
-    name = f"wheelie_block_r{n_ref}_p{n_push}" + ("_record" if record else "")  # the code hash tells more
+    name = (f"wheelie_block_r{n_ref}_p{n_push}" + ("_record" if record else "")
+            + ("_ramp" if ramp else ""))  # the code hash tells more
     outs = [out[0][:, -1]] + ([ca.reshape(out[1], -1, 1)] if record else [])
     one = ca.Function("wheelie_lane", [z, info, q], outs)
     Z, Q = ca.MX.sym("Z", STATE.size, code.lanes_per_call), ca.MX.sym("Q", lane.size, code.lanes_per_call)
@@ -618,7 +622,7 @@ class WheelieBatchResult:
 def prepare(controller, scenario: Scenario, options: WheelieBatchOptions | None = None, record: bool = False):
     """Compile (or load from the cache) the code for this law structure and scenario shape."""
     _block(_structure(controller), max(1, len(scenario.reference)), max(1, len(scenario.push)), record,
-           (options or WheelieBatchOptions()).code())
+           (options or WheelieBatchOptions()).code(), scenario.ramp_change != 0.0)
 
 
 def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
@@ -644,7 +648,8 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
     n_push = max(1, max(len(sc.push) for sc in scenarios))
     lane = _lane_layout(len(structure[0]), n_ref, n_push)
     lanes = _lane_matrix(lane, bodies, controllers, scenarios, o, bands, n_ref, n_push)
-    block, n_info, n_slots = _block(structure, n_ref, n_push, record, o.code())
+    ramp = any(sc.ramp_change != 0.0 for sc in scenarios)  # the profile's code only when a lane meets one
+    block, n_info, n_slots = _block(structure, n_ref, n_push, record, o.code(), ramp)
     info = _steps(list({id(sc): sc for sc in scenarios}.values()), o, n_slots)
     S = o.steps_per_call
     n_calls = -(-info.shape[1] // S)
