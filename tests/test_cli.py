@@ -196,7 +196,7 @@ def test_liftoff_trunk_range_of_one_angle_is_the_rigid_liftoff(tmp_path, capsys)
 def test_fitting_hip_rate_options_need_trunk_and_reach_the_limits(tmp_path, capsys):
     code, _, err = run(capsys, "fitting", "--hip-rate-max", "100", "--out", str(tmp_path / "never"))
     assert code == 2 and "need --trunk" in err and err.count("\n") == 1 and not (tmp_path / "never").exists()
-    code, out, _ = run(capsys, "fitting", "--trunk", "--offsets", "0:0:1", "--hip-torques", "50:50:1",
+    code, out, _ = run(capsys, "fitting", "--trunk", "--no-curbs", "--offsets", "0:0:1", "--hip-torques", "50:50:1",
                        "--hip-rate-max", "100", "--json", "--out", str(tmp_path / "f"))
     assert code == 0 and json.loads(out)["trunk"]["limits"]["hip_rate_max"] == 100.0
 
@@ -236,7 +236,7 @@ def test_liftoff_torque_trunk_lean(tmp_path, capsys):
 
 
 def test_fitting_trunk_reads_the_motor_with_and_without(tmp_path, capsys):
-    code, out, _ = run(capsys, "fitting", "--trunk", "--offsets", "0:0:1", "--hip-torques", "0:50:2",
+    code, out, _ = run(capsys, "fitting", "--trunk", "--no-curbs", "--offsets", "0:0:1", "--hip-torques", "0:50:2",
                        "--json", "--out", str(tmp_path))
     payload = json.loads(out)
     rows = payload["trunk"]["rows"]

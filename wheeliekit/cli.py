@@ -205,6 +205,8 @@ def liftoff(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
     mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
     offset: Optional[float] = OFFSET,
+    slope: Optional[float] = typer.Option(None, "--slope", help="ground slope [rad], + up the direction of "
+                                          "travel (1:12 is 0.0831); the lift-off ends held still on it"),
     method: str = typer.Option("hermite-simpson", help="trapezoidal | hermite-simpson | radau"),
     nodes: Optional[int] = typer.Option(None, help="mesh intervals N (100; with --curb-height: 40 per phase "
                                         "on the rear wheels)"),
@@ -256,6 +258,8 @@ def liftoff(
     curb = {"curb_height": curb_height, "curb_distance": curb_distance, "clearance": clearance,
             "approach_speed": approach_speed}
     if any(v is not None for v in curb.values()):
+        if slope is not None:
+            raise ConfigError("--slope does not go with a curb: the curb ascent is on level ground")
         if objective not in ("effort", "peak"):
             raise UnknownNameError("objective", objective, ["effort", "peak"])
         return _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf,
@@ -273,6 +277,8 @@ def liftoff(
     if hip_weight is not None and not 0.0 <= hip_weight <= 100.0:
         raise ConfigError(f"--hip-weight = {hip_weight} is not allowed; expected a number in [0, 100]")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    if slope is not None:
+        params = params.replace(slope=slope)
     common = {"method": method, "nodes": nodes, "tf_max": tf_max, "free_tf": not fixed_tf,
               "tf_min": min(0.5, tf_max), "torque_max": torque_max, "phi_ddot_max": phi_ddot_max}
     if users:
@@ -1062,6 +1068,13 @@ def fitting(
     ramp: Optional[float] = typer.Option(
         None, "--ramp", help="also require the wheelie to hold a ramp of this slope [°] up and down (the "
         "paper's gains within --torque-max, 0.5 m/s; see `simulate wheelie --scenario ramp`)"),
+    curb: Optional[float] = typer.Option(
+        None, "--curb", help="also require the casters to be carried over a curb this high [m] from "
+        "--approach-distance (the curb OCP within --torque-max; see `liftoff --curb-height`)"),
+    approach_distance: float = typer.Option(
+        0.3, "--approach-distance", help="the casters' start before the curb face for max_curb_m [m]"),
+    curbs: bool = typer.Option(True, "--curbs/--no-curbs", help="search the highest curb per offset "
+                               "(about 2 s an offset); --no-curbs leaves max_curb_m empty"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
     trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
                                "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
@@ -1104,6 +1117,13 @@ def fitting(
                           "in (-90, 90) °")
     if ramp is not None and not 0.0 <= ramp < 34.0:
         raise ConfigError(f"--ramp = {ramp} is not allowed; expected a slope in [0, 34) °")
+    if curb is not None and not 0.0 <= curb <= 0.25:
+        raise ConfigError(f"--curb = {curb} is not allowed; expected a height in [0, 0.25] m")
+    if not 0.0 < approach_distance <= 20.0:
+        raise ConfigError(f"--approach-distance = {approach_distance} is not allowed; expected a distance in "
+                          "(0, 20] m")
+    if curb is not None and not curbs:
+        raise ConfigError("--curb needs the curb search (drop --no-curbs)")
     base = _params(preset_name, params_file, None, None, None, None)
     if population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
@@ -1117,7 +1137,8 @@ def fitting(
         task = bar.add_task("fitting", total=len(users))
         table = fitting_table(base, users, torque_max, margin, grid,
                               progress=lambda i, n: bar.update(task, completed=i),
-                              min_rear_stability=min_rear_stability, min_ramp=ramp)
+                              min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
+                              min_curb=curb, approach_distance=approach_distance)
     files = write_fitting(table, out)
     design = None
     if trunk:

@@ -74,3 +74,17 @@ def test_the_exact_simulator_replays_the_optimum_with_light_feedback(solved):
     print(f"largest |φ − φ*(t)| {follow:.4f} rad, final φ {run.frame['phi'].iloc[-1]:+.4f} rad")
     assert run.status == "ok" and follow < 0.02
     assert run.frame["phi"].iloc[-1] == pytest.approx(slope_balance(body)[0], abs=0.02)
+
+
+def test_cli_liftoff_on_a_slope_and_its_refusals(capsys, tmp_path):
+    import json
+
+    from wheeliekit.cli import main
+    assert main(["liftoff", "--slope", str(RAMP), "--nodes", "40", "--json", "--out", str(tmp_path / "ok")]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["params"]["slope"] == RAMP and payload["success"]
+    for args in (["--slope", "0.6"], ["--slope", "nan"], ["--slope", "0.05", "--curb-height", "0.1",
+                                                          "--curb-distance", "0.3"]):
+        code = main(["liftoff", *args, "--out", str(tmp_path / "bad")])
+        err = capsys.readouterr().err
+        assert code == 2 and len(err.strip().splitlines()) == 1 and not (tmp_path / "bad").exists(), (args, err)

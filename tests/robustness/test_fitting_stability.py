@@ -14,8 +14,8 @@ OFFSETS = [0.0, 0.05]
 
 @pytest.fixture(scope="module")
 def tables(nominal):
-    plain = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, OFFSETS)
-    strict = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, OFFSETS, min_rear_stability=10.0)
+    plain = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, OFFSETS, curbs=False)
+    strict = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, OFFSETS, min_rear_stability=10.0, curbs=False)
     return plain, strict
 
 
@@ -62,7 +62,7 @@ def run(capsys, *args):
 
 def test_cli_min_rear_stability(tmp_path, capsys, tables):
     _, strict = tables
-    code, out, _ = run(capsys, "fitting", "--offsets", "0:0.05:2", "--min-rear-stability", "10", "--json",
+    code, out, _ = run(capsys, "fitting", "--offsets", "0:0.05:2", "--min-rear-stability", "10", "--no-curbs", "--json",
                        "--out", tmp_path / "f")
     payload = json.loads(out)
     assert code == 0 and payload["min_rear_stability"] == 10.0

@@ -104,7 +104,7 @@ def test_the_fitting_table_carries_the_steepest_ramps_and_their_criterion(nomina
     from wheeliekit.robustness.ramps import largest_ramps
     from wheeliekit.control.state_feedback import StateFeedback
     offsets = [-0.05, 0.0]
-    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=offsets, min_ramp=4.8)
+    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=offsets, min_ramp=4.8, curbs=False)
     f = table.frame
     law = StateFeedback(paper_gains().K, torque_max=60.0)
     bodies = [compose(nominal.replace(**{"user.offset": d})) for d in offsets]

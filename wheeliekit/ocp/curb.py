@@ -505,3 +505,86 @@ def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict 
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     return CurbProblem(options).solve(target, caster_radius)
+
+
+GUESS_BRACKET = 0.02  # m: a guessed curb limit is first bracketed this far either side
+
+
+@dataclass(frozen=True)
+class CurbLimit:
+    """The highest curb [m] the casters are carried over with a torque bound [N·m], from a bisection
+    over the curb's height: ``height`` (0 if not even ``low`` can), the bracket [m], whether even the
+    top was mounted (``censored``: the limit is at least ``high``), the solves it took and the result
+    at the height found (None if none)."""
+
+    height: float
+    torque_max: float | None
+    low: float
+    high: float
+    censored: bool
+    solves: int
+    result: CurbResult | None = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """The height found [m], the bound [N·m], the bracket [m], censoring and the solves."""
+        return {"max_curb": self.height, "torque_max": self.torque_max, "low": self.low, "high": self.high,
+                "censored": self.censored, "solves": self.solves}
+
+
+def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
+                 options: CurbOptions | dict | None = None, low: float = 0.0, high: float = 0.25,
+                 tol: float = 0.005, caster_radius: float | None = None,
+                 problem: CurbProblem | None = None, guess: float | None = None) -> CurbLimit:
+    """The highest curb in [low, high] m the casters are carried over with |τ| ≤ ``torque_max``
+    [N·m], from the options' start (``curb_distance``, ``approach_speed``), by bisection over
+    ``curb_height`` to ``tol`` [m]: one solve each, warm-started from the last mounted one (then from
+    the default guess when that stalls). An infeasible or failed solve counts as too high. With
+    ``guess`` [m] (e.g. a neighbouring offset's limit) the bracket starts at guess ± GUESS_BRACKET."""
+    if isinstance(options, dict):
+        options = validated(CurbOptions, options)
+    base = problem or CurbProblem(options)
+    solves = 0
+
+    def attempt(h, warm=None):
+        nonlocal solves
+        solves += 1
+        run = base.variant(curb_height=float(h)).solve(target, caster_radius, torque_max=torque_max,
+                                                        warm_start=warm)
+        if not run.success and warm is not None:
+            solves += 1
+            run = base.variant(curb_height=float(h)).solve(target, caster_radius, torque_max=torque_max)
+        return run
+
+    lo, hi, best = low, high, None
+    if guess is not None and low < guess < high:
+        near = attempt(guess)
+        if near.success:
+            lo, best = guess, near
+            hi = min(high, guess + GUESS_BRACKET)
+            above = attempt(hi, best)
+            if above.success:
+                lo, hi, best = hi, high, above
+        else:
+            hi = guess
+            lo = max(low, guess - GUESS_BRACKET)
+    if best is None:
+        best = attempt(lo)
+        if not best.success:
+            if lo <= low:
+                return CurbLimit(0.0, torque_max, low, high, False, solves, None)
+            hi, lo = lo, low
+            best = attempt(lo)
+            if not best.success:
+                return CurbLimit(0.0, torque_max, low, high, False, solves, None)
+    if hi >= high:
+        top = attempt(high, best)
+        if top.success:
+            return CurbLimit(high, torque_max, low, high, True, solves, top)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        run = attempt(mid, best)
+        if run.success:
+            lo, best = mid, run
+        else:
+            hi = mid
+    return CurbLimit(lo, torque_max, low, high, False, solves, best)

@@ -41,6 +41,8 @@ def fitting_page(table: FittingTable) -> Page:
     stability = (f"; minimum rearward tipping angle {table.min_rear_stability:g}°"
                  if table.min_rear_stability is not None else "")
     ramp = f"; a {table.min_ramp:g}° ramp held up and down" if table.min_ramp is not None else ""
+    if table.min_curb is not None:
+        ramp += f"; a {table.min_curb:g} m curb mounted from {table.approach_distance:g} m"
     page = Page("Wheelchair fitting: where to put the rear axle",
                 f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m"
                 f"{stability}{ramp}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "

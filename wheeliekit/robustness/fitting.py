@@ -41,7 +41,11 @@ FITTING_COLUMNS = {
     "max_ramp_down_deg": ("°", "steepest downhill ramp the wheelie holds"),
     "max_ramp_deg": ("°", "steepest ramp held both ways: the smaller of the two"),
     "ramp_ok": ("-", "max_ramp_deg ≥ the required ramp (only with a required ramp)"),
-    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok, ramp_ok when required)"),
+    "max_curb_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
+                        "within the motor's limit (ocp.curb.largest_curb, to 1 cm; 0: none; NaN: not searched)"),
+    "curb_ok": ("-", "max_curb_m ≥ the required curb (only with a required curb)"),
+    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok, ramp_ok, curb_ok when "
+                "required)"),
 }
 RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
                  "mass": ("kg", "the user's body mass"),
@@ -62,6 +66,8 @@ class FittingTable:
     margin: float
     min_rear_stability: float | None = None
     min_ramp: float | None = None  # deg
+    min_curb: float | None = None  # m
+    approach_distance: float = 0.3  # m, the casters' leading point to the curb face at the start
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""
@@ -71,6 +77,7 @@ class FittingTable:
         """The limits, the ranges and every user × offset row, as plain dicts."""
         return {"torque_max": self.torque_max, "margin": self.margin,
                 "min_rear_stability": self.min_rear_stability, "min_ramp": self.min_ramp,
+                "min_curb": self.min_curb, "approach_distance": self.approach_distance,
                 "ranges": self.ranges.to_dict(orient="records"),
                 "rows": self.frame.to_dict(orient="records")}
 
@@ -78,22 +85,30 @@ class FittingTable:
 def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], torque_max: float,
                   margin: float, offsets=None, progress=None,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
-                  ramp_speed: float = 0.5) -> FittingTable:
+                  ramp_speed: float = 0.5, curbs: bool = True, min_curb: float | None = None,
+                  approach_distance: float = 0.3) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for BMI 25)] in chair ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
     static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
     ``min_rear_stability`` [°] (a criterion, column stability_ok) and the ramp ``min_ramp`` [°] the
-    wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok).
-    ``progress(i, n)`` is called after each user. Returns a FittingTable."""
+    wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
+    each offset also gets the highest curb mounted from ``approach_distance`` [m] (about 2 s an
+    offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and, with
+    ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user.
+    Returns a FittingTable."""
+    from wheeliekit.ocp.curb import CurbOptions, CurbProblem, largest_curb
     from wheeliekit.control.state_feedback import StateFeedback
     from wheeliekit.control.wheelie import PAPER_K
     from wheeliekit.robustness.ramps import largest_ramps
     ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=torque_max, name="paper")
+    if min_curb is not None:
+        curbs = True
+    curb_problem = CurbProblem(CurbOptions(curb_distance=approach_distance)) if curbs else None
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500))
     rows = []
     for i, (stature, mass) in enumerate(users):
-        warm, bodies = None, []
+        warm, bodies, curb_guess = None, [], None
         for d in offsets:
             params = base.replace(**{"user.stature": float(stature), "user.mass": mass,
                                      "user.offset": float(d)})
@@ -104,12 +119,16 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
             warm = result
             m = params.user.body_mass
             stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
+            curb = np.nan
+            if curb_problem is not None:
+                limit = largest_curb(params, torque_max, problem=curb_problem, tol=0.01, guess=curb_guess)
+                curb, curb_guess = limit.height, (limit.height if limit.height > 0 else None)
             rows.append({"user": f"{stature:.2f} m / {m:.0f} kg", "stature": stature, "mass": m,
                          "offset": float(d), "tau_liftoff": tau, "torque_ok": tau <= torque_max,
                          "J": result.J if result.success else np.nan, "ocp_feasible": result.success,
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
                          "rear_stability_deg": stability.rear_tip_deg,
-                         "forward_stability_deg": stability.forward_tip_deg})
+                         "forward_stability_deg": stability.forward_tip_deg, "max_curb_m": curb})
         for row, ramp in zip(rows[-len(bodies):], largest_ramps(bodies, ramp_law, ramp_speed)):
             up, down = np.degrees(ramp.up), np.degrees(ramp.down)
             row.update(max_ramp_up_deg=float(up), max_ramp_down_deg=float(down), max_ramp_deg=float(min(up, down)))
@@ -124,10 +143,14 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
     if min_ramp is not None:
         frame.insert(frame.columns.get_loc("ok"), "ramp_ok", frame["max_ramp_deg"] >= min_ramp)
         frame["ok"] &= frame["ramp_ok"]
+    if min_curb is not None:
+        frame.insert(frame.columns.get_loc("ok"), "curb_ok", frame["max_curb_m"] >= min_curb)
+        frame["ok"] &= frame["curb_ok"]
     ranges = []
     for user, g in frame.groupby("user", sort=False):
         good = g[g["ok"]]
         ranges.append({"user": user, "stature": g["stature"].iloc[0], "mass": g["mass"].iloc[0],
                        "offset_min": good["offset"].min() if len(good) else np.nan,
                        "offset_max": good["offset"].max() if len(good) else np.nan, "n_ok": len(good)})
-    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability, min_ramp)
+    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability, min_ramp, min_curb,
+                        approach_distance)

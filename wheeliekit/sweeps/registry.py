@@ -10,6 +10,7 @@ from __future__ import annotations
 from wheeliekit.sweeps.tasks.balance_limits import TASK as BALANCE_LIMITS
 from wheeliekit.sweeps.tasks.balance_simulate import TASK as BALANCE_SIMULATE
 from wheeliekit.sweeps.tasks.base import Task
+from wheeliekit.sweeps.tasks.wheelie_curb import TASK as WHEELIE_CURB
 from wheeliekit.sweeps.tasks.wheelie_liftoff import TASK as WHEELIE_LIFTOFF
 from wheeliekit.sweeps.tasks.wheelie_robust_tune import TASK as WHEELIE_ROBUST_TUNE
 from wheeliekit.sweeps.tasks.wheelie_simulate import TASK as WHEELIE_SIMULATE
@@ -17,11 +18,12 @@ from wheeliekit.sweeps.tasks.wheelie_stability import TASK as WHEELIE_STABILITY
 from wheeliekit.sweeps.tasks.wheelie_torque import TASK as WHEELIE_TORQUE
 
 TASKS: tuple[Task, ...] = (
-    WHEELIE_SIMULATE,     # wheelie/scenario (seed000, rise, sensor-offset)
+    WHEELIE_SIMULATE,     # wheelie/scenario (seed000, rise, sensor-offset, ramp)
     WHEELIE_LIFTOFF,      # wheelie/liftoff
     WHEELIE_TORQUE,       # wheelie/liftoff-torque
     WHEELIE_ROBUST_TUNE,  # wheelie/robust-tune
     WHEELIE_STABILITY,    # wheelie/stability
+    WHEELIE_CURB,         # wheelie/curb
     BALANCE_SIMULATE,     # balance/scenario (and the appendix-C firmware in the loop)
     BALANCE_LIMITS,       # balance/limits
 )
