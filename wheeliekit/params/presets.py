@@ -37,6 +37,7 @@ SOURCES = {
     "reading.wheel_inertia_count": "Table 1 reading: JR = 0.14 kg·m² as printed (one wheel)",
     "reading.jc_scale": "see the preset",
     "g": "standard gravity (the seed's w.g)",
+    "slope": "level ground, as every experiment and simulation of both seeds",
     "name": "preset name",
 }
 
