@@ -69,7 +69,8 @@ def test_the_exact_simulator_replays_the_optimum_with_light_feedback(solved):
         phi, dphi, tau = (np.interp(time, t, f[c]) for c in ("phi", "dphi", "tau"))
         return tau + 60.0 * (x[0] - phi) + 10.0 * (x[1] - dphi)
 
-    run = simulate_phase2(body, [body.phi0, 0, 0, 0], float(t[-1]), torque=torque, samples=201)
+    run = simulate_phase2(body, [body.phi0, 0, 0, 0], float(t[-1]), torque=torque, samples=201,
+                          rtol=1e-7, atol=1e-9)  # far below the 0.02 rad judged
     follow = np.max(np.abs(run.frame["phi"].to_numpy() - np.interp(run.frame["t"], t, f["phi"])))
     print(f"largest |φ − φ*(t)| {follow:.4f} rad, final φ {run.frame['phi'].iloc[-1]:+.4f} rad")
     assert run.status == "ok" and follow < 0.02
