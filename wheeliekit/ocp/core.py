@@ -121,6 +121,23 @@ def solver_message(status: str) -> str:
     return f"IPOPT {status}: {_MESSAGES.get(status, 'see IPOPT documentation')}"
 
 
+def constraint_bounds(sizes: dict, rows: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(lbg, ubg) of an NLP's constraint vector laid out as ``sizes`` (name → row count, in order):
+    each named block gets its (low, high) from ``rows``; the block "peak" is the epigraph of a peak
+    objective, τ − s ≤ 0 in its first half and τ + s ≥ 0 in its second."""
+    lbg, ubg = [], []
+    for name, size in sizes.items():
+        if name == "peak":
+            half = size // 2
+            lbg += [np.full(half, -np.inf), np.zeros(half)]
+            ubg += [np.zeros(half), np.full(half, np.inf)]
+            continue
+        lo, hi = rows[name]
+        lbg.append(np.full(size, lo))
+        ubg.append(np.full(size, hi))
+    return np.concatenate(lbg), np.concatenate(ubg)
+
+
 def decay_guess(phi0: float, t: np.ndarray, rate: float = GUESS_DECAY_RATE) -> tuple[np.ndarray, np.ndarray]:
     """The default guess of a lift-off's frame angle: φ = φ0·e^(−rate·t) [rad] and its rate φ̇ [rad/s]
     at times t [s] from lift-off."""

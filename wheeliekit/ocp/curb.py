@@ -46,7 +46,8 @@ from scipy.optimize import brentq
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
                                        phase1, phase2, phase2_energy)
-from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, ipopt_options, ipopt_solver)
+from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, constraint_bounds, ipopt_options,
+                                 ipopt_solver)
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
@@ -301,16 +302,8 @@ class CurbProblem:
                 "liftoff": (0, 0), "phi": (-inf, 0), "short_of_face": (-inf, 0), "at_face": (0, 0),
                 "over_face": (0, inf), "past_face": (0, inf), "rear_short_of_face": (-inf, 0), "total_time": (0, o.tf_max),
                 "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
-        lbg, ubg = [], []
-        for name, size in self._sizes.items():
-            if name == "peak":  # τ − s ≤ 0, then τ + s ≥ 0
-                half = size // 2
-                lbg += [np.full(half, -inf), np.zeros(half)]
-                ubg += [np.zeros(half), np.full(half, inf)]
-                continue
-            lo, hi = rows[name]
-            lbg.append(np.full(size, lo)), ubg.append(np.full(size, hi))
-        return np.concatenate(lbx), np.concatenate(ubx), np.concatenate(lbg), np.concatenate(ubg)
+        lbg, ubg = constraint_bounds(self._sizes, rows)
+        return np.concatenate(lbx), np.concatenate(ubx), lbg, ubg
 
     def _guess(self, body: WheelieBody, caster_radius: float, torque_max: float | None) -> np.ndarray:
         """A run-up of 0.3 s at the lift-off torque, the frame pitched linearly to the angle that

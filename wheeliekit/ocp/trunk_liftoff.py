@@ -31,8 +31,8 @@ from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRU
                                      compose_trunk, trunk_balance, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
-from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess, ipopt_options,
-                                 ipopt_solver)
+from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, constraint_bounds, decay_guess,
+                                 ipopt_options, ipopt_solver)
 from wheeliekit.ocp.liftoff import LiftoffResult, rise_time
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
@@ -280,16 +280,8 @@ class TrunkLiftoffProblem:
                 "psi": (pmin, pmax), "dpsi": (-rate, rate), "phi": (-inf, phi0), "balance": (0, 0),
                 "hold": (-hip, hip), "hip_rate": (-hip_rate, hip_rate), "hip_continuity": continuity,
                 "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
-        lbg, ubg = [], []
-        for name, size in self._sizes.items():
-            if name == "peak":  # τ − s ≤ 0, then τ + s ≥ 0
-                half = size // 2
-                lbg += [np.full(half, -inf), np.zeros(half)]
-                ubg += [np.zeros(half), np.full(half, inf)]
-                continue
-            lo, hi = rows[name]
-            lbg.append(np.full(size, lo)), ubg.append(np.full(size, hi))
-        return (np.concatenate(lbx), np.concatenate(ubx), np.concatenate(lbg), np.concatenate(ubg))
+        lbg, ubg = constraint_bounds(self._sizes, rows)
+        return np.concatenate(lbx), np.concatenate(ubx), lbg, ubg
 
     def _guess(self, body: TrunkBody, warm) -> np.ndarray:
         """Phase 1 at rest; phase 2 from a warm start (trunk or rigid result) or φ0·e^(−4t)."""
