@@ -49,6 +49,7 @@ class WheelieBody:
         return [float(getattr(self, name)) for name in PARAM_NAMES]
 
     def to_dict(self) -> dict:
+        """Every field (SI units, as in the class's comments)."""
         return asdict(self)
 
     def coefficients(self) -> dict:

@@ -131,6 +131,9 @@ class GainTuningProblem:
         return traj.frame[["phi", "dphi", "theta", "dtheta"]].to_numpy()
 
     def solve(self, body: WheelieBody, K0=None, J_open: float | None = None) -> TuningResult:
+        """Tune K for ``body`` from ``K0`` (default: the body's LQR gains); ``J_open`` [N²·s] is the
+        open-loop optimum to compare with (solved when not given). Never raises: a failed solve
+        comes back as a TuningResult with IPOPT's status and its last iterate."""
         o, inf = self.options, np.inf
         K0 = wheelie_lqr(body).K if K0 is None else np.asarray(K0, float)
         x0 = np.append(self._states(body, K0).ravel(), K0)

@@ -15,6 +15,7 @@ class Step:
     stop: float | None = None
 
     def at(self, t: float) -> float:
+        """The step's value at time t [s]: ``value`` from ``start`` until ``stop``, else 0."""
         return self.value if self.start <= t and (self.stop is None or t < self.stop) else 0.0
 
 
@@ -42,9 +43,11 @@ class Scenario:
         return replace(body, ramp_at=self.ramp_at, ramp_change=self.ramp_change)
 
     def wheel_speed_reference(self, t: float) -> float:
+        """θ̇_r(t) [rad/s]: the sum of the reference steps at time t [s]."""
         return sum(s.at(t) for s in self.reference)
 
     def disturbance(self, t: float) -> tuple[float, float]:
+        """(F [N], its height along the upper body [m]) at time t [s]: the sum of the push steps."""
         return sum(s.at(t) for s in self.push), self.push_height
 
     def breakpoints(self) -> list[float]:
