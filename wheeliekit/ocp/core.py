@@ -121,6 +121,27 @@ def solver_message(status: str) -> str:
     return f"IPOPT {status}: {_MESSAGES.get(status, 'see IPOPT documentation')}"
 
 
+class ConstraintRows:
+    """An NLP's constraint vector built block by block: ``add(name, expressions)`` in order;
+    ``sizes`` (name → rows) for ``constraint_bounds``, ``vector()`` the stacked g."""
+
+    def __init__(self):
+        self._blocks: list[tuple[str, ca.SX]] = []
+
+    def add(self, name: str, exprs) -> None:
+        """Append the block ``name`` (a list of expressions; empty: zero rows)."""
+        self._blocks.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+
+    @property
+    def sizes(self) -> dict:
+        """name → number of rows, in the order added."""
+        return {name: g.numel() for name, g in self._blocks}
+
+    def vector(self) -> ca.SX:
+        """Every block stacked, in the order added."""
+        return ca.vertcat(*[g for _, g in self._blocks])
+
+
 def constraint_bounds(sizes: dict, rows: dict) -> tuple[np.ndarray, np.ndarray]:
     """(lbg, ubg) of an NLP's constraint vector laid out as ``sizes`` (name → row count, in order):
     each named block gets its (low, high) from ``rows``; the block "peak" is the epigraph of a peak

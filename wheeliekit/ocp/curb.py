@@ -46,8 +46,8 @@ from scipy.optimize import brentq
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
                                        phase1, phase2, phase2_energy)
-from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, constraint_bounds, ipopt_options,
-                                 ipopt_solver)
+from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
+                                 ipopt_options, ipopt_solver)
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
@@ -211,10 +211,8 @@ class CurbProblem:
             w.append(s)
         w = ca.vertcat(*w)
 
-        groups = []  # (name, expressions): the order of g; bounds are filled per solve
-
-        def add(name, exprs):
-            groups.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+        blocks = ConstraintRows()  # the order of g; bounds are filled per solve
+        add = blocks.add
 
         add("defects", [*c1.defects, *ca_.defects, *cb.defects])
         add("liftoff_junction", [ca_.X[0][2:] - c1.X[-1]])
@@ -235,8 +233,8 @@ class CurbProblem:
         add("ddphi", ddphi if o.phi_ddot_max is not None else [])
         taus = [u[0] for _, u, _ in (*s1, *sa, *sb)]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
-        self._sizes = {name: g.numel() for name, g in groups}
-        g = ca.vertcat(*[g for _, g in groups])
+        self._sizes = blocks.sizes
+        g = blocks.vector()
 
         def effort_of(col, T):
             return col.integral(lambda x, u: u[0] ** 2, T)

@@ -31,8 +31,8 @@ from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRU
                                      compose_trunk, trunk_balance, trunk_com, trunk_lagrangian, trunk_phase1,
                                      trunk_phase2)
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
-from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, constraint_bounds, decay_guess,
-                                 ipopt_options, ipopt_solver)
+from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
+                                 decay_guess, ipopt_options, ipopt_solver)
 from wheeliekit.ocp.liftoff import LiftoffResult, rise_time
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
@@ -168,10 +168,8 @@ class TrunkLiftoffProblem:
             w.append(s)
         w = ca.vertcat(*w)
 
-        groups = []  # (name, expressions): the order of g; bounds are filled per solve
-
-        def add(name, exprs):
-            groups.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+        blocks = ConstraintRows()  # the order of g; bounds are filled per solve
+        add = blocks.add
 
         add("defects", [*c1.defects, *c2.defects])
         add("junction", [c2.X[0][2:] - c1.X[-1]])
@@ -203,8 +201,8 @@ class TrunkLiftoffProblem:
         add("hip_continuity", [] if o.locked else [s2[0][1][1] - s1[-1][1][1], s1[0][1][1] - start_hold])
         taus = [u[0] for _, u, _ in s1] + [u[0] for _, u, _ in s2]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
-        self._sizes = {name: g.numel() for name, g in groups}
-        g = ca.vertcat(*[g for _, g in groups])
+        self._sizes = blocks.sizes
+        g = blocks.vector()
 
         def both(L):
             return c1.integral(L, t1) + c2.integral(L, t2)
