@@ -84,6 +84,16 @@ def _out_dir(out: Path) -> Path:
     return out
 
 
+def _outputs(out: Path | None, as_json: bool, default: str) -> Path | None:
+    """The checked output folder of a command that writes files: ``--out`` when given, else
+    wheeliekit-out/DEFAULT; with ``--json`` and no ``--out``, None: the JSON alone, nothing written."""
+    if out is None:
+        if as_json:
+            return None
+        out = Path("wheeliekit-out") / default
+    return _out_dir(out)
+
+
 def _plain(text: object) -> str:
     """User-supplied text made inert for a terminal: control characters (escape codes, newlines)
     shown as escapes, never sent as they are."""
@@ -96,7 +106,7 @@ def _safe(text: object) -> str:
 
 
 def _print_json(obj) -> None:
-    from wheeliekit.reports.html import dumps
+    from wheeliekit.reports.json_text import dumps
 
     sys.stdout.write(dumps(obj) + "\n")
 
@@ -164,7 +174,7 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
     free_options = validated(TrunkLiftoffOptions, options)
     check_limits(free_options, limits)
     body = compose_trunk(params, limits)
-    out = _out_dir(out)
+    out = _outputs(out, as_json, "liftoff")
     with err_console.status(f"solving lift-off with the trunk locked ({common['method']}, N = {common['nodes']})",
                             spinner="dots"):
         locked = TrunkLiftoffProblem(locked_options).solve(body, limits)
@@ -172,7 +182,8 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
     if model == "trunk" and not limits.locked:  # a range A:A is the locked solve at A
         with err_console.status("solving lift-off with the trunk moving", spinner="dots"):
             result = TrunkLiftoffProblem(free_options).solve(body, limits, warm_start=locked if locked.success else None)
-    files = write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None, params)
+    files = {} if out is None else write_trunk_liftoff(result, out, body.points, locked if model == "trunk" else None,
+                                                       params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         compared = {k: locked.to_dict()[k] for k in ("J", "peak_torque", "peak_hip_torque", "success")}
@@ -241,17 +252,15 @@ def liftoff(
         None, "--users", help="NAME=LOW:HIGH, repeatable: one open-loop pattern for a box of users (T = --tf-max "
         "fixed; every user's ∫τ² is the same, so mean = worst)"),
     scenarios: int = typer.Option(8, "--scenarios", help="--users: S users (a grid when S = n^d)"),
-    out: Path = typer.Option(Path("wheeliekit-out/liftoff"), "--out", help="output folder"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/liftoff; with --json, files only when --out is given)"),
     as_json: bool = JSON,
 ):
     """Minimum-effort lift-off (seed 000 paper §3.1): trajectory CSV and HTML page; --model trunk
     lets the user's trunk help the motor; --users one pattern for a box of users; --curb-height with
     --curb-distance carries the casters over a curb."""
     from wheeliekit.errors import UnknownNameError
-    from wheeliekit.models.trunk import compose_trunk
     from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
     from wheeliekit.params.validation import validated
-    from wheeliekit.reports.writers import write_liftoff
 
     if model not in ("rigid", "trunk"):
         raise UnknownNameError("model", model, ["rigid", "trunk"])
@@ -289,10 +298,15 @@ def liftoff(
         return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range, hip_rate_max, free_hip_rate),
                               {**common, **weight}, out, as_json)
     options = validated(LiftoffOptions, common)
-    out = _out_dir(out)
+    out = _outputs(out, as_json, "liftoff")
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
         result = LiftoffProblem(options).solve(params)
-    files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params)
+    files = {}
+    if out is not None:
+        from wheeliekit.models.trunk import compose_trunk
+        from wheeliekit.reports.writers import write_liftoff
+
+        files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
@@ -340,7 +354,7 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
                                       **({"nodes": nodes} if nodes is not None else {})})
     body = compose(params)
     climb = rear_climb_torque_of(body, options.curb_height)  # refuses a curb at or above the rear axle
-    out = _out_dir(out)
+    out = _outputs(out, as_json, "liftoff")
     problem = CurbProblem(options)
     with err_console.status(f"solving the curb ascent ({method}, N = {options.nodes} per phase)", spinner="dots"):
         result = problem.solve(params)
@@ -348,7 +362,7 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
     if not result.success and options.torque_max is not None:
         with err_console.status("bisecting the torque bound", spinner="dots"):
             bound = smallest_motor_for_curb(params, problem=problem, low=options.torque_max)
-    files = write_curb(result, out)
+    files = {} if out is None else write_curb(result, out)
     extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
     if bound is not None:
         extra["smallest_torque_max"] = bound.torque_max
@@ -385,13 +399,15 @@ def _liftoff_robust(params, users, scenarios, model, objective, options, out, as
         raise ConfigError("--users needs --model rigid and --objective effort")
     box = _users_box(users, params)
     scenario_points(box, scenarios)  # validates S before any work
-    out = _out_dir(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _outputs(out, as_json, "liftoff")
     with err_console.status(f"one pattern for {scenarios} users", spinner="dots"):
         result = robust_liftoff(box, scenarios, options.nodes, options.tf_max, options.torque_max, base=params)
-    files = {"scenarios": str(out / "scenarios.csv"), "pattern": str(out / "pattern.csv")}
-    result.to_frame().to_csv(files["scenarios"], index=False)
-    result.pattern.to_csv(files["pattern"], index=False)
+    files = {}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        files = {"scenarios": str(out / "scenarios.csv"), "pattern": str(out / "pattern.csv")}
+        result.to_frame().to_csv(files["scenarios"], index=False)
+        result.pattern.to_csv(files["pattern"], index=False)
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
     else:
@@ -634,7 +650,7 @@ def simulate_wheelie_cmd(
     engine: Optional[str] = typer.Option(
         None, "--engine", help="batch (all cases in one compiled call; the default for more than one "
         "case) | exact (event-located DOP853, case by case; the default for one)"),
-    out: Path = typer.Option(Path("wheeliekit-out/wheelie"), "--out", help="output folder"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/wheelie; with --json, files only when --out is given)"),
     as_json: bool = JSON,
 ):
     """The seed's closed-loop scenario for the nominal user, a family, and/or the grid."""
@@ -675,7 +691,7 @@ def simulate_wheelie_cmd(
         chosen, criterion = ramp_scenario(slope, speed, body.R, ramp_at), HELD
     else:
         chosen = scenarios[scenario]()
-    out = _out_dir(out)
+    out = _outputs(out, as_json, "wheelie")
     with err_console.status(f"designing the {gains} controller", spinner="dots"):
         controller = wheelie_controller(gains, body, torque_max)
     if engine == "batch":
@@ -690,7 +706,7 @@ def simulate_wheelie_cmd(
         from wheeliekit.robustness.ramps import largest_ramp
         with err_console.status("the steepest ramp held (batch)", spinner="dots"):
             limit = largest_ramp(body, controller, speed, ramp_at=ramp_at)
-    files = write_family_run(run, out)
+    files = {} if out is None else write_family_run(run, out)
     if as_json:
         extra = {"ramp_limit": {k: v for k, v in limit.to_dict().items() if k != "runs"}} if limit else {}
         _print_json({**run.to_dict(), "engine": engine, **extra, "outputs": files})
@@ -780,7 +796,7 @@ def simulate_balance_cmd(
     wiring: Optional[float] = typer.Option(None, "--wiring", help="firmware: model voltage = WIRING × "
                                            "bridge voltage, -1 or 1 (default: -1 for the printed law, 1 for "
                                            "a design)"),
-    out: Path = typer.Option(Path("wheeliekit-out/balance"), "--out", help="output folder"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/balance; with --json, files only when --out is given)"),
     as_json: bool = JSON,
 ):
     """Nonlinear closed loop of the self-balancing chair in a §6.2–6.4 scenario (CSV + HTML)."""
@@ -806,7 +822,7 @@ def simulate_balance_cmd(
         if firmware_law == "design" and (not discrete or controller not in ("pi", "lqr", "robust", "scheduled")):
             raise ConfigError("--firmware-law design runs a sampled linear law: --controller pi, lqr, robust or "
                               "scheduled with --discrete TS")
-    out = _out_dir(out)
+    out = _outputs(out, as_json, "balance")
     params = plant_params(plant)
     if empty_chair:
         from wheeliekit.sim.firmware import empty_chair as without_user
@@ -822,7 +838,7 @@ def simulate_balance_cmd(
         with err_console.status(f"compiling and running the appendix-C firmware ({scenario})", spinner="dots"):
             fw = simulate_firmware(params, sc, FirmwareReading(firmware_reading, wiring, seed=seed), design=design)
         run = fw.run
-        files = write_balance_run(run, out)
+        files = {} if out is None else write_balance_run(run, out)
         if as_json:
             _print_json({**fw.to_dict(), "plant": plant, "empty_chair": empty_chair, "outputs": files})
             return
@@ -836,7 +852,7 @@ def simulate_balance_cmd(
         ctrl = ctrl.at(params.m4)
     with err_console.status(f"simulating {controller}/{mode}/{scenario}", spinner="dots"):
         run = simulate_balance(params, ctrl, sc, BalanceOptions(inductance=inductance))
-    files = write_balance_run(run, out)
+    files = {} if out is None else write_balance_run(run, out)
     if as_json:
         _print_json({**run.to_dict(), "plant": plant, "design_plant": design_plant or plant,
                      "empty_chair": empty_chair, "outputs": files})
@@ -1073,8 +1089,8 @@ def fitting(
         "--approach-distance (the curb OCP within --torque-max; see `liftoff --curb-height`)"),
     approach_distance: float = typer.Option(
         0.3, "--approach-distance", help="the casters' start before the curb face for max_curb_m [m]"),
-    curbs: bool = typer.Option(True, "--curbs/--no-curbs", help="search the highest curb per offset "
-                               "(about 2 s an offset); --no-curbs leaves max_curb_m empty"),
+    curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset "
+                                         "(about 2 s an offset; on with --curb); without it max_curb_m is empty"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
     trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
                                "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
@@ -1122,8 +1138,9 @@ def fitting(
     if not 0.0 < approach_distance <= 20.0:
         raise ConfigError(f"--approach-distance = {approach_distance} is not allowed; expected a distance in "
                           "(0, 20] m")
-    if curb is not None and not curbs:
+    if curb is not None and curbs is False:
         raise ConfigError("--curb needs the curb search (drop --no-curbs)")
+    curbs = bool(curbs) or curb is not None
     base = _params(preset_name, params_file, None, None, None, None)
     if population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]

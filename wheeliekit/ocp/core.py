@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 # IPOPT options of a restart from a neighbour's primal–dual solution (measured on a 10 × 10 user
 # mass × offset grid, HS N = 100: mu_init 1e-4 → 5.1 iterations, 1e-6 → 4.2; smaller bound pushes
@@ -173,6 +175,28 @@ def json_safe(value):
     return None if isinstance(value, float) and not np.isfinite(value) else value
 
 
+class TableField:
+    """A result's table attribute that may be given as {column: array}: read, it is a DataFrame
+    (built on the first read and kept). A data descriptor, so a frozen dataclass's ``__init__``
+    stores through it."""
+
+    def __init__(self, name: str):
+        self._slot = f"_{name}_table"
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        value = obj.__dict__.get(self._slot)
+        if isinstance(value, dict):
+            import pandas as pd
+
+            value = obj.__dict__[self._slot] = pd.DataFrame(value)
+        return value
+
+    def __set__(self, obj, value) -> None:
+        obj.__dict__[self._slot] = value
+
+
 @dataclass(frozen=True, kw_only=True)
 class OcpResult:
     """What every solve reports beside its own numbers: IPOPT's status, whether it succeeded, its
@@ -197,7 +221,9 @@ class OcpResult:
     solve_time_s: float
     iterations: int
     options: dict
-    trajectory: pd.DataFrame | None = field(repr=False)
+    # the sampled trajectory: given as a DataFrame, or as {column: array} that becomes one on first
+    # read (TableField), so that a result only printed as numbers never imports pandas
+    trajectory: pd.DataFrame | dict | None = field(repr=False)
 
     def to_frame(self) -> pd.DataFrame:
         """The result's table (a copy): the sampled trajectory, or what ``FRAME`` names; its columns'
@@ -212,3 +238,8 @@ class OcpResult:
         if not self.success:
             out.update({"last_iterate": {k: out[k] for k in solution_fields}, **dict.fromkeys(solution_fields)})
         return out
+
+
+# set after the dataclass is made, so that the field stays required (no default) while reads go
+# through the descriptor
+OcpResult.trajectory = TableField("trajectory")

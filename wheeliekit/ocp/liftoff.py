@@ -21,7 +21,6 @@ from typing import Literal
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import PHASE2_STATES, phase2, slope_balance
@@ -238,15 +237,14 @@ class LiftoffProblem:
         xs, us, dd, J, tf = (np.asarray(v) for v in self._samples_fn(w, body.to_vector()))
         J, tf = J.item(), tf.item()
         t = self._sample_time * tf
-        traj = pd.DataFrame({"t": t, **{c: xs[i] for i, c in enumerate(PHASE2_STATES)},
-                             "tau": us.ravel(), "ddphi": dd.ravel()})
-        tau = traj["tau"].to_numpy()
+        traj = {"t": t, **{c: xs[i] for i, c in enumerate(PHASE2_STATES)}, "tau": us.ravel(), "ddphi": dd.ravel()}
+        tau = traj["tau"]
         k = int(np.nanargmax(np.abs(tau)))
         o = self.options
         return LiftoffResult(
             J=float(J), peak_torque=float(abs(tau[k])), peak_torque_time=float(t[k]), t_final=tf,
-            phi0=body.phi0, rise_time=rise_time(t, traj["phi"].to_numpy(), body.phi0, o.rise_fraction),
-            wheel_angle_final=float(traj["theta"].iloc[-1]), status=status, success=success,
+            phi0=body.phi0, rise_time=rise_time(t, traj["phi"], body.phi0, o.rise_fraction),
+            wheel_angle_final=float(traj["theta"][-1]), status=status, success=success,
             message=message, method=o.method, nodes=o.nodes, solve_time_s=elapsed, iterations=iters,
             params=body.coefficients(), options=o.model_dump(), trajectory=traj, start=start,
             nlp_solution=solution)

@@ -10,9 +10,12 @@ Coordinates are relative to the hip (greater trochanter), x forward, y up, in me
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 # Landmark heights as fractions of stature (Winter's figure, used by appendix 6.1).
 ANKLE_HEIGHT = 0.039
@@ -56,6 +59,8 @@ class SeatedUser:
     @property
     def segments(self) -> pd.DataFrame:
         """One row per segment (count: how many sides); columns in SEGMENT_COLUMNS."""
+        import pandas as pd
+
         return pd.DataFrame(self.table, columns=list(SEGMENT_COLUMNS))
 
     def to_frame(self) -> pd.DataFrame:

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from wheeliekit.errors import UnknownNameError
 from wheeliekit.params.wheelie import Chair, Reading, User, WheelieParams
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 # The one calibrated value: the factor on the composed upper-body inertia that brings the
 # nominal minimum-effort lift-off to the paper's J = 964.3 N²·s (Hermite–Simpson, 100 intervals).

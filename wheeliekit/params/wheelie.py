@@ -5,12 +5,14 @@ Every field carries its SI unit and its allowed range; presets add each value's 
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from wheeliekit.params.validation import validated
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def _f(default, unit: str, meaning: str, ge=None, le=None, gt=None, lt=None):
@@ -23,6 +25,8 @@ class _Params(BaseModel):
 
     def describe(self, prefix: str = "") -> pd.DataFrame:
         """One row per scalar field: name, value, unit, meaning."""
+        import pandas as pd
+
         rows = []
         for name, info in type(self).model_fields.items():
             value = getattr(self, name)

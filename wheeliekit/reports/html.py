@@ -23,6 +23,8 @@ import pandas as pd
 import plotly.io as pio
 import plotly.offline
 
+from wheeliekit.reports.json_text import dumps, json_default  # noqa: F401 — named here for the pages
+
 _VERSION_OF = ("wheeliekit", "casadi", "numpy", "scipy", "pandas", "plotly")
 
 
@@ -211,23 +213,3 @@ class Page:
         return path
 
 
-def json_default(value):
-    """json.dumps default for NumPy scalars."""
-    if hasattr(value, "item"):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
-def dumps(obj) -> str:
-    """JSON text with NaN/Inf as null (strict JSON)."""
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        if hasattr(v, "item") and not isinstance(v, (str, bytes)):
-            return clean(v.item())
-        return v
-    return json.dumps(clean(obj), default=json_default)

@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
-from wheeliekit.reports.liftoff_pages import liftoff_page, torque_map_page
 from wheeliekit.reports.tables import write_table
-from wheeliekit.reports.balance_pages import balance_run_page, designs_page
-from wheeliekit.reports.wheelie_pages import families_page
-from wheeliekit.models.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
-from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
-from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS, FamilyRun
-from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceRun
-from wheeliekit.sim.hybrid import SERIES_COLUMNS
+
+if TYPE_CHECKING:  # each writer imports its page module when it runs: a command loads only its own
+    from wheeliekit.models.liftoff_torque import LiftoffTorque, TorqueMap
+    from wheeliekit.ocp.liftoff import LiftoffResult
+    from wheeliekit.robustness.trunk_fitting import LeanTable
+    from wheeliekit.robustness.wheelie_families import FamilyRun
+    from wheeliekit.sim.balance import BalanceRun
 
 
 def prepare_dir(out: str | Path) -> Path:
@@ -29,6 +28,9 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     the other name's files from an earlier run in ``out`` are removed. ``drawing``: the chair's
     points (models.trunk.compose_trunk(...).points) for the animation; ``params``: the user and chair
     solved for, listed on the page (a user other than the paper's is not compared with the paper)."""
+    from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS
+    from wheeliekit.reports.liftoff_pages import liftoff_page
+
     out = prepare_dir(out)
     stem, other = ("trajectory", "last_iterate") if result.success else ("last_iterate", "trajectory")
     for stale in (f"{other}.csv", f"{other}.columns.csv", f"{other}.parquet"):
@@ -59,6 +61,10 @@ def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | P
                      params: dict | None = None, lean: LeanTable | None = None) -> dict:
     """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``; with
     ``lean`` also trunk_lean.csv (τ_nf with the trunk held leaned) and its section on the page."""
+    from wheeliekit.models.liftoff_torque import MAP_COLUMNS
+    from wheeliekit.reports.liftoff_pages import torque_map_page
+    from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS
+
     out = prepare_dir(out)
     csv = write_table(torque_map.frame, out / "liftoff_torque_map.csv", MAP_COLUMNS)
     files = {"map_csv": str(csv)}
@@ -72,6 +78,10 @@ def write_family_run(run: FamilyRun, out: str | Path, drawing: dict | None = Non
                      phi0: float | None = None) -> dict:
     """summary.csv, series.csv (each with a column dictionary) and wheelie.html in ``out``;
     ``drawing`` and ``phi0`` (the nominal chair's points and initial angle) animate its nominal case."""
+    from wheeliekit.reports.wheelie_pages import families_page
+    from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
+    from wheeliekit.sim.hybrid import SERIES_COLUMNS
+
     out = prepare_dir(out)
     summary = write_table(run.summary, out / "summary.csv", SUMMARY_COLUMNS)
     series_columns = {**SERIES_COLUMNS, "case": ("-", "case id (summary.csv)"),
@@ -83,6 +93,9 @@ def write_family_run(run: FamilyRun, out: str | Path, drawing: dict | None = Non
 
 def write_balance_run(run: BalanceRun, out: str | Path) -> dict:
     """balance.csv (+ column dictionary) and balance.html in ``out``."""
+    from wheeliekit.reports.balance_pages import balance_run_page
+    from wheeliekit.sim.balance import BALANCE_COLUMNS
+
     out = prepare_dir(out)
     csv = write_table(run.frame, out / "balance.csv", BALANCE_COLUMNS)
     html = balance_run_page(run).write(out / "balance.html")
@@ -92,6 +105,7 @@ def write_balance_run(run: BalanceRun, out: str | Path) -> dict:
 def write_designs(reproduction, linear: dict, out: str | Path) -> dict:
     """designs.csv (+ column dictionary), linearisation CSVs and designs.html in ``out``."""
     from wheeliekit.control.balance_reproduction import COLUMNS
+    from wheeliekit.reports.balance_pages import designs_page
 
     out = prepare_dir(out)
     csv = write_table(reproduction, out / "designs.csv", COLUMNS)

@@ -28,7 +28,8 @@ FITTING_COLUMNS = {
     "user": ("-", "user label: stature/mass"), "stature": ("m", "user stature"), "mass": ("kg", "user mass"),
     "offset": ("m", "shoulder–rear axle offset, shoulder forward > 0"),
     "tau_liftoff": ("N·m", "lift-off torque (eq 62)"), "torque_ok": ("-", "τ_nf ≤ motor limit"),
-    "J": ("N²·s", "minimum effort with the torque bound"), "ocp_feasible": ("-", "lift-off OCP solved"),
+    "J": ("N²·s", "minimum effort with the torque bound"), "ocp_feasible": ("-", "lift-off OCP solved (empty where tau_liftoff > "
+                                                                      "the limit: not asked, torque_ok decides)"),
     "margin": ("m", "centre of mass ahead of the rear axle (static rearward margin)"),
     "margin_ok": ("-", "margin ≥ required"),
     "rear_stability_deg": ("°", "rearward tipping angle of the occupied chair (platform facing up-slope, "
@@ -85,16 +86,20 @@ class FittingTable:
 def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], torque_max: float,
                   margin: float, offsets=None, progress=None,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
-                  ramp_speed: float = 0.5, curbs: bool = True, min_curb: float | None = None,
+                  ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for BMI 25)] in chair ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
     static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
     ``min_rear_stability`` [°] (a criterion, column stability_ok) and the ramp ``min_ramp`` [°] the
     wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
-    each offset also gets the highest curb mounted from ``approach_distance`` [m] (about 2 s an
-    offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and, with
-    ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user.
+    (or a ``min_curb``) each offset also gets the highest curb mounted from ``approach_distance`` [m]
+    (about 2 s an offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and,
+    with ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user.
+
+    The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
+    torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
+    problem at or past the edge of feasibility; ocp_feasible is then empty (not asked), J NaN.
     Returns a FittingTable."""
     from wheeliekit.ocp.curb import CurbOptions, CurbProblem, largest_curb
     from wheeliekit.control.state_feedback import StateFeedback
@@ -115,8 +120,10 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
             body = compose(params)
             bodies.append(body)
             tau = liftoff_torque_of(body).tau_liftoff
-            result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
-            warm = result
+            result = None
+            if tau <= torque_max:
+                result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
+                warm = result
             m = params.user.body_mass
             stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
             curb = np.nan
@@ -125,7 +132,8 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
                 curb, curb_guess = limit.height, (limit.height if limit.height > 0 else None)
             rows.append({"user": f"{stature:.2f} m / {m:.0f} kg", "stature": stature, "mass": m,
                          "offset": float(d), "tau_liftoff": tau, "torque_ok": tau <= torque_max,
-                         "J": result.J if result.success else np.nan, "ocp_feasible": result.success,
+                         "J": result.J if result is not None and result.success else np.nan,
+                         "ocp_feasible": pd.NA if result is None else result.success,
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
                          "rear_stability_deg": stability.rear_tip_deg,
                          "forward_stability_deg": stability.forward_tip_deg, "max_curb_m": curb})
@@ -134,8 +142,8 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
             row.update(max_ramp_up_deg=float(up), max_ramp_down_deg=float(down), max_ramp_deg=float(min(up, down)))
         if progress:
             progress(i + 1, len(users))
-    frame = pd.DataFrame(rows)
-    frame["ok"] = frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]
+    frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean"})
+    frame["ok"] = (frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]).astype(bool)  # NA: torque fails
     if min_rear_stability is not None:
         frame.insert(frame.columns.get_loc("ok"), "stability_ok",
                      frame["rear_stability_deg"] >= min_rear_stability)

@@ -1,8 +1,23 @@
-"""Simulation: one accurate trajectory, the hybrid wheelie, scenarios."""
+"""Simulation: one accurate trajectory, the hybrid wheelie, scenarios.
 
-from wheeliekit.sim.hybrid import HybridOptions, HybridResult, simulate_wheelie
-from wheeliekit.sim.scenario import Scenario, Step, rise_scenario, seed000_scenario
-from wheeliekit.sim.trajectory import Trajectory, simulate_phase2
+The names below load their module on first use (PEP 562), so that importing one simulator (the
+batch engine, the firmware chain) does not import the others and SciPy's integrators."""
 
-__all__ = ["HybridOptions", "HybridResult", "Scenario", "Step", "Trajectory", "rise_scenario",
-           "seed000_scenario", "simulate_phase2", "simulate_wheelie"]
+from importlib import import_module
+
+_HOME = {"HybridOptions": "hybrid", "HybridResult": "hybrid", "simulate_wheelie": "hybrid",
+         "Scenario": "scenario", "Step": "scenario", "rise_scenario": "scenario", "seed000_scenario": "scenario",
+         "Trajectory": "trajectory", "simulate_phase2": "trajectory"}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    """The public name ``name`` from its module (imported now)."""
+    if name not in _HOME:
+        raise AttributeError(f"module 'wheeliekit.sim' has no attribute {name!r}")
+    return getattr(import_module(f"wheeliekit.sim.{_HOME[name]}"), name)
+
+
+def __dir__():
+    return __all__
