@@ -164,7 +164,7 @@ def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
     assert payload["psi_range_allowed"] == [0.0, 0.52] and payload["peak_hip_torque"] <= 50 + 1e-6
     assert payload["J"] < payload["locked"]["J"] and payload["limits"]["hip_torque_max"] == 50
     html = (tmp_path / "liftoff.html").read_text()
-    assert (tmp_path / "trajectory.csv").exists() and '"frames"' in html and "press play" in html
+    assert (tmp_path / "trajectory.csv").exists() and '"chair"' in html and "press play" in html
     assert "Computed for this user and chair" in html and "user.stature" in html
 
 
@@ -205,7 +205,7 @@ def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):
     code, out, _ = run(capsys, "liftoff", "--nodes", "30", "--json", "--out", str(tmp_path))
     payload = json.loads(out)
     assert code == 0 and set(payload["params"]) == COEFFICIENTS and "peak_hip_torque" not in payload
-    assert '"frames"' in (tmp_path / "liftoff.html").read_text()
+    assert '"chair"' in (tmp_path / "liftoff.html").read_text()
 
 
 @pytest.mark.parametrize("args, message", [

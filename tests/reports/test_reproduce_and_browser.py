@@ -230,13 +230,19 @@ def test_the_lift_off_animation_advances_when_played(report):
             chart = page.locator("figure div[data-chart=plotly]").first
             chart.wait_for()
             assert page.locator("figure").first.locator("figcaption").text_content().count("Fig.") >= 1
-            probe = ("el => [el._fullLayout.sliders[0].active, el.querySelectorAll('.scatterlayer .trace')[1]"
-                     ".querySelector('path.js-line').getAttribute('d')]")  # the slider and the drawn wheel
+            controls = page.locator("figure .chair-controls").first
+            controls.wait_for()
+            probe = ("el => [+el.parentNode.querySelector('.chair-controls input').value, "
+                     "el.querySelectorAll('.scatterlayer .trace')[1].querySelector('path.js-line')"
+                     ".getAttribute('d')]")  # the time slider and the drawn wheel
+            page.wait_for_function("() => document.querySelector('.scatterlayer .trace path.js-line')")
             before = chart.evaluate(probe)
-            chart.locator(".updatemenu-button", has_text="play").click()
+            controls.locator("button", has_text="play").click()
             page.wait_for_timeout(1500)
             after = chart.evaluate(probe)
             assert after[0] > before[0] and after[1] != before[1], (page_path, before, after)
+            controls.locator("input").fill("0")  # dragging the slider back draws the first instant again
+            assert chart.evaluate(probe) == before
             page.close()
         browser.close()
 
