@@ -15,6 +15,7 @@ from typing import Callable
 from wheeliekit.errors import ConfigError, RunInterrupted
 from wheeliekit.sweeps.executors import DaskExecutor, LocalExecutor
 from wheeliekit.sweeps.points import count_points, expand
+from wheeliekit.sweeps.registry import task_of
 from wheeliekit.sweeps.spec import StudySpec
 from wheeliekit.sweeps.store import Heartbeat, Store
 
@@ -58,10 +59,15 @@ def check_folder(spec: StudySpec, out: Path, resume: bool) -> None:
             raise ConfigError(f"{out}: already holds this study; add --resume to run the missing points")
 
 
-def _chunk_size(spec: StudySpec, pending: int, workers: int) -> int:
+def _chunk_size(spec: StudySpec, pending: int, workers: int) -> tuple[int, bool]:
+    """Points per chunk and whether the last chunks taper: the spec's ``chunk``; else the task's own
+    size (a batch engine's), at most an equal share per worker; else up to 32, tapered."""
     if spec.chunk:
-        return spec.chunk
-    return max(1, min(32, pending // max(1, 8 * workers)))
+        return spec.chunk, False
+    preferred = task_of(spec).chunk_size(spec)
+    if preferred:
+        return max(1, min(preferred, -(-pending // max(1, workers)))), False
+    return max(1, min(32, pending // max(1, 8 * workers))), workers > 1
 
 
 def _chunked(points, size: int, pending: int, workers: int, taper: bool):
@@ -122,8 +128,8 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
 
     n_pending = total - len(done_before)
     workers = getattr(executor, "workers", 2)
-    size = _chunk_size(spec, n_pending, workers)
-    chunks = _chunked(pending(), size, n_pending, workers, taper=workers > 1 and not spec.chunk)
+    size, taper = _chunk_size(spec, n_pending, workers)
+    chunks = _chunked(pending(), size, n_pending, workers, taper=taper)
     start, computed = time.perf_counter(), 0
     startup = start - (entered if entered is not None else start)
     wait_s, commit_s, chunk_stats, ends = 0.0, 0.0, [], {}

@@ -99,6 +99,11 @@ class Task:
     own_controllers: bool = False
 
     # --- declarations --------------------------------------------------------------------------
+    def chunk_size(self, spec) -> int | None:
+        """Points per chunk that suit this task when ``spec`` sets no ``chunk`` (a batch engine wants
+        wide lanes); None: the runner's default (small chunks, tapered at the end)."""
+        return None
+
     def inputs(self, spec) -> dict[str, Input]:
         """The point inputs this task accepts beyond parameters for ``spec``: name → Input."""
         return {}

@@ -73,6 +73,11 @@ RAMP_INPUTS = {
 }
 
 
+# points per chunk, each one batch call, when a study sets no chunk: the lanes of the batch engine are
+# wide enough (65,536 users: 32 points a chunk took 38 s, 2,048 took 13.9 s) and a chunk's memory small
+BATCH_CHUNK = 2048
+
+
 def batch_options():
     """The batch engines' options in a sweep worker: one thread (the workers use the cores)."""
     from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
@@ -140,6 +145,10 @@ class WheelieSimulate(WheelieTask):
                 ctx.controller(name, None)
             except Exception:  # the points record it
                 pass
+
+    def chunk_size(self, spec) -> int | None:
+        """BATCH_CHUNK points per chunk (one batch call) unless a limit search runs point by point."""
+        return None if spec.limit is not None else BATCH_CHUNK
 
     def batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
         """Scenario metrics of many points (inputs, extra) in one batch call; a point whose
