@@ -14,6 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import cli_bench  # noqa: E402 — whole commands as processes against the plain Opti script
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
@@ -332,9 +333,11 @@ BENCHMARKS = {"liftoff_ocp_solve_s": liftoff_ocp_solve_s, "sweep_workers_2_vs_1"
               "batch_vs_solve_ivp": batch_vs_solve_ivp, "table64_wall_s": table64_wall_s,
               "lmi_dpp_vs_rebuilt": lmi_dpp_vs_rebuilt, "reproduce_wall_s": reproduce_wall_s}
 BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solve_ivp,
-                  wheelie_population_64k=wheelie_bench.wheelie_population_64k)
+                  wheelie_population_64k=wheelie_bench.wheelie_population_64k,
+                  wheelie_population_64k_no_chunk=wheelie_bench.wheelie_population_64k_no_chunk)
 BENCHMARKS.update(robust_tuning_s27=robust_tuning_bench.robust_tuning_s27)
 BENCHMARKS.update(liftoff_grid_vs_opti=liftoff_grid_bench.liftoff_grid_vs_opti)
+BENCHMARKS.update(cli_liftoff_process=cli_bench.cli_liftoff_process, cli_commands=cli_bench.cli_commands)
 
 
 def _short(value) -> str:

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -106,9 +107,22 @@ def _tree_rss_mb(proc) -> float:
     return total / 2 ** 20
 
 
-def wheelie_population_64k(plain_sample: int = 50) -> dict:
+def wheelie_population_64k_no_chunk(plain_sample: int = 50) -> dict:
+    """The same 65,536-user study as a user writes it, without ``chunk`` (the task's default chunks)."""
+    from wheeliekit.sweeps.shipped import shipped_text
+
+    text = shipped_text("wheelie_population_64k")
+    own = "\n".join(line for line in text.splitlines() if not line.startswith("chunk"))
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "my_population.toml"
+        spec.write_text(own.replace('name = "wheelie-population-64k"', 'name = "my-population"'))
+        return wheelie_population_64k(plain_sample, study=str(spec))
+
+
+def wheelie_population_64k(plain_sample: int = 50, study: str = "wheelie_population_64k") -> dict:
     """The 65,536-user study end to end on 2 workers (command start to exports) against the plain
-    loop's estimated time for as many runs (its per-run time from the study's first points)."""
+    loop's estimated time for as many runs (its per-run time from the study's first points);
+    ``study`` a shipped name or a TOML file of the same points."""
     import pandas as pd
     import psutil
 
@@ -119,7 +133,7 @@ def wheelie_population_64k(plain_sample: int = 50) -> dict:
     from wheeliekit.sweeps.shipped import load_shipped
     from wheeliekit.sweeps.tasks.wheelie_simulate import batch_options as _batch_options
 
-    spec = load_shipped("wheelie_population_64k")
+    spec = load_shipped("wheelie_population_64k")  # the points (a file given as ``study`` has the same)
     n = count_points(spec)
     start = time.perf_counter()
     prepare(paper_gains(), seed000_scenario(), _batch_options())  # the once-per-machine compile, if not cached
@@ -128,7 +142,7 @@ def wheelie_population_64k(plain_sample: int = 50) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "wheeliekit", "sweep", "run", "wheelie_population_64k",
+        proc = subprocess.Popen([sys.executable, "-m", "wheeliekit", "sweep", "run", study,
                                  "--out", f"{tmp}/pop", "--workers", "2"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         watched, peak = psutil.Process(proc.pid), 0.0

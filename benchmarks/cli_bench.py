@@ -1,0 +1,85 @@
+"""Whole commands as processes against the plain CasADi Opti script P, measured in the same run.
+
+Each command runs as a user types it, in a fresh process from an empty folder (its default outputs
+land there), median of ``repeat`` runs; P is ``opti_script.py``'s script of the nominal lift-off,
+run the same way. A command's goal is a fraction of P (``liftoff --json`` ≤ P/3, ...).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from opti_script import write_script
+
+# label: (arguments, goal as a multiple of P)
+COMMANDS = {
+    "liftoff --json": (["liftoff", "--json"], 1 / 3),
+    "liftoff --out DIR": (["liftoff", "--out", "lo"], 1 / 2),
+    "liftoff --model trunk --json": (["liftoff", "--model", "trunk", "--json"], 1 / 2),
+    "tune --json": (["tune", "--json"], 1 / 2),
+    "simulate wheelie --json": (["simulate", "wheelie", "--json"], 1 / 2),
+    "simulate balance --json": (["simulate", "balance", "--json"], 1 / 2),
+    "fitting": (["fitting"], 1.0),
+    "tune --users (S = 27)": (["tune", "--users", "user.mass=60:90", "--users", "user.stature=1.6:1.9",
+                               "--users", "user.offset=-0.02:0.04", "--json"], 2.0),
+    "fitting --trunk": (["fitting", "--trunk"], 5.0),
+}
+SLOW_S = 20.0  # a command slower than this on its first run is timed once (its median would take minutes)
+
+
+def _program() -> list[str]:
+    """The installed console script beside this interpreter, else ``python -m wheeliekit``."""
+    script = Path(sys.executable).with_name("wheeliekit")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "wheeliekit"]
+
+
+def _timed(argv: list[str], repeat: int) -> dict:
+    """Median wall time [s] of ``argv`` over ``repeat`` runs, each in a fresh empty folder."""
+    times, code = [], 0
+    for i in range(repeat):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            done = subprocess.run(argv, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            times.append(time.perf_counter() - start)
+            code = code or done.returncode
+        if i == 0 and times[0] > SLOW_S:
+            break
+    return {"median_s": statistics.median(times), "runs": len(times), "exit_code": code}
+
+
+def plain_script_s(repeat: int = 5) -> dict:
+    """P: the plain Opti script of the nominal lift-off as a process (median of ``repeat``)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        script = write_script(Path(tmp) / "liftoff_opti.py")
+        return _timed([sys.executable, str(script)], repeat)
+
+
+def cli_liftoff_process(repeat: int = 5) -> dict:
+    """`wheeliekit liftoff --json` as a process against P, the plain Opti script (goal ≤ P/3)."""
+    plain = plain_script_s(repeat)
+    ours = _timed([*_program(), "liftoff", "--json"], repeat)
+    return {"value": ours["median_s"], "unit": "s", "plain_script_s": plain["median_s"],
+            "ratio_plain_over_ours": plain["median_s"] / ours["median_s"], "goal_ratio": 3.0,
+            "exit_code": ours["exit_code"], "repeat": repeat, "load_average": os.getloadavg()[0]}
+
+
+def cli_commands(repeat: int = 5) -> dict:
+    """Every everyday command as a process, each against P measured in this run: the ratio
+    command / P beside its goal (≤ 1/3, 1/2, 1, 2 or 5 P)."""
+    program = _program()
+    plain = plain_script_s(repeat)["median_s"]
+    rows = {}
+    for label, (args, goal) in COMMANDS.items():
+        ours = _timed([*program, *args], repeat)
+        rows[label] = {**ours, "over_P": ours["median_s"] / plain, "goal_over_P": goal,
+                       "met": ours["median_s"] <= goal * plain}
+    return {"value": sum(r["met"] for r in rows.values()), "unit": f"of {len(rows)} commands within their goal",
+            "plain_script_s": plain, "commands": rows, "program": " ".join(program[-1:]),
+            "python": shutil.which("python") or sys.executable, "load_average": os.getloadavg()[0]}
