@@ -8,9 +8,14 @@ from pathlib import Path
 
 import pytest
 
-from wheeliekit.models import compose
-from wheeliekit.ocp import solve_liftoff
-from wheeliekit.params import preset
+# The optimal-control problems evaluate their kernels as CasADi SX in the tests: each problem
+# structure the suite builds (dozens of meshes) would otherwise be compiled once, for nothing the
+# results show (the native kernels give the same iterates: tests/ocp/test_staged.py checks them).
+os.environ.setdefault("WHEELIEKIT_NATIVE_OCP", "0")
+
+from wheeliekit.models import compose  # noqa: E402
+from wheeliekit.ocp import solve_liftoff  # noqa: E402
+from wheeliekit.params import preset  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -16,6 +16,8 @@ import casadi as ca
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from wheeliekit.ocp.staged import StagedNLP
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -125,23 +127,32 @@ def solver_message(status: str) -> str:
 
 class ConstraintRows:
     """An NLP's constraint vector built block by block: ``add(name, expressions)`` in order;
-    ``sizes`` (name → rows) for ``constraint_bounds``, ``vector()`` the stacked g."""
+    ``sizes`` (name → rows) for ``constraint_bounds``, ``vector()`` the stacked g, ``staged(w, p)``
+    the same rows as a StagedNLP (each block's expressions its instances)."""
 
     def __init__(self):
-        self._blocks: list[tuple[str, ca.SX]] = []
+        self._blocks: list[tuple[str, list[ca.SX]]] = []
 
     def add(self, name: str, exprs) -> None:
         """Append the block ``name`` (a list of expressions; empty: zero rows)."""
-        self._blocks.append((name, ca.vertcat(*exprs) if exprs else ca.SX(0, 1)))
+        self._blocks.append((name, [ca.SX(e) for e in exprs]))
 
     @property
     def sizes(self) -> dict:
         """name → number of rows, in the order added."""
-        return {name: g.numel() for name, g in self._blocks}
+        return {name: sum(e.numel() for e in exprs) for name, exprs in self._blocks}
 
     def vector(self) -> ca.SX:
         """Every block stacked, in the order added."""
-        return ca.vertcat(*[g for _, g in self._blocks])
+        rows = [e for _, exprs in self._blocks for e in exprs]
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+    def staged(self, w: ca.SX, p: ca.SX) -> StagedNLP:
+        """A StagedNLP over decision vector ``w`` and parameters ``p`` with these rows, in order."""
+        staged = StagedNLP(w, p)
+        for _, exprs in self._blocks:
+            staged.add_rows(exprs)
+        return staged
 
 
 def constraint_bounds(sizes: dict, rows: dict) -> tuple[np.ndarray, np.ndarray]:

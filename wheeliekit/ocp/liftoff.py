@@ -24,11 +24,20 @@ import numpy as np
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import PHASE2_STATES, phase2, slope_balance
-from wheeliekit.ocp.core import (CollocationOptions, OcpResult, call_ipopt, decay_guess,
-                                 ipopt_options, ipopt_solver, warm_restart_solver)
+from wheeliekit.ocp.core import (
+    CollocationOptions,
+    OcpResult,
+    call_ipopt,
+    decay_guess,
+    ipopt_options,
+    ipopt_solver,
+    warm_restart_solver,
+)
+from wheeliekit.ocp.staged import StagedNLP
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.sim.codegen import native_kernels
 
 TRAJECTORY_COLUMNS = {
     "t": ("s", "time from lift-off"),
@@ -121,16 +130,18 @@ class LiftoffProblem:
         node_ids = {id(x) for x in col.X}
         extra_phi = [x[0] for x, _, _ in samples if id(x) not in node_ids]
         ddphi = [f(x, u)[1] for x, u, _ in samples]
-        g = [*col.defects]
+        staged = StagedNLP(w, p)  # g: defects, then φ at the samples that are not nodes, then φ̈
+        staged.add_rows(col.defects)
         self._n_defects = sum(d.numel() for d in col.defects)
-        g += extra_phi
+        staged.add_rows(extra_phi)
         self._n_extra_phi = len(extra_phi)
         if o.phi_ddot_max is not None:
-            g += ddphi
+            staged.add_rows(ddphi)
+        staged.add_cost(col.integral_terms(lambda x, u: u[0] ** 2, tf))
         J = col.integral(lambda x, u: u[0] ** 2, tf)
-        nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
+        nlp, derivatives = staged.build(compile_as="liftoff" if native_kernels() else None)
         ipopt = ipopt_options(o.tol, o.max_iter)  # bounds (tf, |τ|) hold exactly
-        self._solver = ipopt_solver("liftoff", nlp, ipopt)
+        self._solver = ipopt_solver("liftoff", nlp, ipopt, **derivatives)
         self._nlp, self._ipopt, self._warm_solver = nlp, ipopt, None
         xs = ca.horzcat(*[x for x, _, _ in samples])
         us = ca.horzcat(*[u for _, u, _ in samples])
@@ -143,7 +154,7 @@ class LiftoffProblem:
     @property
     def warm_solver(self):
         """The same NLP with IPOPT's warm-start options (WARM_IPOPT); built on first use from the
-        ordinary solver's derivative functions (about 0.07 s instead of its 0.45 s)."""
+        ordinary solver's derivative functions."""
         if self._warm_solver is None:
             self._warm_solver = warm_restart_solver("liftoff_warm", self._solver, self._nlp, self._ipopt,
                                                     self.options.max_iter)

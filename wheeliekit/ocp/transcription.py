@@ -39,6 +39,10 @@ class Collocated:
         """∫ L(x, u) dt over [0, tf] by the transcription's own quadrature."""
         return tf * sum(w * L(x, u) for (x, u, _), w in zip(self.points, self.weights))
 
+    def integral_terms(self, L, tf) -> list:
+        """The quadrature's terms tf·wᵢ·L(xᵢ, uᵢ), one per point (their sum is ``integral``)."""
+        return [tf * w * L(x, u) for (x, u, _), w in zip(self.points, self.weights)]
+
     def variables(self) -> ca.SX:
         return ca.vertcat(*self.X, *self.U)
 

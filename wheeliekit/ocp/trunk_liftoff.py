@@ -27,17 +27,35 @@ import pandas as pd
 from pydantic import Field, model_validator
 
 from wheeliekit.errors import ParameterError
-from wheeliekit.models.trunk import (TRUNK_PARAM_NAMES, TRUNK_PHASE1_STATES, TRUNK_STATES, TrunkBody,
-                                     compose_trunk, trunk_balance, trunk_com, trunk_lagrangian, trunk_phase1,
-                                     trunk_phase2)
+from wheeliekit.models.trunk import (
+    TRUNK_PARAM_NAMES,
+    TRUNK_PHASE1_STATES,
+    TRUNK_STATES,
+    TrunkBody,
+    compose_trunk,
+    trunk_balance,
+    trunk_com,
+    trunk_lagrangian,
+    trunk_phase1,
+    trunk_phase2,
+)
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
-from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
-                                 decay_guess, ipopt_options, ipopt_solver)
+from wheeliekit.ocp.core import (
+    CollocationOptions,
+    ConstraintRows,
+    OcpResult,
+    call_ipopt,
+    constraint_bounds,
+    decay_guess,
+    ipopt_options,
+    ipopt_solver,
+)
 from wheeliekit.ocp.liftoff import LiftoffResult, rise_time
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.trunk import TrunkParams
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.sim.codegen import native_kernels
 
 TRUNK_CONTROLS = ("tau", "tau_h")  # the motor's torque on the wheels, the user's hip torque on the trunk
 TRUNK_TRAJECTORY_COLUMNS = {
@@ -202,10 +220,12 @@ class TrunkLiftoffProblem:
         taus = [u[0] for _, u, _ in s1] + [u[0] for _, u, _ in s2]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
         self._sizes = blocks.sizes
-        g = blocks.vector()
 
         def both(L):
             return c1.integral(L, t1) + c2.integral(L, t2)
+
+        def terms(L, weight=1.0):
+            return [weight * t for t in c1.integral_terms(L, t1) + c2.integral_terms(L, t2)]
 
         effort = both(lambda x, u: u[0] ** 2)
         effort1 = c1.integral(lambda x, u: u[0] ** 2, t1)
@@ -213,10 +233,15 @@ class TrunkLiftoffProblem:
         hip = both(lambda x, u: u[1] ** 2)
         if o.objective == "effort":
             J = effort + o.hip_weight * hip
+            cost = terms(lambda x, u: u[0] ** 2) + terms(lambda x, u: u[1] ** 2, o.hip_weight)
         else:
             J = s ** 2 + o.peak_effort_weight * effort + o.hip_weight * hip
-        nlp = {"x": w, "f": J, "g": g, "p": p}
-        self._solver = ipopt_solver("trunk_liftoff", nlp, ipopt_options(o.tol, o.max_iter))
+            cost = ([s ** 2] + terms(lambda x, u: u[0] ** 2, o.peak_effort_weight)
+                    + terms(lambda x, u: u[1] ** 2, o.hip_weight))
+        staged = blocks.staged(w, p)
+        staged.add_cost(cost)
+        nlp, derivatives = staged.build(compile_as="trunk_liftoff" if native_kernels() else None)
+        self._solver = ipopt_solver("trunk_liftoff", nlp, ipopt_options(o.tol, o.max_iter), **derivatives)
         # Trajectory at every sample: phase-1 states lifted to the 6 states of phase 2.
         phi0 = p[TRUNK_PARAM_NAMES.index("phi0")]
         rows = []

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import os
 import subprocess
+import sys
 import tempfile
 from functools import lru_cache
 from pathlib import Path
@@ -23,6 +24,28 @@ from wheeliekit.machine_cache import CACHE_ENV, MAX_AGE_DAYS  # noqa: F401 — t
 from wheeliekit.sim.native import compiler
 
 FLAGS = ("-O3", "-fno-math-errno", "-fno-semantic-interposition", "-fPIC", "-shared")
+NATIVE_ENV = "WHEELIEKIT_NATIVE_OCP"  # "0": the optimal-control problems' kernels stay CasADi SX
+
+
+
+def _say_compiling(name: str) -> None:
+    sys.stderr.write(f"wheeliekit: compiling {name} for this machine (once; later runs load it)\n")
+
+
+# called with a library's name just before it is compiled: a first use takes seconds, so it is said
+announce = _say_compiling
+
+
+def native_kernels() -> bool:
+    """Whether optimal-control problems compile their kernels: a C compiler is found and
+    $WHEELIEKIT_NATIVE_OCP is not "0"."""
+    if os.environ.get(NATIVE_ENV, "1") == "0":
+        return False
+    try:
+        compiler()
+    except RuntimeError:
+        return False
+    return True
 
 
 @lru_cache(maxsize=None)
@@ -33,22 +56,39 @@ def cache_dir() -> Path:
 
 def compiled(f: ca.Function) -> ca.Function:
     """``f`` as native code: generated, compiled (or found in the cache) and loaded."""
-    name = f.name()
+    return compiled_library(f.name(), [f])[0]
+
+
+def _source(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> tuple[str, Path]:
+    """The C source of ``functions`` in one file and the cached library it compiles to with ``flags``."""
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        gen.add(f)
+        for f in functions:
+            gen.add(f)
         gen.generate(tmp + os.sep)
         source = Path(tmp, f"{name}.c").read_text()
-    cc = compiler()
-    key = hashlib.sha256("\n".join([source, cc, *FLAGS]).encode()).hexdigest()[:20]
-    folder = cache_dir()
-    library = folder / f"{name}-{key}.so"
+    key = hashlib.sha256("\n".join([source, compiler(), *flags]).encode()).hexdigest()[:20]
+    return source, cache_dir() / f"{name}-{key}.so"
+
+
+def is_cached(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> bool:
+    """Whether ``compiled_library(name, functions, flags)`` loads from the cache (no compile)."""
+    return _source(name, functions, flags)[1].exists()
+
+
+def compiled_library(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> list[ca.Function]:
+    """``functions`` (distinct names) generated into one C file, compiled with ``flags`` into one
+    library (or found in the cache: keyed by the source, the compiler and the flags) and loaded."""
+    source, library = _source(name, functions, flags)
+    folder = library.parent
     if not library.exists():
-        stem = folder / f"{name}-{key}.{os.getpid()}"
-        c_file, partial = Path(f"{stem}.c"), Path(f"{stem}.so.part")  # per process (with_suffix
-        # would drop the pid, and two workers compiling the same code would share one file)
+        if announce is not None:
+            announce(name)
+        stem = library.with_name(f"{library.stem}.{os.getpid()}")
+        c_file, partial = Path(f"{stem}.c"), Path(f"{stem}.so.part")  # per process: two workers
+        # compiling the same code never share a file
         c_file.write_text(source)
-        done = subprocess.run([cc, *FLAGS, str(c_file), "-o", str(partial), "-lm"],
+        done = subprocess.run([compiler(), *flags, str(c_file), "-o", str(partial), "-lm"],
                               capture_output=True, text=True)
         c_file.unlink(missing_ok=True)
         if done.returncode != 0:
@@ -58,7 +98,7 @@ def compiled(f: ca.Function) -> ca.Function:
         evict(folder)
     else:
         machine_cache.touch(library)
-    return ca.external(name, str(library))
+    return [ca.external(f.name(), str(library)) for f in functions]
 
 
 def evict(folder: Path, max_age_days: float = MAX_AGE_DAYS) -> list[Path]:
