@@ -22,8 +22,9 @@ from wheeliekit.models import PARAM_NAMES, WheelieBody
 from wheeliekit.models.wheelie import phase2
 from wheeliekit.ocp.core import OcpResult, call_ipopt, ipopt_options, ipopt_solver
 from wheeliekit.ocp.liftoff import LiftoffProblem
+from wheeliekit.ocp.staged import StagedNLP
 from wheeliekit.ocp.transcription import hermite_simpson
-from wheeliekit.sim.trajectory import simulate_phase2
+from wheeliekit.sim.codegen import native_kernels
 
 
 class TuningOptions(BaseModel):
@@ -108,27 +109,39 @@ class GainTuningProblem:
         J = col.integral(lambda x, u: law(x) ** 2, o.horizon)
         taus = [law(x) for x, _, _ in samples]
         settled = [x for x, _, t in samples if t * o.horizon >= o.settle_time - 1e-12]
-        g = [*col.defects, *(x[0] for x, _, _ in samples),
-             *(ca.vertcat(x[0], x[1], x[3]) for x in settled)]
-        if o.torque_max is not None:
-            g += taus
         w = ca.vertcat(*col.X, K)
+        staged = StagedNLP(w, p)  # g: defects, φ at every sample, the settled states, τ (bounded)
+        staged.add_rows(col.defects)
+        staged.add_rows([x[0] for x, _, _ in samples])
+        staged.add_rows([ca.vertcat(x[0], x[1], x[3]) for x in settled])
+        if o.torque_max is not None:
+            staged.add_rows(taus)
+        staged.add_cost(col.integral_terms(lambda x, u: law(x) ** 2, o.horizon))
         self._n = {"defects": 4 * o.nodes, "phi": len(samples), "settled": 3 * len(settled),
                    "tau": len(samples) if o.torque_max is not None else 0}
-        nlp = {"x": w, "f": J, "g": ca.vertcat(*g), "p": p}
-        self._solver = ipopt_solver("gain_tuning", nlp, ipopt_options(o.tol, o.max_iter, exact_bounds=False))
+        nlp, derivatives = staged.build(compile_as="gain_tuning" if native_kernels() else None)
+        self._solver = ipopt_solver("gain_tuning", nlp, ipopt_options(o.tol, o.max_iter, exact_bounds=False),
+                                    **derivatives)
         self._cost = ca.Function("closed_loop_cost", [w, p], [J])
         self._grid = np.linspace(0.0, o.horizon, o.nodes + 1)
+        self._integrator = None  # the closed loop's CVODES integrator, built on first use
 
     def closed_loop_cost(self, body: WheelieBody, K) -> float:
         """Collocated ∫τ² of the closed loop with gains K (states from an accurate simulation)."""
         return float(self._cost(np.append(self._states(body, K).ravel(), K), body.to_vector()))
 
     def _states(self, body, K):
-        law = StateFeedback(np.asarray(K, float))
-        traj = simulate_phase2(body, [body.phi0, 0, 0, 0], self.options.horizon,
-                               torque=lambda t, x: law(t, x), samples=self.options.nodes + 1)
-        return traj.frame[["phi", "dphi", "theta", "dtheta"]].to_numpy()
+        """The closed loop τ = −K·(φ, φ̇, θ̇) from (φ0, 0, 0, 0) at the mesh nodes ((N + 1) × 4), by
+        CVODES at rtol 1e-10, atol 1e-12 (the tolerances of sim.trajectory's DOP853)."""
+        if self._integrator is None:
+            x, K_sym, p = ca.SX.sym("x", 4), ca.SX.sym("K", 3), ca.SX.sym("p", len(PARAM_NAMES))
+            tau = -ca.dot(K_sym, ca.vertcat(x[0], x[1], x[3]))
+            dae = {"x": x, "p": ca.vertcat(K_sym, p), "ode": phase2()(x, tau, p, ca.DM.zeros(2))}
+            self._integrator = ca.integrator("closed_loop", "cvodes", dae, 0.0, self._grid[1:],
+                                             {"abstol": 1e-12, "reltol": 1e-10})
+        x0 = np.array([body.phi0, 0.0, 0.0, 0.0])
+        later = self._integrator(x0=x0, p=np.concatenate([np.asarray(K, float), body.to_vector()]))["xf"]
+        return np.vstack([x0, np.asarray(later).T])
 
     def solve(self, body: WheelieBody, K0=None, J_open: float | None = None) -> TuningResult:
         """Tune K for ``body`` from ``K0`` (default: the body's LQR gains); ``J_open`` [N²·s] is the
