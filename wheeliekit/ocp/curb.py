@@ -51,6 +51,7 @@ from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, 
 from wheeliekit.ocp.transcription import transcribe
 from wheeliekit.params.validation import validated
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.sim.codegen import native_kernels
 
 CURB_TRAJECTORY_COLUMNS = {
     "t": ("s", "time from the start of the run-up"),
@@ -234,16 +235,20 @@ class CurbProblem:
         taus = [u[0] for _, u, _ in (*s1, *sa, *sb)]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
         self._sizes = blocks.sizes
-        g = blocks.vector()
 
         def effort_of(col, T):
             return col.integral(lambda x, u: u[0] ** 2, T)
 
         effort = effort_of(c1, t1) + effort_of(ca_, t2a) + effort_of(cb, t2b)
         J = effort if o.objective == "effort" else s ** 2 + o.peak_effort_weight * effort
+        weight = 1.0 if o.objective == "effort" else o.peak_effort_weight
+        cost = [weight * term for col, T in ((c1, t1), (ca_, t2a), (cb, t2b))
+                for term in col.integral_terms(lambda x, u: u[0] ** 2, T)]
         pq = ca.vertcat(p, q)
-        nlp = {"x": w, "f": J, "g": g, "p": pq}
-        self._solver = ipopt_solver("curb", nlp, ipopt_options(o.tol, o.max_iter))
+        staged = blocks.staged(w, pq)
+        staged.add_cost(cost if o.objective == "effort" else [s ** 2, *cost])
+        nlp, derivatives = staged.build(compile_as="curb" if native_kernels() else None)
+        self._solver = ipopt_solver("curb", nlp, ipopt_options(o.tol, o.max_iter), **derivatives)
         rows = []
         for x, u, _ in s1:
             x4 = ca.vertcat(phi0, 0, x)
