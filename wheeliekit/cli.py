@@ -1102,6 +1102,8 @@ def fitting(
     fitting_hip_rate_max: Optional[float] = typer.Option(
         None, "--hip-rate-max", help="bound on the hip torque's rate [N·m/s] for --trunk (assumed 250)"),
     fitting_free_hip_rate: bool = typer.Option(False, "--free-hip-rate", help="no hip-rate bound for --trunk"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes for --trunk's offsets "
+                                          "(default: the machine's cores, at most 4)"),
     out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
@@ -1122,6 +1124,8 @@ def fitting(
         raise ConfigError("--hip-rate-max and --free-hip-rate need --trunk")
     if not trunk and trunk_range is not None:
         raise ConfigError("--trunk-range needs --trunk")
+    if workers is not None and not 1 <= workers <= 64:
+        raise ConfigError(f"--workers = {workers} is not allowed; expected a whole number in [1, 64]")
     hips = _hip_grid(hip_torques) if trunk else None
     limits = _trunk_limits(None, trunk_range, fitting_hip_rate_max, fitting_free_hip_rate) if trunk else None
     if torque_max <= 0:
@@ -1163,7 +1167,8 @@ def fitting(
             task = bar.add_task("with and without the trunk", total=len(users) * len(grid))
             design = trunk_design_table(base, users, hips, grid, objective, torque_max, limits,
                                         {"nodes": 50, "nodes_phase1": 20},
-                                        progress=lambda i, n: bar.update(task, completed=i))
+                                        progress=lambda i, n: bar.update(task, completed=i),
+                                        workers=workers or min(4, os.cpu_count() or 1))
         files.update(write_trunk_fitting(design, out))
     if as_json:
         _print_json({**table.to_dict(), **({"trunk": design.to_dict()} if design else {}), "outputs": files})

@@ -27,8 +27,9 @@ def _body(nominal, slope, **chair):
 
 def test_level_ground_gives_the_recorded_numbers_bit_for_bit(nominal):
     """tests/models/data/level_ground_reference.json was recorded (repr of each float) by the code
-    before the slope entered the models: the lift-off torque, the minimum-effort lift-off, the trunk
-    lift-off and six family cases on both engines must come out identical, not merely close."""
+    before the slope entered the models: the lift-off torque and six family cases on both engines
+    must come out identical, not merely close; the two lift-off OCPs to 1e-12 (their NLPs have since
+    been assembled block by block, ocp/staged.py: the same derivatives summed in another order)."""
     from wheeliekit.control.wheelie import paper_gains
     from wheeliekit.models.liftoff_torque import liftoff_torque
     from wheeliekit.ocp.liftoff import LiftoffProblem
@@ -44,7 +45,10 @@ def test_level_ground_gives_the_recorded_numbers_bit_for_bit(nominal):
             "peak_torque": r.peak_torque, "t_final": r.t_final, "trunk_J": tr.J, "trunk_t_final": tr.t_final}
     for key, value in ours.items():
         print(f"{key}: recorded {LEVEL[key]}, ours {value!r}")
-        assert repr(value) == LEVEL[key]
+        if key in ("tau_liftoff", "accel_liftoff"):
+            assert repr(value) == LEVEL[key]
+        else:
+            assert value == pytest.approx(float(LEVEL[key]), rel=1e-12, abs=1e-12), key
     assert abs(r.J / 964.3 - 1) < 5e-5  # the paper's J = 964.3 N²·s
     cases = family_cases(nominal, "all")[:6]
     for engine in ("batch", "exact"):

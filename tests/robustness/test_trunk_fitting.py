@@ -28,3 +28,19 @@ def test_lean_table_is_monotone_and_per_offset(nominal):
         assert np.all(np.diff(g["tau_liftoff"].to_numpy()) > 0)  # more forward, more torque
         assert g.loc[g["psi"] == 0.0, "tau_change"].item() == 0.0
     assert table.change_at(-np.radians(10), 0.05) == pytest.approx(-13.23, abs=0.01)
+
+
+def test_the_design_table_on_two_processes_is_the_one_on_one(nominal):
+    from wheeliekit.robustness.trunk_fitting import trunk_design_table
+
+    args = (nominal, [(1.75, 75.0)], [0.0, 50.0], [-0.05, 0.0, 0.05, 0.1])
+    options = {"nodes": 30, "nodes_phase1": 12}
+    ticks = []
+    one = trunk_design_table(*args, options=options).frame
+    two = trunk_design_table(*args, options=options, workers=2, progress=lambda i, n: ticks.append((i, n))).frame
+    assert ticks == [(2, 4), (4, 4)]
+    assert list(one.columns) == list(two.columns) and len(one) == len(two) == 8
+    assert (one["success"] == two["success"]).all()
+    numbers = one.select_dtypes("number").columns
+    assert np.allclose(one[numbers].to_numpy(float), two[numbers].to_numpy(float), rtol=1e-6, atol=1e-9,
+                       equal_nan=True)

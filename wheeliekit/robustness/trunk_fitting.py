@@ -176,59 +176,101 @@ def _via_free_rate(problem, body, bound: TrunkParams, rigid):
     return problem.solve(body, bound, warm_start=free) if free.success else None
 
 
+def _offset_rows(problems, base: WheelieParams, stature: float, mass: float | None, offsets, hips,
+                 objective: str, limits: TrunkParams, progress=None) -> list[dict]:
+    """The design rows of one user over ``offsets`` [m]: at each, the locked trunk (from the default
+    guess, so that an offset's rows never depend on which offsets were solved before it: the free
+    problems are local and a locked start differing in the ninth digit can change their optimum)
+    and every hip bound (see trunk_design_table)."""
+    locked_problem, free_problem = problems
+    rows = []
+    for d in offsets:
+        params = base.replace(**{"user.stature": float(stature), "user.mass": mass, "user.offset": d})
+        body = compose_trunk(params, limits)
+        rigid = locked_problem.solve(body, limits)
+        previous, by_hip = None, {}
+        for h in hips:  # up: from the tighter bound's answer (feasible here) and from the locked trunk
+            bound = limits.model_copy(update={"hip_torque_max": h})
+            tries = [free_problem.solve(body, bound, warm_start=w) for w in (previous, rigid)
+                     if w is not None and w.success]
+            best = _best(tries or [free_problem.solve(body, bound)])
+            if limits.hip_rate_max is not None and not _better_than(best, rigid):
+                best = _best([best, _via_free_rate(free_problem, body, bound, rigid)])
+            by_hip[h], previous = best, best
+        for lower, upper in zip(hips[-2::-1], hips[:0:-1]):  # down: from the looser bound's answer
+            if by_hip[upper].success:
+                bound = limits.model_copy(update={"hip_torque_max": lower})
+                by_hip[lower] = _best([by_hip[lower], free_problem.solve(body, bound, warm_start=by_hip[upper])])
+        m = params.user.body_mass
+        for h, r in by_hip.items():
+            ok = r.success
+            rows.append({
+                "user": f"{stature:.2f} m / {m:.0f} kg", "stature": float(stature), "mass": m,
+                "offset": d, "hip_torque_max": h, "objective": objective, "success": ok,
+                "J": r.J if ok else np.nan, "peak_torque": r.peak_torque if ok else np.nan,
+                "peak_hip_torque": r.peak_hip_torque if ok else np.nan,
+                "J_hip": r.J_hip if ok else np.nan, "hip_work": r.hip_work if ok else np.nan,
+                "peak_hip_rate": r.peak_hip_rate if ok else np.nan,
+                "trunk_start_s": r.trunk_start_s if ok else np.nan,
+                "psi_min_used": r.psi_range_used[0] if ok else np.nan,
+                "psi_max_used": r.psi_range_used[1] if ok else np.nan,
+                "J_rigid": rigid.J if rigid.success else np.nan,
+                "peak_rigid": rigid.peak_torque if rigid.success else np.nan,
+                "hold_rigid": rigid.peak_hip_torque if rigid.success else np.nan})
+        if progress:
+            progress()
+    return rows
+
+
+_POOL_PROBLEMS: tuple | None = None  # the problems a forked worker inherits (built before the fork)
+
+
+def _pool_run(job) -> list[dict]:
+    return _offset_rows(_POOL_PROBLEMS, *job)
+
+
 def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | None]], hip_torques,
                        offsets=None, objective: str = "effort", torque_max: float | None = None,
                        limits: TrunkParams | dict | None = None, options: dict | None = None,
-                       progress=None) -> TrunkDesignTable:
+                       progress=None, workers: int = 1) -> TrunkDesignTable:
     """users = [(stature m, mass kg or None for BMI)]; hip_torques in N·m (ascending); offsets in m
-    (default the base's). ``options`` go to TrunkLiftoffOptions (e.g. nodes)."""
+    (default the base's). ``options`` go to TrunkLiftoffOptions (e.g. nodes). Each offset is solved
+    on its own, so ``workers`` > 1 splits each user's offsets into that many runs solved in forked
+    processes with the same rows. ``progress(done, total)`` after each offset (each run with workers)."""
+    global _POOL_PROBLEMS
     hips = sorted(float(h) for h in hip_torques)
     offsets = [base.user.offset] if offsets is None else [float(d) for d in offsets]
     common = {"objective": objective, "torque_max": None, **(options or {})}
     free_options = TrunkLiftoffOptions(**common)
     limits = check_limits(free_options, limits)
-    locked_problem = TrunkLiftoffProblem(TrunkLiftoffOptions(**{**common, "locked": True}))
-    free_problem = TrunkLiftoffProblem(free_options)
-    rows, done, total = [], 0, len(users) * len(offsets)
-    for stature, mass in users:
-        rigid_warm = None
-        for d in offsets:
-            params = base.replace(**{"user.stature": float(stature), "user.mass": mass, "user.offset": d})
-            body = compose_trunk(params, limits)
-            rigid = locked_problem.solve(body, limits, warm_start=rigid_warm)
-            rigid_warm = rigid if rigid.success else None
-            previous, by_hip = None, {}
-            for h in hips:  # up: from the tighter bound's answer (feasible here) and from the locked trunk
-                bound = limits.model_copy(update={"hip_torque_max": h})
-                tries = [free_problem.solve(body, bound, warm_start=w) for w in (previous, rigid)
-                         if w is not None and w.success]
-                best = _best(tries or [free_problem.solve(body, bound)])
-                if limits.hip_rate_max is not None and not _better_than(best, rigid):
-                    best = _best([best, _via_free_rate(free_problem, body, bound, rigid)])
-                by_hip[h], previous = best, best
-            for lower, upper in zip(hips[-2::-1], hips[:0:-1]):  # down: from the looser bound's answer
-                if by_hip[upper].success:
-                    bound = limits.model_copy(update={"hip_torque_max": lower})
-                    by_hip[lower] = _best([by_hip[lower], free_problem.solve(body, bound, warm_start=by_hip[upper])])
-            m = params.user.body_mass
-            for h, r in by_hip.items():
-                ok = r.success
-                rows.append({
-                    "user": f"{stature:.2f} m / {m:.0f} kg", "stature": float(stature), "mass": m,
-                    "offset": d, "hip_torque_max": h, "objective": objective, "success": ok,
-                    "J": r.J if ok else np.nan, "peak_torque": r.peak_torque if ok else np.nan,
-                    "peak_hip_torque": r.peak_hip_torque if ok else np.nan,
-                    "J_hip": r.J_hip if ok else np.nan, "hip_work": r.hip_work if ok else np.nan,
-                    "peak_hip_rate": r.peak_hip_rate if ok else np.nan,
-                    "trunk_start_s": r.trunk_start_s if ok else np.nan,
-                    "psi_min_used": r.psi_range_used[0] if ok else np.nan,
-                    "psi_max_used": r.psi_range_used[1] if ok else np.nan,
-                    "J_rigid": rigid.J if rigid.success else np.nan,
-                    "peak_rigid": rigid.peak_torque if rigid.success else np.nan,
-                    "hold_rigid": rigid.peak_hip_torque if rigid.success else np.nan})
-            done += 1
+    problems = (TrunkLiftoffProblem(TrunkLiftoffOptions(**{**common, "locked": True})),
+                TrunkLiftoffProblem(free_options))
+    total, done = len(users) * len(offsets), [0]
+    workers = max(1, min(int(workers), len(offsets)))
+    if workers == 1:
+        def tick():
+            done[0] += 1
             if progress:
-                progress(done, total)
+                progress(done[0], total)
+        rows = [row for stature, mass in users
+                for row in _offset_rows(problems, base, stature, mass, offsets, hips, objective, limits, tick)]
+    else:
+        import multiprocessing
+
+        runs = [list(run) for run in np.array_split(offsets, workers)]
+        jobs = [(base, stature, mass, run, hips, objective, limits) for stature, mass in users for run in runs]
+        _POOL_PROBLEMS = problems
+        try:
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                parts = []
+                for job, part in zip(jobs, pool.imap(_pool_run, jobs)):
+                    parts.append(part)
+                    done[0] += len(job[3])
+                    if progress:
+                        progress(done[0], total)
+        finally:
+            _POOL_PROBLEMS = None
+        rows = [row for part in parts for row in part]
     frame = pd.DataFrame(rows)
     frame["J_change"] = frame["J"] / frame["J_rigid"] - 1.0
     frame["peak_change"] = frame["peak_torque"] / frame["peak_rigid"] - 1.0
