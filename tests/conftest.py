@@ -1,5 +1,6 @@
 import os
 import re
+import shutil
 import subprocess
 import sys
 import venv
@@ -39,6 +40,10 @@ def report(name, published, ours, tol):
 
 
 ROOT = Path(__file__).resolve().parents[1]
+# Debian's Chromium for the browser tests (report pages, the documentation site)
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
 def readme_first_command() -> str:

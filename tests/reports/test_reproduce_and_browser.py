@@ -1,16 +1,13 @@
 """`wheeliekit reproduce` end to end (the installed program), and every page it writes loaded in
 headless Chromium."""
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+from conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402 — the tests' Chromium, shared
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ caster impact that keeps the wheel row of the generalised momentum.
 Signs: θ > 0 rolls forward; φ > 0 leans the upper body forward of the axle; τ > 0 drives forward
 and, by reaction, pitches the upper body back (eq 38).  p is ordered as composition.PARAM_NAMES.
 
-The ground may slope: α = p["slope"] [rad], + up the direction of travel. Every angle and position
+The ground may slope: α = ``p["slope"]`` [rad], + up the direction of travel. Every angle and position
 is in the chair's frame (x along the ground, y normal to it; φ from the ground's normal), so φ0, the
 casters' contact and the mass matrix are those of level ground, and gravity, turned into that
 frame, has components g·cos α normal to the ground and g·sin α down it. From the potential

@@ -1,0 +1,151 @@
+"""MkDocs hook: the reference pages generated from the code at every build.
+
+* ``reference/cli.md``: every command and option, from the Typer app's own help;
+* ``reference/study-spec.md``: the study TOML's tables and fields, from the pydantic models;
+* ``reference/columns.md``: every column dictionary (name → unit, meaning) the package writes;
+* ``reference/api.md``: the Python API, one mkdocstrings block per public module;
+* ``reproduction.md``: the recorded reproduction table (published, ours, verdict, why).
+
+Nothing is written into ``docs/``: the pages are added to the build as generated files.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib
+import pkgutil
+from pathlib import Path
+
+from mkdocs.structure.files import File
+
+ROOT = Path(__file__).resolve().parents[2]
+RECORDED = ROOT / "tests" / "reports" / "data" / "reproduction_recorded.csv"
+
+
+def _cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def cli_page() -> str:
+    import click
+    import typer
+
+    from wheeliekit.cli import app
+
+    root = typer.main.get_command(app)
+    out = ["# Every command and option\n",
+           "Generated from the command line's own help (`wheeliekit COMMAND --help` prints the same).\n"]
+
+    def walk(command, path, parent):
+        ctx = click.Context(command, info_name=" ".join(path), parent=parent)
+        if path[1:]:
+            out.append(f"## `{' '.join(path)}`\n")
+            out.append("```text\n" + command.get_help(ctx) + "\n```\n")
+        for name in sorted(getattr(command, "commands", {}) or {}):
+            walk(command.commands[name], [*path, name], ctx)
+
+    walk(root, ["wheeliekit"], None)
+    return "\n".join(out)
+
+
+def _fields(model) -> list[list]:
+    rows = []
+    for name, info in model.model_fields.items():
+        kind = getattr(info.annotation, "__name__", None) or str(info.annotation).replace("typing.", "")
+        default = "required" if info.is_required() else repr(info.default)
+        bounds = [f"{m.__class__.__name__.lower()} {getattr(m, m.__class__.__name__.lower(), '')}"
+                  for m in info.metadata if m.__class__.__name__ in ("Ge", "Gt", "Le", "Lt")]
+        rows.append([f"`{name}`", kind, default, info.description or "", ", ".join(bounds)])
+    return rows
+
+
+def spec_page() -> str:
+    from wheeliekit.sweeps import spec
+
+    models = [spec.StudySpec, spec.Axis, spec.Grid, spec.Sampling, spec.LimitSearch]
+    out = ["# Study-spec schema\n",
+           "A study is a TOML file: a `[study]` table (the fields of StudySpec), `[[axes]]` or a "
+           "`[sampling]` table of points, and optionally a `[limit]` search. `wheeliekit studies --show "
+           "NAME` prints a shipped one as a template. Generated from the pydantic models "
+           "(`wheeliekit.sweeps.spec`).\n"]
+    for model in models:
+        out.append(f"## {model.__name__}\n")
+        out.append((model.__doc__ or "").strip() + "\n")
+        out.append(_table(["field", "type", "default", "meaning", "bounds"], _fields(model)))
+    return "\n".join(out)
+
+
+def _modules():
+    import wheeliekit
+
+    for info in pkgutil.walk_packages(wheeliekit.__path__, "wheeliekit."):
+        if not info.name.endswith("__main__"):  # importing it would run the command line
+            yield info.name
+
+
+def columns_page() -> str:
+    out = ["# Column dictionaries\n",
+           "Every table the package writes has a column dictionary beside it (`NAME.columns.csv`: "
+           "name, unit, meaning). These are all of them, generated from the code.\n"]
+    seen = set()  # a dictionary imported into another module is listed once, where it is defined
+    for name in _modules():
+        module = importlib.import_module(name)
+        for attr, value in sorted(vars(module).items()):
+            if (not attr.endswith("COLUMNS") or not isinstance(value, dict) or not value or id(value) in seen
+                    or not all(isinstance(v, tuple) and len(v) == 2 for v in value.values())):
+                continue
+            seen.add(id(value))
+            out.append(f"## `{name}.{attr}`\n")
+            out.append(_table(["column", "unit", "meaning"], [[f"`{k}`", u, m] for k, (u, m) in value.items()]))
+    return "\n".join(out)
+
+
+def api_page() -> str:
+    out = ["# Python API\n", "Generated from the docstrings, one section per module, in the order of "
+           "the layers (`params → models → control → sim → ocp → robustness → sweeps → reports`).\n"]
+    layers = ["params", "models", "control", "sim", "ocp", "robustness", "sweeps", "reports"]
+    names = sorted(_modules(), key=lambda n: (layers.index(n.split(".")[1]) if n.split(".")[1] in layers
+                                              else len(layers), n))
+    for name in names:
+        if name.split(".")[1] not in layers:
+            continue
+        out.append(f"::: {name}\n    options:\n      heading_level: 2\n      show_submodules: false\n")
+    return "\n".join(out)
+
+
+def reproduction_page() -> str:
+    with RECORDED.open(encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    counts = {}
+    for row in rows:
+        counts[row["verdict"]] = counts.get(row["verdict"], 0) + 1
+    summary = ", ".join(f"{n} {verdict}" for verdict, n in sorted(counts.items()))
+    out = ["# Reproduction\n",
+           f"Every published number of the two studies beside ours: {len(rows)} rows ({summary}). "
+           "This is the table `wheeliekit reproduce` writes (`reproduction.csv`), as recorded for the "
+           "tests; run the command to recompute it on your machine.\n"]
+    for seed, title in (("000", "Seed 000: the wheelie"), ("001", "Seed 001: the self-balancing chair")):
+        shown = [r for r in rows if r["seed"] == seed]
+        out.append(f"## {title}\n")
+        out.append(_table(["quantity", "where", "published", "ours", "unit", "verdict", "why"],
+                          [[r["quantity"], r["where"], r["published"], r["reproduced"], r["unit"],
+                            r["verdict"], r["explanation"] or r["interpretation"]] for r in shown]))
+    return "\n".join(out)
+
+
+PAGES = {"reference/cli.md": cli_page, "reference/study-spec.md": spec_page,
+         "reference/columns.md": columns_page, "reference/api.md": api_page,
+         "reproduction.md": reproduction_page}
+
+
+def on_files(files, config):
+    """Add the generated pages to the build."""
+    for path, make in PAGES.items():
+        files.append(File.generated(config, path, content=make()))
+    return files

@@ -1,0 +1,75 @@
+site_name: wheeliekit
+site_description: Trajectory optimisation and robustness analysis of wheelchairs on two wheels
+docs_dir: docs
+site_dir: site
+strict: true
+use_directory_urls: false   # the built site opens from the file system, offline
+theme:
+  name: material
+  font: false               # no fonts fetched from the network
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+plugins:                    # no search: its worker cannot start from the file system without a
+                            # script fetched from the network (Material's offline plugin loads one)
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            docstring_style: google
+            show_if_no_docstring: true
+hooks:
+  - docs/_hooks/generate.py
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: info
+exclude_docs: |
+  _hooks/
+nav:
+  - Home: index.md
+  - Tutorials:
+      - A first lift-off: tutorials/first-liftoff.md
+      - A first sweep: tutorials/first-sweep.md
+      - A first fitting table: tutorials/first-fitting-table.md
+      - A first balance design: tutorials/first-balance-design.md
+      - The Python API in one page: tutorials/python.md
+  - How-to guides:
+      - Your own user and chair: how-to/own-user-and-chair.md
+      - Robust gains for a box of users: how-to/robust-gains.md
+      - The trunk-assisted lift-off: how-to/trunk-liftoff.md
+      - Curbs: how-to/curbs.md
+      - Slopes and ramps: how-to/slopes-and-ramps.md
+      - Static stability: how-to/static-stability.md
+      - Sweeps and a Dask cluster: how-to/sweeps.md
+      - Certificates: how-to/certificates.md
+      - C export and the firmware in the loop: how-to/firmware.md
+      - Reports and the fitting table: how-to/reports.md
+  - Explanations:
+      - "Seed 000: the wheelie": explanations/seed000.md
+      - Parameter readings: explanations/readings.md
+      - The closed loop: explanations/closed-loop.md
+      - "Seed 001: the self-balancing chair": explanations/seed001.md
+      - Seed 001's tables: explanations/seed001-tables.md
+      - Architecture: explanations/architecture.md
+      - Benchmarks: explanations/benchmarks.md
+      - Known limitations: explanations/limitations.md
+  - Reproduction: reproduction.md
+  - Reference:
+      - Commands at a glance: reference/commands-overview.md
+      - Every command and option: reference/cli.md
+      - Study-spec schema: reference/study-spec.md
+      - Column dictionaries: reference/columns.md
+      - Python API: reference/api.md

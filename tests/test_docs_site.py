@@ -1,0 +1,66 @@
+"""The documentation site builds with `mkdocs build --strict` (every page, the generated reference)
+and every page opens clean in Chromium from the file system: no console error, no request off the
+folder, no internal link that leads nowhere."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("site")
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(out)], cwd=ROOT,
+                          capture_output=True, text=True, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return out
+
+
+def test_the_generated_reference_covers_every_command_and_the_study_spec(site):
+    from wheeliekit.cli import app
+    import typer
+
+    cli = (site / "reference" / "cli.html").read_text(encoding="utf-8")
+    root = typer.main.get_command(app)
+    for name in root.commands:
+        assert f"wheeliekit {name}" in cli, name
+    spec = (site / "reference" / "study-spec.html").read_text(encoding="utf-8")
+    assert "StudySpec" in spec and "sampling" in spec
+    assert "FITTING_COLUMNS" in (site / "reference" / "columns.html").read_text(encoding="utf-8")
+    assert "solve_liftoff" in (site / "reference" / "api.html").read_text(encoding="utf-8")
+    assert "964.3" in (site / "reproduction.html").read_text(encoding="utf-8")
+
+
+def test_every_page_opens_clean_in_chromium(site):
+    from conftest import CHROMIUM, CHROMIUM_ARGS
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    pages = sorted(p for p in site.rglob("*.html") if p.name != "404.html")  # 404 is for a web server
+    assert len(pages) >= 25
+    problems = []
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        for html in pages:
+            page = browser.new_page()
+            errors, remote = [], []
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.on("request", lambda r: remote.append(r.url)
+                    if not r.url.startswith(("file:", "data:", "blob:")) else None)
+            page.goto(html.as_uri(), wait_until="load")
+            for href in page.eval_on_selector_all("a[href]", "els => els.map(e => e.href)"):
+                url = urlparse(href)
+                if url.scheme == "file" and not Path(unquote(url.path)).exists():
+                    problems.append(f"{html.relative_to(site)}: dead link {href}")
+            problems += [f"{html.relative_to(site)}: console {e}" for e in errors]
+            problems += [f"{html.relative_to(site)}: request {r}" for r in remote]
+            page.close()
+        browser.close()
+    assert not problems, problems[:10]
