@@ -46,6 +46,7 @@ class InertiaFit:
     max_rel_error: float  # over FIT_ENTRIES
 
     def to_dict(self) -> dict:
+        """The three inertias [kg·m²] and the fit's largest relative error [-], named as the fields."""
         return dict(self.__dict__)
 
 

@@ -51,6 +51,7 @@ class LinearController:
 
     @property
     def n_integrators(self) -> int:
+        """How many integrators ξ the law carries (one per integrated output of the mode)."""
         return self.Ki.shape[1]
 
     def output(self, x: np.ndarray, r: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -65,6 +66,8 @@ class LinearController:
         return error + back_calculation(self.Ki, u_raw, u_sat)
 
     def to_dict(self) -> dict:
+        """The law as plain values for JSON: kind, mode, Ts [s], u_max [V], the fed-back states and the
+        integrated outputs, K, Ki, the poles as [real, imaginary] pairs and the design's meta."""
         return {"kind": self.kind, "mode": self.mode.name, "Ts": self.Ts, "u_max": self.u_max,
                 "states": self.mode.state_names(), "integrated": self.mode.output_names(),
                 "K": self.K.tolist(), "Ki": self.Ki.tolist(),

@@ -106,6 +106,8 @@ class DiscreteSlidingModeController(ReducedSurfaceLaw):
         return np.column_stack(cols + [ki_w])
 
     def to_dict(self) -> dict:
+        """The law as plain values for JSON: mode, Ts [s], u_max [V], the surface S, K_lin, K_ref, c_sw [V], φ, the
+        surface's states, ω's gains, the band's K and Ki, its poles as [real, imaginary] pairs and the design's meta."""
         k_w, ki_w = self._omega_gains()
         return {"kind": "dsmc", "mode": self.mode.name, "Ts": self.Ts, "u_max": self.u_max,
                 "surface": self.S.tolist(), "K_lin": self.K_lin.tolist(), "K_ref": self.K_ref.tolist(),

@@ -32,9 +32,11 @@ class Mode:
         return np.array([[1.0 if s == o else 0.0 for s in self.states] for o in self.outputs])
 
     def state_names(self) -> list[str]:
+        """Names of the fed-back states (from STATE_NAMES), in the order of ``states``."""
         return [STATE_NAMES[i] for i in self.states]
 
     def output_names(self) -> list[str]:
+        """Names of the outputs whose error is integrated (the rows of C), in the order of ``outputs``."""
         return [STATE_NAMES[i] for i in self.outputs]
 
 

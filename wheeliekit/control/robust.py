@@ -140,9 +140,12 @@ class ScheduledController:
 
     @property
     def n_integrators(self) -> int:
+        """How many integrators ξ the law carries (the columns of each Ki)."""
         return self.Ki_table.shape[2]
 
     def gains_at(self, m4: float):
+        """(K, Ki) for a user of mass m4 [kg]: each gain interpolated linearly over the mass grid
+        (held at the grid's ends)."""
         K = np.array([[np.interp(m4, self.masses, self.K_table[:, i, j]) for j in range(self.K_table.shape[2])]
                       for i in range(2)])
         Ki = np.array([[np.interp(m4, self.masses, self.Ki_table[:, i, j]) for j in range(self.Ki_table.shape[2])]
@@ -150,30 +153,40 @@ class ScheduledController:
         return K, Ki
 
     def at(self, m4: float) -> LinearController:
+        """The law for a user of mass m4 [kg]: a LinearController with the interpolated gains and the
+        nominal design's poles."""
         K, Ki = self.gains_at(m4)
         return LinearController("scheduled", self.mode, K, Ki, self.nominal.poles, self.Ts, self.u_max,
                                 meta={"m4": m4})
 
     # The nominal user's law, for code that needs one controller (the point's law comes from at()).
     def output(self, x, r, z):
+        """(saturated u, unsaturated u) [V] of the nominal user's law; one user's law is ``at(m4)``."""
         return self.nominal.output(x, r, z)
 
     def integrator_rate(self, x, r, z, u_sat, u_raw):
+        """ξ̇ of the nominal user's law, with its back-calculation anti-windup; one user's law is
+        ``at(m4)``."""
         return self.nominal.integrator_rate(x, r, z, u_sat, u_raw)
 
     @property
     def K(self):
+        """The nominal user's K (inputs × fed-back states)."""
         return self.nominal.K
 
     @property
     def Ki(self):
+        """The nominal user's Ki (inputs × integrators)."""
         return self.nominal.Ki
 
     @property
     def poles(self):
+        """Closed-loop poles of the nominal user's design model."""
         return self.nominal.poles
 
     def to_dict(self) -> dict:
+        """The nominal law's dict with kind "scheduled", the mass grid [kg] and the K and Ki tables
+        over it."""
         return {**self.nominal.to_dict(), "kind": "scheduled", "masses": self.masses.tolist(),
                 "K_table": self.K_table.tolist(), "Ki_table": self.Ki_table.tolist()}
 

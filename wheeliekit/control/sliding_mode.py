@@ -52,6 +52,7 @@ class ReducedSurfaceLaw:
 
     @property
     def n_integrators(self) -> int:
+        """How many integrators the law carries: the reduced one (if any), then ω's."""
         return len(self.integrated) + 1
 
     def _omega_gains(self):
@@ -62,6 +63,7 @@ class ReducedSurfaceLaw:
         return np.append(np.asarray(x, float)[list(self.reduced)], np.asarray(z, float)[: len(self.integrated)])
 
     def sigma(self, x, z) -> float:
+        """The sliding variable σ = S·x̂ for the full state x = (v, ω, θ̇3, θ3) and the integrators z."""
         return float(self.S @ self._xa(x, z))
 
 
@@ -83,6 +85,8 @@ class SlidingModeController(ReducedSurfaceLaw):
     meta: dict = field(default_factory=dict)
 
     def output(self, x, r, z):
+        """(saturated u, unsaturated u) [V] for x = (v, ω, θ̇3, θ3), references r, integrators z:
+        u = u_ω + u_eq + u_un (eq 5.58)."""
         xa = self._xa(x, z)
         s = float(self.S @ xa)
         common = float(self.K_eq @ xa) - self.rho * self.SB_sign * s / (abs(s) + self.eps)
@@ -98,6 +102,8 @@ class SlidingModeController(ReducedSurfaceLaw):
             self.Ki_matrix(), u_raw, u_sat)
 
     def to_dict(self) -> dict:
+        """The law as plain values for JSON: mode, Ts [s], u_max [V], the surface S, u_eq's gains, the surface's
+        states, ρ [V], ε, ω's gains, K and Ki, and the sliding poles as [real, imaginary] pairs."""
         k_w, ki_w = self._omega_gains()
         return {"kind": "smc", "mode": self.mode.name, "Ts": self.Ts, "u_max": self.u_max,
                 "surface": self.S.ravel().tolist(), "equivalent_control": self.K_eq.ravel().tolist(),
@@ -118,6 +124,8 @@ class SlidingModeController(ReducedSurfaceLaw):
         return K
 
     def Ki_matrix(self) -> np.ndarray:
+        """Ki of u = −(K·x + Ki·ξ) (V per unit of each integrator): the reduced integrator's column
+        from u_eq, ω's from the LQR."""
         _, ki_w = self._omega_gains()
         cols = [-np.full(2, self.K_eq[len(self.reduced) + i]) for i in range(len(self.integrated))]
         return np.column_stack(cols + [ki_w])

@@ -46,9 +46,11 @@ class StateFeedback:
         return ca.fmin(ca.fmax(tau, -limit), limit)
 
     def with_saturation(self, torque_max: float | None) -> "StateFeedback":
+        """The same law with |τ| ≤ torque_max [N·m] (None: unsaturated)."""
         return StateFeedback(self.K, self.outputs, self.reference_output, torque_max, self.name,
                              self.meta)
 
     def to_dict(self) -> dict:
+        """The law as plain values for JSON: its name, K, torque_max [N·m] (None: unsaturated) and meta."""
         return {"name": self.name, "K": [float(k) for k in self.K], "torque_max": self.torque_max,
                 **self.meta}

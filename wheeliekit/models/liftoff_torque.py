@@ -36,9 +36,11 @@ class LiftoffTorque:
     h_cg_hip_level: float  # m, the appendix 6.1 height q(2) + R evaluated with the axle at hip level
 
     def to_dict(self) -> dict:
+        """Every field (SI units, as in the class's comments)."""
         return dict(self.__dict__)
 
     def to_frame(self) -> pd.DataFrame:
+        """One row, one column per field (SI units, as in the class's comments)."""
         return pd.DataFrame([self.to_dict()])
 
     def beside_table1(self) -> pd.DataFrame:
@@ -76,6 +78,7 @@ class TorqueMap:
     bmi: float
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the stature × offset rows (columns in MAP_COLUMNS)."""
         return self.frame.copy()
 
     def grid(self) -> pd.DataFrame:
@@ -89,12 +92,16 @@ class TorqueMap:
         return float(np.mean(slopes) * step)
 
     def sensitivity_beside_seed(self) -> dict:
+        """Our rise of τ_nf per +5 cm offset [N·m] beside the paper's: quantity, unit, published,
+        ours, rel_diff and where."""
         published, unit, where = SEED000_TORQUE_PER_5CM
         ours = self.torque_per_offset(0.05)
         return {"quantity": "tau_liftoff per +5 cm offset", "unit": unit, "published": published,
                 "ours": ours, "rel_diff": ours / published - 1.0, "where": where}
 
     def to_dict(self) -> dict:
+        """The BMI [kg/m²], the rise of τ_nf per +5 cm offset [N·m] and every stature × offset row
+        (MAP_COLUMNS) as plain dicts."""
         return {"bmi": self.bmi, "torque_per_5cm": self.torque_per_offset(0.05),
                 "rows": self.frame.to_dict(orient="records")}
 

@@ -77,6 +77,8 @@ class TrunkBody:
         return dict(zip(TRUNK_PARAM_NAMES, self.to_vector()))
 
     def to_dict(self) -> dict:
+        """Every field but the drawing's points (SI units, as in the class's comments), with ``rigid`` as
+        its own dict."""
         out = {k: v for k, v in asdict(self).items() if k not in ("rigid", "points")}
         return {**out, "rigid": self.rigid.to_dict()}
 

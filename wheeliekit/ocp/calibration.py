@@ -30,6 +30,8 @@ class Calibration:
     nodes: int
 
     def to_dict(self) -> dict:
+        """Every field: jc_scale [-], J and J_literal [N²·s], the target [N²·s], the method and the mesh's
+        nodes."""
         return dict(self.__dict__)
 
 

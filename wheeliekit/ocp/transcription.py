@@ -44,6 +44,7 @@ class Collocated:
         return [tf * w * L(x, u) for (x, u, _), w in zip(self.points, self.weights)]
 
     def variables(self) -> ca.SX:
+        """Every decision variable in one SX vector: the state nodes, then the control points."""
         return ca.vertcat(*self.X, *self.U)
 
 

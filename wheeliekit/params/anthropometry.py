@@ -64,9 +64,12 @@ class SeatedUser:
         return pd.DataFrame(self.table, columns=list(SEGMENT_COLUMNS))
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the per-segment rows (columns in SEGMENT_COLUMNS)."""
         return self.segments.copy()
 
     def to_dict(self) -> dict:
+        """Stature [m], mass [kg], centre of mass com_x, com_y [m] and inertia [kg·m²], with the segment
+        rows (SEGMENT_COLUMNS) as plain dicts."""
         return {"stature": self.stature, "mass": self.mass, "com_x": self.com[0],
                 "com_y": self.com[1], "inertia": self.inertia,
                 "segments": self.segments.to_dict(orient="records")}

@@ -65,6 +65,7 @@ class BalanceParams(_Params):
 
     @property
     def total_mass(self) -> float:
+        """Both wheels, the chassis and the user, m1 + m2 + m3 + m4 [kg]."""
         return self.m1 + self.m2 + self.m3 + self.m4
 
 

@@ -135,6 +135,7 @@ class Page:
     sections: list = field(default_factory=list)
 
     def chart(self, heading: str, figure, note: str = "") -> "Page":
+        """A Plotly figure as a section of its own, with an optional note."""
         spec = _spec(figure)
         self.sections.append({"kind": "chart", "heading": heading, "note": note,
                               "id": f"chart{len(self.sections)}", "spec": spec})
@@ -173,6 +174,7 @@ class Page:
         return self
 
     def text(self, heading: str, paragraphs: list[str], note: str = "") -> "Page":
+        """Paragraphs of plain text under a heading (escaped like every label)."""
         self.sections.append({"kind": "text", "heading": heading, "note": note, "paragraphs": paragraphs})
         return self
 
@@ -187,9 +189,11 @@ class Page:
 
     @property
     def has_charts(self) -> bool:
+        """Whether a section draws a chart (the page then loads plotly.min.js)."""
         return any(s["kind"] in ("chart", "figures") for s in self.sections)
 
     def parameters(self, heading: str, values: dict, note: str = "") -> "Page":
+        """A two-column table (name, value) of ``values``, floats shown to 6 significant digits."""
         frame = pd.DataFrame({"name": list(values), "value": [_short(v) for v in values.values()]})
         return self.table(heading, frame, note=note)
 

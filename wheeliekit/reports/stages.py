@@ -38,5 +38,6 @@ class StageClock:
             self._stage = None
 
     def finish(self) -> dict[str, float]:
+        """End the running stage; {stage: wall seconds} in the order the stages started."""
         self._end()
         return dict(self.stage_s)

@@ -28,6 +28,8 @@ class Tolerance:
     test: str = ""  # the test that asserts it ("" : the report's own, no test judges the row)
 
     def text(self, unit: str = "") -> str:
+        """The tolerance as the reproduction table shows it: a range, ±a share of max|printed|, ±a
+        percentage or ±an absolute value in ``unit``."""
         unit = "" if unit in ("", "-") else f" {unit}"
         if self.low is not None or self.high is not None:
             return f"{self.low:g}–{self.high:g}{unit}"
@@ -38,6 +40,9 @@ class Tolerance:
         return f"±{self.abs:g}{unit}"
 
     def holds(self, published: float, ours: float, kind: str = "value", max_printed: float | None = None) -> bool:
+        """Whether ``ours`` meets ``published``: a lower or upper bound by its side alone, any other kind by
+        this tolerance (``max_printed``: the matrix's largest printed entry, for a scaled one); a missing
+        or non-finite value never does."""
         if ours is None or not math.isfinite(ours):
             return False
         if kind == "lower-bound":

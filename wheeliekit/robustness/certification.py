@@ -56,6 +56,8 @@ class Certification:
     meta: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
+        """One row of the certification table (CERTIFICATE_COLUMNS): the certificate's decay rate [1/s]
+        and grid, and the regions' reach [rad]."""
         from wheeliekit.robustness.balance_regions import region_code
         c, rn, rb, rl = self.certificate, self.region_nominal, self.region_box, self.region_nonlinear
         return {"plant": self.plant, "controller": self.controller, "mode": self.mode,
@@ -73,6 +75,8 @@ class Certification:
                 "input_bound": self.input_bound}
 
     def to_dict(self) -> dict:
+        """The summary with the certificate and the regions as dicts, their NumPy re-checks and the
+        run's meta, for JSON."""
         return {**self.summary(), "certificate": self.certificate.to_dict(),
                 "verified_in_numpy": self.certificate.verify(),
                 "region_nominal": self.region_nominal.to_dict() if self.region_nominal else None,

@@ -117,6 +117,8 @@ class DiscreteCertificate(Certificate):
     worst_grid_radius: float = float("nan")  # largest |λ| over the grid
 
     def system_table(self) -> pd.DataFrame:
+        """Per system: its parameters, vertex or grid, slowest mode as a rate ln max|λ| / Ts [1/s],
+        spectral radius and the certificate's slack."""
         rows = []
         for k, (values, A) in enumerate(zip(self.points, self.systems)):
             slack = np.nan
@@ -133,6 +135,8 @@ class DiscreteCertificate(Certificate):
         return self.certified and discrete_lyapunov_holds(self.P, self.systems, self.radius, tol)
 
     def to_dict(self) -> dict:
+        """The certificate's dict with Ts [s], the certified decay per period ρ, the grid's largest
+        |λ| and the criterion."""
         return {**super().to_dict(), "Ts": self.Ts, "radius": self.radius,
                 "worst_grid_radius": self.worst_grid_radius,
                 "criterion": "sampled loop: AᵢᵀPAᵢ − ρ²P ≼ 0 (alpha = −ln ρ / Ts)"}

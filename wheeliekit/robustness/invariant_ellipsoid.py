@@ -90,6 +90,8 @@ class RegionCertificate:
         return cls(False, float("nan"), None, None, u_max, direction, list(loops), list(bounds), status)
 
     def to_dict(self) -> dict:
+        """Whether certified, the reach (units of d), status, censoring, the number of loops and P's
+        eigenvalues, JSON-safe."""
         return {"certified": self.certified, "reach": self.reach, "status": self.status,
                 "reach_censored": self.censored, "n_loops": len(self.loops),
                 "P_eigenvalues": None if self.P is None else np.linalg.eigvalsh(self.P).tolist()}

@@ -19,6 +19,7 @@ class Limit:
     tol: float
 
     def to_dict(self) -> dict:
+        """The limit (units of the searched value), whether the bracket's ends were stable and the evaluations."""
         return {"limit": self.value, "stable_at_low": self.stable_at_low,
                 "stable_at_high": self.stable_at_high, "evaluations": self.evaluations}
 

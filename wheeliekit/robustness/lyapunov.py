@@ -153,6 +153,8 @@ class Certificate:
         return self.certified and lyapunov_holds(self.P, self.systems, self.alpha, tol)
 
     def to_dict(self) -> dict:
+        """The verdict, α [1/s], the box, the vertex and grid counts, the grid's hull share and slowest
+        mode [1/s], the destabilising point, shared equilibria, censoring and P's eigenvalues, JSON-safe."""
         return {"certified": self.certified, "alpha": self.alpha, "box": self.box,
                 "n_vertices": self.n_vertices, "n_grid": self.n_grid,
                 "grid_in_vertex_hull": self.grid_in_vertex_hull,

@@ -66,9 +66,12 @@ class PopulationRun:
     seed: int
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the per law × region rows (columns in COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The rows as plain dicts, the box ({name: [low, high]}), the seed and each column's meaning
+        [unit]."""
         return {"rows": self.frame.to_dict(orient="records"), "box": {k: list(v) for k, v in self.box.items()},
                 "seed": self.seed, "columns": {k: f"{d} [{u}]" for k, (u, d) in COLUMNS.items()}}
 

@@ -96,9 +96,12 @@ class SensorErrorStudy:
     t_final: float  # s
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the runs, one row per law × offset × gain scale (columns in COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The tolerated offset [rad] and first failure per law, the gains, speed_max [m/s], t_final [s],
+        every run as a plain dict and each column's meaning [unit]."""
         return {"tolerated_offset": self.tolerated, "first_failure": self.first_failure,
                 "gains": {k: [float(v) for v in K] for k, K in self.gains.items()},
                 "speed_max": self.speed_max, "t_final": self.t_final,

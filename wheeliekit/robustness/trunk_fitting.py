@@ -75,9 +75,11 @@ class LeanTorque:
         return self.tau_liftoff - self.tau_upright
 
     def to_dict(self) -> dict:
+        """Every field and tau_change (SI units, as in the class's comments)."""
         return {**self.__dict__, "tau_change": self.tau_change}
 
     def to_frame(self) -> pd.DataFrame:
+        """One row, the columns of ``to_dict``."""
         return pd.DataFrame([self.to_dict()])
 
 
@@ -105,9 +107,11 @@ class LeanTable:
     frame: pd.DataFrame = field(repr=False)
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the lean × offset rows (columns in LEAN_COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The lean × offset rows (LEAN_COLUMNS) as plain dicts."""
         return {"rows": self.frame.to_dict(orient="records")}
 
     def change_at(self, psi: float, offset: float) -> float:
@@ -142,9 +146,12 @@ class TrunkDesignTable:
     limits: dict  # the TrunkParams swept (hip_torque_max varies)
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the user × offset × hip-bound rows (columns in DESIGN_COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The objective, the motor limit [N·m], the TrunkParams swept and every row (DESIGN_COLUMNS)
+        as plain dicts."""
         return {"objective": self.objective, "torque_max": self.torque_max, "limits": self.limits,
                 "rows": self.frame.to_dict(orient="records")}
 

@@ -172,9 +172,11 @@ class FamilyRun:
     scenario: str
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the summary, one row per case (columns in SUMMARY_COLUMNS)."""
         return self.summary.copy()
 
     def to_dict(self) -> dict:
+        """The controller, the scenario's name and the summary's rows (SUMMARY_COLUMNS) as plain dicts."""
         return {"controller": self.controller, "scenario": self.scenario,
                 "cases": self.summary.to_dict(orient="records")}
 

@@ -65,16 +65,21 @@ class BalanceRun:
 
     @property
     def max_abs_voltage(self) -> float:
+        """Largest |V1| or |V2| [V] over the run."""
         return float(self.frame[["V1", "V2"]].abs().to_numpy().max())
 
     def final_state(self) -> dict:
+        """The last row's state: v [m/s], omega [rad/s], dtheta3 [rad/s], theta3 [rad]."""
         last = self.frame.iloc[-1]
         return {k: float(last[k]) for k in ("v", "omega", "dtheta3", "theta3")}
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the samples (columns in BALANCE_COLUMNS), the fall event's state included."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The verdict, the scenario's name, the largest |θ3| [rad] and |V| [V], the final state and the
+        controller, for JSON."""
         return {"stable": self.stable, "reason": self.reason, "scenario": self.scenario,
                 "max_abs_theta3": self.max_abs_theta3, "max_abs_voltage": self.max_abs_voltage,
                 "final_state": self.final_state(), "controller": self.controller}

@@ -28,6 +28,7 @@ class Ramp:
     delta: float
 
     def eval(self, t: float) -> tuple[float, float, float]:
+        """The ramp's value and its first two time derivatives at t [s]."""
         T = self.t1 - self.t0
         y, dy, ddy = _smooth((t - self.t0) / T)
         inside = self.t0 < t < self.t1
@@ -42,12 +43,14 @@ class Profile:
     level: float = 0.0  # constant added to the ramps
 
     def eval(self, t: float) -> tuple[float, float, float]:
+        """Value and first two time derivatives at t [s]: the level plus every ramp."""
         out = np.array([self.level, 0.0, 0.0])
         for r in self.ramps:
             out += r.eval(t)
         return tuple(out)
 
     def value(self, t: float) -> float:
+        """The profile's value at t [s]."""
         return self.eval(t)[0]
 
 
@@ -63,9 +66,11 @@ class Pulses:
     pulses: tuple[tuple[float, float, float], ...] = ()
 
     def value(self, t: float) -> float:
+        """Sum of the pulses running at t [s] (each over [start, start + duration))."""
         return sum(v for s, dur, v in self.pulses if s <= t < s + dur)
 
     def breakpoints(self):
+        """Every pulse's start and end [s], where the input jumps."""
         return [p for s, dur, _ in self.pulses for p in (s, s + dur)]
 
 
@@ -80,6 +85,7 @@ class Noise:
     seed: int = 0
 
     def value(self, t: float) -> float:
+        """The held Gaussian value at t [s]: 0 before ``start``, then one seeded draw per 1/rate s."""
         if t < self.start:
             return 0.0
         k = int((t - self.start) * self.rate)
@@ -108,10 +114,13 @@ class BalanceScenario:
     meta: dict = field(default_factory=dict)
 
     def terrain_force(self, t: float) -> float:
+        """The terrain moment F_I [N·m] on each wheel at t [s]: the terrain pulses plus the noise, if any."""
         noise = self.terrain_noise.value(t) if self.terrain_noise else 0.0
         return self.terrain.value(t) + noise
 
     def breakpoints(self) -> list[float]:
+        """Times in (0, t_final) [s] where an input jumps (the pulses' edges, the noise's steps); the
+        simulators restart the integration there."""
         pts = set(self.chassis_force.breakpoints()) | set(self.terrain.breakpoints())
         if self.terrain_noise:
             n = self.terrain_noise

@@ -29,6 +29,7 @@ NATIVE_ENV = "WHEELIEKIT_NATIVE_OCP"  # "0": the optimal-control problems' kerne
 
 
 def _say_compiling(name: str) -> None:
+    """Tell stderr that the library ``name`` is being compiled for this machine (a first use takes seconds)."""
     sys.stderr.write(f"wheeliekit: compiling {name} for this machine (once; later runs load it)\n")
 
 

@@ -275,6 +275,8 @@ class FirmwareRun:
         return float(f.loc[f["t"] >= f["t"].iloc[-1] - HOLD_WINDOW, "theta3"].abs().max())
 
     def to_dict(self) -> dict:
+        """The run's dict with the hold criterion, the largest |θ3| [rad] over the last HOLD_WINDOW s, the
+        firmware reading and the chain."""
         return {**self.run.to_dict(), "criterion": f"no fall; |θ3| ≤ {HOLD_BAND} rad over the last {HOLD_WINDOW:g} s",
                 "tail_max_abs_theta3": self.tail_max_abs_theta3,
                 "reading": asdict(self.reading), "chain": asdict(self.chain)}

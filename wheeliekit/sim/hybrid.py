@@ -58,9 +58,11 @@ class HybridResult:
         return float(np.interp(t1, f["t"], f["effort"]) - np.interp(t0, f["t"], f["effort"]))
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the samples (columns in SERIES_COLUMNS)."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The outcome, t_end [s] and the events (t [s], kind, phi [rad], dtheta [rad/s]) as plain dicts."""
         return {"outcome": self.outcome, "t_end": self.t_end,
                 "events": self.events.to_dict(orient="records")}
 

@@ -65,6 +65,8 @@ class CLaw:
         self.code = code
 
     def step(self, x, r) -> np.ndarray:
+        """One sample of the C law: the voltages (u1, u2) [V] for the state x = (v, ω, θ̇3, θ3) and the
+        references r."""
         xs = np.ascontiguousarray(x, float)
         rs = np.ascontiguousarray(r, float)
         u = np.zeros(2)
@@ -83,6 +85,8 @@ class SilResult:
     code: CController = field(repr=False)
 
     def to_dict(self) -> dict:
+        """The largest |u_C − u_Python| [V], the number of samples, the run's verdict, its scenario and
+        largest |V| [V]."""
         return {"sil_max_abs_diff": self.max_abs_diff, "samples": len(self.trace),
                 "stable": self.run.stable, "reason": self.run.reason, "scenario": self.run.scenario,
                 "max_abs_voltage": self.run.max_abs_voltage}

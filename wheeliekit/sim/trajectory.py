@@ -24,9 +24,12 @@ class Trajectory:
     status: str
 
     def to_frame(self) -> pd.DataFrame:
+        """A copy of the samples: t [s], phi [rad], dphi [rad/s], theta [rad], dtheta [rad/s], tau [N·m],
+        energy [J]."""
         return self.frame.copy()
 
     def to_dict(self) -> dict:
+        """The status and every column of the samples as a list, for JSON."""
         return {"status": self.status, **self.frame.to_dict(orient="list")}
 
 

@@ -63,6 +63,7 @@ class WheelieBatchOptions:
 
     @property
     def step(self) -> float:
+        """The RK4 step [s]: samples_per_step × sample_dt."""
         return self.samples_per_step * self.sample_dt
 
     def code(self) -> "_Code":
@@ -616,6 +617,7 @@ class WheelieBatchResult:
 
     @property
     def n(self) -> int:
+        """How many lanes were simulated."""
         return self.t_end.size
 
 
