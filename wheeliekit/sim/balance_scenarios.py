@@ -96,8 +96,8 @@ class Noise:
 @dataclass(frozen=True)
 class BalanceScenario:
     """A seed-001 scenario: duration [s]; the user's lean θ4 and lateral lean α4 [rad], the speed
-    references and the slope as profiles; pushes on the chassis and the terrain (N), terrain noise,
-    and the initial state (v, ω, θ̇3, θ3)."""
+    references and the slope as profiles; pushes on the chassis [N] and terrain moments on the
+    wheels [N·m] (eq 4.43) with their noise, and the initial state (v, ω, θ̇3, θ3)."""
 
     name: str
     t_final: float
