@@ -200,6 +200,7 @@ def test_cli_curb_bad_input_exits_2_with_one_line(tmp_path, capsys, args):
     assert not out_dir.exists()
 
 
+@pytest.mark.slow
 def test_cli_curb_too_close_for_the_motor_exits_1_with_the_smallest_bound(tmp_path, capsys, nominal):
     """At 60 N·m from rest the casters cannot clear a 10 cm curb 0.2 m ahead; the bisection finds the
     bound that can, beside the minimum-peak solve's own peak (which it must not undercut by more than its

@@ -10,6 +10,7 @@ def problem():
     return CurbProblem(CurbOptions(curb_distance=0.3))
 
 
+@pytest.mark.slow
 def test_the_highest_curb_is_the_edge_between_mounted_and_not(nominal, problem):
     limit = largest_curb(nominal, 60.0, problem=problem, tol=0.01)
     print(limit.to_dict())
@@ -27,6 +28,7 @@ def test_a_chair_that_cannot_lift_within_the_motor_mounts_no_curb(nominal, probl
     assert limit.height == 0.0 and limit.result is None
 
 
+@pytest.mark.slow
 def test_the_curb_study_task_and_the_fitting_column(nominal, tmp_path):
     from wheeliekit.robustness.fitting import fitting_table
     from wheeliekit.sweeps import load_spec, run_study

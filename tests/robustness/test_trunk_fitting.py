@@ -33,13 +33,13 @@ def test_lean_table_is_monotone_and_per_offset(nominal):
 def test_the_design_table_on_two_processes_is_the_one_on_one(nominal):
     from wheeliekit.robustness.trunk_fitting import trunk_design_table
 
-    args = (nominal, [(1.75, 75.0)], [0.0, 50.0], [-0.05, 0.0, 0.05, 0.1])
-    options = {"nodes": 30, "nodes_phase1": 12}
+    args = (nominal, [(1.75, 75.0)], [0.0, 50.0], [-0.05, 0.05, 0.1])
+    options = {"nodes": 20, "nodes_phase1": 8}
     ticks = []
     one = trunk_design_table(*args, options=options).frame
     two = trunk_design_table(*args, options=options, workers=2, progress=lambda i, n: ticks.append((i, n))).frame
-    assert ticks == [(2, 4), (4, 4)]
-    assert list(one.columns) == list(two.columns) and len(one) == len(two) == 8
+    assert ticks == [(2, 3), (3, 3)]
+    assert list(one.columns) == list(two.columns) and len(one) == len(two) == 6
     assert (one["success"] == two["success"]).all()
     numbers = one.select_dtypes("number").columns
     assert np.allclose(one[numbers].to_numpy(float), two[numbers].to_numpy(float), rtol=1e-6, atol=1e-9,

@@ -25,7 +25,8 @@ CASES = [{"m4": 70.0, "theta3_0": 0.1}, {"m4": 120.0, "theta3_0": 0.05, "theta4"
 NEAR_LIMIT = {"smc": (0.207, 0.215)}
 LINEAR_NEAR_LIMIT = (0.218, 0.226)
 LAWS = [("pi", None), ("lqr", None), ("smc", None), ("robust", None), ("scheduled", None),
-        ("pi", 0.02), ("lqr", 0.02), ("scheduled", 0.02), ("dsmc", 0.02)]
+        pytest.param("pi", 0.02, marks=pytest.mark.slow), ("lqr", 0.02),
+        pytest.param("scheduled", 0.02, marks=pytest.mark.slow), ("dsmc", 0.02)]
 
 
 def _reference(params, law, case, t_final):

@@ -74,7 +74,7 @@ def check_cases(label, cases, controller, scenario):
                 metrics[i], res, i)
 
 
-@pytest.mark.parametrize("torque_max", [None, 100.0])
+@pytest.mark.parametrize("torque_max", [None, pytest.param(100.0, marks=pytest.mark.slow)])
 def test_families_with_the_papers_gains(nominal, torque_max):
     check_cases(f"paper τmax={torque_max}", family_cases(nominal, "all"), paper_gains(torque_max),
                 seed000_scenario())

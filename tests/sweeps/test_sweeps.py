@@ -140,6 +140,7 @@ def test_dask_cluster_on_loopback_gives_the_local_table(tmp_path):
     pd.testing.assert_frame_equal(comparable(tmp_path / "local"), comparable(tmp_path / "dask"))
 
 
+@pytest.mark.slow  # a killed worker, a lost scheduler and resume stay in the fast suite (test_sweeps_resilience)
 def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path):
     spec_file = write(tmp_path, BALANCE_STUDY)
     killed, clean = tmp_path / "killed", tmp_path / "clean"
