@@ -66,6 +66,7 @@ nav:
       - Architecture: explanations/architecture.md
       - Benchmarks: explanations/benchmarks.md
       - Known limitations: explanations/limitations.md
+  - Examples gallery: gallery.md
   - Reproduction: reproduction.md
   - Reference:
       - Commands at a glance: reference/commands-overview.md

@@ -38,6 +38,17 @@ def test_the_generated_reference_covers_every_command_and_the_study_spec(site):
     assert "964.3" in (site / "reproduction.html").read_text(encoding="utf-8")
 
 
+def test_the_gallery_shows_every_example_and_the_fast_ones_figures(site):
+    gallery = (site / "gallery.html").read_text(encoding="utf-8")
+    scripts = sorted((ROOT / "examples").glob("[0-9][0-9]_*.py"))
+    assert len(scripts) >= 10
+    for script in scripts:
+        assert script.name in gallery, script.name
+    figures = sorted(site.glob("gallery/*/*.html"))
+    assert {f.parent.name for f in figures} >= {"01_liftoff_for_one_user", "03_fitting_table", "05_curb",
+                                                  "06_certificate", "07_export_c", "08_firmware"}
+
+
 def test_every_page_opens_clean_in_chromium(site):
     from conftest import CHROMIUM, CHROMIUM_ARGS
 

@@ -4,7 +4,9 @@
 * ``reference/study-spec.md``: the study TOML's tables and fields, from the pydantic models;
 * ``reference/columns.md``: every column dictionary (name → unit, meaning) the package writes;
 * ``reference/api.md``: the Python API, one mkdocstrings block per public module;
-* ``reproduction.md``: the recorded reproduction table (published, ours, verdict, why).
+* ``reproduction.md``: the recorded reproduction table (published, ours, verdict, why);
+* ``gallery.md``: the numbered examples with their code, and (after the build) the fast ones run
+  into the site with their figures.
 
 Nothing is written into ``docs/``: the pages are added to the build as generated files.
 """
@@ -139,7 +141,46 @@ def reproduction_page() -> str:
     return "\n".join(out)
 
 
-PAGES = {"reference/cli.md": cli_page, "reference/study-spec.md": spec_page,
+EXAMPLES = ROOT / "examples"
+# the gallery's fast scripts, run at every build into site/gallery/NAME/, and the figure each writes
+FIGURES = {"01_liftoff_for_one_user": "liftoff.html", "03_fitting_table": "fitting.html", "05_curb": "curb.html",
+           "06_certificate": "certificate.html", "07_export_c": "sil.html", "08_firmware": "balance.html"}
+
+
+def gallery_page() -> str:
+    import ast
+
+    out = ["# Examples gallery\n",
+           "Numbered scripts in `examples/`, each a task a user has; run one as `python examples/NAME.py "
+           "[OUT]`. The fast ones run at every build of this site (their figures are linked below), and so "
+           "in the tests; the others (a 4,096-user sweep and a robust K, seconds each, and two that take "
+           "minutes) run in the tests marked slow (`pytest -m slow tests/test_examples.py`).\n"]
+    for script in sorted(EXAMPLES.glob("[0-9][0-9]_*.py")):
+        source = script.read_text(encoding="utf-8")
+        doc = ast.get_docstring(ast.parse(source)) or ""
+        out.append(f"## `{script.name}`\n")
+        out.append(doc.split("\n\n")[0] + "\n")
+        if script.stem in FIGURES:
+            href = f"gallery/{script.stem}/{FIGURES[script.stem]}"
+            out.append(f'<p><a href="{href}">Its figure, as this build ran it</a></p>\n')
+        out.append("```python\n" + source.rstrip() + "\n```\n")
+    return "\n".join(out)
+
+
+def on_post_build(config):
+    """Run the gallery's fast scripts into the built site, so that its figures are there."""
+    import subprocess
+    import sys
+
+    for name in FIGURES:
+        target = Path(config["site_dir"]) / "gallery" / name
+        done = subprocess.run([sys.executable, str(EXAMPLES / f"{name}.py"), str(target)], capture_output=True,
+                              text=True)
+        if done.returncode != 0 or not (target / FIGURES[name]).exists():
+            raise RuntimeError(f"examples/{name}.py failed: {done.stderr.strip()[-500:]}")
+
+
+PAGES = {"gallery.md": gallery_page, "reference/cli.md": cli_page, "reference/study-spec.md": spec_page,
          "reference/columns.md": columns_page, "reference/api.md": api_page,
          "reproduction.md": reproduction_page}
 

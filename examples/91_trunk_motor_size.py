@@ -1,7 +1,7 @@
 """The README's trunk numbers, recomputed: how much a trunk motion lowers the nominal user's motor
 torque and effort, for a range of hip-torque capacities and rate bounds (about 12 min on 2 cores).
 
-    python examples/trunk_motor_size.py [OUT]    # default wheeliekit-out/trunk
+    python examples/91_trunk_motor_size.py [OUT]    # default wheeliekit-out/trunk
 """
 
 import sys

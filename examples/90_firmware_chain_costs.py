@@ -1,7 +1,7 @@
 """The README's firmware finding, recomputed: the appendix-C firmware as printed on both empty chairs,
 and what each element of its chain costs in the tilt and mass limits (about 5 min a plant).
 
-    python examples/firmware_chain.py [OUT]    # default wheeliekit-out/firmware
+    python examples/90_firmware_chain_costs.py [OUT]    # default wheeliekit-out/firmware
 """
 
 import sys
