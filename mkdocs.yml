@@ -72,5 +72,6 @@ nav:
       - Commands at a glance: reference/commands-overview.md
       - Every command and option: reference/cli.md
       - Study-spec schema: reference/study-spec.md
+      - Option and parameter models: reference/options.md
       - Column dictionaries: reference/columns.md
       - Python API: reference/api.md

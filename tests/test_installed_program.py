@@ -1,8 +1,10 @@
 """The installed program, as a new user runs it: the wheel in a fresh virtual environment, the
 README's first command from an empty folder (see the `installed` fixture in conftest.py)."""
 
+import json
 import math
 import re
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -52,3 +54,15 @@ def test_installed_sweep_runs_a_shipped_study_by_name(installed, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     results = pd.read_csv(tmp_path / "grid" / "results.csv")
     assert len(results) == 36 and set(results["status"]) == {"done"}
+
+
+def test_the_readme_liftoff_command_runs_installed(installed, tmp_path):
+    """The README's one command-line lift-off, as printed, from the installed wheel."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    line = re.search(r"`wheeliekit (liftoff --mass[^`]*)`", readme.replace("\n", " ")).group(1)
+    args = line.split()
+    done = installed.run(*args, "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    payload = json.loads(done.stdout)
+    assert payload["success"] and payload["peak_torque"] <= 70.0 + 1e-6 and payload["outputs"] == {}
+    assert list(tmp_path.iterdir()) == []  # --json without --out writes nothing

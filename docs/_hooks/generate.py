@@ -2,6 +2,7 @@
 
 * ``reference/cli.md``: every command and option, from the Typer app's own help;
 * ``reference/study-spec.md``: the study TOML's tables and fields, from the pydantic models;
+* ``reference/options.md``: every option and parameter model, its fields' units and bounds;
 * ``reference/columns.md``: every column dictionary (name → unit, meaning) the package writes;
 * ``reference/api.md``: the Python API, one mkdocstrings block per public module;
 * ``reproduction.md``: the recorded reproduction table (published, ours, verdict, why);
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import importlib
+import inspect
 import pkgutil
 from pathlib import Path
 
@@ -56,15 +58,41 @@ def cli_page() -> str:
     return "\n".join(out)
 
 
-def _fields(model) -> list[list]:
+_BOUND = {"Ge": "≥", "Gt": ">", "Le": "≤", "Lt": "<"}
+
+
+def _fields(model, units: bool = False) -> list[list]:
     rows = []
     for name, info in model.model_fields.items():
         kind = getattr(info.annotation, "__name__", None) or str(info.annotation).replace("typing.", "")
         default = "required" if info.is_required() else repr(info.default)
-        bounds = [f"{m.__class__.__name__.lower()} {getattr(m, m.__class__.__name__.lower(), '')}"
-                  for m in info.metadata if m.__class__.__name__ in ("Ge", "Gt", "Le", "Lt")]
-        rows.append([f"`{name}`", kind, default, info.description or "", ", ".join(bounds)])
+        bounds = [f"{_BOUND[type(m).__name__]} {getattr(m, type(m).__name__.lower())}"
+                  for m in info.metadata if type(m).__name__ in _BOUND]
+        row = [f"`{name}`", kind, default, info.description or "", ", ".join(bounds)]
+        if units:
+            row.insert(3, (info.json_schema_extra or {}).get("unit", "") if isinstance(info.json_schema_extra, dict)
+                       else "")
+        rows.append(row)
     return rows
+
+
+def options_page() -> str:
+    from pydantic import BaseModel
+
+    out = ["# Option and parameter models\n",
+           "Every validated set of options and parameters (pydantic models): each field with its type, "
+           "default, unit, meaning and bounds. A value outside its bounds is refused with one line "
+           "naming the field. Units in brackets inside a meaning are the field's own; parameters carry "
+           "theirs in the unit column.\n"]
+    for name in _modules():
+        module = importlib.import_module(name)
+        for attr, value in sorted(vars(module).items()):
+            if (isinstance(value, type) and issubclass(value, BaseModel) and value.__module__ == name
+                    and not attr.startswith("_") and value.model_fields):
+                out.append(f"## `{name}.{attr}`\n")
+                out.append((inspect.getdoc(value) or "") + "\n")
+                out.append(_table(["field", "type", "default", "unit", "meaning", "bounds"], _fields(value, True)))
+    return "\n".join(out)
 
 
 def spec_page() -> str:
@@ -78,7 +106,7 @@ def spec_page() -> str:
            "(`wheeliekit.sweeps.spec`).\n"]
     for model in models:
         out.append(f"## {model.__name__}\n")
-        out.append((model.__doc__ or "").strip() + "\n")
+        out.append((inspect.getdoc(model) or "") + "\n")
         out.append(_table(["field", "type", "default", "meaning", "bounds"], _fields(model)))
     return "\n".join(out)
 
@@ -180,7 +208,7 @@ def on_post_build(config):
             raise RuntimeError(f"examples/{name}.py failed: {done.stderr.strip()[-500:]}")
 
 
-PAGES = {"gallery.md": gallery_page, "reference/cli.md": cli_page, "reference/study-spec.md": spec_page,
+PAGES = {"gallery.md": gallery_page, "reference/cli.md": cli_page, "reference/options.md": options_page, "reference/study-spec.md": spec_page,
          "reference/columns.md": columns_page, "reference/api.md": api_page,
          "reproduction.md": reproduction_page}
 
