@@ -46,6 +46,19 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
+def open_watched(browser, path: Path):
+    """A new browser page at ``path`` recording its console errors and every request off the file
+    system: (page, errors, requests)."""
+    page = browser.new_page()
+    errors, requests = [], []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("request", lambda r: requests.append(r.url)
+            if not r.url.startswith(("file:", "data:", "about:", "blob:")) else None)
+    page.goto(path.as_uri(), wait_until="load")
+    return page, errors, requests
+
+
 def readme_first_command() -> str:
     """The README's first command: the first line of its first bash block."""
     block = re.search(r"```bash\n(.*?)\n", (ROOT / "README.md").read_text(encoding="utf-8"))

@@ -50,7 +50,7 @@ def test_the_gallery_shows_every_example_and_the_fast_ones_figures(site):
 
 
 def test_every_page_opens_clean_in_chromium(site):
-    from conftest import CHROMIUM, CHROMIUM_ARGS
+    from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched
 
     sync_api = pytest.importorskip("playwright.sync_api")
     pages = sorted(p for p in site.rglob("*.html") if p.name != "404.html")  # 404 is for a web server
@@ -59,13 +59,7 @@ def test_every_page_opens_clean_in_chromium(site):
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for html in pages:
-            page = browser.new_page()
-            errors, remote = [], []
-            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.on("request", lambda r: remote.append(r.url)
-                    if not r.url.startswith(("file:", "data:", "blob:")) else None)
-            page.goto(html.as_uri(), wait_until="load")
+            page, errors, remote = open_watched(browser, html)
             for href in page.eval_on_selector_all("a[href]", "els => els.map(e => e.href)"):
                 url = urlparse(href)
                 if url.scheme == "file" and not Path(unquote(url.path)).exists():

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402 — the tests' Chromium, shared
+from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched  # noqa: E402 — the tests' Chromium, shared
 
 
 @pytest.fixture(scope="module")
@@ -65,13 +65,7 @@ def test_every_page_renders_offline_in_chromium(report):
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for path in pages:
-            page = browser.new_page()
-            errors, requests = [], []
-            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.on("request", lambda r: requests.append(r.url)
-                    if not r.url.startswith(("file:", "data:", "about:", "blob:")) else None)
-            page.goto(path.as_uri(), wait_until="load")
+            page, errors, requests = open_watched(browser, path)
             page.wait_for_timeout(300)
             charts = page.locator("div[data-chart=plotly]")
             for k in range(charts.count()):
