@@ -97,7 +97,9 @@ class StagedNLP:
             kernel = ca.Function("kernel", [z, self.p], [expr]).map(len(members))
             values = np.asarray(kernel(w_val[index].T, p_val)).reshape(size, len(members), order="F")
             wanted = np.stack([truth[offsets[k]:offsets[k + 1]] for k in members], axis=1)
-            same = np.isclose(values, wanted, rtol=_CHECK_RTOL, atol=1e-12, equal_nan=True).all(axis=0)
+            # a NaN never matches (two different expressions could both be NaN at the point): such an
+            # instance gets a family of its own, correct if not shared
+            same = np.isclose(values, wanted, rtol=_CHECK_RTOL, atol=1e-12).all(axis=0)
             same[0] = True  # the template is its own kernel
             kept = [k for k, ok in zip(members, same) if ok]
             rows = None if first_row is None else np.array([first_row[k] + np.arange(size) for k in kept])
