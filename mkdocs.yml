@@ -58,6 +58,7 @@ nav:
       - C export and the firmware in the loop: how-to/firmware.md
       - Reports and the fitting table: how-to/reports.md
   - Explanations:
+      - The models: explanations/models.md
       - "Seed 000: the wheelie": explanations/seed000.md
       - Parameter readings: explanations/readings.md
       - The closed loop: explanations/closed-loop.md
