@@ -66,7 +66,8 @@ def liftoff_torque_of(body: WheelieBody) -> LiftoffTorque:
 
 
 def liftoff_torque(params: WheelieParams) -> LiftoffTorque:
-    """τ_nf and x_nf (eqs 62, 42) for a parameter set."""
+    """The lift-off torque τ_nf [N·m] (eq 62) and acceleration x_nf [m/s²] (eq 42) of the user and
+    chair ``params``: what the motors must exceed to unload the casters. Returns a LiftoffTorque."""
     return liftoff_torque_of(compose(params))
 
 

@@ -272,7 +272,13 @@ def no_rest_message(phi0: float) -> str:
 
 def solve_liftoff(target: WheelieParams | WheelieBody, options: LiftoffOptions | dict | None = None,
                   warm_start: LiftoffResult | None = None) -> LiftoffResult:
-    """Minimum-effort lift-off for a parameter set (builds the problem, then solves it once)."""
+    """Minimum-effort lift-off (paper §3.1, eq 6): builds the problem, then solves it once.
+
+    ``target``: a parameter set (composed here) or a composed body; ``options``: LiftoffOptions or a
+    dict of their fields (method, nodes, tf_max [s], torque_max [N·m], phi_ddot_max [rad/s²], …);
+    ``warm_start``: a result of the same problem to restart from. Returns a LiftoffResult (J [N²·s],
+    peak_torque [N·m], t_final [s], the trajectory in SI units); a solver failure is a result too,
+    with success False."""
     if isinstance(options, dict):
         options = validated(LiftoffOptions, options)
     return LiftoffProblem(options).solve(target, warm_start)

@@ -293,7 +293,11 @@ class RobustTuningProblem:
 def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
                 options: TuningOptions | None = None, base: WheelieParams | None = None,
                 K0=None, seed: int = 0, own: bool = True) -> RobustTuningResult:
-    """One K over ``scenarios`` users of ``box`` ({dotted name: (low, high)}, around ``base``)."""
+    """One K over ``scenarios`` users of ``box`` ({dotted name: (low, high)} in the parameter's unit,
+    e.g. {"user.mass": (60, 90)} [kg], around ``base``, default the nominal preset): the closed loop's
+    mean or worst ∫τ² [N²·s] (``objective``) minimised from ``K0`` (default: the nominal LQR gains),
+    the users a grid when ``scenarios`` = n^d, else a Latin hypercube drawn with ``seed``; ``own``
+    also tunes each user's own K for the regret. Returns a RobustTuningResult."""
     from wheeliekit.params import preset
 
     base = base or preset()

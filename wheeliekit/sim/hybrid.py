@@ -112,7 +112,10 @@ def _event(fn, direction):
 
 def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenario,
                      options: HybridOptions | None = None) -> HybridResult:
-    """Run a scenario from rest with four wheels down (φ = φ0) through lift-off, touchdowns, falls."""
+    """Run ``scenario`` (speed references and pushes over time) for ``body`` under ``controller`` from
+    rest with four wheels down (φ = φ0 [rad]), through lift-off (eqs 42, 62), the rear-wheel phase (eqs
+    34, 38), touchdowns and falls, event-located (DOP853; ``options``: tolerances, the fall angle
+    [rad]). Returns a HybridResult: the series (SI units) and the events."""
     o = options or HybridOptions()
     body = scenario.on_ground(body)
     plant = _Plant(body, controller, scenario)
