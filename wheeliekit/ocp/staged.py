@@ -142,8 +142,6 @@ class StagedNLP:
         families = self.families()
         symbolic = self._kernels(families)
         W, P = ca.MX.sym("w", self.w.numel()), ca.MX.sym("p", self.p.numel())
-        f, g, _ = self._assemble(families, symbolic, W, P, derivatives=False)
-        nlp = {"x": W, "p": P, "f": f, "g": g}  # IPOPT's oracle: CasADi differentiates it for λ_p
         kernels = symbolic
         if compile_as is not None:
             from wheeliekit.sim.codegen import compiled_library
@@ -153,6 +151,10 @@ class StagedNLP:
             kernels = [{kind: loaded[k.name()] for kind, k in group.items()} for group in symbolic]
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.n_rows)
         f, g, (grad, jac, hess) = self._assemble(families, kernels, W, P, lam_f, lam_g)
+        # IPOPT's oracle, which CasADi differentiates for λ_p: the symbolic kernels (a compiled one has
+        # no derivatives); without compiling, the same f and g
+        oracle = (f, g) if kernels is symbolic else self._assemble(families, symbolic, W, P, derivatives=False)[:2]
+        nlp = {"x": W, "p": P, "f": oracle[0], "g": oracle[1]}
         return nlp, {"grad_f": ca.Function("grad_f", [W, P], [f, grad]),
                      "jac_g": ca.Function("jac_g", [W, P], [g, jac]),
                      "hess_lag": ca.Function("hess_lag", [W, P, lam_f, lam_g], [hess])}

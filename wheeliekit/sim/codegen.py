@@ -72,11 +72,6 @@ def _source(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FL
     return source, cache_dir() / f"{name}-{key}.so"
 
 
-def is_cached(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> bool:
-    """Whether ``compiled_library(name, functions, flags)`` loads from the cache (no compile)."""
-    return _source(name, functions, flags)[1].exists()
-
-
 def compiled_library(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> list[ca.Function]:
     """``functions`` (distinct names) generated into one C file, compiled with ``flags`` into one
     library (or found in the cache: keyed by the source, the compiler and the flags) and loaded."""
