@@ -1,5 +1,5 @@
-"""The package's layers only look down: params → models → control → sim → ocp → robustness → sweeps
-→ reports → cli. Every import of a wheeliekit module, at the top of a file or inside a function, is
+"""The package's layers only look down: params → measure → models → control → sim → ocp → identify →
+robustness → uncertainty → sweeps → reports → cli. Every import of a wheeliekit module, at the top of a file or inside a function, is
 read from the source with ast; an import of a higher layer, or a cycle between modules, fails."""
 
 import ast
@@ -7,7 +7,8 @@ from pathlib import Path
 
 import wheeliekit
 
-LAYERS = ("params", "models", "control", "sim", "ocp", "robustness", "sweeps", "reports", "cli")
+LAYERS = ("params", "measure", "models", "control", "sim", "ocp", "identify", "robustness", "uncertainty", "sweeps",
+          "reports", "cli")
 PACKAGE = Path(wheeliekit.__file__).parent
 
 

@@ -1,0 +1,99 @@
+"""Uncertainty carried to outcomes: the lift-off NLP's sensitivity against re-solving, first-order
+standard deviations and fitting probabilities against sampling, and the uncertainty file's errors."""
+
+import numpy as np
+import pytest
+
+from wheeliekit.errors import ConfigError, ParameterError
+from wheeliekit.ocp.liftoff import LiftoffOptions, LiftoffProblem
+from wheeliekit.params import load_params
+from wheeliekit.robustness.fitting import fitting_table
+from wheeliekit.uncertainty import load_uncertainty, uncertainty_from_tables
+from wheeliekit.uncertainty.outcomes import (fitting_outcome, fitting_probabilities, liftoff_torque_uncertainty,
+                                             liftoff_uncertainty, torque_outcome)
+from wheeliekit.uncertainty.propagate import draws, sample, with_values
+
+OFFSET_AND_INERTIA = {"uncertainty": {"user.offset": 0.01, "chair.frame_inertia": "10%"}}
+
+
+@pytest.fixture(scope="module")
+def unc(nominal):
+    return uncertainty_from_tables(nominal, OFFSET_AND_INERTIA, "test")
+
+
+@pytest.mark.parametrize("torque_max", [None, 80.0])
+def test_nlp_sensitivity_equals_central_differences_of_re_solves(nominal, unc, torque_max):
+    problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max))
+    result = problem.solve(nominal)
+    spread = liftoff_uncertainty(problem, nominal, result, unc)
+    grads = []
+    for name, value in zip(unc.names, unc.nominal):
+        h = 1e-4 * max(abs(value), 1.0)
+        plus = problem.solve(with_values(nominal, [name], [value + h]), warm_start=result)
+        minus = problem.solve(with_values(nominal, [name], [value - h]), warm_start=result)
+        grads.append([(plus.J - minus.J) / (2 * h), (plus.peak_torque - minus.peak_torque) / (2 * h)])
+    grads = np.array(grads)
+    sd = np.sqrt(np.einsum("ik,ij,jk->k", grads, unc.covariance, grads))
+    assert spread["J"]["sd"] == pytest.approx(sd[0], rel=1e-5)
+    assert spread["peak_torque"]["sd"] == pytest.approx(sd[1], rel=1e-5, abs=1e-9)
+    if torque_max is not None:  # the peak torque sits on the bound: it cannot move
+        assert result.peak_torque == pytest.approx(torque_max) and spread["peak_torque"]["sd"] == 0.0
+    assert spread["t_final"]["sd"] == 0.0  # tf sits on tf_max
+
+
+def test_first_order_sd_of_the_liftoff_torque_matches_sampling(nominal, unc):
+    first = liftoff_torque_uncertainty(nominal, unc)["tau_liftoff"]
+    drawn = sample(torque_outcome, nominal, unc, 3000, seed=1)["tau_liftoff"]
+    # ±1 cm offset moves τ_nf by about ±4 N·m (eq 62 is nearly linear in both parameters)
+    assert first["sd"] == pytest.approx(4.23, abs=0.01)
+    assert first["sd"] == pytest.approx(drawn.std(), rel=0.05)
+    assert first["value"] == pytest.approx(drawn.mean(), abs=3 * drawn.std() / np.sqrt(3000))
+
+
+def test_first_order_sd_of_the_effort_matches_sampling(nominal, unc):
+    problem = LiftoffProblem(LiftoffOptions())
+    result = problem.solve(nominal)
+    first = liftoff_uncertainty(problem, nominal, result, unc)["J"]
+    J = [problem.solve(with_values(nominal, unc.names, x), warm_start=result).J for x in draws(unc, 150, seed=2)]
+    # 150 draws estimate a standard deviation to about ±6 % (one sd); J is curved in the offset
+    assert first["sd"] == pytest.approx(np.std(J, ddof=1), rel=0.2)
+
+
+def test_fitting_probabilities_agree_with_sampling_within_two_points(nominal, unc):
+    offsets = [-0.05, 0.03, 0.04]
+    table = fitting_table(nominal, [(1.75, None)], 60.0, 0.05, offsets)
+    frame = fitting_probabilities(table, nominal, unc)
+    checked = 0
+    for row in frame.itertuples(index=False):
+        params = nominal.replace(**{"user.stature": row.stature, "user.mass": row.mass, "user.offset": row.offset})
+        drawn = sample(fitting_outcome, params, unc.at(params), 6000, seed=3)
+        for p, sampled in ((row.p_torque_ok, (drawn["tau_liftoff"] <= 60.0).mean()),
+                           (row.p_margin_ok, (drawn["margin"] >= 0.05).mean())):
+            assert abs(p - sampled) <= 0.02, (row.offset, p, sampled)
+            checked += 0.02 < p < 0.98
+    assert checked >= 3  # the rows were chosen where the verdict is uncertain
+
+
+def test_a_params_file_carries_its_uncertainty(tmp_path, nominal):
+    path = tmp_path / "chair.toml"
+    path.write_text('[user]\noffset = 0.02\n[uncertainty]\n"user.offset" = 0.01\n"chair.wheel_inertia" = 0.005\n'
+                    '[correlation]\n"user.offset, chair.wheel_inertia" = 0.5\n')
+    params = load_params(path)
+    unc = load_uncertainty(path, params)
+    assert params.user.offset == 0.02 and unc.names == ("user.offset", "chair.wheel_inertia")
+    assert unc.covariance[0, 1] == pytest.approx(0.5 * 0.01 * 0.005)
+
+
+@pytest.mark.parametrize("tables, message", [
+    ({"uncertainty": {"user.ofset": 0.01}}, "user.ofset is not a parameter; known here: stature, mass, bmi, offset"),
+    ({"uncertainty": {"user.offset": -1}}, "expected a standard deviation ≥ 0"),
+    ({"uncertainty": {"user.offset": "ten%"}}, "expected a percentage"),
+    ({"uncertainty": {"chair.name": 1}}, "not a number"),
+    ({"uncertainty": {"user.offset": 0.01}, "correlation": {"user.offset, user.mass": 0.2}}, "two different names"),
+    ({"uncertainty": {"user.offset": 0.01, "user.stature": 0.01}, "correlation": {"user.offset, user.stature": 2}},
+     "expected a number in [-1, 1]"),
+])
+def test_bad_uncertainty_tables_name_the_problem(nominal, tables, message):
+    with pytest.raises((ConfigError, ParameterError), match=None) as info:
+        uncertainty_from_tables(nominal, tables, "u.toml")
+    assert message in str(info.value)
