@@ -48,6 +48,9 @@ STATURE = typer.Option(None, "--stature", help="user stature [m]")
 BMI = typer.Option(None, "--bmi", help="body-mass index [kg/m²]; sets mass = BMI·stature²")
 OFFSET = typer.Option(None, "--offset", help="shoulder–rear axle offset [m], shoulder forward > 0")
 JSON = typer.Option(False, "--json", help="print exactly one JSON object on stdout")
+UNCERTAINTY = typer.Option(None, "--uncertainty", help="TOML file with [uncertainty] \"name\" = sigma (in the "
+                           "parameter's unit, or \"N%\"): each outcome's first-order standard deviation; a "
+                           "--params file's own [uncertainty] table is used without it")
 
 
 def _params(preset_name, params_file, mass, stature, bmi, offset):
@@ -66,6 +69,24 @@ def _params(preset_name, params_file, mass, stature, bmi, offset):
     if mass is not None:
         changes["user.mass"] = mass
     return base.replace(**changes) if changes else base
+
+
+def _uncertainty(uncertainty_file: Path | None, params_file: Path | None, params):
+    """The Uncertainty of --uncertainty, else of the --params file's own [uncertainty] table, else None."""
+    from wheeliekit.uncertainty import load_uncertainty, uncertainty_from_tables
+
+    if uncertainty_file is not None:
+        return load_uncertainty(uncertainty_file, params)
+    if params_file is not None:
+        from wheeliekit.params.toml_io import read_toml
+
+        return uncertainty_from_tables(params, read_toml(params_file), str(params_file))
+    return None
+
+
+def _plus_minus(value: float, sd: float) -> str:
+    """``value ± sd`` to four significant digits of the value."""
+    return f"{value:.4g} ± {sd:.2g}"
 
 
 def _out_dir(out: Path) -> Path:
@@ -252,6 +273,7 @@ def liftoff(
         None, "--users", help="NAME=LOW:HIGH, repeatable: one open-loop pattern for a box of users (T = --tf-max "
         "fixed; every user's ∫τ² is the same, so mean = worst)"),
     scenarios: int = typer.Option(8, "--scenarios", help="--users: S users (a grid when S = n^d)"),
+    uncertainty: Optional[Path] = UNCERTAINTY,
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/liftoff; with --json, files only when --out is given)"),
     as_json: bool = JSON,
 ):
@@ -266,6 +288,11 @@ def liftoff(
         raise UnknownNameError("model", model, ["rigid", "trunk"])
     curb = {"curb_height": curb_height, "curb_distance": curb_distance, "clearance": clearance,
             "approach_speed": approach_speed}
+    rigid_only = [name for name, given in (("--curb-height", curb_height is not None), ("--model trunk", model != "rigid"),
+                                           ("--objective peak", objective == "peak"), ("--users", bool(users)))
+                  if given]
+    if uncertainty is not None and rigid_only:
+        raise ConfigError(f"--uncertainty goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
     if any(v is not None for v in curb.values()):
         if slope is not None:
             raise ConfigError("--slope does not go with a curb: the curb ascent is on level ground")
@@ -298,9 +325,18 @@ def liftoff(
         return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range, hip_rate_max, free_hip_rate),
                               {**common, **weight}, out, as_json)
     options = validated(LiftoffOptions, common)
+    unc = _uncertainty(uncertainty, params_file, params)
     out = _outputs(out, as_json, "liftoff")
+    problem = LiftoffProblem(options)
     with err_console.status(f"solving lift-off ({method}, N = {nodes})", spinner="dots"):
-        result = LiftoffProblem(options).solve(params)
+        result = problem.solve(params)
+    spread = {}
+    if unc is not None and result.success:
+        from wheeliekit.uncertainty.outcomes import liftoff_torque_uncertainty, liftoff_uncertainty
+
+        with err_console.status("propagating the parameters' uncertainty", spinner="dots"):
+            spread = {**liftoff_uncertainty(problem, params, result, unc),
+                      **liftoff_torque_uncertainty(params, unc)}
     files = {}
     if out is not None:
         from wheeliekit.models.trunk import compose_trunk
@@ -309,11 +345,18 @@ def liftoff(
         files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params)
     written = {f"written: {k}": v for k, v in files.items()}
     if as_json:
-        _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
+        extra = {"uncertainty": {**spread, **unc.to_dict()}} if spread else {}
+        _print_json({**result.to_dict(), "preset": params.name, **extra, "outputs": files})
     elif result.success:
+        shown = {"J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque, "t_final [s]": result.t_final}
+        if spread:
+            shown = {label + " (±1 sd)": _plus_minus(spread[k]["value"], spread[k]["sd"])
+                     for label, k in zip(shown, ("J", "peak_torque", "t_final"))}
+            shown["lift-off torque τ_nf [N·m] (±1 sd)"] = _plus_minus(spread["tau_liftoff"]["value"],
+                                                                  spread["tau_liftoff"]["sd"])
+            shown["uncertain parameters"] = ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))
         out_console.print(_kv_table(f"Lift-off, {params.name}", {
-            "status": result.message, "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
-            "t_final [s]": result.t_final, "rise time [s]": result.rise_time,
+            "status": result.message, **shown, "rise time [s]": result.rise_time,
             "wheel angle at tf [rad]": result.wheel_angle_final, "phi0 [rad]": result.phi0,
             "solve time [s]": result.solve_time_s, **written}))
     else:  # the last iterate is not a result: no J, rise time or peak torque
@@ -432,6 +475,7 @@ def liftoff_torque_cmd(
         "(< 0: leaned back)"),
     out: Path = typer.Option(Path("wheeliekit-out/liftoff-torque"), "--out",
                              help="output folder for --map"),
+    uncertainty: Optional[Path] = UNCERTAINTY,
     as_json: bool = JSON,
 ):
     """Lift-off torque and acceleration (eqs 62, 42) beside paper Table 1; --map for Fig. 35 (with a
@@ -449,9 +493,14 @@ def liftoff_torque_cmd(
         raise ConfigError(f"--map-bmi = {map_bmi} is not allowed; expected a number in [15, 45] kg/m²")
     if trunk_lean is not None and not -1.2 <= trunk_lean <= 1.5:
         raise ConfigError(f"--trunk-lean = {trunk_lean} is not allowed; expected an angle in [-1.2, 1.5] rad")
+    unc = _uncertainty(uncertainty, params_file, params)
     out = _out_dir(out)
     nominal = liftoff_torque(params)
     payload = {**nominal.to_dict(), "slope": params.slope}
+    if unc is not None:
+        from wheeliekit.uncertainty.outcomes import liftoff_torque_uncertainty
+
+        payload["uncertainty"] = {**liftoff_torque_uncertainty(params, unc), **unc.to_dict()}
     if trunk_lean is not None:
         payload["trunk_lean"] = lean_liftoff_torque(params, trunk_lean).to_dict()
     if map_:
@@ -468,6 +517,12 @@ def liftoff_torque_cmd(
         _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
         return
     _print_frame(nominal.beside_table1())
+    if unc is not None:
+        spread = payload["uncertainty"]
+        out_console.print(_kv_table("With the parameters' uncertainty (first order, ±1 sd)", {
+            "τ_nf [N·m]": _plus_minus(spread["tau_liftoff"]["value"], spread["tau_liftoff"]["sd"]),
+            "x_nf [m/s²]": _plus_minus(spread["accel_liftoff"]["value"], spread["accel_liftoff"]["sd"]),
+            "uncertain parameters": ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))}))
     if trunk_lean is not None:
         lt = payload["trunk_lean"]
         out_console.print(_kv_table(f"Trunk held at {trunk_lean:g} rad ({math.degrees(trunk_lean):.1f}°)", {
@@ -488,6 +543,7 @@ def stability(
         0.0, "--trunk-lean", help="the user's trunk about the hip [rad], forward > 0, |ψ| ≤ 1.2"),
     offsets: Optional[str] = typer.Option(
         None, "--offsets", help="START:STOP:NUM [m]: also one row per shoulder–axle offset"),
+    uncertainty: Optional[Path] = UNCERTAINTY,
     as_json: bool = JSON,
 ):
     """Static stability: the platform slopes [°] at which the occupied chair tips backward (facing
@@ -500,18 +556,28 @@ def stability(
                           f"[-{TRUNK_LEAN_LIMIT}, {TRUNK_LEAN_LIMIT}] rad")
     grid = _offset_grid(offsets) if offsets is not None else None
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    unc = _uncertainty(uncertainty, params_file, params)
     result = static_stability(params, trunk_lean)
     rows = stability_along_offsets(params, grid, trunk_lean) if grid is not None else None
+    spread = None
+    if unc is not None:
+        from wheeliekit.uncertainty.outcomes import stability_uncertainty
+
+        spread = stability_uncertainty(params, unc, trunk_lean)
     if as_json:
         payload = result.to_dict()
+        if spread is not None:
+            payload["uncertainty"] = {**spread, **unc.to_dict()}
         if rows is not None:
             payload["rows"] = rows.to_dict(orient="records")
         _print_json(payload)
         return
     out_console.print(_kv_table(
         f"Static stability, trunk at {trunk_lean:g} rad ({math.degrees(trunk_lean):.1f}°)", {
-            "rearward tipping angle [°]": result.rear_tip_deg,
-            "forward tipping angle [°]": result.forward_tip_deg,
+            "rearward tipping angle [°]": result.rear_tip_deg if spread is None else _plus_minus(
+                result.rear_tip_deg, spread["rear_tip_deg"]["sd"]),
+            "forward tipping angle [°]": result.forward_tip_deg if spread is None else _plus_minus(
+                result.forward_tip_deg, spread["forward_tip_deg"]["sd"]),
             "centre of mass ahead of the rear contact, com_x [m]": result.com_x,
             "centre of mass above the ground, com_y [m]": result.com_y,
             "mass: user + frame + rear wheels [kg]": result.mass,
@@ -1104,6 +1170,10 @@ def fitting(
     fitting_free_hip_rate: bool = typer.Option(False, "--free-hip-rate", help="no hip-rate bound for --trunk"),
     workers: Optional[int] = typer.Option(None, "--workers", help="processes for --trunk's offsets "
                                           "(default: the machine's cores, at most 4)"),
+    uncertainty: Optional[Path] = typer.Option(
+        None, "--uncertainty", help="TOML file with [uncertainty] \"name\" = sigma: each verdict also as a "
+        "probability (p_torque_ok, p_margin_ok, p_stability_ok; first order); a --params file's own "
+        "[uncertainty] table is used without it"),
     out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
@@ -1153,6 +1223,7 @@ def fitting(
         users = [(user.stature, user.body_mass)]
     for h, m in users:  # validated before anything is written
         base.replace(**{"user.stature": h, "user.mass": m})
+    unc = _uncertainty(uncertainty, params_file, base)
     out = _out_dir(out)
     with Progress(console=err_console, transient=True) as bar:
         task = bar.add_task("fitting", total=len(users))
@@ -1160,6 +1231,12 @@ def fitting(
                               progress=lambda i, n: bar.update(task, completed=i),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance)
+    if unc is not None:
+        from dataclasses import replace
+
+        from wheeliekit.uncertainty.outcomes import fitting_probabilities
+
+        table = replace(table, frame=fitting_probabilities(table, base, unc))
     files = write_fitting(table, out)
     design = None
     if trunk:

@@ -146,6 +146,9 @@ class LiftoffProblem:
         xs = ca.horzcat(*[x for x, _, _ in samples])
         us = ca.horzcat(*[u for _, u, _ in samples])
         self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf])
+        self._outcome_jacobian = ca.Function("outcome_jacobian", [w, p], [
+            ca.jacobian(ca.vec(us), w), ca.jacobian(ca.vec(us), p), ca.jacobian(tf, w)])
+        self._sensitivity = None
         self._sample_time = np.array([t for _, _, t in samples])
         self.nx_vars = len(PHASE2_STATES) * len(col.X)
         self.nu_vars = len(col.U)
@@ -233,6 +236,34 @@ class LiftoffProblem:
         return self._result(body, run.w, run.status, run.success, run.message, iters, spent + run.elapsed_s,
                             "cold" if warm_start is None else "guess", run.solution)
 
+    def sensitivity(self, result: LiftoffResult, body: WheelieBody,
+                    changes: list[tuple[WheelieBody, WheelieBody, float]]) -> dict[str, np.ndarray]:
+        """First-order changes of J [N²·s], peak_torque [N·m] and t_final [s] of a converged
+        ``result`` for ``body`` along each of ``changes``: (body at u + h, body at u − h, h) for a
+        quantity u the bodies were composed from (central differences of the composition, the NLP's
+        own derivatives for the rest: ocp.sensitivity). Returns name → array of d(outcome)/du, one per
+        change; a bound that is active (the torque bound, tf_max) stays active, so an outcome held at a
+        bound has derivative 0."""
+        from wheeliekit.ocp.sensitivity import Bounds, NlpSensitivity
+
+        if self._sensitivity is None:
+            self._sensitivity = NlpSensitivity(self._nlp, self._solver)
+        p = np.asarray(body.to_vector(), float)
+        bounds = Bounds(*self._bounds(body))
+        dp, dbounds = [], []
+        for plus, minus, h in changes:
+            dp.append((np.asarray(plus.to_vector()) - np.asarray(minus.to_vector())) / (2 * h))
+            hi, lo = self._bounds(plus), self._bounds(minus)
+            dbounds.append(Bounds(*(_difference(a, b, h) for a, b in zip(hi, lo))))
+        dp = np.column_stack(dp)
+        dw, dJ = self._sensitivity.directions(result.nlp_solution, p, bounds, dp, dbounds)
+        w = np.asarray(result.nlp_solution["x"], float)
+        du_w, du_p, dtf_w = (np.asarray(ca.DM(m)) for m in self._outcome_jacobian(w, p))
+        tau = np.asarray(self._samples_fn(w, p)[1]).ravel()
+        k = int(np.nanargmax(np.abs(tau)))
+        dtau = du_w[k] @ dw + du_p[k] @ dp
+        return {"J": dJ, "peak_torque": np.sign(tau[k]) * dtau, "t_final": (dtf_w @ dw).ravel()}
+
     def _restartable(self, warm: LiftoffResult | None) -> bool:
         return (warm is not None and warm.success and warm.nlp_solution is not None
                 and warm.options == self.options.model_dump() and len(warm.nlp_solution["x"]) == self.n_vars)
@@ -259,6 +290,12 @@ class LiftoffProblem:
             message=message, method=o.method, nodes=o.nodes, solve_time_s=elapsed, iterations=iters,
             params=body.coefficients(), options=o.model_dump(), trajectory=traj, start=start,
             nlp_solution=solution)
+
+
+def _difference(plus: np.ndarray, minus: np.ndarray, h: float) -> np.ndarray:
+    """(plus − minus)/2h of two bound vectors; 0 where both are the same (infinite) bound."""
+    same = plus == minus
+    return np.where(same, 0.0, (np.where(same, 0.0, plus) - np.where(same, 0.0, minus)) / (2 * h))
 
 
 NO_REST = "No_Four_Wheel_Rest"  # solver status of a body with φ0 ≤ 0, which is never solved

@@ -55,6 +55,8 @@ def load_params(path: str | Path) -> WheelieParams:
         frame_mass = 11.0
     """
     data = read_toml(path)
+    for table in ("uncertainty", "correlation"):  # a measured file's σ: wheeliekit.uncertainty reads them
+        data.pop(table, None)
     base_name = data.pop("preset", DEFAULT_PRESET)
     if not isinstance(base_name, str):
         raise ParameterError("preset", base_name, "a preset name", str(path))

@@ -47,6 +47,14 @@ FITTING_COLUMNS = {
     "curb_ok": ("-", "max_curb_m ≥ the required curb (only with a required curb)"),
     "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok, ramp_ok, curb_ok when "
                 "required)"),
+    # with an uncertainty (wheeliekit.uncertainty.outcomes.fitting_probabilities)
+    "tau_liftoff_sd": ("N·m", "first-order standard deviation of tau_liftoff"),
+    "margin_sd": ("m", "first-order standard deviation of margin"),
+    "rear_stability_deg_sd": ("°", "first-order standard deviation of rear_stability_deg"),
+    "p_torque_ok": ("-", "P(τ_nf ≤ motor limit), first order (normal)"),
+    "p_margin_ok": ("-", "P(margin ≥ required), first order"),
+    "p_stability_ok": ("-", "P(rearward tipping angle ≥ the required minimum), first order (only with a "
+                            "minimum)"),
 }
 RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
                  "mass": ("kg", "the user's body mass"),
