@@ -54,7 +54,9 @@ class LocalExecutor:
         return f"local pool, {self.workers} worker{'s' if self.workers > 1 else ''}"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
-        """Each chunk's results as it finishes; a dead worker costs a retry of the chunks in flight."""
+        """Evaluate ``chunks`` (lists of {point_id, inputs}) of the study ``spec_json`` (StudySpec as
+        JSON): each chunk's records (``worker.evaluate_chunk``) as it finishes; a dead worker costs a
+        retry of the chunks in flight."""
         if self.workers == 1:  # no pool: same code path, same results
             for chunk in chunks:
                 yield evaluate_chunk(spec_json, chunk)
@@ -163,8 +165,9 @@ def failed_chunk(chunk: list[dict], error: str) -> list[dict]:
 
 
 def dask_result(future, chunk: list[dict]) -> list[dict]:
-    """A Dask chunk's results; one whose workers the cluster gave up on (KilledWorker: they died
-    running it as often as the scheduler's allowed-failures) comes back as failed points."""
+    """The results of ``chunk`` from its Dask ``future``; a chunk whose workers the cluster gave up on
+    (KilledWorker: they died running it as often as the scheduler's allowed-failures) comes back as
+    failed points."""
     from distributed import KilledWorker
     try:
         return future.result()
@@ -194,7 +197,9 @@ class DaskExecutor:
         return f"Dask cluster at {self.address}, {self.n_workers} workers"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
-        """Run the chunks on the cluster; a lost scheduler raises RunInterrupted, in one line."""
+        """Evaluate ``chunks`` of the study ``spec_json`` (StudySpec as JSON) on the cluster, at most
+        two per worker in flight: each chunk's records as it finishes; a lost scheduler raises
+        RunInterrupted, in one line."""
         from distributed import wait as dwait
         with _quiet("distributed"):  # its reconnection errors and tracebacks would flood stderr
             try:

@@ -74,9 +74,11 @@ def _recent(spec) -> _Recent:
 
 
 def solve_point(spec, params, values: dict):
-    """The lift-off of one point (``params``; ``values``: its swept values), warm-started from the
-    nearest point this process solved for the study, cold when that fails (the restart gives up
-    after ocp.core.WARM_MAX_ITER iterations); iterations and solve_time_s count both attempts."""
+    """The lift-off (a LiftoffResult) of one point of the study ``spec`` (``params``: its
+    WheelieParams; ``values``: its swept values), warm-started from the nearest point this process
+    solved for ``spec`` (distance over its axes and sampling ranges, each divided by its range), cold
+    when that fails (the restart gives up after ocp.core.WARM_MAX_ITER iterations); iterations and
+    solve_time_s count both attempts."""
     prob, recent = problem(), _recent(spec)
     c = recent.coord(values)
     result = prob.solve(params, warm_start=recent.nearest(c), fallback="cold")

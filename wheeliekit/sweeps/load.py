@@ -52,9 +52,9 @@ def load_spec(path: str | Path) -> StudySpec:
 
 
 def validate_names(spec: StudySpec, path: Path | str = "spec") -> None:
-    """Every swept or fixed parameter or input exists and each value (and range end, and limit
-    search end) is allowed for the study's task, and every metric asked for is one the task records;
-    raises ConfigError naming ``path``."""
+    """Check that every swept or fixed parameter or input of ``spec`` exists and each value (and
+    range end, and limit search end) is allowed for its task, and that every metric asked for is one
+    the task records; raises ConfigError naming ``path`` (the study file)."""
     task = task_of(spec)
     base = task.base_params(spec)
     candidates = {name: [value] for name, value in spec.base.items()}

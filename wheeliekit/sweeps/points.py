@@ -26,7 +26,10 @@ class Point:
     """One point of a study: its stable id and its inputs."""
 
     point_id: str
-    inputs: dict  # controller, mode, condition, scenario and each parameter value
+    """16 hex digits of the sha256 of ``inputs`` (``point_id(inputs)``)."""
+    inputs: dict
+    """Controller, scenario, the task's outer inputs (mode, condition) and each parameter or input
+    value; or the cell of a task that fixes its own points (balance/limits)."""
 
     def to_dict(self) -> dict:
         """The point as one flat dict: point_id and the inputs."""
@@ -81,7 +84,7 @@ def count_points(spec: StudySpec) -> int:
 
 
 def expand(spec: StudySpec) -> Iterator[Point]:
-    """Every point of the study, lazily, in the deterministic order."""
+    """Every point of the study ``spec``, lazily, in the deterministic order."""
     task = task_of(spec)
     cells = task.cells(spec)
     if cells is not None:

@@ -46,5 +46,5 @@ def lookup(plant: str, task: str) -> Task:
 
 
 def task_of(spec) -> Task:
-    """The Task that runs a StudySpec (its plant and task)."""
+    """The Task that runs the StudySpec ``spec`` (its plant and task); ValueError if none."""
     return lookup(spec.plant, spec.task)

@@ -56,9 +56,9 @@ def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
 
 
 def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
-    """The summary of ``frame`` (results_frame's) for ``spec``. Rows: controller (× mode × condition) × all axes but the last; columns: the last axis;
-    values: the first recorded metric (mean over samples); a task with its own layout (the limit
-    tables) gives it instead."""
+    """The summary of ``frame`` (results_frame's) for ``spec``. Rows: controller (× mode ×
+    condition) × all axes but the last; columns: the last axis; values: the first recorded metric
+    (mean over samples); a task with its own layout (the limit tables) gives it instead."""
     if frame.empty:
         return frame
     own = task_of(spec).summary(frame)
@@ -82,9 +82,9 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
 
 
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
-    """Each column of ``frame`` → (unit, meaning): the fixed and run columns, the verdict columns
-    every scenario shares (wheelie_families.SUMMARY_COLUMNS), the study's task's own columns, then
-    the swept parameters."""
+    """Each column of ``frame`` (results_frame's) → (unit, meaning) for the study ``spec``: the fixed
+    and run columns, the verdict columns every scenario shares (wheelie_families.SUMMARY_COLUMNS),
+    the study's task's own columns, then the swept parameters."""
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
 
     known = {**SUMMARY_COLUMNS, **task_of(spec).columns(spec)}

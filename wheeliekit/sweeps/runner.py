@@ -24,17 +24,27 @@ Progress = Callable[[int, int, int], None]  # (done, failed, total)
 
 @dataclass(frozen=True)
 class RunSummary:
-    """What a run did: points in the study, done and failed in the store, skipped (found there on
-    resume), computed now, the coordinator's wall time [s], the executor and ``stages`` [s]."""
+    """What a run did (``run_study``'s result)."""
 
     total: int
+    """Points in the study."""
     done: int
+    """Points done in the store (this run and earlier ones)."""
     failed: int
-    skipped: int  # found in the store (resume)
+    """Points failed in the store (this run and earlier ones)."""
+    skipped: int
+    """Points found in the store already (resume), not run again."""
     computed: int
+    """Points computed by this run."""
     wall_s: float
+    """The coordinator's wall time of the execution, from the executor's start (its warm-up included)
+    to the last commit [s]; the startup before it is the stage ``startup_s``."""
     executor: str
-    stages: dict = field(default_factory=dict)  # where the time went: see _stages
+    """The executor, in one line (its ``describe()``)."""
+    stages: dict = field(default_factory=dict)
+    """Where the time went: its ``*_s`` entries [s] (startup, warm-up, pool start, waiting, commits,
+    shutdown, other; the workers' setup, design, compute, CPU, idle and tail time and their span) and
+    the counts ``chunks``, ``chunk_size`` and ``workers_used``."""
 
     def to_dict(self) -> dict:
         """The summary as a plain dict (for --json)."""
@@ -42,8 +52,9 @@ class RunSummary:
 
 
 def check_folder(spec: StudySpec, out: Path, resume: bool) -> None:
-    """Refuse a folder that another coordinator is running, that holds another study, or this one
-    without --resume (writes nothing)."""
+    """Refuse the folder ``out`` when it is not a folder, another coordinator is running it, it holds
+    a study other than ``spec``, or it holds this one and ``resume`` is False (writes nothing;
+    ConfigError)."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
     if Store.exists(out):
@@ -87,9 +98,14 @@ def _chunked(points, size: int, pending: int, workers: int, taper: bool):
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False,
               progress: Progress | None = None, spec_file: str | Path | None = None) -> RunSummary:
-    """Run (or resume) ``spec`` into ``out``; every finished point is committed before it counts.
+    """Run (or resume) ``spec`` into the folder ``out``; every finished point is committed before it
+    counts. Returns the RunSummary.
 
-    ``spec_file`` only names the spec in the resume hint of RunInterrupted (a lost Dask scheduler)."""
+    ``workers``: processes of the local pool (None: every core this process may run on; 1: no pool);
+    ``scheduler``: a Dask scheduler's address (tcp://HOST:PORT) to run on instead; ``resume``: run
+    the missing points of a folder that already holds this study; ``progress(done, failed, total)``:
+    called at the start and after each committed chunk; ``spec_file`` only names the spec in the
+    resume hint of RunInterrupted (a lost Dask scheduler)."""
     entered = time.perf_counter()
     out = Path(out)
     check_folder(spec, out, resume)
@@ -177,8 +193,9 @@ def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executo
     wait_s (waiting for results: with one worker, the points themselves), commit_s (inside
     store.commit), shutdown_s and other_s (bookkeeping, progress); startup_s (folder checks, lock,
     claim) comes before wall_s. The workers' side, summed over chunks: worker_s = chunk_setup_s +
-    design_s + compute_s (worker_cpu_s: their CPU time; below worker_s when others share the cores); idle_s = workers × span − worker_s, span from the first chunk's start to
-    the last chunk's end; tail_s: from the first worker's last result to the last worker's."""
+    design_s + compute_s (worker_cpu_s: their CPU time; below worker_s when others share the cores);
+    idle_s = workers × span − worker_s, span from the first chunk's start to the last chunk's end;
+    tail_s: from the first worker's last result to the last worker's."""
     warm, pool, shut = (executor_stats.get(k, 0.0) for k in ("warm_up_s", "pool_start_s", "shutdown_s"))
     wait = max(0.0, wait_s - warm - pool - shut)
     worker = sum(c["wall_s"] for c in chunks)
@@ -197,8 +214,9 @@ def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executo
 
 
 def study_status(out: str | Path) -> dict:
-    """Name, hash, point counts and the coordinator running it now (``running``: host, pid, since,
-    heartbeat_s_ago; None when no live coordinator holds the study)."""
+    """The study in folder ``out``: name, spec_hash, point counts (done, failed, total, missing) and
+    the coordinator running it now (``running``: host, pid, since, heartbeat_s_ago [s]; None when no
+    live coordinator holds the study); ConfigError when the folder holds no study."""
     out = Path(out)
     if not Store.exists(out):
         raise ConfigError(f"{out}: no study here (no {out / 'study.sqlite'})")

@@ -32,7 +32,8 @@ def shipped_names() -> list[str]:
 
 
 def shipped_text(name: str) -> str:
-    """The TOML text of a shipped study: a template for a study of your own."""
+    """The TOML text of the shipped study ``name``: a template for a study of your own;
+    UnknownNameError if there is none."""
     if name not in shipped_names():
         raise UnknownNameError("study", name, shipped_names())
     return _folder().joinpath(f"{name}.toml").read_text(encoding="utf-8")
@@ -46,7 +47,8 @@ def _as_file(name: str) -> Iterator[Path]:
 
 
 def load_shipped(name: str) -> StudySpec:
-    """A shipped study, validated like any other."""
+    """The shipped study ``name`` as a StudySpec, validated like any other; UnknownNameError if
+    there is none."""
     if name not in shipped_names():
         raise UnknownNameError("study", name, shipped_names())
     with _as_file(name) as path:
@@ -54,7 +56,9 @@ def load_shipped(name: str) -> StudySpec:
 
 
 def resolve_spec(name_or_path: str | Path) -> StudySpec:
-    """``sweep run`` accepts a TOML file or a shipped study's name; a path wins when both exist."""
+    """The StudySpec of ``name_or_path``: a TOML file or a shipped study's name, as ``sweep run``
+    accepts; a path wins when both exist (a name ending in .toml, an existing path or one with a
+    folder is read as a file)."""
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists() or path.parent != Path("."):
         return load_spec(path)

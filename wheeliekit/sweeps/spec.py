@@ -6,7 +6,8 @@ Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
     [study]
     name = "quick"
     plant = "balance"            # wheelie | balance
-    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune | stability; balance: scenario | limits
+    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune | stability | curb;
+                                 # balance: scenario | limits
     controllers = ["lqr"]        # wheelie: paper | tuned | lqr | robust (robust-tune: robust-mean | robust-worst);
                                  # balance: pi | lqr | smc | dsmc | robust | scheduled
     modes = ["joystick"]         # balance only
@@ -53,7 +54,8 @@ class Grid(BaseModel):
 
 
 class Axis(BaseModel):
-    """One swept parameter: explicit ``values`` or a ``grid``."""
+    """One swept parameter or task input ``name`` (wheelie: a dotted parameter name such as user.mass;
+    balance: a BalanceParams field such as m4): explicit ``values`` or a ``grid``, in its unit."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str
@@ -74,7 +76,8 @@ class Axis(BaseModel):
 
 
 class Sampling(BaseModel):
-    """Random, Latin-hypercube or Sobol samples of parameter ranges, with a seed."""
+    """``n`` samples of parameter or input ``ranges`` (name → (low, high), in its unit) by ``method``:
+    random (uniform), lhs (Latin hypercube) or sobol (scrambled), from the generator's ``seed``."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     method: Literal["random", "lhs", "sobol"]
@@ -109,40 +112,69 @@ class LimitSearch(BaseModel):
 
 
 class StudySpec(BaseModel):
-    """A whole study; ``spec_hash`` identifies it in its output folder."""
+    """A whole study (the TOML's [study] table and the tables beside it); ``spec_hash`` identifies it
+    in its output folder. Its plant's and task's fields are checked by its Task (``registry.task_of``)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
     name: str = Field(min_length=1)
+    """The study's name (not empty), recorded in its store."""
     plant: Literal[PLANTS]
+    """``wheelie`` (seed 000) or ``balance`` (seed 001)."""
     task: str = "scenario"
+    """What each point computes, one of the plant's tasks (``registry.task_names``)."""
     controllers: list[str] = Field(default_factory=lambda: ["lqr"], min_length=1)
+    """The controllers each point is run with, those the task allows (``Task.controllers``)."""
     modes: list[str] = Field(default_factory=list)
+    """balance: the operating modes (freerun, indoor, joystick), at least one; others: none."""
     conditions: list[str] = Field(default_factory=lambda: ["still"])
+    """balance: the speed conditions (still, vmax = 0.5 m/s, wmax = 0.3 rad/s, both), crossed with the modes."""
     scenario: str | None = None
-    model: Literal["derived", "derived-fit"] = "derived"  # balance: the simulated plant
+    """The scenario of a scenario task (wheelie or balance scenario); None: the task's default."""
+    model: Literal["derived", "derived-fit"] = "derived"
+    """balance: the simulated plant (derived: table 4.1's prototype; derived-fit: its lumped inertias
+    fitted to eq 4.63), whose parameters the study's values are set on."""
     design_plant: Literal["thesis-linear", "derived", "derived-fit"] | None = None
+    """balance: the plant the controllers are designed on (thesis-linear: eq 4.63's printed A, B;
+    derived, derived-fit: linearised about the parameters of ``model``); None: ``model``."""
     discrete: float | None = Field(None, gt=0.0, le=0.5)
+    """balance: the sampling period Ts [s] of the designed laws, in (0, 0.5]; None: continuous (dsmc: 20 ms)."""
     sensor_noise: float = Field(0.0, ge=0.0, description="σ of additive measurement noise")
     base: dict[str, float] = Field(default_factory=dict)
+    """Fixed values of parameters or task inputs (name → value, in its unit), neither swept nor sampled."""
     metrics: list[str] = Field(default_factory=list)
+    """The metrics each point keeps, of those its task records; empty: all of them."""
     axes: list[Axis] = Field(default_factory=list)
+    """The swept parameters or inputs, crossed as a grid (row-major) in this order."""
     sampling: Sampling | None = None
+    """Samples of parameter or input ranges, crossed with the axes' grid."""
     limit: LimitSearch | None = None
-    table: Literal["6.1", "6.2", "6.3", "6.4"] | None = None  # task "limits": seed 001's tables
-    certify: bool = True  # task "limits": certified limits beside the simulated ones (LMIs)
-    chunk: int = Field(0, ge=0, le=10_000, description="points per task; 0 chooses")
-    # balance scenario studies: the appendix-C firmware in the loop (sim.firmware) instead of the law
+    """A bisection per point for the largest stable value of one parameter or input (its metrics:
+    LIMIT_METRICS, not the task's)."""
+    table: Literal["6.1", "6.2", "6.3", "6.4"] | None = None
+    """Task ``limits``: the seed 001 table whose cells are the points."""
+    certify: bool = True
+    """Task ``limits``: certified limits (LMIs) beside the simulated ones."""
+    chunk: int = Field(0, ge=0, le=10_000, description="points per chunk; 0 chooses")
     firmware: Literal["appendix-c"] | None = None
-    firmware_law: Literal["printed", "design"] = "printed"  # design: the point's controller, run by it
-    firmware_reading: Literal["decimal", "comma"] = "decimal"  # L3944/L3950: decimal or comma operators
-    firmware_ideal: list[str] = Field(default_factory=list)  # chain elements replaced by their ideal
-    empty_chair: bool = False  # balance: the chair without its user (m4 = 0), as the prototype was tested
-    # wheelie: the box of users the "robust" K is tuned over ({dotted name: [low, high]};
-    # none: mass 60–90 kg, stature 1.60–1.90 m, offset −0.05…+0.10 m), its S users and objective
+    """Balance scenario studies: ``appendix-c`` runs the appendix-C firmware in the loop (sim.firmware)
+    instead of the law; None: the law."""
+    firmware_law: Literal["printed", "design"] = "printed"
+    """printed: the firmware's own PI; design: the point's controller (a sampled law), run by it."""
+    firmware_reading: Literal["decimal", "comma"] = "decimal"
+    """The printed constants of L3944/L3950 read as decimals, or as C parses them (comma operators)."""
+    firmware_ideal: list[str] = Field(default_factory=list)
+    """The firmware chain's elements replaced by their ideal (``sim.firmware.CHAIN_ELEMENTS``)."""
+    empty_chair: bool = False
+    """balance: the chair without its user (m4 = 0), as the prototype was tested."""
     robust_box: dict[str, tuple[float, float]] | None = None
+    """wheelie: the box of users the robust K is tuned over, dotted name → (low, high) in its unit;
+    None: mass 60–90 kg, stature 1.60–1.90 m, offset −0.05…+0.10 m (``tasks.robust_k.DEFAULT_BOX``)."""
     robust_scenarios: int = Field(27, ge=1, le=400)
-    robust_objective: Literal["mean", "worst"] | None = None  # none: mean
+    """wheelie: S, the users of the box in the robust tuning's NLP [-]."""
+    robust_objective: Literal["mean", "worst"] | None = None
+    """wheelie: the robust tuning's objective, the mean or the worst ∫τ² [N²·s] over the S users; None: mean."""
     description: str = ""
+    """What the study is for (``wheeliekit studies`` lists it)."""
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -60,7 +60,8 @@ class Store:
         return dict(self.db.execute("SELECT key, value FROM meta"))
 
     def claim(self, spec_hash: str, spec_json: str, total: int) -> None:
-        """Bind the folder to a study; a folder holding another study is refused."""
+        """Bind the folder to the study ``spec_hash`` (StudySpec.spec_hash), recording its
+        ``spec_json`` and ``total`` points; a folder holding another study is refused (ConfigError)."""
         meta = self.meta()
         if meta and meta.get("spec_hash") != spec_hash:
             raise ConfigError(f"{self.path.parent}: holds a different study "
@@ -77,8 +78,9 @@ class Store:
         return {row[0] for row in self.db.execute("SELECT point_id FROM results")}
 
     def commit(self, seq_of: dict, inputs_of: dict, results: list[dict]) -> None:
-        """Commit point records in one transaction (``seq_of``, ``inputs_of``: point_id → expansion
-        position, inputs); a point already stored is kept as it was."""
+        """Commit the point records ``results`` (``records.record``) in one transaction (``seq_of``,
+        ``inputs_of``: point_id → expansion position, inputs); a point already stored is kept as it
+        was."""
         with self.db:
             self.db.executemany(
                 "INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -139,7 +141,9 @@ class Store:
 
 
 class Heartbeat(threading.Thread):
-    """Refreshes a held lock's heartbeat every HEARTBEAT_S seconds, on its own connection, until stopped."""
+    """Refreshes a held lock's heartbeat every HEARTBEAT_S seconds, on its own connection, until stopped.
+
+    Parameters: ``store`` — the Store whose file holds the lock; ``mine`` — the lock (``Store.lock``'s)."""
 
     def __init__(self, store: Store, mine: dict):
         super().__init__(name="wheeliekit-heartbeat", daemon=True)

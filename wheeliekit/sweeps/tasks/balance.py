@@ -47,7 +47,8 @@ class BalanceTask(Task):
         self.check_firmware(spec)
 
     def check_firmware(self, spec) -> None:
-        """The appendix-C firmware runs only in balance scenario studies."""
+        """The appendix-C firmware runs only in balance scenario studies: refused when ``spec`` sets
+        it (ValueError)."""
         if spec.firmware is not None:
             raise ValueError("firmware: only balance studies with task = \"scenario\" run the firmware")
 
@@ -78,7 +79,8 @@ class BalanceTask(Task):
         self.warm_designs(spec, ctx)
 
     def warm_designs(self, spec, ctx) -> None:
-        """Design each controller in each mode once (a failing design is left to the points)."""
+        """Design each controller of ``spec`` in each of its modes once, through ``ctx`` (a failing
+        design is left to the points)."""
         for name in spec.controllers:
             for mode in spec.modes:
                 try:

@@ -46,7 +46,8 @@ class BalanceSimulate(BalanceTask):
             raise ValueError(f"scenario = {spec.scenario!r} is not allowed; expected one of {', '.join(SCENARIOS)}")
 
     def check_firmware(self, spec) -> None:
-        """The firmware's own checks (Freerun, its law and chain elements)."""
+        """The firmware's own checks of ``spec`` when it sets one (Freerun, its law and chain
+        elements: ``firmware.check_firmware``)."""
         if spec.firmware is not None:
             check_firmware(spec)
 

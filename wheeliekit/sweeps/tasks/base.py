@@ -90,8 +90,10 @@ class Task:
     """One (plant, task) of a study. Subclasses set the class attributes and override what differs.
 
     Class attributes: ``plant`` and ``name`` (the spec's plant and task); ``controllers`` (the names
-    the spec may list); ``own_controllers`` (True when they are the task's, not the plant's);
-    ``robust_k`` (controller names tuned over the robust_box)."""
+    the spec may list); ``own_controllers`` (True when they are the task's, not the plant's).
+
+    Wherever a method takes them, ``spec`` is the study's StudySpec, ``base`` the plant's parameters
+    (``base_params``) and ``ctx`` the chunk's Context."""
 
     plant: str = ""
     name: str = ""
@@ -109,7 +111,7 @@ class Task:
         return {}
 
     def metrics(self, spec) -> tuple[str, ...]:
-        """The metric names one point records without a limit search."""
+        """The metric names one point of ``spec`` records without a limit search."""
         return ()
 
     def metric_names(self, spec) -> tuple[str, ...]:
@@ -129,34 +131,38 @@ class Task:
         self.check_scenario(spec)
 
     def check_modes(self, spec) -> None:
-        """Operating modes and speed conditions (a plant without modes refuses them)."""
+        """Check the operating modes and speed conditions of ``spec`` (a plant without modes refuses
+        them); raises ValueError."""
         if spec.modes:
             raise ValueError("modes: only balance studies have modes")
 
     def check_scenario(self, spec) -> None:
-        """The scenario (a task with scenarios fills the default)."""
+        """Check the scenario of ``spec`` (a task with scenarios fills in its default); raises ValueError."""
 
     def check_layout(self, spec) -> None:
-        """How the study gives its points: [[axes]] or [sampling] unless the task fixes them."""
+        """Check how ``spec`` gives its points: ``[[axes]]`` or ``[sampling]`` unless the task fixes them;
+        raises ValueError."""
         if not spec.axes and spec.sampling is None:
             raise ValueError("a study needs [[axes]] or [sampling]")
 
     def check_options(self, spec) -> None:
-        """Options that only some tasks accept: empty_chair and firmware."""
+        """Check the options of ``spec`` that only some tasks accept (empty_chair, firmware); raises
+        ValueError."""
         if spec.empty_chair:
             raise ValueError("empty_chair: a balance study without a user cannot also set or search m4")
         if spec.firmware is not None:
             raise ValueError("firmware: only balance studies with task = \"scenario\" run the firmware")
 
     def uses_robust_k(self, spec) -> bool:
-        """Whether the study tunes a robust K over its robust_box (so robust_* may be given)."""
+        """Whether ``spec`` tunes a robust K over its robust_box (so robust_* may be given)."""
         return False
 
     def check_robust(self, spec) -> None:
-        """The robust_* fields beyond being allowed at all (raises ValueError)."""
+        """Check the robust_* fields of ``spec`` beyond being allowed at all (raises ValueError)."""
 
     def check_values(self, spec, base) -> None:
-        """Checks of the study's values beyond each value alone (ParameterError)."""
+        """Check the values of ``spec`` beyond each value alone, on the plant's ``base`` parameters
+        (raises ParameterError)."""
 
     # --- parameters ----------------------------------------------------------------------------
     def base_params(self, spec):
@@ -164,12 +170,14 @@ class Task:
         raise NotImplementedError
 
     def replace(self, spec, base, values: dict):
-        """``base`` with the parameter ``values`` set, validated (ParameterError names the field)."""
+        """``base`` (the plant's parameters for ``spec``) with the parameter ``values`` (name → value)
+        set, validated (ParameterError names the field)."""
         raise NotImplementedError
 
     def with_values(self, spec, base, values: dict):
-        """The base parameters with named values set; the task's inputs (``inputs``) are checked and
-        left out. Returns the parameters; raises ParameterError naming a field or input."""
+        """``base`` (the plant's parameters for ``spec``) with the named ``values`` set; the task's
+        inputs (``inputs``) are checked and left out. Returns the parameters (``base`` itself when
+        only inputs are given); raises ParameterError naming a field or input."""
         own = self.inputs(spec)
         values = dict(values)
         for name in [k for k in values if k in own]:
@@ -181,34 +189,39 @@ class Task:
         return self.replace(spec, base, values)
 
     def design(self, spec, name: str, mode: str | None, base):
-        """Design controller ``name`` (in ``mode``) on ``base``; deterministic, cached by Context."""
+        """Design controller ``name`` of ``spec`` (in operating ``mode``, or None) on the parameters
+        ``base``; deterministic, cached by Context. Returns the controller."""
         raise NotImplementedError(f"{self.plant}/{self.name} designs no controllers")
 
     # --- expansion -----------------------------------------------------------------------------
     def outer(self, spec) -> list[dict]:
-        """The inputs each controller is crossed with before the axes (modes, conditions): one dict
-        per combination, in expansion order."""
+        """The inputs each controller of ``spec`` is crossed with before the axes (modes,
+        conditions): one dict per combination, in expansion order."""
         return [{}]
 
     def cells(self, spec) -> Iterable[dict] | None:
-        """The points' inputs when the task fixes its own points (no axes): None expands the axes."""
+        """The points' inputs when the task fixes its own points for ``spec`` (no axes): None expands
+        the axes."""
         return None
 
     def summary(self, frame):
-        """The study's summary table when the task lays it out itself; None: the default pivot."""
+        """The study's summary table of ``frame`` (results_frame's, one row per point) when the task
+        lays it out itself; None: the default pivot."""
         return None
 
     # --- evaluation ----------------------------------------------------------------------------
     def warm_up(self, spec, ctx: Context) -> None:
-        """Build what forked workers should inherit (models, designs); a failing design is left to
-        the points, which record it."""
+        """Build what forked workers of ``spec`` should inherit (models, and designs through ``ctx``,
+        the coordinator's Context); a failing design is left to the points, which record it."""
 
     def run(self, ctx: Context, inputs: dict, extra: dict | None = None) -> dict:
-        """One point's metrics (``extra``: values a limit search sets on top of the inputs)."""
+        """One point's metrics, name → value, in ``ctx`` (the chunk's Context): ``inputs`` are the
+        point's (``Point.inputs``), ``extra`` the values a limit search sets on top of them."""
         raise NotImplementedError
 
     def point(self, ctx: Context, inputs: dict) -> dict:
-        """One point's metrics: ``run``, or the spec's limit search by bisection over ``run``'s "stable"."""
+        """One point's metrics from its ``inputs`` in ``ctx``: ``run``, or the spec's limit search by
+        bisection over ``run``'s "stable" (``robustness.limits.bisect_limit``)."""
         lim = ctx.spec.limit
         if lim is None:
             return self.run(ctx, inputs)
@@ -221,8 +234,9 @@ class Task:
                 "stable_at_low": d["stable_at_low"], "stable_at_high": d["stable_at_high"]}
 
     def evaluate(self, ctx: Context, chunk: list[dict], keep: tuple[str, ...]) -> list[dict]:
-        """The records of a chunk of points ({point_id, inputs}), keeping the metrics ``keep``; a
-        failing point is recorded as failed with its reason, never raised."""
+        """The records (``records.record``) of a ``chunk`` of points ({point_id, inputs}) in ``ctx``
+        (the chunk's Context), keeping the metrics ``keep``; a failing point is recorded as failed
+        with its reason, never raised."""
         out = []
         for p in chunk:
             start = time.perf_counter()
@@ -245,8 +259,9 @@ def limit_columns(spec) -> dict[str, tuple[str, str]]:
 
 
 def shared_records(chunk: list[dict], found: list, keep: tuple[str, ...], wall_s: float) -> list[dict]:
-    """Records of points computed together: ``found[i]`` is point i's metrics or its exception;
-    each point gets ``wall_s`` [s] (the shared call's time divided by the points)."""
+    """Records of the points of ``chunk`` ({point_id, inputs}) computed together, keeping the metrics
+    ``keep``: ``found[i]`` is point i's metrics or its exception; each point gets ``wall_s`` [s] (the
+    shared call's time divided by the points)."""
     out = []
     for p, r in zip(chunk, found):
         failed = isinstance(r, Exception)
@@ -257,7 +272,7 @@ def shared_records(chunk: list[dict], found: list, keep: tuple[str, ...], wall_s
 
 
 def finite(name: str, value: float) -> None:
-    """Raise ParameterError unless ``value`` is a finite number."""
+    """Raise ParameterError naming ``name`` unless ``value`` is a finite number."""
     import math
     if not math.isfinite(value):
         raise ParameterError(name, value, "a finite number")

@@ -8,8 +8,9 @@ DESIGN_LAWS = ("pi", "lqr", "robust", "scheduled")  # sampled linear laws the fi
 
 
 def check_firmware(spec) -> None:
-    """The firmware is Freerun's (appendix C): modes ["freerun"], the printed law with controller pi
-    or a sampled design (discrete = Ts), known chain elements; raises ValueError."""
+    """Check the firmware options of ``spec``: the firmware is Freerun's (appendix C), so modes
+    ``["freerun"]``; the printed law with controller pi, or a sampled design (discrete = Ts [s]) of
+    pi, lqr, robust or scheduled; known chain elements. Raises ValueError."""
     from wheeliekit.sim.firmware import CHAIN_ELEMENTS
     if spec.modes != ["freerun"]:
         raise ValueError(f"firmware: the appendix-C firmware runs Freerun; modes = {spec.modes} must be [\"freerun\"]")
@@ -26,9 +27,9 @@ def check_firmware(spec) -> None:
 
 
 def firmware_run(ctx, params, sc, controller: str):
-    """The firmware's run of scenario ``sc`` on ``params``: its printed law, or the design of
-    ``controller`` (on the same chair, empty or not; once per process) run by it. Returns the
-    BalanceRun."""
+    """The firmware's run of scenario ``sc`` on the chair ``params`` (BalanceParams), for the study
+    of ``ctx`` (the chunk's Context): its printed law, or the design of ``controller`` (on the same
+    chair, empty or not; once per process) run by it. Returns the BalanceRun."""
     from wheeliekit.sim.firmware import FirmwareChain, FirmwareReading, simulate_firmware
     spec = ctx.spec
     design = None

@@ -21,7 +21,8 @@ ROBUST_KIND = "robust-K"  # the design cache's kind of robust tunings
 
 
 def robust_box(spec) -> dict:
-    """The study's robust_box (DEFAULT_BOX when it gives none): dotted parameter name → (low, high)."""
+    """The robust_box of ``spec`` (DEFAULT_BOX when it gives none): dotted parameter name →
+    (low, high), in the parameter's unit."""
     return {k: (float(lo), float(hi)) for k, (lo, hi) in (spec.robust_box or DEFAULT_BOX).items()}
 
 
@@ -49,8 +50,9 @@ def robust_design(spec, base):
 
 
 def robust_controller(spec, base):
-    """τ = −K·(φ, φ̇, θ̇) with the robust K (a StateFeedback); a failed tuning raises RuntimeError
-    (each point records why)."""
+    """τ = −K·(φ, φ̇, θ̇) with the robust K of ``spec`` tuned about parameters ``base``
+    (``robust_design``), as a StateFeedback; a failed tuning raises RuntimeError (each point records
+    why)."""
     from wheeliekit.control.state_feedback import StateFeedback
 
     r = robust_design(spec, base)

@@ -41,8 +41,8 @@ class WheelieTask(Task):
         return "robust" in spec.controllers
 
     def check_box(self, spec, base, box: dict) -> None:
-        """Every end of ``box`` (name → (low, high)) is an allowed value of its parameter
-        (ParameterError names it)."""
+        """Check that every end of ``box`` (name → (low, high)) is an allowed value of its parameter
+        when set on ``base`` for ``spec`` (``with_values``; ParameterError names it)."""
         for name, (lo, hi) in box.items():
             for v in (lo, hi):
                 self.with_values(spec, base, {name: v})

@@ -119,7 +119,9 @@ class WheelieSimulate(WheelieTask):
             raise ValueError(f"scenario = {spec.scenario!r} is not allowed; expected one of {', '.join(SCENARIOS)}")
 
     def scenario(self, spec):
-        """The simulated scenario (sensor-offset: its zero-offset base; each point sets its own δ)."""
+        """The scenario ``spec`` simulates (sensor-offset: its zero-offset base, each point sets its
+        own δ; ramp: the default slope and speed with a 0.305 m wheel radius, each point builds its
+        own)."""
         from wheeliekit.sim import rise_scenario, seed000_scenario
         if spec.scenario == RAMP_SCENARIO:
             from wheeliekit.sim.scenario import ramp_scenario
@@ -151,8 +153,9 @@ class WheelieSimulate(WheelieTask):
         return None if spec.limit is not None else BATCH_CHUNK
 
     def batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
-        """Scenario metrics of many points (inputs, extra) in one batch call; a point whose
-        parameters or controller fail comes back as its exception."""
+        """Scenario metrics of many points in one batch call, in ``ctx`` (the chunk's Context):
+        ``cases`` are the points' (inputs, extra) as ``run`` takes them. Returns one entry per case,
+        its metrics or, for a point whose parameters or controller fail, its exception."""
         if ctx.spec.scenario == SENSOR_SCENARIO:
             return self._sensor_batch(ctx, cases)
         from wheeliekit.models import compose
