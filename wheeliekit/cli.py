@@ -1394,7 +1394,12 @@ def _one_line(text: object) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: user errors exit with code 2 and one line on stderr (1 for an interrupted run)."""
+    """Entry point: user errors exit with code 2 and one line on stderr (1 for an interrupted run).
+
+    ``argv``: the arguments after the program's name (None: the process's own). Returns
+    the exit code: 0, 2 for a user or usage error, 1 for an interrupted run or an OS
+    error (a full disk, a vanished folder), each with one line on stderr, 130 when
+    aborted (Ctrl-C)."""
     command = typer.main.get_command(app)
     _finite_floats(command)
     try:

@@ -8,7 +8,13 @@ class WheeliekitError(Exception):
 
 
 class ParameterError(WheeliekitError, ValueError):
-    """A physical parameter is missing, non-physical or out of its allowed range."""
+    """A physical parameter is missing, non-physical or out of its allowed range.
+
+    ``field`` names the parameter (a dotted name such as ``user.mass``, or an option),
+    ``value`` is what was given, ``allowed`` says what is allowed, ``source`` where the
+    value came from (a file; it opens the message) and ``message``, if given, replaces
+    the text "``field`` = ``value`` is not allowed; expected ``allowed``". ``field``,
+    ``value``, ``allowed`` and ``source`` stay on the error as attributes."""
 
     def __init__(self, field: str, value: object, allowed: str, source: str | None = None,
                  message: str | None = None):
@@ -29,7 +35,11 @@ class RunInterrupted(WheeliekitError):
 
 
 class UnknownNameError(WheeliekitError, KeyError):
-    """A preset, method or other name is not one of the known choices."""
+    """A preset, method or other name is not one of the known choices.
+
+    ``kind`` says what was looked up (``"preset"``, ``"scenario"``), ``name`` what was
+    given and ``choices`` the known names, listed sorted in the message; all three stay
+    on the error as attributes."""
 
     def __init__(self, kind: str, name: str, choices: list[str]):
         self.kind, self.name, self.choices = kind, name, choices

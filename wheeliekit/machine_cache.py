@@ -48,7 +48,8 @@ def write_atomically(path: Path, data: bytes) -> None:
 
 
 def touch(path: Path) -> None:
-    """Mark a cached file as used (keeps it from eviction)."""
+    """Mark the cached file ``path`` as used: its modification time becomes now, which
+    keeps it from eviction; a missing or unwritable file is not an error."""
     try:
         os.utime(path)
     except OSError:

@@ -14,7 +14,10 @@ _PANELS = (("v", "v_ref"), ("omega", "omega_ref"), ("theta3", "theta4"), ("V1", 
 
 def balance_run_page(run: BalanceRun, title: str | None = None) -> Page:
     """The page of one closed-loop balance run: tilt, wheel speeds and voltages against time, and its
-    verdict."""
+    verdict.
+
+    ``run``: the simulated run (its samples, verdict and controller); ``title``: the
+    page's heading (None: the controller's kind and mode and the scenario's name)."""
     c = run.controller
     page = Page(title or f"{c['kind'].upper()} in {c['mode']}: scenario {run.scenario}",
                 f"{'stable' if run.stable else 'NOT stable'} ({run.reason}); max |θ3| = "
@@ -38,7 +41,13 @@ def balance_run_page(run: BalanceRun, title: str | None = None) -> Page:
 
 
 def designs_page(reproduction: pd.DataFrame, linear: dict[str, tuple[pd.DataFrame, pd.DataFrame]]) -> Page:
-    """The thesis-linear designs beside the printed ones; each derived linearisation beside eq 4.63."""
+    """The thesis-linear designs beside the printed ones; each derived linearisation beside eq 4.63.
+
+    ``reproduction``: every design entry beside its print
+    (control.balance_reproduction's thesis_linear_reproduction(), columns in its
+    COLUMNS), summarised per quantity and mode; ``linear``: {plant: (entries of A, B
+    beside eq 4.63, open-loop poles beside eqs 4.66–4.73)} as
+    linearisation_beside_printed() gives them, two tables per plant."""
     page = Page("Seed 001: linear model and controller designs beside the thesis",
                 "Designs recomputed from the printed A, B (plant thesis-linear); tolerance = fraction "
                 "of the matrix's largest printed entry")

@@ -34,7 +34,12 @@ REGION_CODES = ("FR", "SM", "sampled", "failed")
 
 
 def shown(frame: pd.DataFrame) -> pd.DataFrame:
-    """The summary with a censored value as its bound's text ("≥ 5.0 (search bound)")."""
+    """The summary with a censored value as its bound's text ("≥ 5.0 (search bound)").
+
+    ``frame``: certification summaries (one row each, columns in CERTIFICATE_COLUMNS); a
+    copy is returned in which ``alpha`` and ``region_reach_nonlinear`` become text where
+    their flag column (``alpha_censored``, ``region_censored``) says ``upper`` or
+    ``lower``."""
     out = frame.copy()
     for value, flag in CENSORED:
         if value in out and flag in out:
@@ -53,7 +58,9 @@ def _legend(page: Page) -> None:
 
 def certificate_page(run: Certification) -> Page:
     """The page of one certificate: every vertex and grid system's slowest mode and slack, the region and the
-    verdict."""
+    verdict.
+
+    ``run``: the certification (its certificate over the box, regions and summary)."""
     cert, summary = run.certificate, run.summary()
     verdict = f"certified, α = {cert.alpha:.3f} 1/s" if cert.certified else "NOT certified"
     page = Page(f"Certificate: {run.controller}{f' in {run.mode}' if run.mode else ''} ({run.plant})",
@@ -74,7 +81,11 @@ def certificate_page(run: Certification) -> Page:
 
 
 def write_certification(run: Certification, out: str | Path) -> dict:
-    """certificate.json, systems.csv (+ column dictionary) and certificate.html in ``out``."""
+    """certificate.json, systems.csv (+ column dictionary) and certificate.html in ``out``.
+
+    ``run``: the certification written (``to_dict()`` as the JSON, its certificate's
+    systems as the CSV); returns the paths as text under ``json``, ``systems_csv`` and
+    ``html``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     payload = out / "certificate.json"
@@ -85,7 +96,11 @@ def write_certification(run: Certification, out: str | Path) -> dict:
 
 
 def overview_page(frame: pd.DataFrame) -> Page:
-    """The page of every controller's certificate (α [1/s], regions, reasons) over both seeds."""
+    """The page of every controller's certificate (α [1/s], regions, reasons) over both seeds.
+
+    ``frame``: one summary row per certificate (columns in CERTIFICATE_COLUMNS, a
+    ``plant`` column of ``"wheelie"`` for seed 000); the chart shows the balance rows'
+    certified tilt [rad]."""
     page = Page("Certificates of every controller",
                 "Seed 000: the wheelie's gains over the §5.3 users; seed 001: the five controllers over "
                 "users of 60–120 kg with centre of mass 0.30–0.40 m high (plant derived-fit)")
@@ -107,7 +122,11 @@ def overview_page(frame: pd.DataFrame) -> Page:
 
 def write_overview(frame: pd.DataFrame, out: str | Path) -> dict:
     """Write the certificates overview as CSV (with its column dictionary) and HTML into ``out``; returns the
-    paths."""
+    paths.
+
+    ``frame``: one summary row per certificate (as overview_page); the files are
+    certificates.csv and certificates.html, returned as text under ``csv`` and
+    ``html``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = write_table(frame, out / "certificates.csv", CERTIFICATE_COLUMNS)

@@ -28,10 +28,14 @@ def _rounded(values, digits: int = 5) -> list:
 
 def chair_animation(points: dict, phi0: float, t, phi, theta, psi=None, frames: int = 60,
                     phase=None) -> go.Figure:
-    """The chair's side view, animated in the browser over the trajectory: ``t`` [s], ``φ``, ``θ``,
-    ``ψ`` [rad] (ψ None: the rigid body), ``phase`` (1 or 2, shown beside the time) at ``frames``
-    instants evenly spaced in sample index; ``points`` as compose_trunk(...).points [m], ``phi0``
-    [rad] the four-wheel rest angle. Returns the Plotly figure (its ``layout.meta.chair`` holds the data)."""
+    """The chair's side view, animated in the browser over the trajectory.
+
+    ``t`` [s] the sample times; ``phi`` the frame's angle φ [rad], ``theta`` the wheel's
+    angle θ [rad] and ``psi`` the trunk's angle ψ about the hip [rad] (None: the rigid
+    body), one per sample; ``phase`` (1 or 2 per sample, shown beside the time; None:
+    not shown); drawn at ``frames`` instants evenly spaced in sample index. ``points``:
+    compose_trunk(...).points [m]; ``phi0`` [rad] the four-wheel rest angle. Returns the
+    Plotly figure (its ``layout.meta.chair`` holds the data)."""
     t, phi, theta = (np.asarray(v, float) for v in (t, phi, theta))
     picks = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).round().astype(int))
     chair = {"points": {k: (float(v) if np.ndim(v) == 0 else _rounded(v, 6)) for k, v in points.items()},

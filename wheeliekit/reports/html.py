@@ -64,7 +64,12 @@ def assets_for(path: Path) -> Path:
 
 
 def write_assets(folder: str | Path, plotly_js: bool) -> Path:
-    """report.js (always) and plotly.min.js (when a page needs it) into ``folder``, each once."""
+    """report.js (always) and plotly.min.js (when ``plotly_js``) into ``folder``, each
+    once.
+
+    ``folder`` is created if missing; a file already there is rewritten only when it
+    differs (report.js by content, plotly.min.js by size). Returns ``folder`` as a
+    Path."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     own = (_STATIC / "report.js").read_bytes()
@@ -131,11 +136,15 @@ class Page:
     """An HTML report page built from charts and tables, rendered offline-complete."""
 
     title: str
+    """The page's heading and its browser title."""
     subtitle: str = ""
+    """A note under the heading ("": none)."""
     sections: list = field(default_factory=list)
+    """The sections in page order, one dict each, as the builder methods append them."""
 
     def chart(self, heading: str, figure, note: str = "") -> "Page":
-        """A Plotly figure as a section of its own, with an optional note."""
+        """A Plotly figure as a section of its own under ``heading``, with an optional
+        ``note``; returns the page."""
         spec = _spec(figure)
         self.sections.append({"kind": "chart", "heading": heading, "note": note,
                               "id": f"chart{len(self.sections)}", "spec": spec})
@@ -143,9 +152,11 @@ class Page:
 
     def table(self, heading: str, frame: pd.DataFrame, units: dict | None = None,
               note: str = "", filter_by: str | None = None, row_class: str | None = None) -> "Page":
-        """A sortable table in its own horizontally scrolling box; ``units`` maps a column to
-        (unit, meaning) for its header; ``filter_by`` names a column offered as a filter;
-        ``row_class`` a column whose value becomes each row's CSS class (e.g. a verdict)."""
+        """A sortable table of ``frame`` under ``heading`` in its own horizontally
+        scrolling box; ``units`` maps a column to (unit, meaning) for its header;
+        ``note`` is shown above it; ``filter_by`` names a column offered as a filter;
+        ``row_class`` a column whose value becomes each row's CSS class (e.g. a
+        verdict). Returns the page."""
         units = units or {}
         columns = []
         for name in frame.columns:
@@ -168,18 +179,22 @@ class Page:
         return self
 
     def links(self, heading: str, links: list[tuple[str, str]]) -> "Page":
-        """Relative links to other pages of the same report (text, href)."""
+        """Relative links to other pages of the same report under ``heading``: ``links``
+        as (text, href) pairs; returns the page."""
         self.sections.append({"kind": "links", "heading": heading, "note": "",
                               "links": [{"text": t, "href": h} for t, h in links]})
         return self
 
     def text(self, heading: str, paragraphs: list[str], note: str = "") -> "Page":
-        """Paragraphs of plain text under a heading (escaped like every label)."""
+        """``paragraphs`` of plain text under ``heading`` (escaped like every label),
+        with an optional ``note``; returns the page."""
         self.sections.append({"kind": "text", "heading": heading, "note": note, "paragraphs": paragraphs})
         return self
 
     def figures(self, heading: str, panels: list[tuple[str, object]], note: str = "") -> "Page":
-        """Charts side by side (two columns on a wide window, one on a narrow one): (caption, figure)."""
+        """Charts side by side under ``heading`` (two columns on a wide window, one on a
+        narrow one): ``panels`` as (caption, Plotly figure) pairs, an optional ``note``;
+        returns the page."""
         items = []
         for caption, figure in panels:
             spec = _spec(figure)
@@ -193,7 +208,8 @@ class Page:
         return any(s["kind"] in ("chart", "figures") for s in self.sections)
 
     def parameters(self, heading: str, values: dict, note: str = "") -> "Page":
-        """A two-column table (name, value) of ``values``, floats shown to 6 significant digits."""
+        """A two-column table (name, value) of ``values`` under ``heading``, floats
+        shown to 6 significant digits, with an optional ``note``; returns the page."""
         frame = pd.DataFrame({"name": list(values), "value": [_short(v) for v in values.values()]})
         return self.table(heading, frame, note=note)
 
@@ -207,8 +223,9 @@ class Page:
             generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
 
     def write(self, path: str | Path, assets_dir: str | Path | None = None) -> Path:
-        """Write the page and its scripts: into ``assets_dir`` if given, else the report folder's
-        assets (``report_folder``), else an ``assets/`` folder beside the page."""
+        """Write the page to ``path`` and its scripts: into ``assets_dir`` if given,
+        else the report folder's assets (``report_folder``), else an ``assets/`` folder
+        beside the page; returns ``path`` as a Path."""
         path = Path(path)
         folder = write_assets(Path(assets_dir) if assets_dir is not None else assets_for(path), self.has_charts)
         href = os.path.relpath(folder.resolve(), path.parent.resolve()).replace(os.sep, "/")

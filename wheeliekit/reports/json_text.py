@@ -8,14 +8,18 @@ import math
 
 
 def json_default(value):
-    """json.dumps default for NumPy scalars."""
+    """json.dumps default for NumPy scalars: ``value.item()`` for anything with an
+    ``item`` method; TypeError for any other ``value``."""
     if hasattr(value, "item"):
         return value.item()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def dumps(obj) -> str:
-    """JSON text with NaN/Inf as null (strict JSON)."""
+    """JSON text of ``obj`` with NaN/Inf as null (strict JSON).
+
+    Dicts, lists and tuples are cleaned item by item (tuples become lists) and NumPy
+    scalars become Python numbers first."""
     def clean(v):
         if isinstance(v, float) and not math.isfinite(v):
             return None

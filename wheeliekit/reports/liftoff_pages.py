@@ -23,7 +23,9 @@ _USER_KEYS = ("user.mass", "user.stature", "user.bmi", "user.offset", "chair.nam
 
 
 def user_and_chair(params) -> pd.DataFrame:
-    """The user and chair a lift-off was computed for (name, value, unit), and whether it is a preset."""
+    """The user and chair a lift-off was computed for: one row per quantity of
+    ``params`` (the WheelieParams solved for) that names the user, the chair or the Jc
+    reading, with columns ``quantity``, ``value``, ``unit`` and ``meaning``."""
     d = params.describe().set_index("name")
     rows = [{"quantity": k, "value": d.loc[k, "value"], "unit": d.loc[k, "unit"], "meaning": d.loc[k, "meaning"]}
             for k in _USER_KEYS if k in d.index]
@@ -47,7 +49,11 @@ def _who(params) -> str:
 
 
 def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
-    """Our lift-off numbers beside the paper's (§5.2); NaN where the solve failed."""
+    """Our lift-off numbers beside the paper's (§5.2); NaN where the solve failed.
+
+    ``result``: the lift-off solved; one row per published quantity, columns
+    ``quantity``, ``unit``, ``published``, ``published_kind``, ``ours``, ``rel_diff``
+    (ours / published − 1) and ``where``."""
     rows = []
     for key, (published, unit, where) in SEED000_LIFTOFF.items():
         ours = getattr(result, key) if result.success else float("nan")
@@ -61,7 +67,12 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
                  drawing: dict | None = None, params=None) -> Page:
     """φ, φ̇, θ, θ̇ and τ against t beside the animated chair (``drawing``:
     models.trunk.compose_trunk(...).points), the user and chair it was computed for (``params``),
-    the summary beside the paper (only for the paper's own preset users) and the coefficients used."""
+    the summary beside the paper (only for the paper's own preset users) and the coefficients used.
+
+    ``result``: the lift-off solved (a failed solve's page shows its last iterate, no
+    summary); ``title``: the page's heading, followed by who was solved for when
+    ``params`` (WheelieParams) is given; without ``params`` the summary is always
+    shown."""
     traj = result.trajectory
     compare = params is None or (is_preset(params) and params.name.startswith("agile2009"))
     if params is not None:
@@ -108,7 +119,12 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
 def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None,
                     params: dict | None = None, lean: LeanTable | None = None) -> Page:
     """Contour of τ_nf over stature × offset (Fig. 35) with the sensitivity beside the seed's;
-    ``lean`` adds τ_nf against a trunk held leaned (the trunk model's static answer)."""
+    ``lean`` adds τ_nf against a trunk held leaned (the trunk model's static answer).
+
+    ``torque_map``: τ_nf [N·m] over the grid at its BMI; ``nominal``: the nominal user's
+    lift-off torque, compared with paper Table 1 (None: no comparison); ``params``: the
+    parameters as {dotted name: value}, listed on the page, whose ``user.stature`` [m]
+    and ``user.offset`` [m] mark the nominal user on the map."""
     grid = torque_map.grid()
     fig = go.Figure(go.Contour(z=grid.to_numpy(), x=grid.columns * 100.0, y=grid.index,
                                contours=dict(showlabels=True), colorbar=dict(title="τ_nf [N·m]")))

@@ -187,7 +187,13 @@ def _sensor_offset_study(folder: Path) -> dict:
 
 def reproduce(out: str | Path, progress: Callable[[str], None] | None = None, workers: int | None = None) -> dict:
     """Recompute everything into ``out``; returns the written files. Every page shares one copy of
-    its scripts in ``out/assets``."""
+    its scripts in ``out/assets``.
+
+    ``progress`` is called with each stage's message as it starts (None: silent);
+    ``workers`` runs the Table 6.x studies and the certificates (None: their default).
+    Returns ``index`` and ``reproduction_csv`` (paths), ``rows`` (the table's length),
+    ``pages`` (every page's path), and ``stage_s`` and ``stage_cpu_s`` ({stage: wall
+    seconds}, {stage: CPU seconds})."""
     Path(out).mkdir(parents=True, exist_ok=True)
     with report_folder(out):
         return _reproduce(out, progress, workers)

@@ -19,7 +19,16 @@ _MODES = ("freerun", "indoor", "joystick")
 def row(category: str, quantity: str, seed: str, where: str, published: float, reproduced: float, unit: str,
         interpretation: str, kind: str = "value", tol: Tolerance | None = None, explanation: str = "",
         within: bool | None = None, order: tuple = ()) -> dict:
-    """One row of reproduction.csv; the verdict is computed here from the values and ``tol``."""
+    """One row of reproduction.csv; the verdict is computed here from the values and ``tol``.
+
+    ``category``: the section (as SECTION_ORDER names them); ``quantity``, ``seed``
+    (``"000"`` or ``"001"``), ``where`` (where the seed prints it), ``published`` and
+    ``reproduced`` (both in ``unit``), ``interpretation`` (the preset or plant and the
+    reading), ``kind`` (one of verdicts.KINDS), ``explanation`` (why the row may be
+    outside ``tol``), ``within`` (a verdict given, overriding the check) and ``order``
+    (the sort key inside its section, as table_order; () keeps the computed order). The
+    row's ``rel_diff`` is reproduced / published − 1 (NaN for a zero or missing
+    published or a non-finite reproduced value)."""
     finite = reproduced is not None and isinstance(reproduced, (int, float)) and math.isfinite(reproduced)
     rel = (reproduced / published - 1.0) if published not in (0, None) and finite else np.nan
     return {"category": category, "quantity": quantity, "seed": seed, "where": where,
@@ -30,7 +39,11 @@ def row(category: str, quantity: str, seed: str, where: str, published: float, r
 
 
 def table_order(table: str, controller: str, quantity: str, mode: str, condition: str, quantities) -> tuple:
-    """Thesis order of a Table 6.x cell: table, controller, quantity as printed, mode, condition."""
+    """Thesis order of a Table 6.x cell: table, controller, quantity as printed, mode, condition.
+
+    ``table`` (``"6.1"``), ``controller``, ``quantity``, ``mode`` and ``condition`` name
+    the cell; ``quantities`` lists the quantities in printed order. A name not known
+    sorts last."""
     q = list(quantities).index(quantity) if quantity in quantities else len(quantities)
     c = _CONTROLLERS.index(controller) if controller in _CONTROLLERS else len(_CONTROLLERS)
     m = _MODES.index(mode) if mode in _MODES else len(_MODES)
@@ -47,7 +60,11 @@ def ordered(rows: list[dict]) -> pd.DataFrame:
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Per seed and section: rows, within, explained, differs."""
+    """Per seed and section: rows, within, explained, differs.
+
+    ``table``: the reproduction rows (columns ``seed``, ``category``, ``verdict``); the
+    result has columns ``seed``, ``section``, ``rows`` and one per verdict, and a last
+    row for all sections."""
     counts = (table.groupby(["seed", "category"], sort=False)["verdict"].value_counts().unstack(fill_value=0)
               .reindex(columns=list(VERDICTS), fill_value=0).reset_index())
     counts.insert(2, "rows", counts[list(VERDICTS)].sum(axis=1))
@@ -57,7 +74,11 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def largest_differences(table: pd.DataFrame, explanations: dict, n: int = 5) -> pd.DataFrame:
-    """The ``n`` rows with the largest |relative difference|, each with its one-line explanation."""
+    """The ``n`` rows with the largest |relative difference|, each with its one-line explanation.
+
+    ``table``: the reproduction rows; ``explanations``: {section: text}, the ``why`` of
+    a row that has no explanation of its own. Columns ``quantity``, ``published``,
+    ``reproduced``, ``unit``, ``difference_pct`` [%], ``verdict`` and ``why``."""
     g = table.dropna(subset=["rel_diff"])
     g = g.loc[g["rel_diff"].abs().sort_values(ascending=False).index[:n]]
     return pd.DataFrame({
@@ -79,7 +100,10 @@ SHOWN_COLUMNS = {
 
 
 def index_page(table: pd.DataFrame, pages, explanations: dict) -> Page:
-    """Summary first (counts, the largest differences, links to every page), then the full table."""
+    """Summary first (counts, the largest differences, links to every page), then the full table.
+
+    ``table``: the reproduction rows, ordered; ``pages``: (text, relative href) of every
+    other page; ``explanations``: {section: what its differences come from}."""
     counts = summary(table)
     total = counts.iloc[-1]
     page = Page("wheeliekit: both studies reproduced",

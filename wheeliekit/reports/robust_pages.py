@@ -20,8 +20,13 @@ _UNITS = {"J_robust": ("N²·s", SCENARIO_COLUMNS["J_robust"]), "J_own": ("N²·
 
 
 def regret_figures(result: RobustTuningResult) -> list[tuple[str, go.Figure]]:
-    """Regret [%] over the first two box parameters, one panel per value of the third (a grid),
-    or a scatter of the first two coloured by regret (a sample or fewer parameters)."""
+    """Regret [%] against each user's own K, as (caption, figure) panels.
+
+    ``result``: the robust tuning. With one box parameter: regret against it. Otherwise
+    the first box parameter is x and the last y; with three or more, one panel per value
+    of the second (if it takes at most 6 values, else one panel of all users, regret
+    averaged). A panel is a heat map when its x × y grid is complete, else a scatter
+    coloured by regret."""
     f = result.to_frame()
     names = list(result.box)
     if len(names) == 1:
@@ -55,7 +60,15 @@ STUDY_COLUMNS = {"table": ("-", "the table of this page"), "came_from": ("-", "w
 
 def robust_tuning_page(result: RobustTuningResult, population: dict | None = None,
                        sensor: dict | None = None, studies: list[dict] | None = None) -> Page:
-    """``studies``: one row per table (STUDY_COLUMNS): where it came from and its shipped study."""
+    """The page of one K tuned over a box of users: the regret panels and the per-user
+    table.
+
+    ``result``: the robust tuning; ``population``: success rates over random users (the
+    PopulationRun's ``to_dict()``: its ``rows`` with ``success_rate`` [%]; None: no
+    table); ``sensor``: the φ-sensor offset runs (a SensorErrorStudy's ``to_dict()``:
+    ``runs``, ``tolerated_offset`` [rad] per law and ``speed_max`` [m/s]; None: no
+    section); ``studies``: one row per table (STUDY_COLUMNS): where it came from and its
+    shipped study."""
     source = {r["table"]: r for r in studies or []}
 
     def came_from(table: str) -> str:
@@ -104,7 +117,10 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
 
 def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, sensor=None,
                         studies: list[dict] | None = None) -> dict:
-    """robust_tuning.html and scenarios.csv in ``out``; returns {name: path}."""
+    """robust_tuning.html and scenarios.csv in ``out``; returns {name: path}.
+
+    ``result``, ``population``, ``sensor`` and ``studies`` as robust_tuning_page; the
+    paths are returned as text under ``page`` and ``scenarios``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "scenarios.csv"

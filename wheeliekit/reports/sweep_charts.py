@@ -18,7 +18,13 @@ def _numeric(values: pd.Series) -> pd.Series:
 
 
 def metric_chart(spec, frame: pd.DataFrame, metric: str, unit: str = "") -> tuple[str, go.Figure]:
-    """(heading, figure) of ``metric`` over the study's axes."""
+    """(heading, figure) of ``metric`` over the study's axes.
+
+    ``spec``: the study (its ``axes`` give x and, for two or more, y of a heat map);
+    ``frame``: its points (results_frame's), grouped by controller, mode and condition
+    where they vary (a heat map per group, at most MAX_HEATMAPS, or a line per group);
+    ``metric``: the column drawn, true/false as 1/0; ``unit``: shown in brackets after
+    it ("": none)."""
     keys = [c for c in ("controller", "mode", "condition") if c in frame and frame[c].nunique() > 1]
     label = f"{metric} [{unit}]" if unit else metric
     y = _numeric(frame[metric])

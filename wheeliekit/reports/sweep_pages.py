@@ -27,7 +27,11 @@ SEARCH_RANGE_COLUMNS = {
 
 
 def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, columns: dict) -> Page:
-    """A study's page: its summary table, and maps or curves of its metric over the swept axes."""
+    """A study's page: its summary table, and maps or curves of its metric over the swept axes.
+
+    ``spec``: the study; ``frame``: its points (results_frame's); ``summary``:
+    summary_frame's table (for a limits study, laid out beside the thesis); ``columns``:
+    each column → (unit, meaning) for the headers."""
     n_done = int((frame["status"] == "done").sum()) if len(frame) else 0
     page = Page(f"Study {spec.name}", f"{spec.plant} / {spec.task}; {len(frame)} points stored, "
                                       f"{n_done} done, {len(frame) - n_done} failed. {spec.description}")
@@ -85,7 +89,10 @@ def _columns(frame: pd.DataFrame, spec: StudySpec) -> dict:
 
 
 def export_study(out: str | Path) -> dict:
-    """Write results.csv, results.parquet, summary.csv and results.html into the study folder."""
+    """Write results.csv, results.parquet, summary.csv and results.html into the study folder.
+
+    ``out``: the study folder (it holds the study's store); returns the paths as text
+    under ``results_csv``, ``results_parquet``, ``summary_csv`` and ``html``."""
     out = Path(out)
     frame, spec = results_frame(out)
     columns = _columns(frame, spec)

@@ -9,7 +9,11 @@ import pandas as pd
 
 def write_table(frame: pd.DataFrame, path: str | Path, columns: dict) -> Path:
     """Write ``frame`` to CSV and Parquet, and ``<stem>.columns.csv`` with each column's unit and
-    meaning."""
+    meaning.
+
+    ``path``: the CSV's path (the Parquet file is the same stem with .parquet);
+    ``columns``: each column → (unit, meaning), blank for a column it does not name.
+    Returns ``path`` as a Path."""
     path = Path(path)
     frame.to_csv(path, index=False)
     parquet = frame.copy()

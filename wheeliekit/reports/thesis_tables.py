@@ -24,7 +24,11 @@ MODES = {
 
 
 def with_units(summary: pd.DataFrame) -> pd.DataFrame:
-    """The layout with a unit column after ``quantity`` (rad, kg or m per row)."""
+    """The layout with a unit column after ``quantity`` (rad, kg or m per row).
+
+    ``summary``: a limits table; the unit is "-" for a quantity not in QUANTITY_UNITS,
+    and a table without a ``quantity`` column, or with a ``unit`` column already, is
+    returned unchanged."""
     if "quantity" not in summary or "unit" in summary:
         return summary
     out = summary.copy()
@@ -50,7 +54,10 @@ def conditions(table: str) -> pd.DataFrame:
 
 
 def legend(table: str) -> list[tuple[str, pd.DataFrame]]:
-    """(heading, frame) tables: the columns' modes and conditions, and the rows' quantities."""
+    """(heading, frame) tables: the columns' modes and conditions, and the rows' quantities.
+
+    ``table``: the thesis table's number (``"6.1"`` … ``"6.4"``), whose conditions are
+    listed."""
     return [
         ("Legend: columns 'mode-condition' — the modes", pd.DataFrame({"mode": list(MODES), "what is controlled": list(MODES.values())})),
         (f"Legend: the conditions of Table {table} (thesis §6.1)", conditions(table)),
@@ -61,7 +68,11 @@ def legend(table: str) -> list[tuple[str, pd.DataFrame]]:
 
 def thesis_order(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows in the thesis's order: controller (PI, LQR, SMC, then ours), quantity as printed, mode
-    (Freerun, Indoor, Joystick), condition — not the order the study's points happened to finish."""
+    (Freerun, Indoor, Joystick), condition — not the order the study's points happened to finish.
+
+    ``frame``: the rows, sorted by whichever of ``controller``, ``quantity``, ``mode``
+    and ``condition`` it has (unchanged with none of them); an unknown controller,
+    quantity or mode sorts last, conditions sort as text."""
     from wheeliekit.robustness.balance_limits import CONTROLLER_ORDER
 
     ranks = {"controller": list(CONTROLLER_ORDER), "quantity": list(QUANTITY_UNITS), "mode": list(MODES)}
@@ -79,7 +90,11 @@ def thesis_order(frame: pd.DataFrame) -> pd.DataFrame:
 
 def printed_bounds(summary: pd.DataFrame, table: str) -> pd.DataFrame:
     """The layout with a printed bound as the thesis prints it ('+2000': more than 2000), not as a
-    plain number (reference: TABLE_6_4_ROBUSTNESS["kind"])."""
+    plain number (reference: TABLE_6_4_ROBUSTNESS["kind"]).
+
+    ``summary``: the limits table (columns ``controller``, ``quantity`` and
+    ``<cell> printed``); ``table``: its number; only Table ``"6.4"`` has bounds, any
+    other is returned unchanged."""
     if table != "6.4" or "controller" not in summary or "quantity" not in summary:
         return summary
     from wheeliekit import reference_seed001 as printed

@@ -37,7 +37,11 @@ def _pattern_figure(traj: pd.DataFrame) -> go.Figure:
 
 
 def trunk_summary(result: TrunkLiftoffResult, locked: TrunkLiftoffResult | None = None) -> pd.DataFrame:
-    """The numbers with the trunk moving beside the locked trunk's (NaN where a solve failed)."""
+    """The numbers with the trunk moving beside the locked trunk's (NaN where a solve failed).
+
+    ``result``: the solve with the trunk moving; ``locked``: the same lift-off with the
+    trunk locked (None: its column all NaN). Columns ``quantity``, ``unit``, ``trunk``
+    and ``locked`` (SUMMARY_COLUMNS), a last row with the ψ range used [rad]."""
     rows = [("J (motor ∫τ²)", "N²·s", "J"), ("peak motor torque", "N·m", "peak_torque"),
             ("peak hip torque", "N·m", "peak_hip_torque"), ("J_hip (the user's ∫τ_h²)", "N²·s", "J_hip"),
             ("hip work (∫τ_h·ψ̇)", "J", "hip_work"), ("peak hip torque rate", "N·m/s", "peak_hip_rate"),
@@ -60,7 +64,12 @@ def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
                        locked: TrunkLiftoffResult | None = None,
                        title: str = "User-assisted lift-off (trunk and motor)", params=None) -> Page:
     """The two-phase pattern, the animated chair, the numbers beside the locked trunk, the user and
-    chair it was computed for (``params``, WheelieParams), the limits."""
+    chair it was computed for (``params``, WheelieParams), the limits.
+
+    ``result``: the two-phase solve (a failed one's page shows its last iterate);
+    ``drawing``: the chair's points (models.trunk.compose_trunk(...).points; None: no
+    animation); ``locked``: the locked trunk's solve, beside it in the summary;
+    ``title``: the page's heading."""
     traj = result.trajectory
     limits = result.limits
     head = (f"{result.method}, N = {result.nodes} (phase 1: {result.nodes_phase1}); objective "
@@ -97,7 +106,11 @@ def trunk_liftoff_page(result: TrunkLiftoffResult, drawing: dict | None = None,
 def write_trunk_liftoff(result: TrunkLiftoffResult, out: str | Path, drawing: dict | None = None,
                         locked: TrunkLiftoffResult | None = None, params=None) -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; a failed solve writes
-    last_iterate.csv instead and removes an earlier run's trajectory (as write_liftoff)."""
+    last_iterate.csv instead and removes an earlier run's trajectory (as write_liftoff).
+
+    ``result``, ``drawing``, ``locked`` and ``params`` as trunk_liftoff_page; returns
+    the paths as text under ``trajectory_csv`` (or ``last_iterate_csv``) and
+    ``html``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     stem, other = ("trajectory", "last_iterate") if result.success else ("last_iterate", "trajectory")
@@ -111,7 +124,10 @@ def write_trunk_liftoff(result: TrunkLiftoffResult, out: str | Path, drawing: di
 
 
 def trunk_fitting_page(table: TrunkDesignTable) -> Page:
-    """Peak motor torque and effort against the hip-torque bound, per offset, beside the locked trunk."""
+    """Peak motor torque and effort against the hip-torque bound, per offset, beside the locked trunk.
+
+    ``table``: the design table (its rows per user × offset × hip bound, the motor limit
+    [N·m] and the TrunkParams swept)."""
     f = table.frame
     fig = make_subplots(rows=1, cols=2, subplot_titles=("peak motor torque [N·m]", "motor effort J [N²·s]"))
     colours = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"]
@@ -137,7 +153,10 @@ def trunk_fitting_page(table: TrunkDesignTable) -> Page:
 
 
 def write_trunk_fitting(table: TrunkDesignTable, out: str | Path) -> dict:
-    """trunk_fitting.csv (+ column dictionary) and trunk_fitting.html in ``out``."""
+    """trunk_fitting.csv (+ column dictionary) and trunk_fitting.html in ``out``.
+
+    ``table``: the design table (as trunk_fitting_page); returns the paths as text under
+    ``trunk_fitting_csv`` and ``trunk_html``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = write_table(table.frame, out / "trunk_fitting.csv", DESIGN_COLUMNS)

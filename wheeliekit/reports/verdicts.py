@@ -24,8 +24,11 @@ class Tolerance:
     abs: float | None = None
     low: float | None = None
     high: float | None = None
-    scale: str = ""  # "of max|printed|": abs is a fraction of the matrix's largest printed entry
-    test: str = ""  # the test that asserts it ("" : the report's own, no test judges the row)
+    scale: str = ""
+    """``"of max|printed|"``: ``abs`` is a fraction of the matrix's largest printed
+    entry ("": an unscaled ``abs``)."""
+    test: str = ""
+    """The test that asserts it ("": the report's own, no test judges the row)."""
 
     def text(self, unit: str = "") -> str:
         """The tolerance as the reproduction table shows it: a range, ±a share of max|printed|, ±a
@@ -86,13 +89,18 @@ POLES = Tolerance(rel=0.05)
 
 
 def design_tolerance(fraction: float) -> Tolerance:
-    """A seed 001 design entry's tolerance (control.balance_reproduction.TOLERANCES)."""
+    """A seed 001 design entry's tolerance (control.balance_reproduction.TOLERANCES):
+    ``fraction`` of the matrix's largest printed entry."""
     return Tolerance(abs=fraction, scale="of max|printed|", test="tests/control/test_balance_designs.py")
 
 
 def verdict(published: float, ours: float, kind: str, tol: Tolerance | None, explanation: str = "",
             within: bool | None = None) -> str:
-    """within / explained / differs; ``within`` overrides the check (a design entry's own verdict)."""
+    """within / explained / differs; ``within`` overrides the check (a design entry's own verdict).
+
+    ``ours`` is judged against ``published`` by ``tol`` as Tolerance.holds does for
+    ``kind`` (no ``tol``: never within); a row that is not within is explained when
+    ``explanation`` is given."""
     ok = within if within is not None else (tol is not None and tol.holds(published, ours, kind))
     if ok:
         return "within"

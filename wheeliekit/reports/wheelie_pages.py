@@ -80,8 +80,11 @@ def _nominal_figures(run: FamilyRun, drawing: dict, phi0: float) -> list:
 
 def families_page(run: FamilyRun, title: str = "Closed-loop wheelie, seed 000 scenario",
                   drawing: dict | None = None, phi0: float | None = None) -> Page:
-    """The nominal case animated (``drawing``: models.trunk.compose_trunk(...).points, ``phi0`` its
-    initial angle), one figure per family (φ, θ̇, τ against t, nominal bold) and the summary table."""
+    """The nominal case animated (``drawing``: models.trunk.compose_trunk(...).points,
+    ``phi0`` its initial angle [rad]; both needed), one figure per family (φ, θ̇, τ
+    against t, nominal bold) and the summary table.
+
+    ``run``: the family cases' summary and series; ``title``: the page's heading."""
     families = list(dict.fromkeys(run.summary["family"]))
     controller = run.controller
     gains = ", ".join(f"{k:.5g}" for k in controller.get("K", []))

@@ -23,11 +23,14 @@ def prepare_dir(out: str | Path) -> Path:
 
 
 def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None, params=None) -> dict:
-    """trajectory.csv (+ column dictionary) and liftoff.html in ``out``; returns the paths. A failed
-    solve writes last_iterate.csv instead, and a solution and a last iterate never sit side by side:
-    the other name's files from an earlier run in ``out`` are removed. ``drawing``: the chair's
-    points (models.trunk.compose_trunk(...).points) for the animation; ``params``: the user and chair
-    solved for, listed on the page (a user other than the paper's is not compared with the paper)."""
+    """trajectory.csv (+ column dictionary) and liftoff.html in ``out`` for the lift-off
+    ``result``; returns the paths (``trajectory_csv`` or ``last_iterate_csv``, and
+    ``html``). A failed solve writes last_iterate.csv instead, and a solution and a last
+    iterate never sit side by side: the other name's files from an earlier run in
+    ``out`` are removed. ``drawing``: the chair's points
+    (models.trunk.compose_trunk(...).points) for the animation; ``params``: the user and
+    chair solved for, listed on the page (a user other than the paper's is not compared
+    with the paper)."""
     from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS
     from wheeliekit.reports.liftoff_pages import liftoff_page
 
@@ -45,7 +48,10 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
 def write_curb(result, out: str | Path) -> dict:
     """curb_trajectory.csv (+ column dictionary, ocp.curb.CURB_TRAJECTORY_COLUMNS) in ``out``, or
     curb_last_iterate.csv for a failed solve (the other name's files from an earlier run removed);
-    returns the path."""
+    returns the path.
+
+    ``result``: the curb solve (its ``success`` and ``trajectory``); the path is
+    returned as text under ``curb_trajectory_csv`` or ``curb_last_iterate_csv``."""
     from wheeliekit.ocp.curb import CURB_TRAJECTORY_COLUMNS
 
     out = prepare_dir(out)
@@ -60,7 +66,10 @@ def write_curb(result, out: str | Path) -> dict:
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
                      params: dict | None = None, lean: LeanTable | None = None) -> dict:
     """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``; with
-    ``lean`` also trunk_lean.csv (τ_nf with the trunk held leaned) and its section on the page."""
+    ``lean`` also trunk_lean.csv (τ_nf with the trunk held leaned) and its section on the page.
+
+    ``torque_map``, ``nominal`` and ``params`` as liftoff_pages.torque_map_page; returns
+    the paths as text under ``map_csv``, ``lean_csv`` (with ``lean``) and ``html``."""
     from wheeliekit.models.liftoff_torque import MAP_COLUMNS
     from wheeliekit.reports.liftoff_pages import torque_map_page
     from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS
@@ -77,7 +86,10 @@ def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | P
 def write_family_run(run: FamilyRun, out: str | Path, drawing: dict | None = None,
                      phi0: float | None = None) -> dict:
     """summary.csv, series.csv (each with a column dictionary) and wheelie.html in ``out``;
-    ``drawing`` and ``phi0`` (the nominal chair's points and initial angle) animate its nominal case."""
+    ``drawing`` and ``phi0`` (the nominal chair's points and initial angle) animate its nominal case.
+
+    ``run``: the family cases' summary and series; returns the paths as text under
+    ``summary_csv``, ``series_csv`` and ``html``."""
     from wheeliekit.reports.wheelie_pages import families_page
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
     from wheeliekit.sim.hybrid import SERIES_COLUMNS
@@ -92,7 +104,10 @@ def write_family_run(run: FamilyRun, out: str | Path, drawing: dict | None = Non
 
 
 def write_balance_run(run: BalanceRun, out: str | Path) -> dict:
-    """balance.csv (+ column dictionary) and balance.html in ``out``."""
+    """balance.csv (+ column dictionary) and balance.html in ``out``.
+
+    ``run``: the closed-loop balance run; returns the paths as text under ``series_csv``
+    and ``html``."""
     from wheeliekit.reports.balance_pages import balance_run_page
     from wheeliekit.sim.balance import BALANCE_COLUMNS
 
@@ -103,7 +118,11 @@ def write_balance_run(run: BalanceRun, out: str | Path) -> dict:
 
 
 def write_designs(reproduction, linear: dict, out: str | Path) -> dict:
-    """designs.csv (+ column dictionary), linearisation CSVs and designs.html in ``out``."""
+    """designs.csv (+ column dictionary), linearisation CSVs and designs.html in ``out``.
+
+    ``reproduction`` and ``linear`` as balance_pages.designs_page; each plant of
+    ``linear`` writes ``linear_<plant>.csv`` and ``poles_<plant>.csv``. Returns the
+    paths as text under ``designs_csv`` and ``html``."""
     from wheeliekit.control.balance_reproduction import COLUMNS
     from wheeliekit.reports.balance_pages import designs_page
 
