@@ -1,0 +1,2 @@
+"""Raw chair measurements (load cell, plumb lines, oscillation periods) → parameters with standard
+uncertainties (seed 000 §3.3)."""
