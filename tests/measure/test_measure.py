@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from wheeliekit.cli import main
-from wheeliekit.measure.chair import measure, template
+from wheeliekit.measure.chair import measure
 from wheeliekit.measure.fits import fit_centre_of_mass, fit_inertia, fit_masses, period, small_angle_inertia
 from wheeliekit.measure.spec import CentreOfMass, InertiaExperiment, Masses, Measurements
 from wheeliekit.params import load_params
