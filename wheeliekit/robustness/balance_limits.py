@@ -51,13 +51,18 @@ class BalanceCriterion:
     """Stable: no fall, finite, settled at the end (|θ̇3| small; θ3 itself may settle off zero
     when the user leans — §5.1's Indoor does exactly that), not locked in saturation."""
 
-    final_theta3: float | None = None  # rad; None: any settled angle (a leaning user)
-    final_rate: float = 0.05  # rad/s
-    saturation_lock: float = 0.9  # share of the last second saturated that counts as locked
-    t_final: float = 10.0  # s
+    final_theta3: float | None = None
+    """Bound on |θ3| at the end [rad]; None: any settled angle (a leaning user)."""
+    final_rate: float = 0.05
+    """Bound on |θ̇3| at the end [rad/s]."""
+    saturation_lock: float = 0.9
+    """Share of the last second saturated that counts as locked [-]."""
+    t_final: float = 10.0
+    """Duration of each run [s]."""
 
     def judge(self, res: BatchResult) -> tuple[np.ndarray, np.ndarray]:
-        """(stable, reason) per point; reasons: fall, divergence, saturation lock, no convergence."""
+        """(stable, reason) per point of the batch run ``res``; the reason is the first that applies
+        of divergence, fall, saturation lock and no convergence, else ok."""
         reason = np.full(res.fell.shape, "ok", dtype=object)
         settled = np.abs(res.final[2]) < self.final_rate
         if self.final_theta3 is not None:
@@ -70,7 +75,11 @@ class BalanceCriterion:
 
 
 def batch_inputs(params: BalanceParams, mode: str, cases: list[dict]):
-    """Batch inputs for cases {param: value, theta4, alpha4, theta3_0, v0, w0, v_ref, w_ref}."""
+    """Batch inputs for ``cases`` {param: value, theta4, alpha4, theta3_0, v0, w0, v_ref, w_ref}: any
+    BalanceParams field overrides the chair ``params``; the user's leans theta4, alpha4 [rad], the
+    initial tilt theta3_0 [rad], speed v0 [m/s] and yaw rate w0 [rad/s], the references v_ref [m/s]
+    and w_ref [rad/s] (0 when absent) as ``mode`` ("freerun", "indoor", "joystick") takes them.
+    Returns (params, x0, w, r) as ``sim.batch.simulate_batch`` takes them, one column per case."""
     n = len(cases)
     base = np.array(to_vector(params), float)
     P = np.tile(base[:, None], (1, n))
@@ -93,7 +102,15 @@ def batch_inputs(params: BalanceParams, mode: str, cases: list[dict]):
 def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict], searched: list[str],
                  brackets: list[tuple[float, float]], tol: float, criterion: BalanceCriterion,
                  options: BatchOptions | None = None, noise_sigma=None, seed: int = 0):
-    """Largest stable value of ``searched[k]`` in ``brackets[k]`` for each case, all in lock-step."""
+    """Largest stable value of ``searched[k]`` in ``brackets[k]`` for each case, all in lock-step.
+
+    ``controller`` in ``mode`` on the chair ``params``; case k sets ``fixed[k]`` and the searched value
+    (keys of ``batch_inputs``; the values in their units); ``tol``: the bisection's tolerance, shared
+    by every case (the searched values' unit); ``criterion``: what is stable (its t_final [s] the
+    runs' length); ``options``: the batch simulator's; ``noise_sigma``, ``seed``: a discrete law's
+    sensor noise (per state) and its seed. Returns (limit, reason) per case: the limit (the
+    bracket's top if stable there, NaN if unstable at its bottom) and why the next value fails
+    (AT_TOP, AT_BOTTOM or the criterion's reason)."""
     lo = np.array([b[0] for b in brackets], float)
     hi = np.array([b[1] for b in brackets], float)
 
@@ -156,7 +173,13 @@ def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=N
                criterion: BalanceCriterion | None = None, noise_sigma=None, seed: int = 0,
                options: BatchOptions | None = None, certify: bool = True) -> list[dict]:
     """Rows (simulated limit beside the printed value and, with ``certify``, the certified one) of
-    one controller × mode of Table 6.1–6.3 or 6.4; ``cells`` restricts to some (condition, quantity)."""
+    one controller × mode of Table 6.1–6.3 or 6.4; ``cells`` restricts to some (condition, quantity).
+
+    ``table``: "6.4" (parametric robustness) or "6.1"–"6.3" (operating limits; ``mode``, one of
+    freerun, indoor, joystick, decides which); ``controller``: the law on the chair ``params``;
+    ``criterion``: what is stable (default BalanceCriterion()); ``noise_sigma``, ``seed``: a discrete
+    law's sensor noise (per state) and its seed; ``options``: the batch simulator's. Returns one
+    dict per cell, the columns of LIMIT_COLUMNS (limits in rad, kg or m)."""
     criterion = criterion or BalanceCriterion()
     cases = [c for c in limit_cases(table, mode) if cells is None or (c["condition"], c["quantity"]) in cells]
     if not cases:
@@ -185,7 +208,10 @@ def limit_rows(table: str, controller, mode: str, params: BalanceParams, cells=N
 def search_ranges(table: str, params: BalanceParams) -> pd.DataFrame:
     """Per quantity: the simulated search (bracket, tolerance), the certified one and the range the
     parameter is allowed (BalanceParams); for Tables 6.1–6.3 the certified tilt's range is the
-    largest tilt box of the nonlinear region's Jacobians, and the chair falls at 0.5 rad."""
+    largest tilt box of the nonlinear region's Jacobians, and the chair falls at 0.5 rad.
+
+    ``table``: "6.4" or one of "6.1"–"6.3" (every mode's quantities); ``params``: the chair whose
+    values start Table 6.4's certified searches. Returns one row per quantity (rad, kg or m)."""
     from wheeliekit.robustness.balance_regions import FALL, LDI_BOXES
     from wheeliekit.robustness.certificates import LIMIT_TOL
     from wheeliekit.robustness.certified_limits import allowed_range, certified_search
@@ -230,7 +256,8 @@ LAYOUT_VALUES = ("limit", "certified", "printed", "diff")
 def thesis_layout(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows controller × quantity, columns mode-condition (ours, certified, printed, diff), like the
     thesis; controllers in the order pi, lqr, smc, dsmc, robust, scheduled. A censored value is its
-    bound's text ("≥ 3.0 (search bound)"), never a plain number."""
+    bound's text ("≥ 3.0 (search bound)"), never a plain number. ``frame``: rows of ``limit_rows``
+    (LIMIT_COLUMNS) of any controllers and modes."""
     values = [v for v in LAYOUT_VALUES if v in frame]
     frame = shown(frame).assign(column=frame["mode"] + "-" + frame["condition"])
     for v in values:

@@ -81,7 +81,8 @@ REGION_CODES = {DISCRETE: "sampled", SAMPLED: "sampled", FREE_ROLLING: "FR", SLI
 
 
 def region_code(status: str) -> str:
-    """The short code of why a region is missing (FR, SM, sampled; anything else: failed)."""
+    """The short code of why a region is missing, from a RegionCertificate's ``status`` (FR, SM,
+    sampled; anything else: failed)."""
     return REGION_CODES.get(status, "failed")
 
 
@@ -98,9 +99,11 @@ def _refusal(controller, loops) -> RegionCertificate | None:
 
 def region_of_attraction(controller, base: BalanceParams, box: dict | None = None, points: int = 3,
                          at_least: float | None = None) -> RegionCertificate:
-    """Linearised chair: invariant ellipsoid under ±u_max (V) for every chair of ``box`` (default:
-    the nominal chair); ``reach`` is the largest certified initial tilt (rad). With ``at_least``
-    (rad), only whether that tilt is certified (one LMI solve)."""
+    """Linearised chair: invariant ellipsoid under ±u_max (V) of the law ``controller`` for every chair
+    of ``box`` ({name: (low, high)} of BalanceParams fields about the chair ``base``, on a grid of
+    ``points`` values per parameter; default: ``base`` alone), keeping |θ3| ≤ FALL; ``reach`` is the
+    largest certified initial tilt (rad). With ``at_least`` (rad), only whether that tilt is
+    certified (one LMI solve). Returns a RegionCertificate (a refusal for the laws not covered)."""
     names = list(box or {})
     grid = box_points(box, points)[1] if box else [()]
     loops = _linear_loops(controller, [base.model_copy(update=dict(zip(names, map(float, g)))) for g in grid])
@@ -131,8 +134,10 @@ def _ldi_loops(controller, params: BalanceParams, tilt: float, rate: float, spee
 
 
 def nonlinear_region(controller, params: BalanceParams, at_least: float | None = None) -> RegionCertificate:
-    """Nonlinear chair without rolling resistance: the best invariant ellipsoid over LDI_BOXES; its
-    ``reach`` is the largest certified initial tilt (rad)."""
+    """Nonlinear chair ``params`` without rolling resistance under ``controller``: the best invariant
+    ellipsoid over LDI_BOXES; its ``reach`` is the largest certified initial tilt (rad), censored
+    "upper" when within AT_BOUND of its state box's tilt. With ``at_least`` (rad), the first box whose
+    ellipsoid holds that tilt. Returns a RegionCertificate (a refusal for the laws not covered)."""
     quiet = params.model_copy(update={"f_R": 0.0})
     refused = _refusal(controller, _linear_loops(controller, [quiet]))
     if refused is not None:

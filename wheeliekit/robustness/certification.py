@@ -46,14 +46,23 @@ class Certification:
     box), as the CLI and reports show them."""
 
     plant: str
+    """The model: derived, derived-fit (seed 001) or wheelie (seed 000)."""
     controller: str
+    """The law's name (pi, lqr, smc, …; the wheelie's gains: paper, lqr, tuned)."""
     mode: str | None
+    """The operating mode (seed 001); None for the wheelie."""
     certificate: Certificate
+    """The common-Lyapunov certificate over the box (a DiscreteCertificate for a sampled law)."""
     region_nominal: RegionCertificate | None = None
+    """The linearised region of attraction under the input bound, nominal chair or user; None: not asked."""
     region_box: RegionCertificate | None = None
-    region_nonlinear: RegionCertificate | None = None  # the nonlinear chair, nominal user
-    input_bound: float | None = None  # V (balance) or N·m (wheelie)
+    """The same for every chair or user of the box; None: not asked."""
+    region_nonlinear: RegionCertificate | None = None
+    """The nonlinear chair (or phase 2) without rolling resistance, nominal user; None: not asked."""
+    input_bound: float | None = None
+    """The saturation the regions respect: V (balance) or N·m (wheelie)."""
     meta: dict = field(default_factory=dict)
+    """Further facts of the run (a sampled law's Ts [s], the wheelie's K), merged into ``to_dict``."""
 
     def summary(self) -> dict:
         """One row of the certification table (CERTIFICATE_COLUMNS): the certificate's decay rate [1/s]
@@ -92,7 +101,12 @@ class Certification:
 def certify_balance(controller: str, mode: str, plant: str = "derived", box: dict | None = None,
                     points: int = 4, region: bool = True, Ts: float | None = None) -> Certification:
     """Seed 001: certificate of one designed controller over ``box`` (kg, m), and its ±24 V region;
-    a sampled law (Ts [s], or the discrete sliding mode) gets the discrete certificate, no region."""
+    a sampled law (Ts [s], or the discrete sliding mode) gets the discrete certificate, no region.
+
+    ``controller`` in ``mode``, designed for and run on ``plant`` (derived or derived-fit); ``box``:
+    {BalanceParams field: (low, high)}, default BALANCE_BOX; ``points``: grid values per parameter (at
+    most 3 for the box's region); ``region``: also the regions of attraction (nominal, box,
+    nonlinear). Returns a Certification."""
     from wheeliekit.control.balance_designs import design_balance, plant_params
     from wheeliekit.params.balance import BalanceParams
     from wheeliekit.params.validation import validated
@@ -120,7 +134,12 @@ def certify_balance(controller: str, mode: str, plant: str = "derived", box: dic
 
 def certify_wheelie(gains: str = "paper", box: dict | None = None, points: int = 4,
                     torque_max: float = 100.0, region: bool = True) -> Certification:
-    """Seed 000: certificate of the wheelie's gains over a box of users, and the torque-bounded region."""
+    """Seed 000: certificate of the wheelie's gains over a box of users, and the torque-bounded region.
+
+    ``gains``: paper, lqr or tuned (WHEELIE_GAINS); ``box``: {dotted parameter: (low, high)} (kg, m),
+    default WHEELIE_BOX; ``points``: grid values per parameter; ``torque_max``: the regions' torque
+    bound [N·m]; ``region``: also the regions of attraction (nominal, box, nonlinear). Returns a
+    Certification."""
     from wheeliekit.models import compose
     from wheeliekit.params import preset
     from wheeliekit.robustness.wheelie_certificates import (WHEELIE_BOX, certify_wheelie_box,
@@ -152,7 +171,8 @@ def _overview_row(job: tuple) -> dict:
 
 def overview(points: int = 3, workers: int | None = None) -> pd.DataFrame:
     """Every controller of both seeds over its default box: the table of the reports (rows computed
-    on ``workers`` processes; default: the machine's cores)."""
+    on ``workers`` processes; default: the machine's cores), with ``points`` grid values per
+    parameter; the balance laws on derived-fit. Returns one ``Certification.summary`` row per law."""
     from concurrent.futures import ProcessPoolExecutor
 
     jobs = [("wheelie", g, None, points) for g in ("paper", "lqr")]

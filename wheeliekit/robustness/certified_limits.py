@@ -60,7 +60,8 @@ CERTIFIED_BY = {  # code → meaning: the legend of the certified_by column
 
 
 def allowed_range(name: str) -> tuple[float, float]:
-    """The range BalanceParams allows for a parameter (its validation bounds)."""
+    """The range BalanceParams allows for the parameter ``name`` (its validation bounds, a strict one
+    taken as the end): (low, high) in its unit, ±inf where unbounded."""
     low, high = -math.inf, math.inf
     for bound in BalanceParams.model_fields[name].metadata:
         low = getattr(bound, "ge", getattr(bound, "gt", low))
@@ -70,7 +71,8 @@ def allowed_range(name: str) -> tuple[float, float]:
 
 def certified_search(params: BalanceParams, name: str, bracket: tuple[float, float]) -> tuple[float, float]:
     """Where a Table 6.4 certificate is searched: [nominal, the simulated bracket's top], cut to
-    the parameter's allowed range."""
+    the parameter's allowed range; nominal is the value of ``name`` in ``params``, ``bracket`` the
+    simulated (low, high). Returns (start, end) in the parameter's unit."""
     return float(getattr(params, name)), min(float(bracket[1]), allowed_range(name)[1])
 
 
@@ -139,7 +141,11 @@ def _tilt(controller, params: BalanceParams) -> dict:
 def certified_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
                    searched: str, bracket: tuple[float, float], memo: dict | None = None) -> dict:
     """{certified (the cell's unit), certified_by (a CERTIFIED_BY code), certified_censored}; ``memo``
-    shares work between the cells of one controller × mode."""
+    shares work between the cells of one controller × mode.
+
+    ``table``: "6.4" or one of "6.1"–"6.3"; ``controller`` on the chair ``params``; ``quantity`` and
+    ``condition``: the cell (balance_limits.limit_cases); ``searched``: the BalanceParams field or
+    initial value the simulation searches; ``bracket``: its simulated (low, high), in its unit."""
     memo = {} if memo is None else memo
     if getattr(controller, "Ts", None) is not None:  # sampled laws: robustness.discrete_lyapunov
         return _sampled(table, controller, params, quantity, condition, searched, bracket, memo)

@@ -37,7 +37,9 @@ SAMPLED_LOCAL = "common P, AᵀPA − P ≺ 0, over [nominal, value] (sampled lo
 
 
 def sampled_closed_loop(controller, params: BalanceParams) -> np.ndarray:
-    """The sampled closed loop in (v, ω, θ̇3, θ3, ξ) at upright rest, unsaturated (one period)."""
+    """The sampled closed loop in (v, ω, θ̇3, θ3, ξ) at upright rest, unsaturated (one period): the
+    ZOH of ``params``' chair linearised at upright, closed by the sampled law ``controller`` (its
+    period Ts [s]; a mass-scheduled law's gains at the chair's m4). Returns Aᵢ, (4 + nξ) × (4 + nξ)."""
     law = law_for(controller, params)
     Ts = law.Ts
     Phi, Gam = zoh(*linear_model(params), Ts)
@@ -48,7 +50,8 @@ def sampled_closed_loop(controller, params: BalanceParams) -> np.ndarray:
 
 
 def discrete_lyapunov_holds(P, systems, radius: float, tol: float = 0.0) -> bool:
-    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ tol."""
+    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ ``tol``·I (its largest
+    eigenvalue at most ``tol``), Aᵢ the ``systems`` (n × n) and ρ = ``radius``, the decay per period [-]."""
     if np.linalg.eigvalsh(P).min() <= 0:
         return False
     return all(np.linalg.eigvalsh(A.T @ P @ A - radius ** 2 * P).max() <= tol for A in systems)
@@ -112,9 +115,12 @@ class DiscreteCertificate(Certificate):
     """A common quadratic Lyapunov function of a sampled loop over a box: ‖x̂[k]‖_P ≤ ρᵏ‖x̂[0]‖_P.
     ``alpha`` = −ln ρ / Ts [1/s]; ``worst_grid_eigenvalue`` = ln max|λ| / Ts [1/s] over the grid."""
 
-    Ts: float = 0.0  # s
-    radius: float = float("nan")  # certified decay per period; NaN if none
-    worst_grid_radius: float = float("nan")  # largest |λ| over the grid
+    Ts: float = 0.0
+    """The law's sampling period [s]."""
+    radius: float = float("nan")
+    """Certified decay per period ρ [-]; NaN if none."""
+    worst_grid_radius: float = float("nan")
+    """Largest |λ| over the grid (its spectral radius) [-], shared equilibria excluded."""
 
     def system_table(self) -> pd.DataFrame:
         """Per system: its parameters, vertex or grid, slowest mode as a rate ln max|λ| / Ts [1/s],
@@ -131,7 +137,8 @@ class DiscreteCertificate(Certificate):
         return pd.DataFrame(rows)
 
     def verify(self, tol: float = 0.0) -> bool:
-        """Independent check in NumPy: P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ 0."""
+        """Independent check in NumPy: certified, P ≻ 0 and every AᵢᵀPAᵢ − ρ²P ≼ 0, up to ``tol`` on
+        its largest eigenvalue."""
         return self.certified and discrete_lyapunov_holds(self.P, self.systems, self.radius, tol)
 
     def to_dict(self) -> dict:
@@ -144,8 +151,11 @@ class DiscreteCertificate(Certificate):
 
 def certify_systems_discrete(system, box: dict, Ts: float, points: int = 5, iterations: int = 10,
                              radius_min: float | None = None) -> DiscreteCertificate:
-    """Common discrete Lyapunov certificate over ``box``; ``system(values)`` is the sampled loop there.
-    The radius is bisected between the grid's spectral radius (or ``radius_min``) and 1."""
+    """Common discrete Lyapunov certificate over ``box`` ({name: (low, high)}, the parameters' units);
+    ``system(values)`` is the sampled loop there, of period ``Ts`` [s]. ``points``: grid values per
+    parameter (the corners are among them); ``iterations``: bisections of the radius (0: is there any P
+    with ρ just below 1), between the grid's spectral radius (or ``radius_min`` [-], if larger) and 1.
+    Returns a DiscreteCertificate."""
     names = list(box)
     corners, grid = box_points(box, points)
     vertices = [system(dict(zip(names, map(float, v)))) for v in corners]
@@ -182,7 +192,10 @@ def certify_systems_discrete(system, box: dict, Ts: float, points: int = 5, iter
 
 def certify_box_discrete(controller, base: BalanceParams, box: dict[str, tuple[float, float]],
                          points: int = 5, iterations: int = 10) -> DiscreteCertificate:
-    """Common discrete Lyapunov certificate of a sampled law over ``box`` (kg, m)."""
+    """Common discrete Lyapunov certificate of the sampled law ``controller`` (its period Ts) over
+    ``box`` ({name: (low, high)} of BalanceParams fields, e.g. kg, m) about the chair ``base``;
+    ``points``: grid values per parameter; ``iterations``: bisections of the radius. Returns a
+    DiscreteCertificate."""
     def system(values):
         return sampled_closed_loop(controller, base.model_copy(update=values))
     return certify_systems_discrete(system, box, controller.Ts, points, iterations)
@@ -190,8 +203,10 @@ def certify_box_discrete(controller, base: BalanceParams, box: dict[str, tuple[f
 
 def certified_parameter_limit_discrete(controller, base: BalanceParams, name: str, end: float,
                                        tol: float, points: int = 6) -> float:
-    """Largest b with one P certifying the sampled loop for every value of ``name`` in
-    [nominal, b] (decay radius below 1), searched up to ``end``; NaN if not even a small interval."""
+    """Largest b with one P certifying the sampled loop of ``controller`` for every value of ``name``
+    in [nominal, b] (nominal: its value in ``base``; decay radius below 1), searched up to ``end`` by
+    bisection to ``tol`` (both in the parameter's unit) on a grid of ``points`` values; NaN if not even
+    a small interval."""
     start = float(getattr(base, name))
     return certified_interval_end(lambda box: certify_box_discrete(controller, base, box, points, 0),
                                   name, start, end, tol)
@@ -199,7 +214,13 @@ def certified_parameter_limit_discrete(controller, base: BalanceParams, name: st
 
 def sampled_cell(table: str, controller, params: BalanceParams, quantity: str, condition: str,
                  searched: str, bracket: tuple[float, float], tol: float) -> tuple[float, str]:
-    """A limit table's cell for a sampled law: (certified value, how — or why not covered)."""
+    """A limit table's cell for a sampled law: (certified value, how — or why not covered).
+
+    ``table``: "6.1"–"6.3" or "6.4"; ``controller``: the sampled law; ``params``: the chair;
+    ``quantity`` and ``condition``: the cell (balance_limits.limit_cases); ``searched``: the parameter
+    (Table 6.4); ``bracket``: its simulated (low, high), searched up to high; ``tol``: the bisection's
+    tolerance (the parameter's unit). Only Table 6.4's cells are certified (SAMPLED_LOCAL); the
+    others are NaN, with why."""
     if table == "6.4":
         value = certified_parameter_limit_discrete(controller, params, searched, bracket[1], tol)
         how = SAMPLED_LOCAL

@@ -59,7 +59,11 @@ def _tilt(theta: float) -> BalanceScenario:
 
 def limits(run_at, base: BalanceParams) -> dict:
     """{wobble, tilt_limit, mass_limit} of ``run_at(params, scenario) → (held, run)``; NaN where
-    even the bracket's low end fails; a limit at the bracket's top is reported as that top."""
+    even the bracket's low end fails; a limit at the bracket's top is reported as that top.
+
+    ``base``: the chair; the wobble [rad] is the largest |θ3| over the last 2 s from WOBBLE_TILT (NaN
+    if that run is not held), the tilt limit [rad] the largest initial θ3 in TILT_BRACKET held, the
+    mass limit [kg] the largest user mass m4, from ``base``'s to MASS_HIGH, held from MASS_TILT."""
     held, run = run_at(base, _tilt(WOBBLE_TILT))
     f = run.frame
     wobble = float(f.loc[f["t"] >= f["t"].iloc[-1] - 2.0, "theta3"].abs().max())
@@ -116,7 +120,8 @@ def chain_variants() -> list[tuple[str, FirmwareChain]]:
 
 def chain_costs(plant: str = "derived-fit", Ts: float = 0.02, variants=None) -> pd.DataFrame:
     """Tilt and mass limits of the Freerun PI designed for ``plant``: ideal continuous, sampled,
-    and through the firmware's chain (``variants``: (label, FirmwareChain), default all)."""
+    and through the firmware's chain (``variants``: (label, FirmwareChain), default all), the sampled
+    law's period ``Ts`` [s]. Returns one row per variant, the columns of COST_COLUMNS."""
     base = plant_params(plant)
     continuous = design_balance("pi", "freerun", plant)
     sampled = design_balance("pi", "freerun", plant, Ts)
@@ -140,7 +145,10 @@ VERDICT_COLUMNS = {"plant": ("-", "simulated chair, empty (m4 = 0) as tested"),
 
 
 def printed_verdicts(plants=("derived", "derived-fit"), theta3_0: float = 0.02) -> pd.DataFrame:
-    """The printed firmware on each empty chair from a small tilt: every reading × wiring × chain."""
+    """The printed firmware on each empty chair from a small tilt: every reading × wiring × chain.
+
+    ``plants``: the plant names (derived, derived-fit), each run empty (m4 = 0); ``theta3_0``: the
+    initial chassis tilt [rad]. Returns one row per run, the columns of VERDICT_COLUMNS."""
     rows = []
     for plant in plants:
         chair = empty_chair(plant_params(plant))
@@ -155,7 +163,8 @@ def printed_verdicts(plants=("derived", "derived-fit"), theta3_0: float = 0.02) 
 
 
 def eq_7_design_on(params: BalanceParams, Ts: float = 0.02):
-    """The printed prototype gains (eqs 7.1–7.2) as the sampled Freerun PI they were designed as."""
+    """The printed prototype gains (eqs 7.1–7.2) as the sampled Freerun PI they were designed as,
+    of period ``Ts`` [s]. ``params`` is not used: the printed gains are the same for every chair."""
     from wheeliekit import reference_seed001 as printed
     from wheeliekit.control.design import LinearController
     from wheeliekit.control.modes import mode

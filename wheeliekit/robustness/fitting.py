@@ -58,17 +58,24 @@ RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": 
 @dataclass(frozen=True)
 class FittingTable:
     """The fitting design table: one row per user × offset with each criterion, the offset ranges that fit,
-    the motor limit [N·m], the margin [m] and the minimum rearward tipping angle [°] (None: not a
-    criterion)."""
+    and the criteria's limits (None: not a criterion)."""
 
     frame: pd.DataFrame = field(repr=False)
+    """One row per user × offset (FITTING_COLUMNS)."""
     ranges: pd.DataFrame = field(repr=False)
+    """One row per user: the offsets meeting all criteria (RANGE_COLUMNS)."""
     torque_max: float
+    """The motor's limit [N·m]."""
     margin: float
+    """The required static rearward margin [m]."""
     min_rear_stability: float | None = None
-    min_ramp: float | None = None  # deg
-    min_curb: float | None = None  # m
-    approach_distance: float = 0.3  # m, the casters' leading point to the curb face at the start
+    """The minimum rearward tipping angle [°]; None: not a criterion."""
+    min_ramp: float | None = None
+    """The ramp the wheelie must hold both ways [°]; None: not a criterion."""
+    min_curb: float | None = None
+    """The curb the casters must be carried over [m]; None: not a criterion."""
+    approach_distance: float = 0.3
+    """The casters' leading point to the curb face at the start [m]."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""

@@ -57,19 +57,30 @@ class RegionCertificate:
     """An invariant ellipsoid {xᵀPx ≤ 1} under the input bound, and how far it reaches along d."""
 
     certified: bool
-    reach: float  # largest t with t·d inside the ellipsoid (units of d); NaN if none
+    """An ellipsoid was found and passed the NumPy check (``verify``)."""
+    reach: float
+    """Largest t with t·d inside the ellipsoid (units of d, e.g. rad); NaN if none."""
     P: np.ndarray | None = field(repr=False)
+    """The ellipsoid {xᵀPx ≤ 1} (n × n); None if none."""
     H: np.ndarray | None = field(repr=False)
+    """The auxiliary feedback (m × n: per input a row hⱼ, |hⱼ·x| ≤ u_max on the ellipsoid); None if none."""
     u_max: np.ndarray = field(repr=False, default=None)
+    """The input bound, per input, in the loops' input units (V or N·m)."""
     direction: np.ndarray = field(repr=False, default=None)
+    """The direction d (n) along which ``reach`` is measured."""
     loops: list = field(repr=False, default_factory=list)
-    bounds: list = field(repr=False, default_factory=list)  # [(c, b)]: |c·x| ≤ b on the ellipsoid
+    """The LoopVertex systems the ellipsoid holds for (every one is checked)."""
+    bounds: list = field(repr=False, default_factory=list)
+    """Extra bounds |c·x| ≤ b on the ellipsoid, as pairs (c, b) (c of size n, b in the units of c·x)."""
     status: str = ""
-    censored: str = field(default="", kw_only=True)  # "upper": stopped by a bound that was a choice
+    """The solver's status, or why there is no certificate."""
+    censored: str = field(default="", kw_only=True)
+    """Censoring of ``reach``: "upper" when a bound that was a choice stopped it (a bound, not a result)."""
 
     def verify(self, tol: float = 0.0) -> bool:
         """Independent NumPy check: P ≻ 0; every M_Dᵀ P + P M_D ≼ 0; |hⱼ x| ≤ u_max and every extra
-        bound on the ellipsoid; the point reach·d inside it."""
+        bound on the ellipsoid; the point reach·d inside it. ``tol``: the relative slack allowed on the
+        bounds (b²·(1 + tol)) and on the point (xᵀPx ≤ 1 + tol), none on the Lyapunov inequality."""
         if not self.certified:
             return False
         P, Q = self.P, np.linalg.inv(self.P)
@@ -86,7 +97,8 @@ class RegionCertificate:
 
     @classmethod
     def refused(cls, status: str, u_max=None, direction=None, loops=(), bounds=()) -> "RegionCertificate":
-        """No certificate, and why."""
+        """No certificate, and why (``status``); ``u_max``, ``direction``, ``loops`` and ``bounds`` are
+        kept as the fields of that name."""
         return cls(False, float("nan"), None, None, u_max, direction, list(loops), list(bounds), status)
 
     def to_dict(self) -> dict:
@@ -104,7 +116,12 @@ def invariant_ellipsoid(loops: list[LoopVertex], u_max, direction, bounds=(), bi
     The reach is maximised directly (minimise γ); when the solver's answer fails the NumPy check —
     near the optimum the problem is ill-conditioned — the reach is bisected instead, each step a
     feasibility problem (smallest trace of Q) whose answer is checked the same way. With
-    ``at_least``, only that reach is asked for: one feasibility problem (a yes/no question)."""
+    ``at_least``, only that reach is asked for: one feasibility problem (a yes/no question).
+
+    ``u_max``: the input bound, per input or one for all, in the loops' input units (V or N·m);
+    ``direction``: d (n); ``bounds``: [(c, b)], |c·x| ≤ b kept on the ellipsoid; ``bisections``: steps
+    of the fallback bisection (0: none), between 0 and the smallest b/|c·d| (at most 1); ``at_least``
+    in the units of d. Returns a RegionCertificate (``reach`` in the units of d)."""
     d = np.asarray(direction, float)
     m = loops[0].B.shape[1]
     u_max = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
@@ -231,9 +248,11 @@ def _solve_lmis(loops, R, u_max, d, bounds, reach):
 
 
 def best_ellipsoid(candidates, u_max, direction, bisections: int = 4, at_least: float | None = None):
-    """The furthest-reaching ellipsoid over candidate LDIs: each candidate is (loops, bounds,
+    """The furthest-reaching ellipsoid over the ``candidates`` (LDIs): each is (loops, bounds,
     check_loops), the Lyapunov inequality re-checked in NumPy on ``check_loops`` (a finer grid of the
-    same inclusion). With ``at_least``, the first candidate that reaches it."""
+    same inclusion). With ``at_least``, the first candidate that reaches it. ``u_max``, ``direction``,
+    ``bisections`` and ``at_least`` as in ``invariant_ellipsoid``. Returns a RegionCertificate (a
+    refusal if no candidate passed)."""
     best = None
     for loops, bounds, check_loops in candidates:
         cert = invariant_ellipsoid(loops, u_max, direction, bounds, bisections, at_least)
@@ -246,7 +265,8 @@ def best_ellipsoid(candidates, u_max, direction, bisections: int = 4, at_least: 
 
 
 def holds_on(cert: RegionCertificate, loops) -> bool:
-    """The NumPy re-check of the Lyapunov inequality on other loops (a finer grid)."""
+    """The NumPy re-check of the Lyapunov inequality of ``cert`` (its P and H) on other ``loops`` (a
+    finer grid): every M_Dᵀ P + P M_D ≼ 0."""
     P = cert.P
     return all(np.linalg.eigvalsh(M.T @ P + P @ M).max() <= 0 for lp in loops for M in lp.vertex_matrices(cert.H))
 

@@ -11,12 +11,18 @@ class Limit:
     """A bisected stability limit: the largest stable value, whether the bracket's ends were stable, the
     evaluations, the bracket and its tolerance."""
 
-    value: float  # largest value found stable (the bracket's low end if none was)
+    value: float
+    """Largest value found stable (the bracket's low end if none was) [units of the searched value]."""
     stable_at_low: bool
+    """Whether the bracket's low end was stable (False: ``value`` is that end, not a limit)."""
     stable_at_high: bool
+    """Whether the bracket's high end was stable (True: ``value`` is that end, the limit lies beyond)."""
     evaluations: int
+    """How many times the stability test was run [-]."""
     bracket: tuple[float, float]
+    """The searched (low, high) [units of the searched value]."""
     tol: float
+    """Tolerance: the bisection stops once its bracket is at most this wide [units of the searched value]."""
 
     def to_dict(self) -> dict:
         """The limit (units of the searched value), whether the bracket's ends were stable and the evaluations."""
@@ -25,10 +31,11 @@ class Limit:
 
 
 def bisect_limit(is_stable: Callable[[float], bool], low: float, high: float, tol: float) -> Limit:
-    """Bisection for the boundary between stable (at low) and unstable (at high), to ``tol``.
+    """Bisection for the boundary between stable (at ``low``) and unstable (at ``high``), to ``tol``
+    (all three in the searched value's unit); ``is_stable(value)`` is the stability test.
 
     If ``high`` is stable the limit is ``high`` (the bracket is too small); if ``low`` is
-    unstable the limit is ``low`` and stable_at_low is False."""
+    unstable the limit is ``low`` and stable_at_low is False. Returns a Limit."""
     n = 2
     ok_low, ok_high = is_stable(low), is_stable(high)
     if ok_high or not ok_low:

@@ -35,7 +35,10 @@ SHARED_EQUILIBRIUM_TOL = 1e-8  # relative ‖Aᵢn‖ under which n is a shared 
 
 def conditioning(systems, alpha: float = 0.0) -> np.ndarray:
     """R with RᵀR = P0, P0 the Lyapunov matrix of the mean system shifted by α: in y = R·x the
-    LMIs are near I (the sliding mode's boundary layer makes the loop stiff: |λ| up to ~3000 1/s)."""
+    LMIs are near I (the sliding mode's boundary layer makes the loop stiff: |λ| up to ~3000 1/s).
+
+    ``systems``: the closed-loop matrices Aᵢ (n × n); ``alpha``: the shift α [1/s]. Returns R (n × n;
+    P0 scaled to ‖P0‖₂ = 1), or the identity if the shifted mean system is not stable."""
     A0 = np.mean(systems, axis=0) + alpha * np.eye(systems[0].shape[0])
     if np.linalg.eigvals(A0).real.max() >= 0:
         return np.eye(A0.shape[0])
@@ -45,7 +48,8 @@ def conditioning(systems, alpha: float = 0.0) -> np.ndarray:
 
 
 def shared_equilibria(systems) -> np.ndarray:
-    """Orthonormal basis (n × k) of the directions n with Aᵢ·n = 0 for every system (k may be 0)."""
+    """Orthonormal basis (n × k) of the directions n with Aᵢ·n = 0 for every one of ``systems`` (the
+    matrices Aᵢ, n × n; k may be 0), to the relative tolerance SHARED_EQUILIBRIUM_TOL."""
     stacked = np.vstack(systems)
     return null_space(stacked, rcond=SHARED_EQUILIBRIUM_TOL)
 
@@ -61,6 +65,7 @@ def quotient(systems, equilibria: np.ndarray) -> list[np.ndarray]:
 
 def lyapunov_feasible(systems, alpha: float):
     """P ≻ 0 with AᵢᵀP + PAᵢ + 2αP ≼ 0 for all i, checked in NumPy; None if none was found.
+    ``systems``: the closed-loop matrices Aᵢ (n × n); ``alpha``: the decay rate α [1/s].
 
     Solved in the coordinates of the mean system's Lyapunov matrix, shifted by α and, if that
     fails numerically, unshifted."""
@@ -103,7 +108,8 @@ def _lyapunov_in(R, systems, alpha: float):
 
 
 def lyapunov_holds(P, systems, alpha: float, tol: float = 0.0) -> bool:
-    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ tol."""
+    """NumPy check, independent of the solver: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ ``tol``·I (its
+    largest eigenvalue at most ``tol``), Aᵢ the ``systems`` (n × n) and α = ``alpha`` [1/s]."""
     if np.linalg.eigvalsh(P).min() <= 0:
         return False
     return all(np.linalg.eigvalsh(A.T @ P + P @ A + 2 * alpha * P).max() <= tol for A in systems)
@@ -123,18 +129,31 @@ class Certificate:
     """A common quadratic Lyapunov function over a parameter box (or why there is none)."""
 
     certified: bool
-    alpha: float  # certified decay rate (1/s); NaN if none
-    P: np.ndarray | None = field(repr=False)  # on the quotient coordinates if shared equilibria exist
-    box: dict  # name → (low, high), in the parameters' units
+    """A common P was found and passed the NumPy check."""
+    alpha: float
+    """Certified decay rate α [1/s]; NaN if none."""
+    P: np.ndarray | None = field(repr=False)
+    """The Lyapunov matrix, on the quotient coordinates if shared equilibria exist; None if none."""
+    box: dict
+    """Name → (low, high), in the parameters' units."""
     n_vertices: int
+    """Number of the box's corners [-]."""
     n_grid: int
-    grid_in_vertex_hull: float  # fraction of grid systems inside the vertices' convex hull
-    worst_grid_eigenvalue: float  # largest real part over the grid (1/s), shared equilibria excluded
-    destabilising_point: dict | None  # a grid point with an unstable closed loop, if any
-    shared_equilibria: int = 0  # dimension of the equilibrium set factored out (0: the origin)
-    systems: list = field(repr=False, default_factory=list)  # the certified (quotient) systems
-    points: list = field(repr=False, default_factory=list)  # each system's parameter values
-    alpha_censored: str = field(default="", kw_only=True)  # "upper": α reached alpha_max, the search's top
+    """Number of grid systems [-]: points^d, d the number of parameters."""
+    grid_in_vertex_hull: float
+    """Fraction of grid systems inside the vertices' convex hull [-]; NaN if not computed."""
+    worst_grid_eigenvalue: float
+    """Largest real part of an eigenvalue over the grid [1/s], shared equilibria excluded."""
+    destabilising_point: dict | None
+    """A grid point (name → value) with an unstable closed loop, the least stable one; None if none."""
+    shared_equilibria: int = 0
+    """Dimension of the equilibrium set factored out [-] (0: the origin)."""
+    systems: list = field(repr=False, default_factory=list)
+    """The certified (quotient) systems, the vertices first, then the grid."""
+    points: list = field(repr=False, default_factory=list)
+    """Each system's parameter values (name → value), in the order of ``systems``."""
+    alpha_censored: str = field(default="", kw_only=True)
+    """Censoring of ``alpha``: "upper" when α reached alpha_max, the search's top (a bound, not a result)."""
 
     def system_table(self) -> pd.DataFrame:
         """Per system: its parameters, vertex or grid, slowest mode and the certificate's slack."""
@@ -149,7 +168,8 @@ class Certificate:
         return pd.DataFrame(rows)
 
     def verify(self, tol: float = 0.0) -> bool:
-        """Independent check in NumPy: P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ 0."""
+        """Independent check in NumPy: certified, P ≻ 0 and every AᵢᵀP + PAᵢ + 2αP ≼ 0, up to ``tol``
+        on its largest eigenvalue."""
         return self.certified and lyapunov_holds(self.P, self.systems, self.alpha, tol)
 
     def to_dict(self) -> dict:
@@ -165,7 +185,8 @@ class Certificate:
 
 
 def box_points(box: dict, points: int):
-    """(corners, grid) of a box {name: (low, high)} as tuples of values in the box's order."""
+    """(corners, grid) of a ``box`` {name: (low, high)} as tuples of values in the box's order: its
+    2^d corners and the grid of ``points`` evenly spaced values per parameter (ends included)."""
     names = list(box)
     corners = list(itertools.product(*[box[n] for n in names]))
     grid = list(itertools.product(*[np.linspace(*box[n], points) for n in names]))
@@ -186,9 +207,12 @@ def distinct(systems) -> list[np.ndarray]:
 def certify_systems(system: Callable[[dict], np.ndarray], box: dict[str, tuple[float, float]],
                     points: int = 5, alpha_max: float = 5.0, iterations: int = 10,
                     hull: bool = True) -> Certificate:
-    """Common-Lyapunov certificate over ``box``; ``system(values)`` is the closed-loop A there.
+    """Common-Lyapunov certificate over ``box`` ({name: (low, high)}, the parameters' units);
+    ``system(values)`` is the closed-loop A there. ``points``: grid values per parameter (the corners
+    are among them); ``alpha_max``: top of the decay-rate search [1/s] (α reaching it is censored);
     ``iterations``: decay-rate bisections (0: is there any P, α = 0); ``hull``: compute the share of
-    grid systems inside the vertices' hull (one linear program each; NaN without)."""
+    grid systems inside the vertices' hull (one linear program each; NaN without). Returns a
+    Certificate."""
     names = list(box)
     corners, grid = box_points(box, points)
     memo = {}
@@ -231,7 +255,11 @@ def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[
                           half_widths: dict[str, float], scale_max: float = 4.0, tol: float = 0.05):
     """Bisection on s for the largest box nominal ± s·half_width that ``certify(box)`` certifies.
 
-    Returns (s, certificate of that box); s = 0 and None if even the smallest box fails.
+    ``nominal``: {name: value} and ``half_widths``: {name: half-width}, in the parameters' units (the
+    box spans the names of ``half_widths``); ``scale_max``: the largest s tried [-]; ``tol``: the
+    bisection's tolerance on s [-]. A box that leaves the parameters' valid range (ValueError) counts
+    as not certified. Returns (s, certificate of that box); s = 0 and None if even the smallest box
+    fails.
     """
     def box(s):
         return {n: (nominal[n] - s * w, nominal[n] + s * w) for n, w in half_widths.items()}
@@ -252,8 +280,9 @@ def largest_certified_box(certify: Callable[[dict], Certificate], nominal: dict[
 
 def certified_interval_end(certify: Callable[[dict], object], name: str, start: float, end: float,
                            tol: float) -> float:
-    """Largest b in (start, end] with [start, b] certified for parameter ``name`` (NaN if none);
-    ``certify(box)`` returns any certificate with a ``certified`` flag."""
+    """Largest b in (start, end] with [start, b] certified for parameter ``name`` (NaN if none), by
+    bisection to ``tol`` (``start``, ``end`` and ``tol`` in the parameter's unit; ``end`` itself if
+    all of [start, end] is); ``certify(box)`` returns any certificate with a ``certified`` flag."""
     lo, hi, found = start, end, False
     if certify({name: (start, end)}).certified:
         return float(end)

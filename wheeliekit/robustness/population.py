@@ -46,7 +46,11 @@ def _allowed(base: WheelieParams, name: str) -> tuple[float, float]:
 
 def draw_users(box: dict, n: int, seed: int = 0, widen: float = 1.0,
                base: WheelieParams | None = None) -> pd.DataFrame:
-    """n uniform points of the box widened by ``widen`` about its centre, clipped to allowed ranges."""
+    """n uniform points of the box widened by ``widen`` about its centre, clipped to allowed ranges.
+
+    ``box``: {dotted parameter: (low, high)} in the parameters' units; ``seed``: of the random draw;
+    ``base``: the parameter set whose bounds clip (default the preset). Returns n rows, one column per
+    parameter of ``box``."""
     base = base or preset()
     rng = np.random.default_rng(seed)
     cols = {}
@@ -61,9 +65,12 @@ def draw_users(box: dict, n: int, seed: int = 0, widen: float = 1.0,
 class PopulationRun:
     """Per law and region: users, successes and the failure reasons."""
 
-    frame: pd.DataFrame  # COLUMNS
+    frame: pd.DataFrame
+    """One row per law × region (COLUMNS)."""
     box: dict
+    """The box the users were drawn from: {dotted parameter: (low, high)}, in the parameters' units."""
     seed: int
+    """The seed of the draw."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the per law × region rows (columns in COLUMNS)."""
@@ -80,7 +87,15 @@ def success_rates(gains: dict, box: dict, n: int = 10_000, widen=(1.0, 1.5), see
                   torque_max: float | None = None, scenario: Scenario | None = None,
                   base: WheelieParams | None = None, criterion: StabilityCriterion | None = None,
                   options: WheelieBatchOptions | None = None) -> PopulationRun:
-    """Success rate [%] of each law (name → K, x = (φ, φ̇, θ̇)) over n users of each widened box."""
+    """Success rate [%] of each law of ``gains`` (name → K, x = (φ, φ̇, θ̇)) over n users of each
+    widened box.
+
+    ``box``: {dotted parameter: (low, high)}; ``widen``: the factors the box's half-widths are widened
+    by (1: the box itself), one region each; ``seed``: of the draw (the same users for every law);
+    ``torque_max``: the laws' torque bound [N·m] (None: unbounded); ``scenario``: default the paper's
+    §5.3 run; ``base``: the parameter set the users vary (default the preset); ``criterion``: what
+    succeeds (default StabilityCriterion()); ``options``: the batch simulator's. Returns a
+    PopulationRun."""
     base, scenario = base or preset(), scenario or seed000_scenario()
     criterion = criterion or StabilityCriterion()
     rows = []

@@ -40,7 +40,8 @@ RAMP_COLUMNS = {
 
 
 def check_ramp(slope: float, speed: float, ramp_at: float = RAMP_AT) -> None:
-    """Refuse a non-finite or out-of-range slope [rad], speed [m/s] or distance [m] (one line)."""
+    """Refuse a non-finite or out-of-range ``slope`` [rad] (|slope| < SLOPE_LIMIT), ``speed`` [m/s]
+    (in (0, 3]) or distance ``ramp_at`` [m] (≥ 0) with a one-line ConfigError."""
     for name, value in (("slope", slope), ("speed", speed), ("ramp_at", ramp_at)):
         if not np.isfinite(value):
             raise ConfigError(f"{name} = {value} is not allowed; expected a finite number")
@@ -54,8 +55,10 @@ def check_ramp(slope: float, speed: float, ramp_at: float = RAMP_AT) -> None:
 
 def ramp_runs(body: WheelieBody, controller, slopes, speed: float, engine: str = "batch",
               ramp_at: float = RAMP_AT, options: HybridOptions | None = None) -> pd.DataFrame:
-    """One run per slope [rad] at ``speed`` [m/s] for ``body`` under ``controller``; columns
-    RAMP_COLUMNS. ``engine``: "batch" (all slopes in one compiled call) or "exact"."""
+    """One run per slope of ``slopes`` [rad] at ``speed`` [m/s] for ``body`` under ``controller``, the
+    slope changing ``ramp_at`` [m] of the axle's travel on; columns RAMP_COLUMNS. ``engine``: "batch"
+    (all slopes in one compiled call) or "exact"; ``options``: the exact engine's (the batch engine
+    takes its sample step and fall angle)."""
     if engine not in ENGINES:
         raise ConfigError(f"engine = {engine!r} is not allowed; expected one of {', '.join(ENGINES)}")
     slopes = [float(a) for a in np.atleast_1d(slopes)]
@@ -86,12 +89,19 @@ class RampLimit:
     slopes ``step`` rad apart (the first slope not held ends the search on each side), and the runs."""
 
     speed: float
-    up: float  # rad, steepest uphill slope held (0 if none)
-    down: float  # rad, steepest downhill slope held, as a positive number (0 if none)
-    step: float  # rad, the grid's spacing: the limits are within one step
-    censored_up: bool  # every uphill slope of the grid was held: the limit is at least ``up``
+    """The reference speed [m/s]."""
+    up: float
+    """Steepest uphill slope held [rad] (0 if none)."""
+    down: float
+    """Steepest downhill slope held, as a positive number [rad] (0 if none)."""
+    step: float
+    """The grid's spacing [rad]: the limits are within one step."""
+    censored_up: bool
+    """Every uphill slope of the grid was held: the limit is at least ``up``."""
     censored_down: bool
+    """Every downhill slope of the grid was held: the limit is at least ``down``."""
     runs: pd.DataFrame = field(repr=False)
+    """Every run, one row per slope (RAMP_COLUMNS)."""
 
     def to_dict(self) -> dict:
         """The limits in rad and degrees and every run."""
@@ -123,8 +133,9 @@ def _limits(runs: pd.DataFrame, speed: float, step: float) -> "RampLimit":
 
 def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float = 0.01,
                  top: float = 0.4, engine: str = "batch", ramp_at: float = RAMP_AT) -> RampLimit:
-    """The steepest ramp held, up and down, at ``speed`` [m/s]: slopes step, 2·step, … ≤ ``top`` rad
-    each way, all simulated at once on the batch engine (or one by one on the exact one)."""
+    """The steepest ramp held by ``body`` under ``controller``, up and down, at ``speed`` [m/s]: slopes
+    ``step``, 2·step, … ≤ ``top`` rad each way, met ``ramp_at`` [m] on, all simulated at once on the
+    batch ``engine`` (or one by one on the exact one). Returns a RampLimit."""
     grid = _slope_grid(step, top)
     runs = ramp_runs(body, controller, np.concatenate([grid, -grid]), speed, engine, ramp_at)
     return _limits(runs, speed, step)
@@ -132,8 +143,9 @@ def largest_ramp(body: WheelieBody, controller, speed: float = 0.5, step: float 
 
 def largest_ramps(bodies: list[WheelieBody], controllers, speed: float = 0.5, step: float = 0.01,
                   top: float = 0.4, ramp_at: float = RAMP_AT) -> list[RampLimit]:
-    """``largest_ramp`` for many bodies (each with its controller, or one for all) in one batch call:
-    len(bodies) × 2 × (top/step) lanes."""
+    """``largest_ramp`` for many bodies (``controllers``: one per body, or one for all) in one batch
+    call: len(bodies) × 2 × (top/step) lanes; ``speed`` [m/s], ``step`` and ``top`` [rad] and
+    ``ramp_at`` [m] as there. Returns one RampLimit per body."""
     from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
     controllers = list(controllers) if isinstance(controllers, (list, tuple)) else [controllers] * len(bodies)
     check_ramp(top, speed, ramp_at)

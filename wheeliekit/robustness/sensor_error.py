@@ -74,12 +74,14 @@ def steady_state(body: WheelieBody, K, offset: float) -> dict:
 
 
 def offset_law(K, torque_max: float | None = None, name: str = "law") -> StateFeedback:
-    """τ = −K·(φ − r, φ̇, θ̇): with r = −δ, the law of a φ sensor reading φ + δ."""
+    """τ = −K·(φ − r, φ̇, θ̇): with r = −δ, the law of a φ sensor reading φ + δ; K [N·m per unit of y],
+    |τ| ≤ ``torque_max`` [N·m] (None: unbounded), ``name`` the law's label. Returns a StateFeedback."""
     return StateFeedback(np.asarray(K, float), (0, 1, 3), 0, torque_max, name)
 
 
 def offset_scenario(offset: float, t_final: float = 20.0) -> Scenario:
-    """Rise and hold from rest with the φ-sensor offset as the φ reference r = −δ from t = 0."""
+    """Rise and hold from rest with the φ-sensor offset δ = ``offset`` [rad] as the φ reference r = −δ
+    from t = 0, to ``t_final`` [s] (the rise the first min(5, t_final) s)."""
     return Scenario(f"sensor offset {offset:+.3f} rad", t_final=t_final, t_rise=min(5.0, t_final),
                     reference=(Step(0.0, -float(offset)),), meta={"phi_sensor_offset": float(offset)})
 
@@ -88,12 +90,18 @@ def offset_scenario(offset: float, t_final: float = 20.0) -> Scenario:
 class SensorErrorStudy:
     """Runs of each law over the offsets × gain scales, and the offset each law tolerates."""
 
-    frame: pd.DataFrame  # one row per run, COLUMNS
-    tolerated: dict  # law → largest tolerated |δ| [rad] (0.0: not even the smallest)
-    first_failure: dict  # law → the failing run at the next |δ| (dict), or None
-    gains: dict  # law → K
-    speed_max: float  # m/s
-    t_final: float  # s
+    frame: pd.DataFrame
+    """One row per run (COLUMNS)."""
+    tolerated: dict
+    """Law → largest tolerated |δ| [rad] (0.0: not even the smallest)."""
+    first_failure: dict
+    """Law → the failing run at the next |δ| (a dict of its row), or None."""
+    gains: dict
+    """Law → K."""
+    speed_max: float
+    """Largest |R·θ̇(tf)| a run may end with [m/s]."""
+    t_final: float
+    """Duration of each run [s]."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the runs, one row per law × offset × gain scale (columns in COLUMNS)."""
@@ -125,8 +133,12 @@ def _reason(fell, t_end, lifted, touchdown_s, phi, speed, phi_band, speed_max) -
 
 def offset_runs(cases, torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
                 t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> list[dict]:
-    """One row (COLUMNS) per case (body, law name, K, offset δ [rad], gain scale c), all in one batch
-    run: the law τ = −c·K·(φ + δ, φ̇, θ̇) from rest through lift-off and the hold."""
+    """One row (COLUMNS) per case of ``cases`` (body, law name, K, offset δ [rad], gain scale c), all in
+    one batch run: the law τ = −c·K·(φ + δ, φ̇, θ̇) from rest through lift-off and the hold.
+
+    ``torque_max``: the laws' bound [N·m] (None: unbounded); a run fails by a fall, no lift-off, a
+    touchdown, |φ(tf)| > ``phi_band`` [rad] or |R·θ̇(tf)| > ``speed_max`` [m/s]; ``t_final`` [s]: each
+    run's length; ``options``: the batch simulator's."""
     scenarios = {d: offset_scenario(d, t_final) for d in {float(c[3]) for c in cases}}
     Ks = [float(c) * np.asarray(K, float) for _, _, K, _, c in cases]
     laws = [offset_law(K, torque_max, name) for K, (_, name, _, _, _) in zip(Ks, cases)]
@@ -148,7 +160,10 @@ def offset_runs(cases, torque_max: float | None = None, speed_max: float = 1.0, 
 def sensor_error_study(body: WheelieBody, gains: dict, offsets=OFFSETS, gain_scales=GAIN_SCALES,
                        torque_max: float | None = None, speed_max: float = 1.0, phi_band: float = 0.01,
                        t_final: float = 20.0, options: WheelieBatchOptions | None = None) -> SensorErrorStudy:
-    """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run."""
+    """Every law of ``gains`` (name → K) × offset [rad] × gain scale, in one batch run, for ``body``:
+    ``offsets`` δ [rad], ``gain_scales`` c [-]; ``torque_max`` [N·m], ``speed_max`` [m/s],
+    ``phi_band`` [rad], ``t_final`` [s] and ``options`` as in ``offset_runs``. Returns a
+    SensorErrorStudy."""
     cases = [(body, name, gains[name], float(d), float(c)) for name in gains for d in offsets for c in gain_scales]
     frame = pd.DataFrame(offset_runs(cases, torque_max, speed_max, phi_band, t_final, options))
     tolerated, first = tolerated_offsets(frame)

@@ -63,11 +63,16 @@ DESIGN_COLUMNS = {
 class LeanTorque:
     """τ_nf and x_nf (eqs 62, 42) with the trunk held at ψ, beside the upright trunk (SI)."""
 
-    psi: float  # rad
-    tau_liftoff: float  # N·m
-    accel_liftoff: float  # m/s²
-    tau_upright: float  # N·m, ψ = 0
-    hold_torque: float  # N·m, hip torque that holds the trunk at ψ at lift-off, without a backrest
+    psi: float
+    """The trunk's angle ψ relative to the frame [rad] (< 0: leaned back)."""
+    tau_liftoff: float
+    """Lift-off torque τ_nf with the trunk held at ψ [N·m] (eq 62)."""
+    accel_liftoff: float
+    """Forward acceleration x_nf at lift-off [m/s²] (eq 42)."""
+    tau_upright: float
+    """Lift-off torque with the trunk upright, ψ = 0 [N·m]."""
+    hold_torque: float
+    """Hip torque that holds the trunk at ψ at lift-off, without a backrest [N·m] (forward > 0)."""
 
     @property
     def tau_change(self) -> float:
@@ -75,7 +80,7 @@ class LeanTorque:
         return self.tau_liftoff - self.tau_upright
 
     def to_dict(self) -> dict:
-        """Every field and tau_change (SI units, as in the class's comments)."""
+        """Every field and tau_change (SI units, as in the fields' docstrings)."""
         return {**self.__dict__, "tau_change": self.tau_change}
 
     def to_frame(self) -> pd.DataFrame:
@@ -93,7 +98,8 @@ def _lean_row(body: TrunkBody, psi: float) -> dict:
 
 
 def lean_liftoff_torque(params: WheelieParams, psi: float, trunk: TrunkParams | None = None) -> LeanTorque:
-    """τ_nf with the trunk held at ψ (rad, < 0 back) for a parameter set (eqs 42, 62)."""
+    """τ_nf with the trunk held at ψ = ``psi`` (rad, < 0 back) for the parameter set ``params`` (eqs 42,
+    62), the trunk split by ``trunk`` (default TrunkParams()). Returns a LeanTorque."""
     body = compose_trunk(params, trunk)
     row, upright = _lean_row(body, float(psi)), _lean_row(body, 0.0)
     return LeanTorque(float(psi), row["tau_liftoff"], row["accel_liftoff"], upright["tau_liftoff"],
@@ -105,6 +111,7 @@ class LeanTable:
     """τ_nf over trunk lean × offset (long format, LEAN_COLUMNS)."""
 
     frame: pd.DataFrame = field(repr=False)
+    """One row per offset × lean (LEAN_COLUMNS)."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the lean × offset rows (columns in LEAN_COLUMNS)."""
@@ -115,7 +122,8 @@ class LeanTable:
         return {"rows": self.frame.to_dict(orient="records")}
 
     def change_at(self, psi: float, offset: float) -> float:
-        """τ_nf(ψ) − τ_nf(0) at the nearest offset, linear in ψ between table rows (N·m)."""
+        """τ_nf(ψ) − τ_nf(0) at the table's offset nearest ``offset`` [m], linear in ψ = ``psi`` [rad]
+        between table rows, the end rows' value beyond them (N·m)."""
         offsets = self.frame["offset"].unique()
         g = self.frame[self.frame["offset"] == offsets[np.argmin(np.abs(offsets - offset))]]
         return float(np.interp(psi, g["psi"], g["tau_change"]))
@@ -123,7 +131,9 @@ class LeanTable:
 
 def lean_torque_table(params: WheelieParams, leans=None, offsets=None,
                       trunk: TrunkParams | None = None) -> LeanTable:
-    """τ_nf for leans (default −20°…+10° in 2.5° steps) × offsets (default the user's offset, m)."""
+    """τ_nf for leans [rad] (default −20°…+10° in 2.5° steps; ψ = 0 always) × offsets (default the
+    user's offset, m) of the parameter set ``params``, the trunk split by ``trunk`` (default
+    TrunkParams()). Returns a LeanTable."""
     leans = np.radians(np.arange(-20.0, 10.01, 2.5)) if leans is None else np.asarray(leans, float)
     offsets = [params.user.offset] if offsets is None else [float(d) for d in offsets]
     rows = []
@@ -141,9 +151,13 @@ class TrunkDesignTable:
     """Motor effort and peak torque with and without the trunk motion, per user × offset × hip bound."""
 
     frame: pd.DataFrame = field(repr=False)
+    """One row per user × offset × hip bound (DESIGN_COLUMNS)."""
     objective: str
-    torque_max: float | None  # N·m, the motor limit the 'fits' columns compare with
-    limits: dict  # the TrunkParams swept (hip_torque_max varies)
+    """What was minimised: effort (∫τ²) or peak (max |τ|)."""
+    torque_max: float | None
+    """The motor limit the 'fits' columns compare with [N·m]; None: none."""
+    limits: dict
+    """The TrunkParams swept, as a dict (hip_torque_max varies)."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset × hip-bound rows (columns in DESIGN_COLUMNS)."""
@@ -243,7 +257,12 @@ def trunk_design_table(base: WheelieParams, users: list[tuple[float, float | Non
     """users = [(stature m, mass kg or None for BMI)]; hip_torques in N·m (ascending); offsets in m
     (default the base's). ``options`` go to TrunkLiftoffOptions (e.g. nodes). Each offset is solved
     on its own, so ``workers`` > 1 splits each user's offsets into that many runs solved in forked
-    processes with the same rows. ``progress(done, total)`` after each offset (each run with workers)."""
+    processes with the same rows. ``progress(done, total)`` after each offset (each run with workers).
+
+    ``objective``: "effort" (∫τ²) or "peak" (max |τ|); ``torque_max``: the motor limit the 'fits'
+    columns compare with [N·m] (None: no comparison; the problems themselves are not bounded by it);
+    ``limits``: the TrunkParams (or a dict of its fields) whose hip_torque_max is swept (default
+    TrunkParams()). Returns a TrunkDesignTable."""
     global _POOL_PROBLEMS
     hips = sorted(float(h) for h in hip_torques)
     offsets = [base.user.offset] if offsets is None else [float(d) for d in offsets]

@@ -36,14 +36,17 @@ PHI_GRID, CHECK_GRID = 5, 21  # φ grid of the Jacobians in the LMIs and in the 
 
 
 def wheelie_closed_loop(controller, params: WheelieParams) -> np.ndarray:
-    """A − B·K of phase 2 linearised at balance, y = (φ, φ̇, θ̇), for τ = −K·y (N·m)."""
+    """A − B·K of phase 2 linearised at balance, y = (φ, φ̇, θ̇), for τ = −K·y (N·m): K the gains of
+    ``controller``, the user and chair ``params``."""
     A, B = reduced_linear_model(compose(params))
     return A - B @ np.asarray(controller.K, float)[None, :]
 
 
 def certify_wheelie_box(controller, box: dict | None = None, base: WheelieParams | None = None,
                         points: int = 4, iterations: int = 10) -> Certificate:
-    """Common-Lyapunov certificate over a box of users {"user.mass": (60, 90), ...} (kg, m)."""
+    """Common-Lyapunov certificate over a ``box`` of users {"user.mass": (60, 90), ...} (kg, m; default
+    WHEELIE_BOX) of ``controller``'s gains, the other parameters those of ``base`` (default the preset);
+    ``points``: grid values per parameter; ``iterations``: decay-rate bisections. Returns a Certificate."""
     base = base or preset()
     return certify_systems(lambda values: wheelie_closed_loop(controller, base.replace(**values)),
                            box or WHEELIE_BOX, points, iterations=iterations)
@@ -51,7 +54,11 @@ def certify_wheelie_box(controller, box: dict | None = None, base: WheelieParams
 
 def largest_wheelie_box(controller, half_widths: dict[str, float], base: WheelieParams | None = None,
                         scale_max: float = 4.0, tol: float = 0.05, points: int = 3):
-    """Largest certified box of users nominal ± s·half_width (bisection on s); (s, certificate)."""
+    """Largest certified box of users nominal ± s·half_width (bisection on s); (s, certificate).
+
+    ``controller``'s gains; ``half_widths``: {dotted parameter: half-width} (kg, m) about their values
+    in ``base`` (default the preset); ``scale_max``: the largest s tried [-]; ``tol``: the bisection's
+    tolerance on s [-]; ``points``: grid values per parameter (4 decay-rate bisections)."""
     base = base or preset()
     nominal = {n: float(base.get(n)) for n in half_widths}
     return largest_certified_box(lambda box: certify_wheelie_box(controller, box, base, points, iterations=4),
@@ -60,9 +67,11 @@ def largest_wheelie_box(controller, half_widths: dict[str, float], base: Wheelie
 
 def wheelie_region(controller, torque_max: float, box: dict | None = None, base: WheelieParams | None = None,
                    points: int = 2) -> RegionCertificate:
-    """Invariant ellipsoid under |τ| ≤ torque_max (N·m) for every user of ``box`` (default: the
-    nominal user); ``reach`` is the largest certified φ(0) (rad) with φ̇ = θ̇ = 0, and the ellipsoid
-    keeps |φ| below every user's four-wheel angle φ0 (no touchdown)."""
+    """Invariant ellipsoid of ``controller``'s gains under |τ| ≤ torque_max (N·m) for every user of
+    ``box`` ({dotted parameter: (low, high)} about ``base``, default the preset, on a grid of
+    ``points`` values per parameter; default: the nominal user); ``reach`` is the largest certified
+    φ(0) (rad) with φ̇ = θ̇ = 0, and the ellipsoid keeps |φ| below every user's four-wheel angle φ0
+    (no touchdown). Returns a RegionCertificate."""
     base = base or preset()
     users = [base] if not box else [base.replace(**dict(zip(box, map(float, g)))) for g in box_points(box, points)[1]]
     bodies = [compose(u) for u in users]
@@ -90,7 +99,9 @@ def _phase2_loops(K, p, phi_max: float, rate: float, torque_max: float, points: 
 
 def wheelie_nonlinear_region(controller, torque_max: float, base: WheelieParams | None = None) -> RegionCertificate:
     """Nonlinear phase 2 without rolling resistance under |τ| ≤ torque_max (N·m), nominal user:
-    ``reach`` is the largest certified φ(0) (rad) with φ̇ = θ̇ = 0, no touchdown on the way."""
+    ``reach`` is the largest certified φ(0) (rad) with φ̇ = θ̇ = 0, no touchdown on the way. The gains
+    of ``controller``; the user and chair ``base`` (default the preset); the best ellipsoid over the
+    |φ̇| bounds RATE_BOUNDS [rad/s]. Returns a RegionCertificate."""
     body = compose(base or preset())
     p = np.array(body.to_vector(), float)
     p[PARAM_NAMES.index("f_w")] = 0.0

@@ -50,16 +50,23 @@ SUMMARY_COLUMNS = {
 class StabilityCriterion:
     """What 'stable' means for a wheelie run (rad, rad/s)."""
 
-    phi_band: float = 0.005  # |φ| settled band after the rise
-    push_band: float = 0.1  # after the push: |φ| within this fraction of its post-push peak
-    speed_band: float = 0.02  # |θ̇ − θ̇_r| band, relative to the step (or absolute when r = 0)
-    final_phi: float = 0.01  # |φ(tf)| must be below this
-    final_speed: float = 0.05  # |θ̇(tf) − θ̇_r(tf)| must be below this
+    phi_band: float = 0.005
+    """The |φ| band the rise settles into (settle_rise_s) [rad]."""
+    push_band: float = 0.1
+    """After the push: |φ| within this fraction of its post-push peak (settle_push_s) [-]."""
+    speed_band: float = 0.02
+    """|θ̇ − θ̇_r| band (settle_speed_s), relative to the step [-] (absolute, in rad/s, when r = 0)."""
+    final_phi: float = 0.01
+    """|φ(tf)| must be below this [rad]."""
+    final_speed: float = 0.05
+    """|θ̇(tf) − θ̇_r(tf)| must be below this [rad/s]."""
     touchdown_is_failure: bool = True
+    """A touchdown of the front wheels fails the run."""
 
 
 def settling_time(t, y, band: float, t_from: float, t_to: float) -> float:
-    """Seconds from t_from until |y| stays within band up to t_to; NaN if it never does."""
+    """Seconds from t_from until |y| stays within band up to t_to; NaN if it never does. ``t``: the
+    sample times [s], ``y`` the samples (``band`` in their unit), ``t_from`` and ``t_to`` [s]."""
     t, y = np.asarray(t), np.asarray(y)
     window = (t >= t_from) & (t <= t_to)
     tw, yw = t[window], np.abs(y[window])
@@ -71,7 +78,11 @@ def settling_time(t, y, band: float, t_from: float, t_to: float) -> float:
 
 def verdict(criterion: StabilityCriterion, *, finite: bool, fell: bool, t_end: float, lifted: bool,
             touchdown_s: float, final_phi: float, final_speed_error: float) -> tuple[bool, str]:
-    """(stable, reason) from a run's outcome: the one rule for the exact and the batch simulator."""
+    """(stable, reason) from a run's outcome: the one rule for the exact and the batch simulator.
+
+    The run's ``finite`` state, whether it ``fell`` (at ``t_end`` [s]), whether it ``lifted`` off, its
+    first touchdown ``touchdown_s`` [s] (NaN: none), its ``final_phi`` [rad] and
+    ``final_speed_error`` θ̇ − θ̇_r at the end [rad/s], judged by ``criterion``."""
     if not finite:
         return False, "non-finite state"
     if fell:
@@ -88,7 +99,7 @@ def verdict(criterion: StabilityCriterion, *, finite: bool, fell: bool, t_end: f
 
 
 def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> tuple[bool, str]:
-    """(stable, reason) of one run."""
+    """(stable, reason) of one exact ``run`` by ``criterion`` (``verdict``); ``scenario`` is not used."""
     f, ev = run.frame, run.events
     touchdowns = ev.loc[ev["kind"] == "touchdown", "t"]
     last = f.iloc[-1]
@@ -100,7 +111,8 @@ def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) 
 
 def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> dict:
     """The stability metrics of one closed-loop wheelie run (rise, step, push and final bands of the
-    criterion; rad, rad/s, N²·s)."""
+    criterion; rad, rad/s, N²·s): the exact ``run`` of ``scenario`` (its rise, reference step and
+    push times), judged by ``criterion``. Returns a dict with the keys of SUMMARY_COLUMNS' metrics."""
     f, ev = run.frame, run.events
     t = f["t"].to_numpy()
     push_start = min((s.start for s in scenario.push), default=scenario.t_final)
@@ -135,13 +147,18 @@ class Case:
     nominal user."""
 
     family: str
+    """The family: mass, stature, offset, grid or nominal."""
     value: object
+    """The family's parameter value (kg or m); the grid's label, or nominal."""
     params: WheelieParams
+    """The user and chair of the case."""
     nominal: bool
+    """True for the nominal user."""
 
 
 def family_cases(base: WheelieParams, family: str) -> list[Case]:
-    """The cases of one family ('mass', 'stature', 'offset'), or 'all' (the three together)."""
+    """The cases of one ``family`` ('mass', 'stature', 'offset'), or 'all' (the three together), each
+    the parameter set ``base`` with that value set (FAMILIES)."""
     names = list(FAMILIES) if family == "all" else [family]
     cases = []
     for name in names:
@@ -152,7 +169,8 @@ def family_cases(base: WheelieParams, family: str) -> list[Case]:
 
 
 def grid_cases(base: WheelieParams) -> list[Case]:
-    """The simultaneous variation of mass × stature × offset (the seed's main limitation)."""
+    """The simultaneous variation of mass × stature × offset (the seed's main limitation) of the
+    parameter set ``base`` (FAMILIES' values)."""
     paths = [FAMILIES[n][0] for n in FAMILIES]
     cases = []
     for combo in itertools.product(*(sorted(FAMILIES[n][2]) for n in FAMILIES)):
@@ -167,9 +185,13 @@ class FamilyRun:
     """Summary (one row per case) and time series (long, with a case column)."""
 
     summary: pd.DataFrame = field(repr=False)
+    """One row per case (SUMMARY_COLUMNS)."""
     series: pd.DataFrame = field(repr=False)
+    """Every case's samples, long, with case, family and value columns."""
     controller: dict
+    """The controller's ``to_dict`` (empty if it has none)."""
     scenario: str
+    """The scenario's name."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the summary, one row per case (columns in SUMMARY_COLUMNS)."""
@@ -185,7 +207,8 @@ ENGINES = ("exact", "batch")
 
 
 def batch_metrics(result: WheelieBatchResult, criterion: StabilityCriterion) -> list[dict]:
-    """case_metrics of every lane of a batch run: the same keys and the same verdict rule."""
+    """case_metrics of every lane of a batch run ``result`` judged by ``criterion``: the same keys and
+    the same verdict rule."""
     rows = []
     for i in range(result.n):
         stable, reason = verdict(criterion, finite=bool(result.finite[i]), fell=bool(result.fell[i]),
@@ -209,7 +232,11 @@ def bands(criterion: StabilityCriterion) -> Bands:
 
 def simulate_cases_batch(bodies, controllers, scenario: Scenario, criterion: StabilityCriterion | None = None,
                          options: WheelieBatchOptions | None = None, record: bool = False, progress=None):
-    """(metrics per case, batch result): the batch simulator with this criterion's bands."""
+    """(metrics per case, batch result): the batch simulator with this criterion's bands.
+
+    ``bodies[i]`` under ``controllers[i]`` in ``scenario`` (one controller or scenario for all, or a
+    list of them); ``criterion``: default StabilityCriterion(); ``options``: the batch simulator's;
+    ``record``: also keep every lane's samples; ``progress(done, n)`` after each chunk."""
     criterion = criterion or StabilityCriterion()
     res = simulate_wheelie_batch(bodies, controllers, scenario, options, bands(criterion), record, progress)
     return batch_metrics(res, criterion), res
@@ -218,7 +245,9 @@ def simulate_cases_batch(bodies, controllers, scenario: Scenario, criterion: Sta
 def run_cases(cases: list[Case], controller, scenario: Scenario,
               criterion: StabilityCriterion | None = None, options: HybridOptions | None = None,
               progress=None, engine: str = "exact") -> FamilyRun:
-    """Simulate every case with one controller; ``progress(i, n)`` is called as cases finish.
+    """Simulate every one of ``cases`` with one ``controller`` in ``scenario``, judged by ``criterion``
+    (default StabilityCriterion()); ``options``: the exact engine's (the batch engine takes its sample
+    step and fall angle); ``progress(i, n)`` is called as cases finish. Returns a FamilyRun.
 
     ``engine``: "exact" runs sim.hybrid case by case (event-located DOP853); "batch" runs all
     cases in one compiled call of sim.wheelie_batch, on the same sample grid and fall angle."""
@@ -255,7 +284,8 @@ GAINS = ("paper", "tuned", "lqr")
 
 
 def wheelie_controller(name: str, body: WheelieBody, torque_max: float | None = None):
-    """The paper's gains, gains tuned for ``body`` by optimal control, or the LQR baseline."""
+    """The paper's gains, gains tuned for ``body`` by optimal control, or the LQR baseline, by ``name``
+    (paper, tuned, lqr), saturated at ``torque_max`` [N·m] (None: unbounded). Returns a StateFeedback."""
     if name == "paper":
         return paper_gains(torque_max)
     if name == "tuned":
@@ -266,7 +296,8 @@ def wheelie_controller(name: str, body: WheelieBody, torque_max: float | None = 
 
 
 def study_cases(base: WheelieParams, family: str | None = None, grid: bool = False) -> list[Case]:
-    """The nominal case alone, a family ('mass', 'stature', 'offset', 'all'), the grid, or both."""
+    """The nominal case alone, a ``family`` ('mass', 'stature', 'offset', 'all'), the ``grid`` (True),
+    or both, of the parameter set ``base``."""
     if family is not None and family not in (*FAMILIES, "all"):
         raise UnknownNameError("family", family, [*FAMILIES, "all"])
     cases = family_cases(base, family) if family else []
