@@ -88,7 +88,7 @@ def test_a_params_file_carries_its_uncertainty(tmp_path, nominal):
     ({"uncertainty": {"user.ofset": 0.01}}, "user.ofset is not a parameter; known here: stature, mass, bmi, offset"),
     ({"uncertainty": {"user.offset": -1}}, "expected a standard deviation ≥ 0"),
     ({"uncertainty": {"user.offset": "ten%"}}, "expected a percentage"),
-    ({"uncertainty": {"chair.name": 1}}, "not a number"),
+    ({"uncertainty": {"chair.name": 1}}, "is not a number"),
     ({"uncertainty": {"user.offset": 0.01}, "correlation": {"user.offset, user.mass": 0.2}}, "two different names"),
     ({"uncertainty": {"user.offset": 0.01, "user.stature": 0.01}, "correlation": {"user.offset, user.stature": 2}},
      "expected a number in [-1, 1]"),

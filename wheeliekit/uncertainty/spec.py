@@ -22,25 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from wheeliekit.errors import ConfigError, ParameterError
+from wheeliekit.errors import ConfigError
+from wheeliekit.params.dotted import numeric_value as nominal_value
 
 TABLE, CORRELATION = "uncertainty", "correlation"
-
-
-def nominal_value(params, name: str) -> float:
-    """The value of a dotted parameter ``name`` in a parameter set (WheelieParams or BalanceParams);
-    ``user.mass`` without a given mass is the BMI's mass (User.body_mass) [kg]."""
-    if name == "user.mass" and getattr(params, "user", None) is not None and params.user.mass is None:
-        return float(params.user.body_mass)
-    node = params
-    for key in name.split("."):
-        if not hasattr(type(node), "model_fields") or key not in type(node).model_fields:
-            known = ", ".join(type(node).model_fields) if hasattr(type(node), "model_fields") else ""
-            raise ParameterError(name, None, "", message=f"{name} is not a parameter; known here: {known}")
-        node = getattr(node, key)
-    if isinstance(node, bool) or not isinstance(node, (int, float)):
-        raise ParameterError(name, node, "", message=f"{name} is not a number and cannot carry an uncertainty")
-    return float(node)
 
 
 @dataclass(frozen=True)
