@@ -30,7 +30,7 @@ SIGN_SMOOTHING = 1e-2  # rad/s
 
 
 def to_vector(params: BalanceParams) -> list[float]:
-    """The balance model's parameter vector, in BALANCE_PARAM_NAMES order (SI)."""
+    """The balance model's vector of ``params``, in BALANCE_PARAM_NAMES order (SI)."""
     return [float(getattr(params, n)) for n in BALANCE_PARAM_NAMES]
 
 

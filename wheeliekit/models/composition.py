@@ -24,32 +24,51 @@ PARAM_NAMES = ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "f_w", "caster_term", "dra
 class WheelieBody:
     """Phase-2 coefficients named as in eqs 34/38, plus the phase-1 lift-off geometry (SI)."""
 
-    Mc: float  # kg, upper body (user + frame)
-    Jc: float  # kg·m², upper body about its centre of mass
-    l: float  # m, rear axle to upper-body centre of mass
-    R: float  # m, rear wheel radius
-    Mr: float  # kg, rear wheel mass as it enters M11 = JR + (Mr + Mc)·R²
-    JR: float  # kg·m², rear wheel inertia as it enters M11
-    g: float  # m/s²
-    phi0: float  # rad, upper-body angle from the vertical with four wheels down
-    dx_cg: float  # m, upper-body centre of mass forward of the axle (Table 1 dx_cg)
-    h_cg: float  # m, upper-body centre of mass above the ground (Table 1 h_cg)
-    M_total: float  # kg, mass accelerated in phase 1 (eqs 19, 62): Mc + Mr
-    f_w: float  # -, rolling-resistance coefficient (eq 43)
-    caster_term: float  # kg, Σ J_r / r² of the front casters (eq 19)
-    drag_factor: float  # kg/m, ½·D·A·C_D (eq 44)
-    wheelbase: float  # m
-    hip_above_axle: float  # m
-    slope: float = 0.0  # rad, ground inclination α, + up the direction of travel
-    ramp_at: float = 0.0  # m of the axle's travel from the start where the slope begins to change
-    ramp_change: float = 0.0  # rad, the slope's change there (a ramp: slope + ramp_change after it)
+    Mc: float
+    """Upper body's mass (user + frame without rear wheels) [kg]."""
+    Jc: float
+    """Upper body's inertia about its centre of mass (× reading.jc_scale) [kg·m²]."""
+    l: float
+    """Rear axle to the upper body's centre of mass [m]."""
+    R: float
+    """Rear wheel radius [m]."""
+    Mr: float
+    """Rear wheel mass as it enters M11 = JR + (Mr + Mc)·R² [kg]."""
+    JR: float
+    """Rear wheel inertia as it enters M11 [kg·m²]."""
+    g: float
+    """Gravitational acceleration [m/s²]."""
+    phi0: float
+    """Upper-body angle φ0 from the ground's normal with four wheels down [rad]."""
+    dx_cg: float
+    """Upper body's centre of mass forward of the axle (Table 1 dx_cg) [m]."""
+    h_cg: float
+    """Upper body's centre of mass above the ground (Table 1 h_cg) [m]."""
+    M_total: float
+    """Mass accelerated in phase 1 (eqs 19, 62): Mc + Mr [kg]."""
+    f_w: float
+    """Rolling-resistance coefficient (eq 43) [-]."""
+    caster_term: float
+    """Σ J_r / r² of the front casters (eq 19) [kg]."""
+    drag_factor: float
+    """½·D·A·C_D (eq 44) [kg/m]."""
+    wheelbase: float
+    """Rear axle to caster axle, horizontal [m]."""
+    hip_above_axle: float
+    """Hip height above the rear axle, chair.hip_height − R [m]."""
+    slope: float = 0.0
+    """Ground inclination α, + up the direction of travel [rad]."""
+    ramp_at: float = 0.0
+    """Axle's travel from the start where the slope begins to change [m]."""
+    ramp_change: float = 0.0
+    """The slope's change there (a ramp: slope + ramp_change after it) [rad]."""
 
     def to_vector(self) -> list[float]:
         """The symbolic models' parameter vector, in PARAM_NAMES order."""
         return [float(getattr(self, name)) for name in PARAM_NAMES]
 
     def to_dict(self) -> dict:
-        """Every field (SI units, as in the class's comments)."""
+        """Every field (SI units, as in the fields' docstrings)."""
         return asdict(self)
 
     def coefficients(self) -> dict:
@@ -58,7 +77,8 @@ class WheelieBody:
 
 
 def compose(params: WheelieParams) -> WheelieBody:
-    """The phase-2 body (Mc, Jc, l, φ0) and lift-off geometry for a user in a chair."""
+    """The phase-2 body (Mc, Jc, l, φ0; eqs 60–61) and lift-off geometry of the user in
+    the chair of ``params``."""
     user = seated_user(params.user.stature, params.user.body_mass)
     chair, reading = params.chair, params.reading
     masses = np.array([user.mass, chair.frame_mass])

@@ -27,20 +27,27 @@ MAP_COLUMNS = {
 class LiftoffTorque:
     """Lift-off condition of one user in one chair (SI)."""
 
-    tau_liftoff: float  # N·m
-    accel_liftoff: float  # m/s²
-    dx_cg: float  # m
-    h_cg: float  # m
-    M_total: float  # kg
-    M_user_frame: float  # kg
-    h_cg_hip_level: float  # m, the appendix 6.1 height q(2) + R evaluated with the axle at hip level
+    tau_liftoff: float
+    """Rear wheel torque τ_nf that lifts the front wheels (eq 62) [N·m]."""
+    accel_liftoff: float
+    """Forward acceleration x_nf at lift-off (eq 42) [m/s²]."""
+    dx_cg: float
+    """Upper body's centre of mass forward of the axle (Table 1 dx_cg) [m]."""
+    h_cg: float
+    """Upper body's centre of mass above the ground (Table 1 h_cg) [m]."""
+    M_total: float
+    """Mass accelerated before lift-off, Mc + Mr (eqs 19, 62) [kg]."""
+    M_user_frame: float
+    """Upper body's mass Mc, user + frame [kg]."""
+    h_cg_hip_level: float
+    """The appendix 6.1 height q(2) + R evaluated with the axle at hip level [m]."""
 
     def to_dict(self) -> dict:
-        """Every field (SI units, as in the class's comments)."""
+        """Every field (SI units, as in the fields' docstrings)."""
         return dict(self.__dict__)
 
     def to_frame(self) -> pd.DataFrame:
-        """One row, one column per field (SI units, as in the class's comments)."""
+        """One row, one column per field (SI units, as in the fields' docstrings)."""
         return pd.DataFrame([self.to_dict()])
 
     def beside_table1(self) -> pd.DataFrame:
@@ -76,7 +83,9 @@ class TorqueMap:
     """τ_nf over stature × offset at a fixed BMI (Fig. 35), long format."""
 
     frame: pd.DataFrame = field(repr=False)
+    """One row per stature × offset (MAP_COLUMNS; tau_liftoff [N·m])."""
     bmi: float
+    """The users' body-mass index [kg/m²]."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the stature × offset rows (columns in MAP_COLUMNS)."""
@@ -109,7 +118,10 @@ class TorqueMap:
 
 def liftoff_torque_map(base: WheelieParams, statures=None, offsets=None,
                        bmi: float = 25.0) -> TorqueMap:
-    """τ_nf on a grid, default 1.60–1.90 m × −0.05…+0.15 m, 31 × 21 points, mass = BMI·H²."""
+    """τ_nf [N·m] (eq 62) on a grid of ``statures`` H [m] × ``offsets`` [m]
+    (user.offset), default 1.60–1.90 m × −0.05…+0.15 m, 31 × 21 points, mass = BMI·H²
+    with ``bmi`` [kg/m²], the rest of the parameter set from ``base``. Returns a
+    TorqueMap."""
     statures = np.linspace(1.60, 1.90, 31) if statures is None else np.asarray(statures, float)
     offsets = np.linspace(-0.05, 0.15, 21) if offsets is None else np.asarray(offsets, float)
     rows = []

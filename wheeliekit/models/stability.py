@@ -130,8 +130,9 @@ def static_stability(params: WheelieParams, trunk_lean: float = 0.0) -> StaticSt
 
 
 def stability_along_offsets(params: WheelieParams, offsets, trunk_lean: float = 0.0) -> pd.DataFrame:
-    """``static_stability`` at each shoulder–rear axle offset of ``offsets`` [m] (user.offset, shoulder
-    forward > 0), trunk at ``trunk_lean`` [rad]. Returns one row per offset, columns STABILITY_COLUMNS."""
+    """``static_stability`` of ``params`` at each shoulder–rear axle offset of
+    ``offsets`` [m] (user.offset, shoulder forward > 0), trunk at ``trunk_lean`` [rad].
+    Returns one row per offset, columns STABILITY_COLUMNS."""
     psi = check_trunk_lean(trunk_lean)
     rows = [static_stability(params.replace(**{"user.offset": float(d)}), psi).to_dict()
             for d in np.asarray(offsets, dtype=float).ravel()]

@@ -9,7 +9,8 @@ upper body's centre of mass from the vertical with the trunk at ψ = 0, exactly 
 ψ, the trunk relative to the frame (> 0 forward; ψ = 0 the seated posture of app. 6.1).
 Inputs: the motor torque τ (wheel against frame, as eqs 34/38) and the user's hip torque τ_h (HAT
 against frame). The backrest at ψ_b is a cushion that only pushes: τ_b = pen²·(k_b − c_b·ψ̇),
-pen = max(0, ψ_b − ψ) (Hunt–Crossley contact, n = 2). Phase 2 (eqs 34/38 extended): M(q)·q̈ + b(q, q̇) = Q. Phase 1: the frame rests on the casters
+pen = max(0, ψ_b − ψ) (Hunt–Crossley contact, n = 2). Phase 2 (eqs 34/38 extended):
+M(q)·q̈ + b(q, q̇) = Q. Phase 1: the frame rests on the casters
 (φ ≡ φ0), the trunk is free, and the φ row gives the casters' normal force N_f (lift-off: N_f = 0,
 eqs 41–42 with the trunk's reaction). With ψ held the model is eqs 34/38 (tests, to 1e-12).
 Coordinates of points are in the frame, relative to the rear axle with four wheels down, x forward,
@@ -46,23 +47,42 @@ class TrunkBody:
 
     ``rigid`` is the one-body WheelieBody the same parameters compose to (trunk at ψ = 0)."""
 
-    Mb: float  # kg, frame + lower body
-    Jb: float  # kg·m², base about its own centre of mass (includes the calibrated share)
-    xb: float  # m, base centre of mass forward of the axle
-    yb: float  # m, base centre of mass above the axle
-    mh: float  # kg, HAT (0.678 M)
-    Jh: float  # kg·m², HAT about its own centre of mass
-    xh: float  # m, hip forward of the axle
-    yh: float  # m, hip above the axle
-    ch: float  # m, hip to HAT centre of mass (0.626 of the hip–shoulder length)
-    psi_b: float  # rad, the backrest: the trunk touches it at ψ = ψ_b
-    k_b: float  # N·m/rad², backrest cushion stiffness (τ_b = pen²·(k_b − c_b·ψ̇))
-    c_b: float  # N·m·s/rad³, backrest cushion damping (Hunt–Crossley)
-    hat_length: float  # m, hip to shoulder
-    hat_inertia_share: float  # -, share of the calibrated extra inertia given to the HAT
-    extra_inertia: float  # kg·m², calibrated Jc minus the Winter composition's (reading.jc_scale)
+    Mb: float
+    """Base's mass: chair frame + the user's lower body [kg]."""
+    Jb: float
+    """Base's inertia about its own centre of mass (with its calibrated share)
+    [kg·m²]."""
+    xb: float
+    """Base's centre of mass forward of the axle [m]."""
+    yb: float
+    """Base's centre of mass above the axle [m]."""
+    mh: float
+    """HAT's mass (0.678 M) [kg]."""
+    Jh: float
+    """HAT's inertia about its own centre of mass (with its calibrated share)
+    [kg·m²]."""
+    xh: float
+    """Hip forward of the axle [m]."""
+    yh: float
+    """Hip above the axle [m]."""
+    ch: float
+    """Hip to the HAT's centre of mass (0.626 of the hip–shoulder length) [m]."""
+    psi_b: float
+    """The backrest: the trunk touches it at ψ = ψ_b [rad]."""
+    k_b: float
+    """Backrest cushion stiffness, τ_b = pen²·(k_b − c_b·ψ̇) [N·m/rad²]."""
+    c_b: float
+    """Backrest cushion damping (Hunt–Crossley) [N·m·s/rad³]."""
+    hat_length: float
+    """Hip to shoulder [m]."""
+    hat_inertia_share: float
+    """Share of the calibrated extra inertia given to the HAT [-]."""
+    extra_inertia: float
+    """Calibrated Jc minus the Winter composition's (reading.jc_scale) [kg·m²]."""
     rigid: WheelieBody = field(repr=False)
-    points: dict = field(repr=False, default_factory=dict)  # drawing: name -> (x, y), m
+    """The one-body WheelieBody of the same parameters (trunk at ψ = 0)."""
+    points: dict = field(repr=False, default_factory=dict)
+    """Named drawing points, name → (x, y) [m], and wheel, caster and head radii [m]."""
 
     def to_vector(self) -> list[float]:
         """The symbolic model's parameter vector, in TRUNK_PARAM_NAMES order."""
@@ -77,17 +97,18 @@ class TrunkBody:
         return dict(zip(TRUNK_PARAM_NAMES, self.to_vector()))
 
     def to_dict(self) -> dict:
-        """Every field but the drawing's points (SI units, as in the class's comments), with ``rigid`` as
-        its own dict."""
+        """Every field but the drawing's points (SI units, as in the fields'
+        docstrings), with ``rigid`` as its own dict."""
         out = {k: v for k, v in asdict(self).items() if k not in ("rigid", "points")}
         return {**out, "rigid": self.rigid.to_dict()}
 
     def hat_com(self, psi: float) -> np.ndarray:
-        """HAT centre of mass with the trunk at ψ, four wheels down (m)."""
+        """HAT centre of mass (x, y) [m], trunk at ``psi`` [rad], four wheels down."""
         return np.array([self.xh + self.ch * np.sin(psi), self.yh + self.ch * np.cos(psi)])
 
     def rigid_at(self, psi: float) -> WheelieBody:
-        """The one-body WheelieBody with the trunk held at ψ (eqs 34/38, 42, 62 then apply as they are)."""
+        """The one-body WheelieBody with the trunk held at ``psi`` ψ [rad] (eqs 34/38,
+        42, 62 then apply as they are)."""
         masses = np.array([self.Mb, self.mh])
         coms = np.array([[self.xb, self.yb], self.hat_com(psi)])
         Mc = float(masses.sum())

@@ -211,6 +211,7 @@ def slope_balance(body) -> tuple[float, float]:
 
 
 def four_wheel_holding_torque(body) -> float:
-    """The motor torque [N·m] that holds the chair still with four wheels down on the slope α
-    (eq 19 at rest): M_total·g·R·sin α (rolling resistance does not act at rest)."""
+    """The motor torque [N·m] that holds the chair ``body`` still with four wheels down
+    on the slope α = body.slope (eq 19 at rest): M_total·g·R·sin α (rolling resistance
+    does not act at rest)."""
     return body.M_total * body.g * body.R * math.sin(float(body.slope))

@@ -23,11 +23,17 @@ class Calibration:
     mesh it was found on."""
 
     jc_scale: float
-    J: float  # N²·s at the calibrated factor
-    J_literal: float  # N²·s at jc_scale = 1
+    """The calibrated factor on Jc (``reading.jc_scale``) [-]."""
+    J: float
+    """Minimum effort at the calibrated factor [N²·s]."""
+    J_literal: float
+    """Minimum effort at jc_scale = 1 [N²·s]."""
     target: float
+    """The effort calibrated to [N²·s]."""
     method: str
+    """The transcription it was found with."""
     nodes: int
+    """The mesh's intervals N [-]."""
 
     def to_dict(self) -> dict:
         """Every field: jc_scale [-], J and J_literal [N²·s], the target [N²·s], the method and the mesh's
@@ -38,7 +44,10 @@ class Calibration:
 def calibrate_jc_scale(base: WheelieParams | None = None, target: float = PUBLISHED_J,
                        options: LiftoffOptions | None = None, bracket=(0.5, 3.0),
                        xtol: float = 1e-5) -> Calibration:
-    """The factor on Jc for which the minimum-effort J equals ``target`` (N²·s)."""
+    """The factor on Jc [-] for which the minimum-effort J equals ``target`` [N²·s]
+    (paper §5.2), for the parameter set ``base`` (default the preset agile2009-literal)
+    solved with ``options`` (LiftoffOptions; default its defaults): Brent's method over
+    the factor in ``bracket`` [-] to ``xtol`` [-]. Returns a Calibration."""
     base = base or preset("agile2009-literal")
     problem = LiftoffProblem(options)
     cost = {}

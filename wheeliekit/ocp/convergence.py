@@ -18,7 +18,11 @@ CONVERGENCE_COLUMNS = {
 def mesh_convergence(body: WheelieBody, nodes: int = 50,
                      methods=("trapezoidal", "hermite-simpson", "radau"),
                      base: LiftoffOptions | None = None) -> pd.DataFrame:
-    """Solve at N and 2N for each method; the 2N row carries the relative change of J."""
+    """The lift-off of ``body`` solved at N = ``nodes`` and 2N intervals [-] for each
+    transcription of ``methods``, the other options from ``base`` (LiftoffOptions;
+    default its defaults). Returns one row per method and mesh (CONVERGENCE_COLUMNS: J
+    [N²·s], peak_torque [N·m], solve_time_s [s]); the 2N row carries the relative change
+    of J."""
     base = base or LiftoffOptions()
     rows = []
     for method in methods:

@@ -74,14 +74,16 @@ def ipopt_options(tol: float = 1e-8, max_iter: int = 3000, exact_bounds: bool = 
 
 
 def ipopt_solver(name: str, nlp: dict, ipopt: dict, **extra) -> ca.Function:
-    """An IPOPT nlpsol for ``nlp`` ({x, f, g, p}) that reports failures as statuses, not errors;
-    ``extra`` are further nlpsol options (e.g. shared derivative functions)."""
+    """An IPOPT nlpsol called ``name`` for ``nlp`` ({x, f, g, p}) that reports failures
+    as statuses, not errors; ``ipopt`` the IPOPT options (``ipopt_options``), ``extra``
+    further nlpsol options (e.g. shared derivative functions)."""
     return ca.nlpsol(name, "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra})
 
 
 def warm_restart_solver(name: str, solver: ca.Function, nlp: dict, ipopt: dict, max_iter: int) -> ca.Function:
-    """The same NLP with IPOPT's warm-start options (WARM_IPOPT, at most WARM_MAX_ITER iterations),
-    reusing ``solver``'s derivative functions (a fraction of a full build)."""
+    """The NLP ``nlp`` of ``solver``, called ``name``, with the IPOPT options ``ipopt``
+    plus the warm-start ones (WARM_IPOPT) and at most min(``max_iter``, WARM_MAX_ITER)
+    iterations; reuses ``solver``'s derivative functions (a fraction of a build)."""
     shared = {"grad_f": solver.get_function("nlp_grad_f"), "jac_g": solver.get_function("nlp_jac_g"),
               "hess_lag": solver.get_function("nlp_hess_l")}
     return ipopt_solver(name, nlp, {**ipopt, **WARM_IPOPT, "max_iter": min(max_iter, WARM_MAX_ITER)}, **shared)
@@ -89,9 +91,10 @@ def warm_restart_solver(name: str, solver: ca.Function, nlp: dict, ipopt: dict, 
 
 @dataclass(frozen=True)
 class IpoptOutcome:
-    """One IPOPT call: the decision vector ``w`` (the start x0 after an evaluation error), the
-    solution {x, lam_x, lam_g} for warm restarts (None after an error), IPOPT's status, whether it
-    succeeded, a one-line message, its iterations (−1 after an error) and the wall time [s]."""
+    """One IPOPT call: the decision vector ``w`` (the start x0 after an evaluation
+    error), the ``solution`` {x, lam_x, lam_g} for warm restarts (None after an error),
+    IPOPT's ``status``, whether it ended in ``success``, a one-line ``message``, its
+    ``iterations`` (−1 after an error) and the wall time ``elapsed_s`` [s]."""
 
     w: np.ndarray
     solution: dict | None
@@ -103,8 +106,11 @@ class IpoptOutcome:
 
 
 def call_ipopt(solver: ca.Function, x0, lbx, ubx, lbg, ubg, p, duals: dict | None = None) -> IpoptOutcome:
-    """One IPOPT solve that never raises, started from ``duals`` ({lam_x, lam_g}) too when given;
-    an evaluation error (NaN, Inf) inside IPOPT comes back as status "error" with the start x0."""
+    """One IPOPT solve by ``solver`` that never raises: from ``x0`` (and from ``duals``
+    {lam_x, lam_g} too when given) within the variable bounds ``lbx``, ``ubx`` and the
+    constraint bounds ``lbg``, ``ubg``, with the NLP's parameter vector ``p``. Returns
+    an IpoptOutcome; an evaluation error (NaN, Inf) inside IPOPT comes back as status
+    "error" with the start x0."""
     start = time.perf_counter()
     given = {"lam_x0": duals["lam_x"], "lam_g0": duals["lam_g"]} if duals is not None else {}
     try:
@@ -134,7 +140,7 @@ class ConstraintRows:
         self._blocks: list[tuple[str, list[ca.SX]]] = []
 
     def add(self, name: str, exprs) -> None:
-        """Append the block ``name`` (a list of expressions; empty: zero rows)."""
+        """Append the block ``name``: the expressions ``exprs`` (empty: zero rows)."""
         self._blocks.append((name, [ca.SX(e) for e in exprs]))
 
     @property
@@ -173,8 +179,9 @@ def constraint_bounds(sizes: dict, rows: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def decay_guess(phi0: float, t: np.ndarray, rate: float = GUESS_DECAY_RATE) -> tuple[np.ndarray, np.ndarray]:
-    """The default guess of a lift-off's frame angle: φ = φ0·e^(−rate·t) [rad] and its rate φ̇ [rad/s]
-    at times t [s] from lift-off."""
+    """The default guess of a lift-off's frame angle from ``phi0`` φ0 [rad]:
+    φ = φ0·e^(−rate·t) [rad] and its rate φ̇ [rad/s] at the times ``t`` [s] from
+    lift-off, ``rate`` [1/s]."""
     phi = phi0 * np.exp(-rate * np.asarray(t, dtype=float))
     return phi, -rate * phi
 
@@ -187,9 +194,9 @@ def json_safe(value):
 
 
 class TableField:
-    """A result's table attribute that may be given as {column: array}: read, it is a DataFrame
-    (built on the first read and kept). A data descriptor, so a frozen dataclass's ``__init__``
-    stores through it."""
+    """A result's table attribute ``name`` that may be given as {column: array}: read,
+    it is a DataFrame (built on the first read and kept). A data descriptor, so a frozen
+    dataclass's ``__init__`` stores through it."""
 
     def __init__(self, name: str):
         self._slot = f"_{name}_table"
@@ -225,16 +232,25 @@ class OcpResult:
                                                 "solve_time_s", "iterations")
 
     status: str
+    """IPOPT's return status ("error" after an evaluation error)."""
     success: bool
+    """Whether IPOPT converged."""
     message: str
+    """A one-line reading of the status."""
     method: str
+    """The transcription: "trapezoidal", "hermite-simpson" or "radau"."""
     nodes: int
+    """Mesh intervals N of the transcription (the options' ``nodes``) [-]."""
     solve_time_s: float
+    """IPOPT's wall time [s] (after a failed warm restart: both attempts)."""
     iterations: int
+    """IPOPT's iterations (after a failed warm restart: both; −1: evaluation error)."""
     options: dict
+    """The problem's options, as their ``model_dump()``."""
     # the sampled trajectory: given as a DataFrame, or as {column: array} that becomes one on first
     # read (TableField), so that a result only printed as numbers never imports pandas
     trajectory: pd.DataFrame | dict | None = field(repr=False)
+    """The sampled trajectory (columns: the problem's column dictionary), or None."""
 
     def to_frame(self) -> pd.DataFrame:
         """The result's table (a copy): the sampled trajectory, or what ``FRAME`` names; its columns'

@@ -112,29 +112,55 @@ class CurbResult(OcpResult):
 
     SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = SOLUTION_FIELDS
 
-    J: float  # N²·s, ∫τ² over the whole manoeuvre
-    objective_value: float  # the minimised objective (effort: N²·s; peak: N²·m² + w·N²·s)
-    peak_torque: float  # N·m, largest |τ|
-    peak_torque_time: float  # s
-    t_final: float  # s, the whole manoeuvre
-    liftoff_time: float  # s, the run-up's duration (N_f = 0 there)
-    time_at_face: float  # s, when the casters' leading point reaches the face
-    clearance_min: float  # m, smallest caster lowest point above the curb top over the face
-    clearance_at_face: float  # m, the same when the leading point reaches the face
-    phi_dot_final: float  # rad/s, φ̇ at the end
-    rear_wheel_gap: float  # m, rear wheels' leading point short of the face at the end (> 0: on the lower ground)
-    curb_height: float  # m
-    curb_distance: float  # m
-    clearance: float  # m, the bound
-    approach_speed: float  # m/s
-    torque_max: float | None  # N·m, the bound solved with (None: unbounded)
-    face_x: float  # m, the face from the rear axle's start
-    phi0: float  # rad
-    caster_radius: float  # m
-    params: dict  # phase-2 coefficients used, named as in eqs 34/38
-    energy: dict  # J, energy balance along the optimum (see energy_balance)
+    J: float
+    """∫τ² over the whole manoeuvre [N²·s]."""
+    objective_value: float
+    """The minimised objective (effort: ∫τ² [N²·s]; peak: s² [N²·m²] + w·∫τ² [N²·s])."""
+    peak_torque: float
+    """Largest |τ| [N·m]."""
+    peak_torque_time: float
+    """When |τ| is largest, from the start of the run-up [s]."""
+    t_final: float
+    """Duration of the whole manoeuvre, t1 + t2a + t2b [s]."""
+    liftoff_time: float
+    """The run-up's duration t1 (N_f = 0 at its end) [s]."""
+    time_at_face: float
+    """When the casters' leading point reaches the face [s]."""
+    clearance_min: float
+    """Smallest height of the casters' lowest point above the curb top while they pass
+    over the face [m]."""
+    clearance_at_face: float
+    """The same when the leading point reaches the face [m]."""
+    phi_dot_final: float
+    """φ̇ at the end [rad/s]."""
+    rear_wheel_gap: float
+    """Rear wheels' leading point short of the face at the end [m] (> 0: they are still
+    on the lower ground)."""
+    curb_height: float
+    """Curb height h [m]."""
+    curb_distance: float
+    """Gap d between the casters' leading point and the face at the start [m]."""
+    clearance: float
+    """Least height required of the casters' lowest point above the curb top [m]."""
+    approach_speed: float
+    """Speed at the start of the run-up [m/s]."""
+    torque_max: float | None
+    """The |τ| bound solved with (None: unbounded) [N·m]."""
+    face_x: float
+    """The face from the rear axle's start, x_face = L + r_c + d [m]."""
+    phi0: float
+    """Upper-body angle φ0 with four wheels down [rad]."""
+    caster_radius: float
+    """Caster radius r_c [m]."""
+    params: dict
+    """Phase-2 coefficients used, named as in eqs 34/38 (SI)."""
+    energy: dict
+    """Energy balance along the optimum (``energy_balance``) [J]."""
     nodes_phase1: int
+    """Mesh intervals of the run-up [-]."""
     nlp_solution: dict | None = field(default=None, repr=False, compare=False)
+    """The NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts;
+    not in ``to_dict``."""
 
     def to_dict(self) -> dict:
         """The result's numbers, the curb, the parameters and options; a failed solve has None for
@@ -147,9 +173,11 @@ class CurbResult(OcpResult):
 
 
 def caster_position(phi, theta, phi0, R, L, r_c):
-    """The caster axle's position (x, y) [m] for frame angle φ [rad] and wheel angle θ [rad]: x from
-    the rear axle's start, y above the lower ground; the chair frame pitched nose up by α = φ0 − φ.
-    Works on floats, NumPy arrays and CasADi expressions."""
+    """The caster axle's position (x, y) [m] for frame angle ``phi`` φ [rad] and wheel
+    angle ``theta`` θ [rad]: x from the rear axle's start, y above the lower ground; the
+    chair frame pitched nose up by α = φ0 − φ from ``phi0`` φ0 [rad], rear wheel radius
+    ``R`` [m], wheelbase ``L`` [m] and caster radius ``r_c`` [m]. Works on floats, NumPy
+    arrays and CasADi expressions."""
     lib = ca if isinstance(phi, (ca.SX, ca.MX)) or isinstance(theta, (ca.SX, ca.MX)) else np
     a = phi0 - phi
     x = R * theta + L * lib.cos(a) - (r_c - R) * lib.sin(a)
@@ -158,14 +186,16 @@ def caster_position(phi, theta, phi0, R, L, r_c):
 
 
 def face_position(body: WheelieBody, caster_radius: float, curb_distance: float) -> float:
-    """The curb face's x [m] from the rear axle's start: the casters' leading point at the start
-    (L + r_c) plus the gap d."""
+    """The curb face's x [m] from the rear axle's start: the casters' leading point at
+    the start, L + r_c (``body``'s wheelbase L, ``caster_radius`` r_c [m]), plus the gap
+    d = ``curb_distance`` [m]."""
     return body.wheelbase + caster_radius + curb_distance
 
 
 def lift_angle(body: WheelieBody, caster_radius: float, height: float) -> float:
-    """The frame angle φ [rad] at which the casters' lowest point is ``height`` [m] above the lower
-    ground (nose up from φ0); φ0 − π/2 if the frame cannot lift them that high."""
+    """The frame angle φ [rad] of ``body`` at which its casters' lowest point (casters
+    of radius ``caster_radius`` [m]) is ``height`` [m] above the lower ground (nose up
+    from φ0); φ0 − π/2 if the frame cannot lift them that high."""
     def bottom(a):
         return caster_position(body.phi0 - a, 0.0, body.phi0, body.R, body.wheelbase, caster_radius)[1] \
             - caster_radius - height
@@ -342,10 +372,11 @@ class CurbProblem:
     # -- solve -----------------------------------------------------------------------------
     def solve(self, target: WheelieParams | WheelieBody, caster_radius: float | None = None,
               torque_max: float | None = ..., warm_start: CurbResult | None = None) -> CurbResult:
-        """Solve for a parameter set or a composed body (then ``caster_radius`` [m] is needed; a
-        parameter set gives its chair's); ``torque_max`` [N·m] replaces the options' bound (None:
-        unbounded). A converged ``warm_start`` of this problem starts IPOPT from its solution.
-        Failures come back as a result."""
+        """Solve for ``target``, a parameter set or a composed body (then
+        ``caster_radius`` [m] is needed; a parameter set gives its chair's);
+        ``torque_max`` [N·m] replaces the options' bound (None: unbounded). A converged
+        ``warm_start`` of this problem starts IPOPT from its solution. Failures come
+        back as a result."""
         if isinstance(target, WheelieParams):
             body, r_c = compose(target), target.chair.caster_radius
         else:
@@ -409,7 +440,9 @@ class CurbProblem:
 
 
 def energy_balance(traj: pd.DataFrame, body: WheelieBody, integral) -> dict:
-    """The motor's and the resistances' work along the manoeuvre beside the change of T + V (J).
+    """The motor's and the resistances' work along the manoeuvre ``traj``
+    (CURB_TRAJECTORY_COLUMNS) of ``body`` beside the change of T + V [J]; ``integral``
+    maps a column sampled as ``traj`` to its ∫ dt by the transcription's quadrature.
 
     The motor's generalised forces are +τ on θ and −τ on φ (eq 38: wheel against frame), so its power
     is τ·(θ̇ − φ̇); rolling resistance (eq 43) takes f_w·M·g·R·θ̇ (smoothed sign) and, on four wheels,
@@ -438,9 +471,10 @@ def energy_balance(traj: pd.DataFrame, body: WheelieBody, integral) -> dict:
 
 @dataclass(frozen=True)
 class MotorBound:
-    """The smallest torque bound that carries the casters over the curb, from a bisection: the bound
-    [N·m] (None if even ``high`` cannot), the bracket searched [N·m], the solves it took and the
-    result at the bound found (None if none)."""
+    """The smallest torque bound that carries the casters over the curb, from a
+    bisection: the bound ``torque_max`` [N·m] (None if even ``high`` cannot), the
+    bracket searched, ``low`` to ``high`` [N·m], the ``solves`` it took and the
+    ``result`` at the bound found (None if none)."""
 
     torque_max: float | None
     low: float
@@ -457,10 +491,14 @@ def smallest_motor_for_curb(target: WheelieParams | WheelieBody, options: CurbOp
                             low: float = 0.0, high: float = 300.0, tol: float = 0.5,
                             caster_radius: float | None = None,
                             problem: CurbProblem | None = None) -> MotorBound:
-    """The smallest |τ| bound [N·m] in [low, high] at which the curb problem solves, by bisection
-    over torque_max to ``tol`` [N·m] (one solve each, warm-started from the last feasible one). The
-    options' own torque_max, when set and infeasible, raises ``low`` to it. A bound is feasible when
-    IPOPT converges; an infeasible or failed solve counts as too small."""
+    """The smallest |τ| bound [N·m] from ``low`` to ``high`` [N·m] at which the curb
+    problem solves for ``target`` (a parameter set, or a composed body with its
+    ``caster_radius`` [m]), by bisection over torque_max to ``tol`` [N·m] (one solve
+    each, warm-started from the last feasible one). The ``options``' (CurbOptions or a
+    dict of their fields) own torque_max, when set and infeasible, raises ``low`` to it;
+    a built ``problem`` is used instead of building one from ``options``. A bound is
+    feasible when IPOPT converges; an infeasible or failed solve counts as too small.
+    Returns a MotorBound."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     problem = problem or CurbProblem(options)
@@ -497,7 +535,13 @@ def smallest_motor_for_curb(target: WheelieParams | WheelieBody, options: CurbOp
 
 def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict | None = None,
                caster_radius: float | None = None) -> CurbResult:
-    """The curb ascent for a parameter set (builds the problem, then solves it once)."""
+    """The curb ascent for ``target`` (builds the problem, then solves it once).
+
+    ``target``: a parameter set, or a composed body with its ``caster_radius`` [m];
+    ``options``: CurbOptions or a dict of their fields (curb_height, curb_distance,
+    clearance [m], approach_speed [m/s], torque_max [N·m], …). Returns a CurbResult (J
+    [N²·s], peak_torque [N·m], the trajectory in SI units); a solver failure is a result
+    too, with success False."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     return CurbProblem(options).solve(target, caster_radius)
@@ -508,10 +552,11 @@ GUESS_BRACKET = 0.02  # m: a guessed curb limit is first bracketed this far eith
 
 @dataclass(frozen=True)
 class CurbLimit:
-    """The highest curb [m] the casters are carried over with a torque bound [N·m], from a bisection
-    over the curb's height: ``height`` (0 if not even ``low`` can), the bracket [m], whether even the
-    top was mounted (``censored``: the limit is at least ``high``), the solves it took and the result
-    at the height found (None if none)."""
+    """The highest curb [m] the casters are carried over with the torque bound
+    ``torque_max`` [N·m] (None: unbounded), from a bisection over the curb's height:
+    ``height`` (0 if not even ``low`` can), the bracket ``low`` to ``high`` [m], whether
+    even the top was mounted (``censored``: the limit is at least ``high``), the
+    ``solves`` it took and the ``result`` at the height found (None if none)."""
 
     height: float
     torque_max: float | None
@@ -531,11 +576,15 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
                  options: CurbOptions | dict | None = None, low: float = 0.0, high: float = 0.25,
                  tol: float = 0.005, caster_radius: float | None = None,
                  problem: CurbProblem | None = None, guess: float | None = None) -> CurbLimit:
-    """The highest curb in [low, high] m the casters are carried over with |τ| ≤ ``torque_max``
-    [N·m], from the options' start (``curb_distance``, ``approach_speed``), by bisection over
-    ``curb_height`` to ``tol`` [m]: one solve each, warm-started from the last mounted one (then from
-    the default guess when that stalls). An infeasible or failed solve counts as too high. With
-    ``guess`` [m] (e.g. a neighbouring offset's limit) the bracket starts at guess ± GUESS_BRACKET."""
+    """The highest curb in [low, high] m the casters are carried over with |τ| ≤
+    ``torque_max`` [N·m], from the options' start (``curb_distance``,
+    ``approach_speed``), by bisection over ``curb_height`` to ``tol`` [m]: one solve
+    each, warm-started from the last mounted one (then from the default guess when that
+    stalls). An infeasible or failed solve counts as too high. With ``guess`` [m] (e.g.
+    a neighbouring offset's limit) the bracket starts at guess ± GUESS_BRACKET.
+    ``target``: a parameter set, or a composed body with its ``caster_radius`` [m];
+    ``options``: CurbOptions or a dict of their fields; a built ``problem`` is used
+    instead of building one from them. Returns a CurbLimit."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)

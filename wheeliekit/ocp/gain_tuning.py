@@ -67,10 +67,14 @@ class TuningResult(OcpResult):
 
     SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ("K", "J", "J_ratio")
 
-    K: np.ndarray  # (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])
-    J: float  # closed-loop ∫τ² over the horizon with the tuned K (collocated) [N²·s]
-    J_open: float  # open-loop minimum effort for the same body [N²·s]
-    J_paper: float  # closed-loop effort of the paper's K on the same mesh [N²·s]
+    K: np.ndarray
+    """The tuned gains (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])."""
+    J: float
+    """Closed-loop ∫τ² over the horizon with the tuned K (collocated) [N²·s]."""
+    J_open: float
+    """Open-loop minimum effort for the same body (paper eq 6) [N²·s]."""
+    J_paper: float
+    """Closed-loop effort of the paper's K on the same mesh [N²·s]."""
 
     @property
     def J_ratio(self) -> float:
@@ -90,7 +94,8 @@ class TuningResult(OcpResult):
 
 
 class GainTuningProblem:
-    """The transcribed closed-loop NLP; solve it for any body."""
+    """The transcribed closed-loop NLP for ``options`` (TuningOptions; default its
+    defaults); solve it for any body."""
 
     def __init__(self, options: TuningOptions | None = None):
         self.options = o = options or TuningOptions()
@@ -127,7 +132,9 @@ class GainTuningProblem:
         self._integrator = None  # the closed loop's CVODES integrator, built on first use
 
     def closed_loop_cost(self, body: WheelieBody, K) -> float:
-        """Collocated ∫τ² of the closed loop with gains K (states from an accurate simulation)."""
+        """Collocated ∫τ² [N²·s] of the closed loop of ``body`` with the gains ``K``
+        (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad]; states from an accurate
+        simulation)."""
         return float(self._cost(np.append(self._states(body, K).ravel(), K), body.to_vector()))
 
     def _states(self, body, K):
@@ -175,5 +182,7 @@ class GainTuningProblem:
 
 
 def tune_gains(body: WheelieBody, options: TuningOptions | None = None, K0=None) -> TuningResult:
-    """Tune K for a body (builds the problem, then solves it once)."""
+    """Tune K for ``body`` (paper §3.2): builds the problem for ``options``
+    (TuningOptions; default its defaults), then solves it once from the gains ``K0``
+    (default: the body's LQR gains). Returns a TuningResult."""
     return GainTuningProblem(options).solve(body, K0)

@@ -66,20 +66,29 @@ class LiftoffResult(OcpResult):
     failure keeps IPOPT's status and message and its last iterate (``to_dict`` then gives
     SOLUTION_FIELDS as None and the raw values under ``last_iterate``)."""
 
-    J: float  # N²·s
-    peak_torque: float  # N·m, largest |τ|
-    peak_torque_time: float  # s
-    t_final: float  # s
-    phi0: float  # rad
-    rise_time: float  # s, first time |φ| ≤ rise_fraction·φ0
-    wheel_angle_final: float  # rad, θ(tf)
-    params: dict  # phase-2 coefficients used, named as in eqs 34/38
-    # how IPOPT started: "cold" (the default guess), "guess" (the warm start's trajectory, ordinary
-    # options) or "warm" (the warm start's primal and dual solution); iterations and solve_time_s
-    # count every attempt (a failed warm attempt included)
+    J: float
+    """Minimum effort ∫τ² dt (paper eq 6) [N²·s]."""
+    peak_torque: float
+    """Largest |τ| [N·m]."""
+    peak_torque_time: float
+    """When |τ| is largest, from lift-off [s]."""
+    t_final: float
+    """Duration tf, lift-off to balance [s]."""
+    phi0: float
+    """Upper-body angle φ0 with four wheels down, the start [rad]."""
+    rise_time: float
+    """First time |φ| ≤ rise_fraction·φ0 [s]."""
+    wheel_angle_final: float
+    """Rear wheel angle θ(tf) [rad]."""
+    params: dict
+    """Phase-2 coefficients used, named as in eqs 34/38 (SI)."""
     start: str = "cold"
-    # the NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts; not in to_dict
+    """How IPOPT started: "cold" (the default guess), "guess" (the warm start's
+    trajectory, ordinary options) or "warm" (the warm start's primal and dual solution);
+    iterations and solve_time_s count every attempt (a failed warm attempt included)."""
     nlp_solution: dict | None = field(default=None, repr=False, compare=False)
+    """The NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts;
+    not in ``to_dict``."""
 
     def to_dict(self) -> dict:
         """The result's numbers; a failed solve has None for each of SOLUTION_FIELDS and its raw
@@ -91,7 +100,9 @@ class LiftoffResult(OcpResult):
 
 
 def rise_time(t: np.ndarray, phi: np.ndarray, phi0: float, fraction: float = 0.05) -> float:
-    """First time |φ| falls to fraction·|φ0| (linear between samples); NaN if it never does.
+    """First time [s] |φ| falls to ``fraction``·|φ0| [-] (linear between samples) along
+    the samples ``t`` [s], ``phi`` [rad] of a lift-off from ``phi0`` [rad]; NaN if it
+    never does.
 
     The optimal pattern overshoots slightly behind the axle (φ < 0) to brake the wheels, so
     "stays below" would measure the braking, not the rise the paper describes (§5.2)."""
@@ -207,7 +218,7 @@ class LiftoffProblem:
     def solve(self, target: WheelieParams | WheelieBody,
               warm_start: LiftoffResult | None = None, duals: bool = True,
               fallback: Literal["guess", "cold"] = "guess") -> LiftoffResult:
-        """Solve for a parameter set or composed body; failures come back as a result.
+        """Solve for ``target`` (parameter set or composed body); failures are results.
 
         A converged ``warm_start`` of this problem (same options) is a primal–dual restart
         (``duals``; result.start "warm"); any other starts IPOPT from its trajectory ("guess"), and
@@ -265,7 +276,8 @@ NO_REST = "No_Four_Wheel_Rest"  # solver status of a body with φ0 ≤ 0, which 
 
 
 def no_rest_message(phi0: float) -> str:
-    """Why a body with φ0 ≤ 0 [rad] has no lift-off (its centre of mass at or behind the axle)."""
+    """Why a body with ``phi0`` φ0 ≤ 0 [rad] has no lift-off (its centre of mass at or
+    behind the axle)."""
     return (f"no lift-off: φ0 = {phi0:.4f} rad ≤ 0, the centre of mass is at or behind the rear axle, so the "
             "chair has no rest on four wheels to lift from (move the axle back or the user forward)")
 

@@ -40,7 +40,9 @@ READING_COLUMNS = {
 
 
 def reading_table(options: LiftoffOptions | None = None) -> pd.DataFrame:
-    """One row per reading: J (N²·s) and τ_nf (N·m) beside the phase-2 coefficients."""
+    """One row per reading of READINGS: J [N²·s] and τ_nf [N·m] (eq 62) beside the
+    phase-2 coefficients (READING_COLUMNS), each lift-off solved with ``options``
+    (LiftoffOptions; default its defaults)."""
     problem = LiftoffProblem(options)
     base = preset("agile2009-literal")
     rows = []

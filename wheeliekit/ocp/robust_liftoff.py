@@ -48,11 +48,16 @@ class RobustLiftoffResult(OcpResult):
                                                   "regret_mean")
     FRAME: ClassVar[str] = "scenarios"
 
-    J: float  # N²·s
-    peak_torque: float  # N·m
-    regret_max: float  # %
-    regret_mean: float  # %
-    scenarios: pd.DataFrame  # the box point and SCENARIO_COLUMNS
+    J: float
+    """Every user's effort ∫τ² of the shared pattern [N²·s]."""
+    peak_torque: float
+    """Largest |τ| of the pattern [N·m]."""
+    regret_max: float
+    """Largest regret over the users, (J − J_own) / J_own [%]."""
+    regret_mean: float
+    """Mean regret over the users [%]."""
+    scenarios: pd.DataFrame
+    """One row per user: the box point and SCENARIO_COLUMNS."""
 
     @property
     def J_mean(self) -> float:
@@ -80,7 +85,15 @@ def robust_liftoff(box: dict, scenarios: int = 8, nodes: int = 100, horizon: flo
                    torque_max: float | None = None, phi_tol: float = 0.01, dphi_tol: float = 0.02,
                    dtheta_tol: float = 0.1, base: WheelieParams | None = None, seed: int = 0,
                    tol: float = 1e-8) -> RobustLiftoffResult:
-    """One open-loop pattern over ``scenarios`` users of ``box`` (see the module docstring)."""
+    """One open-loop pattern over ``scenarios`` users of ``box`` (module docstring).
+
+    ``box``: {dotted name: (low, high)} in the parameter's unit, around ``base``
+    (default the nominal preset); the users a grid when ``scenarios`` = n^d, else a
+    Latin hypercube drawn with ``seed``. ``nodes``: Hermite–Simpson intervals N [-] on
+    the fixed ``horizon`` T [s]; ``torque_max``: |τ| bound [N·m] (None: unbounded);
+    ``phi_tol`` [rad], ``dphi_tol`` [rad/s] and ``dtheta_tol`` [rad/s]: each user's
+    settling neighbourhood at T; ``tol``: the robust NLP's IPOPT tolerance [-].
+    Returns a RobustLiftoffResult (J [N²·s], regrets [%])."""
     from wheeliekit.params import preset
 
     base = base or preset()

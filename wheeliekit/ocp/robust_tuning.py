@@ -50,8 +50,9 @@ SCENARIO_COLUMNS = {
 
 
 def scenario_points(box: dict, scenarios: int, seed: int = 0) -> pd.DataFrame:
-    """S points of the box {dotted name: (low, high)}: the full grid when S = n^d (n ≥ 2 per
-    parameter, corners included), otherwise a Latin-hypercube sample (``seed``)."""
+    """S = ``scenarios`` points of the ``box`` {dotted name: (low, high)}: the full grid
+    when S = n^d (n ≥ 2 per parameter, corners included), otherwise a Latin-hypercube
+    sample (``seed``). Returns one row per point, one column per name."""
     if not box:
         raise ConfigError("the user box is empty; give at least one --users NAME=LOW:HIGH")
     if not 1 <= scenarios <= 400:
@@ -70,7 +71,8 @@ def scenario_points(box: dict, scenarios: int, seed: int = 0) -> pd.DataFrame:
 
 
 def scenario_params(base: WheelieParams, points: pd.DataFrame) -> list[WheelieParams]:
-    """The validated parameter set of each point (a one-line ParameterError if one is not allowed)."""
+    """The validated parameter set of each row of ``points`` (dotted name → value)
+    applied to ``base`` (a one-line ParameterError if one is not allowed)."""
     return [base.replace(**{k: float(v) for k, v in row.items()}) for _, row in points.iterrows()]
 
 
@@ -101,18 +103,30 @@ class RobustTuningResult(OcpResult):
     SOLUTION_FIELDS: ClassVar[tuple[str, ...]] = ("K", "J_mean", "J_worst", "regret_max", "regret_mean")
     FRAME: ClassVar[str] = "scenarios"
 
-    K: np.ndarray  # (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])
-    objective: str  # "mean" or "worst"
-    J_mean: float  # mean over scenarios of J_s(K) [N²·s]
-    J_worst: float  # max over scenarios of J_s(K) [N²·s]
-    J_mean_paper: float  # the paper's K on the same scenarios [N²·s]
-    J_worst_paper: float  # [N²·s]
-    regret_max: float  # max_s regret_s [%]
-    regret_mean: float  # [%]
-    paper_settled: int  # scenarios on which the paper's K meets the constraints
-    scenarios: pd.DataFrame  # one row per user: the box point and SCENARIO_COLUMNS
-    build_time_s: float  # building the robust NLP [s]
-    box: dict  # {dotted name: (low, high)}
+    K: np.ndarray
+    """The robust gains (K_φ [N·m/rad], K_φ̇ [N·m·s/rad], K_θ̇ [N·m·s/rad])."""
+    objective: str
+    """What was minimised: "mean" or "worst" of the users' efforts."""
+    J_mean: float
+    """Mean over the scenarios of J_s(K) [N²·s]."""
+    J_worst: float
+    """Largest over the scenarios of J_s(K) [N²·s]."""
+    J_mean_paper: float
+    """Mean effort of the paper's K on the same scenarios [N²·s]."""
+    J_worst_paper: float
+    """Largest effort of the paper's K on the same scenarios [N²·s]."""
+    regret_max: float
+    """Largest regret, max_s regret_s [%] (NaN without each user's own K)."""
+    regret_mean: float
+    """Mean regret over the scenarios [%] (NaN without each user's own K)."""
+    paper_settled: int
+    """Scenarios on which the paper's K meets the constraints [-]."""
+    scenarios: pd.DataFrame
+    """One row per user: the box point and SCENARIO_COLUMNS."""
+    build_time_s: float
+    """Time to build the robust NLP [s]."""
+    box: dict
+    """The users' box, {dotted name: (low, high)} in each parameter's unit."""
 
     def to_dict(self) -> dict:
         """K, the efforts and regrets, the scenarios and the solver's report, JSON-safe."""
@@ -125,7 +139,11 @@ class RobustTuningResult(OcpResult):
 
 
 class RobustTuningProblem:
-    """The S-scenario closed-loop NLP, built once; solve it for any S bodies."""
+    """The S-scenario closed-loop NLP, built once; solve it for any S bodies.
+
+    ``scenarios``: S, the number of users; ``objective``: "mean" or "worst" of their
+    efforts ∫τ² [N²·s]; ``options``: TuningOptions (mesh, horizon, settling
+    neighbourhood, |τ| bound; default their defaults)."""
 
     def __init__(self, scenarios: int, objective: str = "mean", options: TuningOptions | None = None):
         if objective not in OBJECTIVES:
@@ -256,8 +274,9 @@ class RobustTuningProblem:
         return bool(ok and np.all(np.abs(states[late][:, [0, 1, 3]]) <= tols * (1 + 1e-3)))
 
     def solve(self, params: list[WheelieParams], K0=None, own: bool = True):
-        """Robust K for the S users ``params``; with ``own`` also each user's own tuned K (regret).
-        Returns (the scenarios' frame of SCENARIO_COLUMNS, K, IPOPT's ``IpoptOutcome``)."""
+        """Robust K for the S users ``params`` from the gains ``K0`` (default: the
+        paper's K); with ``own`` also each user's own tuned K (regret). Returns (the
+        scenarios' frame of SCENARIO_COLUMNS, K, IPOPT's ``IpoptOutcome``)."""
         if len(params) != self.S:
             raise ConfigError(f"{len(params)} users given to a problem built for S = {self.S}")
         bodies = [compose(q) for q in params]
@@ -293,11 +312,14 @@ class RobustTuningProblem:
 def robust_tune(box: dict, scenarios: int = 27, objective: str = "mean",
                 options: TuningOptions | None = None, base: WheelieParams | None = None,
                 K0=None, seed: int = 0, own: bool = True) -> RobustTuningResult:
-    """One K over ``scenarios`` users of ``box`` ({dotted name: (low, high)} in the parameter's unit,
-    e.g. {"user.mass": (60, 90)} [kg], around ``base``, default the nominal preset): the closed loop's
-    mean or worst ∫τ² [N²·s] (``objective``) minimised from ``K0`` (default: the nominal LQR gains),
-    the users a grid when ``scenarios`` = n^d, else a Latin hypercube drawn with ``seed``; ``own``
-    also tunes each user's own K for the regret. Returns a RobustTuningResult."""
+    """One K over ``scenarios`` users of ``box`` ({dotted name: (low, high)} in the
+    parameter's unit, e.g. {"user.mass": (60, 90)} [kg], around ``base``, default the
+    nominal preset): the closed loop's mean or worst ∫τ² [N²·s] (``objective``)
+    minimised from ``K0`` (default: the paper's K, §3.2), the users a grid when
+    ``scenarios`` = n^d, else a Latin hypercube drawn with ``seed``; ``own`` also tunes
+    each user's own K for the regret; ``options``: TuningOptions (mesh, horizon [s],
+    settling neighbourhood, |τ| bound [N·m]; default their defaults). Returns a
+    RobustTuningResult."""
     from wheeliekit.params import preset
 
     base = base or preset()

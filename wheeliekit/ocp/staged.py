@@ -61,13 +61,14 @@ class StagedNLP:
         self.n_rows = 0
 
     def add_rows(self, instances) -> None:
-        """Append a block of constraint rows: each instance's rows, instance after instance."""
+        """Append a block of constraint rows: the rows of each of ``instances`` (SX
+        expressions), instance after instance."""
         block = [ca.SX(e) for e in instances]
         self._rows.append(block)
         self.n_rows += sum(e.numel() for e in block)
 
     def add_cost(self, instances) -> None:
-        """Add scalar cost terms (the objective is their sum)."""
+        """Add the scalar cost terms ``instances`` (SX; the objective is their sum)."""
         self._cost += [ca.SX(e) for e in instances]
 
     # -- families --------------------------------------------------------------------------

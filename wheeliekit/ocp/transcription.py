@@ -20,14 +20,22 @@ from wheeliekit.errors import UnknownNameError
 class Collocated:
     """A transcribed trajectory: variables, defects, quadrature weights and point times."""
 
-    X: list  # state SX vectors at the state nodes
-    U: list  # control SX vectors at the control points
-    x_time: np.ndarray  # state node times as fractions of tf
-    u_time: np.ndarray  # control point times as fractions of tf
-    defects: list = field(default_factory=list)  # SX expressions that must vanish
-    points: list = field(default_factory=list)  # (x, u, time fraction) where f and paths hold
-    weights: np.ndarray = None  # quadrature weights (fractions of tf) for each entry of points
-    u_start: object = None  # control at t = 0 when it is not a control point (LGR)
+    X: list
+    """State SX vectors at the state nodes."""
+    U: list
+    """Control SX vectors at the control points."""
+    x_time: np.ndarray
+    """State node times as fractions of tf [-]."""
+    u_time: np.ndarray
+    """Control point times as fractions of tf [-]."""
+    defects: list = field(default_factory=list)
+    """SX expressions that must vanish."""
+    points: list = field(default_factory=list)
+    """(x, u, time fraction) where f and the path constraints hold."""
+    weights: np.ndarray = None
+    """Quadrature weights (fractions of tf) [-], one per entry of ``points``."""
+    u_start: object = None
+    """The control at t = 0 when it is not a control point (LGR)."""
 
     def samples(self) -> list:
         """(x, u, time fraction) at t = 0 and every collocation point, in time order."""
@@ -53,7 +61,9 @@ def _sym(name, n, count):
 
 
 def trapezoidal(f, nx, nu, N, tf) -> Collocated:
-    """x_{k+1} = x_k + h/2·(f_k + f_{k+1}); controls at the nodes."""
+    """Trapezoidal collocation of ẋ = ``f``(x, u) (``nx`` states, ``nu`` controls) over
+    ``tf`` (the duration [s]: a number or SX) with ``N`` intervals:
+    x_{k+1} = x_k + h/2·(f_k + f_{k+1}); controls at the nodes."""
     X, U = _sym("x", nx, N + 1), _sym("u", nu, N + 1)
     h = tf / N
     F = [f(X[k], U[k]) for k in range(N + 1)]
@@ -65,7 +75,9 @@ def trapezoidal(f, nx, nu, N, tf) -> Collocated:
 
 
 def hermite_simpson(f, nx, nu, N, tf) -> Collocated:
-    """Separated Hermite–Simpson: states at nodes, controls at nodes and interval midpoints."""
+    """Separated Hermite–Simpson collocation of ẋ = ``f``(x, u) (``nx`` states, ``nu``
+    controls) over ``tf`` (the duration [s]: a number or SX) with ``N`` intervals:
+    states at the nodes, controls at the nodes and the interval midpoints."""
     X, U = _sym("x", nx, N + 1), _sym("u", nu, 2 * N + 1)
     h = tf / N
     F = [f(X[k], U[2 * k]) for k in range(N + 1)]
@@ -92,7 +104,9 @@ def _lagrange(nodes: np.ndarray, r: int) -> np.poly1d:
 
 
 def radau(f, nx, nu, N, tf, degree: int = 3) -> Collocated:
-    """LGR orthogonal collocation: per interval the start state and `degree` Radau points."""
+    """LGR orthogonal collocation of ẋ = ``f``(x, u) (``nx`` states, ``nu`` controls)
+    over ``tf`` (the duration [s]: a number or SX) with ``N`` intervals: per interval
+    the start state and ``degree`` Radau points."""
     tau = np.append(0.0, ca.collocation_points(degree, "radau"))
     # D[j, r] = dℓ_r/dτ at τ_j; B[j] = Radau quadrature weight of point j (none at τ = 0)
     D = np.array([np.polyder(_lagrange(tau, r))(tau) for r in range(degree + 1)]).T
@@ -121,7 +135,10 @@ TRANSCRIPTIONS = {"trapezoidal": trapezoidal, "hermite-simpson": hermite_simpson
 
 
 def transcribe(method: str, f, nx: int, nu: int, N: int, tf, radau_degree: int = 3) -> Collocated:
-    """Transcribe with the named method (trapezoidal, hermite-simpson, radau)."""
+    """Transcribe ẋ = ``f``(x, u) (``nx`` states, ``nu`` controls) over ``tf`` (the
+    duration [s]: a number or SX) with ``N`` intervals by the named ``method``
+    (trapezoidal, hermite-simpson, radau; ``radau_degree`` points per interval for
+    radau). Returns a Collocated."""
     if method not in TRANSCRIPTIONS:
         raise UnknownNameError("transcription method", method, list(TRANSCRIPTIONS))
     if method == "radau":

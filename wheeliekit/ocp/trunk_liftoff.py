@@ -6,7 +6,8 @@ reaction) and the motor off, τ = 0, as in today's problem, which starts the mot
 wheels roll freely under the trunk's reaction; a motor run-up before lift-off is not modelled).
 Lift-off: phase 2 starts at φ = φ0, φ̇ = 0 with (θ, θ̇, ψ, ψ̇) continuous. Phase 2 (duration ≤ tf_max):
 φ ≤ φ0, and at its end balance — the upper body's centre of mass above the axle — with φ̇ = θ̇ = ψ̇ = 0
-and ψ = ψ_final (default: resting on the backrest), held still by the hip within its bound. The user's hip torque is bounded, |τ_h| ≤ hip_torque_max, and so is
+and ψ = ψ_final (default: resting on the backrest), held still by the hip within its
+bound. The user's hip torque is bounded, |τ_h| ≤ hip_torque_max, and so is
 its rate, |dτ_h/dt| ≤ hip_rate_max between consecutive samples (when set: then τ_h is continuous at
 lift-off and starts at the torque that holds the user at rest); the backrest at ψ_min (a cushion in
 the model) pushes the trunk forward when it presses into it, ψ ≥ ψ_min − backrest travel. A range of
@@ -116,29 +117,53 @@ class TrunkLiftoffResult(OcpResult):
     keeps IPOPT's status and its last iterate (``to_dict`` then gives SOLUTION_FIELDS as None and
     the raw values under ``last_iterate``)."""
 
-    J: float  # N²·s, motor ∫τ² over both phases
-    J_phase1: float  # N²·s, the part before lift-off
-    J_hip: float  # N²·s, ∫τ_h² of the user's muscles over both phases (locked: of the holding torque)
-    objective_value: float  # the minimised objective (effort: N²·s; peak: N²·m², see options)
-    peak_torque: float  # N·m, largest |τ|
-    peak_torque_time: float  # s from lift-off
-    peak_hip_torque: float  # N·m, largest |τ_h| of the muscles (locked: of the holding torque)
-    peak_backrest_torque: float  # N·m, largest push of the backrest
-    hip_work: float  # J, ∫τ_h·ψ̇ dt, the work of the user's muscles on the trunk (locked: 0)
-    peak_hip_rate: float  # N·m/s, largest |dτ_h/dt| between samples within a phase
-    hip_jump_at_liftoff: float  # N·m, |τ_h| step at lift-off (0 with a rate bound)
-    trunk_start_s: float  # s, how long before lift-off the trunk starts to move (NaN: never)
-    lead_time: float  # s, phase 1's duration
-    t_final: float  # s, phase 2's duration (from lift-off to balance)
-    phi0: float  # rad
-    rise_time: float  # s from lift-off, first time |φ| ≤ rise_fraction·φ0
-    wheel_angle_final: float  # rad, θ at balance
-    psi_range_used: tuple  # rad, (min ψ, max ψ) along the motion
-    model: str  # "trunk" or "locked"
-    limits: dict  # TrunkParams used
+    J: float
+    """Motor ∫τ² over both phases [N²·s]."""
+    J_phase1: float
+    """The part of J before lift-off [N²·s]."""
+    J_hip: float
+    """∫τ_h² of the user's muscles, both phases (locked: the holding torque's)
+    [N²·s]."""
+    objective_value: float
+    """The minimised objective (effort: [N²·s]; peak: [N²·m²], see the options)."""
+    peak_torque: float
+    """Largest |τ| [N·m]."""
+    peak_torque_time: float
+    """When |τ| is largest, from lift-off [s]."""
+    peak_hip_torque: float
+    """Largest |τ_h| of the muscles (locked: of the holding torque) [N·m]."""
+    peak_backrest_torque: float
+    """Largest push of the backrest [N·m]."""
+    hip_work: float
+    """∫τ_h·ψ̇ dt, the work of the user's muscles on the trunk (locked: 0) [J]."""
+    peak_hip_rate: float
+    """Largest |dτ_h/dt| between samples within a phase [N·m/s]."""
+    hip_jump_at_liftoff: float
+    """|τ_h| step at lift-off (0 with a rate bound) [N·m]."""
+    trunk_start_s: float
+    """How long before lift-off the trunk starts to move (NaN: never) [s]."""
+    lead_time: float
+    """Phase 1's duration t1 [s]."""
+    t_final: float
+    """Phase 2's duration, from lift-off to balance [s]."""
+    phi0: float
+    """Frame angle φ0 with four wheels down [rad]."""
+    rise_time: float
+    """First time from lift-off that |φ| ≤ rise_fraction·φ0 [s]."""
+    wheel_angle_final: float
+    """Rear wheel angle θ at balance [rad]."""
+    psi_range_used: tuple
+    """(min ψ, max ψ) along the motion [rad]."""
+    model: str
+    """The model solved: "trunk" or "locked"."""
+    limits: dict
+    """The TrunkParams used (SI), as their ``model_dump()``."""
     nodes_phase1: int
-    params: dict  # the two bodies' coefficients (TRUNK_PARAM_NAMES) and the rigid body's (eqs 34/38)
-    energy: dict  # J, energy_balance(): ΔE, the work of each force, the residual
+    """Mesh intervals of phase 1 [-]."""
+    params: dict
+    """Both bodies' coefficients (TRUNK_PARAM_NAMES) and, as "rigid", eqs 34/38's."""
+    energy: dict
+    """``energy_balance``: ΔE, the work of each force and the residual [J]."""
 
     def to_dict(self) -> dict:
         """The result's numbers, the limits, parameters and options; a failed solve has None for
@@ -356,7 +381,10 @@ class TrunkLiftoffProblem:
     # -- solve -----------------------------------------------------------------------------
     def solve(self, target: WheelieParams | TrunkBody, limits: TrunkParams | dict | None = None,
               warm_start: TrunkLiftoffResult | LiftoffResult | None = None) -> TrunkLiftoffResult:
-        """Solve for a parameter set or composed trunk body; failures come back as a result.
+        """Solve for ``target``, a parameter set or composed trunk body, within
+        ``limits`` (TrunkParams or a dict of their fields; default their defaults), from
+        ``warm_start`` (a trunk or rigid lift-off result) when given; failures come back
+        as a result.
 
         A range of one angle (limits.psi_min = psi_max = A) holds the trunk there: the locked problem
         with ψ_start = A is solved instead (built once per angle and kept)."""
@@ -425,7 +453,8 @@ def _quadrature(weights1: np.ndarray, weights2: np.ndarray, n1: int):
 
 
 def peak_rate(traj: pd.DataFrame, column: str) -> float:
-    """Largest |dv/dt| between consecutive samples of a column within each phase (unit of v per s)."""
+    """Largest |dv/dt| between consecutive samples of the ``column`` v of ``traj``
+    within each phase (unit of v per s)."""
     peaks = [0.0]
     for _, one in traj.groupby("phase"):
         dt, dv = np.diff(one["t"].to_numpy()), np.diff(one[column].to_numpy())
@@ -435,7 +464,9 @@ def peak_rate(traj: pd.DataFrame, column: str) -> float:
 
 
 def energy_balance(traj: pd.DataFrame, body: TrunkBody, integral) -> dict:
-    """The work of every force along a lift-off beside the change of the mechanical energy (J).
+    """The work of every force along the lift-off ``traj`` (TRUNK_TRAJECTORY_COLUMNS) of
+    ``body`` beside the change of the mechanical energy [J]; ``integral`` maps a column
+    sampled as ``traj`` to its ∫ dt by the transcription's quadrature.
 
     Power of the generalised forces of models/trunk.py (Q·q̇): the motor τ·(θ̇ − φ̇) (wheel against
     frame), the hip τ_h·ψ̇ and the backrest τ_b·ψ̇ (HAT against frame), rolling resistance (eq 43)
@@ -472,7 +503,9 @@ def energy_balance(traj: pd.DataFrame, body: TrunkBody, integral) -> dict:
 
 
 def check_limits(options: TrunkLiftoffOptions, limits: TrunkParams | dict | None) -> TrunkParams:
-    """The validated limits, refused (ParameterError) if ψ_start or ψ_final lies outside the range."""
+    """The validated ``limits`` (TrunkParams or a dict of their fields; None: the
+    defaults), refused (ParameterError) if the ``options``' ψ_start or ψ_final lies
+    outside the range."""
     if isinstance(limits, dict):
         limits = validated(TrunkParams, limits)
     limits = limits or TrunkParams()
@@ -488,7 +521,14 @@ def check_limits(options: TrunkLiftoffOptions, limits: TrunkParams | dict | None
 def solve_trunk_liftoff(target: WheelieParams | TrunkBody, limits: TrunkParams | dict | None = None,
                         options: TrunkLiftoffOptions | dict | None = None,
                         warm_start: TrunkLiftoffResult | LiftoffResult | None = None) -> TrunkLiftoffResult:
-    """The two-phase lift-off for a parameter set (builds the problem, then solves it once)."""
+    """The two-phase lift-off with the trunk (builds the problem, then solves it once).
+
+    ``target``: a parameter set or a composed TrunkBody; ``limits``: the hip's and
+    trunk's TrunkParams (or a dict of their fields; hip_torque_max [N·m], psi_min,
+    psi_max [rad], …); ``options``: TrunkLiftoffOptions or a dict of their fields;
+    ``warm_start``: a trunk or rigid lift-off result to start from. Returns a
+    TrunkLiftoffResult (J [N²·s], the trajectory in SI units); a solver failure is a
+    result too, with success False."""
     if isinstance(options, dict):
         options = validated(TrunkLiftoffOptions, options)
     options = options or TrunkLiftoffOptions()

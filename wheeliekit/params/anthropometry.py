@@ -31,10 +31,15 @@ class WinterSegment:
     """One row of Winter's table (seed 000 Tabela 3) as the appendix uses it."""
 
     name: str
-    count: int  # 2 for the paired limb segments, 1 for HAT
-    mass_fraction: float  # of body mass
-    com_from_proximal: float  # of segment length
-    radius_of_gyration: float  # about the segment's own centre of mass, of segment length
+    """Segment name: "foot", "leg", "thigh" or "hat"."""
+    count: int
+    """2 for the paired limb segments, 1 for HAT [-]."""
+    mass_fraction: float
+    """Mass of one segment as a fraction of body mass [-]."""
+    com_from_proximal: float
+    """Centre of mass from the proximal end as a fraction of segment length [-]."""
+    radius_of_gyration: float
+    """About the segment's own centre of mass, as a fraction of segment length [-]."""
 
 
 SEGMENTS = (
@@ -50,11 +55,17 @@ class SeatedUser:
     """Mass properties of a seated user, hip-relative (m, kg, kg·m²)."""
 
     stature: float
+    """Standing height H [m]."""
     mass: float
-    table: dict = field(repr=False)  # SEGMENT_COLUMNS as arrays, one entry per segment
+    """Body mass, the sum of the segments' [kg]."""
+    table: dict = field(repr=False)
+    """SEGMENT_COLUMNS as arrays, one entry per segment."""
     com: tuple[float, float]
-    inertia: float  # about the user's centre of mass, sagittal plane
+    """The user's centre of mass (x forward, y up) from the hip [m]."""
+    inertia: float
+    """About the user's centre of mass, sagittal plane [kg·m²]."""
     shoulder: tuple[float, float]
+    """The shoulder (x forward, y up) from the hip, straight above it [m]."""
 
     @property
     def segments(self) -> pd.DataFrame:
@@ -113,7 +124,8 @@ def _segment_table(stature: float, mass: float) -> dict[str, np.ndarray]:
 
 
 def seated_user(stature: float, mass: float) -> SeatedUser:
-    """Segment masses, centres of mass and inertias of a seated user (seed 000 eqs 60–61, app. 6.1)."""
+    """Segment masses, centres of mass and inertias of a seated user of ``stature`` [m]
+    and body ``mass`` [kg] (seed 000 eqs 60–61, app. 6.1)."""
     t = _segment_table(stature, mass)
     weights = t["count"] * t["mass"]
     total = float(weights.sum())

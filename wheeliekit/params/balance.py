@@ -70,7 +70,8 @@ class BalanceParams(_Params):
 
 
 def user_pitch_inertia(mass: float, stature: float = 1.75) -> float:
-    """Seated user's inertia about the sagittal axis through its centre of mass (seed 000 model)."""
+    """Seated user's inertia [kg·m²] about the sagittal axis through its centre of mass
+    (seed 000 model) for a body ``mass`` [kg] and ``stature`` [m]."""
     return seated_user(stature, mass).inertia
 
 
@@ -92,5 +93,6 @@ def prototype_preset() -> BalanceParams:
 
 
 def describe_balance(params: BalanceParams | None = None) -> pd.DataFrame:
-    """One row per parameter of seed 001's chair (default the prototype's): name, value, unit, meaning."""
+    """One row per parameter of seed 001's chair ``params`` (default the prototype's):
+    name, value, unit, meaning."""
     return (params or prototype_preset()).describe()

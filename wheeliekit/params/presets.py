@@ -69,14 +69,15 @@ def preset_names() -> list[str]:
 
 
 def preset(name: str = DEFAULT_PRESET) -> WheelieParams:
-    """The named parameter set (``agile2009-nominal`` is the paper's nominal condition)."""
+    """The parameter set called ``name`` (``agile2009-nominal`` is the paper's nominal
+    condition; preset_names lists them)."""
     if name not in _PRESETS:
         raise UnknownNameError("preset", name, list(_PRESETS))
     return _PRESETS[name]()
 
 
 def describe_preset(name: str = DEFAULT_PRESET) -> pd.DataFrame:
-    """Every value of a preset with unit, meaning and source."""
+    """Every value of the preset called ``name`` with unit, meaning and source."""
     table = preset(name).describe()
     sources = dict(SOURCES, **{"reading.jc_scale": _JC_SOURCES[name]})
     table["source"] = table["name"].map(sources).fillna("")

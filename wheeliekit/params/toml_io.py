@@ -27,7 +27,7 @@ def _merge(base: dict, override: dict) -> dict:
 
 
 def read_toml(path: str | Path) -> dict:
-    """Parse a TOML file; a syntax error names the file and line."""
+    """Parse the TOML file at ``path``; a syntax error names the file and line."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -43,7 +43,8 @@ def read_toml(path: str | Path) -> dict:
 
 
 def load_params(path: str | Path) -> WheelieParams:
-    """A WheelieParams from a TOML file whose optional ``preset`` key names the base set.
+    """A WheelieParams from the TOML file at ``path`` whose optional ``preset`` key
+    names the base set (default DEFAULT_PRESET); its name defaults to the file's stem.
 
     Example::
 

@@ -51,7 +51,7 @@ class TrunkParams(_Params):
         return self.psi_min == self.psi_max
 
     def describe(self, prefix: str = "trunk.") -> pd.DataFrame:
-        """One row per field: name, value, unit, meaning and source."""
+        """One row per field: name (after ``prefix``), value, unit, meaning, source."""
         table = super().describe(prefix)
         table["source"] = table["name"].str.removeprefix(prefix).map(TRUNK_SOURCES).fillna("")
         return table

@@ -43,7 +43,8 @@ def _allowed(info) -> str:
 
 
 def validated(model: type[M], data: dict, source: str | None = None) -> M:
-    """Build ``model`` from ``data``; the first problem becomes a ParameterError."""
+    """Build ``model`` from ``data``; the first problem becomes a ParameterError naming
+    ``source`` (e.g. the file the data came from) when given."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
