@@ -36,7 +36,8 @@ FITTED_INERTIAS = {"wheel_spin": 0.019294, "yaw": 0.066221, "pitch": 0.107967}
 
 
 def thesis_fit_params(base: BalanceParams | None = None) -> BalanceParams:
-    """The prototype with the three lumped inertias fitted to eq 4.63 (calibrated)."""
+    """The prototype (``base``, default ``prototype_preset()``) with the three lumped inertias fitted to eq 4.63
+    (calibrated: FITTED_INERTIAS [kg·m²])."""
     fitted = lumped(base or prototype_preset(), **FITTED_INERTIAS)
     return fitted.model_copy(update={"name": "thesis-fit"})
 
@@ -62,7 +63,13 @@ def linear_plant(plant: str, params: BalanceParams | None = None) -> tuple[np.nd
 def design_balance(controller: str, mode: str, plant: str = "derived", Ts: float | None = None,
                    params: BalanceParams | None = None):
     """The thesis's PI, LQR or sliding-mode design for a mode on a plant; Ts for discrete (the
-    discrete sliding mode is designed for Ts, 20 ms when not given)."""
+    discrete sliding mode is designed for Ts, 20 ms when not given).
+
+    ``controller``: one of CONTROLLERS (pi, lqr, smc, dsmc, robust, scheduled); ``mode``: freerun, indoor or
+    joystick; ``plant``: one of PLANTS; ``Ts`` [s]: the sampling period, in (0, 0.5] (None: continuous time);
+    ``params``: the chair and user of a derived plant (default the plant's own set; the robust and scheduled designs
+    need a derived plant or ``params``). Returns the law, u the two motor voltages [V]: a LinearController (pi,
+    lqr, robust), a SlidingModeController, a DiscreteSlidingModeController or a ScheduledController."""
     if controller not in CONTROLLERS:
         raise UnknownNameError("controller", controller, list(CONTROLLERS))
     md = mode_named(mode)

@@ -21,7 +21,9 @@ FIT_ENTRIES = (("A", 0, 0), ("A", 0, 3), ("A", 1, 1), ("A", 2, 0), ("A", 2, 3),
 
 
 def linear_model(params: BalanceParams, inductance: bool = False):
-    """(A, B) at the upright equilibrium with every disturbance and Coulomb term off (§4.8)."""
+    """(A, B) of ``params`` at the upright equilibrium with every disturbance and Coulomb term off (§4.8):
+    x = (v, ω, θ̇3, θ3) (eq 4.62), with ``inductance`` also the motor currents (i1, i2) [A] (eq 4.51); u = the two
+    motor voltages [V]."""
     quiet = params.model_copy(update={"f_R": 0.0})
     n = 6 if inductance else 4
     return linearise(plant(inductance), np.zeros(n), np.zeros(2), to_vector(quiet),
@@ -29,7 +31,9 @@ def linear_model(params: BalanceParams, inductance: bool = False):
 
 
 def lumped(params: BalanceParams, wheel_spin: float, yaw: float, pitch: float) -> BalanceParams:
-    """Spread three lumped inertias over the bodies (wheels: thin-disc rule; chassis/user: halves)."""
+    """Spread three lumped inertias over the bodies of ``params`` (wheels: thin-disc rule; chassis/user: halves):
+    ``wheel_spin`` [kg·m²] of each wheel about its axle (Iy1, Iy2; Ix and Iz half of it), ``yaw`` and ``pitch``
+    [kg·m²] of chassis + user about z and y (Iz3 = Iz4 = yaw/2, Iy3 = Iy4 = pitch/2)."""
     return params.model_copy(update={
         "Iy1": wheel_spin, "Iy2": wheel_spin, "Ix1": wheel_spin / 2, "Ix2": wheel_spin / 2,
         "Iz1": wheel_spin / 2, "Iz2": wheel_spin / 2, "Iz3": yaw / 2, "Iz4": yaw / 2,
@@ -40,10 +44,14 @@ def lumped(params: BalanceParams, wheel_spin: float, yaw: float, pitch: float) -
 class InertiaFit:
     """The three inertias fitted to eq 4.63's A, B (kg·m²) and the fit's largest relative error [-]."""
 
-    wheel_spin: float  # kg·m², one wheel about its axle
-    yaw: float  # kg·m², chassis + user about z
-    pitch: float  # kg·m², chassis + user about y
-    max_rel_error: float  # over FIT_ENTRIES
+    wheel_spin: float
+    """Spin inertia of one wheel about its axle [kg·m²]."""
+    yaw: float
+    """Yaw inertia of chassis + user, about z [kg·m²]."""
+    pitch: float
+    """Pitch inertia of chassis + user, about y [kg·m²]."""
+    max_rel_error: float
+    """Largest relative error over the entries of FIT_ENTRIES [-]."""
 
     def to_dict(self) -> dict:
         """The three inertias [kg·m²] and the fit's largest relative error [-], named as the fields."""
@@ -51,7 +59,9 @@ class InertiaFit:
 
 
 def fit_inertias(params: BalanceParams, A_printed, B_printed) -> InertiaFit:
-    """Least squares on log-ratios of the entries in FIT_ENTRIES (B: the two motors' mean)."""
+    """The three lumped inertias (``lumped``) for which ``linear_model(params)`` best reproduces the printed
+    ``A_printed`` (4 × 4) and ``B_printed`` (4 × 2) of eq 4.63: least squares on log-ratios of the entries in
+    FIT_ENTRIES (B: the two motors' mean). Returns an InertiaFit."""
     A_printed, B_printed = np.asarray(A_printed), np.asarray(B_printed)
     B_mean = np.column_stack([np.abs(B_printed).mean(axis=1) * np.sign(B_printed[:, 0])] * 2)
     target = {"A": A_printed, "B": B_mean}

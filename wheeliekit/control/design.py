@@ -24,13 +24,14 @@ def augment(A, B, C) -> tuple[np.ndarray, np.ndarray]:
 
 
 def zoh(A, B, Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold discretisation (eq 5.22)."""
+    """Zero-order-hold discretisation (eq 5.22) of ẋ = ``A``·x + ``B``·u at the period ``Ts`` [s]: (Ad, Bd)."""
     Ad, Bd, *_ = cont2discrete((A, B, np.eye(A.shape[0]), np.zeros((A.shape[0], B.shape[1]))), Ts)
     return Ad, Bd
 
 
 def augment_discrete(Ad, Bd, C, Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Discrete eq 5.4 with the integrator ξ[k+1] = ξ[k] + Ts·(r − C·x[k])."""
+    """Discrete eq 5.4 for the ZOH model ``Ad``, ``Bd`` (``zoh``) with the outputs ``C`` integrated at the period
+    ``Ts`` [s], ξ[k+1] = ξ[k] + Ts·(r − C·x[k]): (Â, B̂)."""
     n, m = Ad.shape[0], C.shape[0]
     Ah = np.block([[Ad, np.zeros((n, m))], [-Ts * C, np.eye(m)]])
     return Ah, np.vstack([Bd, np.zeros((m, Bd.shape[1]))])
@@ -40,14 +41,22 @@ def augment_discrete(Ad, Bd, C, Ts: float) -> tuple[np.ndarray, np.ndarray]:
 class LinearController:
     """u = sat(−(K·x_m + Ki·ξ)) for one mode; Ts = None for continuous time."""
 
-    kind: str  # "pi" or "lqr"
+    kind: str
+    """The design: ``pi``, ``lqr``, ``robust``, or ``scheduled`` (one user's law of a ScheduledController)."""
     mode: Mode
-    K: np.ndarray  # (inputs × fed-back states)
-    Ki: np.ndarray  # (inputs × integrators)
-    poles: np.ndarray  # closed-loop poles of the design model (s-plane, or z-plane if Ts)
+    """The operating mode: its fed-back states x_m and integrated outputs."""
+    K: np.ndarray
+    """Gains on the fed-back states, inputs × fed-back states [V per unit of each state]."""
+    Ki: np.ndarray
+    """Gains on the integrators ξ, inputs × integrators [V per unit of each integrator]."""
+    poles: np.ndarray
+    """Closed-loop poles of the design model: s-plane [1/s], or z-plane [-] if Ts."""
     Ts: float | None = None
-    u_max: float = 24.0  # V
+    """Sampling period [s]; None for continuous time."""
+    u_max: float = 24.0
+    """Saturation of each motor voltage, |u| ≤ u_max [V]."""
     meta: dict = field(default_factory=dict)
+    """What the design records (requested poles, the diagonals of Q and R, the box, a note), in to_dict."""
 
     @property
     def n_integrators(self) -> int:
@@ -55,13 +64,17 @@ class LinearController:
         return self.Ki.shape[1]
 
     def output(self, x: np.ndarray, r: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(saturated u, unsaturated u) for the full state x = (v, ω, θ̇3, θ3) and integrators z."""
+        """(saturated u, unsaturated u) [V] for the full state x = (v, ω, θ̇3, θ3) and integrators z; the
+        references ``r`` enter through the integrators only (unused here)."""
         u = -(self.K @ np.asarray(x)[list(self.mode.states)] + self.Ki @ z)
         return np.clip(u, -self.u_max, self.u_max), u
 
     def integrator_rate(self, x, r, z, u_sat, u_raw) -> np.ndarray:
         """ξ̇ = r − C·x + Ki⁺·(u − sat u)/T_t: back-calculation anti-windup (continuous in the state,
-        so the integrator of the closed loop never meets a switching right-hand side)."""
+        so the integrator of the closed loop never meets a switching right-hand side). ``x``: the full state
+        (v, ω, θ̇3, θ3); ``r``: the references of the integrated outputs (their units); ``z``: the integrators (unused
+        here); ``u_sat``, ``u_raw``: the saturated and unsaturated voltages [V] of ``output``; T_t =
+        ANTI_WINDUP_TIME [s]."""
         error = np.asarray(r) - np.asarray(x)[list(self.mode.outputs)]
         return error + back_calculation(self.Ki, u_raw, u_sat)
 
@@ -90,7 +103,11 @@ def _split(K_hat, n):
 
 
 def design_pi(A, B, mode: Mode, poles, Ts: float | None = None) -> LinearController:
-    """Integral state feedback placing the augmented poles (eqs 5.13–5.21; z = e^{sTs} if Ts)."""
+    """Integral state feedback placing the augmented poles (eqs 5.13–5.21; z = e^{sTs} if Ts).
+
+    ``A``, ``B``: the linear model of eq 4.63 (x = (v, ω, θ̇3, θ3), u = the two motor voltages [V]); ``mode``: the
+    fed-back states and integrated outputs; ``poles`` [1/s]: the augmented system's, in the s-plane; ``Ts`` [s]: a
+    sampling period (the design then on the ZOH model), None for continuous time. Returns a LinearController."""
     Am, Bm = _restrict(A, B, mode)
     Ah, Bh = _augmented(Am, Bm, mode, Ts)
     target = np.exp(np.asarray(poles, complex) * Ts) if Ts else np.asarray(poles, complex)
@@ -101,7 +118,12 @@ def design_pi(A, B, mode: Mode, poles, Ts: float | None = None) -> LinearControl
 
 
 def design_lqr(A, B, mode: Mode, Q, R, Ts: float | None = None) -> LinearController:
-    """LQR on the augmented system (eq 5.37, Riccati eq 2.72; discrete: eqs 5.49–5.50)."""
+    """LQR on the augmented system (eq 5.37, Riccati eq 2.72; discrete: eqs 5.49–5.50).
+
+    ``A``, ``B``: the linear model of eq 4.63 (x = (v, ω, θ̇3, θ3), u = the two motor voltages [V]); ``mode``: the
+    fed-back states and integrated outputs; ``Q``: the weights of the augmented state (fed-back states, then
+    integrators); ``R``: those of the two voltages; ``Ts`` [s]: a sampling period (the discrete Riccati
+    equation on the ZOH model), None for continuous time. Returns a LinearController (meta: Q's and R's diagonals)."""
     Am, Bm = _restrict(A, B, mode)
     Ah, Bh = _augmented(Am, Bm, mode, Ts)
     Q, R = np.atleast_2d(Q), np.atleast_2d(R)

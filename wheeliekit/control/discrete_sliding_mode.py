@@ -46,17 +46,29 @@ class DiscreteSlidingModeController(ReducedSurfaceLaw):
     x̂ = (reduced states, their integrators); integrators: the reduced one (if any), then ω's."""
 
     mode: Mode
-    S: np.ndarray  # surface over x̂ (the continuous LQ surface, eqs 5.65–5.79)
-    K_lin: np.ndarray  # V per unit of x̂: (SΓ)⁻¹·(λS − SΦ)
-    K_ref: np.ndarray  # V per unit of the integrated references: −(SΓ)⁻¹·Ts·S·E
-    c_sw: float  # V: (SΓ)⁻¹·η, the switching step (sign of SΓ included)
-    phi: float  # boundary layer of the reaching law, in units of s
+    """The operating mode (its integrated outputs order the references r)."""
+    S: np.ndarray
+    """The surface s = S·x̂ (the continuous LQ surface, eqs 5.65–5.79)."""
+    K_lin: np.ndarray
+    """(SΓ)⁻¹·(λS − SΦ) [V per unit of x̂]."""
+    K_ref: np.ndarray
+    """−(SΓ)⁻¹·Ts·S·E [V per unit of each integrated reference]; empty without integrated reduced outputs."""
+    c_sw: float
+    """(SΓ)⁻¹·η, the switching step, sign of SΓ included [V]."""
+    phi: float
+    """φ, the boundary layer of the reaching law, in units of s."""
     reduced: tuple[int, ...]
+    """Indices into x = (v, ω, θ̇3, θ3) of the reduced states (REDUCED, eq 5.57)."""
     integrated: tuple[int, ...]
-    omega: LinearController  # the discrete LQR whose ω column and ω integrator give u_ω
+    """Indices into x of the reduced outputs whose error is integrated (eq 5.86; none for Indoor)."""
+    omega: LinearController
+    """The discrete LQR whose ω column and ω integrator give u_ω."""
     Ts: float = DEFAULT_TS
-    u_max: float = 24.0  # V
+    """The sampling period the law is designed for [s]."""
+    u_max: float = 24.0
+    """Saturation of each motor voltage [V]."""
     meta: dict = field(default_factory=dict)
+    """The design's numbers (SB, SΓ, λ, q [1/s], η, ε, the band's rate and poles, ρ [V], M) and a note."""
 
     kind = "dsmc"
 
@@ -76,7 +88,9 @@ class DiscreteSlidingModeController(ReducedSurfaceLaw):
         return np.clip(u, -self.u_max, self.u_max), u
 
     def integrator_rate(self, x, r, z, u_sat, u_raw):
-        """ξ[k+1] = ξ[k] + Ts·(this): r − y of the reduced output(s) and of ω, with back-calculation."""
+        """ξ[k+1] = ξ[k] + Ts·(this): r − y of the reduced output(s) and of ω, with back-calculation, for the
+        state ``x`` = (v, ω, θ̇3, θ3), the references r (their units), the integrators ``z`` (unused here) and the
+        saturated and unsaturated voltages ``u_sat``, ``u_raw`` [V] of ``output``."""
         refs = np.asarray(r, float)
         rates = [refs[self.mode.outputs.index(i)] - x[i] for i in self.integrated]
         return np.array(rates + [refs[self.mode.outputs.index(1)] - x[1]]) + back_calculation(
@@ -120,15 +134,16 @@ class DiscreteSlidingModeController(ReducedSurfaceLaw):
 
 
 def boundary_layer_rate(smc) -> float:
-    """q = ρ·|SB|/ε [1/s]: the rate at which the continuous sliding mode's boundary layer (eq 5.83)
-    pulls σ to the surface near it (σ̇ = −q·σ for |σ| ≪ ε); a period Ts [s] follows it only if
-    q·Ts < 2."""
+    """q = ρ·|SB|/ε [1/s]: the rate at which the boundary layer (eq 5.83) of the continuous sliding mode ``smc``
+    (a SlidingModeController) pulls σ to the surface near it (σ̇ = −q·σ for |σ| ≪ ε); a period Ts [s] follows
+    it only if q·Ts < 2."""
     return float(smc.rho * abs(smc.meta["SB"]) / smc.eps)
 
 
 def discrete_reduced(Ar, Br, n_plant: int, Ts: float):
-    """ZOH of the reduced plant part and the integrators as the sampled laws run them,
-    ξ[k+1] = ξ[k] + Ts·(r − C·x[k]): x̂[k+1] = Φ·x̂ + Γ·V_a + Ts·E·r."""
+    """ZOH at the period ``Ts`` [s] of the reduced plant part (the first ``n_plant`` states of the continuous,
+    augmented ``Ar``, ``Br``, whose last rows are the integrators) and the integrators as the sampled laws run
+    them, ξ[k+1] = ξ[k] + Ts·(r − C·x[k]): (Φ, Γ, E) of x̂[k+1] = Φ·x̂ + Γ·V_a + Ts·E·r, V_a [V]."""
     Phi_p, Gam_p = zoh(Ar[:n_plant, :n_plant], Br[:n_plant], Ts)
     k = Ar.shape[0] - n_plant
     C = -Ar[n_plant:, :n_plant]
@@ -142,7 +157,13 @@ def design_dsmc(A, B, mode: Mode, omega_lqr: LinearController, Ts: float = DEFAU
                 rho: float = 24.0, q_Ts: float = REACHING_Q_TS, band_rate: float = BAND_RATE,
                 reduced_AB=None) -> DiscreteSlidingModeController:
     """Discrete sliding mode for the full linear model (x, u of eq 4.62) at period Ts [s];
-    ``omega_lqr`` is the discrete LQR of the mode (its ω part), ``reduced_AB`` overrides eq 5.57."""
+    ``omega_lqr`` is the discrete LQR of the mode (its ω part), ``reduced_AB`` overrides eq 5.57.
+
+    ``A``, ``B``: the linear model of eq 4.63 (u the two motor voltages [V]); ``Q``: the LQ weights of the surface
+    on the reduced, augmented state (default SMC_Q, eqs 5.77/5.89/5.95); ``rho`` [V]: ρ, which sets ε = ρ·|SB|
+    and the switching step η = ε·Ts; ``q_Ts`` [-]: q·Ts in (0, 1), the share of the surface error the reaching law
+    removes per sample (λ = 1 − q·Ts); ``band_rate`` [-]: μ in (−1, 1 − q·Ts), s[k+1] = μ·s[k] inside the
+    boundary layer. Returns a DiscreteSlidingModeController; ValueError when q_Ts or band_rate is out of range."""
     if not 0.0 < q_Ts < 1.0:
         raise ValueError(f"q·Ts = {q_Ts} must lie in (0, 1)")
     if not -1.0 < band_rate < 1.0 - q_Ts:

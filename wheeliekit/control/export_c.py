@@ -32,12 +32,19 @@ class CController:
     """Generated C: ``files`` (name → text) and the API's names and sizes."""
 
     prefix: str
+    """The C identifier every name of the API begins with (its ``_state`` struct, ``_init`` and ``_step``)."""
     files: dict
+    """The header and the source, file name → text."""
     n_integrators: int
+    """Integrators z in the state struct (the header's NZ)."""
     n_references: int
+    """References r the step reads, the mode's integrated outputs (the header's NR)."""
     scheduled: bool
+    """True for a scheduled law: the init function takes the user's mass m4 [kg]."""
     Ts: float
+    """The sampling period at which the step must run [s]."""
     description: str
+    """One line: the law's kind, the mode, what it integrates and Ts."""
 
 
 def _num(v: float) -> str:
@@ -71,7 +78,9 @@ def law_kind(law) -> str:
 
 
 def c_controller(law, prefix: str | None = None) -> CController:
-    """Header and source of ``law`` (which must have a sampling period Ts)."""
+    """Header and source of ``law`` (which must have a sampling period Ts), every C name beginning with
+    ``prefix`` (a C identifier; default ``wk_<kind>_<mode>``, e.g. ``wk_lqr_freerun``). Returns a CController;
+    ValueError without Ts or for a prefix that is not a C identifier."""
     Ts = getattr(law, "Ts", None)
     if not Ts:
         raise ValueError("a C controller runs at a fixed period: design it with a sampling period Ts")

@@ -22,9 +22,13 @@ class Mode:
     and where the thesis defines it."""
 
     name: str
-    states: tuple[int, ...]  # indices of x fed back
-    outputs: tuple[int, ...]  # indices of x whose error is integrated (rows of C)
+    """The mode's name: ``freerun``, ``indoor`` or ``joystick``."""
+    states: tuple[int, ...]
+    """Indices into x = (v, ω, θ̇3, θ3) of the fed-back states."""
+    outputs: tuple[int, ...]
+    """Indices into x of the outputs whose error is integrated (the rows of C)."""
     where: str
+    """Where the thesis defines the mode (its equation) and what it integrates."""
 
     @property
     def C(self) -> np.ndarray:

@@ -128,13 +128,21 @@ class ScheduledController:
     """LQR gains on a user-mass grid, interpolated; ``at(m4)`` is the law for one user."""
 
     mode: Mode
+    """The operating mode: its fed-back states and integrated outputs."""
     masses: np.ndarray
-    K_table: np.ndarray  # (len(masses), 2, states)
-    Ki_table: np.ndarray  # (len(masses), 2, integrators)
+    """The grid of user masses m4 [kg], increasing."""
+    K_table: np.ndarray
+    """K at each mass, (len(masses), 2, fed-back states) [V per unit of each state]."""
+    Ki_table: np.ndarray
+    """Ki at each mass, (len(masses), 2, integrators) [V per unit of each integrator]."""
     nominal: LinearController = field(repr=False)
+    """The LQR of the nominal user (the design's base parameters): the law of ``output`` and ``integrator_rate``."""
     u_max: float = 24.0
+    """Saturation of each motor voltage [V]."""
     Ts: float | None = None
+    """Sampling period [s]; None for continuous time."""
     meta: dict = field(default_factory=dict)
+    """The design's Q and R diagonals."""
 
     kind = "scheduled"
 
@@ -161,11 +169,13 @@ class ScheduledController:
 
     # The nominal user's law, for code that needs one controller (the point's law comes from at()).
     def output(self, x, r, z):
-        """(saturated u, unsaturated u) [V] of the nominal user's law; one user's law is ``at(m4)``."""
+        """(saturated u, unsaturated u) [V] of the nominal user's law for the state ``x`` = (v, ω, θ̇3, θ3), the
+        references ``r`` and the integrators ``z``; one user's law is ``at(m4)``."""
         return self.nominal.output(x, r, z)
 
     def integrator_rate(self, x, r, z, u_sat, u_raw):
-        """ξ̇ of the nominal user's law, with its back-calculation anti-windup; one user's law is
+        """ξ̇ of the nominal user's law, with its back-calculation anti-windup, for the state ``x``, the references
+        ``r``, the integrators ``z`` and the voltages ``u_sat``, ``u_raw`` [V] of ``output``; one user's law is
         ``at(m4)``."""
         return self.nominal.integrator_rate(x, r, z, u_sat, u_raw)
 
@@ -192,7 +202,11 @@ class ScheduledController:
 
 
 def design_scheduled(base: BalanceParams, mode: Mode, Q, R, masses=None, Ts: float | None = None) -> ScheduledController:
-    """LQR (eq 5.37) at each mass of the grid (default 40–300 kg, 14 points)."""
+    """LQR (eq 5.37) at each mass of the grid (default 40–300 kg, 14 points).
+
+    ``base``: the chair and user (the nominal law at its own m4); ``mode``: the operating mode; ``Q``, ``R``: the
+    LQ weights of the augmented state and of the two voltages; ``masses`` [kg]: the grid of user masses m4;
+    ``Ts`` [s]: a sampling period for discrete designs, None for continuous time. Returns a ScheduledController."""
     masses = np.linspace(40.0, 300.0, 14) if masses is None else np.asarray(masses, float)
     designs = []
     for m in masses:

@@ -33,7 +33,8 @@ def regular_form(A, B) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def lq_surface(A, B, Q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(S, M, T_r): the surface S = [M  I]·T_r minimising ½∫xᵀQx on the surface (eqs 5.65–5.79)."""
+    """(S, M, T_r): the surface S = [M  I]·T_r minimising ½∫xᵀQx on the surface (eqs 5.65–5.79) for the
+    (reduced, augmented) model ẋ = ``A``·x + ``B``·u and the weights ``Q``."""
     n, m = B.shape
     T, Az, _ = regular_form(A, B)
     A11, A12 = Az[: n - m, : n - m], Az[: n - m, n - m:]
@@ -72,17 +73,29 @@ class SlidingModeController(ReducedSurfaceLaw):
     """u = u_ω + u_eq + u_un for one mode; integrators: the mode's reduced one (if any), then ω's."""
 
     mode: Mode
-    S: np.ndarray  # (1 × reduced augmented state)
-    K_eq: np.ndarray  # u_eq = K_eq · x̂ (eq 5.81), same for both motors
+    """The operating mode (its integrated outputs order the references r)."""
+    S: np.ndarray
+    """The surface σ = S·x̂ over the reduced, augmented state (eqs 5.65–5.79)."""
+    K_eq: np.ndarray
+    """u_eq = K_eq · x̂ (eq 5.81), the same for both motors [V per unit of x̂]."""
     reduced: tuple[int, ...]
+    """Indices into x = (v, ω, θ̇3, θ3) of the reduced states (REDUCED, eq 5.57)."""
     integrated: tuple[int, ...]
-    omega: LinearController  # the LQR whose ω column and ω integrator give u_ω
-    rho: float = 24.0  # V
+    """Indices into x of the reduced outputs whose error is integrated (eq 5.86; none for Indoor)."""
+    omega: LinearController
+    """The LQR whose ω column and ω integrator give u_ω."""
+    rho: float = 24.0
+    """ρ of the boundary layer u_un = −ρ·sgn(SB)·σ/(|σ| + ε) (eq 5.83) [V]."""
     eps: float = 0.01
+    """ε of the boundary layer, in units of σ."""
     SB_sign: float = 1.0
+    """sgn(SB) of eq 5.83 (±1)."""
     u_max: float = 24.0
+    """Saturation of each motor voltage [V]."""
     Ts: float | None = None
+    """Sampling period [s] when the continuous design is run sampled (ZOH); None for continuous time."""
     meta: dict = field(default_factory=dict)
+    """The design's numbers (M, T_r, SB, the sliding poles [1/s]) and, when sampled, a note."""
 
     def output(self, x, r, z):
         """(saturated u, unsaturated u) [V] for x = (v, ω, θ̇3, θ3), references r, integrators z:
@@ -95,7 +108,9 @@ class SlidingModeController(ReducedSurfaceLaw):
         return np.clip(u, -self.u_max, self.u_max), u
 
     def integrator_rate(self, x, r, z, u_sat, u_raw):
-        """Integrators of the reduced output(s) and of ω: ξ̇ = r − y, with back-calculation."""
+        """Integrators of the reduced output(s) and of ω: ξ̇ = r − y, with back-calculation, for the state
+        ``x`` = (v, ω, θ̇3, θ3), the references r (their units), the integrators ``z`` (unused here) and the
+        saturated and unsaturated voltages ``u_sat``, ``u_raw`` [V] of ``output``."""
         refs = np.asarray(r)
         rates = [refs[self.mode.outputs.index(i)] - x[i] for i in self.integrated]
         return np.array(rates + [refs[self.mode.outputs.index(1)] - x[1]]) + back_calculation(
@@ -143,7 +158,12 @@ def reduced_model(A, B) -> tuple[np.ndarray, np.ndarray]:
 def design_smc(A, B, mode: Mode, omega_lqr: LinearController, Q=None, rho: float = 24.0,
                eps: float = 0.01, reduced_AB=None) -> SlidingModeController:
     """Sliding-mode controller of eqs 5.57–5.97 for the full linear model (x, u as eq 4.62);
-    ``reduced_AB`` overrides eq 5.57's reduced (A, B) in (v, θ̇3, θ3), e.g. the printed one."""
+    ``reduced_AB`` overrides eq 5.57's reduced (A, B) in (v, θ̇3, θ3), e.g. the printed one.
+
+    ``A``, ``B``: the linear model of eq 4.63 (u the two motor voltages [V]); ``mode``: the operating mode;
+    ``omega_lqr``: the LQR of the same mode whose ω column and ω integrator give u_ω; ``Q``: the LQ weights of the
+    surface on the reduced, augmented state (default SMC_Q, eqs 5.77/5.89/5.95); ``rho`` [V] and ``eps`` (in
+    units of σ): ρ and ε of the boundary layer (eq 5.83). Returns a SlidingModeController (continuous time)."""
     reduced, integrated = REDUCED[mode.name]
     A3, B3 = reduced_model(A, B) if reduced_AB is None else map(np.asarray, reduced_AB)
     B3 = B3.reshape(3, 1)

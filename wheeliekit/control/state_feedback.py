@@ -15,11 +15,17 @@ class StateFeedback:
     """
 
     K: np.ndarray
-    outputs: tuple[int, ...] = (0, 1, 3)  # indices of x = (φ, φ̇, θ, θ̇) fed back
-    reference_output: int = 2  # which entry of y the scalar reference r sets
-    torque_max: float | None = None  # N·m
+    """Gains, one per entry of y [N·m per unit of y: N·m/rad, N·m·s/rad, N·m·s/rad for the wheelie]."""
+    outputs: tuple[int, ...] = (0, 1, 3)
+    """Indices into x = (φ, φ̇, θ, θ̇) of the fed-back outputs y."""
+    reference_output: int = 2
+    """Which entry of y the scalar reference r sets (for the wheelie θ̇, r = θ̇_r [rad/s])."""
+    torque_max: float | None = None
+    """Saturation |τ| ≤ torque_max [N·m]; None: unsaturated."""
     name: str = "state feedback"
+    """The law's name in tables and reports (``paper``, ``lqr``, …)."""
     meta: dict = field(default_factory=dict)
+    """Where the gains come from (source, design limits, poles), in to_dict."""
 
     def __call__(self, t: float, x: np.ndarray, r: float = 0.0) -> float:
         y = np.asarray(x, float)[list(self.outputs)]

@@ -18,13 +18,15 @@ LQR_TORQUE_LIMIT = 90.0
 
 
 def paper_gains(torque_max: float | None = None) -> StateFeedback:
-    """The gains of paper §3.2, tuned there by optimal control for the nominal user."""
+    """The gains of paper §3.2 (PAPER_K over y = (φ, φ̇, θ̇), N·m per unit), tuned there by optimal control for the
+    nominal user; the law saturated at |τ| ≤ ``torque_max`` [N·m] (None: unsaturated). Returns a StateFeedback."""
     return StateFeedback(PAPER_K.copy(), torque_max=torque_max, name="paper",
                          meta={"source": "seed 000 paper §3.2"})
 
 
 def reduced_linear_model(body: WheelieBody) -> tuple[np.ndarray, np.ndarray]:
-    """Phase 2 linearised at the upright equilibrium, in y = (φ, φ̇, θ̇) (θ does not enter)."""
+    """Phase 2 (eqs 34/38) of ``body`` (a composed WheelieBody) linearised at the upright equilibrium, in
+    y = (φ, φ̇, θ̇) (θ does not enter): (A, B), the input τ [N·m]."""
     A, B = linearise(phase2(), np.zeros(4), 0.0, body.to_vector())
     keep = [0, 1, 3]
     return A[np.ix_(keep, keep)], B[keep, :]
@@ -32,7 +34,10 @@ def reduced_linear_model(body: WheelieBody) -> tuple[np.ndarray, np.ndarray]:
 
 def wheelie_lqr(body: WheelieBody, limits=LQR_LIMITS, torque_limit: float = LQR_TORQUE_LIMIT,
                 torque_max: float | None = None) -> StateFeedback:
-    """LQR on the linearised phase 2 with Bryson weights (limits in rad, rad/s, rad/s; N·m)."""
+    """LQR on the linearised phase 2 of ``body`` (``reduced_linear_model``) with Bryson weights: ``limits`` on
+    y = (φ, φ̇, θ̇) [rad, rad/s, rad/s] (default LQR_LIMITS) and ``torque_limit`` [N·m] on τ (default 90 N·m, the
+    peak of §5.2); the law saturated at |τ| ≤ ``torque_max`` [N·m] (None: unsaturated). Returns a StateFeedback
+    named ``lqr``, K in N·m per unit of y."""
     A, B = reduced_linear_model(body)
     K, _, poles = lqr(A, B, bryson(limits), bryson([torque_limit]))
     return StateFeedback(K.ravel(), torque_max=torque_max, name="lqr",

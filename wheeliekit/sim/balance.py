@@ -33,14 +33,22 @@ class BalanceOptions:
     """Integration and verdict settings of the balance closed loop (SI): fall angle, motor inductance,
     sampling, tolerances, settled bands."""
 
-    theta3_limit: float = 0.5  # rad: |θ3| beyond this is a fall
-    inductance: bool = False  # motor currents as states (eq 4.51) instead of eq 4.58
-    sample_dt: float = 0.01  # s
+    theta3_limit: float = 0.5
+    """|θ3| beyond this is a fall [rad]."""
+    inductance: bool = False
+    """Motor currents as states (eq 4.51) instead of eq 4.58."""
+    sample_dt: float = 0.01
+    """Spacing of the output samples [s]."""
     rtol: float = 1e-7
+    """Relative tolerance of the integrator (LSODA) [-]."""
     atol: float = 1e-9
-    final_theta3: float = 0.02  # rad: settled if |θ3(tf)| is below this
-    final_rate: float = 0.05  # rad/s: and |θ̇3(tf)| below this
-    max_evaluations: int = 400_000  # right-hand sides per run before it is declared stuck
+    """Absolute tolerance of the integrator, in the states' units."""
+    final_theta3: float = 0.02
+    """Settled if |θ3(tf)| is below this [rad]."""
+    final_rate: float = 0.05
+    """And |θ̇3(tf)| below this [rad/s]."""
+    max_evaluations: int = 400_000
+    """Right-hand sides per run before it is declared stuck."""
 
 
 class _Budget(Exception):
@@ -53,10 +61,15 @@ class BalanceRun:
     state, so the extremes and the reason describe the same states."""
 
     frame: pd.DataFrame = field(repr=False)
+    """The samples (columns in BALANCE_COLUMNS, SI), the fall event's state included."""
     stable: bool
+    """The verdict: True when ``reason`` is ``ok``."""
     reason: str
+    """``ok``, or why not: the fall (|θ3| and t), a non-finite state, a stuck integration, not settled."""
     controller: dict
+    """The controller's to_dict (a sampled law's description)."""
     scenario: str
+    """The scenario's name."""
 
     @property
     def max_abs_theta3(self) -> float:
@@ -101,7 +114,12 @@ def _references(controller, sc: BalanceScenario, t: float) -> np.ndarray:
 
 def simulate_balance(params: BalanceParams, controller, scenario: BalanceScenario,
                      options: BalanceOptions | None = None) -> BalanceRun:
-    """Closed loop from the scenario's initial state; stops early at a fall or non-finite state."""
+    """Closed loop from the scenario's initial state; stops early at a fall or non-finite state.
+
+    ``params``: the chair and user (the derived model, eq 4.61, or eq 4.51 with ``options.inductance``);
+    ``controller``: a designed law (LinearController, SlidingModeController, …; u the two motor voltages [V]),
+    continuous, or sampled at its Ts; ``scenario``: the inputs over time and the initial state; ``options``: the
+    tolerances, the fall angle and the settled bands (BalanceOptions). Returns a BalanceRun."""
     o = options or BalanceOptions()
     f, p = plant(o.inductance), to_vector(params)
     nx = 6 if o.inductance else 4

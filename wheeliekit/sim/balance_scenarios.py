@@ -40,7 +40,9 @@ class Profile:
     """A signal built from ramps plus a constant level; ``eval`` gives its value and first two derivatives."""
 
     ramps: tuple[Ramp, ...] = ()
-    level: float = 0.0  # constant added to the ramps
+    """The ramps, summed."""
+    level: float = 0.0
+    """Constant added to the ramps, in the signal's unit."""
 
     def eval(self, t: float) -> tuple[float, float, float]:
         """Value and first two time derivatives at t [s]: the level plus every ramp."""
@@ -76,7 +78,11 @@ class Pulses:
 
 @dataclass(frozen=True)
 class Noise:
-    """Gaussian values held for 1/rate s (rate in Hz), from ``start``; seeded."""
+    """Gaussian values held for 1/rate s (rate in Hz), from ``start``; seeded.
+
+    ``sigma``: the standard deviation, in the signal's unit (N·m for the terrain moments); ``rate`` [Hz]: draws per
+    second; ``start`` [s]: the first draw (0 before it); ``t_final`` [s]: the last draw (held after it); ``seed``:
+    of the draws."""
 
     sigma: float
     rate: float
@@ -100,18 +106,31 @@ class BalanceScenario:
     wheels [N·m] (eq 4.43) with their noise, and the initial state (v, ω, θ̇3, θ3)."""
 
     name: str
+    """The scenario's name (SCENARIO_NAMES)."""
     t_final: float
-    lean: Profile = Profile()  # θ4(t)
-    lateral: Profile = Profile()  # α4(t)
+    """Duration [s]."""
+    lean: Profile = Profile()
+    """The user's lean θ4(t) [rad]."""
+    lateral: Profile = Profile()
+    """The user's lateral lean α4(t) [rad]."""
     v_ref: Profile = Profile()
+    """The speed reference [m/s]."""
     omega_ref: Profile = Profile()
-    slope: Profile = Profile()  # β(t)
-    chassis_force: Pulses = Pulses()  # F at height h_C
-    terrain: Pulses = Pulses()  # F_I on both wheels
+    """The turning-rate reference [rad/s]."""
+    slope: Profile = Profile()
+    """The ground's slope β(t) [rad], uphill > 0."""
+    chassis_force: Pulses = Pulses()
+    """Horizontal pushes F on the chassis at height h_C [N]."""
+    terrain: Pulses = Pulses()
+    """Terrain moments F_I on both wheels [N·m] (eq 4.43)."""
     terrain_noise: Noise | None = None
-    h_C: float = 0.35  # m (§6.2: the user's centre-of-mass height)
-    x0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # (v, ω, θ̇3, θ3)
+    """Held Gaussian noise added to the terrain moments [N·m]; None: none."""
+    h_C: float = 0.35
+    """Height of the chassis push [m] (§6.2: the user's centre-of-mass height)."""
+    x0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """The initial state (v, ω, θ̇3, θ3) [m/s, rad/s, rad/s, rad]."""
     meta: dict = field(default_factory=dict)
+    """Free notes carried with the scenario (the simulators do not read them)."""
 
     def terrain_force(self, t: float) -> float:
         """The terrain moment F_I [N·m] on each wheel at t [s]: the terrain pulses plus the noise, if any."""
@@ -144,7 +163,10 @@ def _trajectory(mode: str) -> BalanceScenario:
 
 
 def balance_scenario(name: str, mode: str, seed: int = 0) -> BalanceScenario:
-    """The named §6.2–6.4 scenario for a mode (the trajectory differs by mode)."""
+    """The named §6.2–6.4 scenario for a mode (the trajectory differs by mode).
+
+    ``name``: one of SCENARIO_NAMES; ``mode``: freerun, indoor or joystick (joystick also cruises at 0.5 m/s on
+    the terrain and slope scenarios); ``seed``: of the terrain noise. UnknownNameError for an unknown name."""
     doubling = tuple((float(k), 0.1, 2.0 ** (k - 1)) for k in range(1, 10))  # 1 → 256 N
     quarter = tuple((float(k), 0.1, 0.25 * 2.0 ** (k - 1)) for k in range(1, 10))  # 0.25 → 64 N
     v0 = (0.5, 0.0, 0.0, 0.0)

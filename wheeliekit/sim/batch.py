@@ -40,17 +40,26 @@ class Rosenbrock:
     (I/(hγ) − J)·k_i = F(y + Σ_j a_ij·k_j) + Σ_j (c_ij/h)·k_j,  y⁺ = y + Σ_i m_i·k_i."""
 
     name: str
+    """The method's name (its key in ROSENBROCK)."""
     gamma: float
-    a: tuple[tuple[float, ...], ...]  # row i: a_i1 … a_i,i−1 (row 1 empty)
+    """γ, the diagonal of the standard form's Γ [-]."""
+    a: tuple[tuple[float, ...], ...]
+    """Row i: a_i1 … a_i,i−1 (row 1 empty)."""
     c: tuple[tuple[float, ...], ...]
+    """Row i: c_i1 … c_i,i−1 (row 1 empty)."""
     m: tuple[float, ...]
-    m_hat: tuple[float, ...]  # the embedded method of order one less: y⁺ − ŷ estimates the error
-    w_method: bool  # keeps its order with any approximation W of the Jacobian
+    """The weights m_i of the stages in y⁺."""
+    m_hat: tuple[float, ...]
+    """The embedded method of order one less: y⁺ − ŷ estimates the error."""
+    w_method: bool
+    """Keeps its order with any approximation W of the Jacobian."""
 
     @classmethod
     def from_standard(cls, name, alpha, Gamma, b, b_hat, w_method):
         """From the standard form (I − hγJ)·k_i = h·F(y + Σ α_ij k_j) + hJ·Σ γ_ij k_j, y⁺ = y + Σ b_i k_i:
-        a = α·Γ⁻¹, c = diag(1/γ) − Γ⁻¹, m = bᵀ·Γ⁻¹."""
+        a = α·Γ⁻¹, c = diag(1/γ) − Γ⁻¹, m = bᵀ·Γ⁻¹. ``name`` and ``w_method`` as the fields; ``alpha`` (α) and
+        ``Gamma`` (Γ, lower triangular, γ on its diagonal): the stages' coefficients; ``b`` and ``b_hat``: the
+        weights of the method and of its embedded one."""
         alpha, Gamma = np.asarray(alpha, float), np.asarray(Gamma, float)
         Gi = np.linalg.inv(Gamma)
         a, c = alpha @ Gi, -Gi
@@ -141,13 +150,15 @@ def _layer_secant(controller, x, z):
 
 
 def factor(J, h, method: Rosenbrock):
-    """QR of I/(hγ) − J (SX). (LU without pivoting meets near-zero pivots here: measured on the
+    """QR of I/(hγ) − J (SX) for the step ``h`` [s] and the γ of ``method``; J the Jacobian (or its
+    approximation W) of the closed loop. (LU without pivoting meets near-zero pivots here: measured on the
     fitted chair's Joystick loops.)"""
     return ca.qr(ca.densify(ca.SX.eye(J.shape[0]) / (h * method.gamma) - J))
 
 
 def rosenbrock_stages(F, Q, R, y, h, method: Rosenbrock):
-    """One step of ``method`` for ẏ = F(y) (SX), given the QR factors of I/(hγ) − W."""
+    """One step ``h`` [s] of ``method`` for ẏ = F(y) (SX) from ``y``, given the QR factors ``Q``, ``R`` of
+    I/(hγ) − W (``factor``): (y⁺, its error estimate y⁺ − ŷ)."""
     ks, last_F = [], None
     for i in range(len(method.m)):
         if i == 0:
@@ -164,7 +175,7 @@ def rosenbrock_stages(F, Q, R, y, h, method: Rosenbrock):
 
 
 def rosenbrock_step(F, J, y, h, method: Rosenbrock):
-    """One step of ``method`` for ẏ = F(y) with the Jacobian (or a W-method's approximation) J:
+    """One step ``h`` [s] of ``method`` for ẏ = F(y) from y with the Jacobian (or a W-method's approximation) J:
     (y⁺, its error estimate y⁺ − ŷ)."""
     return rosenbrock_stages(F, *factor(J, h, method), y, h, method)
 
@@ -178,15 +189,24 @@ class BatchOptions:
     """Settings of the compiled balance batch simulator: step of a continuous law [s], a sampled law's
     substeps, the Rosenbrock method, Jacobian and tolerance."""
 
-    dt: float = 0.02  # s, step of a continuous law (the first one graded: GRADED_START)
-    period_substeps: tuple[float, ...] = PERIOD_SUBSTEPS  # a discrete law's substeps, fractions of Ts
-    method: str = "ros34pw2"  # a key of ROSENBROCK
-    jacobian: str = "secant"  # or "exact": the boundary layer's tangent slope in the Jacobian
-    tolerance: float = 1e-6  # largest |y⁺ − ŷ| (embedded estimate, any state) of a step taken whole
+    dt: float = 0.02
+    """Step of a continuous law [s] (the first one graded: GRADED_START)."""
+    period_substeps: tuple[float, ...] = PERIOD_SUBSTEPS
+    """A discrete law's substeps, fractions of Ts summing to 1."""
+    method: str = "ros34pw2"
+    """A key of ROSENBROCK."""
+    jacobian: str = "secant"
+    """``secant``: the boundary layer by its secant slope in W (a W-method only); ``exact``: its tangent slope."""
+    tolerance: float = 1e-6
+    """Largest |y⁺ − ŷ| (embedded estimate, any state, in its unit) of a step taken whole; else retaken in halves."""
     steps_per_call: int = 100
-    theta3_limit: float = 0.5  # rad
+    """Steps folded into one compiled call (mapaccum)."""
+    theta3_limit: float = 0.5
+    """|θ3| past this is a fall [rad]."""
     threads: int = 2
-    jit: bool = True  # compiled to native code (sim.codegen: cached per machine)
+    """Threads over the points (CasADi's map)."""
+    jit: bool = True
+    """Compiled to native code (sim.codegen: cached per machine)."""
 
     def __post_init__(self):
         if self.method not in ROSENBROCK:
@@ -444,13 +464,20 @@ class _Holder:
 class BatchResult:
     """Per point: final state, extremes, saturation at the end, and whether it fell (SI)."""
 
-    final: np.ndarray  # (4, N): v, ω, θ̇3, θ3 at t_final, or at the first step end past a fall
+    final: np.ndarray
+    """(4, N): v, ω, θ̇3, θ3 at t_final, or at the first step end past a fall [m/s, rad/s, rad/s, rad]."""
     max_abs_theta3: np.ndarray
+    """Largest |θ3| at t = 0 and the step ends [rad]."""
     max_abs_voltage: np.ndarray
-    saturated_fraction_end: np.ndarray  # share of the last second spent saturated (at step starts)
-    fell: np.ndarray  # |θ3| passed the limit at some step
+    """Largest |u| of the saturated law at the step starts [V]."""
+    saturated_fraction_end: np.ndarray
+    """Share of the last second spent saturated (judged at step starts) [-]."""
+    fell: np.ndarray
+    """|θ3| passed the limit at some step."""
     finite: np.ndarray
-    steps: np.ndarray  # Rosenbrock steps evaluated (those of split and retaken steps included)
+    """Every entry of the final state, integrators and statistics finite."""
+    steps: np.ndarray
+    """Rosenbrock steps evaluated (those of split and retaken steps included)."""
 
 
 def _schedule(controller, o: BatchOptions, t_final: float):
@@ -471,7 +498,14 @@ def simulate_batch(controller, params: np.ndarray, x0: np.ndarray, w: np.ndarray
                    t_final: float, options: BatchOptions | None = None, noise_sigma=None,
                    seed: int = 0) -> BatchResult:
     """Integrate N closed loops: params (n_p × N), x0 (4 × N), w (n_w × N), r (n_r × N);
-    ``noise_sigma`` (per state of x) is a discrete law's sensor noise, drawn from ``seed``."""
+    ``noise_sigma`` (per state of x) is a discrete law's sensor noise, drawn from ``seed``.
+
+    ``controller``: a LinearController, a scheduled law (each point's gains at its own m4) or a sliding mode,
+    continuous or sampled at its Ts, u the two motor voltages [V]; params in BALANCE_PARAM_NAMES order (SI),
+    x0 = (v, ω, θ̇3, θ3) [m/s, rad/s, rad/s, rad], w in W_NAMES order and constant in time, r the references of
+    the mode's integrated outputs (their units), noise_sigma in the units of x; ``t_final`` [s]: the run's end (a
+    discrete law runs whole periods, to the first end at or after it); ``options``: steps, method, tolerance
+    (BatchOptions). Returns a BatchResult."""
     o = options or BatchOptions()
     n = params.shape[1]
     hs, starts, substeps = _schedule(controller, o, t_final)

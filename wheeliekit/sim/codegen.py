@@ -74,7 +74,8 @@ def _source(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FL
 
 def compiled_library(name: str, functions: list[ca.Function], flags: tuple[str, ...] = FLAGS) -> list[ca.Function]:
     """``functions`` (distinct names) generated into one C file, compiled with ``flags`` into one
-    library (or found in the cache: keyed by the source, the compiler and the flags) and loaded."""
+    library (or found in the cache: keyed by the source, the compiler and the flags) and loaded; ``name``
+    names the file and the library (and the announcement of a compile)."""
     source, library = _source(name, functions, flags)
     folder = library.parent
     if not library.exists():

@@ -53,21 +53,30 @@ CSOURCE = ("appendix_c.c", "appendix_c.h")
 class FirmwareChain:
     """Each element of the prototype's chain as built (True) or ideal (False)."""
 
-    encoder_quantisation: bool = True  # counts; ideal: the true wheel speeds (L3632, L3640)
-    velocity_filter: bool = True  # 0.8682/0.1318 (L3636, L3644); ideal: none
-    imu: bool = True  # noise and 16-bit registers; ideal: exact readings
-    kalman: bool = True  # the angle/bias filter's pitch; ideal: the true θ3
-    finite_difference: bool = True  # θ̇3 from two filtered angles (L3656); ideal: the true θ̇3
-    ki_ramp: bool = True  # KI from 0 to 150 in 150 passes (L3664); ideal: 150 from the start
-    pwm_quantisation: bool = True  # 8-bit truncation (L3968); ideal: the continuous command
+    encoder_quantisation: bool = True
+    """Encoder counts; ideal: the true wheel speeds (L3632, L3640)."""
+    velocity_filter: bool = True
+    """The 0.8682/0.1318 filter of the wheel speeds (L3636, L3644); ideal: none."""
+    imu: bool = True
+    """IMU noise and the 16-bit registers; ideal: exact readings."""
+    kalman: bool = True
+    """The angle/bias filter's pitch; ideal: the true θ3."""
+    finite_difference: bool = True
+    """θ̇3 from two filtered angles (L3656); ideal: the true θ̇3."""
+    ki_ramp: bool = True
+    """KI from 0 to 150 in 150 passes (L3664); ideal: 150 from the start."""
+    pwm_quantisation: bool = True
+    """8-bit truncation of the duty (L3968); ideal: the continuous command."""
 
     @classmethod
     def ideal(cls, **real) -> "FirmwareChain":
-        """Every element ideal except those named True."""
+        """Every element ideal except those named True in ``real`` (field name → True)."""
         return cls(**{**{k: False for k in cls.__dataclass_fields__}, **real})
 
     def config(self, comma: bool, design=None) -> "_Config":
-        """The C switches; ``design``: a Freerun PI/LQR law run in place of the printed one."""
+        """The C switches; ``comma``: read the printed constants as C parses them (FirmwareReading.constants);
+        ``design``: a Freerun PI/LQR law run in place of the printed one (sampled; K over (ω, θ̇3, θ3), Ki over
+        (ξω, ξθ3)); ValueError for any other law."""
         cfg = _Config(int(comma), int(not self.encoder_quantisation), int(not self.velocity_filter),
                       int(not self.kalman), int(not self.finite_difference), int(not self.ki_ramp))
         if design is not None:
@@ -90,18 +99,23 @@ CHAIN_ELEMENTS = tuple(FirmwareChain.__dataclass_fields__)
 class FirmwareReading:
     """Readings the print leaves open (README, "The firmware in the loop")."""
 
-    constants: str = "decimal"  # "decimal": -1.9, 20.347 (L3944, L3950) as eq 7.1–7.2; "comma": as C parses them
-    motor_sign: float | None = None  # model voltage = motor_sign × bridge voltage; None: −1 for the
-    # printed law (the wiring under which its tilt terms restore), +1 for a design law (its convention)
-    imu_height: float = 0.35  # m: the MPU-6050 above the axle, on the chassis (not printed)
-    gyro_bias: float = 0.0  # °/s, zero-rate offset (the sketch has no calibration)
-    # ms per loop() pass (1 pass per 20 ms block). Erro(), Freerun() and Output() run on every pass,
-    # and both laws integrate per pass: the printed Freerun() adds KI·k·e/timeChange (timeChange:
-    # ms since the last 20 ms block), 3.0× / 8.3× / 72× the 20 ms passes' integral per block at
-    # 10 / 5 / 1 ms passes; the design law (Freerun_design, not the print) adds (KI/150)·Ts·e with
-    # Ts the design's period (20 ms), so a pass_ms < Ts over-integrates by Ts/pass_ms (20/pass_ms).
+    constants: str = "decimal"
+    """``decimal``: -1.9, 20.347 (L3944, L3950) as eq 7.1–7.2; ``comma``: as C parses them."""
+    motor_sign: float | None = None
+    """Model voltage = motor_sign × bridge voltage (±1); None: −1 for the printed law (the wiring under which its
+    tilt terms restore), +1 for a design law (its convention)."""
+    imu_height: float = 0.35
+    """Height of the MPU-6050 above the axle, on the chassis (not printed) [m]."""
+    gyro_bias: float = 0.0
+    """Zero-rate offset of the gyro (the sketch has no calibration) [°/s]."""
     pass_ms: int = 20
-    seed: int = 0  # IMU noise
+    """Time per loop() pass [ms], an integer in 1..20 (1 pass per 20 ms block). Erro(), Freerun() and Output() run
+    on every pass, and both laws integrate per pass: the printed Freerun() adds KI·k·e/timeChange (timeChange: ms
+    since the last 20 ms block), 3.0× / 8.3× / 72× the 20 ms passes' integral per block at 10 / 5 / 1 ms passes;
+    the design law (Freerun_design, not the print) adds (KI/150)·Ts·e with Ts the design's period (20 ms), so a
+    pass_ms < Ts over-integrates by Ts/pass_ms (20/pass_ms)."""
+    seed: int = 0
+    """Seed of the IMU noise."""
 
     def __post_init__(self):
         if self.constants not in ("decimal", "comma"):
@@ -175,14 +189,20 @@ def _library() -> ctypes.CDLL:
 
 
 def empty_chair(params: BalanceParams) -> BalanceParams:
-    """The chair without its user, as the prototype was tested (§7, line 2797; eq 7.1 designed
+    """The chair ``params`` without its user, as the prototype was tested (§7, line 2797; eq 7.1 designed
     so, line 2799): m4 = 0 and the user's inertias 0 (outside the validated user range)."""
     return params.model_copy(update={"m4": 0.0, "Ix4": 0.0, "Iy4": 0.0, "Iz4": 0.0,
                                      "Ixy4": 0.0, "Ixz4": 0.0, "Iyz4": 0.0, "name": params.name + "-empty"})
 
 
 class Firmware:
-    """One instance of the compiled firmware and the sensors it reads."""
+    """One instance of the compiled firmware and the sensors it reads.
+
+    ``params``: the chair and user (``empty_chair`` for the prototype as tested); ``reading``: the readings the
+    print leaves open (FirmwareReading, default its defaults); ``chain``: each element as built or ideal
+    (FirmwareChain, default all as built); ``design``: a sampled Freerun law run in place of the printed one (None:
+    eqs 7.1–7.2 as printed). Called with a Sample once per loop() pass, it returns the two motor voltages
+    (V1, V2) [V]."""
 
     def __init__(self, params: BalanceParams, reading: FirmwareReading | None = None,
                  chain: FirmwareChain | None = None, design=None):
@@ -247,8 +267,8 @@ HOLD_BAND = 0.1  # rad: largest |θ3| over that window that still counts as bala
 
 
 def judge_hold(run: BalanceRun, window: float = HOLD_WINDOW, band: float = HOLD_BAND) -> tuple[bool, str]:
-    """A quantised, noisy loop keeps a small limit cycle: balanced when it did not fall (nor
-    diverge) and |θ3| ≤ band over the last ``window`` seconds."""
+    """A quantised, noisy loop keeps a small limit cycle: the BalanceRun ``run`` is balanced when it did not fall
+    (nor diverge) and |θ3| ≤ band [rad] over the last ``window`` seconds. Returns (balanced, why)."""
     if run.reason.startswith(("fall", "non-finite", "integration")):
         return False, run.reason
     f = run.frame
@@ -264,9 +284,13 @@ class FirmwareRun:
     """A closed loop of the firmware: the run (frame, verdict) and the firmware's own outputs."""
 
     run: BalanceRun = field(repr=False)
+    """The closed loop (frame, verdict by judge_hold)."""
     reading: FirmwareReading
+    """The readings the firmware ran with."""
     chain: FirmwareChain
-    pwm: np.ndarray = field(repr=False)  # per pass: t [s], command_R, command_L [PWM units], signed duty R, L
+    """The chain it ran with."""
+    pwm: np.ndarray = field(repr=False)
+    """Per pass: t [s], command_R, command_L [PWM units], signed duty R, L [PWM units]."""
 
     @property
     def tail_max_abs_theta3(self) -> float:
@@ -290,7 +314,9 @@ def simulate_firmware(params: BalanceParams, scenario: BalanceScenario, reading:
     integrators advance on every pass: passes shorter than 20 ms over-integrate, see
     ``FirmwareReading.pass_ms``). ``design``: a sampled Freerun law run by the firmware in place of
     its printed one; it adds (KI/150)·design.Ts·e to each integrator per pass (e in rad/s for ω,
-    rad for θ3; design.Ts in s)."""
+    rad for θ3; design.Ts in s). ``reading``: the readings the print leaves open (FirmwareReading); ``chain``: each
+    element as built or ideal (FirmwareChain); ``options``: the sampled loop's RK4 substep, fall angle and bands
+    (SampledOptions; the verdict is judge_hold's). Returns a FirmwareRun."""
     fw = Firmware(params, reading, chain, design)
     law = ("eq 7.1-7.2 as printed in appendix C (L3944-3952)" if design is None else
            f"a {design.kind} design in place of L3944-3952")

@@ -36,11 +36,16 @@ SERIES_COLUMNS = {
 class HybridOptions:
     """Integration and event settings (SI)."""
 
-    fall_angle: float = 0.6  # rad behind the vertical (φ < −fall_angle is a fall)
-    sample_dt: float = 0.005  # s between output samples
+    fall_angle: float = 0.6
+    """Fall angle behind the vertical: φ < −fall_angle is a fall [rad]."""
+    sample_dt: float = 0.005
+    """Time between output samples [s]."""
     rtol: float = 1e-8
+    """Relative tolerance of DOP853 [-]."""
     atol: float = 1e-10
-    max_step: float = 0.05  # s
+    """Absolute tolerance of DOP853, in the states' units."""
+    max_step: float = 0.05
+    """Largest step of the integrator [s]."""
 
 
 @dataclass(frozen=True)
@@ -48,9 +53,13 @@ class HybridResult:
     """Samples, events and outcome of one hybrid run."""
 
     frame: pd.DataFrame = field(repr=False)
-    events: pd.DataFrame = field(repr=False)  # t, kind (liftoff, touchdown, fall), phi, dtheta
-    outcome: str  # "completed" or "fall"
+    """The samples on the ``sample_dt`` grid and the final state (columns in SERIES_COLUMNS, SI)."""
+    events: pd.DataFrame = field(repr=False)
+    """One row per event: t [s], kind (liftoff, touchdown, fall), phi [rad], dtheta [rad/s]."""
+    outcome: str
+    """``completed`` or ``fall``."""
     t_end: float
+    """When the run ended: t_final or the fall [s]."""
 
     def effort(self, t0: float, t1: float) -> float:
         """∫τ² dt over [t0, t1] (N²·s), from the integrated effort state."""

@@ -61,14 +61,16 @@ def _objects(files: dict[str, str], flags, extra):
 
 
 def compile_check(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> str:
-    """Compile every ``.c`` of ``files`` (name → text, headers alongside) to an object file; return
-    the compiler's messages; raise RuntimeError with them when it fails (warnings fail under -Werror)."""
+    """Compile every ``.c`` of ``files`` (name → text, headers alongside) to an object file with the options
+    ``flags`` and then ``extra``; return the compiler's messages; raise RuntimeError with them when it fails
+    (warnings fail under -Werror)."""
     with _objects(files, flags, extra) as (_, messages):
         return "".join(messages.values())
 
 
 def undefined_symbols(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> list[str]:
-    """Symbols the compiled objects need from outside (libc, libm…): empty for a bare-metal build."""
+    """Symbols the objects of ``files`` (name → text), compiled with ``flags`` and ``extra`` as ``compile_check``
+    does, need from outside (libc, libm…): empty for a bare-metal build."""
     nm = shutil.which("nm")
     if nm is None:
         raise RuntimeError("nm not found: cannot list undefined symbols")
@@ -82,7 +84,8 @@ def undefined_symbols(files: dict[str, str], flags=STRICT_FLAGS, extra=()) -> li
 
 
 def load(files: dict[str, str], flags=("-std=c99", "-O2"), libs=()) -> ctypes.CDLL:
-    """Compile ``files`` (name → text) into one shared library and load it (cached per text)."""
+    """Compile ``files`` (name → text) with the options ``flags`` into one shared library linked with ``libs``
+    (e.g. -lm) and load it (cached per text, options and compiler)."""
     key = hashlib.sha256(repr((sorted(files.items()), flags, libs, compiler())).encode()).hexdigest()[:20]
     return _load(key, tuple(sorted(files.items())), tuple(flags), tuple(libs))
 

@@ -30,11 +30,17 @@ class Sample:
     (right, left) and ẋ just before the sample (under the input held over the last period)."""
 
     k: int
+    """The sample's index: t = k·Ts."""
     t: float
+    """Sample time [s]."""
     x: np.ndarray
+    """The state (v, ω, θ̇3, θ3) [m/s, rad/s, rad/s, rad]."""
     wheels: np.ndarray
+    """The absolute wheel angles (φ1, φ2), right and left [rad]."""
     xdot: np.ndarray
-    references: dict  # v_ref [m/s], omega_ref [rad/s] of the scenario at t
+    """ẋ just before the sample [m/s², rad/s², rad/s², rad/s]."""
+    references: dict
+    """The scenario's references at t: ``v_ref`` [m/s] and ``omega_ref`` [rad/s]."""
 
 
 @dataclass(frozen=True)
@@ -42,10 +48,14 @@ class SampledOptions:
     """Settings of the zero-order-hold loop of a sampled law: RK4 substep [s], fall angle and settled bands
     (rad, rad/s)."""
 
-    substep: float = 0.002  # s, largest RK4 step inside a period (Ts is split into equal steps)
-    theta3_limit: float = 0.5  # rad, a fall
-    final_theta3: float = 0.02  # rad, settled (as sim.balance)
-    final_rate: float = 0.05  # rad/s
+    substep: float = 0.002
+    """Largest RK4 step inside a period [s] (Ts is split into equal steps)."""
+    theta3_limit: float = 0.5
+    """|θ3| at or past this at a substep is a fall [rad]."""
+    final_theta3: float = 0.02
+    """Settled if |θ3(tf)| is below this [rad] (as sim.balance)."""
+    final_rate: float = 0.05
+    """And |θ̇3(tf)| below this [rad/s]."""
 
 
 @lru_cache(maxsize=16)
@@ -85,7 +95,8 @@ def run_sampled(params: BalanceParams, scenario: BalanceScenario, Ts: float,
                 options: SampledOptions | None = None) -> BalanceRun:
     """The closed loop of ``law`` (Sample → (V1, V2) [V]) sampled every Ts [s] from the scenario's
     initial state (wheel angles 0); stops at a fall or a non-finite state. The frame holds each
-    sample with the voltage applied from it."""
+    sample with the voltage applied from it. ``params``: the chair and user; ``describe``: the dict the run records
+    as its controller; ``options``: substep, fall angle and settled bands (SampledOptions). Returns a BalanceRun."""
     o = options or SampledOptions()
     n_sub = max(1, int(np.ceil(Ts / o.substep - 1e-9)))  # RK4 steps of Ts/n_sub ≤ substep
     step = _period_function(n_sub, Ts / n_sub)

@@ -21,10 +21,11 @@ class Step:
 
 @dataclass(frozen=True)
 class Scenario:
-    """θ̇_r(t) (rad/s) as a sum of steps, a horizontal push F(t) (N) at ``push_height`` (m along
-    the upper body's axis from the axle), ``t_final`` (s) and the end of the rise ``t_rise`` (s);
-    the ground's slope changes by ``ramp_change`` (rad, + steeper up) once the axle has travelled
-    ``ramp_at`` (m) — none by default (models.wheelie describes the rounded change)."""
+    """θ̇_r(t) [rad/s] as a sum of steps (``reference``), a horizontal push F(t) [N] as a sum of steps (``push``)
+    at ``push_height`` [m] along the upper body's axis from the axle, ``t_final`` [s] and the end of the rise
+    ``t_rise`` [s]; the ground's slope changes by ``ramp_change`` [rad] (+ steeper up) once the axle has travelled
+    ``ramp_at`` [m] — none by default (models.wheelie describes the rounded change). ``name`` and ``meta`` (its
+    source and settings) label the scenario."""
 
     name: str
     t_final: float
@@ -65,7 +66,7 @@ def seed000_scenario() -> Scenario:
 
 
 def rise_scenario(t_final: float = 5.0) -> Scenario:
-    """The rise alone: all references zero, no push."""
+    """The rise alone, over ``t_final`` [s]: all references zero, no push."""
     return Scenario("rise", t_final=t_final, t_rise=t_final)
 
 

@@ -26,7 +26,8 @@ MCU_FLAGS = ("-ffreestanding", "-DWK_REAL=float")  # a bare-metal build, single 
 
 
 def references(law, sample: Sample) -> np.ndarray:
-    """The mode's references in the order of its integrated outputs (units of those outputs)."""
+    """The references of ``law``'s mode read from ``sample`` (Sample.references), in the order of its integrated
+    outputs (units of those outputs; θ3's is 0)."""
     return np.array([sample.references.get(REFERENCE_INDEX.get(i, ""), 0.0) for i in law.mode.outputs])
 
 
@@ -45,7 +46,8 @@ class PythonLaw:
 
 
 class CLaw:
-    """The generated C controller loaded with ctypes: init once, step once per sample."""
+    """The generated C controller ``code`` (a CController) loaded with ctypes: init once (a scheduled law at the
+    user's mass ``m4`` [kg]), step once per sample."""
 
     def __init__(self, code: CController, m4: float | None = None):
         lib = load(code.files)
@@ -80,9 +82,13 @@ class SilResult:
     """The C law's closed loop and, per sample, both voltages [V]."""
 
     run: BalanceRun = field(repr=False)
-    trace: pd.DataFrame = field(repr=False)  # t, u_c_1, u_c_2, u_py_1, u_py_2
-    max_abs_diff: float  # V, largest |u_C − u_Python| over the samples
+    """The closed loop driven by the C law."""
+    trace: pd.DataFrame = field(repr=False)
+    """Per sample: t [s], u_c_1, u_c_2 (C) and u_py_1, u_py_2 (Python) [V] (SIL_COLUMNS)."""
+    max_abs_diff: float
+    """Largest |u_C − u_Python| over the samples [V]."""
     code: CController = field(repr=False)
+    """The C code that ran."""
 
     def to_dict(self) -> dict:
         """The largest |u_C − u_Python| [V], the number of samples, the run's verdict, its scenario and
@@ -95,7 +101,8 @@ class SilResult:
 def sil_check(law, params: BalanceParams, scenario: BalanceScenario, code: CController | None = None,
               options: SampledOptions | None = None) -> SilResult:
     """Run the C code of ``law`` (generated unless given) in the loop over ``scenario`` on the
-    chair ``params``; a scheduled law is compared at the chair's user mass."""
+    chair ``params``; a scheduled law is compared at the chair's user mass. ``options``: the sampled loop's
+    substep, fall angle and settled bands (SampledOptions). Returns a SilResult."""
     code = code or c_controller(law)
     python_law = law.at(params.m4) if hasattr(law, "at") else law
     c_law = CLaw(code, params.m4 if code.scheduled else None)
@@ -116,7 +123,7 @@ def sil_check(law, params: BalanceParams, scenario: BalanceScenario, code: CCont
 
 
 def write_c(code: CController, out) -> list[str]:
-    """Write the header and the source into the folder ``out``; their paths."""
+    """Write the header and the source of ``code`` into the folder ``out`` (made if missing); their paths."""
     from pathlib import Path
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -128,7 +135,7 @@ def write_c(code: CController, out) -> list[str]:
 
 
 def build_checks(code: CController) -> dict:
-    """Compile as a PC build (-std=c99 -Wall -Wextra -Werror -pedantic) and as a freestanding,
+    """Compile ``code`` as a PC build (-std=c99 -Wall -Wextra -Werror -pedantic) and as a freestanding,
     single-precision one; list the symbols either needs from a library (none expected)."""
     from wheeliekit.sim.native import STRICT_FLAGS, compile_check, undefined_symbols
     compile_check(code.files)

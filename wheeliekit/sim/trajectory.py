@@ -20,8 +20,10 @@ ForceLaw = Callable[[float, np.ndarray], tuple[float, float]]
 class Trajectory:
     """Sampled states, torque and mechanical energy (SI) of one simulation."""
 
-    frame: pd.DataFrame = field(repr=False)  # t, phi, dphi, theta, dtheta, tau, energy
+    frame: pd.DataFrame = field(repr=False)
+    """The samples: t [s], phi [rad], dphi [rad/s], theta [rad], dtheta [rad/s], tau [N·m], energy [J]."""
     status: str
+    """``ok``, or the integrator's message when it failed."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the samples: t [s], phi [rad], dphi [rad/s], theta [rad], dtheta [rad/s], tau [N·m],
@@ -36,7 +38,11 @@ class Trajectory:
 def simulate_phase2(body: WheelieBody, x0, t_final: float, torque: TorqueLaw | None = None,
                     force: ForceLaw | None = None, samples: int = 501,
                     rtol: float = 1e-10, atol: float = 1e-12) -> Trajectory:
-    """Integrate phase 2 from x0 = (φ, φ̇, θ, θ̇) over [0, t_final] s under τ(t, x) and w(t, x)."""
+    """Integrate phase 2 from x0 = (φ, φ̇, θ, θ̇) over [0, t_final] s under τ(t, x) and w(t, x).
+
+    ``body``: a composed WheelieBody (eqs 34/38); x0 [rad, rad/s, rad, rad/s]; ``torque``: the law τ(t, x) [N·m]
+    (default none); ``force``: the push w(t, x) = (F [N], its height along the upper body [m]) (default none);
+    ``samples``: equally spaced output times; ``rtol``, ``atol``: DOP853's tolerances. Returns a Trajectory."""
     f, energy = phase2(), phase2_energy()
     p = body.to_vector()
     torque = torque or (lambda t, x: 0.0)

@@ -45,22 +45,33 @@ class ReplayGains:
     scales [N·m] (Bryson's rule, Q = diag(1/x²), R = diag(1/u²)); the trunk PD on the casters."""
 
     state_scale: tuple = (0.05, 0.5, 2.0, 0.1, 1.0)
+    """Bryson scales of (φ, φ̇, θ̇, ψ, ψ̇) [rad, rad/s, rad/s, rad, rad/s]."""
     input_scale: tuple = (50.0, 50.0)
-    psi_kp: float = 300.0  # N·m/rad, on the casters
-    psi_kd: float = 30.0  # N·m·s/rad, on the casters
+    """Bryson scales of the motor and hip torques (τ, τ_h) [N·m]."""
+    psi_kp: float = 300.0
+    """Proportional gain of the trunk PD on the casters [N·m/rad]."""
+    psi_kd: float = 30.0
+    """Derivative gain of the trunk PD on the casters [N·m·s/rad]."""
 
 
 @dataclass(frozen=True)
 class TrunkReplay:
     """Outcome of a replay: the simulated trajectory and how far it stayed from the optimum."""
 
-    trajectory: pd.DataFrame = field(repr=False)  # REPLAY_COLUMNS
-    liftoff_time: float  # s, when the casters left the ground (the optimum: 0)
-    ended: str  # "hold" (ran to the end), "touchdown" or "fall"
-    final: dict  # the last state (REPLAY_COLUMNS' names, SI)
-    max_phi_error: float  # rad, largest |φ − φ*| in phase 2 up to the optimum's end
-    max_psi_error: float  # rad, largest |ψ − ψ*| up to the optimum's end
-    feedback_share: float  # -, RMS of the feedback torques over RMS of the feedforward (both inputs)
+    trajectory: pd.DataFrame = field(repr=False)
+    """The simulated samples (columns in REPLAY_COLUMNS, SI)."""
+    liftoff_time: float
+    """When the casters left the ground [s] (the optimum: 0; NaN if they never did)."""
+    ended: str
+    """``hold`` (ran to the end), ``touchdown``, ``fall``, or ``casters never left``."""
+    final: dict
+    """The last state (REPLAY_COLUMNS' names, SI)."""
+    max_phi_error: float
+    """Largest |φ − φ*| in phase 2 up to the optimum's end [rad] (inf without phase 2)."""
+    max_psi_error: float
+    """Largest |ψ − ψ*| up to the optimum's end [rad]."""
+    feedback_share: float
+    """RMS of the feedback torques over RMS of the applied ones, feedforward + feedback (both inputs) [-]."""
 
     def balanced(self, com_tol: float = 5e-3, rate_tol: float = 0.05) -> bool:
         """True if the run held on the rear wheels to its end with |com_x| ≤ com_tol [m] and the
@@ -89,8 +100,9 @@ def replay_trunk_liftoff(result, body: TrunkBody, hold_s: float = 1.0, gains: Re
     """Simulate the optimum ``result`` (a successful TrunkLiftoffResult of the moving trunk) on the
     exact hybrid model of ``body`` with its torques as feedforward and light feedback.
 
-    Parameters: hold_s [s] the time simulated past the optimum's end; rtol the integrator's relative
-    tolerance; sample_dt [s] the output spacing. Returns a TrunkReplay."""
+    Parameters: hold_s [s] the time simulated past the optimum's end; gains the feedback's weights
+    (ReplayGains, default its defaults); rtol the integrator's relative tolerance; sample_dt [s] the output
+    spacing. Returns a TrunkReplay."""
     if not result.success:
         raise ValueError("replay_trunk_liftoff needs a successful lift-off")
     gains = gains or ReplayGains()

@@ -48,18 +48,30 @@ SLOT = 6  # per sample slot of a step: t_j, on the grid, at the step's end, thre
 class WheelieBatchOptions:
     """Step, events and chunking of the batch simulator (SI)."""
 
-    sample_dt: float = 0.005  # s, the sample grid of sim.hybrid, on which the metrics are defined
-    samples_per_step: int = 5  # RK4 step = samples_per_step × sample_dt
-    transient_window: float = 1.0  # s after t = 0 and after every input jump, with shorter steps
+    sample_dt: float = 0.005
+    """The sample grid of sim.hybrid, on which the metrics are defined [s]."""
+    samples_per_step: int = 5
+    """Samples per RK4 step: the step is samples_per_step × sample_dt."""
+    transient_window: float = 1.0
+    """Time after t = 0 and after every input jump with shorter steps [s]."""
     transient_samples_per_step: int = 3
-    fall_angle: float = 0.6  # rad behind the vertical
-    event_tolerance: float = 1e-3  # s, bracket of an event after the bisections
-    event_iterations: int = 6  # Illinois iterations after the bisections
-    steps_per_call: int = 100  # RK4 steps folded into one compiled call
-    lanes_per_call: int = 64  # lanes looped over inside the compiled code (a block)
-    lanes_per_chunk: int = 1024  # lanes held at once
-    threads: int = 2  # threads over a chunk's blocks (1 in a sweep worker: the workers use the cores)
-    compiled: bool = True  # False: CasADi's interpreter (slow; no C compiler needed)
+    """Samples per RK4 step inside a transient window."""
+    fall_angle: float = 0.6
+    """Fall angle behind the vertical: φ < −fall_angle is a fall [rad]."""
+    event_tolerance: float = 1e-3
+    """Bracket of an event after the bisections [s]."""
+    event_iterations: int = 6
+    """Illinois iterations after the bisections."""
+    steps_per_call: int = 100
+    """RK4 steps folded into one compiled call."""
+    lanes_per_call: int = 64
+    """Lanes looped over inside the compiled code (a block)."""
+    lanes_per_chunk: int = 1024
+    """Lanes held at once."""
+    threads: int = 2
+    """Threads over a chunk's blocks (1 in a sweep worker: the workers use the cores)."""
+    compiled: bool = True
+    """Native code; False: CasADi's interpreter (slow; no C compiler needed)."""
 
     @property
     def step(self) -> float:
@@ -84,8 +96,9 @@ class _Code:
 
 @dataclass(frozen=True)
 class Bands:
-    """Settling bands of the metrics: |φ| after the rise (rad), |θ̇ − θ̇_r| relative to the step
-    (absolute when the step is 0), |φ| after the push relative to its post-push peak."""
+    """Settling bands of the metrics (case_metrics): ``phi``, of |φ| over the rise [rad]; ``speed``, of
+    |θ̇ − θ̇_r| relative to the reference step [-] (in rad/s when the step is 0); ``push``, of |φ| after the push
+    relative to its post-push peak [-]."""
 
     phi: float = 0.005
     speed: float = 0.02
@@ -167,7 +180,8 @@ def _locate(G, g0, g1, direction, bisections, iterations):
 
 
 def dense_weights(theta):
-    """RK4's continuous extension (order 3): the weights (b1, b2 = b3, b4) of its stages at θ ∈ [0, 1]."""
+    """RK4's continuous extension (order 3): the weights (b1, b2 = b3, b4) of its stages at ``theta`` = θ ∈ [0, 1],
+    the fraction of the step."""
     t2, t3 = theta * theta, theta * theta * theta
     return theta - 1.5 * t2 + 2.0 / 3.0 * t3, t2 - 2.0 / 3.0 * t3, -0.5 * t2 + 2.0 / 3.0 * t3
 
@@ -594,26 +608,47 @@ def _steps(scenarios: list[Scenario], o: WheelieBatchOptions, n_slots: int) -> n
 class WheelieBatchResult:
     """Per lane (SI): outcome, events, final state and the streamed metrics of case_metrics."""
 
-    final: np.ndarray  # (4, N): φ, φ̇, θ, θ̇ at t_end
-    effort: np.ndarray  # N²·s, ∫τ² from 0 to t_end
-    t_end: np.ndarray  # s, the fall or t_final
+    final: np.ndarray
+    """(4, N): φ, φ̇, θ, θ̇ at t_end [rad, rad/s, rad, rad/s]."""
+    effort: np.ndarray
+    """∫τ² from 0 to t_end [N²·s]."""
+    t_end: np.ndarray
+    """The fall or t_final [s]."""
     fell: np.ndarray
-    finite: np.ndarray  # every sample's φ, φ̇, θ̇, τ finite
-    final_reference: np.ndarray  # rad/s, θ̇_r(t_end)
-    liftoff_s: np.ndarray  # s, first lift-off (NaN: none)
-    last_liftoff_s: np.ndarray  # s, last lift-off (NaN: none)
+    """Whether the lane fell (φ < −fall_angle)."""
+    finite: np.ndarray
+    """Every step end's state (φ, φ̇, θ, θ̇, ∫τ²) finite."""
+    final_reference: np.ndarray
+    """θ̇_r(t_end) [rad/s]."""
+    liftoff_s: np.ndarray
+    """First lift-off [s] (NaN: none)."""
+    last_liftoff_s: np.ndarray
+    """Last lift-off [s] (NaN: none)."""
     touchdowns: np.ndarray
-    touchdown_s: np.ndarray  # s, first touchdown (NaN: none)
-    fall_s: np.ndarray  # s (NaN: no fall)
-    J_rise: np.ndarray  # N²·s, ∫τ² over [0, min(t_rise, t_end)]
-    peak_torque: np.ndarray  # N·m, over the samples
-    peak_torque_rise: np.ndarray  # N·m, samples with t ≤ t_rise
-    peak_phi_after_push: np.ndarray  # rad, samples with t ≥ push start (NaN: none)
-    settle_rise_s: np.ndarray  # s
-    settle_speed_s: np.ndarray  # s
-    settle_push_s: np.ndarray  # s
-    overflow: np.ndarray  # steps with more than four events (their rest not checked)
-    series: list | None = field(default=None, repr=False)  # per lane, SERIES_COLUMNS frames
+    """Caster touchdowns counted."""
+    touchdown_s: np.ndarray
+    """First touchdown [s] (NaN: none)."""
+    fall_s: np.ndarray
+    """The fall [s] (NaN: no fall)."""
+    J_rise: np.ndarray
+    """∫τ² from 0 to min(t_rise, t_end) [N²·s]."""
+    peak_torque: np.ndarray
+    """Largest |τ| over the samples [N·m]."""
+    peak_torque_rise: np.ndarray
+    """Largest |τ| over the samples with t ≤ t_rise [N·m]."""
+    peak_phi_after_push: np.ndarray
+    """Largest |φ| over the samples with t ≥ push start [rad] (NaN: none)."""
+    settle_rise_s: np.ndarray
+    """Settling time of |φ| into the ``phi`` band over the rise, from t = 0 [s] (NaN: not settled)."""
+    settle_speed_s: np.ndarray
+    """Settling time of |θ̇ − θ̇_r| into the ``speed`` band, from the reference step to the push (or t_final)
+    [s] (NaN: not settled)."""
+    settle_push_s: np.ndarray
+    """Settling time of |φ| into the ``push`` band, from the push start to t_final [s] (NaN: not settled)."""
+    overflow: np.ndarray
+    """Steps with more than four events (their rest not checked)."""
+    series: list | None = field(default=None, repr=False)
+    """Per lane, a frame of its samples (columns in SERIES_COLUMNS) when recorded; None otherwise."""
 
     @property
     def n(self) -> int:
@@ -622,7 +657,9 @@ class WheelieBatchResult:
 
 
 def prepare(controller, scenario: Scenario, options: WheelieBatchOptions | None = None, record: bool = False):
-    """Compile (or load from the cache) the code for this law structure and scenario shape."""
+    """Compile (or load from the cache) the code for this law structure and scenario shape: that of ``controller``
+    (a StateFeedback: its outputs and reference entry) and of ``scenario`` (its numbers of reference steps and
+    pushes, a ramp or not), with the code settings of ``options`` and, with ``record``, the samples as output."""
     _block(_structure(controller), max(1, len(scenario.reference)), max(1, len(scenario.push)), record,
            (options or WheelieBatchOptions()).code(), scenario.ramp_change != 0.0)
 
@@ -633,7 +670,9 @@ def simulate_wheelie_batch(bodies: list[WheelieBody], controllers, scenarios,
     """Simulate N lanes: ``bodies[i]`` under ``controllers[i]`` in ``scenarios[i]`` (a single
     controller or scenario serves every lane). Controllers are state-feedback laws (``StateFeedback``)
     of one structure; gains and saturations may differ. ``record`` also returns each lane's samples
-    (memory then grows with the run). ``progress(done, n)`` is called after each chunk."""
+    (memory then grows with the run). ``progress(done, n)`` is called after each chunk. ``options``: step, events
+    and chunking (WheelieBatchOptions); ``bands``: the metrics' settling bands (Bands). Returns a
+    WheelieBatchResult (SI)."""
     o, bands = options or WheelieBatchOptions(), bands or Bands()
     n = len(bodies)
     controllers = list(controllers) if isinstance(controllers, (list, tuple)) else [controllers] * n
