@@ -48,6 +48,8 @@ nav:
       - The Python API in one page: tutorials/python.md
   - How-to guides:
       - Your own user and chair: how-to/own-user-and-chair.md
+      - Measuring your chair: how-to/measuring-your-chair.md
+      - Parameters from a recorded trial: how-to/identify-from-a-trial.md
       - Robust gains for a box of users: how-to/robust-gains.md
       - The trunk-assisted lift-off: how-to/trunk-liftoff.md
       - Curbs: how-to/curbs.md
@@ -62,6 +64,7 @@ nav:
       - "Seed 000: the wheelie": explanations/seed000.md
       - Parameter readings: explanations/readings.md
       - The closed loop: explanations/closed-loop.md
+      - Uncertainty: explanations/uncertainty.md
       - "Seed 001: the self-balancing chair": explanations/seed001.md
       - Seed 001's tables: explanations/seed001-tables.md
       - Architecture: explanations/architecture.md

@@ -1457,6 +1457,100 @@ def measure(
 
 
 @app.command()
+def identify(
+    log: Path = typer.Option(..., "--log", help="trial CSV: t [s] and any of the model's channels (wheelie: phi, "
+                             "dphi, theta, dtheta [rad, rad/s], tau [N·m] or current [A]; balance: v [m/s], omega, "
+                             "dtheta3 [rad/s], theta3 [rad], V1, V2 [V]); empty cells: not sampled"),
+    estimate: str = typer.Option(..., "--estimate", help="NAME[,NAME…] dotted parameters to estimate, e.g. "
+                                 "chair.frame_inertia,user.offset (balance: m4,l4)"),
+    model: str = typer.Option("wheelie", "--model", help="wheelie (seed 000, on the rear wheels) | balance "
+                              "(seed 001, the balancing chair)"),
+    preset_name: Optional[str] = PRESET,
+    params_file: Optional[Path] = typer.Option(None, "--params", help="TOML parameter file: the starting values "
+                                               "(wheelie: [user], [chair], [reading]; balance: top-level keys)"),
+    torque_constant: Optional[float] = typer.Option(
+        None, "--torque-constant", help="[N·m/A] at the wheel: turns a logged current into the torque"),
+    start: Optional[float] = typer.Option(None, "--start", help="use samples from this time on [s] (the wheelie: "
+                                          "from lift-off; the model is the rear-wheel phase)"),
+    stop: Optional[float] = typer.Option(None, "--stop", help="use samples up to this time [s]"),
+    noise: Optional[str] = typer.Option(None, "--noise", help="CH=SIGMA[,…]: a channel's known noise σ (its "
+                                        "unit); default: estimated from the residuals"),
+    bootstrap: int = typer.Option(0, "--bootstrap", help="residual-bootstrap repeats that check the standard "
+                                  "errors (0: none; 50 is a fair check)"),
+    seed: int = typer.Option(0, "--seed", help="seed of the bootstrap's resampling"),
+    out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/identify; with --json, "
+                                       "files only when --out is given)"),
+    as_json: bool = JSON,
+):
+    """Estimate parameters from a recorded trial by multiple-shooting least squares: estimates,
+    standard errors, 95 % intervals, correlations, and a warning for what the trial cannot identify."""
+    from wheeliekit.errors import UnknownNameError
+    from wheeliekit.identify.log import read_log
+    from wheeliekit.identify.models import MODELS
+    from wheeliekit.identify.shooting import IdentifyOptions, identify as estimate_from
+
+    if model not in MODELS:
+        raise UnknownNameError("model", model, list(MODELS))
+    trial_model = MODELS[model]()
+    names = [n.strip() for n in estimate.split(",") if n.strip()]
+    if not names or len(set(names)) != len(names):
+        raise ConfigError(f"--estimate {estimate!r}: give one or more different names, comma-separated")
+    if not 0 <= bootstrap <= 1000:
+        raise ConfigError(f"--bootstrap = {bootstrap} is not allowed; expected a whole number in [0, 1000]")
+    if torque_constant is not None and not 0.0 < torque_constant <= 1000.0:
+        raise ConfigError(f"--torque-constant = {torque_constant} is not allowed; expected a number in (0, 1000] N·m/A")
+    if model == "wheelie":
+        params = _params(preset_name, params_file, None, None, None, None)
+        base_preset = params.name if params_file is None else None
+    else:
+        from wheeliekit.params.balance import prototype_preset
+        from wheeliekit.params.toml_io import load_balance_params
+
+        if preset_name:
+            raise ConfigError("--preset names a wheelie parameter set; give the balancing chair's with --params")
+        params = load_balance_params(params_file) if params_file else prototype_preset()
+        base_preset = None
+    for name in names:
+        trial_model.value(params, name)  # an unknown or non-numeric name: one line, before reading the log
+    given = {}
+    for item in (noise.split(",") if noise else []):
+        channel, _, value = item.partition("=")
+        if channel.strip() not in trial_model.states:
+            raise ConfigError(f"--noise {item!r}: {channel.strip()!r} is not a channel; choose one of "
+                              f"{', '.join(trial_model.states)}")
+        try:
+            given[channel.strip()] = float(value)
+        except ValueError:
+            raise ConfigError(f"--noise {item!r}: {value!r} is not a number") from None
+        if not given[channel.strip()] > 0:
+            raise ConfigError(f"--noise {item!r}: σ must be > 0")
+    trial = read_log(log, trial_model.channels, trial_model.inputs, trial_model.alternatives).window(start, stop)
+    out = _outputs(out, as_json, "identify")
+    with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples", spinner="dots"):
+        result = estimate_from(trial_model, params, trial, names,
+                               IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed), torque_constant)
+    for warning in result.warnings:
+        sys.stderr.write(f"wheeliekit: warning: {_one_line(warning)}\n")
+    files = {}
+    if out is not None:
+        from wheeliekit.reports.identify_pages import write_identification
+
+        units = {c: ch.unit for c, ch in trial_model.channels.items()}
+        files = write_identification(result, out, units, str(log), base_preset)
+    if as_json:
+        _print_json({**result.to_dict(), "outputs": files})
+    else:
+        rows = {f"{n}": f"{v:.6g} ± {s:.2g}  (95 %: {lo:.6g} … {hi:.6g})"
+                for n, v, s, lo, hi in zip(result.names, result.values, result.se, result.low, result.high)}
+        out_console.print(_kv_table(f"Identified from {log.name} ({result.observations} values)", {
+            **rows, "noise σ": ", ".join(f"{c} {v:.3g}" for c, v in result.noise.items()),
+            **{f"written: {k}": v for k, v in files.items()}}))
+    if not result.success:
+        sys.stderr.write("wheeliekit: the fit did not converge (IPOPT); the estimates are its last iterate\n")
+        raise typer.Exit(1)
+
+
+@app.command()
 def params(preset_name: Optional[str] = PRESET, as_json: bool = JSON):
     """Every value of a preset with unit, meaning and source."""
     from wheeliekit.params import DEFAULT_PRESET, describe_preset, preset_names

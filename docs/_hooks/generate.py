@@ -172,7 +172,8 @@ def reproduction_page() -> str:
 EXAMPLES = ROOT / "examples"
 # the gallery's fast scripts, run at every build into site/gallery/NAME/, and the figure each writes
 FIGURES = {"01_liftoff_for_one_user": "liftoff.html", "03_fitting_table": "fitting.html", "05_curb": "curb.html",
-           "06_certificate": "certificate.html", "07_export_c": "sil.html", "08_firmware": "balance.html"}
+           "06_certificate": "certificate.html", "07_export_c": "sil.html", "08_firmware": "balance.html",
+           "09_your_chair_with_error_bars": "fitting.html"}
 
 
 def gallery_page() -> str:

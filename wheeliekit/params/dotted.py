@@ -22,3 +22,24 @@ def numeric_value(params, name: str) -> float:
         raise ParameterError(name, node, "", message=f"{name} is not a number and cannot be estimated or carry "
                                                      "an uncertainty")
     return float(node)
+
+
+def allowed_range(params, name: str) -> tuple[float, float]:
+    """(low, high) the dotted parameter ``name`` may take, from its field's bounds (−inf/inf where
+    the field has none); strict bounds are returned as the bound itself."""
+    node, info = params, None
+    for key in name.split("."):
+        fields = getattr(type(node), "model_fields", None)
+        if fields is None or key not in fields:
+            numeric_value(params, name)  # raises the error naming the known keys
+        info = fields[key]
+        node = getattr(node, key)
+    low, high = -float("inf"), float("inf")
+    for m in info.metadata:
+        for attr in ("ge", "gt"):
+            if getattr(m, attr, None) is not None:
+                low = float(getattr(m, attr))
+        for attr in ("le", "lt"):
+            if getattr(m, attr, None) is not None:
+                high = float(getattr(m, attr))
+    return low, high

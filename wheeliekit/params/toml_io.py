@@ -64,3 +64,18 @@ def load_params(path: str | Path) -> WheelieParams:
     base = preset(base_name).model_dump()
     data.setdefault("name", Path(path).stem)
     return validated(WheelieParams, _merge(base, data), source=str(path))
+
+
+def load_balance_params(path: str | Path):
+    """BalanceParams from a TOML file: the prototype (Table 4.1) with the file's top-level keys
+    (m4 = 95, l4 = 0.4, …) replaced, validated field by field; [uncertainty]/[correlation] tables
+    are left to wheeliekit.uncertainty."""
+    from wheeliekit.params.balance import prototype_preset
+
+    data = read_toml(path)
+    for table in ("uncertainty", "correlation"):
+        data.pop(table, None)
+    base = prototype_preset().model_dump()
+    from wheeliekit.params.balance import BalanceParams
+
+    return validated(BalanceParams, {**base, **data}, source=str(path))

@@ -27,6 +27,23 @@ def _criterion_map(f, column: str) -> go.Figure:
     return fig
 
 
+PROBABILITIES = {"p_torque_ok": "Probability that τ_nf is within the motor's limit",
+                 "p_margin_ok": "Probability that the rearward margin holds",
+                 "p_stability_ok": "Probability that the rearward tipping angle holds"}
+
+
+def _probability_map(f, column: str) -> go.Figure:
+    """A users × offsets heat map of a verdict's probability [-] (with an uncertainty), in %."""
+    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy() * 100.0, x=grid.columns * 100.0, y=list(grid.index), zmin=0,
+                               zmax=100, colorscale=[[0, "#e8a0a0"], [0.5, "#f3e3a0"], [1, "#8fd19e"]],
+                               text=(grid * 100.0).round(0).to_numpy(), texttemplate="%{text}",
+                               colorbar={"title": "%"}))
+    fig.update_layout(xaxis_title="shoulder–axle offset [cm] (cell: probability, %)", yaxis_title="user",
+                      height=max(220, 40 * len(grid) + 140))
+    return fig
+
+
 def fitting_page(table: FittingTable) -> Page:
     """The fitting table's page: which shoulder–axle offsets fit each user (heat map with τ_nf [N·m]) and the
     ranges."""
@@ -54,6 +71,9 @@ def fitting_page(table: FittingTable) -> Page:
     for column, meaning in CRITERIA.items():
         if column in f:
             page.chart(f"{meaning} ({column}; green: met)", _criterion_map(f, column))
+    for column, meaning in PROBABILITIES.items():
+        if column in f:
+            page.chart(f"{meaning} ({column}, first order)", _probability_map(f, column))
     page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
     page.table("Every user × offset", f, FITTING_COLUMNS)
     return page

@@ -1,0 +1,118 @@
+"""Identification from recorded trials, checked on synthetic trials made by the exact simulator from
+known parameters with the firmware model's sensor noise and quantisation: the 95 % intervals cover
+the truth, a parameter the trial cannot see is flagged, and a bad log exits 2 with one line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wheeliekit.cli import main
+from wheeliekit.identify.log import read_log
+from wheeliekit.identify.models import balance_model, wheelie_model
+from wheeliekit.identify.shooting import IdentifyOptions, identify
+from wheeliekit.identify.synthetic import balance_trial, wheelie_trial
+from wheeliekit.params.balance import prototype_preset
+
+NAMES = ["chair.frame_inertia", "user.offset", "chair.rolling_resistance"]
+TRUTH = {"chair.frame_inertia": 1.67, "user.offset": 0.0, "chair.rolling_resistance": 0.01}
+START = {"chair.frame_inertia": 2.0, "user.offset": 0.01, "chair.rolling_resistance": 0.005}
+
+
+@pytest.fixture(scope="module")
+def truth(nominal):
+    return nominal.replace(**TRUTH)
+
+
+def _log(frame, tmp_path, model, name="trial.csv"):
+    path = tmp_path / name
+    frame.to_csv(path, index=False)
+    return read_log(path, model.channels, model.inputs, model.alternatives)
+
+
+def test_the_95_percent_intervals_cover_the_truth_over_50_noise_seeds(truth, nominal, tmp_path):
+    model, start = wheelie_model(), nominal.replace(**START)
+    true = np.array([TRUTH[n] for n in NAMES])
+    inside = []
+    for seed in range(50):
+        result = identify(model, start, _log(wheelie_trial(truth, duration=4.0, seed=seed), tmp_path, model), NAMES)
+        assert result.success and not result.warnings
+        inside.append((result.low <= true) & (true <= result.high))
+    coverage = np.mean(inside)
+    print(f"coverage of the 95 % intervals: {coverage:.3f} over 50 seeds × 3 parameters "
+          f"({np.mean(inside, axis=0).round(2).tolist()} per parameter)")
+    assert coverage >= 0.90
+
+
+def test_a_parameter_the_trial_cannot_see_is_flagged(truth, nominal, tmp_path):
+    model = wheelie_model()
+    log = _log(wheelie_trial(truth, duration=4.0, seed=1), tmp_path, model)
+    # the casters' inertia acts only with four wheels down; Jc scale and frame inertia are one product
+    result = identify(model, nominal, log, ["chair.caster_inertia", "chair.frame_inertia", "reading.jc_scale"])
+    text = " ".join(result.warnings)
+    assert "chair.caster_inertia is not identifiable" in text
+    assert "chair.frame_inertia and reading.jc_scale cannot be told apart" in text
+
+
+def test_the_bootstrap_agrees_with_the_gauss_newton_errors(truth, nominal, tmp_path):
+    model = wheelie_model()
+    log = _log(wheelie_trial(truth, duration=4.0, seed=2), tmp_path, model)
+    start = truth.replace(**{n: START[n] for n in NAMES[:2]})  # the rolling resistance held at the truth
+    result = identify(model, start, log, NAMES[:2], IdentifyOptions(bootstrap=40, seed=0))
+    # 40 repeats estimate a standard error to about ±11 % (one sd)
+    assert result.bootstrap_se == pytest.approx(result.se, rel=0.35)
+
+
+def test_the_balancing_chair_from_a_step_response(tmp_path):
+    truth = prototype_preset().model_copy(update={"m4": 95.0, "l4": 0.40})
+    model = balance_model()
+    log = _log(balance_trial(truth, seed=0), tmp_path, model)
+    result = identify(model, prototype_preset(), log, ["m4", "l4"])
+    assert result.success and not result.warnings
+    for i, value in enumerate((95.0, 0.40)):
+        assert abs(result.values[i] - value) <= 3 * result.se[i]
+
+
+def test_the_command_writes_a_params_file_with_the_estimates(truth, tmp_path, capsys):
+    wheelie_trial(truth, duration=4.0, seed=3).to_csv(tmp_path / "trial.csv", index=False)
+    (tmp_path / "chair.toml").write_text("[chair]\nrolling_resistance = 0.01\nframe_inertia = 2.0\n")
+    out = tmp_path / "out"
+    assert main(["identify", "--log", str(tmp_path / "trial.csv"), "--estimate", "chair.frame_inertia",
+                 "--params", str(tmp_path / "chair.toml"), "--out", str(out), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    estimate = payload["estimates"]["chair.frame_inertia"]
+    assert estimate["ci95"][0] < 1.67 < estimate["ci95"][1]
+    text = (out / "identified.toml").read_text()
+    assert "frame_inertia =" in text and '"chair.frame_inertia" =' in text
+    assert (out / "identify.html").exists() and (out / "fit.columns.csv").exists()
+
+
+GOOD = "t,phi,tau\n0,0.28,90\n0.01,0.279,90\n0.02,0.277,90\n"  # well formed, but 3 values
+
+
+@pytest.mark.parametrize("text, message", [
+    ("phi,tau\n0.1,2\n", "no column t"),
+    ("t,phi,tau\n0,0.1,1\n0.02,0.1,1\n0.01,0.1,1\n", "t is not increasing at row 4"),
+    ("t,phi,tau\n0,0.1,1\n0.01,nan,1\n", "row 3, column phi: nan (a sensor fault?)"),
+    ("t,phi,tau\n0,16.0,1\n0.01,16.2,1\n", "column phi reaches 16.2, beyond 1.5708 rad; phi is in rad"),
+    ("t,phi,tau\n0,0.1,1\n10,0.1,1\n20,0.1,1\n", "is it in milliseconds"),
+    ("t,phi,tau\n0,0.1,1\n0.01,0.1,\n", "tau is empty"),
+    ("t,phi\n0,0.1\n0.01,0.1\n", "no column tau or current"),
+    ("t,phi,tau,speed\n0,0.1,1,2\n", "unknown column 'speed'"),
+    (GOOD, "cannot fit 3 parameters"),
+])
+def test_bad_logs_exit_2_with_one_line_and_write_nothing(tmp_path, capsys, text, message):
+    path = tmp_path / "trial.csv"
+    path.write_text(text)
+    out = tmp_path / "out"
+    code = main(["identify", "--log", str(path), "--estimate", ",".join(NAMES), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and message in err, err
+    assert not out.exists()
+
+
+def test_an_unknown_name_to_estimate_exits_2(tmp_path, capsys):
+    path = tmp_path / "trial.csv"
+    path.write_text(GOOD)
+    assert main(["identify", "--log", str(path), "--estimate", "chair.frame_inertai"]) == 2
+    assert "chair.frame_inertai is not a parameter; known here:" in capsys.readouterr().err

@@ -1,0 +1,115 @@
+"""The models a trial identifies, each the one CasADi model of its study: the wheelie's rear-wheel
+phase (seed 000 eqs 34/38, input the wheel torque τ) and the balancing chair (seed 001 eq 4.61,
+inputs the motor voltages).
+
+Each maps a parameter set to the model's parameter vector p. The wheelie's p comes from the
+composition of user and chair (eqs 60–61), which is numeric: the estimator uses p(θ) linearised at
+the current estimate, ∂p/∂θ by central differences, and re-linearises until the estimate stops
+moving — at the end the linearisation is exact to first order at the estimate. The balancing chair's
+p is its parameters themselves (∂p/∂θ exact).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from wheeliekit.identify.log import Channel
+from wheeliekit.params.dotted import allowed_range, numeric_value
+
+
+@dataclass(frozen=True)
+class TrialModel:
+    """A model for identification: its ``name``, state names (the log's channels in state order),
+    input names, the log's channels (name → Channel), input alternatives (a motor current for a
+    torque), ẋ = ``rhs``(x, u, p) (CasADi), p = ``vector``(params), ``replace``(params, name,
+    value) → params, the largest RK4 ``substep`` [s] its dynamics need, and whether IPOPT is given
+    the Gauss–Newton Hessian (``gauss_newton``; else CasADi's exact one)."""
+
+    name: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    channels: dict[str, Channel]
+    alternatives: dict[str, str]
+    rhs: Callable
+    vector: Callable
+    replace: Callable
+    substep: float = 0.0025
+    gauss_newton: bool = True
+
+    def value(self, params, name: str) -> float:
+        """The value of the dotted parameter ``name`` (an unknown name is a ParameterError)."""
+        return numeric_value(params, name)
+
+    def jacobian(self, params, names, values) -> tuple[np.ndarray, np.ndarray]:
+        """(p, ∂p/∂θ) at θ = ``values`` of ``names``: central differences, step 1e-6·max(|θ|, 1e-3)
+        (one-sided next to a bound of the parameter's range)."""
+        ranges = [allowed_range(params, n) for n in names]
+        values = [min(max(v, lo + 1e-9 * max(1.0, abs(lo))), hi - 1e-9 * max(1.0, abs(hi)))
+                  for v, (lo, hi) in zip(values, ranges)]  # IPOPT may step a hair past a bound
+        at = self.replace(params, names, values)
+        p = np.asarray(self.vector(at), float)
+        D = np.zeros((p.size, len(names)))
+        for j, v in enumerate(values):
+            h = 1e-6 * max(abs(v), 1e-3)
+            low, high = ranges[j]
+            up, down = list(values), list(values)
+            up[j] = v + h if v + h < high else v
+            down[j] = v - h if v - h > low else v
+            D[:, j] = (np.asarray(self.vector(self.replace(params, names, up)))
+                       - np.asarray(self.vector(self.replace(params, names, down)))) / (up[j] - down[j])
+        return p, D
+
+
+def _replace(params, names, values):
+    if not names:
+        return params
+    changes = {n: float(v) for n, v in zip(names, values)}
+    if hasattr(params, "replace"):  # WheelieParams: dotted names
+        return params.replace(**changes)
+    from wheeliekit.params.validation import validated
+
+    return validated(type(params), {**params.model_dump(), **changes})
+
+
+def wheelie_model() -> TrialModel:
+    """The wheelie on its rear wheels (phase 2): x = (φ, φ̇, θ, θ̇) [rad, rad/s], u = τ [N·m]."""
+    from wheeliekit.models import compose
+    from wheeliekit.models.wheelie import phase2
+
+    f = phase2()
+
+    def rhs(x, u, p):
+        return f(x, u, p, ca.DM.zeros(2))
+
+    channels = {"phi": Channel("rad", math.pi / 2), "dphi": Channel("rad/s", 30.0),
+                "theta": Channel("rad", 1e5), "dtheta": Channel("rad/s", 300.0),
+                "tau": Channel("N·m", 2000.0), "current": Channel("A", 2000.0)}
+    return TrialModel("wheelie", ("phi", "dphi", "theta", "dtheta"), ("tau",), channels, {"tau": "current"},
+                      rhs, lambda params: compose(params).to_vector(), _replace)
+
+
+def balance_model() -> TrialModel:
+    """The balancing chair (eq 4.61, no inductance): x = (v, ω, θ̇3, θ3) [m/s, rad/s, rad/s, rad],
+    u = (V1, V2) [V], no user lean nor disturbance."""
+    from wheeliekit.models.balance import W_NAMES, plant, to_vector
+
+    f = plant(False)
+    w0 = ca.DM.zeros(len(W_NAMES))
+
+    def rhs(x, u, p):
+        return f(x, u, p, w0)
+
+    channels = {"v": Channel("m/s", 20.0), "omega": Channel("rad/s", 20.0), "dtheta3": Channel("rad/s", 30.0),
+                "theta3": Channel("rad", math.pi / 2), "V1": Channel("V", 100.0), "V2": Channel("V", 100.0)}
+    # one RK4 step per 10 ms sample is enough for its dynamics; the Gauss–Newton Hessian stalls on
+    # its multipliers (thousands of iterations), the exact one converges in tens
+    return TrialModel("balance", ("v", "omega", "dtheta3", "theta3"), ("V1", "V2"), channels, {}, rhs, to_vector,
+                      _replace, substep=0.01, gauss_newton=False)
+
+
+MODELS = {"wheelie": wheelie_model, "balance": balance_model}

@@ -1,0 +1,411 @@
+"""Parameter estimation from a recorded trial by multiple-shooting least squares (CasADi + IPOPT).
+
+Every logged sample t_k carries a state x_k (a decision variable); between samples the model is
+integrated by RK4 (steps ≤ ``substep``) with the inputs held as logged (zero-order hold), and
+continuity x_{k+1} = F(x_k, u_k, θ) is a constraint, so an unstable chair's long trial neither
+diverges nor needs a controller model. The cost is ½·Σ ((y − x)/σ_c)² over every sampled channel c;
+σ_c, unless given, starts from the channel's sample-to-sample scatter and is re-estimated from the
+residuals at the optimum (then the problem is solved again).
+
+Uncertainty: the Gauss–Newton covariance of the constrained least squares — the θ block of
+[[JᵣᵀJᵣ, Cᵀ], [C, 0]]⁻¹, Jᵣ the weighted residuals' Jacobian and C the continuity constraints' — with
+each channel's variance inflated by its residuals' integrated autocorrelation time (quantisation of a
+slowly moving signal is not white noise, and white-noise errors would be too small), and,
+on request, a residual bootstrap (each channel's residuals resampled onto the fit and the problem
+solved again). A parameter whose standard error is ten times its value (or its starting value's
+scale), or two whose correlation exceeds CORRELATION_WARNING, is named in a warning: the trial cannot
+tell it (them) apart.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from wheeliekit.errors import ConfigError
+from wheeliekit.identify.log import TrialLog
+from wheeliekit.identify.models import TrialModel
+from wheeliekit.params.dotted import allowed_range
+
+CORRELATION_WARNING = 0.98
+Z95 = 1.959963984540054  # the normal distribution's two-sided 95 % quantile
+
+
+@dataclass(frozen=True)
+class IdentifyOptions:
+    """Settings of the estimator: the largest RK4 step [s] (None: the model's own), the channels' noise σ (name → σ in the
+    channel's unit; None: estimated), bootstrap repeats (0: none) and their seed, IPOPT's tolerance
+    and the most re-linearisations."""
+
+    substep: float | None = None
+    noise: dict | None = None
+    bootstrap: int = 0
+    seed: int = 0
+    tol: float = 1e-10
+    max_outer: int = 12
+
+
+@dataclass(frozen=True)
+class Identification:
+    """Estimates of ``names`` [their units]: ``values``, standard errors ``se``, 95 % intervals
+    ``low``/``high``, the ``correlation`` matrix [-], ``warnings`` (parameters the trial cannot
+    identify), each channel's noise σ, the fit and residuals per sample (``fit``: DataFrame), the
+    observations used, IPOPT's iterations, and the bootstrap's standard errors and percentile
+    intervals (None without it)."""
+
+    model: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    se: np.ndarray
+    correlation: np.ndarray
+    warnings: list[str]
+    noise: dict
+    fit: object = field(repr=False)
+    observations: int = 0
+    iterations: int = 0
+    success: bool = True
+    bootstrap_se: np.ndarray | None = None
+    bootstrap_low: np.ndarray | None = None
+    bootstrap_high: np.ndarray | None = None
+
+    @property
+    def low(self) -> np.ndarray:
+        """Lower ends of the 95 % intervals (value − 1.96·se)."""
+        return self.values - Z95 * self.se
+
+    @property
+    def high(self) -> np.ndarray:
+        """Upper ends of the 95 % intervals (value + 1.96·se)."""
+        return self.values + Z95 * self.se
+
+    def to_dict(self) -> dict:
+        """Estimates {value, se, ci95 [low, high], (bootstrap)}, the correlation matrix, the warnings,
+        the channels' σ and the fit's size."""
+        estimates = {}
+        for i, n in enumerate(self.names):
+            row = {"value": float(self.values[i]), "se": float(self.se[i]),
+                   "ci95": [float(self.low[i]), float(self.high[i])]}
+            if self.bootstrap_se is not None:
+                row["bootstrap"] = {"se": float(self.bootstrap_se[i]),
+                                    "ci95": [float(self.bootstrap_low[i]), float(self.bootstrap_high[i])]}
+            estimates[n] = row
+        return {"model": self.model, "success": self.success, "estimates": estimates,
+                "correlation": {"names": list(self.names), "matrix": self.correlation.tolist()},
+                "warnings": list(self.warnings), "noise": dict(self.noise), "observations": self.observations,
+                "iterations": self.iterations}
+
+
+class _Problem:
+    """The multiple-shooting NLP of one trial, built once; p = P0 + Dm·(z − Zlin) is
+    re-linearised between solves through its parameters."""
+
+    def __init__(self, model: TrialModel, t: np.ndarray, n_u: int, channels: list[str], n_theta: int,
+                 n_p: int, substep: float):
+        nx, K = len(model.states), t.size
+        self.nx, self.K, self.n_theta = nx, K, n_theta
+        x, uu, pp, h = ca.SX.sym("x", nx), ca.SX.sym("u", n_u), ca.SX.sym("p", n_p), ca.SX.sym("h")
+        f = ca.Function("f", [x, uu, pp], [model.rhs(x, uu, pp)])
+        k1 = f(x, uu, pp)
+        k2 = f(x + h / 2 * k1, uu, pp)
+        k3 = f(x + h / 2 * k2, uu, pp)
+        k4 = f(x + h * k3, uu, pp)
+        rk4 = ca.Function("rk4", [x, uu, pp, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        X = ca.MX.sym("X", nx, K)
+        z = ca.MX.sym("z", n_theta)
+        P0, Dm, Zlin = ca.MX.sym("P0", n_p), ca.MX.sym("Dm", n_p, n_theta), ca.MX.sym("Zlin", n_theta)
+        p = P0 + ca.mtimes(Dm, z - Zlin)
+        U = ca.MX.sym("U", n_u, K - 1)  # the inputs as logged, held over each interval
+        dt = np.diff(t)
+        steps = np.maximum(1, np.ceil(dt / substep - 1e-9)).astype(int)
+        pieces = []
+        for n in np.unique(steps):
+            idx = np.flatnonzero(steps == n)
+            xs = ca.SX.sym("xs", nx)
+            us, ps, hs = ca.SX.sym("us", n_u), ca.SX.sym("ps", n_p), ca.SX.sym("hs")
+            y = xs
+            for _ in range(int(n)):
+                y = rk4(y, us, ps, hs / n)
+            F = ca.Function(f"F{n}", [xs, us, ps, hs], [y])  # SX: expanded, mapped over the intervals
+            pred = F.map(idx.size)(X[:, idx.tolist()], U[:, idx.tolist()], p, ca.DM(dt[idx]).T)
+            pieces.append((idx, pred))
+        order = np.concatenate([idx for idx, _ in pieces])
+        predicted = ca.horzcat(*[pred for _, pred in pieces])[:, np.argsort(order).tolist()]
+        defects = X[:, 1:] - predicted
+        Y = ca.MX.sym("Y", len(channels), K)
+        W = ca.MX.sym("W", len(channels), K)  # mask / σ (0 where not sampled)
+        rows = [model.states.index(c) for c in channels]
+        residuals = ca.vec((X[rows, :] - Y) * W)
+        w = ca.vertcat(ca.vec(X), z)
+        params = ca.vertcat(ca.vec(Y), ca.vec(W), ca.vec(U), P0, ca.vec(Dm), Zlin)
+        g = ca.vec(defects)
+        nlp = {"x": w, "p": params, "f": 0.5 * ca.sumsqr(residuals), "g": g}
+        # The wheelie: one SX graph and the Gauss–Newton Hessian λ_f·JᵣᵀJᵣ (the residuals are linear
+        # in the states; the constraints' curvature left out), a few dozen iterations; the balancing
+        # chair: a map of its interval function with CasADi's exact Hessian (TrialModel.gauss_newton).
+        extra = {}
+        if model.gauss_newton:
+            expanded = ca.Function("nlp", [w, params], [nlp["f"], g]).expand()
+            ws, ps_ = ca.SX.sym("w", w.numel()), ca.SX.sym("p", params.numel())
+            f_sx, g_sx = expanded(ws, ps_)
+            nlp = {"x": ws, "p": ps_, "f": f_sx, "g": g_sx}
+            Jr = ca.jacobian(residuals, w)
+            lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+            hess = ca.Function("hess_lag", [w, params, lam_f, lam_g], [ca.triu(lam_f * ca.mtimes(Jr.T, Jr))])
+            extra = {"hess_lag": hess.expand()}
+        ipopt = {"print_level": 0, "tol": 1e-10, "max_iter": 500, "sb": "yes"}
+        self.solver = ca.nlpsol("identify", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
+                                                           "error_on_fail": False, **extra})
+        # the re-solves (new weights, a new linearisation) restart from the last primal–dual solution
+        shared = {"grad_f": self.solver.get_function("nlp_grad_f"), "jac_g": self.solver.get_function("nlp_jac_g"),
+                  "hess_lag": self.solver.get_function("nlp_hess_l")}
+        self.warm = ca.nlpsol("identify_warm", "ipopt", nlp, {
+            "ipopt": {**ipopt, "warm_start_init_point": "yes", "mu_init": 1e-6, "warm_start_bound_push": 1e-9,
+                      "warm_start_mult_bound_push": 1e-9}, "print_time": False, "error_on_fail": False, **shared})
+        self.parts = ca.Function("parts", [w, params], [residuals, ca.jacobian(residuals, w), g, ca.jacobian(g, w),
+                                                       X])
+        self.n_g = g.numel()
+
+    def pack(self, Y, Wt, U, P0, Dm, Zlin):
+        """The NLP's parameter vector: data ``Y``, weights ``Wt`` (mask/σ), inputs ``U`` (K − 1 × n_u)
+        and the linearisation p = P0 + Dm·(z − Zlin)."""
+        return np.concatenate([Y.ravel(order="F"), Wt.ravel(order="F"), U[:-1].T.ravel(order="F"), P0,
+                               Dm.ravel(order="F"), Zlin])
+
+
+_PROBLEMS: dict = {}  # the last NLPs built, by (model, times, channels, sizes): a repeated trial grid reuses one
+
+
+def _problem(model: TrialModel, t: np.ndarray, n_u: int, channels: list[str], n_theta: int, n_p: int,
+             substep: float) -> "_Problem":
+    key = (model.name, t.tobytes(), n_u, tuple(channels), n_theta, n_p, substep)
+    if key not in _PROBLEMS:
+        if len(_PROBLEMS) >= 4:
+            _PROBLEMS.pop(next(iter(_PROBLEMS)))
+        _PROBLEMS[key] = _Problem(model, t, n_u, channels, n_theta, n_p, substep)
+    return _PROBLEMS[key]
+
+
+def _scatter_noise(values: np.ndarray) -> float:
+    """A channel's starting noise σ: the robust scatter of its second differences (a signal smooth at
+    the logging rate leaves only the noise there, with variance 6σ²), and at least the σ of its
+    quantisation, q/√12 with q the smallest step between logged values."""
+    x = values[np.isfinite(values)]
+    if x.size < 4:
+        return 1.0
+    d2 = np.diff(x, 2)
+    scatter = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    steps = np.abs(np.diff(x))
+    q = float(steps[steps > 0].min()) if np.any(steps > 0) else 0.0
+    floor = max(q / math.sqrt(12.0), 1e-9 * max(1.0, float(np.ptp(x))))
+    return max(scatter, floor)
+
+
+def identify(model: TrialModel, params, log: TrialLog, names: list[str],
+             options: IdentifyOptions | None = None, torque_constant: float | None = None) -> Identification:
+    """Estimates of the dotted parameters ``names`` of ``params`` from the trial ``log`` on ``model``
+    (module docstring). ``torque_constant`` [N·m/A] turns a logged motor current into the torque."""
+    o = options or IdentifyOptions()
+    logged = [c for c in model.states if c in log.columns and np.isfinite(log.columns[c]).any()]
+    if not logged:
+        raise ConfigError(f"{log.source}: no measured channel; log any of {', '.join(model.states)}")
+    n_obs = log.observations(logged)
+    if n_obs <= len(names) + len(model.states):
+        raise ConfigError(f"{log.source}: {n_obs} sampled values cannot fit {len(names)} parameters and the "
+                          f"{len(model.states)} initial states; log a longer trial")
+    # a channel that never changes (ω of a chair that only went straight) carries no information
+    channels = [c for c in logged if np.ptp(log.columns[c][np.isfinite(log.columns[c])]) > 1e-12]
+    if not channels:
+        raise ConfigError(f"{log.source}: no logged channel changes during the trial; nothing to fit")
+    n_obs = log.observations(channels)
+    u = []
+    for name in model.inputs:
+        if name in log.columns:
+            u.append(log.columns[name])
+        else:
+            if torque_constant is None:
+                raise ConfigError(f"{log.source}: the log gives {model.alternatives[name]}, not {name}: give "
+                                  "--torque-constant (N·m/A at the wheel)")
+            u.append(torque_constant * log.columns[model.alternatives[name]])
+    u = np.column_stack(u)
+    theta0 = np.array([model.value(params, n) for n in names])
+    scale = np.maximum(np.abs(theta0), 1e-3)
+    Y = np.vstack([np.nan_to_num(log.columns[c]) for c in channels])
+    mask = np.vstack([np.isfinite(log.columns[c]) for c in channels]).astype(float)
+    given = o.noise or {}
+    sigma = np.array([given.get(c, _scatter_noise(log.columns[c])) for c in channels])
+    start_sigma = sigma.copy()
+    p0, D = model.jacobian(params, names, theta0)
+    problem = _problem(model, log.t, u.shape[1], channels, len(names), p0.size, o.substep or model.substep)
+    lo, hi = np.array([allowed_range(params, n) for n in names]).T
+    span = 1e-6  # keep strictly inside the fields' ranges (z is θ over its scale)
+    lbx = np.r_[np.full(len(model.states) * log.t.size, -np.inf), (lo - theta0) / scale + span]
+    ubx = np.r_[np.full(len(model.states) * log.t.size, np.inf), (hi - theta0) / scale - span]
+    guess = _state_guess(model, log)
+    w0 = np.concatenate([guess.ravel(order="F"), np.zeros(len(names))])
+    z_lin, iterations, success, sol = np.zeros(len(names)), 0, False, None
+    re_estimated = bool(set(channels) - set(given))
+    for outer in range(o.max_outer):
+        theta_lin = theta0 + scale * z_lin
+        p_lin, D = model.jacobian(params, names, theta_lin)
+        args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
+        solver = problem.solver if sol is None else problem.warm
+        duals = {} if sol is None else {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
+        sol = solver(x0=w0, p=args, lbg=0, ubg=0, lbx=lbx, ubx=ubx, **duals)
+        stats = solver.stats()
+        if duals and not stats.get("success"):  # a failed restart: solve again from the primal point alone
+            iterations += int(stats.get("iter_count", 0))
+            sol = problem.solver(x0=w0, p=args, lbg=0, ubg=0, lbx=lbx, ubx=ubx)
+            stats = problem.solver.stats()
+        iterations += int(stats.get("iter_count", 0))
+        success = bool(stats.get("success"))
+        w0 = np.asarray(sol["x"]).ravel()
+        z = w0[-len(names):]
+        moved = float(np.max(np.abs(z - z_lin)))
+        z_lin = z
+        if re_estimated:  # the channels' σ from the residuals at this optimum
+            r = np.asarray(problem.parts(w0, args)[0]).ravel().reshape(len(channels), -1, order="F")
+            dof = 1.0 - (len(names) + len(model.states)) / n_obs
+            new = np.array([max(sigma[i] * math.sqrt(float(np.sum(r[i] ** 2)) / max(1.0, mask[i].sum() * dof)),
+                                1e-3 * start_sigma[i]) if c not in given else sigma[i]
+                            for i, c in enumerate(channels)])
+            changed = float(np.max(np.abs(new / sigma - 1.0)))
+            sigma = new
+            if moved < 1e-7 and changed < 1e-3:
+                break
+        elif moved < 1e-7:
+            break
+    p_lin, D = model.jacobian(params, names, theta0 + scale * z_lin)
+    args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
+    values = theta0 + scale * z_lin
+    residuals = np.asarray(problem.parts(w0, args)[0]).ravel().reshape(len(channels), -1, order="F")
+    inflation = np.array([_autocorrelation_time(residuals[i][mask[i] > 0]) for i in range(len(channels))])
+    covariance_args = problem.pack(Y, mask / (sigma * np.sqrt(inflation))[:, None], u, p_lin, D * scale, z_lin)
+    cov_z, states = _covariance(problem, w0, covariance_args, len(names))
+    cov = cov_z * np.outer(scale, scale)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    corr = np.nan_to_num(corr)
+    np.fill_diagonal(corr, 1.0)
+    warnings = _warnings(names, values, se, corr, scale)
+    fit = _fit_frame(log.t, channels, Y, mask, states, model)
+    result = Identification(model.name, tuple(names), values, se, corr, warnings, dict(zip(channels, sigma)), fit,
+                            n_obs, iterations, success)
+    if o.bootstrap:
+        result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, params, names, theta0, scale,
+                            z_lin, o, lbx, ubx, u)
+    return result
+
+
+def _autocorrelation_time(r: np.ndarray, lags: int = 50) -> float:
+    """1 + 2·Σρ_k over the lags whose autocorrelation ρ_k is positive (stopping at the first that is
+    not): how many samples of a channel's residuals carry one sample's worth of information. An
+    encoder's quantisation error, which persists while the wheel creeps, makes it > 1."""
+    r = r - r.mean()
+    denominator = float(r @ r)
+    if r.size < 10 or denominator == 0.0:
+        return 1.0
+    total = 1.0
+    for k in range(1, min(lags, r.size // 4)):
+        rho = float(r[:-k] @ r[k:]) / denominator
+        if rho <= 0.0:
+            break
+        total += 2.0 * rho
+    return total
+
+
+def _state_guess(model: TrialModel, log: TrialLog) -> np.ndarray:
+    """States at the samples: each logged channel interpolated over its gaps; a rate not logged is
+    the derivative of its logged angle (φ̇ from φ …); otherwise 0."""
+    t, out = log.t, np.zeros((len(model.states), log.t.size))
+    for i, name in enumerate(model.states):
+        values = log.columns.get(name)
+        if values is not None and np.isfinite(values).sum() >= 2:
+            ok = np.isfinite(values)
+            out[i] = np.interp(t, t[ok], values[ok])
+    rates = {"dphi": "phi", "dtheta": "theta", "dtheta3": "theta3"}
+    for i, name in enumerate(model.states):
+        angle = rates.get(name)
+        if angle in model.states and name not in log.columns and angle in log.columns and t.size > 2:
+            out[i] = np.gradient(out[model.states.index(angle)], t)
+    return out
+
+
+def _sparse(m) -> sp.csc_matrix:
+    m = ca.DM(m)
+    r, c = m.sparsity().get_triplet()
+    return sp.csc_matrix((np.asarray(m.nonzeros(), float), (r, c)), shape=m.shape)
+
+
+def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int):
+    """(Cov of the scaled parameters z, the fitted states): the θ block of [[JᵀJ, Cᵀ], [C, 0]]⁻¹
+    (a 1e-12 ridge on the z block keeps a parameter the trial cannot see finite and huge)."""
+    _, Jr, _, Jc, X = problem.parts(w, args)
+    Jr, Jc = _sparse(Jr), _sparse(Jc)
+    H = (Jr.T @ Jr).tocsc()
+    n = H.shape[0]
+    ridge = sp.diags(np.r_[np.zeros(n - n_theta), np.full(n_theta, 1e-12)])
+    K = sp.bmat([[H + ridge, Jc.T], [Jc, None]], format="csc")
+    rhs = np.zeros((K.shape[0], n_theta))
+    rhs[n - n_theta + np.arange(n_theta), np.arange(n_theta)] = 1.0
+    solved = spla.splu(K).solve(rhs)
+    cov = solved[n - n_theta:n]
+    return 0.5 * (cov + cov.T), np.asarray(X)
+
+
+def _warnings(names, values, se, corr, scale) -> list[str]:
+    """The parameters the trial cannot identify: a standard error ten times the larger of the value
+    and its scale (the starting value, at least 1e-3), and pairs correlated beyond CORRELATION_WARNING."""
+    out = []
+    for i, n in enumerate(names):
+        if not np.isfinite(se[i]) or se[i] > 10 * max(abs(values[i]), scale[i]):
+            out.append(f"{n} is not identifiable from this trial: its standard error {se[i]:.3g} dwarfs its value "
+                       f"{values[i]:.3g}")
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if abs(corr[i, j]) > CORRELATION_WARNING:
+                out.append(f"{names[i]} and {names[j]} cannot be told apart by this trial (correlation "
+                           f"{corr[i, j]:+.3f}): fix one, or record a trial that moves them differently")
+    return out
+
+
+def _fit_frame(t, channels, Y, mask, states, model):
+    import pandas as pd
+
+    data = {"t": t}
+    for i, c in enumerate(channels):
+        fitted = states[model.states.index(c)]
+        data[c] = np.where(mask[i] > 0, Y[i], np.nan)
+        data[f"{c}_fit"] = fitted
+        data[f"{c}_residual"] = np.where(mask[i] > 0, Y[i] - fitted, np.nan)
+    return pd.DataFrame(data)
+
+
+def _bootstrap(result, problem, w, Y, mask, sigma, states, model, params, names, theta0, scale, z_lin, o, lbx, ubx,
+               u):
+    """The residual bootstrap: ``o.bootstrap`` data sets fit + each channel's residuals resampled,
+    each solved from the estimate; standard errors and 2.5–97.5 % percentile intervals."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(o.seed)
+    channels = list(result.noise)
+    fitted = np.vstack([states[model.states.index(c)] for c in channels])
+    residual = np.where(mask > 0, Y - fitted, 0.0)
+    p_lin, D = model.jacobian(params, names, theta0 + scale * z_lin)
+    draws = []
+    for _ in range(o.bootstrap):
+        Yb = fitted.copy()
+        for i in range(len(channels)):
+            pool = residual[i][mask[i] > 0]
+            Yb[i] = fitted[i] + rng.choice(pool, size=fitted.shape[1], replace=True)
+        args = problem.pack(Yb, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
+        sol = problem.solver(x0=w, p=args, lbg=0, ubg=0, lbx=lbx, ubx=ubx)
+        draws.append(theta0 + scale * np.asarray(sol["x"]).ravel()[-len(names):])
+    draws = np.array(draws)
+    return replace(result, bootstrap_se=draws.std(axis=0, ddof=1), bootstrap_low=np.percentile(draws, 2.5, axis=0),
+                   bootstrap_high=np.percentile(draws, 97.5, axis=0))
