@@ -50,3 +50,26 @@ def test_bad_toml_names_file_and_problem(tmp_path, text, error, needle):
     assert needle in str(err.value)
     if error is not UnknownNameError:
         assert str(f) in str(err.value)
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"user.mas": 82}, "user.mas is not a parameter; user has: stature, mass, bmi, offset"),
+    ({"usr.mass": 82}, "usr.mass is not a parameter; WheelieParams has: name, user, chair, reading, g, slope"),
+    ({"gravity": 9.8}, "gravity is not a parameter; WheelieParams has: name, user, chair, reading, g, slope"),
+])
+def test_an_unknown_key_is_named_as_no_parameter_with_the_known_keys(changes, message):
+    with pytest.raises(ParameterError) as err:
+        preset().replace(**changes)
+    assert str(err.value) == message
+
+
+def test_an_unknown_key_in_a_file_names_the_file_and_the_known_keys(tmp_path):
+    from wheeliekit.params.balance import BalanceParams
+    from wheeliekit.params.validation import validated
+
+    path = tmp_path / "mine.toml"
+    path.write_text("[user]\nmas = 82.0\n")
+    with pytest.raises(ParameterError, match=r"mine\.toml: user\.mas is not a parameter; user has: stature, mass"):
+        load_params(path)
+    with pytest.raises(ParameterError, match=r"^m5 is not a parameter; BalanceParams has: name, m1, m2, m3, m4"):
+        validated(BalanceParams, {"m5": 3.0})

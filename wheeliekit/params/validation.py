@@ -53,8 +53,9 @@ def validated(model: type[M], data: dict, source: str | None = None) -> M:
         if err["type"] == "extra_forbidden":
             parent = _field_info(model, loc[:-1]).annotation if len(loc) > 1 else model
             names = ", ".join(parent.model_fields) if hasattr(parent, "model_fields") else ""
-            raise ParameterError(field, err["input"], f"no such key; known keys: {names}",
-                                 source) from None
+            owner = ".".join(loc[:-1]) or model.__name__
+            raise ParameterError(field, err["input"], f"a key of {owner}: {names}", source,
+                                 message=f"{field} is not a parameter; {owner} has: {names}") from None
         if err["type"] == "value_error":
             msg = str(err["ctx"]["error"]) if "ctx" in err else err["msg"]
             raise ParameterError(field, err.get("input"), msg, source, message=msg) from None

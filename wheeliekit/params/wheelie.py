@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from wheeliekit.errors import ParameterError
 from wheeliekit.params.validation import validated
 
 if TYPE_CHECKING:
@@ -116,9 +117,12 @@ class WheelieParams(_Params):
         """A copy with dotted fields changed, validated, e.g. ``replace(**{'user.mass': 90})``."""
         data = self.model_dump()
         for dotted, value in changes.items():
-            node = data
+            node, owner = data, type(self).__name__
             *parents, leaf = dotted.split(".")
             for key in parents:
-                node = node[key]
+                if not isinstance(node.get(key), dict):
+                    raise ParameterError(dotted, value, f"a key of {owner}: {', '.join(node)}",
+                                         message=f"{dotted} is not a parameter; {owner} has: {', '.join(node)}")
+                node, owner = node[key], key if owner == type(self).__name__ else f"{owner}.{key}"
             node[leaf] = value
         return validated(WheelieParams, data)
