@@ -151,6 +151,11 @@ def _bad_inputs(tmp):
         (["robust", "certify", "--box", "m4=nan:100"], "finite"),
         (["robust", "certify", "--plant", "wheelie", "--torque-max", "inf"], "--torque-max = inf"),
         (["design", "--discrete", "inf"], "--discrete = inf"),
+        (["liftoff", "--mass", "82,5", "--out", out], "--mass: '82,5' is not a number"),
+        (["liftoff", "--stature", "", "--out", out], "--stature: '' is not a number"),
+        (["tune", "--nodes", "4x"], "--nodes: '4x' is not a whole number"),
+        (["robust", "certify", "--points", "1.5", "--out", out], "--points: '1.5' is not a whole number"),
+        (["sweep", "run", "quick", "--out", out, "--workers", "two"], "--workers: 'two' is not a whole number"),
     ]
 
 

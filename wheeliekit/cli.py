@@ -1393,6 +1393,31 @@ def _one_line(text: object) -> str:
     return _plain(" ".join(str(text).split("\n")))
 
 
+# pydantic's error types when Typer parses an option's number with pydantic (as 0.29 does); an older
+# Typer leaves it to click, whose message _CLICK_NOT_NUMBER reads
+_NOT_NUMBERS = {"float_parsing": "a number", "float_type": "a number", "int_parsing": "a whole number",
+                "int_type": "a whole number", "int_from_float": "a whole number"}
+_CLICK_NOT_NUMBER = re.compile(r"^(?P<value>'.*') is not a valid (?P<kind>float|integer)\.?$", re.S)
+
+
+def _usage_message(exc) -> str:
+    """A usage error's text; a value that is not a number names its option and repeats the value,
+    e.g. "--mass: '82,5' is not a number"."""
+    param = getattr(exc, "param", None)
+    if param is None:
+        return exc.format_message()
+    opts = getattr(param, "opts", None) or [""]
+    name = opts[0] if opts[0].startswith("-") else (getattr(param, "human_readable_name", None) or param.name)
+    errors = getattr(exc.__cause__, "errors", None)
+    first = errors()[0] if callable(errors) and errors() else {}
+    if first.get("type") in _NOT_NUMBERS:
+        return f"{name}: {str(first.get('input'))!r} is not {_NOT_NUMBERS[first['type']]}"
+    match = _CLICK_NOT_NUMBER.match(str(getattr(exc, "message", "")))
+    if match:
+        return f"{name}: {match['value']} is not {'a number' if match['kind'] == 'float' else 'a whole number'}"
+    return exc.format_message()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: user errors exit with code 2 and one line on stderr (1 for an interrupted run)."""
     command = typer.main.get_command(app)
@@ -1406,7 +1431,7 @@ def main(argv: list[str] | None = None) -> int:
         if type(exc).__name__ == "NoArgsIsHelpError":  # `wheeliekit`, `wheeliekit sweep`: the help
             sys.stdout.write(exc.ctx.get_help() + "\n")
             return 0
-        sys.stderr.write(f"wheeliekit: error: {_one_line(exc.format_message()) or type(exc).__name__}\n")
+        sys.stderr.write(f"wheeliekit: error: {_one_line(_usage_message(exc)) or type(exc).__name__}\n")
         return 2
     except WheeliekitError as exc:
         sys.stderr.write(f"wheeliekit: error: {_one_line(exc)}\n")
