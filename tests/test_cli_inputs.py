@@ -111,6 +111,7 @@ def _bad_inputs(tmp):
                '[[axes]]\nname = "l3"\ngrid = { start = 0.1, stop = 0.3, num = 100000 }\n',
         "both": '[sampling]\nmethod = "sobol"\nn = 4\nranges = { m4 = [60.0, 90.0] }\n',
         "nan": 'sensor_noise = inf\n',
+        "map": '[report]\nmap = "J_rise"\n',
     }
     for key, extra in specs.items():
         text = STUDY.format(name='"x"')
@@ -127,6 +128,7 @@ def _bad_inputs(tmp):
         (["sweep", "run", tmp / "big.toml", "--out", out], "10,000,000,000 points, more than the limit of 10,000,000"),
         (["sweep", "run", tmp / "both.toml", "--out", out], "'m4' is given both in [[axes]] and in [sampling]"),
         (["sweep", "run", tmp / "nan.toml", "--out", out], "sensor_noise = inf"),
+        (["sweep", "run", tmp / "map.toml", "--out", out], "report.map: 'J_rise' is not a metric this study records"),
         (["sweep", "run", "quick", "--out", out, "--scheduler", "tcp:/127.0.0.1"], "--scheduler"),
         (["sweep", "run", "quick", "--out", out, "--scheduler", "tcp://127.0.0.1:99999"], "port 1–65535"),
         (["sweep", "run", "no-such-study", "--out", out], "unknown study 'no-such-study'"),

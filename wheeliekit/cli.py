@@ -1019,13 +1019,17 @@ def sweep_status(out: Path = typer.Argument(..., help="study folder"), as_json: 
 
 
 @sweep_app.command("export")
-def sweep_export(out: Path = typer.Argument(..., help="study folder"), as_json: bool = JSON):
+def sweep_export(out: Path = typer.Argument(..., help="study folder"),
+                 map_metric: Optional[str] = typer.Option(
+                     None, "--map", help="the metric the heat map and summary.csv show (default: the "
+                     "study's [report] map, else the first metric that varies)"),
+                 as_json: bool = JSON):
     """Write results.csv, results.parquet, summary.csv and results.html from the store."""
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.sweeps import study_status
 
     study_status(out)  # refuses a folder without a study
-    files = export_study(out)
+    files = export_study(out, map_metric)
     if as_json:
         _print_json(files)
         return

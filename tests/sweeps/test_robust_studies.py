@@ -25,7 +25,7 @@ from wheeliekit.sweeps.tasks.robust_k import DEFAULT_BOX, scaled_box
 from wheeliekit.sweeps.tasks.wheelie_robust_tune import ROBUST_TUNE_METRICS
 from wheeliekit.sweeps.tasks.wheelie_simulate import SENSOR_METRICS
 from wheeliekit.sweeps.shipped import describe_shipped, load_shipped
-from wheeliekit.sweeps.spec import ROBUST_DEFAULTS
+from wheeliekit.sweeps.spec import ROBUST_DEFAULTS, Report
 
 BOX = 'robust_box = { "user.mass" = [60.0, 90.0], "user.stature" = [1.60, 1.90], "user.offset" = [-0.05, 0.10] }'
 S = 8  # the box's corners: a few seconds to tune
@@ -64,12 +64,15 @@ def test_the_robust_studies_are_shipped_and_expand():
 
 
 def test_older_studies_keep_their_hash():
-    """robust_* unset leave the canonical form (and so every existing study folder) as it was."""
+    """robust_* unset, and [report] (given or not), leave the canonical form (and so every existing
+    study folder) as it was."""
     spec = load_shipped("wheelie_gains")
     data = spec.model_dump(mode="json")
-    for k in ROBUST_DEFAULTS:
+    for k in (*ROBUST_DEFAULTS, "report"):
         data.pop(k)
     assert spec.canonical() == json.dumps(data, sort_keys=True)
+    mapped = spec.model_copy(update={"report": Report(map="J_rise")})
+    assert mapped.canonical() == spec.canonical() and mapped.spec_hash == spec.spec_hash
 
 
 def test_sensor_offset_study_gives_sensor_error_studys_numbers(tmp_path, robust_K):

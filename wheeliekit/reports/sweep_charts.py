@@ -1,4 +1,4 @@
-"""The chart of a sweep's first metric: a heat map over the two axes of a two-axis study (one per
+"""The chart of a sweep's mapped metric: a heat map over the two axes of a two-axis study (one per
 controller × mode × condition, up to a few), a line per group for a one-axis study."""
 
 from __future__ import annotations

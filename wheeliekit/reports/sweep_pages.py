@@ -9,7 +9,7 @@ import pandas as pd
 
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
-from wheeliekit.sweeps.results import column_dictionary, results_frame, summary_frame
+from wheeliekit.sweeps.results import check_map, column_dictionary, results_frame, summary_frame
 from wheeliekit.sweeps.spec import StudySpec
 
 MAX_ROWS_IN_PAGE = 2000
@@ -84,14 +84,18 @@ def _columns(frame: pd.DataFrame, spec: StudySpec) -> dict:
     return columns
 
 
-def export_study(out: str | Path) -> dict:
-    """Write results.csv, results.parquet, summary.csv and results.html into the study folder."""
+def export_study(out: str | Path, metric: str | None = None) -> dict:
+    """Write results.csv, results.parquet, summary.csv and results.html into the study folder
+    ``out``; ``metric`` (``--map``) is what the heat map and summary.csv show instead of the spec's
+    ``[report] map`` or the first metric that varies (a metric the study does not record is refused
+    with ConfigError before anything is written)."""
     out = Path(out)
     frame, spec = results_frame(out)
+    check_map(spec, metric)
     columns = _columns(frame, spec)
     csv = write_table(frame, out / "results.csv", columns)
     frame.to_parquet(out / "results.parquet", index=False)
-    summary = summary_frame(frame, spec)
+    summary = summary_frame(frame, spec, metric)
     summary.to_csv(out / "summary.csv", index=False)
     html = sweep_page(spec, frame, summary, columns).write(out / "results.html")
     return {"results_csv": str(csv), "results_parquet": str(out / "results.parquet"),

@@ -55,22 +55,56 @@ def results_frame(out: str | Path) -> tuple[pd.DataFrame, StudySpec]:
     return frame.sort_values("point_id", kind="mergesort").reset_index(drop=True), spec
 
 
-def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
+def recorded_metrics(spec: StudySpec) -> list[str]:
+    """The metric names each point of ``spec`` records: its ``metrics``, else all its task's."""
+    return list(spec.metrics or task_of(spec).metric_names(spec))
+
+
+def _numbers(values: pd.Series) -> pd.Series:
+    """A metric as numbers: true/false as 1/0, text and failed points NaN."""
+    if values.dtype == bool:
+        return values.astype(float)
+    return pd.to_numeric(values, errors="coerce")
+
+
+def map_metric(frame: pd.DataFrame, spec: StudySpec, metric: str | None = None) -> str | None:
+    """The metric column of ``frame`` the heat map and the summary pivot show: ``metric`` (e.g.
+    ``--map``), else the spec's ``[report] map``, else the first recorded metric whose values vary
+    over the points, else the first recorded metric; None when ``frame`` holds none. A metric
+    stored under another column's name is its metric_<name> column (metric_columns)."""
+    chosen = metric or (spec.report.map if spec.report is not None else None)
+    names = [chosen] if chosen else recorded_metrics(spec)
+    columns = [f"metric_{m}" if f"metric_{m}" in frame else m for m in names]
+    columns = [c for c in columns if c in frame]
+    if not columns:
+        return None
+    varying = (c for c in columns if _numbers(frame[c]).dropna().nunique() > 1)
+    return next(varying, columns[0])
+
+
+def check_map(spec: StudySpec, metric: str | None) -> None:
+    """Refuse a ``metric`` (``--map``) that ``spec`` does not record: ConfigError in one line."""
+    recorded = recorded_metrics(spec)
+    if metric is not None and metric not in recorded:
+        raise ConfigError(f"--map {metric!r} is not a metric of study {spec.name!r}; expected one of "
+                          f"{', '.join(recorded)}")
+
+
+def summary_frame(frame: pd.DataFrame, spec: StudySpec, metric: str | None = None) -> pd.DataFrame:
     """The summary of ``frame`` (results_frame's) for ``spec``. Rows: controller (× mode × condition) × all axes but the last; columns: the last axis;
-    values: the first recorded metric (mean over samples); a task with its own layout (the limit
-    tables) gives it instead."""
+    values: the mapped metric (map_metric of ``metric``; mean over samples); a task with its own
+    layout (the limit tables) gives it instead."""
     if frame.empty:
         return frame
     own = task_of(spec).summary(frame)
     if own is not None:
         return own
-    metric = next((m for m in (spec.metrics or []) if m in frame), None)
+    metric = map_metric(frame, spec, metric)
     metric = metric or next(c for c in frame.columns if c not in FIXED_COLUMNS and c not in RUN_COLUMNS
                             and c not in spec.parameter_names() and c != "reason")
     keys = [c for c in ("controller", "mode", "condition") if c in frame]
     axes = [a.name for a in spec.axes]
-    values = pd.to_numeric(frame[metric], errors="coerce") if frame[metric].dtype != bool else frame[metric].astype(float)
-    data = frame.assign(_v=values)
+    data = frame.assign(_v=_numbers(frame[metric]))
     if axes:
         table = data.pivot_table(index=keys + axes[:-1], columns=axes[-1], values="_v", aggfunc="mean")
         table.columns = [f"{axes[-1]}={c:g}" if isinstance(c, float) else f"{axes[-1]}={c}" for c in table.columns]
@@ -81,16 +115,41 @@ def summary_frame(frame: pd.DataFrame, spec: StudySpec) -> pd.DataFrame:
     return table
 
 
+def parameter_columns(spec: StudySpec) -> dict:
+    """Each parameter or input ``spec`` sets (axes, sampling ranges, base) → (unit, meaning): the
+    task's own inputs, else the parameter dictionary (the units and descriptions of the plant's
+    parameter models, wheeliekit.params); a limit search's ``limit`` in its quantity's unit."""
+    task = task_of(spec)
+    inputs = task.inputs(spec)
+    described = task.base_params(spec).describe().set_index("name")
+    swept = {a.name for a in spec.axes} | set(spec.sampling.ranges if spec.sampling else {})
+
+    def entry(name: str) -> tuple[str, str]:
+        if name in inputs:
+            return inputs[name].unit, inputs[name].meaning
+        if name in described.index:
+            return str(described.at[name, "unit"]), str(described.at[name, "meaning"])
+        return "-", ""
+
+    out = {}
+    for name in spec.parameter_names():
+        unit, meaning = entry(name)
+        out[name] = (unit, f"{'swept' if name in swept else 'fixed'} parameter {name}" + (f": {meaning}" if meaning else ""))
+    if spec.limit is not None and entry(spec.limit.name)[0] != "-":
+        out["limit"] = (entry(spec.limit.name)[0], f"largest stable {spec.limit.name}")
+    return out
+
+
 def column_dictionary(frame: pd.DataFrame, spec: StudySpec) -> dict:
     """Each column of ``frame`` → (unit, meaning): the fixed and run columns, the verdict columns
     every scenario shares (wheelie_families.SUMMARY_COLUMNS), the study's task's own columns, then
-    the swept parameters."""
+    the parameters it sets (parameter_columns: units from the parameter dictionary)."""
     from wheeliekit.robustness.wheelie_families import SUMMARY_COLUMNS
 
-    known = {**SUMMARY_COLUMNS, **task_of(spec).columns(spec)}
+    parameters = parameter_columns(spec)
+    known = {**SUMMARY_COLUMNS, **task_of(spec).columns(spec), **parameters}
     out = {**FIXED_COLUMNS, **RUN_COLUMNS}
     for c in frame.columns:
         if c not in out:
-            out[c] = known.get(c, ("as the parameter" if c in spec.parameter_names() else "-",
-                                   f"the swept parameter {c}" if c in spec.parameter_names() else f"{c} (see the study's task)"))
+            out[c] = known.get(c, ("-", f"{c} (see the study's task)"))
     return out

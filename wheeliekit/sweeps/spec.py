@@ -108,6 +108,15 @@ class LimitSearch(BaseModel):
         return self
 
 
+class Report(BaseModel):
+    """How a study's results are shown, not which points it has (so not part of ``spec_hash``):
+    ``map`` names the metric the results page's heat map and summary.csv's pivot show (none: the
+    first metric that varies over the points, else the first metric)."""
+
+    model_config = ConfigDict(extra="forbid")
+    map: str | None = None
+
+
 class StudySpec(BaseModel):
     """A whole study; ``spec_hash`` identifies it in its output folder."""
 
@@ -143,6 +152,7 @@ class StudySpec(BaseModel):
     robust_scenarios: int = Field(27, ge=1, le=400)
     robust_objective: Literal["mean", "worst"] | None = None  # none: mean
     description: str = ""
+    report: Report | None = Field(None, description="[report]: how the results are shown (map = METRIC)")
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -159,6 +169,11 @@ class StudySpec(BaseModel):
             raise ValueError(f"axes: a name appears twice in {names}")
         task.check_layout(self)
         task.check_options(self)
+        if self.report is not None and self.report.map is not None:
+            recorded = self.metrics or task.metric_names(self)
+            if self.report.map not in recorded:
+                raise ValueError(f"report.map: {self.report.map!r} is not a metric this study records; "
+                                 f"expected one of {', '.join(recorded)}")
         if self.firmware is None and any(getattr(self, k) != v for k, v in FIRMWARE_OPTIONS_DEFAULTS.items()):
             raise ValueError("firmware_law, firmware_reading and firmware_ideal need firmware = \"appendix-c\"")
         self._robust_consistent(task)
@@ -197,8 +212,10 @@ class StudySpec(BaseModel):
         return names + list(self.base)
 
     def canonical(self) -> str:
-        """The spec as sorted JSON, without robust_* left at their defaults (what spec_hash hashes)."""
+        """The spec as sorted JSON, without robust_* left at their defaults and without [report]
+        (what spec_hash hashes)."""
         data = self.model_dump(mode="json")
+        data.pop("report", None)  # how the results are shown: the same points, the same study
         for k, v in ROBUST_DEFAULTS.items():  # unset, they stay out of the hash
             if data.get(k) == v:
                 data.pop(k)

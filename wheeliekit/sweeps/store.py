@@ -60,11 +60,15 @@ class Store:
         return dict(self.db.execute("SELECT key, value FROM meta"))
 
     def claim(self, spec_hash: str, spec_json: str, total: int) -> None:
-        """Bind the folder to a study; a folder holding another study is refused."""
+        """Bind the folder to a study; a folder holding another study is refused. The same study's
+        stored spec is replaced by ``spec_json`` (its [report], outside the hash, may have changed)."""
         meta = self.meta()
         if meta and meta.get("spec_hash") != spec_hash:
             raise ConfigError(f"{self.path.parent}: holds a different study "
                               f"({meta.get('name', '?')}, {meta.get('spec_hash')}); use another --out")
+        if meta and meta.get("spec") != spec_json:
+            with self.db:
+                self.db.execute("UPDATE meta SET value = ? WHERE key = 'spec'", (spec_json,))
         if not meta:
             name = json.loads(spec_json)["name"]
             with self.db:
