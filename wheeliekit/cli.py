@@ -986,10 +986,11 @@ def studies(
     as_json: bool = JSON,
 ):
     """The studies shipped with wheeliekit: name, description, number of points."""
-    from wheeliekit.sweeps.shipped import STUDY_COLUMNS, describe_shipped, shipped_text
+    from wheeliekit.sweeps.shipped import STUDY_COLUMNS, controller_notes, describe_shipped, load_shipped, shipped_text
 
     if show is not None:
-        sys.stdout.write(shipped_text(show))
+        text = shipped_text(show)
+        sys.stdout.write(text + ("" if text.endswith("\n") else "\n") + "\n" + controller_notes(load_shipped(show)))
         return
     rows = describe_shipped()
     if as_json:

@@ -1,6 +1,8 @@
 """What a study's outputs show: the metric of the heat map and of summary.csv (the spec's [report]
 map, ``sweep export --map``, else the first metric that varies), the swept parameters' units from the
-parameter dictionary."""
+parameter dictionary, and what each controller name means."""
+
+import tomllib
 
 import pandas as pd
 import pytest
@@ -10,6 +12,7 @@ from wheeliekit.cli import main
 from wheeliekit.errors import ConfigError
 from wheeliekit.reports.sweep_pages import export_study
 from wheeliekit.sweeps import StudySpec, load_spec, run_study
+from wheeliekit.sweeps.registry import TASKS, controller_meanings
 from wheeliekit.sweeps.results import column_dictionary, map_metric, results_frame
 
 # Four points the LQR holds from the same tilt: stable (1) and the largest tilt (the initial 0.1 rad)
@@ -114,3 +117,36 @@ def test_swept_parameters_carry_their_units_from_the_parameter_dictionary(study,
         assert columns["m4"][1] == "swept parameter m4: user"
     if "l4" in expected and "base" in study:
         assert columns["l4"][1] == "fixed parameter l4: prototype to user centre of mass"
+
+
+def test_every_controller_a_task_accepts_is_explained():
+    for task in TASKS:
+        assert set(task.meanings) == set(task.controllers), (task.plant, task.name)
+        assert all(len(meaning) > 20 for meaning in task.meanings.values()), (task.plant, task.name)
+    spec = StudySpec.model_validate({"name": "s", "plant": "wheelie", "controllers": ["tuned", "paper"],
+                                     "axes": [{"name": "user.mass", "values": [60.0]}]})
+    assert list(controller_meanings(spec, only_listed=True)) == ["paper", "tuned"]  # the task's order
+    assert "once, for the nominal user" in controller_meanings(spec)["tuned"]
+
+
+def test_studies_show_appends_the_controllers_as_comments_and_stays_toml(capsys):
+    assert main(["studies", "--show", "wheelie_gains"]) == 0
+    out = capsys.readouterr().out
+    assert tomllib.loads(out)["study"]["controllers"] == ["paper", "tuned"]
+    comments = [line for line in out.splitlines() if line.startswith("#   ")]
+    assert [line.split()[1] for line in comments] == ["paper", "tuned", "lqr", "robust"]
+    assert any("tuned" in line and "nominal user" in line for line in comments)
+    assert main(["studies", "--show", "quick"]) == 0
+    assert "#   scheduled  LQR gains designed on a user-mass grid" in capsys.readouterr().out
+
+
+def test_the_results_page_explains_the_studys_controllers(tmp_path):
+    spec_file = tmp_path / "held.toml"
+    spec_file.write_text(STABLE_STUDY.replace('values = [70.0, 90.0]', 'values = [80.0]')
+                         .replace('controllers = ["lqr"]', 'controllers = ["pi", "lqr"]'))
+    out = tmp_path / "out"
+    run_study(load_spec(spec_file), out, workers=1)
+    export_study(out)
+    page = (out / "results.html").read_text(encoding="utf-8")
+    assert "Controllers" in page and "PI state feedback placing" in page and "LQR with integral action" in page
+    assert "sliding-mode control" not in page  # smc: not a controller of this study

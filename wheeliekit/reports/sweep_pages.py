@@ -9,6 +9,7 @@ import pandas as pd
 
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
+from wheeliekit.sweeps.registry import controller_meanings
 from wheeliekit.sweeps.results import check_map, column_dictionary, results_frame, summary_frame
 from wheeliekit.sweeps.spec import StudySpec
 
@@ -46,6 +47,10 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         for heading, frame in legend(spec.table):
             page.table(heading, frame)
         _limit_sections(page, spec)
+    meanings = controller_meanings(spec, only_listed=True)
+    page.table("Controllers", pd.DataFrame({"controller": list(meanings), "meaning": list(meanings.values())}),
+               note="What each controller of the study is; `wheeliekit studies --show NAME` lists every "
+                    "controller a study of this task may name.")
     metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and metric in frame:
         from wheeliekit.reports.html import header_unit

@@ -48,3 +48,11 @@ def lookup(plant: str, task: str) -> Task:
 def task_of(spec) -> Task:
     """The Task that runs a StudySpec (its plant and task)."""
     return lookup(spec.plant, spec.task)
+
+
+def controller_meanings(spec, only_listed: bool = False) -> dict[str, str]:
+    """What each controller name means for ``spec``'s task: name → one line, in the task's order;
+    every name the task accepts, or with ``only_listed`` those the study lists."""
+    task = task_of(spec)
+    names = [c for c in task.controllers if c in spec.controllers] if only_listed else task.controllers
+    return {name: task.meanings.get(name, "") for name in names}

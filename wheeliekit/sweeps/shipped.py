@@ -12,6 +12,7 @@ from typing import Iterator
 from wheeliekit.errors import UnknownNameError
 from wheeliekit.sweeps.load import load_spec
 from wheeliekit.sweeps.points import count_points
+from wheeliekit.sweeps.registry import controller_meanings
 from wheeliekit.sweeps.spec import StudySpec
 
 STUDY_COLUMNS = {"name": ("-", "what `sweep run NAME` accepts"),
@@ -36,6 +37,16 @@ def shipped_text(name: str) -> str:
     if name not in shipped_names():
         raise UnknownNameError("study", name, shipped_names())
     return _folder().joinpath(f"{name}.toml").read_text(encoding="utf-8")
+
+
+def controller_notes(spec: StudySpec) -> str:
+    """Every controller name ``spec``'s task accepts, each with what it is, as TOML comment lines
+    (`wheeliekit studies --show` prints them after the study, which stays a valid template)."""
+    meanings = controller_meanings(spec)
+    width = max(len(name) for name in meanings)
+    lines = [f"# Controllers a {spec.plant}/{spec.task} study may list in controllers = [...]:"]
+    lines += [f"#   {name:<{width}}  {meaning}" for name, meaning in meanings.items()]
+    return "\n".join(lines) + "\n"
 
 
 @contextmanager

@@ -14,6 +14,18 @@ INITIAL_INPUTS = {  # initial state and disturbance levels a point may set besid
     "alpha4": Input(None, "rad", "the user's lateral lean α4"),
 }
 NOISE_SCALE = (0.01, 0.01, 0.01, 0.002)  # σ of v, ω, θ̇3, θ3 measurement noise per unit sensor_noise
+# The thesis's controllers (control.balance_designs): each is designed once per operating mode on the
+# design plant (design_plant, else model) with the nominal chair and 80 kg user, and the same law runs
+# at every point; ``discrete`` samples it with period Ts.
+CONTROLLER_MEANINGS = {
+    "pi": "PI state feedback placing the thesis's poles (eqs 5.13–5.15)",
+    "lqr": "LQR with integral action (eq 5.37), the thesis's Bryson weights (eqs 5.34–5.36), R = 0.001·I",
+    "smc": "sliding-mode control (eqs 5.57–5.97, ρ = 24 V, ε = 0.01); ω by the LQR's PI",
+    "dsmc": "discrete sliding mode on the same surfaces, for the sampling period Ts (discrete; 20 ms when "
+            "not given)",
+    "robust": "guaranteed-cost state feedback (LMIs) over the users m4 60–140 kg × l4 0.30–0.45 m",
+    "scheduled": "LQR gains designed on a user-mass grid of 40–300 kg, interpolated at each point's m4",
+}
 
 
 class BalanceTask(Task):
@@ -21,6 +33,7 @@ class BalanceTask(Task):
 
     plant = "balance"
     controllers = ("pi", "lqr", "smc", "dsmc", "robust", "scheduled")
+    meanings = CONTROLLER_MEANINGS
 
     def inputs(self, spec) -> dict[str, Input]:
         """theta3_0, theta4 and alpha4 [rad]: the scenario's initial tilt and the user's leans."""

@@ -97,6 +97,7 @@ class Task:
     name: str = ""
     controllers: tuple[str, ...] = ()
     own_controllers: bool = False
+    meanings: dict[str, str] = {}  # each name in controllers → what it is (registry.controller_meanings)
 
     # --- declarations --------------------------------------------------------------------------
     def chunk_size(self, spec) -> int | None:

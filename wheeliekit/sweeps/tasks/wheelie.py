@@ -8,12 +8,26 @@ from wheeliekit.errors import ParameterError
 from wheeliekit.sweeps.tasks.base import Task
 from wheeliekit.sweeps.tasks.robust_k import robust_box, robust_controller
 
+# The wheelie controllers, τ = −K·(φ, φ̇, θ̇): each is designed once, on preset agile2009-nominal
+# (not on the study's base values or a point's user), and the same K runs at every point.
+CONTROLLER_MEANINGS = {
+    "paper": "the paper's gains (seed 000 §3.2), K = (−346.42, −105.44, −7.6063), tuned there for its "
+             "nominal user",
+    "tuned": "gains tuned by optimal control (paper §3.2's problem, `wheeliekit tune`) once, for the "
+             "nominal user of preset agile2009-nominal, not for each point's user",
+    "lqr": "LQR on the balance on the rear wheels linearised at the nominal user, Bryson weights "
+           "φ 0.5 rad, φ̇ 1 rad/s, θ̇ 12 rad/s, τ 90 N·m",
+    "robust": "one K tuned by optimal control over the study's robust_box of users (default mass 60–90 kg × "
+              "stature 1.60–1.90 m × offset −0.05…0.10 m; robust_scenarios users, robust_objective)",
+}
+
 
 class WheelieTask(Task):
     """A task on the wheelie plant (seed 000): parameters are the preset's dotted names."""
 
     plant = "wheelie"
     controllers = ("paper", "tuned", "lqr", "robust")
+    meanings = CONTROLLER_MEANINGS
 
     def base_params(self, spec):
         """The preset parameters (``wheeliekit.params.preset``)."""

@@ -28,6 +28,10 @@ ROBUST_TUNE_COLUMNS = {  # empty K and J when IPOPT failed, like the lift-off ta
 }
 ROBUST_TUNE_METRICS = tuple(ROBUST_TUNE_COLUMNS)
 BOX_SCALE_COLUMN = ("-", "the robust_box's half-widths × box_scale about its centre")
+CONTROLLER_MEANINGS = {  # what each point tunes: one K over its box of users (robust_box × box_scale)
+    "robust-mean": "each point tunes one K over its box of users minimising the mean ∫τ² [N²·s] over them",
+    "robust-worst": "each point tunes one K over its box of users minimising the largest ∫τ² [N²·s] over them",
+}
 
 
 class WheelieRobustTune(WheelieTask):
@@ -36,6 +40,7 @@ class WheelieRobustTune(WheelieTask):
     name = "robust-tune"
     controllers = ("robust-mean", "robust-worst")
     own_controllers = True
+    meanings = CONTROLLER_MEANINGS
 
     def inputs(self, spec) -> dict[str, Input]:
         """box_scale [-]: the robust_box's half-widths × box_scale (default 1)."""
