@@ -206,3 +206,13 @@ def test_users_refuses_the_same_parameter_twice(tmp_path, capsys, command):
 def test_simulate_balance_refuses_firmware_options_without_firmware(tmp_path, capsys, option):
     line = _refused(capsys, tmp_path / "out", "simulate", "balance", *option)
     assert f"{option[0]} needs --firmware" in line
+
+
+def test_a_refused_rerun_prints_its_one_line_and_no_progress_bar(tmp_path, capsys):
+    spec, out = tmp_path / "s.toml", tmp_path / "o"
+    spec.write_text(STUDY.format(name='"x"'))
+    assert run(capsys, "sweep", "run", spec, "--out", out, "--workers", 1)[0] == 0
+    code, _, err = run(capsys, "sweep", "run", spec, "--out", out, "--workers", 1)
+    assert code == 2
+    assert err.splitlines() == [f"wheeliekit: error: {out}: already holds this study; add --resume to run the "
+                                "missing points"]

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
 import re
+import shlex
+import signal
+import sqlite3
 import sys
+import threading
 import tempfile
 import unicodedata
 from pathlib import Path
@@ -929,7 +934,76 @@ def _check_scheduler(address: str) -> None:
                           "(port 1–65535), e.g. tcp://127.0.0.1:8786")
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so a run stops the same way."""
+
+
+def _terminate(signum, frame) -> None:
+    raise _Terminated()
+
+
+def _resume_line(exc: KeyboardInterrupt, spec_file: str, out: Path, workers: int | None,
+                 scheduler: str | None, as_json: bool) -> str:
+    """The one line an interrupted `sweep run` prints: the signal, the points the store keeps and
+    the command (this invocation's, quoted for a POSIX shell, with --resume) that runs the rest."""
+    from wheeliekit.sweeps.store import Store
+
+    args = ["wheeliekit", "sweep", "run", spec_file, "--out", str(out)]
+    args += ["--workers", str(workers)] if workers is not None else []
+    args += ["--scheduler", scheduler] if scheduler else []
+    args += ["--json"] if as_json else []
+    command = " ".join(shlex.quote(a) for a in [*args, "--resume"])
+    kept = "no point is stored yet"
+    if Store.exists(out):
+        try:
+            store = Store(out)
+            try:
+                counts = store.counts()
+            finally:
+                store.close()
+            kept = f"{counts['done'] + counts['failed']} of {counts['total']} points are kept in {out}"
+        except sqlite3.Error:  # the store cannot be read now: its points are still there
+            kept = f"the finished points are kept in {out}"
+    name = "SIGTERM" if isinstance(exc, _Terminated) else "SIGINT"
+    return _plain(f"wheeliekit: interrupted ({name}): {kept}; resume with: {command}")
+
+
+def _resumable(command):
+    """`sweep run` stopped by Ctrl-C (SIGINT) or SIGTERM: what finished stays committed, one line
+    on stderr says how many points are kept and how to resume; exit code 130 (SIGINT) or 143."""
+    @functools.wraps(command)
+    def run(**kwargs):
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
+        try:
+            return command(**kwargs)
+        except KeyboardInterrupt as exc:
+            sys.stderr.write(_resume_line(exc, kwargs["spec_file"], kwargs["out"], kwargs["workers"],
+                                          kwargs["scheduler"], kwargs["as_json"]) + "\n")
+            raise typer.Exit(143 if isinstance(exc, _Terminated) else 130) from None
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGTERM, previous)
+    return run
+
+
+@contextlib.contextmanager
+def _sweep_bar(*columns):
+    """A progress bar on stderr that an interrupt removes: the interrupt's one line replaces it."""
+    from rich.progress import Progress
+
+    with Progress(*columns, console=err_console) as bar:
+        try:
+            yield bar
+        except KeyboardInterrupt:
+            bar.live.transient = True
+            bar.live.stop()
+            bar.disable = True  # Progress.stop would end a non-terminal's output with an empty line
+            raise
+
+
 @sweep_app.command("run")
+@_resumable
 def sweep_run(
     spec_file: str = typer.Argument(..., help="a study file (TOML) or a shipped study's name "
                                               "(see `wheeliekit studies`)"),
@@ -939,11 +1013,13 @@ def sweep_run(
     resume: bool = typer.Option(False, "--resume", help="run only the points the folder lacks"),
     as_json: bool = JSON,
 ):
-    """Run a study; every finished point is committed; exports are written at the end."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    """Run a study; every finished point is committed; exports are written at the end. Ctrl-C or
+    SIGTERM keeps what finished and prints the command that resumes."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
 
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.runner import check_folder
     from wheeliekit.sweeps.shipped import resolve_spec
 
     if workers is not None and scheduler:
@@ -954,10 +1030,11 @@ def sweep_run(
         _check_scheduler(scheduler)
     spec = resolve_spec(spec_file)
     _out_dir(out)
+    check_folder(spec, out, resume)  # a refused folder: its one line, and no progress bar before it
     columns = [TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
                TextColumn("failed {task.fields[failed]}"), TextColumn("{task.fields[rate]:.1f} pt/s"),
                TimeRemainingColumn()]
-    with Progress(*columns, console=err_console) as bar:
+    with _sweep_bar(*columns) as bar:
         task = bar.add_task(_plain(spec.name), total=None, failed=0, rate=0.0)
         started = {}
 

@@ -1,10 +1,12 @@
 """A study survives what goes wrong around it: a killed worker, a chunk that kills every worker, a lost
-Dask scheduler, a second coordinator; and a huge sampled study streams its points."""
+Dask scheduler, a second coordinator, Ctrl-C and SIGTERM; and a huge sampled study streams its points."""
 
 import hashlib
 import itertools
 import json
 import os
+import re
+import shlex
 import signal
 import socket
 import sqlite3
@@ -257,7 +259,48 @@ def test_lock_liveness_other_host_by_heartbeat_same_host_by_process(tmp_path, mo
     store.close()
 
 
-# 4. Streaming samples -------------------------------------------------------------------------------
+# 4. Interrupts --------------------------------------------------------------------------------------
+
+INTERRUPTED = re.compile(r"^wheeliekit: interrupted \((SIGINT|SIGTERM)\): (\d+) of (\d+) points are kept in (.+); "
+                         r"resume with: (wheeliekit sweep run .+)$")
+
+
+@pytest.mark.parametrize("signum, code, to_group", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)],
+                         ids=["sigint-to-the-group", "sigterm-to-the-coordinator"])
+def test_an_interrupted_run_keeps_its_points_says_so_in_one_line_and_its_command_resumes(tmp_path, signum, code,
+                                                                                       to_group):
+    """Ctrl-C reaches the whole process group, the workers too; SIGTERM here the coordinator alone."""
+    psutil = pytest.importorskip("psutil")
+    spec_file = write(tmp_path, BALANCE_STUDY)
+    out = tmp_path / "study out"  # a space: the printed command quotes it
+    proc = subprocess.Popen(CLI + [str(spec_file), "--out", str(out), "--workers", "2"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_for_points(out, 3, proc)
+        workers = psutil.Process(proc.pid).children()
+        (os.killpg if to_group else os.kill)(proc.pid, signum)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        stop(proc)
+    kept = committed(out)
+    assert proc.returncode == code, err
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    match = INTERRUPTED.match(lines[0])
+    assert match, lines[0]
+    assert (match[1], int(match[2]), int(match[3]), match[4]) == (signum.name, kept, BALANCE_POINTS, str(out))
+    assert 3 <= kept < BALANCE_POINTS  # stopped mid-run, every finished point still in the store
+    assert psutil.wait_procs(workers, timeout=30)[1] == []  # the coordinator took its workers with it
+    command = shlex.split(match[5])
+    assert command == ["wheeliekit", "sweep", "run", str(spec_file), "--out", str(out), "--workers", "2", "--resume"]
+    resumed = subprocess.run([sys.executable, "-m", *command], capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    status = study_status(out)
+    assert status["done"] + status["failed"] == status["total"] == BALANCE_POINTS and status["running"] is None
+    assert (out / "results.html").exists()
+
+
+# 5. Streaming samples -------------------------------------------------------------------------------
 
 def sampled(method, n):
     return StudySpec.model_validate({

@@ -18,6 +18,7 @@ import concurrent.futures
 import contextlib
 import logging
 import os
+import signal
 import time
 from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -36,6 +37,14 @@ log = logging.getLogger(__name__)
 def default_workers() -> int:
     """The CPU cores this process may run on (its affinity; all cores where that is unknown)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _worker_start() -> None:
+    """A pool worker leaves SIGINT to its coordinator (Ctrl-C reaches the whole foreground process
+    group; the coordinator commits what finished and stops the workers) and ends on SIGTERM (not by
+    the handler of the coordinator it was forked from)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 class LocalExecutor:
@@ -65,7 +74,7 @@ class LocalExecutor:
         chunks, window = iter(chunks), 2 * self.workers
         pending, unsent = {}, []  # future → chunk; a chunk a broken pool refused
         start = time.perf_counter()
-        pool = ProcessPoolExecutor(self.workers)
+        pool = ProcessPoolExecutor(self.workers, initializer=_worker_start)
         first = True
         try:
             while True:
@@ -95,7 +104,10 @@ class LocalExecutor:
                                 "the %d chunk(s) in flight one at a time", len(lost))
                     for chunk in lost:
                         yield _alone(spec_json, chunk)
-                    pool = ProcessPoolExecutor(self.workers)
+                    pool = ProcessPoolExecutor(self.workers, initializer=_worker_start)
+        except BaseException:  # interrupted (Ctrl-C, SIGTERM) or closed early: the chunks in flight are dropped
+            _discard(pool, stuck=True)
+            raise
         finally:
             start = time.perf_counter()
             pool.shutdown(cancel_futures=True)
@@ -147,9 +159,13 @@ def _discard(pool, stuck: bool) -> None:
 def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
     """Retry a chunk whose worker died, alone in a fresh process; failed points if it dies every time."""
     for _ in range(ATTEMPTS - 1):
-        solo = ProcessPoolExecutor(1)
+        solo = ProcessPoolExecutor(1, initializer=_worker_start)
         future = solo.submit(evaluate_chunk, spec_json, chunk)
-        done, stuck = _wait(solo, {future}, ALL_COMPLETED)
+        try:
+            done, stuck = _wait(solo, {future}, ALL_COMPLETED)
+        except BaseException:  # interrupted: the retry is dropped with its process
+            _discard(solo, stuck=True)
+            raise
         if done and not _died(future):
             solo.shutdown()
             return future.result()

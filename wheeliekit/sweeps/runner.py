@@ -53,6 +53,8 @@ def check_folder(spec: StudySpec, out: Path, resume: bool) -> None:
             meta = store.meta()
         finally:
             store.close()
+        if not meta:  # a store stopped before its study was bound to it holds nothing
+            return
         if meta.get("spec_hash") != spec.spec_hash:
             raise ConfigError(f"{out}: holds a different study ({meta.get('name', '?')}); use another --out")
         if not resume:
@@ -136,11 +138,12 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
     counts = store.counts()
     if progress:
         progress(counts["done"], counts["failed"], total)
+    results_of, received = None, None  # received: results not yet committed
     try:
         results_of = iter(executor.map_chunks(spec_json, chunks))
         while True:
             t = time.perf_counter()
-            results = next(results_of, None)
+            results = received = next(results_of, None)
             wait_s += time.perf_counter() - t
             if results is None:
                 break
@@ -150,6 +153,7 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
                 ends[r.get("worker", "")] = max(ends.get(r.get("worker", ""), 0.0), r.get("finished", 0.0))
             t = time.perf_counter()
             store.commit(seq_of, inputs_of, results)
+            received = None
             commit_s += time.perf_counter() - t
             for r in results:
                 seq_of.pop(r["point_id"], None)
@@ -159,6 +163,12 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
             counts["failed"] += sum(r["status"] == "failed" for r in results)
             if progress:
                 progress(counts["done"], counts["failed"], total)
+    except KeyboardInterrupt:  # Ctrl-C (and SIGTERM under the CLI): keep what arrived, stop the workers
+        if received:  # committed once: INSERT OR IGNORE keeps a point already stored as it was
+            store.commit(seq_of, inputs_of, received)
+        if results_of is not None:
+            results_of.close()
+        raise
     except RunInterrupted as exc:
         final = store.counts()
         raise RunInterrupted(f"{exc}; {final['done'] + final['failed']} of {total} points are committed in "
