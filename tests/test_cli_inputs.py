@@ -216,3 +216,18 @@ def test_a_refused_rerun_prints_its_one_line_and_no_progress_bar(tmp_path, capsy
     assert code == 2
     assert err.splitlines() == [f"wheeliekit: error: {out}: already holds this study; add --resume to run the "
                                 "missing points"]
+
+
+def test_reproduce_prints_one_line_per_stage_when_stderr_is_not_a_terminal(tmp_path, capsys, monkeypatch):
+    import wheeliekit.reports.reproduce as reproduce
+
+    def stages(out, progress=None, workers=None):
+        for step in ("seed 000: minimum-effort lift-off", "seed 001: Table 6.1 (sweep)"):
+            progress(step)
+        return {"index": str(out / "index.html"), "reproduction_csv": str(out / "reproduction.csv"), "rows": 0}
+
+    monkeypatch.setattr(reproduce, "reproduce", stages)
+    code, _, err = run(capsys, "reproduce", "--out", tmp_path / "r")
+    assert code == 0
+    assert err.splitlines() == ["wheeliekit: reproducing: seed 000: minimum-effort lift-off",
+                                "wheeliekit: reproducing: seed 001: Table 6.1 (sweep)"]

@@ -1273,8 +1273,12 @@ def reproduce(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
     out = _out_dir(out)
-    with err_console.status("reproducing", spinner="dots") as status:
-        files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)
+    if not err_console.is_terminal:  # a pipe or a log, where a spinner shows nothing: one line per stage
+        files = run(out, progress=lambda step: print(f"wheeliekit: reproducing: {step}", file=sys.stderr, flush=True),
+                    workers=workers)
+    else:
+        with err_console.status("reproducing", spinner="dots") as status:
+            files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)
     if as_json:
         _print_json(files)
         return
