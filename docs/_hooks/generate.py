@@ -98,10 +98,11 @@ def options_page() -> str:
 def spec_page() -> str:
     from wheeliekit.sweeps import spec
 
-    models = [spec.StudySpec, spec.Axis, spec.Grid, spec.Sampling, spec.LimitSearch]
+    models = [spec.StudySpec, spec.Axis, spec.Grid, spec.Sampling, spec.LimitSearch, spec.Report]
     out = ["# Study-spec schema\n",
            "A study is a TOML file: a `[study]` table (the fields of StudySpec), `[[axes]]` or a "
-           "`[sampling]` table of points, and optionally a `[limit]` search. `wheeliekit studies --show "
+           "`[sampling]` table of points, optionally a `[limit]` search and a `[report]` table (what the "
+           "results page and summary.csv show). `wheeliekit studies --show "
            "NAME` prints a shipped one as a template. Generated from the pydantic models "
            "(`wheeliekit.sweeps.spec`).\n"]
     for model in models:
