@@ -111,6 +111,7 @@ def _bad_inputs(tmp):
                '[[axes]]\nname = "l3"\ngrid = { start = 0.1, stop = 0.3, num = 100000 }\n',
         "both": '[sampling]\nmethod = "sobol"\nn = 4\nranges = { m4 = [60.0, 90.0] }\n',
         "nan": 'sensor_noise = inf\n',
+        "map": '[report]\nmap = "J_rise"\n',
     }
     for key, extra in specs.items():
         text = STUDY.format(name='"x"')
@@ -127,6 +128,7 @@ def _bad_inputs(tmp):
         (["sweep", "run", tmp / "big.toml", "--out", out], "10,000,000,000 points, more than the limit of 10,000,000"),
         (["sweep", "run", tmp / "both.toml", "--out", out], "'m4' is given both in [[axes]] and in [sampling]"),
         (["sweep", "run", tmp / "nan.toml", "--out", out], "sensor_noise = inf"),
+        (["sweep", "run", tmp / "map.toml", "--out", out], "report.map: 'J_rise' is not a metric this study records"),
         (["sweep", "run", "quick", "--out", out, "--scheduler", "tcp:/127.0.0.1"], "--scheduler"),
         (["sweep", "run", "quick", "--out", out, "--scheduler", "tcp://127.0.0.1:99999"], "port 1–65535"),
         (["sweep", "run", "no-such-study", "--out", out], "unknown study 'no-such-study'"),
@@ -151,6 +153,11 @@ def _bad_inputs(tmp):
         (["robust", "certify", "--box", "m4=nan:100"], "finite"),
         (["robust", "certify", "--plant", "wheelie", "--torque-max", "inf"], "--torque-max = inf"),
         (["design", "--discrete", "inf"], "--discrete = inf"),
+        (["liftoff", "--mass", "82,5", "--out", out], "--mass: '82,5' is not a number"),
+        (["liftoff", "--stature", "", "--out", out], "--stature: '' is not a number"),
+        (["tune", "--nodes", "4x"], "--nodes: '4x' is not a whole number"),
+        (["robust", "certify", "--points", "1.5", "--out", out], "--points: '1.5' is not a whole number"),
+        (["sweep", "run", "quick", "--out", out, "--workers", "two"], "--workers: 'two' is not a whole number"),
     ]
 
 
@@ -199,3 +206,28 @@ def test_users_refuses_the_same_parameter_twice(tmp_path, capsys, command):
 def test_simulate_balance_refuses_firmware_options_without_firmware(tmp_path, capsys, option):
     line = _refused(capsys, tmp_path / "out", "simulate", "balance", *option)
     assert f"{option[0]} needs --firmware" in line
+
+
+def test_a_refused_rerun_prints_its_one_line_and_no_progress_bar(tmp_path, capsys):
+    spec, out = tmp_path / "s.toml", tmp_path / "o"
+    spec.write_text(STUDY.format(name='"x"'))
+    assert run(capsys, "sweep", "run", spec, "--out", out, "--workers", 1)[0] == 0
+    code, _, err = run(capsys, "sweep", "run", spec, "--out", out, "--workers", 1)
+    assert code == 2
+    assert err.splitlines() == [f"wheeliekit: error: {out}: already holds this study; add --resume to run the "
+                                "missing points"]
+
+
+def test_reproduce_prints_one_line_per_stage_when_stderr_is_not_a_terminal(tmp_path, capsys, monkeypatch):
+    import wheeliekit.reports.reproduce as reproduce
+
+    def stages(out, progress=None, workers=None):
+        for step in ("seed 000: minimum-effort lift-off", "seed 001: Table 6.1 (sweep)"):
+            progress(step)
+        return {"index": str(out / "index.html"), "reproduction_csv": str(out / "reproduction.csv"), "rows": 0}
+
+    monkeypatch.setattr(reproduce, "reproduce", stages)
+    code, _, err = run(capsys, "reproduce", "--out", tmp_path / "r")
+    assert code == 0
+    assert err.splitlines() == ["wheeliekit: reproducing: seed 000: minimum-effort lift-off",
+                                "wheeliekit: reproducing: seed 001: Table 6.1 (sweep)"]

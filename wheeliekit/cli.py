@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
 import re
+import shlex
+import signal
+import sqlite3
 import sys
+import threading
 import tempfile
 import unicodedata
 from pathlib import Path
@@ -995,7 +1000,76 @@ def _check_scheduler(address: str) -> None:
                           "(port 1–65535), e.g. tcp://127.0.0.1:8786")
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so a run stops the same way."""
+
+
+def _terminate(signum, frame) -> None:
+    raise _Terminated()
+
+
+def _resume_line(exc: KeyboardInterrupt, spec_file: str, out: Path, workers: int | None,
+                 scheduler: str | None, as_json: bool) -> str:
+    """The one line an interrupted `sweep run` prints: the signal, the points the store keeps and
+    the command (this invocation's, quoted for a POSIX shell, with --resume) that runs the rest."""
+    from wheeliekit.sweeps.store import Store
+
+    args = ["wheeliekit", "sweep", "run", spec_file, "--out", str(out)]
+    args += ["--workers", str(workers)] if workers is not None else []
+    args += ["--scheduler", scheduler] if scheduler else []
+    args += ["--json"] if as_json else []
+    command = " ".join(shlex.quote(a) for a in [*args, "--resume"])
+    kept = "no point is stored yet"
+    if Store.exists(out):
+        try:
+            store = Store(out)
+            try:
+                counts = store.counts()
+            finally:
+                store.close()
+            kept = f"{counts['done'] + counts['failed']} of {counts['total']} points are kept in {out}"
+        except sqlite3.Error:  # the store cannot be read now: its points are still there
+            kept = f"the finished points are kept in {out}"
+    name = "SIGTERM" if isinstance(exc, _Terminated) else "SIGINT"
+    return _plain(f"wheeliekit: interrupted ({name}): {kept}; resume with: {command}")
+
+
+def _resumable(command):
+    """`sweep run` stopped by Ctrl-C (SIGINT) or SIGTERM: what finished stays committed, one line
+    on stderr says how many points are kept and how to resume; exit code 130 (SIGINT) or 143."""
+    @functools.wraps(command)
+    def run(**kwargs):
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
+        try:
+            return command(**kwargs)
+        except KeyboardInterrupt as exc:
+            sys.stderr.write(_resume_line(exc, kwargs["spec_file"], kwargs["out"], kwargs["workers"],
+                                          kwargs["scheduler"], kwargs["as_json"]) + "\n")
+            raise typer.Exit(143 if isinstance(exc, _Terminated) else 130) from None
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGTERM, previous)
+    return run
+
+
+@contextlib.contextmanager
+def _sweep_bar(*columns):
+    """A progress bar on stderr that an interrupt removes: the interrupt's one line replaces it."""
+    from rich.progress import Progress
+
+    with Progress(*columns, console=err_console) as bar:
+        try:
+            yield bar
+        except KeyboardInterrupt:
+            bar.live.transient = True
+            bar.live.stop()
+            bar.disable = True  # Progress.stop would end a non-terminal's output with an empty line
+            raise
+
+
 @sweep_app.command("run")
+@_resumable
 def sweep_run(
     spec_file: str = typer.Argument(..., help="a study file (TOML) or a shipped study's name "
                                               "(see `wheeliekit studies`)"),
@@ -1005,11 +1079,13 @@ def sweep_run(
     resume: bool = typer.Option(False, "--resume", help="run only the points the folder lacks"),
     as_json: bool = JSON,
 ):
-    """Run a study; every finished point is committed; exports are written at the end."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    """Run a study; every finished point is committed; exports are written at the end. Ctrl-C or
+    SIGTERM keeps what finished and prints the command that resumes."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeRemainingColumn
 
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.sweeps import run_study
+    from wheeliekit.sweeps.runner import check_folder
     from wheeliekit.sweeps.shipped import resolve_spec
 
     if workers is not None and scheduler:
@@ -1020,10 +1096,11 @@ def sweep_run(
         _check_scheduler(scheduler)
     spec = resolve_spec(spec_file)
     _out_dir(out)
+    check_folder(spec, out, resume)  # a refused folder: its one line, and no progress bar before it
     columns = [TextColumn("{task.description}", markup=False), BarColumn(), MofNCompleteColumn(),
                TextColumn("failed {task.fields[failed]}"), TextColumn("{task.fields[rate]:.1f} pt/s"),
                TimeRemainingColumn()]
-    with Progress(*columns, console=err_console) as bar:
+    with _sweep_bar(*columns) as bar:
         task = bar.add_task(_plain(spec.name), total=None, failed=0, rate=0.0)
         started = {}
 
@@ -1052,10 +1129,11 @@ def studies(
     as_json: bool = JSON,
 ):
     """The studies shipped with wheeliekit: name, description, number of points."""
-    from wheeliekit.sweeps.shipped import STUDY_COLUMNS, describe_shipped, shipped_text
+    from wheeliekit.sweeps.shipped import STUDY_COLUMNS, controller_notes, describe_shipped, load_shipped, shipped_text
 
     if show is not None:
-        sys.stdout.write(shipped_text(show))
+        text = shipped_text(show)
+        sys.stdout.write(text + ("" if text.endswith("\n") else "\n") + "\n" + controller_notes(load_shipped(show)))
         return
     rows = describe_shipped()
     if as_json:
@@ -1085,13 +1163,17 @@ def sweep_status(out: Path = typer.Argument(..., help="study folder"), as_json: 
 
 
 @sweep_app.command("export")
-def sweep_export(out: Path = typer.Argument(..., help="study folder"), as_json: bool = JSON):
+def sweep_export(out: Path = typer.Argument(..., help="study folder"),
+                 map_metric: Optional[str] = typer.Option(
+                     None, "--map", help="the metric the heat map and summary.csv show (default: the "
+                     "study's [report] map, else the first metric that varies)"),
+                 as_json: bool = JSON):
     """Write results.csv, results.parquet, summary.csv and results.html from the store."""
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.sweeps import study_status
 
     study_status(out)  # refuses a folder without a study
-    files = export_study(out)
+    files = export_study(out, map_metric)
     if as_json:
         _print_json(files)
         return
@@ -1268,8 +1350,12 @@ def reproduce(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
     out = _out_dir(out)
-    with err_console.status("reproducing", spinner="dots") as status:
-        files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)
+    if not err_console.is_terminal:  # a pipe or a log, where a spinner shows nothing: one line per stage
+        files = run(out, progress=lambda step: print(f"wheeliekit: reproducing: {step}", file=sys.stderr, flush=True),
+                    workers=workers)
+    else:
+        with err_console.status("reproducing", spinner="dots") as status:
+            files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)
     if as_json:
         _print_json(files)
         return
@@ -1593,6 +1679,31 @@ def _one_line(text: object) -> str:
     return _plain(" ".join(str(text).split("\n")))
 
 
+# pydantic's error types when Typer parses an option's number with pydantic (as 0.29 does); an older
+# Typer leaves it to click, whose message _CLICK_NOT_NUMBER reads
+_NOT_NUMBERS = {"float_parsing": "a number", "float_type": "a number", "int_parsing": "a whole number",
+                "int_type": "a whole number", "int_from_float": "a whole number"}
+_CLICK_NOT_NUMBER = re.compile(r"^(?P<value>'.*') is not a valid (?P<kind>float|integer)\.?$", re.S)
+
+
+def _usage_message(exc) -> str:
+    """A usage error's text; a value that is not a number names its option and repeats the value,
+    e.g. "--mass: '82,5' is not a number"."""
+    param = getattr(exc, "param", None)
+    if param is None:
+        return exc.format_message()
+    opts = getattr(param, "opts", None) or [""]
+    name = opts[0] if opts[0].startswith("-") else (getattr(param, "human_readable_name", None) or param.name)
+    errors = getattr(exc.__cause__, "errors", None)
+    first = errors()[0] if callable(errors) and errors() else {}
+    if first.get("type") in _NOT_NUMBERS:
+        return f"{name}: {str(first.get('input'))!r} is not {_NOT_NUMBERS[first['type']]}"
+    match = _CLICK_NOT_NUMBER.match(str(getattr(exc, "message", "")))
+    if match:
+        return f"{name}: {match['value']} is not {'a number' if match['kind'] == 'float' else 'a whole number'}"
+    return exc.format_message()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: user errors exit with code 2 and one line on stderr (1 for an interrupted run).
 
@@ -1611,7 +1722,7 @@ def main(argv: list[str] | None = None) -> int:
         if type(exc).__name__ == "NoArgsIsHelpError":  # `wheeliekit`, `wheeliekit sweep`: the help
             sys.stdout.write(exc.ctx.get_help() + "\n")
             return 0
-        sys.stderr.write(f"wheeliekit: error: {_one_line(exc.format_message()) or type(exc).__name__}\n")
+        sys.stderr.write(f"wheeliekit: error: {_one_line(_usage_message(exc)) or type(exc).__name__}\n")
         return 2
     except WheeliekitError as exc:
         sys.stderr.write(f"wheeliekit: error: {_one_line(exc)}\n")

@@ -16,8 +16,9 @@ from wheeliekit.params.validation import validated
 
 @dataclass(frozen=True)
 class MeasuredChair:
-    """The fits of one measurement file: ``estimates`` (dotted parameter → Estimate), ``correlations``
-    ("A, B" → ρ [-]), the centre-of-mass fit and the inertia fits, and the params they make."""
+    """The fits of one measurement file: the ``measurements`` themselves, ``estimates`` (dotted
+    parameter → Estimate), ``correlations`` ("A, B" → ρ [-]), the ``centre``-of-mass fit and the
+    ``inertias`` fits, and the params they make."""
 
     measurements: Measurements
     estimates: dict[str, Estimate]
@@ -32,7 +33,8 @@ class MeasuredChair:
         return base.replace(**{name: e.value for name, e in self.estimates.items()})
 
     def to_toml(self, source: str = "") -> str:
-        """The params TOML: the preset, the measured values and their [uncertainty]/[correlation]."""
+        """The params TOML: the preset, the measured values and their [uncertainty]/[correlation];
+        ``source`` (the measurement file) is named in its first comment."""
         lines = [f"# wheeliekit measure{' ' + source if source else ''}: measured values and their standard",
                  "# uncertainties (one standard deviation, in each parameter's unit)",
                  f'preset = "{self.measurements.preset}"', "", "[chair]"]
@@ -58,7 +60,7 @@ class MeasuredChair:
 
 
 def measure(measurements: Measurements) -> MeasuredChair:
-    """Every fit of a measurement file (measure.fits), in one MeasuredChair; a fit that cannot be
+    """Every fit of the ``measurements`` (measure.fits), in one MeasuredChair; a fit that cannot be
     made (parallel plumb lines) raises ConfigError."""
     estimates, correlations, centre, inertias = {}, {}, None, []
     if measurements.masses is not None:
@@ -82,7 +84,7 @@ def measure(measurements: Measurements) -> MeasuredChair:
 
 
 def load_measurements(path: str | Path) -> Measurements:
-    """A Measurements from a TOML file; errors name the file and the field."""
+    """A Measurements from the TOML file at ``path``; errors name the file and the field."""
     from wheeliekit.params.toml_io import read_toml
 
     return validated(Measurements, read_toml(path), source=str(path))

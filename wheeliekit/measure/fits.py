@@ -27,7 +27,7 @@ from wheeliekit.measure.spec import CentreOfMass, InertiaExperiment, Masses
 
 @dataclass(frozen=True)
 class Estimate:
-    """A fitted value and its standard uncertainty, in ``unit``."""
+    """A fitted ``value`` and its standard uncertainty ``sigma``, both in ``unit``."""
 
     value: float
     sigma: float
@@ -45,7 +45,7 @@ def _mean(readings: list[float], resolution: float) -> Estimate:
 
 
 def fit_masses(m: Masses) -> dict[str, Estimate]:
-    """chair.frame_mass and chair.wheel_mass [kg] from the load-cell readings (module docstring)."""
+    """chair.frame_mass and chair.wheel_mass [kg] from the load-cell readings ``m`` (module docstring)."""
     with_, without = _mean(m.with_wheels, m.resolution), _mean(m.without_wheels, m.resolution)
     wheel = Estimate((with_.value - without.value) / m.wheels, math.hypot(with_.sigma, without.sigma) / m.wheels, "kg")
     return {"chair.frame_mass": without, "chair.wheel_mass": wheel}
@@ -73,8 +73,8 @@ def intersect(lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @dataclass(frozen=True)
 class CentreFit:
     """The frame's centre of mass: ``x``, ``y`` [m] forward of and above the hip, their 2 × 2
-    covariance [m²], the intersection in the drawing's unit, each line's residual [unit] and the
-    Birge ratio applied (1: the points' σ explain the scatter)."""
+    ``covariance`` [m²], the intersection ``point`` in the drawing's unit, each line's ``residuals``
+    [unit] and the ``birge`` ratio applied (1: the points' σ explain the scatter)."""
 
     x: Estimate
     y: Estimate
@@ -85,8 +85,8 @@ class CentreFit:
 
 
 def fit_centre_of_mass(c: CentreOfMass) -> CentreFit:
-    """The frame's centre of mass from its plumb lines (module docstring), in the chair's parameters'
-    frame: x forward of the hip, y above it [m]."""
+    """The frame's centre of mass from the plumb lines of ``c`` (module docstring), in the chair's
+    parameters' frame: x forward of the hip, y above it [m]."""
     lines = np.asarray(c.lines, float)
     point, residuals = intersect(lines)
     flat = lines.ravel()
@@ -133,8 +133,9 @@ def small_angle_inertia(T: float, m: float, d: float, g: float) -> float:
 
 @dataclass(frozen=True)
 class InertiaFit:
-    """The fitted inertia (about the body's centre of mass, or the pivot), each trial's mean period
-    [s] with its σ, the model's period [s], and each trial's small-angle reading (eq 56) [kg·m²]."""
+    """The fitted ``inertia`` of ``parameter`` (about the body's centre of mass, or the pivot), each
+    trial's ``measured`` mean period [s] with its ``measured_sigma``, the ``model``'s period [s], each
+    trial's ``small_angle`` reading (eq 56) [kg·m²] and its ``amplitudes_deg`` [°]."""
 
     parameter: str
     inertia: Estimate
@@ -185,7 +186,8 @@ def _solve_inertia(e: InertiaExperiment, g: float, Mb: float, db: float, ma: np.
 
 
 def fit_inertia(e: InertiaExperiment, g: float) -> InertiaFit:
-    """The body's inertia from its oscillation trials (module docstring): about its centre of mass
+    """The body's inertia from the oscillation trials of ``e`` at gravity ``g`` [m/s²] (module
+    docstring): about its centre of mass
     (``about = "centre"``) or about the pivot; the σ adds the fit's (scaled by the Birge ratio) and the
     first-order effect of the masses' and distances' σ."""
     ma = np.array([t.added_mass for t in e.trials])

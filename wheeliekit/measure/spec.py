@@ -101,7 +101,8 @@ class InertiaExperiment(_Strict):
 
 
 class Measurements(_Strict):
-    """A measurement file: the base preset, and any of the masses, the centre of mass and inertias."""
+    """A measurement file: the base ``preset``, gravity ``g`` and any of the ``masses``, the
+    ``centre_of_mass`` and the ``inertia`` experiments."""
 
     preset: str = Field("agile2009-nominal", description="the parameter set the measured values replace")
     g: float = Field(9.81, ge=9.7, le=9.9, description="gravitational acceleration [m/s²]")

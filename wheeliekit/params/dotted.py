@@ -6,7 +6,7 @@ from wheeliekit.errors import ParameterError
 
 
 def numeric_value(params, name: str) -> float:
-    """The value of the dotted parameter ``name`` in a parameter set (WheelieParams, BalanceParams);
+    """The value of the dotted parameter ``name`` in the parameter set ``params`` (WheelieParams, BalanceParams);
     ``user.mass`` without a given mass is the BMI's mass (User.body_mass) [kg]. An unknown name, or
     one that is not a number, is a ParameterError naming the known keys."""
     if name == "user.mass" and getattr(params, "user", None) is not None and params.user.mass is None:
@@ -25,7 +25,7 @@ def numeric_value(params, name: str) -> float:
 
 
 def allowed_range(params, name: str) -> tuple[float, float]:
-    """(low, high) the dotted parameter ``name`` may take, from its field's bounds (−inf/inf where
+    """(low, high) the dotted parameter ``name`` of ``params`` may take, from its field's bounds (−inf/inf where
     the field has none); strict bounds are returned as the bound itself."""
     node, info = params, None
     for key in name.split("."):

@@ -67,7 +67,7 @@ def load_params(path: str | Path) -> WheelieParams:
 
 
 def load_balance_params(path: str | Path):
-    """BalanceParams from a TOML file: the prototype (Table 4.1) with the file's top-level keys
+    """BalanceParams from the TOML file at ``path``: the prototype (Table 4.1) with the file's top-level keys
     (m4 = 95, l4 = 0.4, …) replaced, validated field by field; [uncertainty]/[correlation] tables
     are left to wheeliekit.uncertainty."""
     from wheeliekit.params.balance import prototype_preset

@@ -21,7 +21,8 @@ ESTIMATE_COLUMNS = {"parameter": ("-", "estimated parameter"), "value": ("", "es
 
 
 def estimates_frame(result: Identification) -> pd.DataFrame:
-    """One row per estimated parameter: value, se, the 95 % interval (and the bootstrap's)."""
+    """One row per parameter of the identification ``result``: value, se, the 95 % interval (and the
+    bootstrap's)."""
     frame = pd.DataFrame({"parameter": result.names, "value": result.values, "se": result.se,
                           "low": result.low, "high": result.high})
     if result.bootstrap_se is not None:
@@ -32,8 +33,8 @@ def estimates_frame(result: Identification) -> pd.DataFrame:
 
 
 def fit_columns(result: Identification, units: dict) -> dict:
-    """The fit CSV's column dictionary: t, and each channel, its fit and its residual, with ``units``
-    (channel → unit)."""
+    """The fit CSV's column dictionary for ``result``: t, and each channel, its fit and its residual,
+    with ``units`` (channel → unit)."""
     columns = {"t": ("s", "time as logged")}
     for c in result.noise:
         columns[c] = (units[c], f"{c} as logged (empty: not sampled)")
@@ -43,8 +44,8 @@ def fit_columns(result: Identification, units: dict) -> dict:
 
 
 def identify_page(result: Identification, units: dict, source: str = "") -> Page:
-    """Estimates with intervals, the correlation matrix, each channel's fit and residuals; the
-    warnings first."""
+    """The page of ``result``: estimates with intervals, the correlation matrix, each channel's fit and
+    residuals (in ``units``, channel → unit), the warnings first; ``source`` names the log."""
     page = Page(f"Identification from {source}" if source else "Identification",
                 f"model: {result.model}; {result.observations} logged values; IPOPT iterations {result.iterations}; "
                 "channel noise σ: " + ", ".join(f"{c} {s:.3g} {units[c]}" for c, s in result.noise.items()))
@@ -68,8 +69,9 @@ def identify_page(result: Identification, units: dict, source: str = "") -> Page
 
 
 def identified_toml(result: Identification, base_preset: str | None) -> str:
-    """A params file with the estimates as values and their standard errors and correlations as
-    [uncertainty]/[correlation], for every command's --params."""
+    """A params file with the estimates of ``result`` as values and their standard errors and
+    correlations as [uncertainty]/[correlation], on the preset ``base_preset`` (None: none named), for
+    every command's --params."""
     lines = ["# wheeliekit identify: estimated values, their standard errors and correlations"]
     if base_preset:
         lines.append(f'preset = "{base_preset}"')
@@ -91,8 +93,9 @@ def identified_toml(result: Identification, base_preset: str | None) -> str:
 
 def write_identification(result: Identification, out: str | Path, units: dict, source: str = "",
                          base_preset: str | None = None) -> dict:
-    """Write estimates.csv, fit.csv (with column dictionaries), identified.toml and identify.html
-    into ``out``; returns their paths."""
+    """Write estimates.csv, fit.csv (with column dictionaries; ``units``: channel → unit),
+    identified.toml (on ``base_preset``) and identify.html (naming ``source``) of ``result`` into
+    ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     estimates = write_table(estimates_frame(result), out / "estimates.csv", ESTIMATE_COLUMNS)

@@ -66,8 +66,8 @@ def _inertia_chart(chair: MeasuredChair, index: int) -> go.Figure:
 
 
 def measure_page(chair: MeasuredChair, source: str = "") -> Page:
-    """The measurement page: the estimates, the plumb lines and their intersection, and each inertia
-    fit with the small-angle reading (eq 56) beside it."""
+    """The page of the measured ``chair``: the estimates, the plumb lines and their intersection, and
+    each inertia fit with the small-angle reading (eq 56) beside it; ``source`` names the file."""
     page = Page("Chair measurements", f"{source}: fitted parameters with standard uncertainties (one "
                 "standard deviation); the params file beside this page carries them to every command")
     rows = pd.DataFrame([{"parameter": k, **e.to_dict()} for k, e in chair.estimates.items()])
@@ -96,8 +96,8 @@ def measure_page(chair: MeasuredChair, source: str = "") -> Page:
 
 
 def write_measurements(chair: MeasuredChair, out: str | Path, source: str = "") -> dict:
-    """Write params.toml (values and [uncertainty]), measurement.json and measure.html into ``out``;
-    returns their paths."""
+    """Write the measured ``chair``'s params.toml (values and [uncertainty]), measurement.json and
+    measure.html (naming ``source``) into ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     params = out / "params.toml"

@@ -9,7 +9,8 @@ import pandas as pd
 
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
-from wheeliekit.sweeps.results import column_dictionary, results_frame, summary_frame
+from wheeliekit.sweeps.registry import controller_meanings
+from wheeliekit.sweeps.results import check_map, column_dictionary, results_frame, summary_frame
 from wheeliekit.sweeps.spec import StudySpec
 
 MAX_ROWS_IN_PAGE = 2000
@@ -50,6 +51,10 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
         for heading, frame in legend(spec.table):
             page.table(heading, frame)
         _limit_sections(page, spec)
+    meanings = controller_meanings(spec, only_listed=True)
+    page.table("Controllers", pd.DataFrame({"controller": list(meanings), "meaning": list(meanings.values())}),
+               note="What each controller of the study is; `wheeliekit studies --show NAME` lists every "
+                    "controller a study of this task may name.")
     metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and metric in frame:
         from wheeliekit.reports.html import header_unit
@@ -88,17 +93,18 @@ def _columns(frame: pd.DataFrame, spec: StudySpec) -> dict:
     return columns
 
 
-def export_study(out: str | Path) -> dict:
-    """Write results.csv, results.parquet, summary.csv and results.html into the study folder.
-
-    ``out``: the study folder (it holds the study's store); returns the paths as text
-    under ``results_csv``, ``results_parquet``, ``summary_csv`` and ``html``."""
+def export_study(out: str | Path, metric: str | None = None) -> dict:
+    """Write results.csv, results.parquet, summary.csv and results.html into the study folder
+    ``out``; ``metric`` (``--map``) is what the heat map and summary.csv show instead of the spec's
+    ``[report] map`` or the first metric that varies (a metric the study does not record is refused
+    with ConfigError before anything is written)."""
     out = Path(out)
     frame, spec = results_frame(out)
+    check_map(spec, metric)
     columns = _columns(frame, spec)
     csv = write_table(frame, out / "results.csv", columns)
     frame.to_parquet(out / "results.parquet", index=False)
-    summary = summary_frame(frame, spec)
+    summary = summary_frame(frame, spec, metric)
     summary.to_csv(out / "summary.csv", index=False)
     html = sweep_page(spec, frame, summary, columns).write(out / "results.html")
     return {"results_csv": str(csv), "results_parquet": str(out / "results.parquet"),

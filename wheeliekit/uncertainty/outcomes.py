@@ -23,30 +23,32 @@ from wheeliekit.uncertainty.spec import Uncertainty
 
 
 def torque_outcome(params) -> dict:
-    """τ_nf [N·m] and x_nf [m/s²] of a parameter set (eqs 62, 42)."""
+    """τ_nf [N·m] and x_nf [m/s²] of the parameter set ``params`` (eqs 62, 42)."""
     t = liftoff_torque_of(compose(params))
     return {"tau_liftoff": float(t.tau_liftoff), "accel_liftoff": float(t.accel_liftoff)}
 
 
 def stability_outcome(params, trunk_lean: float = 0.0) -> dict:
-    """The rearward and forward tipping angles [°] of a parameter set at trunk lean ``trunk_lean`` [rad]."""
+    """The rearward and forward tipping angles [°] of ``params`` at trunk lean ``trunk_lean`` [rad]."""
     s = static_stability(params, trunk_lean)
     return {"rear_tip_deg": float(s.rear_tip_deg), "forward_tip_deg": float(s.forward_tip_deg)}
 
 
 def liftoff_torque_uncertainty(params, unc: Uncertainty) -> dict:
-    """{tau_liftoff, accel_liftoff} → {value, sd} (N·m, m/s²) at the parameter set ``params``."""
+    """{tau_liftoff, accel_liftoff} → {value, sd} (N·m, m/s²) at the parameter set ``params`` with the
+    uncertainty ``unc``."""
     return first_order(torque_outcome, params, unc.at(params))
 
 
 def stability_uncertainty(params, unc: Uncertainty, trunk_lean: float = 0.0) -> dict:
-    """{rear_tip_deg, forward_tip_deg} → {value, sd} [°] at ``params`` and trunk lean [rad]."""
+    """{rear_tip_deg, forward_tip_deg} → {value, sd} [°] at ``params`` with the uncertainty ``unc`` and
+    the trunk at ``trunk_lean`` [rad]."""
     return first_order(lambda p: stability_outcome(p, trunk_lean), params, unc.at(params))
 
 
 def liftoff_uncertainty(problem, params, result, unc: Uncertainty) -> dict:
     """{J, peak_torque, t_final} → {value, sd} (N²·s, N·m, s) of a converged lift-off ``result`` of
-    ``problem`` (a LiftoffProblem) for ``params``, from the NLP's sensitivity to each uncertain
+    ``problem`` (a LiftoffProblem) for ``params``, from the NLP's sensitivity to each parameter of ``unc``
     parameter (a bound active at the optimum stays active: an outcome held at it has sd 0)."""
     unc = unc.at(params)
     changes, moved = [], []
@@ -76,8 +78,8 @@ def probability_at_most(mean: float, sd: float, limit: float) -> float:
 
 
 def fitting_outcome(params) -> dict:
-    """The closed-form quantities of a fitting row: τ_nf [N·m], the rearward margin dx_cg [m] and the
-    rearward tipping angle [°]."""
+    """The closed-form quantities of a fitting row for ``params``: τ_nf [N·m], the rearward margin
+    dx_cg [m] and the rearward tipping angle [°]."""
     body = compose(params)
     stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(params.user.offset))
     return {"tau_liftoff": float(liftoff_torque_of(body).tau_liftoff), "margin": float(body.dx_cg),
@@ -89,7 +91,7 @@ PROBABILITY_COLUMNS = ("tau_liftoff_sd", "margin_sd", "rear_stability_deg_sd", "
 
 
 def fitting_probabilities(table, base, unc: Uncertainty):
-    """A copy of a FittingTable's rows with the columns PROBABILITY_COLUMNS: each row's
+    """A copy of the rows of the FittingTable ``table`` with the columns PROBABILITY_COLUMNS: each row's
     closed-form quantities' standard deviations and its verdicts as probabilities, for the chair
     ``base`` and the uncertainty ``unc`` (its σ, about each row's own user and offset). The lift-off
     OCP's feasibility is not made a probability (it is decided by τ_nf within the motor)."""

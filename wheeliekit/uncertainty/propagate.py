@@ -19,12 +19,12 @@ STEP_SHARE = 1e-3  # central-difference step as a share of σ (outcomes are smoo
 
 
 def with_values(params, names, values):
-    """A copy of a parameter set with the dotted ``names`` set to ``values`` (validated)."""
+    """A copy of the parameter set ``params`` with the dotted ``names`` set to ``values`` (validated)."""
     return params.replace(**{n: float(v) for n, v in zip(names, values)})
 
 
 def gradient(outcome: Callable[[object], dict], params, unc: Uncertainty) -> tuple[dict, dict]:
-    """(nominal outcome, name → ∇ over unc.names): ``outcome`` maps a parameter set to a dict of
+    """(nominal outcome, name → ∇ over unc.names) at ``params``: ``outcome`` maps a parameter set to a dict of
     floats; each derivative is a central difference with step STEP_SHARE·σ (a parameter with σ = 0
     gets derivative 0)."""
     nominal = outcome(params)
@@ -41,14 +41,14 @@ def gradient(outcome: Callable[[object], dict], params, unc: Uncertainty) -> tup
 
 
 def first_order(outcome: Callable[[object], dict], params, unc: Uncertainty) -> dict:
-    """name → {value, sd}: each outcome at the nominal parameters and its first-order standard
-    deviation √(∇ᵀΣ∇), in the outcome's unit."""
+    """name → {value, sd}: each ``outcome`` at the nominal ``params`` and its first-order standard
+    deviation √(∇ᵀΣ∇) under ``unc``, in the outcome's unit."""
     nominal, grads = gradient(outcome, params, unc)
     return {k: {"value": float(nominal[k]), "sd": standard_deviation(grads[k], unc)} for k in nominal}
 
 
 def standard_deviation(grad: np.ndarray, unc: Uncertainty) -> float:
-    """√(∇ᵀ·Σ·∇) for a gradient over unc.names."""
+    """√(∇ᵀ·Σ·∇) for the gradient ``grad`` over the names of ``unc``."""
     return float(np.sqrt(max(0.0, grad @ unc.covariance @ grad)))
 
 
@@ -59,7 +59,8 @@ def draws(unc: Uncertainty, n: int, seed: int = 0) -> np.ndarray:
 
 
 def sample(outcome: Callable[[object], dict], params, unc: Uncertainty, n: int, seed: int = 0):
-    """A DataFrame of ``n`` draws: one column per uncertain parameter and one per outcome."""
+    """A DataFrame of ``n`` draws of ``unc`` (generator ``seed``) about ``params``: one column per
+    uncertain parameter and one per ``outcome``."""
     import pandas as pd
 
     xs = draws(unc, n, seed)

@@ -44,8 +44,8 @@ class Uncertainty:
         return self.correlation * np.outer(self.sigma, self.sigma)
 
     def at(self, params) -> "Uncertainty":
-        """The same standard deviations and correlations about the values of another parameter set
-        (e.g. one row of a fitting table, another offset)."""
+        """The same standard deviations and correlations about the values of the parameter set
+        ``params`` (e.g. one row of a fitting table, another offset)."""
         return Uncertainty(self.names, np.array([nominal_value(params, n) for n in self.names]), self.sigma,
                            self.correlation)
 
@@ -110,7 +110,7 @@ def _sigma(name: str, given, value: float, source: str) -> float:
 
 
 def load_uncertainty(path: str | Path, params) -> Uncertainty:
-    """The Uncertainty of a TOML file (its ``[uncertainty]`` and ``[correlation]`` tables) for the
+    """The Uncertainty of the TOML file at ``path`` (its ``[uncertainty]`` and ``[correlation]`` tables) for the
     parameter set ``params``; a file without ``[uncertainty]`` is an error."""
     from wheeliekit.params.toml_io import read_toml
 
