@@ -48,8 +48,8 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
             page.table(title, summary)
     if spec.task == "limits":
         from wheeliekit.reports.thesis_tables import legend
-        for heading, frame in legend(spec.table):
-            page.table(heading, frame)
+        for heading, legend_table in legend(spec.table):
+            page.table(heading, legend_table)
         _limit_sections(page, spec)
     meanings = controller_meanings(spec, only_listed=True)
     page.table("Controllers", pd.DataFrame({"controller": list(meanings), "meaning": list(meanings.values())}),
