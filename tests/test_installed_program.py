@@ -66,3 +66,26 @@ def test_the_readme_liftoff_command_runs_installed(installed, tmp_path):
     payload = json.loads(done.stdout)
     assert payload["success"] and payload["peak_torque"] <= 70.0 + 1e-6 and payload["outputs"] == {}
     assert list(tmp_path.iterdir()) == []  # --json without --out writes nothing
+
+
+def test_installed_measure_identify_and_uncertainty_chain(installed, tmp_path):
+    """Your own chair from the installed wheel: the template measured into a params file, a trial
+    identified, and the fitting table's verdicts as probabilities from the measured σ."""
+    done = installed.run("measure", "--template", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (tmp_path / "m.toml").write_text(done.stdout)
+    done = installed.run("measure", "m.toml", "--out", "chair", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["estimates"]["chair.wheel_inertia"]["sigma"] > 0
+    done = installed.run("liftoff-torque", "--params", "chair/params.toml", "--json", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["uncertainty"]["tau_liftoff"]["sd"] > 0
+    from wheeliekit.identify.synthetic import wheelie_trial
+    from wheeliekit.params import preset
+
+    wheelie_trial(preset(), duration=3.0, seed=0).to_csv(tmp_path / "trial.csv", index=False)
+    done = installed.run("identify", "--log", "trial.csv", "--estimate", "chair.frame_inertia", "--json",
+                         cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    low, high = json.loads(done.stdout)["estimates"]["chair.frame_inertia"]["ci95"]
+    assert low < 1.67 < high

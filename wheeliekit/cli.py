@@ -1044,6 +1044,9 @@ def _resumable(command):
         try:
             return command(**kwargs)
         except KeyboardInterrupt as exc:
+            from wheeliekit.sweeps.executors import settle_pools
+
+            settle_pools()  # the discarded pools' threads end before the exit hooks run
             sys.stderr.write(_resume_line(exc, kwargs["spec_file"], kwargs["out"], kwargs["workers"],
                                           kwargs["scheduler"], kwargs["as_json"]) + "\n")
             raise typer.Exit(143 if isinstance(exc, _Terminated) else 130) from None

@@ -97,3 +97,38 @@ def test_bad_uncertainty_tables_name_the_problem(nominal, tables, message):
     with pytest.raises((ConfigError, ParameterError), match=None) as info:
         uncertainty_from_tables(nominal, tables, "u.toml")
     assert message in str(info.value)
+
+
+def test_fitting_and_liftoff_commands_carry_the_uncertainty(tmp_path, capsys):
+    import json
+
+    import pandas as pd
+
+    from wheeliekit.cli import main
+
+    spec = tmp_path / "u.toml"
+    spec.write_text('[uncertainty]\n"user.offset" = 0.01\n"chair.frame_inertia" = "10%"\n')
+    out = tmp_path / "fit"
+    assert main(["fitting", "--uncertainty", str(spec), "--offsets", "0.02:0.05:4", "--out", str(out)]) == 0
+    frame = pd.read_csv(out / "fitting.csv")
+    assert {"tau_liftoff_sd", "p_torque_ok", "p_margin_ok"} <= set(frame.columns)
+    assert frame["p_torque_ok"].between(0, 1).all() and frame["p_torque_ok"].is_monotonic_decreasing
+    capsys.readouterr()
+    assert main(["liftoff", "--uncertainty", str(spec), "--json"]) == 0
+    spread = json.loads(capsys.readouterr().out)["uncertainty"]
+    assert spread["J"]["sd"] > 0 and spread["tau_liftoff"]["sd"] == pytest.approx(4.23, abs=0.01)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[uncertainty]\n"user.ofset" = 0.01\n', "user.ofset is not a parameter"),
+    ("[other]\nx = 1\n", "no [uncertainty] table"),
+])
+def test_a_bad_uncertainty_file_exits_2_and_writes_nothing(tmp_path, capsys, text, message):
+    from wheeliekit.cli import main
+
+    spec = tmp_path / "u.toml"
+    spec.write_text(text)
+    out = tmp_path / "fit"
+    assert main(["fitting", "--uncertainty", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and not out.exists()

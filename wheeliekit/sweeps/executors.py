@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import concurrent.futures.process
 import contextlib
 import logging
 import os
@@ -156,6 +157,19 @@ def _discard(pool, stuck: bool) -> None:
             with contextlib.suppress(Exception):
                 p.kill()
     pool.shutdown(wait=not stuck, cancel_futures=True)
+    settle_pools()
+
+
+def settle_pools(timeout: float = 5.0) -> None:
+    """Wait (up to ``timeout`` [s] each) for the manager threads of process pools that were shut
+    down, and take them out of concurrent.futures' exit hook: a thread that has closed its wakeup
+    pipe would otherwise race the hook, which then writes to the closed pipe and prints a traceback
+    after an interrupted run's last line."""
+    registry = concurrent.futures.process._threads_wakeups
+    for thread in list(registry.keys()):
+        thread.join(timeout=timeout)
+        if not thread.is_alive():
+            registry.pop(thread, None)
 
 
 def _alone(spec_json: str, chunk: list[dict]) -> list[dict]:
