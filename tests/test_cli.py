@@ -1,4 +1,5 @@
 import json
+import re
 
 import pytest
 
@@ -152,6 +153,52 @@ def test_liftoff_failed_solve_prints_no_solution_and_exits_1(tmp_path, capsys):
     code, out, _ = run(capsys, "liftoff", "--torque-max", "20", "--out", str(tmp_path / "t"))
     assert code == 1 and "no solution" in out and "J [N²·s]" not in out and "rise time [s]" not in out
 
+
+
+THE_CLIENT = ("--mass", "82", "--stature", "1.83", "--offset", "0.03", "--torque-max", "70", "--nodes", "40")
+
+
+def test_liftoff_names_the_user_and_gives_the_active_bounds_the_headroom_and_the_travel(tmp_path, capsys):
+    code, out, _ = run(capsys, "liftoff", *THE_CLIENT, "--json", "--out", str(tmp_path / "j"))
+    payload = json.loads(out)
+    assert code == 0 and payload["solved_for"].startswith("your user: 82 kg, 1.83 m, shoulder–axle offset +0.03 m")
+    assert payload["tau_liftoff"] == pytest.approx(62.3, abs=0.05) and payload["torque_max"] == 70.0
+    assert payload["torque_headroom"] == pytest.approx(70.0 - payload["tau_liftoff"])
+    assert 0.2 < payload["time_at_torque_bound_s"] < 0.45 and payload["time_at_phi_ddot_bound_s"] is None
+    assert payload["tf_at_bound"] is True and payload["tf_max"] == 5.0
+    assert payload["travel_m"] == pytest.approx(payload["params"]["R"] * payload["wheel_angle_final"])
+    assert payload["travel_m"] == pytest.approx(2.95, abs=0.02)
+    code, out, _ = run(capsys, "liftoff", *THE_CLIENT, "--out", str(tmp_path / "t"))
+    assert code == 0 and "Lift-off, your user: 82 kg, 1.83 m" in out and "agile2009-nominal" in out
+    for text in ("lift-off torque τ_nf [N·m]", "torque headroom, bound − τ_nf [N·m]", "time at the torque bound [s]",
+                 "t_final at --tf-max", "yes: the bound 5 s is active", "travel R·θ(tf) [m]", "(at the bound)"):
+        assert text in out, text
+    code, out, _ = run(capsys, "liftoff", "--nodes", "40", "--json", "--phi-ddot-max", "2",
+                       "--out", str(tmp_path / "p"))
+    payload = json.loads(out)
+    assert payload["solved_for"].startswith("agile2009-nominal: 75 kg") and payload["torque_max"] is None
+    assert payload["torque_headroom"] is None and payload["time_at_torque_bound_s"] is None
+    assert payload["time_at_phi_ddot_bound_s"] > 0.05
+
+
+def test_liftoff_uncertainty_gives_one_tau_row_with_its_sd(tmp_path, capsys):
+    u = tmp_path / "u.toml"
+    u.write_text('[uncertainty]\n"user.offset" = 0.01\n')
+    code, out, _ = run(capsys, "liftoff", *THE_CLIENT, "--uncertainty", str(u), "--out", str(tmp_path / "o"))
+    assert code == 0 and out.count("lift-off torque τ_nf") == 1 and "lift-off torque τ_nf [N·m] (±1 sd)" in out
+    assert re.search(r"torque headroom, bound − τ_nf \[N·m\] *│ *\d\.\d+ ± \d", out) and "uncertain parameters" in out
+    code, out, _ = run(capsys, "liftoff", *THE_CLIENT, "--uncertainty", str(u), "--json")
+    payload = json.loads(out)
+    assert payload["uncertainty"]["tau_liftoff"]["value"] == pytest.approx(payload["tau_liftoff"])
+
+
+def test_liftoff_params_file_is_named_in_the_title(tmp_path, capsys):
+    f = tmp_path / "client.toml"
+    f.write_text("[user]\nmass = 60\n")
+    code, out, _ = run(capsys, "liftoff", "--params", str(f), "--nodes", "40", "--out", str(tmp_path / "o"))
+    assert code == 0 and "Lift-off, client.toml: 60 kg, 1.75 m" in out
+    html = (tmp_path / "o" / "liftoff.html").read_text()
+    assert "params file client.toml" in html
 
 # -- the trunk model ------------------------------------------------------------------------------
 

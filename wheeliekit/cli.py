@@ -237,6 +237,43 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
         raise typer.Exit(1)
 
 
+def _liftoff_title(params, params_file: Path | None, given: list[str]) -> str:
+    """The lift-off table's title: who was solved for (the params file's name, or "your user" when
+    --mass/--stature/--bmi/--offset were given, else the preset) with mass, stature and offset."""
+    u = params.user
+    body = f"{u.body_mass:.4g} kg, {u.stature:.3g} m, shoulder–axle offset {u.offset:+.3g} m"
+    if params_file is not None:
+        return f"Lift-off, {params_file.name}: {body}"
+    if given:
+        return f"Lift-off, your user: {body} (chair: {params.name})"
+    return f"Lift-off, {params.name}: {body}"
+
+
+def _limit_rows(limits: dict, spread: dict, solved: bool = True) -> dict:
+    """Console rows of liftoff_limits: τ_nf beside the torque bound and its headroom (± τ_nf's sd when
+    ``spread`` has it), and, for a solved lift-off (``solved``), the time on each active bound."""
+    tau = limits["tau_liftoff"]
+    rows = ({"lift-off torque τ_nf [N·m] (±1 sd)": _plus_minus(spread["tau_liftoff"]["value"],
+                                                               spread["tau_liftoff"]["sd"])}
+            if "tau_liftoff" in spread else {"lift-off torque τ_nf [N·m]": tau})
+    if limits["torque_max"] is None:
+        rows["torque bound [N·m]"] = "none (--torque-max not given)"
+    else:
+        rows["torque bound [N·m]"] = limits["torque_max"]
+        headroom = limits["torque_headroom"]
+        text = f"{headroom:.3g}" if "tau_liftoff" not in spread else _plus_minus(headroom, spread["tau_liftoff"]["sd"])
+        label = "torque headroom, bound − τ_nf [N·m]" + (" (±1 sd)" if "tau_liftoff" in spread else "")
+        rows[label] = text if headroom >= 0 else f"{text} (the bound is below τ_nf: no lift-off)"
+        if solved:
+            rows["time at the torque bound [s]"] = limits["time_at_torque_bound_s"]
+    if solved and limits["phi_ddot_max"] is not None:
+        rows["time at the |φ̈| bound [s]"] = limits["time_at_phi_ddot_bound_s"]
+    if solved:
+        rows["t_final at --tf-max"] = (f"yes: the bound {limits['tf_max']:g} s is active" if limits["tf_at_bound"]
+                                       else f"no (below {limits['tf_max']:g} s)")
+    return rows
+
+
 @app.command()
 def liftoff(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
@@ -342,31 +379,47 @@ def liftoff(
         with err_console.status("propagating the parameters' uncertainty", spinner="dots"):
             spread = {**liftoff_uncertainty(problem, params, result, unc),
                       **liftoff_torque_uncertainty(params, unc)}
+    from wheeliekit.ocp.liftoff import liftoff_limits
+
+    limits = liftoff_limits(result, params)
+    given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
+                                      ("user.offset", offset)) if value is not None]
+    origin = f"params file {params_file.name}" if params_file is not None else "preset"
     files = {}
     if out is not None:
         from wheeliekit.models.trunk import compose_trunk
         from wheeliekit.reports.writers import write_liftoff
 
-        files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params)
+        files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params, given=given,
+                              origin=origin)
     written = {f"written: {k}": v for k, v in files.items()}
+    title = _liftoff_title(params, params_file, given)
     if as_json:
         extra = {"uncertainty": {**spread, **unc.to_dict()}} if spread else {}
-        _print_json({**result.to_dict(), "preset": params.name, **extra, "outputs": files})
+        _print_json({**result.to_dict(), "preset": params.name, "solved_for": title.removeprefix("Lift-off, "),
+                     **limits, **extra, "outputs": files})
     elif result.success:
         shown = {"J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque, "t_final [s]": result.t_final}
         if spread:
             shown = {label + " (±1 sd)": _plus_minus(spread[k]["value"], spread[k]["sd"])
                      for label, k in zip(shown, ("J", "peak_torque", "t_final"))}
-            shown["lift-off torque τ_nf [N·m] (±1 sd)"] = _plus_minus(spread["tau_liftoff"]["value"],
-                                                                  spread["tau_liftoff"]["sd"])
-            shown["uncertain parameters"] = ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))
-        out_console.print(_kv_table(f"Lift-off, {params.name}", {
-            "status": result.message, **shown, "rise time [s]": result.rise_time,
-            "wheel angle at tf [rad]": result.wheel_angle_final, "phi0 [rad]": result.phi0,
+        if limits["time_at_torque_bound_s"]:
+            label = next(k for k in shown if k.startswith("peak torque"))
+            shown[label] = f"{shown[label]:.6g} (at the bound)" if spread == {} else f"{shown[label]} (at the bound)"
+        if limits["tf_at_bound"]:
+            label = next(k for k in shown if k.startswith("t_final"))
+            shown[label] = f"{shown[label]:.6g} (at --tf-max)" if spread == {} else f"{shown[label]} (at --tf-max)"
+        out_console.print(_kv_table(title, {
+            "status": result.message, **shown, **_limit_rows(limits, spread), "rise time [s]": result.rise_time,
+            "wheel angle at tf [rad]": result.wheel_angle_final,
+            "travel R·θ(tf) [m]": limits["travel_m"], "phi0 [rad]": result.phi0,
+            **({"uncertain parameters": ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))}
+               if spread else {}),
             "solve time [s]": result.solve_time_s, **written}))
     else:  # the last iterate is not a result: no J, rise time or peak torque
-        out_console.print(_kv_table(f"Lift-off, {params.name}: no solution", {
+        out_console.print(_kv_table(f"{title}: no solution", {
             "status": result.message, "J, peak torque, rise time": "no solution",
+            **_limit_rows(limits, {}, solved=False),
             "iterations": result.iterations, "phi0 [rad]": result.phi0,
             "solve time [s]": result.solve_time_s, **written}))
     if not result.success:  # the solver failed, the input was fine: exit code 1, not 2

@@ -119,3 +119,26 @@ def test_failed_solve_reports_no_solution_but_keeps_the_last_iterate(nominal, tm
     assert set(files) == {"last_iterate_csv", "html"} and not (tmp_path / "trajectory.csv").exists()
     html = (tmp_path / "liftoff.html").read_text()
     assert "the solve failed" in html and "last iterate" in html and "Beside the paper" not in html
+
+
+def test_time_at_bound_counts_the_intervals_on_the_bound():
+    from wheeliekit.ocp.liftoff import time_at_bound
+
+    t = np.linspace(0.0, 1.0, 11)
+    tau = np.array([70, 70, -70, 69.99999, 50, 0, 0, 0, 0, 0, 70.0])
+    assert time_at_bound(t, tau, 70.0) == pytest.approx(0.3)
+    assert time_at_bound(t, tau, 70.0, rtol=0.0) == pytest.approx(0.2)
+    assert time_at_bound(t, np.zeros(11), 70.0) == 0.0
+
+
+def test_liftoff_limits_of_a_bounded_liftoff(nominal):
+    from wheeliekit.ocp.liftoff import LIMIT_FIELDS, liftoff_limits
+
+    me = nominal.replace(**{"user.mass": 82.0, "user.stature": 1.83, "user.offset": 0.03})
+    r = solve_liftoff(me, {"torque_max": 70.0, "nodes": 40})
+    limits = liftoff_limits(r, me)
+    assert set(limits) == set(LIMIT_FIELDS)
+    assert limits["torque_headroom"] == pytest.approx(70.0 - limits["tau_liftoff"]) and limits["tf_at_bound"]
+    assert limits["time_at_torque_bound_s"] > 0.2 and limits["travel_m"] == pytest.approx(0.305 * r.wheel_angle_final)
+    free = liftoff_limits(solve_liftoff(nominal, {"nodes": 40, "tf_max": 10.0}), nominal)
+    assert free["torque_max"] is None and free["time_at_torque_bound_s"] is None

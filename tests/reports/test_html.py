@@ -2,6 +2,7 @@ import re
 
 import pandas as pd
 import plotly.graph_objects as go
+import pytest
 
 from wheeliekit.reports.html import Page, dumps, header_unit, report_folder
 
@@ -82,11 +83,29 @@ def test_a_custom_users_liftoff_page_states_the_user_and_skips_the_paper(nominal
     assert "agile2009-nominal: 75 kg, 1.75 m" in html and "Beside the paper (§5.2)" in html
     assert "upper-bound" in html  # 'less than a second' is a bound
     me = nominal.replace(**{"user.mass": 95.0, "user.offset": 0.04})
-    html = liftoff_page(solve_liftoff(me), drawing=compose_trunk(me).points, params=me).render()
-    assert "your user and chair (based on agile2009-nominal): 95 kg, 1.75 m, shoulder–axle offset +4 cm" in html
+    html = liftoff_page(solve_liftoff(me, {"torque_max": 80.0}), drawing=compose_trunk(me).points, params=me).render()
+    assert "your user and chair (based on agile2009-nominal): 95 kg, 1.75 m, shoulder–axle offset +0.04 m" in html
     assert "Beside the paper (§5.2)" not in html and "Not compared" in html
     assert "Computed for this user and chair" in html and "user.mass" in html
+    assert "Bounds, lift-off torque and travel" in html and "travel_m" in html and "τ_nf headroom" in html
     assert html.count('data-chart="plotly"') == 2 and "Fig. 4" in html
+
+
+def test_the_user_table_says_what_was_given_and_what_was_derived(nominal):
+    from wheeliekit.reports.liftoff_pages import user_and_chair
+
+    me = nominal.replace(**{"user.mass": 82.0, "user.stature": 1.83, "user.offset": 0.03})
+    rows = user_and_chair(me, given=["user.mass", "user.stature", "user.offset"]).set_index("quantity")
+    assert rows.loc["user.mass", "source"] == "given" and rows.loc["user.mass", "value"] == 82.0
+    assert rows.loc["user.bmi", "source"] == "derived"
+    assert rows.loc["user.bmi", "value"] == pytest.approx(24.49, abs=0.01)
+    assert rows.loc["chair.wheel_radius", "source"] == "preset"
+    assert "default from BMI" not in " ".join(rows["meaning"])
+    by_bmi = user_and_chair(nominal.replace(**{"user.mass": None, "user.bmi": 30.0}), given=["user.bmi"])
+    by_bmi = by_bmi.set_index("quantity")
+    assert by_bmi.loc["user.mass", "source"] == "derived"
+    assert by_bmi.loc["user.mass", "value"] == pytest.approx(30 * 1.75 ** 2)
+    assert by_bmi.loc["user.bmi", "source"] == "given"
 
 
 def test_thesis_tables_in_the_thesis_order_with_units_and_legends():

@@ -331,3 +331,56 @@ def solve_liftoff(target: WheelieParams | WheelieBody, options: LiftoffOptions |
     if isinstance(options, dict):
         options = validated(LiftoffOptions, options)
     return LiftoffProblem(options).solve(target, warm_start)
+
+
+def time_at_bound(t: np.ndarray, values: np.ndarray, bound: float, rtol: float = 1e-4) -> float:
+    """Time [s] the samples ``values`` (at times ``t`` [s]) spend at ``±bound`` (in their unit): the
+    summed length of the sample intervals whose two ends both have |value| ≥ bound·(1 − ``rtol``) [-]
+    (IPOPT holds bounds exactly, so a small relative tolerance suffices); 0 when no interval does."""
+    t, values = np.asarray(t, float), np.abs(np.asarray(values, float))
+    at = values >= abs(bound) * (1.0 - rtol)
+    both = at[:-1] & at[1:]
+    return float(np.sum(np.diff(t)[both])) if t.size > 1 else 0.0
+
+
+LIMIT_FIELDS = {
+    "tau_liftoff": ("N·m", "lift-off torque τ_nf (eq 62): the torque the motors must exceed to unload the casters"),
+    "torque_max": ("N·m", "the torque bound |τ| ≤ torque_max (None: no bound)"),
+    "torque_headroom": ("N·m", "torque_max − τ_nf: how far the bound lies above the lift-off torque (None: no "
+                               "bound; < 0: the motor cannot lift the casters)"),
+    "time_at_torque_bound_s": ("s", "time the torque spends at ±torque_max (None: no bound)"),
+    "phi_ddot_max": ("rad/s²", "the bound |φ̈| ≤ phi_ddot_max (None: no bound)"),
+    "time_at_phi_ddot_bound_s": ("s", "time |φ̈| spends at phi_ddot_max (None: no bound)"),
+    "tf_max": ("s", "upper bound on the final time"),
+    "tf_at_bound": ("-", "t_final is at tf_max (a free final time pressed against its bound; False with a "
+                         "fixed tf)"),
+    "wheel_radius": ("m", "rear wheel radius R"),
+    "travel_m": ("m", "distance travelled by the chair, R·θ(tf)"),
+}
+
+
+def liftoff_limits(result: LiftoffResult, target: WheelieParams | WheelieBody, rtol: float = 1e-4) -> dict:
+    """Which bounds of a lift-off ``result`` are active, the lift-off torque beside the torque bound, and
+    the travel in metres, for the user and chair ``target`` it was solved for (parameters or composed
+    body). Time on a bound counts the sample intervals at the bound within the relative tolerance
+    ``rtol`` [-] (time_at_bound); t_final is at tf_max when within ``rtol``·tf_max of it. Returns a dict
+    with the keys of LIMIT_FIELDS (units there); the time and travel entries are None for a failed solve."""
+    from wheeliekit.models.liftoff_torque import liftoff_torque_of
+
+    body = compose(target) if isinstance(target, WheelieParams) else target
+    o = result.options
+    tau_nf = liftoff_torque_of(body).tau_liftoff
+    torque_max, phi_ddot_max, tf_max = o.get("torque_max"), o.get("phi_ddot_max"), float(o["tf_max"])
+    traj, ok = result.trajectory, result.success
+    return {
+        "tau_liftoff": float(tau_nf), "torque_max": torque_max,
+        "torque_headroom": None if torque_max is None else float(torque_max - tau_nf),
+        "time_at_torque_bound_s": (time_at_bound(traj["t"], traj["tau"], torque_max, rtol)
+                                   if torque_max is not None and ok else None),
+        "phi_ddot_max": phi_ddot_max,
+        "time_at_phi_ddot_bound_s": (time_at_bound(traj["t"], traj["ddphi"], phi_ddot_max, rtol)
+                                     if phi_ddot_max is not None and ok else None),
+        "tf_max": tf_max,
+        "tf_at_bound": bool(ok and o.get("free_tf", True) and result.t_final >= tf_max * (1.0 - rtol)),
+        "wheel_radius": float(body.R), "travel_m": float(body.R * result.wheel_angle_final) if ok else None,
+    }

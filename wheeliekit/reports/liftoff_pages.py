@@ -7,7 +7,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS, LiftoffResult
+from wheeliekit.ocp.liftoff import LIMIT_FIELDS, TRAJECTORY_COLUMNS, LiftoffResult, liftoff_limits
 from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.chair_drawing import chair_animation
@@ -22,14 +22,47 @@ _USER_KEYS = ("user.mass", "user.stature", "user.bmi", "user.offset", "chair.nam
               "chair.wheelbase", "chair.frame_mass", "reading.jc_scale")
 
 
-def user_and_chair(params) -> pd.DataFrame:
+def user_and_chair(params, given=None, origin: str = "preset") -> pd.DataFrame:
     """The user and chair a lift-off was computed for: one row per quantity of
     ``params`` (the WheelieParams solved for) that names the user, the chair or the Jc
-    reading, with columns ``quantity``, ``value``, ``unit`` and ``meaning``."""
+    reading, with columns ``quantity``, ``value``, ``unit``, ``source`` and ``meaning``.
+
+    ``source`` says where each value came from: "given" for the dotted names in ``given`` (the
+    command line's --mass, --stature, --bmi, --offset), ``origin`` for the rest ("preset", or e.g.
+    "params file me.toml"), and "derived" for the one of mass and BMI computed from the other: with a
+    mass, user.bmi is mass / stature² [kg/m²]; without one, user.mass is BMI·stature² [kg]. With
+    ``given`` None the given names are those that differ from the preset ``params`` is named after
+    (every value is then "given" or "preset"; "params" when no preset has that name)."""
     d = params.describe().set_index("name")
-    rows = [{"quantity": k, "value": d.loc[k, "value"], "unit": d.loc[k, "unit"], "meaning": d.loc[k, "meaning"]}
-            for k in _USER_KEYS if k in d.index]
+    if given is None:
+        given, origin = _changed_from_preset(params, d)
+    given, u = set(given), params.user
+    rows = []
+    for k in _USER_KEYS:
+        if k not in d.index:
+            continue
+        value, meaning = d.loc[k, "value"], d.loc[k, "meaning"]
+        source = "given" if k in given else origin
+        if k == "user.mass" and u.mass is None:
+            value, source, meaning = u.body_mass, "derived", "body mass: BMI·stature²"
+        elif k == "user.mass":
+            meaning = "body mass"
+        elif k == "user.bmi" and u.mass is not None:
+            value, source, meaning = u.mass / u.stature ** 2, "derived", "body-mass index: mass / stature²"
+        rows.append({"quantity": k, "value": value, "unit": d.loc[k, "unit"], "source": source,
+                     "meaning": meaning})
     return pd.DataFrame(rows)
+
+
+def _changed_from_preset(params, described: pd.DataFrame) -> tuple[set, str]:
+    """The names whose values differ from the preset ``params`` is named after, and the origin of the rest."""
+    from wheeliekit.params import preset
+    try:
+        base = preset(params.name).describe().set_index("name")
+    except Exception:  # an unknown name: the user's own file
+        return set(), "params"
+    return {k for k in _USER_KEYS if k in base.index and k in described.index
+            and base.loc[k, "value"] != described.loc[k, "value"]}, "preset"
 
 
 def is_preset(params) -> bool:
@@ -45,7 +78,7 @@ def _who(params) -> str:
     u = params.user
     mass = f"{u.mass:g} kg" if getattr(u, "mass", None) is not None else f"BMI {u.bmi:g}"
     label = params.name if is_preset(params) else f"your user and chair (based on {params.name})"
-    return f"{label}: {mass}, {u.stature:g} m, shoulder–axle offset {100 * u.offset:+g} cm"
+    return f"{label}: {mass}, {u.stature:g} m, shoulder–axle offset {u.offset:+g} m"
 
 
 def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
@@ -63,8 +96,34 @@ def liftoff_summary(result: LiftoffResult) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def limits_table(limits: dict) -> pd.DataFrame:
+    """The lift-off's bounds, τ_nf beside the torque bound, and the travel as rows ``quantity``,
+    ``value``, ``unit``, ``meaning``; ``limits``: ocp.liftoff.liftoff_limits(...) (None values shown as
+    "none")."""
+    rows = [{"quantity": k, "value": "none" if limits.get(k) is None else limits[k], "unit": unit,
+             "meaning": meaning} for k, (unit, meaning) in LIMIT_FIELDS.items() if k in limits]
+    return pd.DataFrame(rows)
+
+
+def limits_sentence(limits: dict, t_final: float) -> str:
+    """One sentence on the active bounds, τ_nf's headroom and the travel [m] of a solved lift-off;
+    ``limits``: ocp.liftoff.liftoff_limits(...), ``t_final``: its final time [s]."""
+    parts = [f"lift-off torque τ_nf = {limits['tau_liftoff']:.1f} N·m"]
+    if limits.get("torque_max") is not None:
+        parts.append(f"torque bound {limits['torque_max']:g} N·m, τ_nf headroom {limits['torque_headroom']:.1f} "
+                     f"N·m; the torque is at the bound for {limits['time_at_torque_bound_s'] or 0:.2f} s")
+    if limits.get("phi_ddot_max") is not None:
+        parts.append(f"|φ̈| is at its bound {limits['phi_ddot_max']:g} rad/s² for "
+                     f"{limits['time_at_phi_ddot_bound_s'] or 0:.2f} s")
+    parts.append(f"t_final = {t_final:.2f} s " + ("is at the bound tf_max (active)" if limits["tf_at_bound"]
+                                                  else f"is below tf_max = {limits['tf_max']:g} s"))
+    if limits.get("travel_m") is not None:
+        parts.append(f"travel {limits['travel_m']:.2f} m (R·θ(tf), R = {limits['wheel_radius']:g} m)")
+    return "; ".join(parts) + "."
+
+
 def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
-                 drawing: dict | None = None, params=None) -> Page:
+                 drawing: dict | None = None, params=None, given=None, origin: str = "preset") -> Page:
     """φ, φ̇, θ, θ̇ and τ against t beside the animated chair (``drawing``:
     models.trunk.compose_trunk(...).points), the user and chair it was computed for (``params``),
     the summary beside the paper (only for the paper's own preset users) and the coefficients used.
@@ -72,7 +131,9 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
     ``result``: the lift-off solved (a failed solve's page shows its last iterate, no
     summary); ``title``: the page's heading, followed by who was solved for when
     ``params`` (WheelieParams) is given; without ``params`` the summary is always
-    shown."""
+    shown. With ``params`` a solved page also gives the active bounds, τ_nf beside the torque bound
+    and the travel [m] (ocp.liftoff.liftoff_limits); ``given`` and ``origin``: where the user's values
+    came from (user_and_chair)."""
     traj = result.trajectory
     compare = params is None or (is_preset(params) and params.name.startswith("agile2009"))
     if params is not None:
@@ -85,8 +146,12 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
     fig.update_xaxes(title_text="t [s]", row=len(_PLOTTED), col=1)
     fig.update_layout(height=900, showlegend=False, margin=dict(l=70, r=20, t=20, b=50))
     if result.success:
+        limits = liftoff_limits(result, params) if params is not None else None
         page = Page(title, f"{result.method}, N = {result.nodes}; solved: {result.message}; "
-                           f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s")
+                           f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s"
+                           + (f"; {limits_sentence(limits, result.t_final)}" if limits else ""))
+        if limits:
+            page.table("Bounds, lift-off torque and travel", limits_table(limits))
         if drawing is not None:
             page.figures("The lift-off: the chair drawn to scale, and its states and torque", [
                 ("The chair and its user to scale (press play, or drag the time slider): rear wheel with a "
@@ -97,7 +162,7 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
         else:
             page.chart("Optimal pattern (compare paper Fig. 4)", fig, note=FIG4)
         if params is not None:
-            page.table("Computed for this user and chair", user_and_chair(params))
+            page.table("Computed for this user and chair", user_and_chair(params, given, origin))
         if compare:
             page.table("Beside the paper (§5.2)", liftoff_summary(result),
                        {"published": ("-", "the paper's value, in the row's unit"),

@@ -22,7 +22,8 @@ def prepare_dir(out: str | Path) -> Path:
     return out
 
 
-def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None, params=None) -> dict:
+def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None, params=None, given=None,
+                  origin: str = "preset") -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out`` for the lift-off
     ``result``; returns the paths (``trajectory_csv`` or ``last_iterate_csv``, and
     ``html``). A failed solve writes last_iterate.csv instead, and a solution and a last
@@ -30,7 +31,9 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     ``out`` are removed. ``drawing``: the chair's points
     (models.trunk.compose_trunk(...).points) for the animation; ``params``: the user and
     chair solved for, listed on the page (a user other than the paper's is not compared
-    with the paper)."""
+    with the paper); ``given``, ``origin``: where the user's values came from (the names given on the
+    command line, and "preset" or the params file for the rest; None: inferred from the preset,
+    reports.liftoff_pages.user_and_chair)."""
     from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS
     from wheeliekit.reports.liftoff_pages import liftoff_page
 
@@ -41,7 +44,8 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     columns = TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in TRAJECTORY_COLUMNS.items()}
     csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
-    html = liftoff_page(result, drawing=drawing, params=params).write(out / "liftoff.html")
+    html = liftoff_page(result, drawing=drawing, params=params, given=given,
+                        origin=origin).write(out / "liftoff.html")
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
