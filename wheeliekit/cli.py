@@ -1277,6 +1277,9 @@ def fitting(
     preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
     stature: Optional[float] = STATURE, mass: Optional[float] = MASS, bmi: Optional[float] = BMI,
     population: bool = typer.Option(False, "--population", help="statures 1.60–1.90 m × BMI 20, 25, 30"),
+    users_file: Optional[Path] = typer.Option(
+        None, "--users", help="CSV file of users: columns stature [m], and mass [kg] or bmi [kg/m²], optional "
+        "name; one table row per user"),
     torque_max: float = typer.Option(60.0, "--torque-max", help="motor torque limit at the wheels [N·m]"),
     margin: float = typer.Option(0.05, "--margin", help="required static rearward margin [m]"),
     min_rear_stability: Optional[float] = typer.Option(
@@ -1312,9 +1315,10 @@ def fitting(
     out: Path = typer.Option(Path("wheeliekit-out/fitting"), "--out", help="output folder"),
     as_json: bool = JSON,
 ):
-    """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor;
-    --trunk adds the motor size with and without the user's trunk motion."""
-    from rich.progress import Progress
+    """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor, what ends
+    each side of the range and a recommended offset; --users a clinic's own list of users; --trunk adds the
+    motor size with and without the user's trunk motion."""
+    from rich.progress import Progress, TextColumn
 
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.reports.fitting_pages import write_fitting
@@ -1351,19 +1355,32 @@ def fitting(
         raise ConfigError("--curb needs the curb search (drop --no-curbs)")
     curbs = bool(curbs) or curb is not None
     base = _params(preset_name, params_file, None, None, None, None)
-    if population:
+    if users_file is not None and (population or any(v is not None for v in (stature, mass, bmi))):
+        raise ConfigError("--users gives the users: not with --population, --stature, --mass or --bmi")
+    if users_file is not None:
+        from wheeliekit.robustness.fitting import read_users
+
+        users = read_users(users_file)
+    elif population:
         users = [(h, b * h * h) for b in (20.0, 25.0, 30.0) for h in (1.60, 1.70, 1.80, 1.90)]
     else:
         user = _params(preset_name, params_file, mass, stature, bmi, None).user
         users = [(user.stature, user.body_mass)]
-    for h, m in users:  # validated before anything is written
-        base.replace(**{"user.stature": h, "user.mass": m})
+    for h, m, *name in users:  # validated before anything is written
+        try:
+            base.replace(**{"user.stature": h, "user.mass": m})
+        except WheeliekitError as exc:
+            if users_file is None:
+                raise
+            raise ConfigError(f"--users {users_file}: {name[0] + ': ' if name and name[0] else ''}{exc}") from None
     unc = _uncertainty(uncertainty, params_file, base)
     out = _out_dir(out)
-    with Progress(console=err_console, transient=True) as bar:
-        task = bar.add_task("fitting", total=len(users))
+    with Progress(*Progress.get_default_columns(), TextColumn("{task.fields[users]}"), console=err_console,
+                  transient=True) as bar:
+        task = bar.add_task("fitting", total=len(users) * len(grid), users=f"user 0/{len(users)}")
         table = fitting_table(base, users, torque_max, margin, grid,
-                              progress=lambda i, n: bar.update(task, completed=i),
+                              progress=lambda i, n: bar.update(task, users=f"user {i}/{n}"),
+                              offset_progress=lambda k, n: bar.update(task, completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance)
     if unc is not None:
@@ -1377,7 +1394,7 @@ def fitting(
     if trunk:
         with Progress(console=err_console, transient=True) as bar:
             task = bar.add_task("with and without the trunk", total=len(users) * len(grid))
-            design = trunk_design_table(base, users, hips, grid, objective, torque_max, limits,
+            design = trunk_design_table(base, [(h, m) for h, m, *_ in users], hips, grid, objective, torque_max, limits,
                                         {"nodes": 50, "nodes_phase1": 20},
                                         progress=lambda i, n: bar.update(task, completed=i),
                                         workers=workers or min(4, os.cpu_count() or 1))
@@ -1385,7 +1402,7 @@ def fitting(
     if as_json:
         _print_json({**table.to_dict(), **({"trunk": design.to_dict()} if design else {}), "outputs": files})
         return
-    _print_frame(table.ranges)
+    _print_frame(table.ranges.round({"bmi": 1}))
     if design is not None:
         _print_frame(design.motor_sizes().round(2))
     out_console.print(_kv_table("Written", files))

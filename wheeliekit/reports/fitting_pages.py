@@ -11,6 +11,35 @@ from wheeliekit.reports.tables import write_table
 from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, FittingTable
 
 
+OFFSET_AXIS = "shoulder–axle offset [m]"
+USER_AXIS = "user: stature / mass (BMI)"
+
+
+def _mark_recommended(fig: go.Figure, ranges) -> None:
+    """Mark each user's recommended offset on a users × offsets heat map ``fig`` (from ``ranges``)."""
+    r = ranges.dropna(subset=["recommended_offset"])
+    fig.add_trace(go.Scatter(x=r["recommended_offset"], y=r["user"], mode="markers", name="recommended offset",
+                             marker={"symbol": "circle-open", "size": 22, "color": "black", "line": {"width": 2}},
+                             showlegend=False, hovertemplate="recommended offset %{x} m<extra>%{y}</extra>"))
+
+
+def range_sentences(ranges) -> list[str]:
+    """One sentence per user of a fitting table's ``ranges`` (RANGE_COLUMNS): the range [m], what ends each
+    side (a side at the grid's edge says so: the range may go on) and the recommended offset [m]."""
+    out = []
+    for r in ranges.itertuples(index=False):
+        if not r.n_ok:
+            out.append(f"{r.user}: no offset of the grid meets all criteria.")
+            continue
+        low = ("the grid's edge (the range may go lower: widen --offsets)" if r.low_at_grid_edge
+               else f"{r.limit_low_by}")
+        high = ("the grid's edge (the range may go higher: widen --offsets)" if r.high_at_grid_edge
+                else f"{r.limit_high_by}")
+        out.append(f"{r.user}: {r.offset_min:+.3f} m to {r.offset_max:+.3f} m, limited below by {low} and above "
+                   f"by {high}; recommended offset {r.recommended_offset:+.3f} m.")
+    return out
+
+
 # each criterion the combined verdict is made of, in the order of FITTING_COLUMNS
 CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasible": "Bounded lift-off feasible",
             "margin_ok": "Static rearward margin", "stability_ok": "Rearward tipping angle",
@@ -18,11 +47,11 @@ CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasib
 
 
 def _criterion_map(f, column: str) -> go.Figure:
-    """A users × offsets heat map of one criterion (green: met); axis in cm as the main map."""
+    """A users × offsets heat map of one criterion (green: met); offsets in m as the main map."""
     grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
-    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=grid.columns * 100.0, y=list(grid.index), zmin=0, zmax=1,
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=list(grid.columns), y=list(grid.index), zmin=0, zmax=1,
                                colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
-    fig.update_layout(xaxis_title="shoulder–axle offset [cm]", yaxis_title="user",
+    fig.update_layout(xaxis_title=OFFSET_AXIS, yaxis_title=USER_AXIS,
                       height=max(220, 40 * len(grid) + 140))
     return fig
 
@@ -35,26 +64,28 @@ PROBABILITIES = {"p_torque_ok": "Probability that τ_nf is within the motor's li
 def _probability_map(f, column: str) -> go.Figure:
     """A users × offsets heat map of a verdict's probability [-] (with an uncertainty), in %."""
     grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
-    fig = go.Figure(go.Heatmap(z=grid.to_numpy() * 100.0, x=grid.columns * 100.0, y=list(grid.index), zmin=0,
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy() * 100.0, x=list(grid.columns), y=list(grid.index), zmin=0,
                                zmax=100, colorscale=[[0, "#e8a0a0"], [0.5, "#f3e3a0"], [1, "#8fd19e"]],
                                text=(grid * 100.0).round(0).to_numpy(), texttemplate="%{text}",
                                colorbar={"title": "%"}))
-    fig.update_layout(xaxis_title="shoulder–axle offset [cm] (cell: probability, %)", yaxis_title="user",
+    fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: probability, %)", yaxis_title=USER_AXIS,
                       height=max(220, 40 * len(grid) + 140))
     return fig
 
 
 def fitting_page(table: FittingTable) -> Page:
-    """The fitting table's page: which shoulder–axle offsets fit each user (heat map with τ_nf [N·m]) and the
-    ranges."""
+    """The fitting table's page for ``table``: which shoulder–axle offsets [m] fit each user (heat map with
+    τ_nf [N·m]; users labelled by stature, mass and BMI), the ranges with what ends each side and the
+    recommended offset."""
     f = table.frame
     grid = f.pivot_table(index="user", columns="offset", values="ok", aggfunc="first", sort=False).astype(float)
     tau = f.pivot_table(index="user", columns="offset", values="tau_liftoff", aggfunc="first", sort=False)
-    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=grid.columns * 100.0, y=list(grid.index),
+    fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=list(grid.columns), y=list(grid.index),
                                text=tau.round(1).to_numpy(), texttemplate="%{text}",
                                colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
-    fig.update_layout(xaxis_title="shoulder–axle offset [cm] (cell: lift-off torque, N·m)",
-                      yaxis_title="user", height=max(320, 60 * len(grid) + 160))
+    fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: lift-off torque, N·m)",
+                      yaxis_title=USER_AXIS, height=max(320, 60 * len(grid) + 160))
+    _mark_recommended(fig, table.ranges)
     stability = (f"; minimum rearward tipping angle {table.min_rear_stability:g}°"
                  if table.min_rear_stability is not None else "")
     ramp = f"; a {table.min_ramp:g}° ramp held up and down" if table.min_ramp is not None else ""
@@ -67,7 +98,9 @@ def fitting_page(table: FittingTable) -> Page:
                 + (" and the ramp held" if ramp else "")
                 + "; every row also gives the chair's static tipping angles (platform, brakes on) and the "
                 "steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)")
-    page.chart("Offsets that meet all criteria (green)", fig)
+    page.text("Range of offsets per user (limit_low_by, limit_high_by: what ends each side)",
+              range_sentences(table.ranges))
+    page.chart("Offsets that meet all criteria (green; circled: the recommended offset)", fig)
     for column, meaning in CRITERIA.items():
         if column in f:
             page.chart(f"{meaning} ({column}; green: met)", _criterion_map(f, column))

@@ -25,7 +25,8 @@ from wheeliekit.models.liftoff_torque import liftoff_torque_of
 from wheeliekit.models.stability import stability_of
 
 FITTING_COLUMNS = {
-    "user": ("-", "user label: stature/mass"), "stature": ("m", "user stature"), "mass": ("kg", "user mass"),
+    "user": ("-", "user label: [name:] stature / mass (BMI)"), "stature": ("m", "user stature"),
+    "mass": ("kg", "user mass"), "bmi": ("kg/m²", "user body-mass index, mass / stature²"),
     "offset": ("m", "shoulder–rear axle offset, shoulder forward > 0"),
     "tau_liftoff": ("N·m", "lift-off torque (eq 62)"), "torque_ok": ("-", "τ_nf ≤ motor limit"),
     "J": ("N²·s", "minimum effort with the torque bound"), "ocp_feasible": ("-", "lift-off OCP solved (empty where tau_liftoff > "
@@ -56,12 +57,30 @@ FITTING_COLUMNS = {
     "p_stability_ok": ("-", "P(rearward tipping angle ≥ the required minimum), first order (only with a "
                             "minimum)"),
 }
-RANGE_COLUMNS = {"user": ("-", "the user's label (stature / mass)"), "stature": ("m", "the user's standing height"),
+# the criterion each verdict column stands for, in limit_low_by / limit_high_by
+CRITERION_NAMES = {"torque_ok": "motor", "ocp_feasible": "lift-off", "margin_ok": "margin",
+                   "stability_ok": "tipping", "ramp_ok": "ramp", "curb_ok": "curb"}
+GRID_EDGE = "grid edge"
+RANGE_COLUMNS = {"user": ("-", "the user's label ([name:] stature / mass (BMI))"),
+                 "stature": ("m", "the user's standing height"),
                  "mass": ("kg", "the user's body mass"),
+                 "bmi": ("kg/m²", "the user's body-mass index, mass / stature²"),
                  "offset_min": ("m", "smallest offset meeting all criteria"),
                  "offset_max": ("m", "largest offset meeting all criteria"),
-                 "n_ok": ("-", "offsets meeting all criteria")}
-
+                 "n_ok": ("-", "offsets meeting all criteria"),
+                 "limit_low_by": ("-", "what ends the range below offset_min: the criteria failing at the grid "
+                                       "offset just below it, joined by '+' (motor: torque_ok, lift-off: "
+                                       "ocp_feasible, margin: margin_ok, tipping: stability_ok, ramp: ramp_ok, curb: "
+                                       "curb_ok), or 'grid edge' when offset_min is the grid's first offset; empty "
+                                       "when no offset fits"),
+                 "limit_high_by": ("-", "what ends the range above offset_max (as limit_low_by; 'grid edge' when "
+                                        "offset_max is the grid's last offset)"),
+                 "low_at_grid_edge": ("-", "offset_min is the grid's first offset: the range may go further down "
+                                           "(widen --offsets)"),
+                 "high_at_grid_edge": ("-", "offset_max is the grid's last offset: the range may go further up"),
+                 "recommended_offset": ("m", "the grid offset meeting all criteria nearest the middle of the range, "
+                                             "(offset_min + offset_max) / 2 (the lower of two equally near); NaN when "
+                                             "no offset fits")}
 
 @dataclass(frozen=True)
 class FittingTable:
@@ -98,19 +117,21 @@ class FittingTable:
                 "rows": self.frame.to_dict(orient="records")}
 
 
-def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], torque_max: float,
+def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   margin: float, offsets=None, progress=None,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
-                  approach_distance: float = 0.3) -> FittingTable:
-    """The fitting table of ``users`` = [(stature m, mass kg or None for BMI 25)] in chair ``base`` over
+                  approach_distance: float = 0.3, offset_progress=None) -> FittingTable:
+    """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
+    ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
     static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
     ``min_rear_stability`` [°] (a criterion, column stability_ok) and the ramp ``min_ramp`` [°] the
     wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
     (or a ``min_curb``) each offset also gets the highest curb mounted from ``approach_distance`` [m]
     (about 2 s an offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and,
-    with ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user.
+    with ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user, and
+    ``offset_progress(k, total)`` after each offset (k of total = users × offsets).
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
     torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
@@ -127,9 +148,10 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500))
     rows = []
-    for i, (stature, mass) in enumerate(users):
+    for i, user in enumerate(users):
+        stature, mass, name = (*user, None)[:3]
         warm, bodies, curb_guess = None, [], None
-        for d in offsets:
+        for j, d in enumerate(offsets):
             params = base.replace(**{"user.stature": float(stature), "user.mass": mass,
                                      "user.offset": float(d)})
             body = compose(params)
@@ -145,13 +167,16 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
             if curb_problem is not None:
                 limit = largest_curb(params, torque_max, problem=curb_problem, tol=0.01, guess=curb_guess)
                 curb, curb_guess = limit.height, (limit.height if limit.height > 0 else None)
-            rows.append({"user": f"{stature:.2f} m / {m:.0f} kg", "stature": stature, "mass": m,
-                         "offset": float(d), "tau_liftoff": tau, "torque_ok": tau <= torque_max,
+            rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
+                         "bmi": m / stature ** 2, "offset": float(d),
+                         "tau_liftoff": tau, "torque_ok": tau <= torque_max,
                          "J": result.J if result is not None and result.success else np.nan,
                          "ocp_feasible": pd.NA if result is None else result.success,
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
                          "rear_stability_deg": stability.rear_tip_deg,
                          "forward_stability_deg": stability.forward_tip_deg, "max_curb_m": curb})
+            if offset_progress:
+                offset_progress(i * len(offsets) + j + 1, len(users) * len(offsets))
         for row, ramp in zip(rows[-len(bodies):], largest_ramps(bodies, ramp_law, ramp_speed)):
             up, down = np.degrees(ramp.up), np.degrees(ramp.down)
             row.update(max_ramp_up_deg=float(up), max_ramp_down_deg=float(down), max_ramp_deg=float(min(up, down)))
@@ -169,11 +194,90 @@ def fitting_table(base: WheelieParams, users: list[tuple[float, float | None]], 
     if min_curb is not None:
         frame.insert(frame.columns.get_loc("ok"), "curb_ok", frame["max_curb_m"] >= min_curb)
         frame["ok"] &= frame["curb_ok"]
-    ranges = []
-    for user, g in frame.groupby("user", sort=False):
-        good = g[g["ok"]]
-        ranges.append({"user": user, "stature": g["stature"].iloc[0], "mass": g["mass"].iloc[0],
-                       "offset_min": good["offset"].min() if len(good) else np.nan,
-                       "offset_max": good["offset"].max() if len(good) else np.nan, "n_ok": len(good)})
+    ranges = [offset_range(user, g, offsets) for user, g in frame.groupby("user", sort=False)]
     return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability, min_ramp, min_curb,
                         approach_distance)
+
+
+def user_label(stature: float, mass: float, name: str | None = None) -> str:
+    """A user's label: ``name``: (when given) ``stature`` [m] / ``mass`` [kg] (BMI mass / stature² [kg/m²]),
+    e.g. "1.60 m / 51 kg (BMI 20)"."""
+    label = f"{stature:.2f} m / {mass:.0f} kg (BMI {mass / stature ** 2:.0f})"
+    return f"{name}: {label}" if name else label
+
+
+def _failing(row) -> str:
+    """The criteria that fail in one user × offset row, as CRITERION_NAMES joined by '+'."""
+    names = [name for column, name in CRITERION_NAMES.items()
+             if column in row.index and not pd.isna(row[column]) and not bool(row[column])]
+    return "+".join(names)
+
+
+def offset_range(user: str, rows: pd.DataFrame, offsets) -> dict:
+    """The range of offsets meeting all criteria for one ``user`` (its label) from its rows ``rows`` of a
+    fitting frame (FITTING_COLUMNS, one per offset of the grid ``offsets`` [m], in order): one record with
+    RANGE_COLUMNS — offset_min, offset_max [m], n_ok, what ends each side (limit_low_by, limit_high_by:
+    the criteria failing at the neighbouring grid offset, or 'grid edge'), whether a side is the grid's
+    edge, and recommended_offset [m], the fitting grid offset nearest the middle of the range."""
+    rows = rows.reset_index(drop=True)
+    good = rows.index[rows["ok"].astype(bool)]
+    first = rows["stature"].iloc[0], rows["mass"].iloc[0]
+    out = {"user": user, "stature": first[0], "mass": first[1], "bmi": first[1] / first[0] ** 2,
+           "offset_min": np.nan, "offset_max": np.nan, "n_ok": len(good), "limit_low_by": None,
+           "limit_high_by": None, "low_at_grid_edge": False, "high_at_grid_edge": False,
+           "recommended_offset": np.nan}
+    if not len(good):
+        return out
+    lo, hi = good.min(), good.max()
+    ok_offsets = rows.loc[good, "offset"].to_numpy(float)
+    middle = 0.5 * (rows.loc[lo, "offset"] + rows.loc[hi, "offset"])
+    distance = np.round(np.abs(ok_offsets - middle), 9)
+    out.update(offset_min=float(rows.loc[lo, "offset"]), offset_max=float(rows.loc[hi, "offset"]),
+               low_at_grid_edge=bool(lo == 0), high_at_grid_edge=bool(hi == len(rows) - 1),
+               limit_low_by=GRID_EDGE if lo == 0 else _failing(rows.loc[lo - 1]),
+               limit_high_by=GRID_EDGE if hi == len(rows) - 1 else _failing(rows.loc[hi + 1]),
+               recommended_offset=float(ok_offsets[np.flatnonzero(distance == distance.min())[0]]))
+    return out
+
+
+def read_users(path) -> list[tuple[float, float, str | None]]:
+    """The users of a clinic's CSV file ``path``: columns ``stature`` [m] and ``mass`` [kg] or ``bmi``
+    [kg/m²] (mass = BMI·stature²; a row may give either where both columns exist), and optionally ``name``.
+    Returns [(stature m, mass kg, name or None)], in the file's order. Raises ConfigError, naming the
+    file and the row, for an unreadable file, a missing column, no rows or a value that is not a number
+    (ranges are checked where the users are used)."""
+    import csv
+    from pathlib import Path
+
+    from wheeliekit.errors import ConfigError
+
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
+            reader = csv.DictReader(handle)
+            header = [c.strip().lower() for c in (reader.fieldnames or [])]
+            records = [{k.strip().lower(): (v or "").strip() for k, v in r.items() if k is not None}
+                       for r in reader]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ConfigError(f"--users {path}: cannot read the file ({exc.__class__.__name__}: {exc})") from None
+    if "stature" not in header or not ({"mass", "bmi"} & set(header)):
+        raise ConfigError(f"--users {path}: expected a CSV header with stature [m] and mass [kg] or bmi, "
+                          f"and optionally name; found {', '.join(header) or 'no header'}")
+    users = []
+    for line, record in enumerate(records, start=2):
+        if not any(record.values()):
+            continue
+        try:
+            stature = float(record["stature"])
+            mass = float(record["mass"]) if record.get("mass") else None
+            bmi = float(record["bmi"]) if mass is None and record.get("bmi") else None
+        except ValueError:
+            raise ConfigError(f"--users {path}, line {line}: stature, mass and bmi must be numbers") from None
+        if mass is None and bmi is None:
+            raise ConfigError(f"--users {path}, line {line}: give a mass [kg] or a bmi [kg/m²]")
+        if not all(np.isfinite(v) for v in (stature, mass if mass is not None else bmi)):
+            raise ConfigError(f"--users {path}, line {line}: stature, mass and bmi must be finite numbers")
+        users.append((stature, mass if mass is not None else bmi * stature ** 2, record.get("name") or None))
+    if not users:
+        raise ConfigError(f"--users {path}: no users (the file has a header but no rows)")
+    return users
