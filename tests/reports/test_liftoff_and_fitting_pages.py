@@ -1,0 +1,53 @@
+"""The lift-off and fitting pages in headless Chromium: a screenshot that is not blank, and the texts a
+reader needs visible — who was solved for, τ_nf's headroom and the travel in metres on the lift-off page;
+what ends each range, the recommended offset and the metre axis on the fitting page."""
+
+import pytest
+
+from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched  # noqa: E402 — the tests' Chromium, shared
+from wheeliekit.cli import main
+
+
+@pytest.fixture(scope="module")
+def pages(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pages")
+    users = root / "clinic.csv"
+    users.write_text("name,stature,mass\nClient,1.83,82\n")
+    assert main(["liftoff", "--mass", "82", "--stature", "1.83", "--offset", "0.03", "--torque-max", "70",
+                 "--nodes", "40", "--out", str(root / "liftoff")]) == 0
+    assert main(["fitting", "--users", str(users), "--offsets", "-0.05:0.05:5", "--no-curbs",
+                 "--out", str(root / "fitting")]) == 0
+    return root / "liftoff" / "liftoff.html", root / "fitting" / "fitting.html"
+
+
+def _visible(page, text: str) -> bool:
+    return page.get_by_text(text, exact=False).first.is_visible()
+
+
+def test_the_new_fields_are_visible_on_the_rendered_pages(pages):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    liftoff, fitting = pages
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page, errors, requests = open_watched(browser, liftoff)
+        page.wait_for_timeout(300)
+        shot = page.screenshot(full_page=True)
+        assert len(shot) > 20_000  # a drawn page, not a blank one
+        for text in ("82 kg, 1.83 m, shoulder–axle offset +0.03 m", "τ_nf headroom 7.7 N·m",
+                     "travel 2.9", "Bounds, lift-off torque and travel", "torque_headroom", "travel_m",
+                     "time_at_torque_bound_s", "derived"):
+            assert _visible(page, text), text
+        assert not errors and not requests, (errors[:3], requests[:3])
+        page.close()
+        page, errors, requests = open_watched(browser, fitting)
+        page.wait_for_timeout(300)
+        assert len(page.screenshot(full_page=True)) > 20_000
+        for text in ("limited below by the grid's edge", "recommended offset", "limit_low_by", "low_at_grid_edge",
+                     "recommended_offset", "Client: 1.83 m / 82 kg (BMI 24)"):
+            assert _visible(page, text), text
+        axis = page.locator("div[data-chart=plotly] .xtitle").first
+        assert axis.is_visible() and axis.text_content().startswith("shoulder–axle offset [m]")
+        assert page.locator("text=[cm]").count() == 0
+        assert not errors and not requests, (errors[:3], requests[:3])
+        page.close()
+        browser.close()
