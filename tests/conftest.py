@@ -59,6 +59,24 @@ def open_watched(browser, path: Path):
     return page, errors, requests
 
 
+def open_clean(browser, path: Path, min_charts: int = 0):
+    """Open ``path`` (open_watched) and check it rendered whole: at least ``min_charts`` charts,
+    every Plotly chart drawn, every table with rows, no console error, no request off the file
+    system. Returns the page (the caller closes it)."""
+    page, errors, requests = open_watched(browser, path)
+    page.wait_for_timeout(300)
+    charts = page.locator("div[data-chart=plotly]")
+    assert charts.count() >= min_charts, f"{path.name}: {charts.count()} charts"
+    for k in range(charts.count()):
+        assert charts.nth(k).locator(".main-svg").count() > 0, f"{path.name}: chart {k} not drawn"
+    tables = page.locator("table")
+    for k in range(tables.count()):
+        assert tables.nth(k).locator("tbody tr").count() > 0, f"{path.name}: table {k} empty"
+    assert not errors, f"{path.name}: console errors {errors[:3]}"
+    assert not requests, f"{path.name}: network requests {requests[:3]}"
+    return page
+
+
 def readme_first_command() -> str:
     """The README's first command: the first line of its first bash block."""
     block = re.search(r"```bash\n(.*?)\n", (ROOT / "README.md").read_text(encoding="utf-8"))

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched  # noqa: E402 — the tests' Chromium, shared
+from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean  # noqa: E402 — the tests' Chromium, shared
 
 
 @pytest.fixture(scope="module")
@@ -65,17 +65,7 @@ def test_every_page_renders_offline_in_chromium(report):
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for path in pages:
-            page, errors, requests = open_watched(browser, path)
-            page.wait_for_timeout(300)
-            charts = page.locator("div[data-chart=plotly]")
-            for k in range(charts.count()):
-                assert charts.nth(k).locator(".main-svg").count() > 0, f"{path.name}: chart {k} not drawn"
-            tables = page.locator("table")
-            for k in range(tables.count()):
-                assert tables.nth(k).locator("tbody tr").count() > 0, f"{path.name}: table {k} empty"
-            assert not errors, f"{path.name}: console errors {errors[:3]}"
-            assert not requests, f"{path.name}: network requests {requests[:3]}"
-            page.close()
+            open_clean(browser, path).close()
         browser.close()
 
 

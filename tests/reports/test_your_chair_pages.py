@@ -6,7 +6,7 @@ import tomllib
 
 import pytest
 
-from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched  # noqa: E402 — the tests' Chromium, shared
+from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean  # noqa: E402 — the tests' Chromium, shared
 from wheeliekit.cli import main
 from wheeliekit.identify.synthetic import wheelie_trial
 
@@ -33,16 +33,7 @@ def test_the_pages_of_your_own_chair_render_offline(pages):
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for path in pages:
-            page, errors, requests = open_watched(browser, path)
-            page.wait_for_timeout(300)
-            charts = page.locator("div[data-chart=plotly]")
-            assert charts.count() >= 2, path.name
-            for k in range(charts.count()):
-                assert charts.nth(k).locator(".main-svg").count() > 0, f"{path.name}: chart {k} not drawn"
-            tables = page.locator("table")
-            for k in range(tables.count()):
-                assert tables.nth(k).locator("tbody tr").count() > 0, f"{path.name}: table {k} empty"
-            assert not errors and not requests, (path.name, errors[:3], requests[:3])
+            page = open_clean(browser, path, min_charts=2)
             if path.name == "fitting.html":  # the measured σ made the verdicts probabilities
                 assert "Probability that τ_nf is within the motor's limit" in page.content()
             page.close()
