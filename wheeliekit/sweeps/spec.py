@@ -40,7 +40,7 @@ FIRMWARE_OPTIONS_DEFAULTS = {"firmware_ideal": [], "firmware_law": "printed", "f
 class Grid(BaseModel):
     """``num`` evenly spaced values from ``start`` to ``stop`` (both included)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     start: float
     stop: float
     num: int = Field(ge=1, le=100_000)
@@ -57,7 +57,7 @@ class Axis(BaseModel):
     """One swept parameter or task input ``name`` (wheelie: a dotted parameter name such as user.mass;
     balance: a BalanceParams field such as m4): explicit ``values`` or a ``grid``, in its unit."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     name: str
     values: list[float] | None = None
     grid: Grid | None = None
@@ -79,7 +79,7 @@ class Sampling(BaseModel):
     """``n`` samples of parameter or input ``ranges`` (name → (low, high), in its unit) by ``method``:
     random (uniform), lhs (Latin hypercube) or sobol (scrambled), from the generator's ``seed``."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     method: Literal["random", "lhs", "sobol"]
     n: int = Field(ge=1, le=10_000_000)
     seed: int = 0
@@ -98,7 +98,7 @@ class Sampling(BaseModel):
 class LimitSearch(BaseModel):
     """Bisection for the largest stable value of ``name`` in [low, high] to ``tol``."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     name: str
     low: float
     high: float
@@ -116,7 +116,7 @@ class Report(BaseModel):
     ``map`` names the metric the results page's heat map and summary.csv's pivot show (none: the
     first metric that varies over the points, else the first metric)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", use_attribute_docstrings=True)
     map: str | None = None
 
 
@@ -124,7 +124,7 @@ class StudySpec(BaseModel):
     """A whole study (the TOML's [study] table and the tables beside it); ``spec_hash`` identifies it
     in its output folder. Its plant's and task's fields are checked by its Task (``registry.task_of``)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     name: str = Field(min_length=1)
     """The study's name (not empty), recorded in its store."""
     plant: Literal[PLANTS]
