@@ -239,8 +239,8 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     given = o.noise or {}
     sigma = np.array([given.get(c, _scatter_noise(log.columns[c])) for c in channels])
     start_sigma = sigma.copy()
-    p0, D = model.jacobian(params, names, theta0)
-    problem = _problem(model, log.t, u.shape[1], channels, len(names), p0.size, o.substep or model.substep)
+    n_p = len(model.vector(params))
+    problem = _problem(model, log.t, u.shape[1], channels, len(names), n_p, o.substep or model.substep)
     lo, hi = np.array([allowed_range(params, n) for n in names]).T
     span = 1e-6  # keep strictly inside the fields' ranges (z is θ over its scale)
     lbx = np.r_[np.full(len(model.states) * log.t.size, -np.inf), (lo - theta0) / scale + span]
@@ -249,7 +249,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     w0 = np.concatenate([guess.ravel(order="F"), np.zeros(len(names))])
     z_lin, iterations, success, sol = np.zeros(len(names)), 0, False, None
     re_estimated = bool(set(channels) - set(given))
-    for outer in range(o.max_outer):
+    for _ in range(o.max_outer):
         theta_lin = theta0 + scale * z_lin
         p_lin, D = model.jacobian(params, names, theta_lin)
         args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
@@ -297,7 +297,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     result = Identification(model.name, tuple(names), values, se, corr, warnings, dict(zip(channels, sigma)), fit,
                             n_obs, iterations, success)
     if o.bootstrap:
-        result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, params, names, theta0, scale,
+        result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, (p_lin, D * scale), theta0, scale,
                             z_lin, o, lbx, ubx, u)
     return result
 
@@ -386,26 +386,28 @@ def _fit_frame(t, channels, Y, mask, states, model):
     return pd.DataFrame(data)
 
 
-def _bootstrap(result, problem, w, Y, mask, sigma, states, model, params, names, theta0, scale, z_lin, o, lbx, ubx,
+def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation, theta0, scale, z_lin, o, lbx, ubx,
                u):
     """The residual bootstrap: ``o.bootstrap`` data sets fit + each channel's residuals resampled,
-    each solved from the estimate; standard errors and 2.5–97.5 % percentile intervals."""
+    each solved from the estimate with the final ``linearisation`` (P0, Dm) of p; standard errors and
+    2.5–97.5 % percentile intervals."""
     from dataclasses import replace
 
     rng = np.random.default_rng(o.seed)
     channels = list(result.noise)
     fitted = np.vstack([states[model.states.index(c)] for c in channels])
     residual = np.where(mask > 0, Y - fitted, 0.0)
-    p_lin, D = model.jacobian(params, names, theta0 + scale * z_lin)
+    p_lin, Dm = linearisation
+    n_theta = len(result.names)
     draws = []
     for _ in range(o.bootstrap):
         Yb = fitted.copy()
         for i in range(len(channels)):
             pool = residual[i][mask[i] > 0]
             Yb[i] = fitted[i] + rng.choice(pool, size=fitted.shape[1], replace=True)
-        args = problem.pack(Yb, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
+        args = problem.pack(Yb, mask / sigma[:, None], u, p_lin, Dm, z_lin)
         sol = problem.solver(x0=w, p=args, lbg=0, ubg=0, lbx=lbx, ubx=ubx)
-        draws.append(theta0 + scale * np.asarray(sol["x"]).ravel()[-len(names):])
+        draws.append(theta0 + scale * np.asarray(sol["x"]).ravel()[-n_theta:])
     draws = np.array(draws)
     return replace(result, bootstrap_se=draws.std(axis=0, ddof=1), bootstrap_low=np.percentile(draws, 2.5, axis=0),
                    bootstrap_high=np.percentile(draws, 97.5, axis=0))

@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wheeliekit.errors import ConfigError
-from wheeliekit.measure.fits import CentreFit, Estimate, InertiaFit, fit_centre_of_mass, fit_inertia, fit_masses
+from wheeliekit.measure.fits import (CentreFit, Estimate, InertiaFit, fit_centre_of_mass, fit_inertia, fit_masses,
+                                     period)
 from wheeliekit.measure.spec import Measurements
 from wheeliekit.params.presets import preset
 from wheeliekit.params.validation import validated
@@ -96,8 +97,6 @@ def template() -> str:
     g, J_wheel, d = 9.81, 0.140, 0.25
     rows = []
     for m, amp in ((0.930, 15), (0.930, 30), (0.930, 60), (1.852, 15), (1.852, 30)):
-        from wheeliekit.measure.fits import period
-
         T = period(J_wheel + m * d ** 2, m * d, math.radians(amp), g)
         rows.append(f"[[inertia.trials]]\nadded_mass = {m}\nadded_distance = {d}\namplitude_deg = {amp}\n"
                     f"periods = [{T - 0.002:.4f}, {T:.4f}, {T + 0.002:.4f}]\n")

@@ -42,6 +42,12 @@ def read_toml(path: str | Path) -> dict:
         raise ConfigError(f"{path}: TOML syntax error: {exc}") from None
 
 
+def _parameters_only(data: dict) -> dict:
+    """The parsed file without its [uncertainty] and [correlation] tables (a measured file's σ,
+    which wheeliekit.uncertainty reads)."""
+    return {key: value for key, value in data.items() if key not in ("uncertainty", "correlation")}
+
+
 def load_params(path: str | Path) -> WheelieParams:
     """A WheelieParams from the TOML file at ``path`` whose optional ``preset`` key
     names the base set (default DEFAULT_PRESET); its name defaults to the file's stem.
@@ -55,9 +61,7 @@ def load_params(path: str | Path) -> WheelieParams:
         [chair]
         frame_mass = 11.0
     """
-    data = read_toml(path)
-    for table in ("uncertainty", "correlation"):  # a measured file's σ: wheeliekit.uncertainty reads them
-        data.pop(table, None)
+    data = _parameters_only(read_toml(path))
     base_name = data.pop("preset", DEFAULT_PRESET)
     if not isinstance(base_name, str):
         raise ParameterError("preset", base_name, "a preset name", str(path))
@@ -70,12 +74,7 @@ def load_balance_params(path: str | Path):
     """BalanceParams from the TOML file at ``path``: the prototype (Table 4.1) with the file's top-level keys
     (m4 = 95, l4 = 0.4, …) replaced, validated field by field; [uncertainty]/[correlation] tables
     are left to wheeliekit.uncertainty."""
-    from wheeliekit.params.balance import prototype_preset
+    from wheeliekit.params.balance import BalanceParams, prototype_preset
 
-    data = read_toml(path)
-    for table in ("uncertainty", "correlation"):
-        data.pop(table, None)
-    base = prototype_preset().model_dump()
-    from wheeliekit.params.balance import BalanceParams
-
-    return validated(BalanceParams, {**base, **data}, source=str(path))
+    data = _parameters_only(read_toml(path))
+    return validated(BalanceParams, {**prototype_preset().model_dump(), **data}, source=str(path))

@@ -52,13 +52,13 @@ def liftoff_uncertainty(problem, params, result, unc: Uncertainty) -> dict:
     parameter (a bound active at the optimum stays active: an outcome held at it has sd 0)."""
     unc = unc.at(params)
     changes, moved = [], []
-    for name, value, sigma in zip(unc.names, unc.nominal, unc.sigma):
+    for j, (name, value, sigma) in enumerate(zip(unc.names, unc.nominal, unc.sigma)):
         if sigma == 0.0:
             continue
         h = STEP_SHARE * sigma
         changes.append((compose(with_values(params, [name], [value + h])),
                         compose(with_values(params, [name], [value - h])), h))
-        moved.append(unc.names.index(name))
+        moved.append(j)
     out = {k: {"value": float(getattr(result, k)), "sd": 0.0} for k in ("J", "peak_torque", "t_final")}
     if not changes:
         return out
