@@ -132,3 +132,31 @@ def test_a_bad_uncertainty_file_exits_2_and_writes_nothing(tmp_path, capsys, tex
     assert main(["fitting", "--uncertainty", str(spec), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and not out.exists()
+
+
+@pytest.mark.parametrize("table, J_sd, peak_sd, tau_sd", [
+    ({"user.offset": 0.01, "chair.frame_inertia": "10%"}, 182.6, 8.61, 4.23),
+    ({"user.offset": 0.01}, 182.5, 8.61, 4.23),
+    ({"chair.frame_inertia": "10%"}, 6.9, 0.04, 0.00),
+    ({"chair.wheel_inertia": "10%"}, 2.2, 0.08, 0.07),
+    ({"reading.jc_scale": "10%"}, 48.9, 0.30, 0.00),
+])
+def test_the_documented_spreads_of_the_nominal_chair(nominal, table, J_sd, peak_sd, tau_sd):
+    """The table of docs/explanations/uncertainty.md (and the closing numbers): J = 964.3 N²·s,
+    τ_nf = 45.15 N·m, with their first-order standard deviations, to the digits printed there."""
+    problem = LiftoffProblem(LiftoffOptions())
+    result = problem.solve(nominal)
+    unc = uncertainty_from_tables(nominal, {"uncertainty": table}, "docs")
+    spread = liftoff_uncertainty(problem, nominal, result, unc)
+    tau = liftoff_torque_uncertainty(nominal, unc)["tau_liftoff"]
+    assert spread["J"]["value"] == pytest.approx(964.3, abs=0.05) and tau["value"] == pytest.approx(45.15, abs=0.005)
+    assert spread["J"]["sd"] == pytest.approx(J_sd, abs=0.05)
+    assert spread["peak_torque"]["sd"] == pytest.approx(peak_sd, abs=0.005)
+    assert tau["sd"] == pytest.approx(tau_sd, abs=0.005)
+
+
+@pytest.mark.parametrize("name", ["chair.frame_mass", "chair.wheel_mass"])
+def test_a_load_cell_error_of_50_g_moves_the_liftoff_torque_by_less_than_a_tenth(nominal, name):
+    """docs/how-to/measuring-your-chair.md: ±0.05 kg changes τ_nf by < 0.1 N·m (0.057 and 0.048)."""
+    unc = uncertainty_from_tables(nominal, {"uncertainty": {name: 0.05}}, "docs")
+    assert 0.0 < liftoff_torque_uncertainty(nominal, unc)["tau_liftoff"]["sd"] < 0.1
