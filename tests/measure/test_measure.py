@@ -77,6 +77,9 @@ def test_the_finite_amplitude_fit_recovers_the_inertia_that_eq_56_overstates():
     J_p = 0.140 + 0.930 * 0.25 ** 2
     assert fit.small_angle[3] == pytest.approx(J_p * ratio - 0.930 * 0.25 ** 2, rel=1e-6)
     assert small_angle_inertia(fit.measured[0], 0.930, 0.25, G) == pytest.approx(fit.small_angle[0], rel=1e-12)
+    # the how-to's figures: eq 56 reads J_p 0.9 % high at 15° and 39 % high at 90°
+    excess = (fit.small_angle + 0.930 * 0.25 ** 2) / J_p - 1.0
+    assert excess[0] == pytest.approx(0.0086, abs=0.0005) and excess[3] == pytest.approx(0.393, abs=0.001)
 
 
 def test_the_inertia_sigma_matches_noisy_repeats():
