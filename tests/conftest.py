@@ -1,3 +1,6 @@
+import html as html_module
+import importlib.metadata
+import json
 import os
 import re
 import shutil
@@ -9,6 +12,11 @@ from pathlib import Path
 
 import pytest
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
 # The optimal-control problems evaluate their kernels as CasADi SX in the tests: each problem
 # structure the suite builds (dozens of meshes) would otherwise be compiled once, for nothing the
 # results show (the native kernels give the same iterates: tests/ocp/test_staged.py checks them).
@@ -17,6 +25,44 @@ os.environ.setdefault("WHEELIEKIT_NATIVE_OCP", "0")
 from wheeliekit.models import compose  # noqa: E402
 from wheeliekit.ocp import solve_liftoff  # noqa: E402
 from wheeliekit.params import preset  # noqa: E402
+
+
+def declared_dependencies() -> dict[str, list[str]]:
+    """The names of the runtime and test dependencies pyproject.toml declares, markers applied
+    (tomli only below Python 3.11): {"runtime": [...], "test": [...]}."""
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    groups = {"runtime": project["dependencies"], "test": project["optional-dependencies"]["test"]}
+    return {group: [r.name for r in map(Requirement, texts) if r.marker is None or r.marker.evaluate()]
+            for group, texts in groups.items()}
+
+
+def dependency_versions() -> str:
+    """One line naming the Python and the installed version of every declared dependency, so that
+    a red run names what it ran on."""
+    def version(name):
+        try:
+            return importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            return "(not installed)"
+
+    parts = [f"Python {sys.version.split()[0]}"]
+    parts += [f"{group}: " + ", ".join(f"{name} {version(name)}" for name in names)
+              for group, names in declared_dependencies().items()]
+    return "versions: " + "; ".join(parts)
+
+
+def pytest_sessionstart(session):
+    """Print the dependency versions first, whatever the verbosity (``-q`` hides pytest's header)."""
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        reporter.write_line(dependency_versions())
+
+
+def pytest_terminal_summary(terminalreporter):
+    """And last, beside the counts, where a red run is read."""
+    terminalreporter.write_line(dependency_versions())
 
 
 @pytest.fixture(scope="session")
@@ -75,6 +121,54 @@ def open_clean(browser, path: Path, min_charts: int = 0):
     assert not errors, f"{path.name}: console errors {errors[:3]}"
     assert not requests, f"{path.name}: network requests {requests[:3]}"
     return page
+
+
+_SPEC = re.compile(r'<script type="application/json" id="[^"]*-spec">(.*?)</script>', re.S)
+_HIDDEN = re.compile(r"<(script|style)\b.*?</\1>", re.S | re.I)
+
+
+def page_figures(page_html: str) -> list[dict]:
+    """The Plotly figures of a rendered page, decoded from their JSON blocks: what the browser draws.
+    A figure's text is read here, never as a substring of the serialised page (a serialiser may
+    escape any character, as plotly 7's JSON engine escapes every non-ASCII one)."""
+    return [json.loads(block) for block in _SPEC.findall(page_html)]
+
+
+def figure_labels(figure: dict) -> set[str]:
+    """Every label a reader sees on a decoded figure: the title, axis and colour-bar titles,
+    the legend's title, annotations and trace names (the template's strings excluded)."""
+    labels: set[str] = set()
+
+    def walk(node, key=""):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                if k != "template":
+                    walk(v, k)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v, key)
+        elif isinstance(node, str) and key in ("text", "name", "title"):
+            labels.add(node)
+
+    walk(figure.get("layout", {}))
+    for trace in figure.get("data", []):
+        walk({k: trace[k] for k in ("name", "colorbar", "title") if k in trace})
+    return labels
+
+
+def axis_titles(figure: dict) -> set[str]:
+    """The titles of a decoded figure's x and y axes (every subplot's)."""
+    layout = figure.get("layout", {})
+    return {axis["title"]["text"] for name, axis in layout.items()
+            if re.fullmatch(r"[xy]axis\d*", name) and isinstance(axis.get("title"), dict)
+            and "text" in axis["title"]}
+
+
+def visible_text(page_html: str) -> str:
+    """A page's text as a reader sees it: scripts and styles dropped, tags removed, entities
+    decoded, runs of white space made one space."""
+    text = re.sub(r"<[^>]+>", " ", _HIDDEN.sub(" ", page_html))
+    return re.sub(r"\s+", " ", html_module.unescape(text))
 
 
 def readme_first_command() -> str:

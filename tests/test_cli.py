@@ -3,7 +3,7 @@ import re
 
 import pytest
 
-from conftest import report
+from conftest import page_figures, report, visible_text
 from wheeliekit.cli import main
 
 LIFTOFF_KEYS = {"J", "peak_torque", "t_final", "phi0", "rise_time", "wheel_angle_final", "status",
@@ -197,8 +197,8 @@ def test_liftoff_params_file_is_named_in_the_title(tmp_path, capsys):
     f.write_text("[user]\nmass = 60\n")
     code, out, _ = run(capsys, "liftoff", "--params", str(f), "--nodes", "40", "--out", str(tmp_path / "o"))
     assert code == 0 and "Lift-off, client.toml: 60 kg, 1.75 m" in out
-    html = (tmp_path / "o" / "liftoff.html").read_text()
-    assert "params file client.toml" in html
+    html = (tmp_path / "o" / "liftoff.html").read_text(encoding="utf-8")
+    assert "params file client.toml" in visible_text(html)
 
 # -- the trunk model ------------------------------------------------------------------------------
 
@@ -210,9 +210,10 @@ def test_liftoff_trunk_json_adds_the_trunk_fields(tmp_path, capsys):
     assert {"peak_hip_torque", "trunk_start_s", "psi_range_used", "psi_range_allowed"} <= payload.keys()
     assert payload["psi_range_allowed"] == [0.0, 0.52] and payload["peak_hip_torque"] <= 50 + 1e-6
     assert payload["J"] < payload["locked"]["J"] and payload["limits"]["hip_torque_max"] == 50
-    html = (tmp_path / "liftoff.html").read_text()
-    assert (tmp_path / "trajectory.csv").exists() and '"chair"' in html and "press play" in html
-    assert "Computed for this user and chair" in html and "user.stature" in html
+    html = (tmp_path / "liftoff.html").read_text(encoding="utf-8")
+    text = visible_text(html)
+    assert (tmp_path / "trajectory.csv").exists() and _draws_the_chair(html) and "press play" in text
+    assert "Computed for this user and chair" in text and "user.stature" in text
 
 
 def test_liftoff_trunk_reports_the_users_effort_within_the_rate_bound(tmp_path, capsys):
@@ -224,8 +225,8 @@ def test_liftoff_trunk_reports_the_users_effort_within_the_rate_bound(tmp_path, 
     assert bound == 250.0 and payload["peak_hip_rate"] <= bound * (1 + 1e-6)
     assert payload["J_hip"] > 0 and payload["hip_work"] > 0 and payload["hip_jump_at_liftoff"] < 1e-6
     assert {"delta_E", "motor_work", "hip_work", "backrest_work", "residual"} <= payload["energy"].keys()
-    html = (tmp_path / "liftoff.html").read_text()
-    assert "hip work" in html and "|dτ_h/dt| ≤ 250 N·m/s" in html
+    text = visible_text((tmp_path / "liftoff.html").read_text(encoding="utf-8"))
+    assert "hip work" in text and "|dτ_h/dt| ≤ 250 N·m/s" in text
 
 
 def test_liftoff_trunk_range_of_one_angle_is_the_rigid_liftoff(tmp_path, capsys):
@@ -252,7 +253,12 @@ def test_liftoff_rigid_stays_todays_and_draws_the_chair(tmp_path, capsys):
     code, out, _ = run(capsys, "liftoff", "--nodes", "30", "--json", "--out", str(tmp_path))
     payload = json.loads(out)
     assert code == 0 and set(payload["params"]) == COEFFICIENTS and "peak_hip_torque" not in payload
-    assert '"chair"' in (tmp_path / "liftoff.html").read_text()
+    assert _draws_the_chair((tmp_path / "liftoff.html").read_text(encoding="utf-8"))
+
+
+def _draws_the_chair(html: str) -> bool:
+    """Whether one of the page's figures carries the chair's drawing (the animation's frames)."""
+    return any("chair" in figure["layout"].get("meta", {}) for figure in page_figures(html))
 
 
 @pytest.mark.parametrize("args, message", [

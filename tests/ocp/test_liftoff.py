@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from conftest import report
+from conftest import report, visible_text
 from wheeliekit.ocp import LiftoffProblem, solve_liftoff
 from wheeliekit.ocp.convergence import mesh_convergence
 from wheeliekit.reports.verdicts import TOLERANCES  # the reproduction table's, too
@@ -117,8 +117,8 @@ def test_failed_solve_reports_no_solution_but_keeps_the_last_iterate(nominal, tm
     (tmp_path / "trajectory.csv").write_text("stale\n")  # an earlier run's solution
     files = write_liftoff(r, tmp_path)
     assert set(files) == {"last_iterate_csv", "html"} and not (tmp_path / "trajectory.csv").exists()
-    html = (tmp_path / "liftoff.html").read_text()
-    assert "the solve failed" in html and "last iterate" in html and "Beside the paper" not in html
+    text = visible_text((tmp_path / "liftoff.html").read_text(encoding="utf-8"))
+    assert "the solve failed" in text and "last iterate" in text and "Beside the paper" not in text
 
 
 def test_time_at_bound_counts_the_intervals_on_the_bound():

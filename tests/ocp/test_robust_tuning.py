@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import page_figures, visible_text
 
 from wheeliekit.cli import main
 from wheeliekit.control.wheelie import PAPER_K
@@ -86,8 +87,9 @@ def test_tune_users_json_fields_and_the_regret_page(capsys, tmp_path):
     assert all(r["users"] == 20 and 0 <= r["success"] <= 20 for r in rows)
     assert set(payload["sensor"]["tolerated_offset"]) == {"paper", "tuned", "robust"}
     assert len(payload["sensor"]["runs"]) == 3 * 12 * 3
-    html = (tmp_path / "page" / "robust_tuning.html").read_text()
-    assert "heatmap" in html and "Regret [%]" in html and "φ-sensor offset runs" in html
+    html = (tmp_path / "page" / "robust_tuning.html").read_text(encoding="utf-8")
+    assert any(trace["type"] == "heatmap" for figure in page_figures(html) for trace in figure["data"])
+    assert "Regret [%]" in visible_text(html) and "φ-sensor offset runs" in visible_text(html)
     assert len((tmp_path / "page" / "scenarios.csv").read_text().splitlines()) == 1 + 4
 
 

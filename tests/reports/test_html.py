@@ -3,6 +3,7 @@ import re
 import pandas as pd
 import plotly.graph_objects as go
 import pytest
+from conftest import page_figures, visible_text
 
 from wheeliekit.reports.html import Page, dumps, header_unit, report_folder
 
@@ -59,7 +60,7 @@ def test_headers_show_real_units_only_and_parameters_are_rounded():
                            {"published": ("(unit)", "printed value"), "tau": ("N·m", "torque")})
     page.parameters("coefficients", {"a": 0.1 + 0.2, "K": [-346.42000000000002, 1 / 3]})
     html = page.render()
-    assert "[(" not in html and "tau [N·m]" in html
+    assert "[(" not in visible_text(html) and "tau [N·m]" in visible_text(html)
     assert "0.30000000000000004" not in html and "0.3</td>" in html and "[-346.42, 0.333333]" in html
 
 
@@ -79,16 +80,17 @@ def test_a_custom_users_liftoff_page_states_the_user_and_skips_the_paper(nominal
     from wheeliekit.ocp import solve_liftoff
     from wheeliekit.reports.liftoff_pages import liftoff_page
 
-    html = liftoff_page(nominal_liftoff, drawing=compose_trunk(nominal).points, params=nominal).render()
-    assert "agile2009-nominal: 75 kg, 1.75 m" in html and "Beside the paper (§5.2)" in html
-    assert "upper-bound" in html  # 'less than a second' is a bound
+    text = visible_text(liftoff_page(nominal_liftoff, drawing=compose_trunk(nominal).points, params=nominal).render())
+    assert "agile2009-nominal: 75 kg, 1.75 m" in text and "Beside the paper (§5.2)" in text
+    assert "upper-bound" in text  # 'less than a second' is a bound
     me = nominal.replace(**{"user.mass": 95.0, "user.offset": 0.04})
     html = liftoff_page(solve_liftoff(me, {"torque_max": 80.0}), drawing=compose_trunk(me).points, params=me).render()
-    assert "your user and chair (based on agile2009-nominal): 95 kg, 1.75 m, shoulder–axle offset +0.04 m" in html
-    assert "Beside the paper (§5.2)" not in html and "Not compared" in html
-    assert "Computed for this user and chair" in html and "user.mass" in html
-    assert "Bounds, lift-off torque and travel" in html and "travel_m" in html and "τ_nf headroom" in html
-    assert html.count('data-chart="plotly"') == 2 and "Fig. 4" in html
+    text = visible_text(html)
+    assert "your user and chair (based on agile2009-nominal): 95 kg, 1.75 m, shoulder–axle offset +0.04 m" in text
+    assert "Beside the paper (§5.2)" not in text and "Not compared" in text
+    assert "Computed for this user and chair" in text and "user.mass" in text
+    assert "Bounds, lift-off torque and travel" in text and "travel_m" in text and "τ_nf headroom" in text
+    assert len(page_figures(html)) == html.count('data-chart="plotly"') == 2 and "Fig. 4" in text
 
 
 def test_the_user_table_says_what_was_given_and_what_was_derived(nominal):

@@ -6,6 +6,7 @@ import pandas as pd
 import re
 
 import pytest
+from conftest import visible_text
 
 from wheeliekit.reports.reproduce import EXPLANATIONS, PLANT_DESCRIPTIONS, _row, _table_row, calibrated
 from wheeliekit.reports.reproduction_index import index_page, ordered, summary
@@ -99,4 +100,4 @@ def test_index_opens_with_the_summary_and_links():
     links, counts = html.index('href="liftoff/liftoff.html"'), html.index("Summary: rows per seed")
     largest, full = html.index("The five largest differences"), html.index("Reproduction table (grouped")
     assert links < counts < largest < full
-    assert "difference_pct [%]" in html and "data-filter-table" in html and "[(" not in html
+    assert "difference_pct [%]" in visible_text(html) and "data-filter-table" in html and "[(" not in html

@@ -5,6 +5,7 @@ import math
 
 import pandas as pd
 import pytest
+from conftest import visible_text
 
 from wheeliekit.control.balance_designs import plant_params
 from wheeliekit.robustness.balance_limits import search_ranges, shown, thesis_layout
@@ -68,9 +69,9 @@ def test_a_search_bound_is_censored_in_csv_and_shown_as_a_bound(freerun_smc):
     cells = summary["freerun-2 certified"].tolist()
     print(cells)
     assert all(isinstance(c, str) and c.startswith("≥ ") and c.endswith(" (search bound)") for c in cells)
-    html = (freerun_smc / "results.html").read_text(encoding="utf-8")
-    assert html.count("(search bound)") >= 2 * len(frame)  # the layout and the results table
-    assert "Search ranges" in html and "certified_by: the codes" in html
+    text = visible_text((freerun_smc / "results.html").read_text(encoding="utf-8"))
+    assert text.count("(search bound)") >= 2 * len(frame)  # the layout and the results table
+    assert "Search ranges" in text and "certified_by: the codes" in text
 
 
 def test_every_censored_value_of_a_layout_is_text():

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import page_figures, visible_text
 
 from wheeliekit.cli import main
 from wheeliekit.errors import ConfigError
@@ -51,10 +52,16 @@ def test_a_range_at_the_grid_edge_says_so(nominal):
 
 def test_the_page_is_in_metres_and_says_what_ends_each_range(wide):
     html = fitting_page(wide).render()
-    assert "shoulder–axle offset [m]" in html and "[cm]" not in html
-    assert "limit_low_by" in html and "recommended_offset" in html and "limited below by margin" in html
-    assert "Anna: 1.60 m / 51 kg (BMI 20)" in html
-    assert "user: stature \\u002f mass (BMI)" in html  # the charts' JSON escapes '/'
+    figures = page_figures(html)
+    assert figures, "the page draws its heat maps"
+    for figure in figures:
+        x_title, y_title = figure["layout"]["xaxis"]["title"]["text"], figure["layout"]["yaxis"]["title"]["text"]
+        assert x_title.startswith("shoulder–axle offset [m]") and "[cm]" not in x_title
+        assert y_title == "user: stature / mass (BMI)"
+        assert "Anna: 1.60 m / 51 kg (BMI 20)" in figure["data"][0]["y"]
+    text = visible_text(html)
+    assert "limit_low_by" in text and "recommended_offset" in text and "limited below by margin" in text
+    assert "Anna: 1.60 m / 51 kg (BMI 20)" in text and "[cm]" not in text
 
 
 def test_read_users_reads_mass_or_bmi_and_a_name(tmp_path):

@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from conftest import visible_text
 
 from wheeliekit.cli import main
 from wheeliekit.models.stability import static_stability
@@ -50,8 +51,8 @@ def test_to_dict_and_pages_carry_the_new_columns(tables, tmp_path):
     files = write_fitting(strict, tmp_path)
     header = open(files["fitting_csv"]).readline()
     assert "rear_stability_deg" in header and "stability_ok" in header
-    html = open(files["html"], encoding="utf-8").read()
-    assert "rear_stability_deg" in html and "minimum rearward tipping angle 10°" in html
+    text = visible_text(open(files["html"], encoding="utf-8").read())
+    assert "rear_stability_deg" in text and "minimum rearward tipping angle 10°" in text
 
 
 def run(capsys, *args):

@@ -1,6 +1,7 @@
 import re
 
 import pandas as pd
+from conftest import visible_text
 
 from wheeliekit.models import compose
 from wheeliekit.params import preset
@@ -51,8 +52,8 @@ def test_liftoff_study_keeps_point_status_and_names_solver_fields(tmp_path):
     assert (failed["solver_status"] != "Solve_Succeeded").all() and failed["J"].isna().all()
     assert frame.loc[frame["solver_success"].astype(bool), "J"].gt(0).all()
 
-    html = (out / "results.html").read_text()
-    counts = re.search(r"(\d+) points stored, (\d+) done, (\d+) failed", html)
+    text = visible_text((out / "results.html").read_text(encoding="utf-8"))
+    counts = re.search(r"(\d+) points stored, (\d+) done, (\d+) failed", text)
     assert counts and tuple(map(int, counts.groups())) == (status["total"], status["done"], status["failed"])
 
     dictionary = pd.read_csv(out / "results.columns.csv").set_index("name")

@@ -6,6 +6,7 @@ import tomllib
 
 import pandas as pd
 import pytest
+from conftest import visible_text
 from pydantic import ValidationError
 
 from wheeliekit.cli import main
@@ -49,7 +50,7 @@ def test_the_map_is_the_first_metric_that_varies_unless_the_spec_or_map_names_on
     assert frame["final_theta3"].nunique() > 1
     export_study(out)
     assert _summary_metric(out) == {"final_theta3"}
-    page = (out / "results.html").read_text(encoding="utf-8")
+    page = visible_text((out / "results.html").read_text(encoding="utf-8"))
     assert "final_theta3 over m4 × l4 (heat map)" in page
 
     assert main(["sweep", "export", str(out), "--map", "stable"]) == 0
@@ -147,6 +148,6 @@ def test_the_results_page_explains_the_studys_controllers(tmp_path):
     out = tmp_path / "out"
     run_study(load_spec(spec_file), out, workers=1)
     export_study(out)
-    page = (out / "results.html").read_text(encoding="utf-8")
+    page = visible_text((out / "results.html").read_text(encoding="utf-8"))
     assert "Controllers" in page and "PI state feedback placing" in page and "LQR with integral action" in page
     assert "sliding-mode control" not in page  # smc: not a controller of this study

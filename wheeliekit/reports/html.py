@@ -114,8 +114,10 @@ _LONG_FLOAT = re.compile(r'(?<![\w".])-?\d+\.\d{7,}(?:[eE][-+]?\d+)?(?![\w".])')
 
 def _spec(figure) -> str:
     """A figure's JSON, its long numbers to 7 significant digits (what a screen can show; pages
-    stay small), and inert inside <script>: no closing tag can end the block early."""
-    spec = pio.to_json(figure, validate=True)
+    stay small), and inert inside <script>: no closing tag can end the block early. Plotly's own
+    ``json`` engine, never ``auto``: the page's bytes then do not depend on whether orjson happens
+    to be installed (that engine writes non-ASCII as ``\\uXXXX`` escapes, which the browser decodes)."""
+    spec = pio.to_json(figure, validate=True, engine="json")
     spec = _LONG_FLOAT.sub(lambda m: format(float(m.group(0)), ".7g"), spec)
     return spec.replace("</", "<\\/")
 
