@@ -27,9 +27,12 @@ def _body(nominal, slope, **chair):
 
 def test_level_ground_gives_the_recorded_numbers_bit_for_bit(nominal):
     """tests/models/data/level_ground_reference.json was recorded (repr of each float) by the code
-    before the slope entered the models: the lift-off torque and six family cases on both engines
-    must come out identical, not merely close; the two lift-off OCPs to 1e-12 (their NLPs have since
-    been assembled block by block, ocp/staged.py: the same derivatives summed in another order)."""
+    before the slope entered the models: the closed-form lift-off torque must come out identical, not
+    merely close; the two lift-off OCPs to 1e-12 (their NLPs have since been assembled block by block,
+    ocp/staged.py: the same derivatives summed in another order); six family cases on both engines to
+    1e-10 relative, every flag and count exactly. The simulated values sit on SciPy's DOP853 and on
+    compiled kernels, whose last digits move with upstream releases (by at most 8e-12 relative with
+    the releases of December 2026); a slope term left on level ground would move them by far more."""
     from wheeliekit.control.wheelie import paper_gains
     from wheeliekit.models.liftoff_torque import liftoff_torque
     from wheeliekit.ocp.liftoff import LiftoffProblem
@@ -54,7 +57,11 @@ def test_level_ground_gives_the_recorded_numbers_bit_for_bit(nominal):
     for engine in ("batch", "exact"):
         summary = run_cases(cases, paper_gains(), seed000_scenario(), engine=engine).summary
         for column, values in LEVEL[f"family_{engine}"].items():
-            assert [repr(v) for v in summary[column]] == values, (engine, column)
+            for value, recorded in zip(summary[column], values, strict=True):
+                if isinstance(value, (float, np.floating)) and not isinstance(value, bool):
+                    assert value == pytest.approx(float(recorded), rel=1e-10, abs=1e-14, nan_ok=True), (engine, column)
+                else:
+                    assert repr(value) == recorded, (engine, column)
 
 
 def _world_frame_accelerations(b, x, tau):
