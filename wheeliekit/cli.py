@@ -1286,8 +1286,12 @@ def fitting(
     torque_max: float = typer.Option(60.0, "--torque-max", help="motor torque limit at the wheels [N·m]"),
     margin: float = typer.Option(0.05, "--margin", help="required static rearward margin [m]"),
     min_rear_stability: Optional[float] = typer.Option(
-        None, "--min-rear-stability", help="also require a rearward tipping angle of at least this [°] "
-        "(platform facing up-slope, brakes on; see `wheeliekit stability`)"),
+        None, "--min-rear-stability", help="the rearward tipping angle required [°] (platform facing up-slope, "
+        "brakes on; see `wheeliekit stability`); default: the steepest slope asked for (--ramp, else a 1:12 "
+        "ramp, 4.76°) plus --tipping-margin"),
+    tipping_margin: Optional[float] = typer.Option(
+        None, "--tipping-margin", help="reserve [°] of the default required rearward tipping angle above the "
+        "steepest slope (default 1°; not with --min-rear-stability)"),
     ramp: Optional[float] = typer.Option(
         None, "--ramp", help="also require the wheelie to hold a ramp of this slope [°] up and down (the "
         "paper's gains within --torque-max, 0.5 m/s; see `simulate wheelie --scenario ramp`)"),
@@ -1326,7 +1330,7 @@ def fitting(
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.reports.fitting_pages import write_fitting
     from wheeliekit.reports.trunk_pages import write_trunk_fitting
-    from wheeliekit.robustness.fitting import fitting_table
+    from wheeliekit.robustness.fitting import TIPPING_MARGIN_DEG, fitting_table
     from wheeliekit.robustness.trunk_fitting import trunk_design_table
 
     grid = _offset_grid(offsets)
@@ -1347,6 +1351,10 @@ def fitting(
     if min_rear_stability is not None and not -90.0 < min_rear_stability < 90.0:
         raise ConfigError(f"--min-rear-stability = {min_rear_stability} is not allowed; expected an angle "
                           "in (-90, 90) °")
+    if tipping_margin is not None and not 0.0 <= tipping_margin <= 30.0:
+        raise ConfigError(f"--tipping-margin = {tipping_margin} is not allowed; expected an angle in [0, 30] °")
+    if min_rear_stability is not None and tipping_margin is not None:
+        raise ConfigError("--tipping-margin sets the default required tipping angle: not with --min-rear-stability")
     if ramp is not None and not 0.0 <= ramp < 34.0:
         raise ConfigError(f"--ramp = {ramp} is not allowed; expected a slope in [0, 34) °")
     if curb is not None and not 0.0 <= curb <= 0.25:
@@ -1385,7 +1393,8 @@ def fitting(
                               progress=lambda i, n: bar.update(task, users=f"user {i}/{n}"),
                               offset_progress=lambda k, n: bar.update(task, completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
-                              min_curb=curb, approach_distance=approach_distance)
+                              min_curb=curb, approach_distance=approach_distance,
+                              tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin)
     if unc is not None:
         from dataclasses import replace
 

@@ -15,7 +15,7 @@ def pages(tmp_path_factory):
     users.write_text("name,stature,mass\nClient,1.83,82\n")
     assert main(["liftoff", "--mass", "82", "--stature", "1.83", "--offset", "0.03", "--torque-max", "70",
                  "--nodes", "40", "--out", str(root / "liftoff")]) == 0
-    assert main(["fitting", "--users", str(users), "--offsets", "-0.05:0.05:5", "--no-curbs",
+    assert main(["fitting", "--users", str(users), "--offsets", "-0.02:0.06:5", "--no-curbs",
                  "--out", str(root / "fitting")]) == 0
     return root / "liftoff" / "liftoff.html", root / "fitting" / "fitting.html"
 
@@ -50,4 +50,26 @@ def test_the_new_fields_are_visible_on_the_rendered_pages(pages):
         assert page.locator("text=[cm]").count() == 0
         assert not errors and not requests, (errors[:3], requests[:3])
         page.close()
+        browser.close()
+
+
+def test_the_fitting_row_table_is_readable_in_a_1280_px_window(pages):
+    """Every key column of the every-row table is in view without scrolling sideways, and no header or
+    user label wraps: each row is one line high (the full table is fitting.csv)."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    _, fitting = pages
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto(fitting.as_uri(), wait_until="load")
+        table = page.locator("table.one-line").last
+        sizes = table.evaluate("""t => ({table: t.getBoundingClientRect().width,
+            box: t.parentElement.clientWidth, window: window.innerWidth,
+            headers: [...t.querySelectorAll('th')].map(h => h.textContent),
+            heights: [...t.querySelectorAll('th, tbody tr')].map(e => e.getBoundingClientRect().height),
+            line: parseFloat(getComputedStyle(t.querySelector('td')).lineHeight) || 20})""")
+        print(sizes["headers"], f"table {sizes['table']:.0f} px in a {sizes['box']} px box")
+        assert sizes["headers"][:4] == ["user", "offset [m]", "ok", "fails"]
+        assert sizes["table"] <= sizes["box"] <= sizes["window"]
+        assert max(sizes["heights"]) < 2 * sizes["line"], max(sizes["heights"])
         browser.close()

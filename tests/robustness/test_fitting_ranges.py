@@ -10,7 +10,7 @@ from conftest import page_figures, visible_text
 
 from wheeliekit.cli import main
 from wheeliekit.errors import ConfigError
-from wheeliekit.reports.fitting_pages import fitting_page
+from wheeliekit.reports.fitting_pages import fitting_page, range_sentences
 from wheeliekit.robustness.fitting import CRITERION_NAMES, GRID_EDGE, RANGE_COLUMNS, fitting_table, read_users
 
 WIDE = np.round(np.linspace(-0.15, 0.10, 11), 6)
@@ -32,7 +32,8 @@ def test_each_side_of_the_range_names_the_criterion_that_ends_it(wide):
         assert not r.low_at_grid_edge and not r.high_at_grid_edge
         failing = {name for c, name in CRITERION_NAMES.items() if c in rows and pd.notna(below[c]) and not below[c]}
         assert set(r.limit_low_by.split("+")) == failing
-        assert "margin" in r.limit_low_by.split("+") and r.limit_high_by == "motor"
+        # below: the chair tips back at rest on a 1:12 ramp before its margin runs out; above: the motor
+        assert "tipping" in r.limit_low_by.split("+") and r.limit_high_by == "motor"
         assert not below["ok"] and not above["ok"]
         ok = rows.loc[rows["ok"], "offset"].to_numpy()
         middle = (r.offset_min + r.offset_max) / 2
@@ -43,11 +44,22 @@ def test_each_side_of_the_range_names_the_criterion_that_ends_it(wide):
 
 
 def test_a_range_at_the_grid_edge_says_so(nominal):
-    t = fitting_table(nominal, [(1.83, 82.0)], 60.0, 0.05, [-0.05, -0.025, 0.0, 0.025], curbs=False)
+    t = fitting_table(nominal, [(1.83, 82.0)], 60.0, 0.05, [-0.02, 0.0, 0.02, 0.04], curbs=False)
     r = t.ranges.iloc[0]
-    assert r["offset_min"] == -0.05 and r["low_at_grid_edge"] and r["limit_low_by"] == GRID_EDGE
+    assert r["offset_min"] == -0.02 and r["low_at_grid_edge"] and r["limit_low_by"] == GRID_EDGE
     assert not r["high_at_grid_edge"] and r["limit_high_by"] == "motor"
-    assert r["recommended_offset"] == -0.025  # middle −0.025 of −0.05…0.0
+    assert r["recommended_offset"] == 0.0 and r["tolerance_m"] == pytest.approx(0.04)  # −0.02…+0.02
+
+
+def test_a_range_of_one_offset_says_it_has_no_tolerance(nominal):
+    t = fitting_table(nominal, [(1.83, 110.0, "Ben")], 60.0, 0.05, [-0.04, -0.01, 0.02], curbs=False)
+    r = t.ranges.iloc[0]
+    assert r["n_ok"] == 1 and r["offset_min"] == r["offset_max"] == -0.01 and r["tolerance_m"] == 0.0
+    assert (r["limit_low_by"], r["limit_high_by"]) == ("tipping", "motor")
+    sentence = range_sentences(t.ranges)[0]
+    print(sentence)
+    assert sentence.startswith("Ben: 1.83 m / 110 kg (BMI 33): only -0.010 m fits — no tolerance")
+    assert "no tolerance" in visible_text(fitting_page(t).render())
 
 
 def test_the_page_is_in_metres_and_says_what_ends_each_range(wide):
@@ -60,7 +72,7 @@ def test_the_page_is_in_metres_and_says_what_ends_each_range(wide):
         assert y_title == "user: stature / mass (BMI)"
         assert "Anna: 1.60 m / 51 kg (BMI 20)" in figure["data"][0]["y"]
     text = visible_text(html)
-    assert "limit_low_by" in text and "recommended_offset" in text and "limited below by margin" in text
+    assert "limit_low_by" in text and "recommended_offset" in text and "limited below by tipping" in text
     assert "Anna: 1.60 m / 51 kg (BMI 20)" in text and "[cm]" not in text
 
 
@@ -93,7 +105,7 @@ def test_read_users_refuses_a_bad_file_with_one_message(tmp_path, text, message)
 def test_cli_users_file(tmp_path, capsys):
     f = tmp_path / "clinic.csv"
     f.write_text("name,stature,mass\nBert,1.83,82\n")
-    code = main(["fitting", "--users", str(f), "--offsets", "-0.05:0.0:3", "--no-curbs", "--json",
+    code = main(["fitting", "--users", str(f), "--offsets", "-0.02:0.0:3", "--no-curbs", "--json",
                  "--out", str(tmp_path / "o")])
     payload = json.loads(capsys.readouterr().out)
     assert code == 0 and payload["ranges"][0]["user"] == "Bert: 1.83 m / 82 kg (BMI 24)"

@@ -1,6 +1,8 @@
-"""The fitting table's static tipping angles and the optional minimum rearward tipping angle."""
+"""The fitting table's static tipping angles and its rearward tipping criterion: by default the
+steepest slope asked for (a 1:12 ramp unless --ramp) plus a 1° margin, or a minimum given."""
 
 import json
+import math
 
 import pytest
 from conftest import visible_text
@@ -8,7 +10,7 @@ from conftest import visible_text
 from wheeliekit.cli import main
 from wheeliekit.models.stability import static_stability
 from wheeliekit.reports.fitting_pages import write_fitting
-from wheeliekit.robustness.fitting import FITTING_COLUMNS, fitting_table
+from wheeliekit.robustness.fitting import FITTING_COLUMNS, fitting_table, required_rear_stability
 
 OFFSETS = [0.0, 0.05]
 
@@ -26,10 +28,46 @@ def test_each_row_carries_the_tipping_angles_at_its_offset(nominal, tables):
         s = static_stability(nominal.replace(**{"user.offset": row["offset"]}))
         assert row["rear_stability_deg"] == pytest.approx(s.rear_tip_deg, rel=1e-12)
         assert row["forward_stability_deg"] == pytest.approx(s.forward_tip_deg, rel=1e-12)
-    assert "stability_ok" not in plain.frame
     assert set(plain.frame.columns) <= set(FITTING_COLUMNS)
     assert list(plain.frame["ok"]) == list(plain.frame["torque_ok"] & plain.frame["ocp_feasible"]
-                                           & plain.frame["margin_ok"])
+                                           & plain.frame["margin_ok"] & plain.frame["stability_ok"])
+
+
+def test_by_default_a_chair_must_not_tip_back_on_a_1_in_12_ramp_with_a_degree_to_spare(tables):
+    plain, _ = tables
+    one_in_twelve = math.degrees(math.atan(1 / 12))  # 4.764°
+    print(f"default required rearward tipping angle: ours {plain.min_rear_stability:.4f}°, "
+          f"a 1:12 ramp {one_in_twelve:.4f}° + 1°")
+    assert plain.min_rear_stability == pytest.approx(one_in_twelve + 1.0, abs=1e-12)
+    assert plain.rear_stability_basis == "a 1:12 ramp (4.76°) + 1° margin"
+    assert required_rear_stability(4.8, 2.0) == pytest.approx(6.8)  # a required ramp replaces the 1:12 slope
+    assert list(plain.frame["stability_ok"]) == list(plain.frame["rear_stability_deg"] >= plain.min_rear_stability)
+
+
+def test_the_defaults_refuse_an_offset_that_tips_back_at_rest_on_a_ramp(nominal, tmp_path, capsys):
+    """The nominal user at −0.05 m tips backward at 4.73°, below a 1:12 ramp (4.76°): within the 60 N·m
+    motor, feasible and with its 0.057 m margin, it is still not a fitting."""
+    code, out, _ = run(capsys, "fitting", "--offsets", "-0.05:-0.03:3", "--no-curbs", "--json", "--out", tmp_path / "f")
+    payload = json.loads(out)
+    rows = payload["rows"]
+    assert code == 0 and [round(r["rear_stability_deg"], 2) for r in rows] == [4.73, 5.56, 6.39]
+    first = rows[0]
+    assert first["torque_ok"] and first["ocp_feasible"] and first["margin_ok"]
+    assert not first["stability_ok"] and not first["ok"]
+    assert [r["ok"] for r in rows] == [False, False, True]  # 5.56° < 5.76°: one degree short of the reserve
+    assert payload["ranges"][0]["limit_low_by"] == "tipping" and payload["ranges"][0]["offset_min"] == -0.03
+    code, out, _ = run(capsys, "fitting", "--offsets", "-0.05:-0.03:3", "--no-curbs", "--tipping-margin", "0",
+                       "--json", "--out", tmp_path / "g")
+    assert code == 0 and [r["ok"] for r in json.loads(out)["rows"]] == [False, True, True]
+    # the how-to's figures: the range with a 0°, 1° and 2° reserve over a 1:12 ramp
+    grid = [round(-0.05 + 0.01 * k, 2) for k in range(10)]
+    ranges = {m: fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, grid, tipping_margin=m).ranges.iloc[0]
+              for m in (0.0, 1.0, 2.0)}
+    assert {m: (r["offset_min"], r["offset_max"]) for m, r in ranges.items()} == {
+        0.0: (-0.04, 0.03), 1.0: (-0.03, 0.03), 2.0: (-0.02, 0.03)}
+    code, _, err = run(capsys, "fitting", "--min-rear-stability", "10", "--tipping-margin", "2", "--out",
+                       tmp_path / "never")
+    assert code == 2 and "--tipping-margin" in err and err.count("\n") == 1 and not (tmp_path / "never").exists()
 
 
 def test_a_minimum_rear_tipping_angle_enters_the_verdict(tables):

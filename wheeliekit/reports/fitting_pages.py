@@ -8,7 +8,7 @@ import plotly.graph_objects as go
 
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
-from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, FittingTable
+from wheeliekit.robustness.fitting import FITTING_COLUMNS, RANGE_COLUMNS, FittingTable, failing_criteria
 
 
 OFFSET_AXIS = "shoulder–axle offset [m]"
@@ -35,8 +35,13 @@ def range_sentences(ranges) -> list[str]:
                else f"{r.limit_low_by}")
         high = ("the grid's edge (the range may go higher: widen --offsets)" if r.high_at_grid_edge
                 else f"{r.limit_high_by}")
-        out.append(f"{r.user}: {r.offset_min:+.3f} m to {r.offset_max:+.3f} m, limited below by {low} and above "
-                   f"by {high}; recommended offset {r.recommended_offset:+.3f} m.")
+        if r.n_ok == 1:
+            out.append(f"{r.user}: only {r.offset_min:+.3f} m fits — no tolerance: the grid's next offsets either "
+                       f"side fail ({low} below, {high} above), so an axle set a little off this position does "
+                       f"not fit.")
+            continue
+        out.append(f"{r.user}: {r.offset_min:+.3f} m to {r.offset_max:+.3f} m (tolerance {r.tolerance_m:.3f} m), "
+                   f"limited below by {low} and above by {high}; recommended offset {r.recommended_offset:+.3f} m.")
     return out
 
 
@@ -73,6 +78,39 @@ def _probability_map(f, column: str) -> go.Figure:
     return fig
 
 
+def _angle_map(f, column: str, required: float | None) -> go.Figure:
+    """A users × offsets heat map of a tipping angle ``column`` [°], each cell's value written in it; with
+    ``required`` [°] the colour scale turns from red to green at the required angle."""
+    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    z = grid.to_numpy()
+    low, high = float(min(z.min(), required if required is not None else z.min())), float(z.max())
+    scale = "Viridis"
+    if required is not None and high > low:
+        cut = min(max((required - low) / (high - low), 0.0), 1.0)
+        scale = ([[0, "#c94c4c"], [cut, "#eab0b0"], [cut, "#cfe8c4"], [1, "#4c9a5e"]] if cut < 1
+                 else [[0, "#c94c4c"], [1, "#eab0b0"]])  # a sharp step at the required angle
+    fig = go.Figure(go.Heatmap(z=z, x=list(grid.columns), y=list(grid.index), zmin=low, zmax=high,
+                               colorscale=scale, text=grid.round(1).to_numpy(), texttemplate="%{text}",
+                               colorbar={"title": "°"}))
+    fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: angle, °)", yaxis_title=USER_AXIS,
+                      height=max(220, 40 * len(grid) + 140))
+    return fig
+
+
+# the columns of the page's row table (the rest are in fitting.csv): who, where, the verdict and why, and
+# the numbers the criteria are made of
+KEY_COLUMNS = ("user", "offset", "ok", "fails", "tau_liftoff", "margin", "rear_stability_deg", "max_ramp_deg",
+               "max_curb_m")
+
+
+def key_rows(f) -> "pd.DataFrame":
+    """The page's row table of a fitting frame ``f``: KEY_COLUMNS, ``fails`` the criteria failing in each
+    row (as limit_low_by names them; empty when ok), max_curb_m only when searched."""
+    rows = f.assign(fails=[failing_criteria(r) for _, r in f.iterrows()])
+    columns = [c for c in KEY_COLUMNS if c in rows and not (c == "max_curb_m" and rows[c].isna().all())]
+    return rows[columns]
+
+
 def fitting_page(table: FittingTable) -> Page:
     """The fitting table's page for ``table``: which shoulder–axle offsets [m] fit each user (heat map with
     τ_nf [N·m]; users labelled by stature, mass and BMI), the ranges with what ends each side and the
@@ -86,15 +124,15 @@ def fitting_page(table: FittingTable) -> Page:
     fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: lift-off torque, N·m)",
                       yaxis_title=USER_AXIS, height=max(320, 60 * len(grid) + 160))
     _mark_recommended(fig, table.ranges)
-    stability = (f"; minimum rearward tipping angle {table.min_rear_stability:g}°"
-                 if table.min_rear_stability is not None else "")
+    basis = f": {table.rear_stability_basis}" if table.rear_stability_basis else ""
+    stability = f"; minimum rearward tipping angle {table.min_rear_stability:.3g}°{basis}"
     ramp = f"; a {table.min_ramp:g}° ramp held up and down" if table.min_ramp is not None else ""
     if table.min_curb is not None:
         ramp += f"; a {table.min_curb:g} m curb mounted from {table.approach_distance:g} m"
     page = Page("Wheelchair fitting: where to put the rear axle",
                 f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m"
                 f"{stability}{ramp}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "
-                "the margin met" + (" and the rearward tipping angle at least the minimum" if stability else "")
+                "the margin met and the rearward tipping angle at least the minimum"
                 + (" and the ramp held" if ramp else "")
                 + "; every row also gives the chair's static tipping angles (platform, brakes on) and the "
                 "steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)")
@@ -104,11 +142,22 @@ def fitting_page(table: FittingTable) -> Page:
     for column, meaning in CRITERIA.items():
         if column in f:
             page.chart(f"{meaning} ({column}; green: met)", _criterion_map(f, column))
+    for column, meaning in (("rear_stability_deg", "Rearward tipping angle"),
+                            ("forward_stability_deg", "Forward tipping angle")):
+        required = table.min_rear_stability if column == "rear_stability_deg" else None
+        note = (f"the occupied chair's static tipping angle, brakes on; the rearward one must reach "
+                f"{table.min_rear_stability:.3g}° (red below, green above)" if required is not None
+                else "the occupied chair's static tipping angle, brakes on (not a criterion)")
+        page.chart(f"{meaning} ({column}, °)", _angle_map(f, column, required), note=note)
     for column, meaning in PROBABILITIES.items():
         if column in f:
             page.chart(f"{meaning} ({column}, first order)", _probability_map(f, column))
-    page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS)
-    page.table("Every user × offset", f, FITTING_COLUMNS)
+    page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS, one_line=True)
+    units = {**FITTING_COLUMNS, "fails": ("-", "the criteria failing in this row (motor, lift-off, margin, "
+                                                "tipping, ramp, curb); empty when ok")}
+    page.table("Every user × offset: the verdict and what it is made of", key_rows(f), units, filter_by="user",
+               one_line=True, note="every column of every row, with the criteria and any probabilities, is in "
+                                   "fitting.csv (its dictionary: fitting.columns.csv)")
     return page
 
 

@@ -153,12 +153,14 @@ class Page:
         return self
 
     def table(self, heading: str, frame: pd.DataFrame, units: dict | None = None,
-              note: str = "", filter_by: str | None = None, row_class: str | None = None) -> "Page":
+              note: str = "", filter_by: str | None = None, row_class: str | None = None,
+              one_line: bool = False) -> "Page":
         """A sortable table of ``frame`` under ``heading`` in its own horizontally
         scrolling box; ``units`` maps a column to (unit, meaning) for its header;
         ``note`` is shown above it; ``filter_by`` names a column offered as a filter;
         ``row_class`` a column whose value becomes each row's CSS class (e.g. a
-        verdict). Returns the page."""
+        verdict); ``one_line``: no header or cell wraps (a narrow table whose rows stay one line
+        high). Returns the page."""
         units = units or {}
         columns = []
         for name in frame.columns:
@@ -176,7 +178,7 @@ class Page:
             filt = {"col": list(frame.columns).index(filter_by), "name": filter_by,
                     "values": list(dict.fromkeys(str(v) for v in frame[filter_by]))}
         self.sections.append({"kind": "table", "heading": heading, "note": note, "filter": filt,
-                              "id": f"table{len(self.sections)}", "columns": columns,
+                              "id": f"table{len(self.sections)}", "columns": columns, "one_line": one_line,
                               "rows": list(zip(classes, rows))})
         return self
 

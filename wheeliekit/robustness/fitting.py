@@ -7,12 +7,19 @@ stability margin — how far the centre of mass sits ahead of the rear axle with
 dx_cg — is at least the required margin. Each row also carries the occupied chair's static tipping
 angles (``models.stability``: platform slopes at which it tips backward and forward, brakes on) and
 the steepest ramps the wheelie holds up and down (``robustness.ramps``: the paper's gains saturated at
-the motor's limit, 0.5 m/s, every offset of a user in one batch call); a minimum rearward tipping
-angle and a minimum ramp are further criteria when given.
+the motor's limit, 0.5 m/s, every offset of a user in one batch call).
+
+(d) The rearward tipping angle is a criterion by default: a chair that tips backwards at rest on the
+steepest slope it must handle, brakes on, is not a safe fitting, wheelie or not. The required angle
+is that slope — the ramp the table is asked for, else a 1:12 ramp (4.76°, the steepest slope
+accessibility codes allow for a ramp) — plus a margin (default 1°, a chosen reserve, not a figure
+of a standard), unless a minimum is given outright. A minimum ramp and a curb are further criteria
+when given.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,7 +44,9 @@ FITTING_COLUMNS = {
                                 "brakes on; models.stability)"),
     "forward_stability_deg": ("°", "forward tipping angle of the occupied chair (platform facing "
                                    "down-slope, brakes on)"),
-    "stability_ok": ("-", "rearward tipping angle ≥ the required minimum (only with a minimum)"),
+    "stability_ok": ("-", "rearward tipping angle ≥ the required minimum: the steepest slope asked for (the "
+                          "required ramp, else a 1:12 ramp, 4.76°) plus the tipping margin (default 1°), or the "
+                          "minimum given; a chair that tips backwards at rest on that slope, brakes on, fails"),
     "max_ramp_up_deg": ("°", "steepest uphill ramp the wheelie holds (robustness.ramps; 0: none, e.g. no "
                              "lift-off within the motor)"),
     "max_ramp_down_deg": ("°", "steepest downhill ramp the wheelie holds"),
@@ -46,7 +55,7 @@ FITTING_COLUMNS = {
     "max_curb_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
                         "within the motor's limit (ocp.curb.largest_curb, to 1 cm; 0: none; NaN: not searched)"),
     "curb_ok": ("-", "max_curb_m ≥ the required curb (only with a required curb)"),
-    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok (and stability_ok, ramp_ok, curb_ok when "
+    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok when "
                 "required)"),
     # with an uncertainty (wheeliekit.uncertainty.outcomes.fitting_probabilities)
     "tau_liftoff_sd": ("N·m", "first-order standard deviation of tau_liftoff"),
@@ -54,9 +63,20 @@ FITTING_COLUMNS = {
     "rear_stability_deg_sd": ("°", "first-order standard deviation of rear_stability_deg"),
     "p_torque_ok": ("-", "P(τ_nf ≤ motor limit), first order (normal)"),
     "p_margin_ok": ("-", "P(margin ≥ required), first order"),
-    "p_stability_ok": ("-", "P(rearward tipping angle ≥ the required minimum), first order (only with a "
-                            "minimum)"),
+    "p_stability_ok": ("-", "P(rearward tipping angle ≥ the required minimum), first order"),
 }
+DESIGN_SLOPE_DEG = math.degrees(math.atan(1.0 / 12.0))  # ° — a 1:12 ramp, the steepest a ramp may be in
+# accessibility codes: the slope the tipping criterion guards against when no --ramp is asked for
+TIPPING_MARGIN_DEG = 1.0  # ° — the reserve above that slope (a chosen default, not a standard's figure)
+
+
+def required_rear_stability(min_ramp: float | None = None, tipping_margin: float = TIPPING_MARGIN_DEG) -> float:
+    """The rearward tipping angle [°] a fitting needs by default: the steepest slope it must handle — the
+    required ramp ``min_ramp`` [°] when given, else a 1:12 ramp (DESIGN_SLOPE_DEG, 4.76°) — plus
+    ``tipping_margin`` [°]."""
+    return (DESIGN_SLOPE_DEG if min_ramp is None else float(min_ramp)) + float(tipping_margin)
+
+
 # the criterion each verdict column stands for, in limit_low_by / limit_high_by
 CRITERION_NAMES = {"torque_ok": "motor", "ocp_feasible": "lift-off", "margin_ok": "margin",
                    "stability_ok": "tipping", "ramp_ok": "ramp", "curb_ok": "curb"}
@@ -68,6 +88,9 @@ RANGE_COLUMNS = {"user": ("-", "the user's label ([name:] stature / mass (BMI))"
                  "offset_min": ("m", "smallest offset meeting all criteria"),
                  "offset_max": ("m", "largest offset meeting all criteria"),
                  "n_ok": ("-", "offsets meeting all criteria"),
+                 "tolerance_m": ("m", "offset_max − offset_min: how far the axle may sit from a fitting offset and "
+                                      "still fit, to the grid's spacing; 0 when one grid offset fits (no tolerance); "
+                                      "NaN when none does"),
                  "limit_low_by": ("-", "what ends the range below offset_min: the criteria failing at the grid "
                                        "offset just below it, joined by '+' (motor: torque_ok, lift-off: "
                                        "ocp_feasible, margin: margin_ok, tipping: stability_ok, ramp: ramp_ok, curb: "
@@ -95,14 +118,16 @@ class FittingTable:
     """The motor's limit [N·m]."""
     margin: float
     """The required static rearward margin [m]."""
-    min_rear_stability: float | None = None
-    """The minimum rearward tipping angle [°]; None: not a criterion."""
+    min_rear_stability: float = DESIGN_SLOPE_DEG + TIPPING_MARGIN_DEG
+    """The minimum rearward tipping angle [°] (stability_ok)."""
     min_ramp: float | None = None
     """The ramp the wheelie must hold both ways [°]; None: not a criterion."""
     min_curb: float | None = None
     """The curb the casters must be carried over [m]; None: not a criterion."""
     approach_distance: float = 0.3
     """The casters' leading point to the curb face at the start [m]."""
+    rear_stability_basis: str = ""
+    """Where min_rear_stability comes from, in words ("a 1:12 ramp (4.76°) + 1° margin", "given")."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""
@@ -113,6 +138,7 @@ class FittingTable:
         return {"torque_max": self.torque_max, "margin": self.margin,
                 "min_rear_stability": self.min_rear_stability, "min_ramp": self.min_ramp,
                 "min_curb": self.min_curb, "approach_distance": self.approach_distance,
+                "rear_stability_basis": self.rear_stability_basis,
                 "ranges": self.ranges.to_dict(orient="records"),
                 "rows": self.frame.to_dict(orient="records")}
 
@@ -121,12 +147,14 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   margin: float, offsets=None, progress=None,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
-                  approach_distance: float = 0.3, offset_progress=None) -> FittingTable:
+                  approach_distance: float = 0.3, offset_progress=None,
+                  tipping_margin: float = TIPPING_MARGIN_DEG) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
-    static rearward margin ``margin`` [m] and, when given, the minimum rearward tipping angle
-    ``min_rear_stability`` [°] (a criterion, column stability_ok) and the ramp ``min_ramp`` [°] the
+    static rearward margin ``margin`` [m], the minimum rearward tipping angle ``min_rear_stability`` [°]
+    (column stability_ok; None: ``required_rear_stability(min_ramp, tipping_margin)``, the steepest slope
+    asked for plus ``tipping_margin`` [°]) and, when given, the ramp ``min_ramp`` [°] the
     wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
     (or a ``min_curb``) each offset also gets the highest curb mounted from ``approach_distance`` [m]
     (about 2 s an offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and,
@@ -184,10 +212,15 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
             progress(i + 1, len(users))
     frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean"})
     frame["ok"] = (frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]).astype(bool)  # NA: torque fails
-    if min_rear_stability is not None:
-        frame.insert(frame.columns.get_loc("ok"), "stability_ok",
-                     frame["rear_stability_deg"] >= min_rear_stability)
-        frame["ok"] &= frame["stability_ok"]
+    if min_rear_stability is None:
+        min_rear_stability = required_rear_stability(min_ramp, tipping_margin)
+        slope = (f"the required {min_ramp:g}° ramp" if min_ramp is not None
+                 else f"a 1:12 ramp ({DESIGN_SLOPE_DEG:.2f}°)")
+        basis = f"{slope} + {tipping_margin:g}° margin"
+    else:
+        basis = "given"
+    frame.insert(frame.columns.get_loc("ok"), "stability_ok", frame["rear_stability_deg"] >= min_rear_stability)
+    frame["ok"] &= frame["stability_ok"]
     if min_ramp is not None:
         frame.insert(frame.columns.get_loc("ok"), "ramp_ok", frame["max_ramp_deg"] >= min_ramp)
         frame["ok"] &= frame["ramp_ok"]
@@ -195,8 +228,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
         frame.insert(frame.columns.get_loc("ok"), "curb_ok", frame["max_curb_m"] >= min_curb)
         frame["ok"] &= frame["curb_ok"]
     ranges = [offset_range(user, g, offsets) for user, g in frame.groupby("user", sort=False)]
-    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, min_rear_stability, min_ramp, min_curb,
-                        approach_distance)
+    return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, float(min_rear_stability), min_ramp,
+                        min_curb, approach_distance, basis)
 
 
 def user_label(stature: float, mass: float, name: str | None = None) -> str:
@@ -206,7 +239,7 @@ def user_label(stature: float, mass: float, name: str | None = None) -> str:
     return f"{name}: {label}" if name else label
 
 
-def _failing(row) -> str:
+def failing_criteria(row) -> str:
     """The criteria that fail in one user × offset row, as CRITERION_NAMES joined by '+'."""
     names = [name for column, name in CRITERION_NAMES.items()
              if column in row.index and not pd.isna(row[column]) and not bool(row[column])]
@@ -223,7 +256,8 @@ def offset_range(user: str, rows: pd.DataFrame, offsets) -> dict:
     good = rows.index[rows["ok"].astype(bool)]
     first = rows["stature"].iloc[0], rows["mass"].iloc[0]
     out = {"user": user, "stature": first[0], "mass": first[1], "bmi": first[1] / first[0] ** 2,
-           "offset_min": np.nan, "offset_max": np.nan, "n_ok": len(good), "limit_low_by": None,
+           "offset_min": np.nan, "offset_max": np.nan, "n_ok": len(good), "tolerance_m": np.nan,
+           "limit_low_by": None,
            "limit_high_by": None, "low_at_grid_edge": False, "high_at_grid_edge": False,
            "recommended_offset": np.nan}
     if not len(good):
@@ -233,9 +267,10 @@ def offset_range(user: str, rows: pd.DataFrame, offsets) -> dict:
     middle = 0.5 * (rows.loc[lo, "offset"] + rows.loc[hi, "offset"])
     distance = np.round(np.abs(ok_offsets - middle), 9)
     out.update(offset_min=float(rows.loc[lo, "offset"]), offset_max=float(rows.loc[hi, "offset"]),
+               tolerance_m=float(rows.loc[hi, "offset"] - rows.loc[lo, "offset"]),
                low_at_grid_edge=bool(lo == 0), high_at_grid_edge=bool(hi == len(rows) - 1),
-               limit_low_by=GRID_EDGE if lo == 0 else _failing(rows.loc[lo - 1]),
-               limit_high_by=GRID_EDGE if hi == len(rows) - 1 else _failing(rows.loc[hi + 1]),
+               limit_low_by=GRID_EDGE if lo == 0 else failing_criteria(rows.loc[lo - 1]),
+               limit_high_by=GRID_EDGE if hi == len(rows) - 1 else failing_criteria(rows.loc[hi + 1]),
                recommended_offset=float(ok_offsets[np.flatnonzero(distance == distance.min())[0]]))
     return out
 

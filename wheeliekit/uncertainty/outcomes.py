@@ -108,11 +108,8 @@ def fitting_probabilities(table, base, unc: Uncertainty):
         columns["rear_stability_deg_sd"].append(sd["rear_stability_deg"])
         columns["p_torque_ok"].append(probability_at_most(nominal["tau_liftoff"], sd["tau_liftoff"], table.torque_max))
         columns["p_margin_ok"].append(probability_at_most(-nominal["margin"], sd["margin"], -table.margin))
-        if table.min_rear_stability is not None:
-            columns["p_stability_ok"].append(probability_at_most(
-                -nominal["rear_stability_deg"], sd["rear_stability_deg"], -table.min_rear_stability))
-    if table.min_rear_stability is None:
-        del columns["p_stability_ok"]
+        columns["p_stability_ok"].append(probability_at_most(
+            -nominal["rear_stability_deg"], sd["rear_stability_deg"], -table.min_rear_stability))
     for name, values in columns.items():
         frame[name] = values
     return frame
