@@ -827,9 +827,12 @@ def simulate_wheelie_cmd(
         run = run_cases(cases, controller, chosen, criterion, options=HybridOptions(fall_angle=fall_angle),
                         progress=lambda i, n: bar.update(task, completed=i), engine=engine)
     if scenario == "ramp":
-        from wheeliekit.robustness.ramps import largest_ramp
+        from wheeliekit.models.stability import static_stability
+        from wheeliekit.robustness.ramps import judge_ramp_run, largest_ramp
+        run = judge_ramp_run(run, chosen, [compose(case.params).R for case in cases])
         with err_console.status("the steepest ramp held (batch)", spinner="dots"):
-            limit = largest_ramp(body, controller, speed, ramp_at=ramp_at)
+            limit = largest_ramp(body, controller, speed, ramp_at=ramp_at,
+                                 rear_tip=static_stability(params).rear_tip_rad)
     files = {} if out is None else write_family_run(run, out)
     if as_json:
         extra = {"ramp_limit": {k: v for k, v in limit.to_dict().items() if k != "runs"}} if limit else {}
@@ -842,6 +845,8 @@ def simulate_wheelie_cmd(
         out_console.print(_kv_table(f"Steepest ramp held at {speed:g} m/s (nominal user, {gains} gains)", {
             "up [deg]": f"{'≥ ' if limit.censored_up else ''}{math.degrees(limit.up):.2f}",
             "down [deg]": f"{'≥ ' if limit.censored_down else ''}{math.degrees(limit.down):.2f}",
+            "up ended by": f"{limit.up_reason} ({limit.up_bound})" if limit.up_reason else "the search's end",
+            "down ended by": f"{limit.down_reason} ({limit.down_bound})" if limit.down_reason else "the search's end",
             "grid step [deg]": f"{math.degrees(limit.step):.2f}"}))
     out_console.print(_kv_table("Written", files))
 

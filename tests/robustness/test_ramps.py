@@ -1,5 +1,6 @@
-"""Ramps in a wheelie: the rounded change of slope conserves energy, a held run ends in the slope's
-balance, and the batch and exact engines give the same verdicts."""
+"""Ramps in a wheelie: the rounded change of slope conserves energy, a run that stays up ends in the
+slope's balance, the batch and exact engines give the same verdicts, and "held" means what a clinician
+reads: the chair climbs at the commanded speed, it does not stall at the foot or roll back."""
 
 import json
 import math
@@ -50,7 +51,7 @@ def test_a_held_run_ends_in_the_slopes_balance(nominal, slope):
     on_slope = compose(nominal.replace(slope=slope))
     phi_star, tau_star = slope_balance(on_slope)
     end = run.frame.iloc[-1]
-    print(f"slope {slope:+.4f}: held {m['stable']}, final φ {end['phi']:+.5f} (expected {phi_star - slope:+.5f}), "
+    print(f"slope {slope:+.4f}: stayed up {m['stable']}, final φ {end['phi']:+.5f} (expected {phi_star - slope:+.5f}), "
           f"τ {end['tau']:+.3f} (expected {tau_star:+.3f}) N·m")
     assert m["stable"], m["reason"]
     assert end["phi"] == pytest.approx(phi_star - slope, abs=2e-3)  # φ is measured in the start (level) frame
@@ -61,13 +62,17 @@ def test_batch_and_exact_engines_agree_on_the_ramp_verdicts(nominal):
     body = compose(nominal)
     law = paper_gains()
     law = type(law)(law.K, torque_max=60.0, name="paper")
-    slopes = [-0.3, -0.2, -RAMP, RAMP, 0.12, 0.15, 0.2]
+    slopes = [-0.3, -0.2, -0.04, 0.04, RAMP, 0.15, 0.2]
     batch = ramp_runs(body, law, slopes, 0.5, engine="batch")
     exact = ramp_runs(body, law, slopes, 0.5, engine="exact")
-    print(batch[["slope", "held", "reason"]].to_string())
+    print(batch[["slope", "held", "reason", "climbed_m", "final_speed", "rollback_m"]].to_string())
     assert batch["held"].tolist() == exact["held"].tolist()
+    assert batch["reason"].tolist() == exact["reason"].tolist()
     assert batch["held"].any() and not batch["held"].all()  # both verdicts occur
     assert batch["touchdowns"].tolist() == exact["touchdowns"].tolist()
+    held = batch["held"].to_numpy()
+    for column in ("climbed_m", "final_speed", "rollback_m"):  # the figures the verdict is made of
+        assert batch.loc[held, column].to_numpy() == pytest.approx(exact.loc[held, column].to_numpy(), abs=2e-3)
 
 
 def test_the_steepest_ramp_is_the_edge_between_held_and_not(nominal):
@@ -89,7 +94,17 @@ def test_cli_ramp_scenario_and_its_refusals(capsys, tmp_path):
     code, out, _ = run(capsys, "simulate", "wheelie", "--scenario", "ramp", "--slope", "0.0831",
                        "--torque-max", "60", "--out", str(tmp_path / "ok"), "--json")
     payload = json.loads(out)
-    assert code == 0 and payload["ramp_limit"]["max_up"] > 0.0831 and payload["cases"][0]["stable"]
+    # the paper's gains have no integral action on the wheel speed: on a 1:12 ramp the chair settles at
+    # 0.436 m/s for the 0.5 m/s asked, outside the ±10 % band — not held, and the limit says why
+    case, limit = payload["cases"][0], payload["ramp_limit"]
+    assert code == 0 and not case["stable"] and case["reason"] == "speed"
+    assert 0.43 < 0.305 * case["final_dtheta"] < 0.45
+    assert limit["max_up"] == pytest.approx(0.06) and (limit["up_reason"], limit["up_bound"]) == ("speed", "controller")
+    from conftest import visible_text
+    page = visible_text((tmp_path / "ok" / "wheelie.html").read_text(encoding="utf-8"))
+    assert "Closed-loop wheelie: ramp scenario" in page  # the page says what ran, not the seed's scenario
+    assert "θ̇_r = 1.64 rad/s (0.50 m/s) from 5 s; the ground's slope changes by +0.0831 rad (+4.76°, uphill)" in page
+    assert "|τ| ≤ 60 N·m; user 75 kg, 1.75 m, shoulder–axle offset +0.000 m" in page and "push for" not in page
     for args in (["--scenario", "ramp", "--slope", "0.7"], ["--scenario", "ramp", "--slope", "nan"],
                  ["--scenario", "ramp", "--slope", "0.1", "--speed", "-1"], ["--scenario", "ramp"],
                  ["--slope", "0.1"]):
@@ -104,13 +119,74 @@ def test_the_fitting_table_carries_the_steepest_ramps_and_their_criterion(nomina
     from wheeliekit.robustness.ramps import largest_ramps
     from wheeliekit.control.state_feedback import StateFeedback
     offsets = [-0.05, 0.0]
-    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=offsets, min_ramp=4.8, curbs=False)
+    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=offsets, min_ramp=2.5, curbs=False)
     f = table.frame
     law = StateFeedback(paper_gains().K, torque_max=60.0)
     bodies = [compose(nominal.replace(**{"user.offset": d})) for d in offsets]
     for (_, row), ramp in zip(f.iterrows(), largest_ramps(bodies, law)):
         assert row["max_ramp_up_deg"] == pytest.approx(math.degrees(ramp.up))
         assert row["max_ramp_deg"] == pytest.approx(min(math.degrees(ramp.up), math.degrees(ramp.down)))
-    assert f["ramp_ok"].tolist() == (f["max_ramp_deg"] >= 4.8).tolist()
-    assert not f["ramp_ok"].iloc[0] and f["ramp_ok"].iloc[1]  # −5 cm holds only 4.0° uphill: fails 1:12
-    assert (f["ok"] == f["torque_ok"] & f["ocp_feasible"] & f["margin_ok"] & f["ramp_ok"]).all()
+    assert f["ramp_ok"].tolist() == (f["max_ramp_deg"] >= 2.5).tolist()
+    assert not f["ramp_ok"].iloc[0] and f["ramp_ok"].iloc[1]  # −5 cm holds 2.3° both ways, 0 cm 3.4°
+    assert list(f["ramp_up_by"]) == ["speed (controller)"] * 2
+    assert (f["ok"] == f["torque_ok"] & f["ocp_feasible"] & f["margin_ok"] & f["stability_ok"] & f["ramp_ok"]).all()
+
+
+def test_no_uphill_ramp_is_held_beyond_tipping_or_below_the_speed_band(nominal):
+    """The nominal user with a 60 N·m motor, every offset of the default fitting grid: the steepest
+    uphill ramp held never exceeds the chair's static rearward tipping angle (beyond it the centre of
+    mass is behind the rear contact even with the casters down), and no run counted as held ends
+    slower than the band (0.45 m/s of 0.5) or short of 2 m on the slope."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.models.stability import static_stability
+    from wheeliekit.robustness.ramps import largest_ramps
+
+    offsets = np.round(np.linspace(-0.05, 0.15, 21), 6)
+    params = [nominal.replace(**{"user.offset": float(d)}) for d in offsets]
+    tips = [static_stability(p).rear_tip_rad for p in params]
+    limits = largest_ramps([compose(p) for p in params], StateFeedback(paper_gains().K, torque_max=60.0),
+                           rear_tips=tips)
+    for d, tip, limit in zip(offsets, tips, limits):
+        print(f"offset {d:+.2f} m: up {math.degrees(limit.up):5.2f}° ({limit.up_reason}, {limit.up_bound}), "
+              f"rear tipping angle {math.degrees(tip):5.2f}°")
+        assert limit.up <= tip
+        held = limit.runs[limit.runs["held"]]
+        assert (held["final_speed"] >= 0.45).all() and (held["final_speed"] <= 0.55).all()
+        assert (held["climbed_m"] >= 2.0).all() and (held["rollback_m"] <= 0.05).all()
+
+
+def test_a_stall_at_the_foot_is_not_held(nominal):
+    """A light user far back (51 kg, +5 cm) with 60 N·m on a 0.38 rad ramp: the chair neither falls nor
+    touches down — what 'held' used to mean — but rolls back 10 cm and stops at the foot."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.robustness.wheelie_families import simulate_cases_batch
+
+    body = compose(nominal.replace(**{"user.stature": 1.60, "user.mass": 51.2, "user.offset": 0.05}))
+    law = StateFeedback(paper_gains().K, torque_max=60.0)
+    old, _ = simulate_cases_batch([body], law, ramp_scenario(0.38, 0.5, body.R), HELD)
+    run = ramp_runs(body, law, [0.38], 0.5).iloc[0]
+    print(run.to_dict())
+    assert old[0]["stable"] and old[0]["touchdowns"] == 0 and not np.isfinite(old[0]["fall_s"])
+    assert not run["held"] and run["reason"] == "rollback"
+    assert run["climbed_m"] < 0.1 and abs(run["final_speed"]) < 0.01 and run["rollback_m"] > 0.05
+
+
+def test_the_how_tos_ramp_limits_with_and_without_the_speed_band(nominal):
+    """The paper's gains within 60 N·m, step 0.005 rad: 0.06 rad (3.44°) each way, ended by the speed
+    error (the law has no integral action); with the speed band opened, 0.145 rad (8.31°) uphill, ended
+    by a touchdown, and 0.205 rad (11.75°) downhill, by a fall."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.models.stability import static_stability
+    from wheeliekit.robustness.ramps import RampDefinition
+
+    body, tip = compose(nominal), static_stability(nominal).rear_tip_rad
+    law = StateFeedback(paper_gains().K, torque_max=60.0)
+    banded = largest_ramp(body, law, 0.5, step=0.005, rear_tip=tip)
+    opened = largest_ramp(body, law, 0.5, step=0.005, rear_tip=tip, definition=RampDefinition(speed_band=10.0))
+    for name, limit in (("±10 %", banded), ("opened", opened)):
+        print(f"{name}: up {math.degrees(limit.up):.2f}° ({limit.up_reason}), down {math.degrees(limit.down):.2f}° "
+              f"({limit.down_reason})")
+    assert (banded.up, banded.down) == (pytest.approx(0.06), pytest.approx(0.06))
+    assert (banded.up_reason, banded.down_reason, banded.up_bound) == ("speed", "speed", "controller")
+    assert (opened.up, opened.down) == (pytest.approx(0.145), pytest.approx(0.205))
+    assert (opened.up_reason, opened.down_reason) == ("touchdown", "fall") and opened.up < tip

@@ -57,3 +57,49 @@ def test_the_64k_population_study_is_shipped():
     rows = {r["name"]: r for r in describe_shipped()}
     row = rows["wheelie_population_64k"]
     assert row["points"] == 65_536 and (row["plant"], row["task"]) == ("wheelie", "scenario")
+
+
+RAMP_STUDY = """
+[study]
+name = "bounded-ramps"
+plant = "wheelie"
+task = "scenario"
+controllers = ["paper"]
+scenario = "ramp"
+base = { "torque_max" = 60.0 }
+[[axes]]
+name = "slope"
+values = [0.04, 0.0831, 0.38]
+"""
+
+
+def test_a_ramp_study_bounds_the_motor_and_judges_held_as_the_fitting_table_does(tmp_path, nominal):
+    """torque_max in a study's base saturates its controllers (the points' peak torque is the bound, the
+    rise's), and "stable" is robustness.ramps' held: the same verdicts and reasons as ramp_runs."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.robustness.ramps import ramp_runs
+
+    path = tmp_path / "study.toml"
+    path.write_text(RAMP_STUDY)
+    spec = load_spec(path)
+    points = [{"point_id": p.point_id, "inputs": p.inputs} for p in expand(spec)]
+    results = evaluate_chunk(spec.model_dump_json(), points)
+    metrics = [r["metrics"] for r in results]
+    runs = ramp_runs(compose(nominal), StateFeedback(paper_gains().K, torque_max=60.0), [0.04, 0.0831, 0.38], 0.5)
+    print([(m["stable"], m["reason"], m["peak_torque"]) for m in metrics])
+    assert all(r["status"] == "done" for r in results)
+    assert [m["peak_torque"] for m in metrics] == [60.0] * 3
+    assert [m["stable"] for m in metrics] == runs["held"].tolist() == [True, False, False]
+    assert [m["reason"] for m in metrics] == runs["reason"].tolist()
+
+
+def test_a_name_that_is_neither_an_input_nor_a_parameter_is_refused_with_the_inputs(tmp_path, capsys):
+    from wheeliekit.cli import main
+
+    path = tmp_path / "study.toml"
+    path.write_text(RAMP_STUDY.replace('"torque_max" = 60.0', '"torque_maks" = 60.0'))
+    assert main(["sweep", "run", str(path), "--out", str(tmp_path / "never")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "torque_maks is not an input of wheelie/scenario" in err
+    assert "(its inputs: slope, speed, ramp_at, torque_max)" in err and "WheelieParams" not in err
+    assert not (tmp_path / "never").exists()

@@ -61,6 +61,12 @@ def _criterion_map(f, column: str) -> go.Figure:
     return fig
 
 
+def _with_colour_bar(rows: int) -> int:
+    """A users × offsets heat map's height [px] for ``rows`` users when it draws a colour bar: plotly.js
+    needs room for the bar's length (at 220 px with one user, plotly 6 fails 'axis scaling')."""
+    return max(320, 40 * rows + 160)
+
+
 PROBABILITIES = {"p_torque_ok": "Probability that τ_nf is within the motor's limit",
                  "p_margin_ok": "Probability that the rearward margin holds",
                  "p_stability_ok": "Probability that the rearward tipping angle holds"}
@@ -74,7 +80,7 @@ def _probability_map(f, column: str) -> go.Figure:
                                text=(grid * 100.0).round(0).to_numpy(), texttemplate="%{text}",
                                colorbar={"title": "%"}))
     fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: probability, %)", yaxis_title=USER_AXIS,
-                      height=max(220, 40 * len(grid) + 140))
+                      height=_with_colour_bar(len(grid)))
     return fig
 
 
@@ -93,7 +99,7 @@ def _angle_map(f, column: str, required: float | None) -> go.Figure:
                                colorscale=scale, text=grid.round(1).to_numpy(), texttemplate="%{text}",
                                colorbar={"title": "°"}))
     fig.update_layout(xaxis_title=f"{OFFSET_AXIS} (cell: angle, °)", yaxis_title=USER_AXIS,
-                      height=max(220, 40 * len(grid) + 140))
+                      height=_with_colour_bar(len(grid)))
     return fig
 
 

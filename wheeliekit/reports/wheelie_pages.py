@@ -72,25 +72,34 @@ def _nominal_figures(run: FamilyRun, drawing: dict, phi0: float) -> list:
         fig.update_yaxes(title_text=label, row=i, col=1)
     fig.update_xaxes(title_text="t [s]", row=len(_PANELS), col=1)
     fig.update_layout(height=520, showlegend=False, margin=dict(l=70, r=20, t=20, b=50))
+    compare = " Compare paper Figs. 5–7 (nominal case) and the lift-off of Fig. 4." if run.scenario == "seed000" else ""
     return [("The nominal user and chair to scale over the whole scenario (press play or drag the slider): "
-             "the lift-off from the casters (phase 1 → 2), the balance, the 1 rad/s speed step at 5 s and the "
-             "push at 10 s. Compare paper Figs. 5–7 (nominal case) and the lift-off of Fig. 4.", anim),
+             f"{run.description or run.scenario}.{compare}", anim),
             ("Nominal case: φ, θ̇ and τ against t", fig)]
 
 
-def families_page(run: FamilyRun, title: str = "Closed-loop wheelie, seed 000 scenario",
+def families_page(run: FamilyRun, title: str | None = None,
                   drawing: dict | None = None, phi0: float | None = None) -> Page:
     """The nominal case animated (``drawing``: models.trunk.compose_trunk(...).points,
     ``phi0`` its initial angle [rad]; both needed), one figure per family (φ, θ̇, τ
     against t, nominal bold) and the summary table.
 
-    ``run``: the family cases' summary and series; ``title``: the page's heading."""
+    ``run``: the family cases' summary and series; ``title``: the page's heading (default: the
+    scenario's name). The subtitle says what ran: the scenario as applied, the controller and the
+    nominal case's user."""
     families = list(dict.fromkeys(run.summary["family"]))
     controller = run.controller
     gains = ", ".join(f"{k:.5g}" for k in controller.get("K", []))
-    page = Page(title, f"scenario {run.scenario}; controller {controller.get('name', '?')} "
-                       f"K = ({gains}); rise 0–5 s, θ̇_r = 1 rad/s from 5 s, 10 N push for 0.1 s "
-                       "at 10 s, 1 m above the axle")
+    bound = controller.get("torque_max")
+    motor = f", |τ| ≤ {bound:g} N·m" if bound is not None else ", an ideal motor"
+    nominal = run.summary[run.summary["nominal"].astype(bool)] if "nominal" in run.summary else run.summary
+    user = ""
+    if len(nominal):
+        u = nominal.iloc[0]
+        user = f"; user {u['mass']:.0f} kg, {u['stature']:.2f} m, shoulder–axle offset {u['offset']:+.3f} m"
+    page = Page(title or f"Closed-loop wheelie: {run.scenario} scenario",
+                f"scenario {run.scenario}: {run.description or 'as named'}; controller "
+                f"{controller.get('name', '?')} K = ({gains}){motor}{user}")
     if drawing is not None and phi0 is not None:
         panels = _nominal_figures(run, drawing, phi0)
         if panels:

@@ -47,9 +47,13 @@ FITTING_COLUMNS = {
     "stability_ok": ("-", "rearward tipping angle ≥ the required minimum: the steepest slope asked for (the "
                           "required ramp, else a 1:12 ramp, 4.76°) plus the tipping margin (default 1°), or the "
                           "minimum given; a chair that tips backwards at rest on that slope, brakes on, fails"),
-    "max_ramp_up_deg": ("°", "steepest uphill ramp the wheelie holds (robustness.ramps; 0: none, e.g. no "
-                             "lift-off within the motor)"),
-    "max_ramp_down_deg": ("°", "steepest downhill ramp the wheelie holds"),
+    "max_ramp_up_deg": ("°", "steepest uphill ramp held in a wheelie at the ramp speed (robustness.ramps."
+                             "held_on_ramp: no fall, touchdown or roll-back, 2 m climbed, the speed within ±10 %; "
+                             "0: none, e.g. no lift-off within the motor)"),
+    "ramp_up_by": ("-", "what ended the uphill search: the first slope not held's reason and bound, e.g. "
+                        "'speed (controller)', 'touchdown (tipping)'; empty: held to the search's end"),
+    "max_ramp_down_deg": ("°", "steepest downhill ramp held in a wheelie"),
+    "ramp_down_by": ("-", "what ended the downhill search (as ramp_up_by)"),
     "max_ramp_deg": ("°", "steepest ramp held both ways: the smaller of the two"),
     "ramp_ok": ("-", "max_ramp_deg ≥ the required ramp (only with a required ramp)"),
     "max_curb_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
@@ -205,9 +209,13 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                          "forward_stability_deg": stability.forward_tip_deg, "max_curb_m": curb})
             if offset_progress:
                 offset_progress(i * len(offsets) + j + 1, len(users) * len(offsets))
-        for row, ramp in zip(rows[-len(bodies):], largest_ramps(bodies, ramp_law, ramp_speed)):
+        mine = rows[-len(bodies):]
+        tips = [np.radians(row["rear_stability_deg"]) for row in mine]
+        for row, ramp in zip(mine, largest_ramps(bodies, ramp_law, ramp_speed, rear_tips=tips)):
             up, down = np.degrees(ramp.up), np.degrees(ramp.down)
-            row.update(max_ramp_up_deg=float(up), max_ramp_down_deg=float(down), max_ramp_deg=float(min(up, down)))
+            row.update(max_ramp_up_deg=float(up), ramp_up_by=_ended(ramp.up_reason, ramp.up_bound),
+                       max_ramp_down_deg=float(down), ramp_down_by=_ended(ramp.down_reason, ramp.down_bound),
+                       max_ramp_deg=float(min(up, down)))
         if progress:
             progress(i + 1, len(users))
     frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean"})
@@ -230,6 +238,11 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     ranges = [offset_range(user, g, offsets) for user, g in frame.groupby("user", sort=False)]
     return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, float(min_rear_stability), min_ramp,
                         min_curb, approach_distance, basis)
+
+
+def _ended(reason: str, bound: str) -> str:
+    """A ramp search's end as one label: "speed (controller)"; "" when it held to the search's end."""
+    return f"{reason} ({bound})" if reason else ""
 
 
 def user_label(stature: float, mass: float, name: str | None = None) -> str:

@@ -43,6 +43,10 @@ SUMMARY_COLUMNS = {
     "settle_push_s": ("s", "from the push until |φ| stays within 10 % of its post-push peak"),
     "liftoff_s": ("s", "time of the first lift-off"), "touchdowns": ("-", "front wheels came down"),
     "fall_s": ("s", "time of the fall, if any"),
+    "max_retreat": ("rad", "largest fall of the wheel angle θ below its running maximum: R·max_retreat is how "
+                           "far the chair rolled back"),
+    "final_theta": ("rad", "wheel angle θ at the end of the run (R·θ: the axle's travel)"),
+    "final_dtheta": ("rad/s", "wheel speed θ̇ at the end of the run"),
 }
 
 
@@ -138,6 +142,8 @@ def case_metrics(run: HybridResult, scenario: Scenario, criterion: StabilityCrit
         "liftoff_s": float(lifts.iloc[0]) if len(lifts) else float("nan"),
         "touchdowns": int((ev["kind"] == "touchdown").sum()),
         "fall_s": run.t_end if run.outcome == "fall" else float("nan"),
+        "max_retreat": float((np.maximum.accumulate(f["theta"].to_numpy()) - f["theta"].to_numpy()).max()),
+        "final_theta": float(f["theta"].iloc[-1]), "final_dtheta": float(f["dtheta"].iloc[-1]),
     }
 
 
@@ -192,6 +198,8 @@ class FamilyRun:
     """The controller's ``to_dict`` (empty if it has none)."""
     scenario: str
     """The scenario's name."""
+    description: str = ""
+    """What the scenario applied, in words (``Scenario.describe``)."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the summary, one row per case (columns in SUMMARY_COLUMNS)."""
@@ -217,12 +225,13 @@ def batch_metrics(result: WheelieBatchResult, criterion: StabilityCriterion) -> 
                                  final_speed_error=float(result.final[3, i] - result.final_reference[i]))
         rows.append({"stable": stable, "reason": reason,
                      **{k: float(getattr(result, k)[i]) for k in BATCH_FLOATS},
-                     "touchdowns": int(result.touchdowns[i])})
+                     "touchdowns": int(result.touchdowns[i]), "final_theta": float(result.final[2, i]),
+                     "final_dtheta": float(result.final[3, i])})
     return rows
 
 
 BATCH_FLOATS = ("J_rise", "peak_torque", "peak_torque_rise", "peak_phi_after_push", "settle_rise_s",
-                "settle_speed_s", "settle_push_s", "liftoff_s", "fall_s")
+                "settle_speed_s", "settle_push_s", "liftoff_s", "fall_s", "max_retreat")
 
 
 def bands(criterion: StabilityCriterion) -> Bands:
@@ -277,7 +286,8 @@ def run_cases(cases: list[Case], controller, scenario: Scenario,
     summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     summary["value"] = summary["value"].astype(str)
     info = controller.to_dict() if hasattr(controller, "to_dict") else {}
-    return FamilyRun(summary, pd.concat(series, ignore_index=True), info, scenario.name)
+    return FamilyRun(summary, pd.concat(series, ignore_index=True), info, scenario.name,
+                     scenario.describe(bodies[0].R if bodies else None))
 
 
 GAINS = ("paper", "tuned", "lqr")

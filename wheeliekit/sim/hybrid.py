@@ -32,6 +32,10 @@ SERIES_COLUMNS = {
 }
 
 
+# an events frame's columns, typed also when it is empty (pandas then guesses object)
+EVENT_DTYPES = {"t": float, "kind": str, "phi": float, "dtheta": float}
+
+
 @dataclass(frozen=True)
 class HybridOptions:
     """Integration and event settings (SI)."""
@@ -165,7 +169,7 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
             events.append({"t": t, "kind": "fall", "phi": x[0], "dtheta": x[3]})
             outcome = "fall"
     samples.append((phase, np.array([t]), x[:, None]))
-    return HybridResult(_frame(plant, samples), pd.DataFrame(events, columns=["t", "kind", "phi", "dtheta"]),
+    return HybridResult(_frame(plant, samples), pd.DataFrame(events, columns=["t", "kind", "phi", "dtheta"]).astype(EVENT_DTYPES),
                         outcome, t)
 
 

@@ -3,6 +3,7 @@ the ground along the way (a ramp: a change of slope at some distance)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 
@@ -50,6 +51,27 @@ class Scenario:
     def disturbance(self, t: float) -> tuple[float, float]:
         """(F [N], its height along the upper body [m]) at time t [s]: the sum of the push steps."""
         return sum(s.at(t) for s in self.push), self.push_height
+
+    def describe(self, wheel_radius: float | None = None) -> str:
+        """What this scenario applies, in words and SI units, for a page's subtitle: the rise, each
+        reference step (as a speed in m/s when ``wheel_radius`` [m] is given), each push, the ramp and
+        the final time — only what is applied."""
+        parts = [f"rise 0–{self.t_rise:g} s"]
+        for step in self.reference:
+            speed = f" ({step.value * wheel_radius:.2f} m/s)" if wheel_radius else ""
+            until = f" until {step.stop:g} s" if step.stop is not None else ""
+            parts.append(f"θ̇_r = {step.value:.3g} rad/s{speed} from {step.start:g} s{until}")
+        for push in self.push:
+            length = f" for {push.stop - push.start:g} s" if push.stop is not None else ""
+            parts.append(f"a {push.value:g} N push{length} at {push.start:g} s, {self.push_height:g} m above "
+                         "the axle")
+        if self.ramp_change:
+            way = "uphill" if self.ramp_change > 0 else "downhill"
+            parts.append(f"the ground's slope changes by {self.ramp_change:+.4g} rad "
+                         f"({math.degrees(self.ramp_change):+.2f}°, {way}) {self.ramp_at:g} m on")
+        if not self.push:
+            parts.append("no push")
+        return "; ".join(parts) + f"; to {self.t_final:g} s"
 
     def breakpoints(self) -> list[float]:
         """Times where an input jumps: the integrator restarts there."""

@@ -130,7 +130,8 @@ MONITOR = ("pending", "t_after")  # last sample in the window outside; the sampl
 STATE = _Layout(("x", 5), ("phase", 1), ("status", 1), ("t_end", 1), ("liftoff_s", 1),
                 ("last_liftoff_s", 1), ("touchdowns", 1), ("touchdown_s", 1), ("overflow", 1),
                 ("J_rise", 1), ("peak_torque", 1), ("peak_torque_rise", 1), ("peak_phi_after_push", 1),
-                ("finite", 1), *[(f"{m}_{k}", 1) for m in ("rise", "speed", "push") for k in MONITOR])
+                ("finite", 1), ("theta_peak", 1), ("max_retreat", 1),
+                *[(f"{m}_{k}", 1) for m in ("rise", "speed", "push") for k in MONITOR])
 ROW = ("t", "phase", "phi", "dphi", "theta", "dtheta", "tau", "effort", "dtheta_ref", "push",
        "front_normal", "valid")
 
@@ -276,6 +277,10 @@ class _Step:
         after = ca.logic_and(inside, t >= L["push_start"])
         peak = ca.fmax(s["peak_phi_after_push"], ca.if_else(after, ca.fabs(phi), 0))
         s["peak_phi_after_push"] = peak
+        # roll-back: how far θ falls below its running maximum (θ starts at 0, the peak with it)
+        theta_peak = ca.if_else(inside, ca.fmax(s["theta_peak"], x5[2]), s["theta_peak"])
+        s["max_retreat"] = ca.if_else(inside, ca.fmax(s["max_retreat"], theta_peak - x5[2]), s["max_retreat"])
+        s["theta_peak"] = theta_peak
         _monitor(s, "rise", in_rise, ca.fabs(phi), L["phi_band"], t)
         in_speed = ca.logic_and(inside, ca.logic_and(t >= L["step_start"], t <= L["step_end"]))
         _monitor(s, "speed", in_speed, ca.fabs(dtheta - r), L["speed_band"], t)
@@ -638,6 +643,9 @@ class WheelieBatchResult:
     """Largest |τ| over the samples with t ≤ t_rise [N·m]."""
     peak_phi_after_push: np.ndarray
     """Largest |φ| over the samples with t ≥ push start [rad] (NaN: none)."""
+    max_retreat: np.ndarray
+    """Largest fall of θ below its running maximum over the samples [rad]: R·max_retreat is how far
+    the chair rolled back [m]."""
     settle_rise_s: np.ndarray
     """Settling time of |φ| into the ``phi`` band over the rise, from t = 0 [s] (NaN: not settled)."""
     settle_speed_s: np.ndarray
@@ -813,7 +821,7 @@ def _result(z, lanes, lane, n_ref, rows, grid) -> WheelieBatchResult:
         liftoff_s=none_is_nan(g("liftoff_s")), last_liftoff_s=none_is_nan(g("last_liftoff_s")),
         touchdowns=g("touchdowns").astype(int), touchdown_s=none_is_nan(g("touchdown_s")),
         fall_s=np.where(fell, t_end, np.nan), J_rise=g("J_rise"), peak_torque=g("peak_torque"),
-        peak_torque_rise=g("peak_torque_rise"),
+        peak_torque_rise=g("peak_torque_rise"), max_retreat=g("max_retreat"),
         peak_phi_after_push=np.where(_has_sample(grid, t_end, W("push_start"), W("t_final")),
                                      g("peak_phi_after_push"), np.nan),
         settle_rise_s=_settle(z, "rise", _has_sample(grid, t_end, 0.0, W("t_rise")), 0.0),

@@ -35,12 +35,18 @@ class WheelieTask(Task):
         return preset()
 
     def replace(self, spec, base, values: dict):
-        """``base.replace(**values)``; an unknown dotted name raises ParameterError."""
+        """``base.replace(**values)``; a name that is neither a parameter nor one of the task's inputs
+        raises ParameterError listing the inputs it takes and how parameters are named."""
         try:
             return base.replace(**values)
-        except KeyError as exc:
-            raise ParameterError(".".join(values), exc.args[0], "a dotted parameter name such as "
-                                 "user.mass, user.stature, user.offset or chair.frame_mass") from None
+        except (KeyError, ParameterError) as exc:
+            if isinstance(exc, ParameterError) and "is not a parameter" not in str(exc):
+                raise
+            name = exc.field if isinstance(exc, ParameterError) else ".".join(values)
+            inputs = ", ".join(self.inputs(spec)) or "none"
+            raise ParameterError(name, values.get(name), "", message=(
+                f"{name} is not an input of {self.plant}/{self.name} (its inputs: {inputs}) nor a parameter "
+                "(a dotted name such as user.mass, user.stature, user.offset or chair.frame_mass)")) from None
 
     def design(self, spec, name: str, mode: str | None, base):
         """A wheelie controller by name; "robust" is the K tuned over the study's robust_box."""

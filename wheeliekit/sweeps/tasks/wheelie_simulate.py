@@ -5,8 +5,9 @@ gain_scale·K; δ = ``phi_sensor_offset`` [rad] and ``gain_scale`` [-] are input
 axis, a sampling range or base), not parameters of the chair. A limit search runs its lanes one at a
 time through the same engine. Scenario "ramp": level ground, then a change of slope; its inputs
 ``slope`` [rad, + up], ``speed`` [m/s] and ``ramp_at`` [m] are inputs of the point (each lane its own
-ramp, one batch call), and "stable" is *held* (no fall, no touchdown: ``robustness.ramps.HELD``), so
-a limit search over ``slope`` finds the steepest ramp held."""
+ramp, one batch call), and "stable" is *held on the ramp* (``robustness.ramps.held_on_ramp``: no fall,
+touchdown or roll-back, 2 m covered on the slope, the speed within ±10 % at the end), so a limit
+search over ``slope`` finds the steepest ramp held."""
 
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ MAX_OFFSET = 0.5  # rad: a larger φ-sensor offset is not a calibration error
 WHEELIE_SCENARIO_METRICS = ("stable", "reason", "J_rise", "peak_torque", "peak_torque_rise",
                             "peak_phi_after_push", "settle_rise_s", "settle_speed_s", "settle_push_s",
                             "liftoff_s", "touchdowns", "fall_s")
+RAMP_METRICS = WHEELIE_SCENARIO_METRICS + ("max_retreat", "final_theta", "final_dtheta")
 SENSOR_METRICS = ("ok", "reason", "final_phi", "final_dtheta", "final_speed", "predicted_dtheta",
                   "peak_torque", "liftoff_s")
 
@@ -65,6 +67,18 @@ def _check_ramp_at(value: float) -> None:
         raise ParameterError("ramp_at", value, "a distance in [0, 50] m")
 
 
+def _check_torque_max(value: float) -> None:
+    finite("torque_max", value)
+    if not 0.0 < value <= 500.0:
+        raise ParameterError("torque_max", value, "a torque bound in (0, 500] N·m")
+
+
+# every controller of a seed000, rise or ramp study drives the same motor: its bound is an input
+MOTOR_INPUTS = {
+    "torque_max": Input(None, "N·m", "the motor's |τ| bound at the wheels, for every controller of the study "
+                        "(none given: an ideal motor)", _check_torque_max),
+}
+
 RAMP_INPUTS = {
     "slope": Input(0.0831, "rad", "the ramp's slope after the change, + up the direction of travel (1:12)",
                    _check_ramp_slope),
@@ -91,24 +105,32 @@ class WheelieSimulate(WheelieTask):
 
     def inputs(self, spec) -> dict[str, Input]:
         """phi_sensor_offset [rad] and gain_scale [-] in scenario sensor-offset; slope [rad], speed
-        [m/s] and ramp_at [m] in scenario ramp; none otherwise."""
-        return {SENSOR_SCENARIO: dict(SENSOR_INPUTS), RAMP_SCENARIO: dict(RAMP_INPUTS)}.get(spec.scenario, {})
+        [m/s] and ramp_at [m] in scenario ramp; the motor's bound torque_max [N·m] in every scenario
+        but sensor-offset."""
+        return {SENSOR_SCENARIO: dict(SENSOR_INPUTS),
+                RAMP_SCENARIO: {**RAMP_INPUTS, **MOTOR_INPUTS}}.get(spec.scenario, dict(MOTOR_INPUTS))
 
     def metrics(self, spec) -> tuple[str, ...]:
         """The run's verdict and figures (wheelie_families.case_metrics, or sensor_error's runs)."""
-        return SENSOR_METRICS if spec.scenario == SENSOR_SCENARIO else WHEELIE_SCENARIO_METRICS
+        return {SENSOR_SCENARIO: SENSOR_METRICS, RAMP_SCENARIO: RAMP_METRICS}.get(spec.scenario,
+                                                                                 WHEELIE_SCENARIO_METRICS)
 
     def columns(self, spec) -> dict[str, tuple[str, str]]:
         """sensor-offset: its inputs and sensor_error's columns; the other scenarios' metrics are
         the results' shared verdict columns (wheelie_families.SUMMARY_COLUMNS)."""
         out = super().columns(spec)
+        if spec.scenario not in (SENSOR_SCENARIO, RAMP_SCENARIO):
+            out = {**{k: (i.unit, i.meaning) for k, i in MOTOR_INPUTS.items()}, **out}
         if spec.scenario == SENSOR_SCENARIO:
             from wheeliekit.robustness.sensor_error import COLUMNS
             out = {**{k: (i.unit, i.meaning) for k, i in SENSOR_INPUTS.items()}, **COLUMNS, **out}
         elif spec.scenario == RAMP_SCENARIO:
-            out = {**{k: (i.unit, i.meaning) for k, i in RAMP_INPUTS.items()},
-                   "stable": ("-", "held: no fall and no touchdown to the end (on a ramp the level-ground "
-                                   "settling bands do not apply)"), **out}
+            out = {**{k: (i.unit, i.meaning) for k, i in {**RAMP_INPUTS, **MOTOR_INPUTS}.items()},
+                   "stable": ("-", "held on the ramp (robustness.ramps.held_on_ramp): no fall, touchdown or "
+                                   "roll-back over 0.05 m, at least 2 m covered on the slope, the speed within "
+                                   "±10 % of the reference over the run's last second"),
+                   "reason": ("-", "why not: no lift-off, fall, touchdown, not finite, rollback, stall, speed; "
+                                   "or 'ok'"), **out}
         return out
 
     def check_scenario(self, spec) -> None:
@@ -165,7 +187,7 @@ class WheelieSimulate(WheelieTask):
         for i, (inputs, extra) in enumerate(cases):
             try:
                 body = compose(ctx.params(inputs, extra))
-                laws.append(ctx.controller(inputs["controller"], None))
+                laws.append(self._bounded(ctx.controller(inputs["controller"], None), ctx.spec, inputs, extra))
                 if ramp:
                     scenarios.append(self._ramp(ctx.spec, body, inputs, extra))
                 bodies.append(body)
@@ -174,14 +196,23 @@ class WheelieSimulate(WheelieTask):
                 found[i] = exc
         if where:
             if ramp:
-                from wheeliekit.robustness.ramps import HELD
+                from wheeliekit.robustness.ramps import HELD, judge_ramp_metrics
                 metrics, _ = simulate_cases_batch(bodies, laws, scenarios, HELD, batch_options())
+                metrics = judge_ramp_metrics(metrics, scenarios, [b.R for b in bodies])
             else:
                 scenario = ctx.once("scenario", lambda: self.scenario(ctx.spec))
                 metrics, _ = simulate_cases_batch(bodies, laws, scenario, StabilityCriterion(), batch_options())
             for i, m in zip(where, metrics):
                 found[i] = m
         return found
+
+    @staticmethod
+    def _bounded(law, spec, inputs: dict, extra: dict | None):
+        """``law`` saturated at the point's torque_max [N·m] (the spec's base, the point or a limit
+        search's value; none: as designed, an ideal motor)."""
+        from dataclasses import replace
+        bound = {**spec.base, **inputs, **(extra or {})}.get("torque_max")
+        return law if bound is None else replace(law, torque_max=float(bound))
 
     @staticmethod
     def _ramp(spec, body, inputs: dict, extra: dict | None):
