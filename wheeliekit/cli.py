@@ -288,6 +288,9 @@ def liftoff(
     fixed_tf: bool = typer.Option(False, "--fixed-tf", help="tf = tf-max instead of free"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
     phi_ddot_max: Optional[float] = typer.Option(None, "--phi-ddot-max", help="|φ̈| bound [rad/s²]"),
+    friction: Optional[float] = typer.Option(
+        None, "--friction", help="ground friction coefficient μ: |F_t| ≤ μ·N at the rear wheels at every sample "
+        "(rigid lift-off; without it the peak traction ratio is reported, not bounded)"),
     curb_height: Optional[float] = typer.Option(
         None, "--curb-height", help="carry the casters over a curb this high [m] (with --curb-distance)"),
     curb_distance: Optional[float] = typer.Option(
@@ -333,6 +336,9 @@ def liftoff(
     rigid_only = [name for name, given in (("--curb-height", curb_height is not None), ("--model trunk", model != "rigid"),
                                            ("--objective peak", objective == "peak"), ("--users", bool(users)))
                   if given]
+    if friction is not None and rigid_only:
+        raise ConfigError(f"--friction goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)} "
+                          "(those problems do not bound traction yet)")
     if uncertainty is not None and rigid_only:
         raise ConfigError(f"--uncertainty goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
     if any(v is not None for v in curb.values()):
@@ -366,7 +372,7 @@ def liftoff(
         weight = {"hip_weight": hip_weight} if hip_weight is not None else {}
         return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range, hip_rate_max, free_hip_rate),
                               {**common, **weight}, out, as_json)
-    options = validated(LiftoffOptions, common)
+    options = validated(LiftoffOptions, {**common, **({"friction": friction} if friction is not None else {})})
     unc = _uncertainty(uncertainty, params_file, params)
     out = _outputs(out, as_json, "liftoff")
     problem = LiftoffProblem(options)
@@ -412,7 +418,10 @@ def liftoff(
         out_console.print(_kv_table(title, {
             "status": result.message, **shown, **_limit_rows(limits, spread), "rise time [s]": result.rise_time,
             "wheel angle at tf [rad]": result.wheel_angle_final,
-            "travel R·θ(tf) [m]": limits["travel_m"], "phi0 [rad]": result.phi0,
+            "travel R·θ(tf) [m]": limits["travel_m"],
+            "peak traction |F_t|/N": (f"{result.peak_traction_ratio:.3g}" + (f" (μ = {friction:g})" if friction
+                                                                             else " (no friction bound)")),
+            "phi0 [rad]": result.phi0,
             **({"uncertain parameters": ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))}
                if spread else {}),
             "solve time [s]": result.solve_time_s, **written}))

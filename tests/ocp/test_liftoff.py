@@ -66,6 +66,21 @@ def test_phi_ddot_bound_is_respected(nominal, nominal_liftoff):
     assert r.J > nominal_liftoff.J
 
 
+def test_the_traction_it_needs_is_reported_and_a_friction_bound_holds(nominal, nominal_liftoff):
+    """The nominal lift-off needs |F_t|/N = 0.303 at the rear wheels (at its start, where τ peaks);
+    μ = 0.6 leaves it as it is, μ = 0.25 bounds it at every sample and costs effort."""
+    print(f"nominal peak traction ratio: ours {nominal_liftoff.peak_traction_ratio:.4f}")
+    assert nominal_liftoff.peak_traction_ratio == pytest.approx(0.3033, abs=5e-4)
+    assert nominal_liftoff.trajectory["traction"][0] == pytest.approx(nominal_liftoff.peak_traction_ratio)
+    loose = solve_liftoff(nominal, {"friction": 0.6})
+    assert loose.J == pytest.approx(nominal_liftoff.J, rel=1e-9)
+    tight = solve_liftoff(nominal, {"friction": 0.25})
+    print(f"μ = 0.25: J {tight.J:.2f} N²·s (free {nominal_liftoff.J:.2f}), peak torque {tight.peak_torque:.1f} N·m")
+    assert tight.success and np.max(np.abs(tight.trajectory["traction"])) <= 0.25 + 1e-6
+    assert tight.peak_traction_ratio == pytest.approx(0.25, abs=1e-6) and tight.J > nominal_liftoff.J + 5
+    assert tight.to_dict()["peak_traction_ratio"] == tight.peak_traction_ratio
+
+
 def test_free_tf_within_bounds_and_fixed_tf(nominal):
     short = solve_liftoff(nominal, {"tf_max": 2.0})
     assert short.success and short.t_final <= 2.0 + 1e-9

@@ -110,6 +110,31 @@ def phase2(ramp: bool = False) -> ca.Function:
 
 
 @lru_cache(maxsize=None)
+def rear_contact_forces() -> ca.Function:
+    """(F_t, N) = f(x, τ, p, w): the ground's force on the rear wheels in phase 2 on a constant slope α
+    (N; x = (φ, φ̇, θ, θ̇), w = (F, d) as in ``phase2``), in the chair's frame: F_t along the ground,
+    forward > 0, and N normal to it. Newton's law for the whole chair (upper body at
+    (R·θ + l·sin φ, l·cos φ) from the axle's start, wheels at the axle), the accelerations from
+    ``phase2``:
+
+        F_t = (Mc + Mr)·R·θ̈ + Mc·l·(φ̈·cos φ − φ̇²·sin φ) + (Mc + Mr)·g·sin α − F
+        N   = (Mc + Mr)·g·cos α − Mc·l·(φ̈·sin φ + φ̇²·cos φ)
+
+    F_t is the friction the wheels need (the wheel's own moment balance gives the same,
+    (τ − J_R·θ̈)/R minus the rolling resistance: a test); |F_t|/N ≤ μ is traction."""
+    x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
+    P = _params(p)
+    xdot = phase2()(x, u, p, w)
+    phi, dphi, ddphi, ddtheta = x[0], x[1], xdot[1], xdot[3]
+    mass, slope = P["Mc"] + P["Mr"], P["slope"]
+    tangential = (mass * P["R"] * ddtheta + P["Mc"] * P["l"] * (ddphi * ca.cos(phi) - dphi ** 2 * ca.sin(phi))
+                  + mass * P["g"] * ca.sin(slope) - w[0])
+    normal = mass * P["g"] * ca.cos(slope) - P["Mc"] * P["l"] * (ddphi * ca.sin(phi) + dphi ** 2 * ca.cos(phi))
+    return ca.Function("wheelie_rear_contact", [x, u, p, w], [tangential, normal], ["x", "tau", "p", "w"],
+                       ["F_t", "N"])
+
+
+@lru_cache(maxsize=None)
 def caster_impact(ramp: bool = False) -> ca.Function:
     """x⁺ = f(x, p, phi0): touchdown as a plastic caster impact at φ = φ0 (x = (φ, φ̇, θ, θ̇)).
 

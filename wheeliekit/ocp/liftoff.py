@@ -2,7 +2,9 @@
 
 min ∫τ² dt subject to the phase-2 dynamics (eqs 34/38), φ(0) = φ0, φ̇(0) = θ(0) = θ̇(0) = 0,
 φ(tf) = φ̇(tf) = θ̇(tf) = 0 (θ free: the paper fixes no final wheel angle), tf ≤ tf_max, and φ ≤ φ0 (the front
-wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈| and warm start.
+wheels are never pushed into the ground). Options add a torque bound, a bound on |φ̈|, traction
+(``friction``: |F_t| ≤ μ·N at the rear wheels at every sample, ``models.wheelie.rear_contact_forces``)
+and warm start; the traction ratio |F_t|/N is reported either way (``peak_traction_ratio``).
 On a slope α (``body.slope``) the final φ is the balance φ* of models.wheelie.slope_balance (φ
 measured from the ground's normal) and the final torque the τ* that holds the chair still there, so
 that the end is an equilibrium; on level ground the paper's problem is kept as it is — φ(tf) = 0
@@ -21,9 +23,10 @@ from typing import Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
-from wheeliekit.models.wheelie import PHASE2_STATES, phase2, slope_balance
+from wheeliekit.models.wheelie import PHASE2_STATES, phase2, rear_contact_forces, slope_balance
 from wheeliekit.ocp.core import (
     CollocationOptions,
     OcpResult,
@@ -47,17 +50,24 @@ TRAJECTORY_COLUMNS = {
     "dtheta": ("rad/s", "rear wheel angular velocity"),
     "tau": ("N·m", "rear wheel torque (both motors together)"),
     "ddphi": ("rad/s²", "upper-body angular acceleration"),
+    "traction": ("-", "F_t / N at the rear wheels: the ground's tangential over its normal force, + forward "
+                      "(the friction coefficient the lift-off needs there)"),
 }
 
 
 class LiftoffOptions(CollocationOptions):
     """Transcription, mesh and bounds of the lift-off problem (SI units; CollocationOptions' fields)."""
 
+    friction: float | None = Field(None, gt=0.0, le=2.0, description=(
+        "ground friction coefficient μ: |F_t| ≤ μ·N at the rear wheels at every sample (None: not a "
+        "constraint; the peak traction ratio is reported either way)"))
+
 
 N_CONTROLS = 1  # the rear wheels' torque τ (both motors together)
 
 
-SOLUTION_FIELDS = ("J", "peak_torque", "peak_torque_time", "t_final", "rise_time", "wheel_angle_final")
+SOLUTION_FIELDS = ("J", "peak_torque", "peak_torque_time", "t_final", "rise_time", "wheel_angle_final",
+                   "peak_traction_ratio")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -82,6 +92,9 @@ class LiftoffResult(OcpResult):
     """Rear wheel angle θ(tf) [rad]."""
     params: dict
     """Phase-2 coefficients used, named as in eqs 34/38 (SI)."""
+    peak_traction_ratio: float = float("nan")
+    """Largest |F_t|/N at the rear wheels over the samples [-]: the friction coefficient the lift-off
+    needs (``models.wheelie.rear_contact_forces``)."""
     start: str = "cold"
     """How IPOPT started: "cold" (the default guess), "guess" (the warm start's
     trajectory, ordinary options) or "warm" (the warm start's primal and dual solution);
@@ -94,7 +107,7 @@ class LiftoffResult(OcpResult):
         """The result's numbers; a failed solve has None for each of SOLUTION_FIELDS and its raw
         values under ``last_iterate``."""
         out = self.solution_dict(("J", "peak_torque", "peak_torque_time", "t_final", "phi0", "rise_time",
-                                  "wheel_angle_final", "status", "success", "message", "method", "nodes",
+                                  "wheel_angle_final", "peak_traction_ratio", "status", "success", "message", "method", "nodes",
                                   "solve_time_s", "iterations"), SOLUTION_FIELDS)
         return {**out, "params": self.params, "options": self.options}
 
@@ -141,13 +154,18 @@ class LiftoffProblem:
         node_ids = {id(x) for x in col.X}
         extra_phi = [x[0] for x, _, _ in samples if id(x) not in node_ids]
         ddphi = [f(x, u)[1] for x, u, _ in samples]
-        staged = StagedNLP(w, p)  # g: defects, then φ at the samples that are not nodes, then φ̈
+        contact = rear_contact_forces()
+        traction = [ca.vertcat(*contact(x, u, p, ca.DM.zeros(2))) for x, u, _ in samples]
+        traction = [c[0] / c[1] for c in traction]
+        staged = StagedNLP(w, p)  # g: defects, φ at the samples that are not nodes, φ̈, F_t/N
         staged.add_rows(col.defects)
         self._n_defects = sum(d.numel() for d in col.defects)
         staged.add_rows(extra_phi)
         self._n_extra_phi = len(extra_phi)
         if o.phi_ddot_max is not None:
             staged.add_rows(ddphi)
+        if o.friction is not None:
+            staged.add_rows(traction)
         staged.add_cost(col.integral_terms(lambda x, u: u[0] ** 2, tf))
         J = col.integral(lambda x, u: u[0] ** 2, tf)
         nlp, derivatives = staged.build(compile_as="liftoff" if native_kernels() else None)
@@ -156,7 +174,8 @@ class LiftoffProblem:
         self._nlp, self._ipopt, self._warm_solver = nlp, ipopt, None
         xs = ca.horzcat(*[x for x, _, _ in samples])
         us = ca.horzcat(*[u for _, u, _ in samples])
-        self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf])
+        self._samples_fn = ca.Function("samples", [w, p], [xs, us, ca.horzcat(*ddphi), J, tf,
+                                                           ca.horzcat(*traction)])
         self._outcome_jacobian = ca.Function("outcome_jacobian", [w, p], [
             ca.jacobian(ca.vec(us), w), ca.jacobian(ca.vec(us), p), ca.jacobian(tf, w)])
         self._sensitivity = None
@@ -198,6 +217,10 @@ class LiftoffProblem:
             n = len(self._sample_time)
             lbg.append(np.full(n, -o.phi_ddot_max))
             ubg.append(np.full(n, o.phi_ddot_max))
+        if o.friction is not None:
+            n = len(self._sample_time)
+            lbg.append(np.full(n, -o.friction))
+            ubg.append(np.full(n, o.friction))
         return lbx, ubx, np.concatenate(lbg), np.concatenate(ubg)
 
     def _guess(self, body: WheelieBody, warm: LiftoffResult | None) -> np.ndarray:
@@ -287,17 +310,19 @@ class LiftoffProblem:
 
     def _result(self, body, w, status, success, message, iters, elapsed, start="cold",
                 solution=None) -> LiftoffResult:
-        xs, us, dd, J, tf = (np.asarray(v) for v in self._samples_fn(w, body.to_vector()))
+        xs, us, dd, J, tf, ratio = (np.asarray(v) for v in self._samples_fn(w, body.to_vector()))
         J, tf = J.item(), tf.item()
         t = self._sample_time * tf
-        traj = {"t": t, **{c: xs[i] for i, c in enumerate(PHASE2_STATES)}, "tau": us.ravel(), "ddphi": dd.ravel()}
+        traj = {"t": t, **{c: xs[i] for i, c in enumerate(PHASE2_STATES)}, "tau": us.ravel(), "ddphi": dd.ravel(),
+                "traction": ratio.ravel()}
         tau = traj["tau"]
         k = int(np.nanargmax(np.abs(tau)))
         o = self.options
         return LiftoffResult(
             J=float(J), peak_torque=float(abs(tau[k])), peak_torque_time=float(t[k]), t_final=tf,
             phi0=body.phi0, rise_time=rise_time(t, traj["phi"], body.phi0, o.rise_fraction),
-            wheel_angle_final=float(traj["theta"][-1]), status=status, success=success,
+            wheel_angle_final=float(traj["theta"][-1]),
+            peak_traction_ratio=float(np.nanmax(np.abs(traj["traction"]))), status=status, success=success,
             message=message, method=o.method, nodes=o.nodes, solve_time_s=elapsed, iterations=iters,
             params=body.coefficients(), options=o.model_dump(), trajectory=traj, start=start,
             nlp_solution=solution)

@@ -184,8 +184,9 @@ def _runs_frame(slopes, metrics: list[dict], speed: float, scenarios, wheel_radi
 
 def judge_ramp_metrics(metrics: list[dict], scenarios, wheel_radii) -> list[dict]:
     """``metrics`` of ramp runs (case_metrics or batch_metrics keys) with "stable" and "reason" replaced by
-    ``held_on_ramp``'s verdict for each run's scenario and chair (``wheel_radii`` [m], one per run, or
-    one for all): what the sweep task and the CLI report as "stable" on a ramp."""
+    ``held_on_ramp``'s verdict for each run's scenario (``scenarios``: one per run, or one for all) and
+    chair (``wheel_radii`` [m], one per run, or one for all): what the sweep task and the CLI report as
+    "stable" on a ramp."""
     scenarios = list(scenarios) if isinstance(scenarios, (list, tuple)) else [scenarios] * len(metrics)
     radii = np.broadcast_to(np.asarray(wheel_radii, float), (len(metrics),))
     out = []
@@ -196,7 +197,7 @@ def judge_ramp_metrics(metrics: list[dict], scenarios, wheel_radii) -> list[dict
 
 
 def judge_ramp_run(run, scenario, wheel_radii):
-    """A FamilyRun of ramp runs (``run_cases`` with HELD) with its summary's "stable" and "reason" replaced
+    """The FamilyRun ``run`` of ramp runs (``run_cases`` with HELD) with its summary's "stable" and "reason" replaced
     by ``held_on_ramp``'s verdict in ``scenario`` for each case's chair (``wheel_radii`` [m], one per
     case, or one for all). Returns a new FamilyRun."""
     rows = run.summary.to_dict(orient="records")
