@@ -388,6 +388,12 @@ def liftoff(
     from wheeliekit.ocp.liftoff import liftoff_limits
 
     limits = liftoff_limits(result, params)
+    replay = None
+    if result.success:
+        from wheeliekit.ocp.replay import replay_liftoff
+
+        with err_console.status("replaying the optimum in the exact simulator", spinner="dots"):
+            replay = replay_liftoff(result, params)
     given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
                                       ("user.offset", offset)) if value is not None]
     origin = f"params file {params_file.name}" if params_file is not None else "preset"
@@ -403,7 +409,7 @@ def liftoff(
     if as_json:
         extra = {"uncertainty": {**spread, **unc.to_dict()}} if spread else {}
         _print_json({**result.to_dict(), "preset": params.name, "solved_for": title.removeprefix("Lift-off, "),
-                     **limits, **extra, "outputs": files})
+                     **limits, **extra, **({"replay": replay.to_dict()} if replay else {}), "outputs": files})
     elif result.success:
         shown = {"J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque, "t_final [s]": result.t_final}
         if spread:
@@ -422,6 +428,9 @@ def liftoff(
             "peak traction |F_t|/N": (f"{result.peak_traction_ratio:.3g}" + (f" (μ = {friction:g})" if friction
                                                                              else " (no friction bound)")),
             "phi0 [rad]": result.phi0,
+            "exact replay (1 ms samples)": (f"holds: largest φ error {replay.worst['tracking']:.2g} rad, every bound met"
+                                            if replay.ok else "DOES NOT HOLD: " + ", ".join(replay.failed)
+                                            + " (see the JSON's replay)"),
             **({"uncertain parameters": ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))}
                if spread else {}),
             "solve time [s]": result.solve_time_s, **written}))
