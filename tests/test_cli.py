@@ -54,6 +54,20 @@ def test_liftoff_torque_json(tmp_path, capsys):
     assert (tmp_path / "liftoff_torque_map.html").exists()
 
 
+def test_liftoff_torque_for_a_client_shows_the_clients_values_not_table_1(capsys):
+    """Paper Table 1 describes the paper's user: beside anyone else it compares two people."""
+    code, out, _ = run(capsys, "liftoff-torque", "--mass", "90", "--offset", "0.03")
+    assert code == 0 and "Lift-off torque, your user: 90 kg, 1.75 m" in " ".join(out.split())
+    assert "offset +0.03 m" in " ".join(out.split())
+    assert "published" not in out and "65.2" in out and "Table 1" not in out
+    code, out, _ = run(capsys, "liftoff-torque", "--mass", "90", "--json")
+    assert code == 0 and "table1" not in json.loads(out)
+    code, out, _ = run(capsys, "liftoff-torque", "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["table1"][0]["published"] == 87.7 and payload["solved_for"].startswith(
+        "agile2009-nominal: 75 kg")
+
+
 def test_tune_json(capsys):
     code, out, _ = run(capsys, "tune", "--json", "--nodes", "60")
     payload = json.loads(out)

@@ -554,12 +554,14 @@ def liftoff_torque_cmd(
     uncertainty: Optional[Path] = UNCERTAINTY,
     as_json: bool = JSON,
 ):
-    """Lift-off torque and acceleration (eqs 62, 42) beside paper Table 1; --map for Fig. 35 (with a
-    trunk-lean section); --trunk-lean for the trunk held leaned."""
+    """Lift-off torque and acceleration (eqs 62, 42) of the user and chair (beside paper Table 1 for the
+    paper's own user only); --map for Fig. 35 (with a trunk-lean section); --trunk-lean for the trunk
+    held leaned."""
     import numpy as np
 
-    from wheeliekit.reports.writers import write_torque_map
     from wheeliekit.models.liftoff_torque import liftoff_torque, liftoff_torque_map
+    from wheeliekit.params.presets import DEFAULT_PRESET
+    from wheeliekit.reports.writers import write_torque_map
     from wheeliekit.robustness.trunk_fitting import lean_liftoff_torque, lean_torque_table
 
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
@@ -589,10 +591,25 @@ def liftoff_torque_cmd(
                           "bmi": map_bmi, "points": len(torque_map.frame),
                           "outputs": write_torque_map(torque_map, nominal, out, {
                               k: v for k, v in params.describe().set_index("name")["value"].items()}, lean)}
+    given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
+                                      ("user.offset", offset), ("slope", slope)) if value is not None]
+    paper_user = params_file is None and not given and preset_name in (None, DEFAULT_PRESET)
     if as_json:
-        _print_json({**payload, "table1": nominal.beside_table1().to_dict(orient="records")})
+        # paper Table 1 is the paper's user: beside any other user it would compare two people
+        _print_json({**payload, "solved_for": _liftoff_title(params, params_file, given).removeprefix("Lift-off, "),
+                     **({"table1": nominal.beside_table1().to_dict(orient="records")} if paper_user else {})})
         return
-    _print_frame(nominal.beside_table1())
+    if paper_user:
+        _print_frame(nominal.beside_table1())
+    else:
+        out_console.print(_kv_table(_liftoff_title(params, params_file, given).replace("Lift-off", "Lift-off torque", 1)
+                                    + (f" on a slope of {params.slope:+.4g} rad" if params.slope else ""), {
+            "lift-off torque τ_nf [N·m] (eq 62)": nominal.tau_liftoff,
+            "acceleration at lift-off x_nf [m/s²] (eq 42)": nominal.accel_liftoff,
+            "upper body's mass Mc, user + frame [kg]": nominal.M_user_frame,
+            "mass accelerated, Mc + Mr [kg]": nominal.M_total,
+            "centre of mass ahead of the axle dx_cg [m]": nominal.dx_cg,
+            "centre of mass above the ground h_cg [m]": nominal.h_cg}))
     if unc is not None:
         spread = payload["uncertainty"]
         out_console.print(_kv_table("With the parameters' uncertainty (first order, ±1 sd)", {
