@@ -485,10 +485,14 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
     extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
     if bound is not None:
         extra["smallest_torque_max"] = bound.torque_max
+    who = _liftoff_title(params, params_file, [name for name, value in (
+        ("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi), ("user.offset", offset)) if value is not None])
+    who = who.removeprefix("Lift-off, ")
     if as_json:
-        _print_json({**result.to_dict(), **extra, "preset": params.name, "outputs": files})
+        _print_json({**result.to_dict(), **extra, "preset": params.name, "solved_for": who, "outputs": files})
     elif result.success:
-        out_console.print(_kv_table(f"Curb ascent, {params.name}", {
+        out_console.print(_kv_table(f"Curb ascent, {who}: the casters carried over (the rear wheels' climb is not "
+                                    "simulated)", {
             "status": result.message, "curb height / distance [m]": f"{options.curb_height:g} / {options.curb_distance:g}",
             "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
             "torque bound [N·m]": options.torque_max if options.torque_max is not None else "none",

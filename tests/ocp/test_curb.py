@@ -178,6 +178,7 @@ def test_cli_curb_json(tmp_path, capsys):
             "status", "message", "success", "rear_climb_torque", "torque_max"}
     assert keys <= payload.keys()
     assert payload["success"] and payload["torque_max"] == 100.0 and payload["curb_height"] == 0.1
+    assert payload["solved_for"].startswith("agile2009-nominal: 75 kg, 1.75 m")  # who, not only the preset
     assert payload["clearance_min"] == pytest.approx(0.02, abs=1e-6)
     assert (tmp_path / "o" / "curb_trajectory.csv").exists()
 
