@@ -288,6 +288,9 @@ def liftoff(
     fixed_tf: bool = typer.Option(False, "--fixed-tf", help="tf = tf-max instead of free"),
     torque_max: Optional[float] = typer.Option(None, "--torque-max", help="|τ| bound [N·m]"),
     phi_ddot_max: Optional[float] = typer.Option(None, "--phi-ddot-max", help="|φ̈| bound [rad/s²]"),
+    replay: bool = typer.Option(
+        False, "--replay", help="also replay the optimum in the exact hybrid simulator (1 ms samples, ~1 s) and "
+        "check its bounds between the nodes (ocp.replay)"),
     friction: Optional[float] = typer.Option(
         None, "--friction", help="ground friction coefficient μ: |F_t| ≤ μ·N at the rear wheels at every sample "
         "(rigid lift-off; without it the peak traction ratio is reported, not bounded)"),
@@ -336,6 +339,8 @@ def liftoff(
     rigid_only = [name for name, given in (("--curb-height", curb_height is not None), ("--model trunk", model != "rigid"),
                                            ("--objective peak", objective == "peak"), ("--users", bool(users)))
                   if given]
+    if replay and rigid_only:
+        raise ConfigError(f"--replay goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
     if friction is not None and rigid_only:
         raise ConfigError(f"--friction goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)} "
                           "(those problems do not bound traction yet)")
@@ -388,12 +393,12 @@ def liftoff(
     from wheeliekit.ocp.liftoff import liftoff_limits
 
     limits = liftoff_limits(result, params)
-    replay = None
-    if result.success:
+    checked = None
+    if replay and result.success:
         from wheeliekit.ocp.replay import replay_liftoff
 
         with err_console.status("replaying the optimum in the exact simulator", spinner="dots"):
-            replay = replay_liftoff(result, params)
+            checked = replay_liftoff(result, params)
     given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
                                       ("user.offset", offset)) if value is not None]
     origin = f"params file {params_file.name}" if params_file is not None else "preset"
@@ -409,7 +414,7 @@ def liftoff(
     if as_json:
         extra = {"uncertainty": {**spread, **unc.to_dict()}} if spread else {}
         _print_json({**result.to_dict(), "preset": params.name, "solved_for": title.removeprefix("Lift-off, "),
-                     **limits, **extra, **({"replay": replay.to_dict()} if replay else {}), "outputs": files})
+                     **limits, **extra, **({"replay": checked.to_dict()} if checked else {}), "outputs": files})
     elif result.success:
         shown = {"J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque, "t_final [s]": result.t_final}
         if spread:
@@ -428,9 +433,9 @@ def liftoff(
             "peak traction |F_t|/N": (f"{result.peak_traction_ratio:.3g}" + (f" (μ = {friction:g})" if friction
                                                                              else " (no friction bound)")),
             "phi0 [rad]": result.phi0,
-            "exact replay (1 ms samples)": (f"holds: largest φ error {replay.worst['tracking']:.2g} rad, every bound met"
-                                            if replay.ok else "DOES NOT HOLD: " + ", ".join(replay.failed)
-                                            + " (see the JSON's replay)"),
+            **({"exact replay (1 ms samples)": (
+                f"holds: largest φ error {checked.worst['tracking']:.2g} rad, every bound met" if checked.ok
+                else "DOES NOT HOLD: " + ", ".join(checked.failed) + " (see the JSON's replay)")} if checked else {}),
             **({"uncertain parameters": ", ".join(f"{n} ± {s:.3g}" for n, s in zip(unc.names, unc.sigma))}
                if spread else {}),
             "solve time [s]": result.solve_time_s, **written}))
@@ -483,6 +488,10 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
             bound = smallest_motor_for_curb(params, problem=problem, low=options.torque_max)
     files = {} if out is None else write_curb(result, out)
     extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
+    if result.success:
+        from wheeliekit.ocp.curb import curb_recovery
+
+        extra["recovery"] = curb_recovery(result, params, options.torque_max).to_dict()
     if bound is not None:
         extra["smallest_torque_max"] = bound.torque_max
     who = _liftoff_title(params, params_file, [name for name, value in (
@@ -499,6 +508,8 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
             "time at the face [s]": result.time_at_face, "t_final [s]": result.t_final,
             "least caster clearance over the face [m]": result.clearance_min,
             "rear wheels' quasi-static climb torque [N·m]": climb,
+            "after it, the paper's balancing law": (f"{extra['recovery']['reason']} (roll-back "
+                                                    f"{extra['recovery']['rollback']:.3f} m)"),
             "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
     if result.success:
         return

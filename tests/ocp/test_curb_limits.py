@@ -22,6 +22,29 @@ def test_the_highest_curb_is_the_edge_between_mounted_and_not(nominal, problem):
     assert stronger.height > limit.height  # a stronger motor mounts a higher curb
 
 
+def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal, problem):
+    """With 100 N·m from 0.3 m: ending merely with |φ̇| ≤ 1 rad/s, the bisection reached 0.227 m with the
+    chair at φ = −0.51 rad pitching back at 1 rad/s — the paper's balancing law within 100 N·m cannot
+    catch it: it falls backwards at once. Ending at or before the balance pitch, and checked by that law,
+    the largest curb is 0.172 m and the chair comes to rest (at 60 N·m: 0.148 m, held where the old end
+    rolled back 3.9 m to be caught)."""
+    from wheeliekit.ocp.curb import curb_recovery
+
+    loose = CurbProblem(CurbOptions(curb_distance=0.3, end_before_balance=False))
+    old = largest_curb(nominal, 100.0, problem=loose, tol=0.005, recoverable=False)
+    fell = curb_recovery(old.result, nominal, 100.0)
+    print(f"old end: {old.height:.4f} m, φ(tf) {old.result.to_frame()['phi'].iloc[-1]:+.3f} rad → {fell.reason}")
+    assert old.height == pytest.approx(0.2266, abs=0.003) and not fell.recovered and fell.reason == "fall"
+    for torque, height in ((100.0, 0.1719), (60.0, 0.1484)):
+        limit = largest_curb(nominal, torque, problem=problem, tol=0.005)
+        end = limit.result.to_frame().iloc[-1]
+        caught = curb_recovery(limit.result, nominal, torque)
+        print(f"{torque:g} N·m: {limit.height:.4f} m, φ(tf) {end['phi']:+.4f} rad, φ̇(tf) {end['dphi']:+.3f} rad/s, "
+              f"{caught.reason}, roll-back {caught.rollback:.3f} m")
+        assert limit.height == pytest.approx(height, abs=0.003) and end["phi"] >= -1e-8
+        assert caught.recovered and caught.rollback <= 0.3 and caught.peak_torque <= torque + 1e-9
+
+
 def test_a_chair_that_cannot_lift_within_the_motor_mounts_no_curb(nominal, problem):
     far = nominal.replace(**{"user.offset": 0.10})  # τ_nf ≈ 87 N·m
     limit = largest_curb(far, 60.0, problem=problem, tol=0.01)

@@ -43,7 +43,7 @@ def test_the_liftoff_command_reports_the_replay(capsys):
 
     from wheeliekit.cli import main
 
-    assert main(["liftoff", "--torque-max", "70", "--json"]) == 0
+    assert main(["liftoff", "--torque-max", "70", "--replay", "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)["replay"]
     assert replay["ok"] and replay["failed"] == [] and replay["events"] == ["liftoff"]
     assert replay["worst"]["torque"] <= 70.0 + 1e-9 and replay["excess"]["torque"] <= 1e-9 * 70

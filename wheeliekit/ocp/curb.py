@@ -76,7 +76,9 @@ SOLUTION_FIELDS = ("J", "objective_value", "peak_torque", "peak_torque_time", "t
 # Options that enter only the NLP's parameters and bounds: a problem differing in these alone
 # shares the transcribed solver (CurbProblem.variant).
 BOUND_FIELDS = frozenset({"curb_height", "curb_distance", "clearance", "approach_speed", "torque_max",
-                          "phi_dot_final_max", "phase_min", "tf_max", "allow_reverse", "phi_ddot_max"})
+                          "phi_dot_final_max", "phase_min", "tf_max", "allow_reverse", "phi_ddot_max",
+                          "end_before_balance"})
+RECOVERY_ROLLBACK = 0.3  # m: the roll-back a recovery after the curb may take (the casters are r_c past the face)
 
 
 class CurbOptions(CollocationOptions):
@@ -100,6 +102,9 @@ class CurbOptions(CollocationOptions):
         "|φ̇| bound when the casters are past the face [rad/s]"))
     allow_reverse: bool = Field(False, description=(
         "let the chair roll backwards (θ̇ < 0) to make room before the curb; off: θ̇ ≥ 0 at every node"))
+    end_before_balance: bool = Field(True, description=(
+        "end at or before the balance pitch, φ(tf) ≥ 0 (the centre of mass not behind the axle): a chair "
+        "ending pitched back past it must roll back to be caught, off the curb"))
     phase_min: float = Field(0.02, ge=0.0, le=1.0, description=(
         "lower bound on each phase's duration [s]"))
 
@@ -321,6 +326,8 @@ class CurbProblem:
         lxa[:2] = uxa[:2] = [body.phi0, 0.0]
         lxb, uxb = np.tile([-inf, -inf, -inf, ahead], nb), np.full(4 * nb, inf)
         lxb[-3], uxb[-3] = -o.phi_dot_final_max, o.phi_dot_final_max
+        if o.end_before_balance:  # level ground: the balance pitch is φ = 0
+            lxb[-4] = 0.0
         tmax = torque_max if torque_max is not None else inf
 
         def torques(col):
@@ -533,6 +540,68 @@ def smallest_motor_for_curb(target: WheelieParams | WheelieBody, options: CurbOp
     return MotorBound(hi, low, high, solves, best)
 
 
+@dataclass(frozen=True)
+class CurbRecovery:
+    """What a balancing law makes of a curb ascent's end state (``curb_recovery``)."""
+
+    recovered: bool
+    """The chair comes to rest on its rear wheels, or sets its casters down on the curb's top, without a
+    fall and rolling back at most the allowed distance."""
+    reason: str
+    """"balanced at rest", "set down on the curb", or why not: "fall", "rollback", "casters down off the
+    curb", "not at rest"."""
+    rollback: float
+    """Largest roll-back after the end [m]."""
+    t_end: float
+    """When the continuation ended (rest at the horizon, the casters down, a fall) [s after the ascent]."""
+    peak_torque: float
+    """Largest |τ| of the continuation [N·m] (at most the bound)."""
+
+    def to_dict(self) -> dict:
+        """Every field (SI)."""
+        return dict(self.__dict__)
+
+
+def curb_recovery(result: CurbResult, target: WheelieParams | WheelieBody, torque_max: float | None,
+                  rollback_max: float = RECOVERY_ROLLBACK, horizon: float = 6.0) -> CurbRecovery:
+    """Continue the curb ascent ``result`` for ``target`` from its end state with the paper's balancing
+    law (seed 000 §3.2, K = PAPER_K on (φ, φ̇, θ̇) with θ̇_r = 0: brake to rest) saturated at ``torque_max``
+    [N·m] (``sim.recovery.recover``, ``horizon`` [s]): recovered when the chair comes to rest on its rear
+    wheels or sets its casters down on the curb's top (the caster axle past the face), with no fall and
+    at most ``rollback_max`` [m] of roll-back. Returns a CurbRecovery."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.control.wheelie import PAPER_K
+    from wheeliekit.sim.recovery import recover
+
+    body = compose(target) if isinstance(target, WheelieParams) else target
+    end = result.to_frame().iloc[-1]
+    r_c, face, h = result.caster_radius, result.face_x, result.curb_height
+
+    def caster(x):
+        return caster_position(x[0], x[2], body.phi0, body.R, body.wheelbase, r_c)
+
+    def landed(x):  # the casters' height over what is below them: the curb's top or the lower ground
+        xc, yc = caster(x)
+        return yc - r_c - (h if xc + r_c >= face else 0.0)
+
+    law = StateFeedback(PAPER_K, torque_max=torque_max, name="paper")
+    run = recover(body, [end["phi"], end["dphi"], end["theta"], end["dtheta"]], law, horizon, landed=landed)
+    last = run.frame.iloc[-1]
+    if run.outcome == "fall":
+        reason = "fall"
+    elif run.rollback > rollback_max:
+        reason = "rollback"
+    elif run.outcome == "landed":
+        reason = "set down on the curb" if caster([last["phi"], 0, last["theta"], 0])[0] >= face else \
+            "casters down off the curb"
+    elif run.outcome == "rest":
+        reason = "balanced at rest"
+    else:
+        reason = "not at rest"
+    return CurbRecovery(reason in ("balanced at rest", "set down on the curb"), reason, run.rollback, run.t_end,
+                        run.peak_torque)
+
+
 def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict | None = None,
                caster_radius: float | None = None) -> CurbResult:
     """The curb ascent for ``target`` (builds the problem, then solves it once).
@@ -575,7 +644,8 @@ class CurbLimit:
 def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
                  options: CurbOptions | dict | None = None, low: float = 0.0, high: float = 0.25,
                  tol: float = 0.005, caster_radius: float | None = None,
-                 problem: CurbProblem | None = None, guess: float | None = None) -> CurbLimit:
+                 problem: CurbProblem | None = None, guess: float | None = None,
+                 recoverable: bool = True) -> CurbLimit:
     """The highest curb in [low, high] m the casters are carried over with |τ| ≤
     ``torque_max`` [N·m], from the options' start (``curb_distance``,
     ``approach_speed``), by bisection over ``curb_height`` to ``tol`` [m]: one solve
@@ -584,7 +654,10 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
     a neighbouring offset's limit) the bracket starts at guess ± GUESS_BRACKET.
     ``target``: a parameter set, or a composed body with its ``caster_radius`` [m];
     ``options``: CurbOptions or a dict of their fields; a built ``problem`` is used
-    instead of building one from them. Returns a CurbLimit."""
+    instead of building one from them. With ``recoverable`` a curb counts as mounted only when the
+    ascent's end is recoverable too (``curb_recovery``: the paper's balancing law within the bound
+    brings the chair to rest or sets its casters down on the curb, no fall, ≤ 0.3 m of roll-back).
+    Returns a CurbLimit."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)
@@ -600,35 +673,38 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
             run = base.variant(curb_height=float(h)).solve(target, caster_radius, torque_max=torque_max)
         return run
 
+    def mounted(run) -> bool:
+        return run.success and (not recoverable or curb_recovery(run, target, torque_max).recovered)
+
     lo, hi, best = low, high, None
     if guess is not None and low < guess < high:
         near = attempt(guess)
-        if near.success:
+        if mounted(near):
             lo, best = guess, near
             hi = min(high, guess + GUESS_BRACKET)
             above = attempt(hi, best)
-            if above.success:
+            if mounted(above):
                 lo, hi, best = hi, high, above
         else:
             hi = guess
             lo = max(low, guess - GUESS_BRACKET)
     if best is None:
         best = attempt(lo)
-        if not best.success:
+        if not mounted(best):
             if lo <= low:
                 return CurbLimit(0.0, torque_max, low, high, False, solves, None)
             hi, lo = lo, low
             best = attempt(lo)
-            if not best.success:
+            if not mounted(best):
                 return CurbLimit(0.0, torque_max, low, high, False, solves, None)
     if hi >= high:
         top = attempt(high, best)
-        if top.success:
+        if mounted(top):
             return CurbLimit(high, torque_max, low, high, True, solves, top)
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
         run = attempt(mid, best)
-        if run.success:
+        if mounted(run):
             lo, best = mid, run
         else:
             hi = mid
