@@ -35,7 +35,8 @@ def _family_figure(run: FamilyRun, family: str) -> go.Figure:
     for j, (_, case) in enumerate(cases.iterrows()):
         s = _thinned(run.series[run.series["case"] == case["case"]])
         width = 3.5 if case["nominal"] else 1.5
-        label = f"{family} {case['value']}" + (" (nominal)" if case["nominal"] else "")
+        label = (str(case["value"]) if family == "user"
+                 else f"{family} {case['value']}" + (" (nominal)" if case["nominal"] else ""))
         for i, (col, title) in enumerate(_PANELS, start=1):
             fig.add_trace(go.Scatter(x=s["t"], y=s[col], mode="lines", name=label,
                                      legendgroup=label, showlegend=i == 1,
@@ -107,7 +108,9 @@ def families_page(run: FamilyRun, title: str | None = None,
     for family in families:
         if family == "grid":
             continue
-        page.chart(f"Family: {family} (compare paper Figs. 5–7)", _family_figure(run, family))
+        heading = ("The user: φ, θ̇ and τ against t" if family == "user"
+                   else f"Family: {family} (compare paper Figs. 5–7)")
+        page.chart(heading, _family_figure(run, family))
     if "grid" in families:
         grid = run.summary[run.summary["family"] == "grid"].sort_values("peak_torque", ascending=False)
         fig = go.Figure(go.Bar(x=grid["value"], y=grid["peak_torque"],

@@ -29,7 +29,7 @@ FAMILIES = {  # paper §5.3 (Figs. 5–7); the first value of each is the nomina
 }
 
 SUMMARY_COLUMNS = {
-    "case": ("-", "case id"), "family": ("-", "mass, stature, offset or grid"),
+    "case": ("-", "case id"), "family": ("-", "mass, stature, offset or grid; user for a run's one case"),
     "value": ("-", "the family's parameter value (kg or m); the grid's label"),
     "nominal": ("-", "True for the nominal user"),
     "mass": ("kg", "user mass"), "stature": ("m", "user stature"),
@@ -306,11 +306,14 @@ def wheelie_controller(name: str, body: WheelieBody, torque_max: float | None = 
 
 
 def study_cases(base: WheelieParams, family: str | None = None, grid: bool = False) -> list[Case]:
-    """The nominal case alone, a ``family`` ('mass', 'stature', 'offset', 'all'), the ``grid`` (True),
-    or both, of the parameter set ``base``."""
+    """The user of ``base`` alone (family "user", labelled with its mass, stature and offset), a ``family``
+    ('mass', 'stature', 'offset', 'all'), the ``grid`` (True), or both, of the parameter set ``base``."""
     if family is not None and family not in (*FAMILIES, "all"):
         raise UnknownNameError("family", family, [*FAMILIES, "all"])
     cases = family_cases(base, family) if family else []
     if grid:
         cases += grid_cases(base)
-    return cases or [Case("nominal", "nominal", base, True)]
+    if cases:
+        return cases
+    u = base.user  # one case: the user itself, labelled by who it is
+    return [Case("user", f"{u.body_mass:.0f} kg, {u.stature:.2f} m, offset {u.offset:+.3f} m", base, True)]
