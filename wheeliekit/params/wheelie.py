@@ -28,17 +28,20 @@ class _Params(BaseModel):
         """One row per scalar field: name, value, unit, meaning."""
         import pandas as pd
 
+        return pd.DataFrame(self._rows(prefix), columns=["name", "value", "unit", "meaning"])
+
+    def _rows(self, prefix: str) -> list[dict]:
+        """describe's rows as dicts, nested fields flattened under their dotted names."""
         rows = []
         for name, info in type(self).model_fields.items():
             value = getattr(self, name)
             if isinstance(value, _Params):
-                rows.append(value.describe(f"{prefix}{name}."))
+                rows += value._rows(f"{prefix}{name}.")
                 continue
             extra = info.json_schema_extra or {}
-            rows.append(pd.DataFrame([{"name": prefix + name, "value": value,
-                                       "unit": extra.get("unit", "-"),
-                                       "meaning": info.description or ""}]))
-        return pd.concat(rows, ignore_index=True)
+            rows.append({"name": prefix + name, "value": value, "unit": extra.get("unit", "-"),
+                         "meaning": info.description or ""})
+        return rows
 
 
 class User(_Params):
