@@ -507,6 +507,7 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
             "torque bound [N·m]": options.torque_max if options.torque_max is not None else "none",
             "time at the face [s]": result.time_at_face, "t_final [s]": result.t_final,
             "least caster clearance over the face [m]": result.clearance_min,
+            "peak traction |F_t|/N at the rear wheels": result.peak_traction_ratio,
             "rear wheels' quasi-static climb torque [N·m]": climb,
             "after it, the paper's balancing law": (f"{extra['recovery']['reason']} (roll-back "
                                                     f"{extra['recovery']['rollback']:.3f} m)"),

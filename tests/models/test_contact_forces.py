@@ -44,3 +44,21 @@ def test_at_rest_on_a_slope_the_wheels_need_tan_alpha_of_friction(nominal, slope
     print(f"slope {slope:+.4f}: F_t/N {F_t / N:+.6f}, tan α {math.tan(slope):+.6f}")
     assert F_t == pytest.approx(weight * math.sin(slope), rel=1e-9)
     assert N == pytest.approx(weight * math.cos(slope), rel=1e-9)
+
+
+@pytest.mark.parametrize("slope", [0.0, 0.0831])
+def test_on_four_wheels_the_rear_forces_meet_the_wheelies_at_lift_off(nominal, slope):
+    """At the torque where the casters' normal force reaches 0 (at rest), the four-wheel forces on the rear
+    wheels and the wheelie's at φ = φ0, φ̇ = 0 are the same forces: nothing jumps at lift-off."""
+    from scipy.optimize import brentq
+
+    from wheeliekit.models.wheelie import front_normal_force, rear_contact_forces_phase1
+
+    body = compose(nominal.replace(slope=slope))
+    p, zero = body.to_vector(), [0.0, 0.0]
+    tau = brentq(lambda u: float(front_normal_force()([0.0, 0.0], u, p, zero, body.phi0, body.wheelbase)), 0, 300)
+    four = [float(v) for v in rear_contact_forces_phase1()([0.0, 0.0], tau, p, zero, body.phi0, body.wheelbase)]
+    two = [float(v) for v in rear_contact_forces()([body.phi0, 0.0, 0.0, 0.0], tau, p, zero)]
+    print(f"slope {slope:+.4f}: lift-off at τ = {tau:.3f} N·m, four wheels {four}, rear wheels {two}")
+    assert four == pytest.approx(two, rel=1e-12)
+    assert four[1] == pytest.approx((body.Mc + body.Mr) * body.g * math.cos(slope), rel=1e-12)

@@ -175,10 +175,11 @@ def test_cli_curb_json(tmp_path, capsys):
     assert code == 0, err
     payload = json.loads(out)
     keys = {"J", "peak_torque", "t_final", "curb_height", "curb_distance", "clearance_min", "time_at_face",
-            "status", "message", "success", "rear_climb_torque", "torque_max"}
+            "status", "message", "success", "rear_climb_torque", "torque_max", "peak_traction_ratio", "recovery"}
     assert keys <= payload.keys()
     assert payload["success"] and payload["torque_max"] == 100.0 and payload["curb_height"] == 0.1
     assert payload["solved_for"].startswith("agile2009-nominal: 75 kg, 1.75 m")  # who, not only the preset
+    assert 0.25 < payload["peak_traction_ratio"] < 0.35 and payload["recovery"]["recovered"]  # 0.29 at 100 N·m
     assert payload["clearance_min"] == pytest.approx(0.02, abs=1e-6)
     assert (tmp_path / "o" / "curb_trajectory.csv").exists()
 

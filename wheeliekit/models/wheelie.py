@@ -135,6 +135,27 @@ def rear_contact_forces() -> ca.Function:
 
 
 @lru_cache(maxsize=None)
+def rear_contact_forces_phase1() -> ca.Function:
+    """(F_t, N_r) = f(x, τ, p, w, phi0, L): the ground's force on the rear wheels with four wheels down
+    (phase 1, x = (θ, θ̇), w = (F, d) as in ``front_normal_force``) on a constant slope α (N): the
+    normal force is the weight's normal component less what the casters carry,
+    N_r = (Mc + Mr)·g·cos α − N_f, and the tangential force the wheel's own moment balance,
+    F_t = (τ − J_R·θ̈)/R − f_w·(Mc + Mr)·g·cos α·tanh(θ̇/s) (the rolling resistance counted at the rear
+    wheels; the casters roll free). At lift-off (N_f = 0) both equal ``rear_contact_forces`` at φ = φ0,
+    φ̇ = 0 (a test)."""
+    x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
+    phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
+    P = _params(p)
+    mass, slope = P["Mc"] + P["Mr"], P["slope"]
+    ddtheta = phase1()(x, u, p, ca.vertcat(0, w[0]))[1]
+    rolling = P["f_w"] * mass * P["g"] * ca.cos(slope) * ca.tanh(x[1] / SIGN_SMOOTHING)
+    tangential = (u - P["JR"] * ddtheta) / P["R"] - rolling
+    normal = mass * P["g"] * ca.cos(slope) - front_normal_force()(x, u, p, w, phi0, L)
+    return ca.Function("wheelie_rear_contact_phase1", [x, u, p, w, phi0, L], [tangential, normal],
+                       ["x", "tau", "p", "w", "phi0", "L"], ["F_t", "N"])
+
+
+@lru_cache(maxsize=None)
 def caster_impact(ramp: bool = False) -> ca.Function:
     """x⁺ = f(x, p, phi0): touchdown as a plastic caster impact at φ = φ0 (x = (φ, φ̇, θ, θ̇)).
 

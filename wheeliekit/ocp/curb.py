@@ -45,6 +45,7 @@ from scipy.optimize import brentq
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
+                                       rear_contact_forces, rear_contact_forces_phase1,
                                        phase1, phase2, phase2_energy)
 from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
                                  ipopt_options, ipopt_solver)
@@ -66,12 +67,14 @@ CURB_TRAJECTORY_COLUMNS = {
     "caster_x": ("m", "caster axle, horizontal, from the curb face (< 0 before it)"),
     "caster_front": ("m", "casters' leading point, horizontal, from the curb face"),
     "caster_bottom": ("m", "casters' lowest point above the lower ground"),
+    "traction": ("-", "F_t / N at the rear wheels: the ground's tangential over its normal force there, + forward "
+                      "(models.wheelie.rear_contact_forces, _phase1 on four wheels)"),
 }
 CURB_CONTROLS = ("tau",)
 PHASES = (1, 2, 3)  # run-up, on the rear wheels short of the face, over the face
 SOLUTION_FIELDS = ("J", "objective_value", "peak_torque", "peak_torque_time", "t_final", "liftoff_time",
                    "time_at_face", "clearance_min", "clearance_at_face", "phi_dot_final",
-                   "rear_wheel_gap")
+                   "rear_wheel_gap", "peak_traction_ratio")
 # Infeasibility, as IPOPT reports it: the statuses at which the bisection calls a bound too small.
 # Options that enter only the NLP's parameters and bounds: a problem differing in these alone
 # shares the transcribed solver (CurbProblem.variant).
@@ -163,6 +166,9 @@ class CurbResult(OcpResult):
     """Energy balance along the optimum (``energy_balance``) [J]."""
     nodes_phase1: int
     """Mesh intervals of the run-up [-]."""
+    peak_traction_ratio: float = float("nan")
+    """Largest |F_t|/N at the rear wheels over the samples, run-up included [-]: the friction the
+    ascent needs (reported, not bounded)."""
     nlp_solution: dict | None = field(default=None, repr=False, compare=False)
     """The NLP's primal and dual solution {x, lam_x, lam_g} (arrays), for warm starts;
     not in ``to_dict``."""
@@ -411,6 +417,7 @@ class CurbProblem:
         phase = np.concatenate([np.full(len(s), k) for k, s in zip(PHASES, self._times)])
         names = [*PHASE2_STATES, "tau", "N_f", "ddphi", "caster_x", "caster_front", "caster_bottom"]
         traj = pd.DataFrame({"t": t, "phase": phase, **{c: rows[i] for i, c in enumerate(names)}})
+        traj["traction"] = _traction(traj, body)
         traj = traj[list(CURB_TRAJECTORY_COLUMNS)]
         tau = traj["tau"].to_numpy()
         k = int(np.nanargmax(np.abs(tau)))
@@ -428,7 +435,8 @@ class CurbProblem:
             curb_height=o.curb_height, curb_distance=o.curb_distance, clearance=o.clearance,
             approach_speed=o.approach_speed, torque_max=tmax, face_x=float(face), phi0=body.phi0,
             caster_radius=r_c, params=body.coefficients(), energy=energy_balance(traj, body, integral),
-            nodes_phase1=o.nodes_phase1, status=run.status, success=run.success, message=run.message,
+            nodes_phase1=o.nodes_phase1, peak_traction_ratio=float(np.nanmax(np.abs(traj["traction"]))),
+            status=run.status, success=run.success, message=run.message,
             method=o.method, nodes=o.nodes, solve_time_s=run.elapsed_s, iterations=run.iterations,
             options=o.model_dump(), trajectory=traj, nlp_solution=run.solution)
 
@@ -444,6 +452,21 @@ class CurbProblem:
                              in zip(self._weights, durations, starts, sizes, self._skip)))
 
         return integral
+
+
+def _traction(traj: pd.DataFrame, body: WheelieBody) -> np.ndarray:
+    """F_t/N at the rear wheels at each sample of a curb trajectory (CURB_TRAJECTORY_COLUMNS) of
+    ``body``: on four wheels ``rear_contact_forces_phase1``, on the rear wheels ``rear_contact_forces``."""
+    p, zero = body.to_vector(), [0.0, 0.0]
+    one, two = rear_contact_forces_phase1(), rear_contact_forces()
+    out = []
+    for row in traj.itertuples(index=False):
+        if row.phase == 1:
+            F, N = one([row.theta, row.dtheta], row.tau, p, zero, body.phi0, body.wheelbase)
+        else:
+            F, N = two([row.phi, row.dphi, row.theta, row.dtheta], row.tau, p, zero)
+        out.append(float(F) / float(N))
+    return np.array(out)
 
 
 def energy_balance(traj: pd.DataFrame, body: WheelieBody, integral) -> dict:
