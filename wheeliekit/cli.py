@@ -494,8 +494,9 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
         extra["recovery"] = curb_recovery(result, params, options.torque_max).to_dict()
     if bound is not None:
         extra["smallest_torque_max"] = bound.torque_max
-    who = _liftoff_title(params, params_file, [name for name, value in (
-        ("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi), ("user.offset", offset)) if value is not None])
+    given_user = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
+                                           ("user.offset", offset)) if value is not None]
+    who = _liftoff_title(params, params_file, given_user)
     who = who.removeprefix("Lift-off, ")
     if as_json:
         _print_json({**result.to_dict(), **extra, "preset": params.name, "solved_for": who, "outputs": files})

@@ -106,7 +106,8 @@ def test_cli_ramp_scenario_and_its_refusals(capsys, tmp_path):
     assert "θ̇_r = 1.64 rad/s (0.50 m/s) from 5 s; the ground's slope changes by +0.0831 rad (+4.76°, uphill)" in page
     assert "|τ| ≤ 60 N·m; user 75 kg, 1.75 m, shoulder–axle offset +0.000 m" in page and "push for" not in page
     from conftest import figure_labels, page_figures
-    labels = set().union(*map(figure_labels, page_figures((tmp_path / "ok" / "wheelie.html").read_text(encoding="utf-8"))))
+    figures = page_figures((tmp_path / "ok" / "wheelie.html").read_text(encoding="utf-8"))
+    labels = set().union(*map(figure_labels, figures))
     assert "75 kg, 1.75 m, offset +0.000 m" in labels and not any("nominal nominal" in label for label in labels)
     for args in (["--scenario", "ramp", "--slope", "0.7"], ["--scenario", "ramp", "--slope", "nan"],
                  ["--scenario", "ramp", "--slope", "0.1", "--speed", "-1"], ["--scenario", "ramp"],

@@ -90,7 +90,8 @@ def replay_liftoff(result, target: WheelieParams | WheelieBody, gains: tuple[flo
     k_phi, k_dphi = gains
 
     def law(time, x, _reference):
-        u = np.interp(time, t, tau) + k_phi * (x[0] - np.interp(time, t, phi)) + k_dphi * (x[1] - np.interp(time, t, dphi))
+        u = (np.interp(time, t, tau) + k_phi * (x[0] - np.interp(time, t, phi))
+             + k_dphi * (x[1] - np.interp(time, t, dphi)))
         return float(np.clip(u, -bound, bound))
 
     run = simulate_wheelie(body, law, Scenario("liftoff replay", result.t_final, result.t_final),

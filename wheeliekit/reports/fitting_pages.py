@@ -109,7 +109,7 @@ KEY_COLUMNS = ("user", "offset", "ok", "fails", "tau_liftoff", "margin", "rear_s
                "max_curb_m")
 
 
-def key_rows(f) -> "pd.DataFrame":
+def key_rows(f):
     """The page's row table of a fitting frame ``f``: KEY_COLUMNS, ``fails`` the criteria failing in each
     row (as limit_low_by names them; empty when ok), max_curb_m only when searched."""
     rows = f.assign(fails=[failing_criteria(r) for _, r in f.iterrows()])

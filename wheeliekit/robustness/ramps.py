@@ -15,12 +15,13 @@ the tables, the sweep task and the CLI use) when, on the run's samples:
   ``RampDefinition.hold`` (1 s) of the run.
 
 The reason of a run that is not held is one of no lift-off, fall, touchdown, not finite, rollback,
-stall, speed, the first that applies. On the ramp the wheelie's balance moves (``models.wheelie.slope_balance``: the body
-leans into the slope, the motor holds the chair). Uphill, no wheelie can be held beyond the chair's
-static rearward tipping angle: there the centre of mass is behind the rear contact even with the
-casters down. A limit says which bound ended it (``limit_bound``): tipping (the slope is at or
-beyond the tipping angle), motor (the torque reached its limit), or controller (neither). Traction is
-not modelled here (no slip): a ramp's friction demand is not checked. The exact engine
+stall, speed, the first that applies. On the ramp the wheelie's balance moves
+(``models.wheelie.slope_balance``: the body leans into the slope, the motor holds the chair). Uphill,
+no wheelie can be held beyond the chair's static rearward tipping angle: there the centre of mass is
+behind the rear contact even with the casters down. A limit says which bound ended it
+(``limit_bound``): tipping (the slope is at or beyond the tipping angle), motor (the casters never
+lifted within it, or holding the wheelie still on the slope needs all of it), or controller
+(neither). Traction is not modelled here (no slip): a ramp's friction demand is not checked. The exact engine
 (event-located DOP853, one run at a time) and the batch engine (every slope of a search in one
 compiled call) give the same verdicts (tests).
 """
@@ -58,8 +59,8 @@ class RampDefinition:
 
 
 RAMP = RampDefinition()
-# the batch engine's bands for a ramp run: the speed monitor at the ramp's band; the level-ground final
-# bands do not apply (the balance moves on a slope)
+
+
 def ramp_criterion(definition: RampDefinition = RAMP) -> StabilityCriterion:
     """The simulators' criterion for ramp runs judged by ``definition``: the speed monitor at its band,
     the level-ground final bands open (``held_on_ramp`` then decides)."""

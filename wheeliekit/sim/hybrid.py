@@ -169,7 +169,8 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
             events.append({"t": t, "kind": "fall", "phi": x[0], "dtheta": x[3]})
             outcome = "fall"
     samples.append((phase, np.array([t]), x[:, None]))
-    return HybridResult(_frame(plant, samples), pd.DataFrame(events, columns=["t", "kind", "phi", "dtheta"]).astype(EVENT_DTYPES),
+    events = pd.DataFrame(events, columns=["t", "kind", "phi", "dtheta"]).astype(EVENT_DTYPES)
+    return HybridResult(_frame(plant, samples), events,
                         outcome, t)
 
 
