@@ -486,18 +486,21 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
     if not result.success and options.torque_max is not None:
         with err_console.status("bisecting the torque bound", spinner="dots"):
             bound = smallest_motor_for_curb(params, problem=problem, low=options.torque_max)
-    files = {} if out is None else write_curb(result, out)
     extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
     if result.success:
         from wheeliekit.ocp.curb import curb_recovery
 
         extra["recovery"] = curb_recovery(result, params, options.torque_max).to_dict()
-    if bound is not None:
-        extra["smallest_torque_max"] = bound.torque_max
     given_user = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
                                            ("user.offset", offset)) if value is not None]
-    who = _liftoff_title(params, params_file, given_user)
-    who = who.removeprefix("Lift-off, ")
+    who = _liftoff_title(params, params_file, given_user).removeprefix("Lift-off, ")
+    files = {}
+    if out is not None:
+        from wheeliekit.models.trunk import compose_trunk
+
+        files = write_curb(result, out, who, compose_trunk(params).points, extra.get("recovery"), climb)
+    if bound is not None:
+        extra["smallest_torque_max"] = bound.torque_max
     if as_json:
         _print_json({**result.to_dict(), **extra, "preset": params.name, "solved_for": who, "outputs": files})
     elif result.success:

@@ -49,13 +49,16 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
-def write_curb(result, out: str | Path) -> dict:
+def write_curb(result, out: str | Path, who: str | None = None, drawing: dict | None = None,
+               recovery: dict | None = None, climb: float | None = None) -> dict:
     """curb_trajectory.csv (+ column dictionary, ocp.curb.CURB_TRAJECTORY_COLUMNS) in ``out``, or
     curb_last_iterate.csv for a failed solve (the other name's files from an earlier run removed);
-    returns the path.
+    with ``who`` (the user, for the title) a solved ascent also gets curb.html (reports.curb_pages: the
+    chair ``drawing`` over the curb, the ``recovery`` and the rear wheels' ``climb`` torque [N·m]).
+    Returns the paths.
 
-    ``result``: the curb solve (its ``success`` and ``trajectory``); the path is
-    returned as text under ``curb_trajectory_csv`` or ``curb_last_iterate_csv``."""
+    ``result``: the curb solve (its ``success`` and ``trajectory``); the paths are
+    returned as text under ``curb_trajectory_csv`` or ``curb_last_iterate_csv``, and ``html``."""
     from wheeliekit.ocp.curb import CURB_TRAJECTORY_COLUMNS
 
     out = prepare_dir(out)
@@ -64,7 +67,12 @@ def write_curb(result, out: str | Path) -> dict:
         (out / stale).unlink(missing_ok=True)
     columns = CURB_TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in CURB_TRAJECTORY_COLUMNS.items()}
-    return {f"{stem}_csv": str(write_table(result.trajectory, out / f"{stem}.csv", columns))}
+    files = {f"{stem}_csv": str(write_table(result.trajectory, out / f"{stem}.csv", columns))}
+    (out / "curb.html").unlink(missing_ok=True)  # never a page of an earlier solve beside this one's files
+    if who is not None and result.success:
+        from wheeliekit.reports.curb_pages import curb_page
+        files["html"] = str(curb_page(result, who, drawing, recovery, climb).write(out / "curb.html"))
+    return files
 
 
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
