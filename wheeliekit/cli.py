@@ -865,9 +865,8 @@ def simulate_wheelie_cmd(
     body = compose(params)
     criterion, limit = None, None
     if scenario == "ramp":
-        from wheeliekit.robustness.ramps import HELD
-        from wheeliekit.sim.scenario import ramp_scenario
-        chosen, criterion = ramp_scenario(slope, speed, body.R, ramp_at), HELD
+        from wheeliekit.robustness.ramps import HELD, judged_ramp
+        chosen, criterion = judged_ramp(slope, speed, body.R, ramp_at), HELD
     else:
         chosen = scenarios[scenario]()
     out = _outputs(out, as_json, "wheelie")

@@ -194,3 +194,17 @@ def test_the_how_tos_ramp_limits_with_and_without_the_speed_band(nominal):
     assert (banded.up_reason, banded.down_reason, banded.up_bound) == ("speed", "speed", "controller")
     assert (opened.up, opened.down) == (pytest.approx(0.145), pytest.approx(0.205))
     assert (opened.up_reason, opened.down_reason) == ("touchdown", "fall") and opened.up < tip
+
+
+def test_a_slow_chair_gets_the_time_to_climb_before_it_is_judged(nominal):
+    """At 0.1 m/s the run stays on the slope 30 s, not 6: it covers the 2 m, so what ends it is the speed
+    band (0.085 m/s of 0.1), never a 'stall' for want of time; at 0.5 m/s the run is the 6 s one."""
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.robustness.ramps import judged_ramp
+
+    body = compose(nominal)
+    assert judged_ramp(0.02, 0.5, body.R).t_final == pytest.approx(ramp_scenario(0.02, 0.5, body.R).t_final)
+    assert judged_ramp(0.02, 0.1, body.R).t_final == pytest.approx(5.0 + 2.0 / 0.1 + 30.0)
+    runs = ramp_runs(body, StateFeedback(paper_gains().K, torque_max=60.0), [0.02], 0.1)
+    print(runs.iloc[0].to_dict())
+    assert runs["climbed_m"].iloc[0] > 2.0 and runs["reason"].iloc[0] == "speed"

@@ -39,7 +39,7 @@ from wheeliekit.models.wheelie import slope_balance
 from wheeliekit.robustness.wheelie_families import (ENGINES, StabilityCriterion, case_metrics,
                                                    simulate_cases_batch)
 from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
-from wheeliekit.sim.scenario import RAMP_AT, ramp_scenario
+from wheeliekit.sim.scenario import RAMP_AT, RAMP_TIME_ON, ramp_scenario
 
 SLOPE_LIMIT = 0.6  # rad: |slope| must stay below this (the models' range)
 
@@ -59,6 +59,16 @@ class RampDefinition:
 
 
 RAMP = RampDefinition()
+
+
+def judged_ramp(slope: float, speed: float, wheel_radius: float, ramp_at: float = RAMP_AT,
+                definition: RampDefinition = RAMP):
+    """The ramp run that ``held_on_ramp`` judges: ``sim.scenario.ramp_scenario`` of ``slope`` [rad] at
+    ``speed`` [m/s] for wheels of ``wheel_radius`` [m], the slope ``ramp_at`` [m] on, driven on the slope
+    long enough to cover ``definition.climb`` at two thirds of the speed (at least RAMP_TIME_ON, 6 s): a
+    slow chair is not called a stall for want of time."""
+    return ramp_scenario(slope, speed, wheel_radius, ramp_at,
+                         time_on=max(RAMP_TIME_ON, 1.5 * definition.climb / abs(speed)))
 
 
 def ramp_criterion(definition: RampDefinition = RAMP) -> StabilityCriterion:
@@ -158,7 +168,7 @@ def ramp_runs(body: WheelieBody, controller, slopes, speed: float, engine: str =
     slopes = [float(a) for a in np.atleast_1d(slopes)]
     for a in slopes:
         check_ramp(a, speed, ramp_at)
-    scenarios = [ramp_scenario(a, speed, body.R, ramp_at) for a in slopes]
+    scenarios = [judged_ramp(a, speed, body.R, ramp_at, definition) for a in slopes]
     options, criterion = options or HybridOptions(), ramp_criterion(definition)
     if engine == "batch":
         from wheeliekit.sim.wheelie_batch import WheelieBatchOptions
@@ -297,7 +307,7 @@ def largest_ramps(bodies: list[WheelieBody], controllers, speed: float = 0.5, st
     grid = _slope_grid(step, top)
     slopes = np.concatenate([grid, -grid])
     lanes = [(b, c, a) for b, c in zip(bodies, controllers) for a in slopes]
-    scenarios = [ramp_scenario(float(a), speed, b.R, ramp_at) for b, _, a in lanes]
+    scenarios = [judged_ramp(float(a), speed, b.R, ramp_at, definition) for b, _, a in lanes]
     o = WheelieBatchOptions(fall_angle=HybridOptions().fall_angle)
     metrics, _ = simulate_cases_batch([b for b, _, _ in lanes], [c for _, c, _ in lanes], scenarios,
                                       ramp_criterion(definition), o)

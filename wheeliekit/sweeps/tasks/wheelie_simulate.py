@@ -218,11 +218,11 @@ class WheelieSimulate(WheelieTask):
     def _ramp(spec, body, inputs: dict, extra: dict | None):
         """The point's ramp scenario from its inputs (defaults RAMP_INPUTS, the spec's base, the point,
         a limit search's value), for its chair's wheel radius."""
-        from wheeliekit.sim.scenario import ramp_scenario
+        from wheeliekit.robustness.ramps import judged_ramp
         values = {**{k: i.default for k, i in RAMP_INPUTS.items()}, **spec.base, **inputs, **(extra or {})}
         for name, inp in RAMP_INPUTS.items():
             inp.check(float(values[name]))
-        return ramp_scenario(float(values["slope"]), float(values["speed"]), body.R, float(values["ramp_at"]))
+        return judged_ramp(float(values["slope"]), float(values["speed"]), body.R, float(values["ramp_at"]))
 
     def _sensor_batch(self, ctx, cases: list[tuple[dict, dict | None]]) -> list:
         """SENSOR_METRICS (plus "stable" = ok, for a limit search) of many sensor-offset points in one
