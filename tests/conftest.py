@@ -156,14 +156,6 @@ def figure_labels(figure: dict) -> set[str]:
     return labels
 
 
-def axis_titles(figure: dict) -> set[str]:
-    """The titles of a decoded figure's x and y axes (every subplot's)."""
-    layout = figure.get("layout", {})
-    return {axis["title"]["text"] for name, axis in layout.items()
-            if re.fullmatch(r"[xy]axis\d*", name) and isinstance(axis.get("title"), dict)
-            and "text" in axis["title"]}
-
-
 def visible_text(page_html: str) -> str:
     """A page's text as a reader sees it: scripts and styles dropped, tags removed, entities
     decoded, runs of white space made one space."""

@@ -237,6 +237,12 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
         raise typer.Exit(1)
 
 
+def _given_user(mass, stature, bmi, offset) -> list[str]:
+    """The dotted names of the user options given on the command line (--mass, --stature, --bmi, --offset)."""
+    return [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
+                                     ("user.offset", offset)) if value is not None]
+
+
 def _liftoff_title(params, params_file: Path | None, given: list[str]) -> str:
     """The lift-off table's title: who was solved for (the params file's name, or "your user" when
     --mass/--stature/--bmi/--offset were given, else the preset) with mass, stature and offset."""
@@ -399,8 +405,7 @@ def liftoff(
 
         with err_console.status("replaying the optimum in the exact simulator", spinner="dots"):
             checked = replay_liftoff(result, params)
-    given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
-                                      ("user.offset", offset)) if value is not None]
+    given = _given_user(mass, stature, bmi, offset)
     origin = f"params file {params_file.name}" if params_file is not None else "preset"
     files = {}
     if out is not None:
@@ -491,9 +496,7 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
         from wheeliekit.ocp.curb import curb_recovery
 
         extra["recovery"] = curb_recovery(result, params, options.torque_max).to_dict()
-    given_user = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
-                                           ("user.offset", offset)) if value is not None]
-    who = _liftoff_title(params, params_file, given_user).removeprefix("Lift-off, ")
+    who = _liftoff_title(params, params_file, _given_user(mass, stature, bmi, offset)).removeprefix("Lift-off, ")
     files = {}
     if out is not None:
         from wheeliekit.models.trunk import compose_trunk
@@ -611,8 +614,7 @@ def liftoff_torque_cmd(
                           "bmi": map_bmi, "points": len(torque_map.frame),
                           "outputs": write_torque_map(torque_map, nominal, out, {
                               k: v for k, v in params.describe().set_index("name")["value"].items()}, lean)}
-    given = [name for name, value in (("user.mass", mass), ("user.stature", stature), ("user.bmi", bmi),
-                                      ("user.offset", offset), ("slope", slope)) if value is not None]
+    given = _given_user(mass, stature, bmi, offset) + (["slope"] if slope is not None else [])
     paper_user = params_file is None and not given and preset_name in (None, DEFAULT_PRESET)
     if as_json:
         # paper Table 1 is the paper's user: beside any other user it would compare two people

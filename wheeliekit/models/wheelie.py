@@ -32,6 +32,7 @@ import math
 from functools import lru_cache
 
 import casadi as ca
+import numpy as np
 
 from wheeliekit.models.composition import PARAM_NAMES
 
@@ -132,6 +133,18 @@ def rear_contact_forces() -> ca.Function:
     normal = mass * P["g"] * ca.cos(slope) - P["Mc"] * P["l"] * (ddphi * ca.sin(phi) + dphi ** 2 * ca.cos(phi))
     return ca.Function("wheelie_rear_contact", [x, u, p, w], [tangential, normal], ["x", "tau", "p", "w"],
                        ["F_t", "N"])
+
+
+def rear_traction(states, torques, p) -> np.ndarray:
+    """F_t/N at the rear wheels (``rear_contact_forces``, no push) at many phase-2 samples in one mapped
+    call: ``states`` (n, 4) rows of (φ, φ̇, θ, θ̇) [rad, rad/s], ``torques`` (n,) τ [N·m], ``p`` the
+    body's parameter vector. Returns the n ratios [-]."""
+    states, torques = np.atleast_2d(np.asarray(states, float)), np.asarray(torques, float).ravel()
+    if not torques.size:
+        return np.array([])
+    F_t, N = (np.asarray(v).ravel() for v in rear_contact_forces().map(torques.size)(
+        states.T, torques[None, :], p, [0.0, 0.0]))
+    return F_t / N
 
 
 @lru_cache(maxsize=None)

@@ -45,7 +45,7 @@ from scipy.optimize import brentq
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
-                                       rear_contact_forces, rear_contact_forces_phase1,
+                                       rear_contact_forces_phase1, rear_traction,
                                        phase1, phase2, phase2_energy)
 from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
                                  ipopt_options, ipopt_solver)
@@ -457,16 +457,17 @@ class CurbProblem:
 def _traction(traj: pd.DataFrame, body: WheelieBody) -> np.ndarray:
     """F_t/N at the rear wheels at each sample of a curb trajectory (CURB_TRAJECTORY_COLUMNS) of
     ``body``: on four wheels ``rear_contact_forces_phase1``, on the rear wheels ``rear_contact_forces``."""
-    p, zero = body.to_vector(), [0.0, 0.0]
-    one, two = rear_contact_forces_phase1(), rear_contact_forces()
-    out = []
-    for row in traj.itertuples(index=False):
-        if row.phase == 1:
-            F, N = one([row.theta, row.dtheta], row.tau, p, zero, body.phi0, body.wheelbase)
-        else:
-            F, N = two([row.phi, row.dphi, row.theta, row.dtheta], row.tau, p, zero)
-        out.append(float(F) / float(N))
-    return np.array(out)
+    p, out = body.to_vector(), np.empty(len(traj))
+    four = (traj["phase"] == 1).to_numpy()
+    if four.any():
+        rows = traj[four]
+        F, N = (np.asarray(v).ravel() for v in rear_contact_forces_phase1().map(int(four.sum()))(
+            rows[["theta", "dtheta"]].to_numpy().T, rows["tau"].to_numpy()[None, :], p, [0.0, 0.0],
+            body.phi0, body.wheelbase))
+        out[four] = F / N
+    rear = traj[~four]
+    out[~four] = rear_traction(rear[list(PHASE2_STATES)].to_numpy(), rear["tau"].to_numpy(), p)
+    return out
 
 
 def energy_balance(traj: pd.DataFrame, body: WheelieBody, integral) -> dict:

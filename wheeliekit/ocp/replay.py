@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from wheeliekit.models import WheelieBody, compose
-from wheeliekit.models.wheelie import phase2, rear_contact_forces, slope_balance
+from wheeliekit.models.wheelie import phase2, rear_traction, slope_balance
 from wheeliekit.params.wheelie import WheelieParams
 from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
 from wheeliekit.sim.scenario import Scenario
@@ -98,12 +98,12 @@ def replay_liftoff(result, target: WheelieParams | WheelieBody, gains: tuple[flo
                            HybridOptions(sample_dt=sample_dt))
     frame = run.frame.copy()
     lifted = frame[frame["phase"] == 2]
-    p, f, contact = body.to_vector(), phase2(), rear_contact_forces()
+    p = body.to_vector()
     states = lifted[["phi", "dphi", "theta", "dtheta"]].to_numpy(float)
     torques = lifted["tau"].to_numpy(float)
-    ddphi = np.array([float(f(x, u, p, [0.0, 0.0])[1]) for x, u in zip(states, torques)])
-    forces = np.array([[float(v) for v in contact(x, u, p, [0.0, 0.0])] for x, u in zip(states, torques)])
-    traction = forces[:, 0] / forces[:, 1] if len(forces) else np.array([])
+    ddphi = (np.asarray(phase2().map(len(torques))(states.T, torques[None, :], p, [0.0, 0.0]))[1]
+             if len(torques) else np.array([]))
+    traction = rear_traction(states, torques, p)
     frame["phi_ddot"], frame["traction"] = np.nan, np.nan
     frame.loc[lifted.index, "phi_ddot"], frame.loc[lifted.index, "traction"] = ddphi, traction
     feedback = frame["tau"].to_numpy() - np.interp(frame["t"], t, tau)

@@ -15,6 +15,11 @@ OFFSET_AXIS = "shoulder–axle offset [m]"
 USER_AXIS = "user: stature / mass (BMI)"
 
 
+def users_by_offsets(f, column: str):
+    """The fitting frame ``f``'s ``column`` as a users × offsets [m] table of floats, users in its order."""
+    return f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+
+
 def _mark_recommended(fig: go.Figure, ranges) -> None:
     """Mark each user's recommended offset on a users × offsets heat map ``fig`` (from ``ranges``)."""
     r = ranges.dropna(subset=["recommended_offset"])
@@ -53,7 +58,7 @@ CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasib
 
 def _criterion_map(f, column: str) -> go.Figure:
     """A users × offsets heat map of one criterion (green: met); offsets in m as the main map."""
-    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    grid = users_by_offsets(f, column)
     fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=list(grid.columns), y=list(grid.index), zmin=0, zmax=1,
                                colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))
     fig.update_layout(xaxis_title=OFFSET_AXIS, yaxis_title=USER_AXIS,
@@ -74,7 +79,7 @@ PROBABILITIES = {"p_torque_ok": "Probability that τ_nf is within the motor's li
 
 def _probability_map(f, column: str) -> go.Figure:
     """A users × offsets heat map of a verdict's probability [-] (with an uncertainty), in %."""
-    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    grid = users_by_offsets(f, column)
     fig = go.Figure(go.Heatmap(z=grid.to_numpy() * 100.0, x=list(grid.columns), y=list(grid.index), zmin=0,
                                zmax=100, colorscale=[[0, "#e8a0a0"], [0.5, "#f3e3a0"], [1, "#8fd19e"]],
                                text=(grid * 100.0).round(0).to_numpy(), texttemplate="%{text}",
@@ -87,7 +92,7 @@ def _probability_map(f, column: str) -> go.Figure:
 def _angle_map(f, column: str, required: float | None) -> go.Figure:
     """A users × offsets heat map of a tipping angle ``column`` [°], each cell's value written in it; with
     ``required`` [°] the colour scale turns from red to green at the required angle."""
-    grid = f.pivot_table(index="user", columns="offset", values=column, aggfunc="first", sort=False).astype(float)
+    grid = users_by_offsets(f, column)
     z = grid.to_numpy()
     low, high = float(min(z.min(), required if required is not None else z.min())), float(z.max())
     scale = "Viridis"
@@ -122,8 +127,7 @@ def fitting_page(table: FittingTable) -> Page:
     τ_nf [N·m]; users labelled by stature, mass and BMI), the ranges with what ends each side and the
     recommended offset."""
     f = table.frame
-    grid = f.pivot_table(index="user", columns="offset", values="ok", aggfunc="first", sort=False).astype(float)
-    tau = f.pivot_table(index="user", columns="offset", values="tau_liftoff", aggfunc="first", sort=False)
+    grid, tau = users_by_offsets(f, "ok"), users_by_offsets(f, "tau_liftoff")
     fig = go.Figure(go.Heatmap(z=grid.to_numpy(), x=list(grid.columns), y=list(grid.index),
                                text=tau.round(1).to_numpy(), texttemplate="%{text}",
                                colorscale=[[0, "#e8a0a0"], [1, "#8fd19e"]], showscale=False))

@@ -108,8 +108,6 @@ def held_on_ramp(metrics: dict, scenario, wheel_radius: float,
     if not metrics["stable"]:  # HELD fails a run only on these (its final bands are open)
         text = str(metrics["reason"])
         return False, next((reason for prefix, reason in _OUTCOMES if text.startswith(prefix)), text)
-    if metrics["touchdowns"] > 0:
-        return False, "touchdown"
     if wheel_radius * metrics["max_retreat"] > definition.rollback:
         return False, "rollback"
     if _climbed(metrics, scenario, wheel_radius) < definition.climb:
