@@ -158,6 +158,12 @@ def _bad_inputs(tmp):
         (["tune", "--nodes", "4x"], "--nodes: '4x' is not a whole number"),
         (["robust", "certify", "--points", "1.5", "--out", out], "--points: '1.5' is not a whole number"),
         (["sweep", "run", "quick", "--out", out, "--workers", "two"], "--workers: 'two' is not a whole number"),
+        (["liftoff", "--friction", "3", "--out", out], "friction = 3.0 is not allowed"),
+        (["liftoff", "--friction", "0.5", "--model", "trunk", "--out", out], "--friction goes with the rigid"),
+        (["liftoff", "--replay", "--curb-height", "0.1", "--curb-distance", "0.3", "--out", out],
+         "--replay goes with the rigid"),
+        (["fitting", "--tipping-margin", "-1", "--out", out], "--tipping-margin = -1.0"),
+        (["fitting", "--tipping-margin", "2", "--min-rear-stability", "10", "--out", out], "--tipping-margin sets"),
     ]
 
 

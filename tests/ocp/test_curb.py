@@ -220,3 +220,16 @@ def test_cli_curb_too_close_for_the_motor_exits_1_with_the_smallest_bound(tmp_pa
     assert 60.0 < bound and peak - 0.05 <= bound <= peak + 0.5 + 0.05
     assert f"{bound:.1f} N·m" in err
 
+
+
+def test_the_traction_a_10_cm_curb_needs_from_0_3_m(nominal):
+    """The how-to's figures: F_t/N at the rear wheels peaks at 0.21 with 60 N·m and 0.29 with 100 N·m (the
+    torque steps at lift-off, so the ratio may too; at equal torque the two phases' forces meet:
+    tests/models/test_contact_forces.py)."""
+    from wheeliekit.ocp.curb import CurbOptions, CurbProblem
+
+    problem = CurbProblem(CurbOptions(curb_height=0.10, curb_distance=0.3))
+    for torque, published in ((60.0, 0.21), (100.0, 0.29)):
+        result = problem.solve(nominal, torque_max=torque)
+        print(f"{torque:g} N·m: published (how-to) {published}, ours {result.peak_traction_ratio:.4f}, tolerance 0.005")
+        assert result.success and result.peak_traction_ratio == pytest.approx(published, abs=0.005)

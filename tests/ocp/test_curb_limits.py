@@ -43,6 +43,8 @@ def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal
               f"{caught.reason}, roll-back {caught.rollback:.3f} m")
         assert limit.height == pytest.approx(height, abs=0.003) and end["phi"] >= -1e-8
         assert caught.recovered and caught.rollback <= 0.3 and caught.peak_torque <= torque + 1e-9
+        # the closing note's traction these ascents need: 0.329 at 100 N·m, 0.337 at 60 N·m
+        assert limit.result.peak_traction_ratio == pytest.approx({100.0: 0.329, 60.0: 0.337}[torque], abs=0.002)
 
 
 def test_a_chair_that_cannot_lift_within_the_motor_mounts_no_curb(nominal, problem):

@@ -78,6 +78,7 @@ def test_the_traction_it_needs_is_reported_and_a_friction_bound_holds(nominal, n
     print(f"μ = 0.25: J {tight.J:.2f} N²·s (free {nominal_liftoff.J:.2f}), peak torque {tight.peak_torque:.1f} N·m")
     assert tight.success and np.max(np.abs(tight.trajectory["traction"])) <= 0.25 + 1e-6
     assert tight.peak_traction_ratio == pytest.approx(0.25, abs=1e-6) and tight.J > nominal_liftoff.J + 5
+    assert tight.J == pytest.approx(971.5, abs=0.05) and tight.peak_torque == pytest.approx(73.8, abs=0.05)  # how-to
     assert tight.to_dict()["peak_traction_ratio"] == tight.peak_traction_ratio
 
 

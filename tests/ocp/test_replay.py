@@ -26,6 +26,8 @@ def test_the_optimum_holds_in_the_exact_simulator(nominal, name):
     print(name, replay.to_dict())
     assert result.success and replay.ok, replay.to_dict()
     assert replay.worst["tracking"] < 5e-3 and replay.worst["feedback_rms"] < 0.05
+    if name == "paper's problem":  # the tutorial's figure
+        assert replay.worst["tracking"] == pytest.approx(0.0005, abs=1e-4)
 
 
 def test_an_optimum_on_too_coarse_a_mesh_fails_its_replay(nominal):

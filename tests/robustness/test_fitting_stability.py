@@ -110,3 +110,29 @@ def test_cli_min_rear_stability(tmp_path, capsys, tables):
     for bad, message in (("nan", "--min-rear-stability = nan"), ("95", "--min-rear-stability = 95.0")):
         code, _, err = run(capsys, "fitting", "--min-rear-stability", bad, "--out", tmp_path / "never")
         assert code == 2 and message in err and err.count("\n") == 1 and not (tmp_path / "never").exists()
+
+
+def test_the_reports_how_tos_ramp_figures(nominal):
+    """"Reports and the fitting table": the nominal user at 60 N·m holds 2.3° each way at −0.05 m, rising
+    to 4.6° at +0.02 m, each search ended by the gains' speed error; a 1:12 ramp both ways leaves no offset."""
+    grid = [-0.05, -0.02, 0.0, 0.02]
+    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, grid, min_ramp=4.8)
+    f = table.frame
+    print(f[["offset", "max_ramp_up_deg", "max_ramp_down_deg", "ramp_up_by", "ramp_down_by"]].to_string())
+    assert round(f["max_ramp_deg"].iloc[0], 1) == 2.3 and round(f["max_ramp_deg"].iloc[-1], 1) == 4.6
+    assert (f["ramp_up_by"] == "speed (controller)").all() and not f["ramp_ok"].any()
+    assert table.ranges["n_ok"].iloc[0] == 0
+
+
+@pytest.mark.slow
+def test_the_reports_how_tos_curb_figures(nominal):
+    """The same how-to's highest curbs from 0.3 m at 60 N·m (to 1 cm): 0.078 m at −0.05, 0.133 m at −0.02,
+    0.143 m at 0, 0.084 m at +0.02, none at +0.04; --curb 0.10 leaves −0.03…+0.01 m."""
+    grid = [round(-0.05 + 0.01 * k, 2) for k in range(10)]
+    table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, grid, min_curb=0.10)
+    curbs = dict(zip(table.frame["offset"], table.frame["max_curb_m"]))
+    print(curbs)
+    for offset, height in ((-0.05, 0.078), (-0.02, 0.133), (0.0, 0.143), (0.02, 0.084), (0.04, 0.0)):
+        assert curbs[offset] == pytest.approx(height, abs=0.002), offset
+    r = table.ranges.iloc[0]
+    assert (r["offset_min"], r["offset_max"]) == (-0.03, 0.01)

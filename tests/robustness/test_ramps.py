@@ -208,3 +208,32 @@ def test_a_slow_chair_gets_the_time_to_climb_before_it_is_judged(nominal):
     runs = ramp_runs(body, StateFeedback(paper_gains().K, torque_max=60.0), [0.02], 0.1)
     print(runs.iloc[0].to_dict())
     assert runs["climbed_m"].iloc[0] > 2.0 and runs["reason"].iloc[0] == "speed"
+
+
+# the how-to's two tables ("Slopes and ramps"): [up, down] in degrees per gains and motor (None: ideal),
+# with the speed band and with it opened; None marks a search that held to its end (0.4 rad, 22.92°)
+BANDED = {"paper": 3.44, "tuned": 4.58, "lqr": 0.57}
+OPENED = {("paper", None): (8.31, None), ("paper", 100.0): (8.31, 19.48), ("paper", 60.0): (8.31, 11.75),
+          ("tuned", None): (8.31, None), ("tuned", 100.0): (8.31, 19.48), ("tuned", 60.0): (8.02, 11.46),
+          ("lqr", None): (2.86, None), ("lqr", 100.0): (2.86, 21.20), ("lqr", 60.0): (3.15, 12.32)}
+
+
+def test_the_how_tos_ramp_tables(nominal):
+    from wheeliekit.models.stability import static_stability
+    from wheeliekit.robustness.ramps import RampDefinition
+    from wheeliekit.robustness.wheelie_families import wheelie_controller
+
+    body, tip = compose(nominal), static_stability(nominal).rear_tip_rad
+    opened = RampDefinition(speed_band=10.0)
+    for (gains, motor), (up, down) in OPENED.items():
+        law = wheelie_controller(gains, body, motor)
+        banded = largest_ramp(body, law, 0.5, step=0.005, rear_tip=tip)
+        wide = largest_ramp(body, law, 0.5, step=0.005, rear_tip=tip, definition=opened)
+        ours = [round(math.degrees(v), 2) for v in (banded.up, banded.down, wide.up, wide.down)]
+        print(f"{gains}, {motor} N·m: published (how-to) {BANDED[gains]}, {BANDED[gains]}, {up}, {down}; ours {ours}")
+        assert ours[:2] == [BANDED[gains]] * 2 and (banded.up_reason, banded.up_bound) == ("speed", "controller")
+        assert ours[2] == pytest.approx(up, abs=0.01)
+        if down is None:
+            assert wide.censored_down and ours[3] == pytest.approx(22.92, abs=0.01)
+        else:
+            assert ours[3] == pytest.approx(down, abs=0.01) and wide.down_reason == "fall"
