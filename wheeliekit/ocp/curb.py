@@ -626,6 +626,27 @@ def curb_recovery(result: CurbResult, target: WheelieParams | WheelieBody, torqu
                         run.peak_torque)
 
 
+def rear_climb_after(result: CurbResult, target: WheelieParams | WheelieBody, torque_max: float | None,
+                     push_torque: float = 0.0):
+    """The rear wheels' climb (``sim.rear_climb.rear_climb``) after the curb ascent ``result`` for
+    ``target``: the casters set down on the curb's top where the ascent ends (the drop of at least the
+    clearance is not modelled: neither the energy it gives nor the impact's loss), the rear axle where
+    it ended and rolling at its speed R·θ̇(tf), then the motors at ``torque_max`` [N·m] (None: the
+    ascent's own peak, the least it needed) plus the user's ``push_torque`` [N·m] on the hand rims.
+    Returns a sim.rear_climb.RearClimb; a curb at or above the rear axle is not climbed (reason
+    "above the axle")."""
+    from wheeliekit.sim.rear_climb import RearClimb, rear_climb
+
+    body = compose(target) if isinstance(target, WheelieParams) else target
+    if not 0.0 < result.curb_height < body.R:
+        none = result.curb_height <= 0.0
+        return RearClimb(none, "no curb" if none else "above the axle", *([np.nan] * 6), 0.0, pd.DataFrame())
+    end = result.to_frame().iloc[-1]
+    bound = result.peak_torque if torque_max is None else torque_max
+    return rear_climb(body, result.caster_radius, result.curb_height, body.R * end["theta"] - result.face_x,
+                      body.R * end["dtheta"], bound, push_torque)
+
+
 def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict | None = None,
                caster_radius: float | None = None) -> CurbResult:
     """The curb ascent for ``target`` (builds the problem, then solves it once).
@@ -669,7 +690,7 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
                  options: CurbOptions | dict | None = None, low: float = 0.0, high: float = 0.25,
                  tol: float = 0.005, caster_radius: float | None = None,
                  problem: CurbProblem | None = None, guess: float | None = None,
-                 recoverable: bool = True) -> CurbLimit:
+                 recoverable: bool = True, whole_chair: bool = False, push_torque: float = 0.0) -> CurbLimit:
     """The highest curb in [low, high] m the casters are carried over with |τ| ≤
     ``torque_max`` [N·m], from the options' start (``curb_distance``,
     ``approach_speed``), by bisection over ``curb_height`` to ``tol`` [m]: one solve
@@ -681,7 +702,8 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
     instead of building one from them. With ``recoverable`` a curb counts as mounted only when the
     ascent's end is recoverable too (``curb_recovery``: the paper's balancing law within the bound
     brings the chair to rest or sets its casters down on the curb, no fall, ≤ 0.3 m of roll-back).
-    Returns a CurbLimit."""
+    With ``whole_chair`` the rear wheels must climb it too (``rear_climb_after``: from the ascent's end,
+    the motors at ``torque_max`` plus ``push_torque`` [N·m] from the user's hands). Returns a CurbLimit."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)
@@ -698,7 +720,8 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
         return run
 
     def mounted(run) -> bool:
-        return run.success and (not recoverable or curb_recovery(run, target, torque_max).recovered)
+        return (run.success and (not recoverable or curb_recovery(run, target, torque_max).recovered)
+                and (not whole_chair or rear_climb_after(run, target, torque_max, push_torque).mounted))
 
     lo, hi, best = low, high, None
     if guess is not None and low < guess < high:
@@ -733,3 +756,46 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
         else:
             hi = mid
     return CurbLimit(lo, torque_max, low, high, False, solves, best)
+
+
+@dataclass(frozen=True)
+class CurbLimits:
+    """The two curb limits of a chair and user with one torque bound: ``casters_over`` (the casters
+    carried over the face, the ascent recoverable) and ``whole_chair`` (that, and the rear wheels
+    up the step after it, ``rear_climb_after``), each a CurbLimit [m]; ``climb`` the rear wheels'
+    climb at the whole-chair limit (None when there is none)."""
+
+    casters_over: CurbLimit
+    whole_chair: CurbLimit
+    climb: object = field(repr=False, default=None)
+
+    def to_dict(self) -> dict:
+        """Both heights [m] (casters_over_m, max_curb_m), their searches and the climb's verdict."""
+        return {"casters_over_m": self.casters_over.height, "max_curb_m": self.whole_chair.height,
+                "torque_max": self.casters_over.torque_max, "casters_over": self.casters_over.to_dict(),
+                "whole_chair": self.whole_chair.to_dict(),
+                "climb": self.climb.to_dict() if self.climb is not None else None}
+
+
+def curb_limits(target: WheelieParams | WheelieBody, torque_max: float | None,
+                options: CurbOptions | dict | None = None, high: float = 0.25, tol: float = 0.005,
+                caster_radius: float | None = None, problem: CurbProblem | None = None,
+                guess: float | None = None, push_torque: float = 0.0) -> CurbLimits:
+    """Both curb limits [m] of ``target`` with |τ| ≤ ``torque_max`` [N·m] (``largest_curb``'s
+    arguments): the casters over (up to ``high``), then the whole chair, searched below the
+    casters' limit (the rear wheels cannot follow casters that did not get over), the user adding
+    ``push_torque`` [N·m] on the hand rims. Returns CurbLimits."""
+    if isinstance(options, dict):
+        options = validated(CurbOptions, options)
+    base = problem or CurbProblem(options)
+    common = {"tol": tol, "caster_radius": caster_radius, "problem": base}
+    casters = largest_curb(target, torque_max, high=high, guess=guess, **common)
+    if casters.height <= 0.0:
+        return CurbLimits(casters, casters, None)
+    whole = largest_curb(target, torque_max, high=casters.height, whole_chair=True, push_torque=push_torque,
+                         **common)
+    whole = CurbLimit(whole.height, torque_max, 0.0, high, casters.censored and whole.height >= casters.height,
+                      whole.solves, whole.result)
+    climb = (rear_climb_after(whole.result, target, torque_max, push_torque)
+             if whole.result is not None and whole.height > 0 else None)
+    return CurbLimits(casters, whole, climb)
