@@ -308,6 +308,9 @@ def liftoff(
         None, "--clearance", help="least height of the casters above the curb top over its face [m] (0.02)"),
     approach_speed: Optional[float] = typer.Option(
         None, "--approach-speed", help="speed at the start of the run-up to the curb [m/s] (0: at rest)"),
+    push_torque: Optional[float] = typer.Option(
+        None, "--push-torque", help="the user's push on the hand rims while the rear wheels climb the curb, "
+        "beside the motor [N·m] (0: the motor alone)"),
     model: str = typer.Option("rigid", "--model", help="rigid (one upper body, today's) | trunk (the HAT "
                               "moves at the hip, co-optimised with the motor)"),
     hip_torque_max: Optional[float] = typer.Option(
@@ -341,14 +344,15 @@ def liftoff(
     if model not in ("rigid", "trunk"):
         raise UnknownNameError("model", model, ["rigid", "trunk"])
     curb = {"curb_height": curb_height, "curb_distance": curb_distance, "clearance": clearance,
-            "approach_speed": approach_speed}
+            "approach_speed": approach_speed, "push_torque": push_torque}
     rigid_only = [name for name, given in (("--curb-height", curb_height is not None), ("--model trunk", model != "rigid"),
                                            ("--objective peak", objective == "peak"), ("--users", bool(users)))
                   if given]
     if replay and rigid_only:
         raise ConfigError(f"--replay goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
-    if friction is not None and rigid_only:
-        raise ConfigError(f"--friction goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)} "
+    traction_refused = [name for name in rigid_only if name != "--curb-height"]
+    if friction is not None and traction_refused:
+        raise ConfigError(f"--friction goes with the rigid lift-off or a curb, not {', '.join(traction_refused)} "
                           "(those problems do not bound traction yet)")
     if uncertainty is not None and rigid_only:
         raise ConfigError(f"--uncertainty goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
@@ -359,7 +363,7 @@ def liftoff(
             raise UnknownNameError("objective", objective, ["effort", "peak"])
         return _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf,
                      torque_max, phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max,
-                     free_hip_rate, hip_weight, out, as_json)
+                     free_hip_rate, hip_weight, friction, out, as_json)
     nodes = 100 if nodes is None else nodes
     if objective not in ("effort", "peak"):
         raise UnknownNameError("objective", objective, ["effort", "peak"])
@@ -456,8 +460,9 @@ def liftoff(
 
 def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf, torque_max,
           phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max, free_hip_rate,
-          hip_weight, out, as_json):
-    """liftoff --curb-height H --curb-distance D: the casters carried over a curb (ocp/curb.py)."""
+          hip_weight, friction, out, as_json):
+    """liftoff --curb-height H --curb-distance D: the casters carried over a curb (ocp/curb.py), then the
+    rear wheels up it (ocp.curb.rear_climb_after)."""
     from wheeliekit.models import compose
     from wheeliekit.models.curb_climb import rear_climb_torque_of
     from wheeliekit.ocp.curb import CurbOptions, CurbProblem, smallest_motor_for_curb
@@ -467,7 +472,8 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
     if (curb["curb_height"] is None) != (curb["curb_distance"] is None):
         raise ConfigError("--curb-height and --curb-distance go together: give both")
     if curb["curb_height"] is None:
-        given = [f"--{k.replace('_', '-')}" for k in ("clearance", "approach_speed") if curb[k] is not None]
+        given = [f"--{k.replace('_', '-')}" for k in ("clearance", "approach_speed", "push_torque")
+                 if curb[k] is not None]
         raise ConfigError(f"{', '.join(given)} need{'s' if len(given) == 1 else ''} --curb-height and --curb-distance")
     refused = [name for name, value in (("--model trunk", model != "rigid" or None), ("--users", users or None),
                                          ("--fixed-tf", fixed_tf or None), ("--hip-torque-max", hip_torque_max),
@@ -476,10 +482,14 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
                if value is not None]
     if refused:
         raise ConfigError(f"--curb-height does not go with {', '.join(refused)}")
+    push = curb.pop("push_torque") or 0.0
+    if not (math.isfinite(push) and 0.0 <= push <= 500.0):
+        raise ConfigError(f"--push-torque = {push} is not allowed; expected a torque in [0, 500] N·m")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     given = {k: v for k, v in curb.items() if v is not None}
     options = validated(CurbOptions, {"method": method, "tf_max": tf_max, "torque_max": torque_max,
-                                      "phi_ddot_max": phi_ddot_max, "objective": objective, **given,
+                                      "phi_ddot_max": phi_ddot_max, "objective": objective, "friction": friction,
+                                      **given,
                                       **({"nodes": nodes} if nodes is not None else {})})
     body = compose(params)
     climb = rear_climb_torque_of(body, options.curb_height)  # refuses a curb at or above the rear axle
@@ -492,23 +502,26 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
         with err_console.status("bisecting the torque bound", spinner="dots"):
             bound = smallest_motor_for_curb(params, problem=problem, low=options.torque_max)
     extra = {"rear_climb_torque": climb, "torque_max": options.torque_max}
+    rear = None
     if result.success:
-        from wheeliekit.ocp.curb import curb_recovery
+        from wheeliekit.ocp.curb import curb_recovery, rear_climb_after
 
         extra["recovery"] = curb_recovery(result, params, options.torque_max).to_dict()
+        rear = rear_climb_after(result, params, options.torque_max, push)
+        extra["rear_climb"] = {**rear.to_dict(), "push_torque": push}
+        extra["whole_chair_mounted"] = bool(extra["recovery"]["recovered"] and rear.mounted)
     who = _liftoff_title(params, params_file, _given_user(mass, stature, bmi, offset)).removeprefix("Lift-off, ")
     files = {}
     if out is not None:
         from wheeliekit.models.trunk import compose_trunk
 
-        files = write_curb(result, out, who, compose_trunk(params).points, extra.get("recovery"), climb)
+        files = write_curb(result, out, who, compose_trunk(params).points, extra.get("recovery"), climb, rear)
     if bound is not None:
         extra["smallest_torque_max"] = bound.torque_max
     if as_json:
         _print_json({**result.to_dict(), **extra, "preset": params.name, "solved_for": who, "outputs": files})
     elif result.success:
-        out_console.print(_kv_table(f"Curb ascent, {who}: the casters carried over (the rear wheels' climb is not "
-                                    "simulated)", {
+        out_console.print(_kv_table(f"Curb ascent, {who}: the casters carried over, then the rear wheels' climb", {
             "status": result.message, "curb height / distance [m]": f"{options.curb_height:g} / {options.curb_distance:g}",
             "J [N²·s]": result.J, "peak torque [N·m]": result.peak_torque,
             "torque bound [N·m]": options.torque_max if options.torque_max is not None else "none",
@@ -518,18 +531,23 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
             "rear wheels' quasi-static climb torque [N·m]": climb,
             "after it, the paper's balancing law": (f"{extra['recovery']['reason']} (roll-back "
                                                     f"{extra['recovery']['rollback']:.3f} m)"),
+            "rear wheels up the step": (f"{rear.reason}: {rear.speed_at_edge:.2f} m/s at the edge, "
+                                        f"{rear.final_speed:.2f} m/s at the end"
+                                        + (f", the user pushing {push:g} N·m" if push else "")),
+            "whole chair on the curb": "yes" if extra["whole_chair_mounted"] else "no",
             "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
     if result.success:
         return
+    grip = f" with --friction {friction:g}" if friction is not None else ""
     if bound is None:
-        sys.stderr.write(f"wheeliekit: no trajectory carries the casters over this curb "
+        sys.stderr.write(f"wheeliekit: no trajectory carries the casters over this curb{grip} "
                          f"({_one_line(result.message)})\n")
     elif bound.torque_max is None:
         sys.stderr.write(f"wheeliekit: the casters cannot clear this curb at --torque-max {options.torque_max:g} "
-                         f"N·m, nor at any bound up to {bound.high:g} N·m\n")
+                         f"N·m{grip}, nor at any bound up to {bound.high:g} N·m\n")
     else:
         sys.stderr.write(f"wheeliekit: the casters cannot clear this curb at --torque-max {options.torque_max:g} "
-                         f"N·m; the smallest bound that can is {bound.torque_max:.1f} N·m\n")
+                         f"N·m{grip}; the smallest bound that can is {bound.torque_max:.1f} N·m\n")
     raise typer.Exit(1)
 
 
@@ -1357,12 +1375,17 @@ def fitting(
         None, "--ramp", help="also require the wheelie to hold a ramp of this slope [°] up and down (the "
         "paper's gains within --torque-max, 0.5 m/s; see `simulate wheelie --scenario ramp`)"),
     curb: Optional[float] = typer.Option(
-        None, "--curb", help="also require the casters to be carried over a curb this high [m] from "
-        "--approach-distance (the curb OCP within --torque-max; see `liftoff --curb-height`)"),
+        None, "--curb", help="also require the whole chair to mount a curb this high [m] from "
+        "--approach-distance: the casters carried over, then the rear wheels up it, within --torque-max "
+        "(see `liftoff --curb-height`)"),
     approach_distance: float = typer.Option(
-        0.3, "--approach-distance", help="the casters' start before the curb face for max_curb_m [m]"),
-    curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset "
-                                         "(about 2 s an offset; on with --curb); without it max_curb_m is empty"),
+        0.3, "--approach-distance", help="the casters' start before the curb face for the curb limits [m]"),
+    curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset, "
+                                         "casters over and whole chair (about 4 s an offset; on with --curb); "
+                                         "without it casters_over_m and max_curb_m are empty"),
+    push_torque: float = typer.Option(
+        0.0, "--push-torque", help="the user's push on the hand rims while the rear wheels climb a curb, beside "
+        "the motor [N·m]"),
     offsets: str = typer.Option("-0.05:0.15:21", "--offsets", help="START:STOP:NUM [m]"),
     trunk: bool = typer.Option(False, "--trunk", help="also the motor's peak torque and effort with and "
                                "without the user's trunk motion (slow: two-phase OCPs per offset × hip bound)"),
@@ -1425,6 +1448,8 @@ def fitting(
                           "(0, 20] m")
     if curb is not None and curbs is False:
         raise ConfigError("--curb needs the curb search (drop --no-curbs)")
+    if not (math.isfinite(push_torque) and 0.0 <= push_torque <= 500.0):
+        raise ConfigError(f"--push-torque = {push_torque} is not allowed; expected a torque in [0, 500] N·m")
     curbs = bool(curbs) or curb is not None
     base = _params(preset_name, params_file, None, None, None, None)
     if users_file is not None and (population or any(v is not None for v in (stature, mass, bmi))):
@@ -1454,7 +1479,7 @@ def fitting(
                               progress=lambda i, n: bar.update(task, users=f"user {i}/{n}"),
                               offset_progress=lambda k, n: bar.update(task, completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
-                              min_curb=curb, approach_distance=approach_distance,
+                              min_curb=curb, approach_distance=approach_distance, push_torque=push_torque,
                               tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin)
     if unc is not None:
         from dataclasses import replace

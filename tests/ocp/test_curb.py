@@ -175,13 +175,32 @@ def test_cli_curb_json(tmp_path, capsys):
     assert code == 0, err
     payload = json.loads(out)
     keys = {"J", "peak_torque", "t_final", "curb_height", "curb_distance", "clearance_min", "time_at_face",
-            "status", "message", "success", "rear_climb_torque", "torque_max", "peak_traction_ratio", "recovery"}
+            "status", "message", "success", "rear_climb_torque", "torque_max", "peak_traction_ratio", "recovery",
+            "rear_climb", "whole_chair_mounted"}
     assert keys <= payload.keys()
     assert payload["success"] and payload["torque_max"] == 100.0 and payload["curb_height"] == 0.1
     assert payload["solved_for"].startswith("agile2009-nominal: 75 kg, 1.75 m")  # who, not only the preset
     assert 0.25 < payload["peak_traction_ratio"] < 0.35 and payload["recovery"]["recovered"]  # 0.29 at 100 N·m
     assert payload["clearance_min"] == pytest.approx(0.02, abs=1e-6)
-    assert (tmp_path / "o" / "curb_trajectory.csv").exists()
+    # casters over a 10 cm curb, but the rear wheels stall on its edge at 100 N·m from 0.5 m
+    assert payload["rear_climb"]["reason"] == "stall" and payload["whole_chair_mounted"] is False
+    assert (tmp_path / "o" / "curb_trajectory.csv").exists() and (tmp_path / "o" / "curb_rear_climb.csv").exists()
+
+
+def test_cli_curb_bounds_traction_and_counts_the_users_push(tmp_path, capsys):
+    """With μ = 0.18 the 8 cm ascent at 60 N·m needs exactly that (0.207 unbounded) and costs more; the
+    user's 40 N·m on the rims gets the rear wheels up the step the motor alone cannot climb."""
+    args = ["liftoff", "--curb-height", "0.08", "--curb-distance", "0.3", "--torque-max", "60", "--json"]
+    code, out, err = run(capsys, *args)
+    free = json.loads(out)
+    assert code == 0 and free["peak_traction_ratio"] == pytest.approx(0.207, abs=0.003)
+    assert free["rear_climb"]["reason"] == "stall" and not free["whole_chair_mounted"]
+    code, out, err = run(capsys, *args, "--friction", "0.18", "--push-torque", "40")
+    bounded = json.loads(out)
+    assert code == 0 and bounded["peak_traction_ratio"] == pytest.approx(0.18, abs=1e-4)
+    assert bounded["J"] > free["J"] + 50
+    assert bounded["rear_climb"]["mounted"] and bounded["whole_chair_mounted"]
+    assert bounded["rear_climb"]["push_torque"] == 40.0 and bounded["rear_climb"]["peak_torque"] > 60.0
 
 
 @pytest.mark.parametrize("args", [
@@ -193,6 +212,10 @@ def test_cli_curb_json(tmp_path, capsys):
     ["--curb-height", "0.1", "--curb-distance", "0.5", "--clearance", "nan"],
     ["--curb-height", "0.31", "--curb-distance", "0.5"],  # at or above the rear axle: no climb
     ["--curb-height", "0.1", "--curb-distance", "0.5", "--model", "trunk"],
+    ["--curb-height", "0.1", "--curb-distance", "0.5", "--push-torque", "-5"],
+    ["--curb-height", "0.1", "--curb-distance", "0.5", "--push-torque", "nan"],
+    ["--push-torque", "20"],  # without a curb
+    ["--curb-height", "0.1", "--curb-distance", "0.5", "--friction", "0"],
 ])
 def test_cli_curb_bad_input_exits_2_with_one_line(tmp_path, capsys, args):
     out_dir = tmp_path / "never"

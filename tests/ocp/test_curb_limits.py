@@ -1,4 +1,5 @@
-"""The highest curb mounted (a bisection of curb OCPs), its study task and the fitting table's column."""
+"""The highest curbs mounted (casters over, and the whole chair: bisections of curb OCPs with the rear
+wheels' climb after them), its study task and the fitting table's columns."""
 
 import pytest
 
@@ -28,15 +29,16 @@ def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal
     catch it: it falls backwards at once. Ending at or before the balance pitch, and checked by that law,
     the largest curb is 0.172 m and the chair comes to rest (at 60 N·m: 0.148 m, held where the old end
     rolled back 3.9 m to be caught)."""
-    from wheeliekit.ocp.curb import curb_recovery
+    from wheeliekit.ocp.curb import curb_limits, curb_recovery, rear_climb_after
 
     loose = CurbProblem(CurbOptions(curb_distance=0.3, end_before_balance=False))
     old = largest_curb(nominal, 100.0, problem=loose, tol=0.005, recoverable=False)
     fell = curb_recovery(old.result, nominal, 100.0)
     print(f"old end: {old.height:.4f} m, φ(tf) {old.result.to_frame()['phi'].iloc[-1]:+.3f} rad → {fell.reason}")
     assert old.height == pytest.approx(0.2266, abs=0.003) and not fell.recovered and fell.reason == "fall"
-    for torque, height in ((100.0, 0.1719), (60.0, 0.1484)):
-        limit = largest_curb(nominal, torque, problem=problem, tol=0.005)
+    for torque, height, whole in ((100.0, 0.1719, 0.0913), (60.0, 0.1484, 0.0742)):
+        both = curb_limits(nominal, torque, problem=problem, tol=0.005)
+        limit = both.casters_over
         end = limit.result.to_frame().iloc[-1]
         caught = curb_recovery(limit.result, nominal, torque)
         print(f"{torque:g} N·m: {limit.height:.4f} m, φ(tf) {end['phi']:+.4f} rad, φ̇(tf) {end['dphi']:+.3f} rad/s, "
@@ -45,6 +47,14 @@ def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal
         assert caught.recovered and caught.rollback <= 0.3 and caught.peak_torque <= torque + 1e-9
         # the closing note's traction these ascents need: 0.329 at 100 N·m, 0.337 at 60 N·m
         assert limit.result.peak_traction_ratio == pytest.approx({100.0: 0.329, 60.0: 0.337}[torque], abs=0.002)
+        # the whole chair: the rear wheels follow the casters up only to about half that height
+        climb = both.climb
+        print(f"  whole chair {both.whole_chair.height:.4f} m: {climb.reason} at {climb.speed_at_edge:.2f} m/s "
+              f"at the edge, {climb.final_speed:.2f} m/s over it")
+        assert both.whole_chair.height == pytest.approx(whole, abs=0.003) and climb.mounted
+        assert both.to_dict()["casters_over_m"] == limit.height and both.to_dict()["max_curb_m"] == both.whole_chair.height
+        higher = problem.variant(curb_height=both.whole_chair.height + 0.006).solve(nominal, torque_max=torque)
+        assert higher.success and rear_climb_after(higher, nominal, torque).reason == "stall"
 
 
 def test_a_chair_that_cannot_lift_within_the_motor_mounts_no_curb(nominal, problem):
@@ -64,9 +74,11 @@ def test_the_curb_study_task_and_the_fitting_column(nominal, tmp_path):
     spec = load_spec(tmp_path / "s.toml")
     run_study(spec, tmp_path / "out", workers=1)
     frame, _ = results_frame(tmp_path / "out")
-    by_motor = frame.set_index("torque_max")["max_curb"]
-    assert by_motor[60.0] > 0.1
+    point = frame.set_index("torque_max").loc[60.0]
+    assert point["casters_over"] > 0.1 and 0.05 < point["max_curb"] < point["casters_over"]
     assert column_dictionary(frame, spec)["max_curb"][0] == "m"
     table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=[0.0], min_curb=0.10)
     row = table.frame.iloc[0]
-    assert row["max_curb_m"] == pytest.approx(by_motor[60.0], abs=0.011) and row["curb_ok"]
+    assert row["casters_over_m"] == pytest.approx(point["casters_over"], abs=0.011)
+    assert row["max_curb_m"] == pytest.approx(point["max_curb"], abs=0.011)
+    assert not row["curb_ok"]  # the casters get over 10 cm, the rear wheels do not

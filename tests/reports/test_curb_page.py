@@ -15,7 +15,9 @@ def test_the_curb_page_draws_the_chair_over_the_curb_and_names_its_verdicts(tmp_
     assert "Curb ascent, your user: 82 kg, 1.75 m" in text
     for sentence in ("Casters over: their lowest point stays 20 mm above the curb's top",
                      "the paper's balancing law within the motor's bound: balanced at rest",
-                     "Rear wheels: their climb is not simulated", "above the motor's 60 N·m",
+                     "Rear wheels: with the casters set down on the top they reach the edge at",
+                     "do not get up (stall): the whole chair is not on the curb",
+                     "pivoting about the edge quasi-statically with the whole weight on the rear wheels needs",
                      "Traction: the ascent needs |F_t|/N up to"):
         assert sentence in text, sentence
     drawn = [f for f in page_figures(html) if "chair" in f["layout"].get("meta", {})]
@@ -23,5 +25,5 @@ def test_the_curb_page_draws_the_chair_over_the_curb_and_names_its_verdicts(tmp_
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        open_clean(browser, tmp_path / "curb.html", min_charts=2).close()
+        open_clean(browser, tmp_path / "curb.html", min_charts=3).close()
         browser.close()

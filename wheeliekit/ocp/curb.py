@@ -45,7 +45,7 @@ from scipy.optimize import brentq
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
-                                       rear_contact_forces_phase1, rear_traction,
+                                       rear_contact_forces, rear_contact_forces_phase1, rear_traction,
                                        phase1, phase2, phase2_energy)
 from wheeliekit.ocp.core import (CollocationOptions, ConstraintRows, OcpResult, call_ipopt, constraint_bounds,
                                  ipopt_options, ipopt_solver)
@@ -80,7 +80,7 @@ SOLUTION_FIELDS = ("J", "objective_value", "peak_torque", "peak_torque_time", "t
 # shares the transcribed solver (CurbProblem.variant).
 BOUND_FIELDS = frozenset({"curb_height", "curb_distance", "clearance", "approach_speed", "torque_max",
                           "phi_dot_final_max", "phase_min", "tf_max", "allow_reverse", "phi_ddot_max",
-                          "end_before_balance"})
+                          "end_before_balance", "friction"})
 RECOVERY_ROLLBACK = 0.3  # m: the roll-back a recovery after the curb may take (the casters are r_c past the face)
 
 
@@ -110,6 +110,9 @@ class CurbOptions(CollocationOptions):
         "ending pitched back past it must roll back to be caught, off the curb"))
     phase_min: float = Field(0.02, ge=0.0, le=1.0, description=(
         "lower bound on each phase's duration [s]"))
+    friction: float | None = Field(None, gt=0.0, le=2.0, description=(
+        "ground friction coefficient μ: |F_t| ≤ μ·N at the rear wheels at every sample of the three phases "
+        "(None: not a constraint; the peak traction ratio is reported either way)"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -273,6 +276,11 @@ class CurbProblem:
         add("total_time", [t1 + t2a + t2b])
         ddphi = [f2(x, u)[1] for x, u, _ in (*sa, *sb)]
         add("ddphi", ddphi if o.phi_ddot_max is not None else [])
+        if o.friction is not None:  # F_t/N at the rear wheels, on four wheels and on the rear wheels
+            contact1, contact2 = rear_contact_forces_phase1(), rear_contact_forces()
+            forces = ([contact1(x, u, p, zero_w, phi0, L) for x, u, _ in s1]
+                      + [contact2(x, u, p, zero_w) for x, u, _ in (*sa, *sb)])
+            add("traction", [F / N for F, N in forces])
         taus = [u[0] for _, u, _ in (*s1, *sa, *sb)]
         add("peak", [t - s for t in taus] + [t + s for t in taus] if o.objective == "peak" else [])
         self._sizes = blocks.sizes
@@ -308,7 +316,8 @@ class CurbProblem:
         """This problem with other options: the same transcribed solver when only BOUND_FIELDS
         change (the curb, the start, the bounds; milliseconds), a new build otherwise."""
         options = validated(CurbOptions, {**self.options.model_dump(), **changes})
-        if not set(changes) <= BOUND_FIELDS or (self.options.phi_ddot_max is None) != (options.phi_ddot_max is None):
+        if (not set(changes) <= BOUND_FIELDS or (self.options.phi_ddot_max is None) != (options.phi_ddot_max is None)
+                or (self.options.friction is None) != (options.friction is None)):
             return CurbProblem(options)
         twin = copy.copy(self)
         twin.options = options
@@ -347,7 +356,8 @@ class CurbProblem:
         rows = {"defects": (0, 0), "liftoff_junction": (0, 0), "face_junction": (0, 0), "N_f": (0, inf),
                 "liftoff": (0, 0), "phi": (-inf, 0), "short_of_face": (-inf, 0), "at_face": (0, 0),
                 "over_face": (0, inf), "past_face": (0, inf), "rear_short_of_face": (-inf, 0), "total_time": (0, o.tf_max),
-                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
+                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf),
+                "traction": (-(o.friction or inf), o.friction or inf)}
         lbg, ubg = constraint_bounds(self._sizes, rows)
         return np.concatenate(lbx), np.concatenate(ubx), lbg, ubg
 

@@ -11,11 +11,11 @@ from wheeliekit.reports.chair_drawing import chair_animation
 from wheeliekit.reports.html import Page
 
 
-def curb_verdicts(result, recovery: dict | None = None, climb: float | None = None) -> list[str]:
+def curb_verdicts(result, recovery: dict | None = None, climb: float | None = None, rear=None) -> list[str]:
     """One sentence per verdict of a solved curb ascent ``result`` (ocp.curb.CurbResult): the casters'
     clearance over the face [m], what the balancing law makes of its end (``recovery``,
-    ``curb_recovery(...).to_dict()``), the rear wheels' quasi-static climb torque ``climb`` [N·m] beside
-    the motor's bound, and the traction the ascent needs."""
+    ``curb_recovery(...).to_dict()``), the rear wheels' climb (``rear``, sim.rear_climb.RearClimb, beside
+    their quasi-static climb torque ``climb`` [N·m]) and the traction the ascent needs."""
     bound = result.torque_max
     out = [f"Casters over: their lowest point stays {1000 * result.clearance_min:.0f} mm above the curb's top "
            f"(at least {1000 * result.clearance:.0f} mm required) while they pass over the face."]
@@ -23,15 +23,37 @@ def curb_verdicts(result, recovery: dict | None = None, climb: float | None = No
         out.append(f"After it, the paper's balancing law within the motor's bound: {recovery['reason']} "
                    f"(roll-back {recovery['rollback']:.3f} m); the chair "
                    + ("can be caught." if recovery["recovered"] else "cannot be caught: the curb is not mounted."))
+    if rear is not None and np.isfinite(rear.speed_at_edge):
+        motor = f"the motor's {bound:g} N·m" if bound is not None else f"the ascent's peak {result.peak_torque:.0f} N·m"
+        out.append(f"Rear wheels: with the casters set down on the top they reach the edge at "
+                   f"{rear.speed_at_edge:.2f} m/s ({rear.speed_after_impact:.2f} m/s after striking it, "
+                   f"{rear.impact_loss:.0f} J lost) and, driven at {motor} (peak {rear.peak_torque:.0f} N·m, "
+                   "lowered where it would lift the casters), "
+                   + (f"get over it at {rear.final_speed:.2f} m/s: the whole chair is on the curb."
+                      if rear.mounted else f"do not get up ({rear.reason}): the whole chair is not on the curb."))
     if climb is not None:
-        versus = ("above" if bound is not None and climb > bound else "within") + (
-            f" the motor's {bound:g} N·m" if bound is not None else " an unbounded motor")
-        out.append(f"Rear wheels: their climb is not simulated; pivoting about the edge quasi-statically with the "
-                   f"whole weight on them needs {climb:.0f} N·m, {versus} — the user's push, the chair's "
-                   "momentum and the casters' share of the weight on the curb are not counted.")
+        out.append(f"For comparison, pivoting about the edge quasi-statically with the whole weight on the rear "
+                   f"wheels needs {climb:.0f} N·m: the run-up's momentum and the casters' share of the weight "
+                   "are what a dynamic climb adds.")
+    friction = (result.options or {}).get("friction")
     out.append(f"Traction: the ascent needs |F_t|/N up to {result.peak_traction_ratio:.2f} at the rear wheels "
-               "(reported, not bounded).")
+               + (f"(bounded by μ = {friction:g})." if friction is not None else "(reported, not bounded)."))
     return out
+
+
+def _rear_climb(rear) -> go.Figure:
+    """The rear axle's path over the edge, and its speed and the casters' force over time."""
+    frame = rear.frame
+    fig = make_subplots(rows=2, cols=1, vertical_spacing=0.14)
+    fig.add_trace(go.Scatter(x=frame["axle_x"], y=frame["axle_y"], name="rear axle [m]"), row=1, col=1)
+    fig.add_trace(go.Scatter(x=frame["t"], y=frame["speed"], name="axle speed [m/s]"), row=2, col=1)
+    fig.add_trace(go.Scatter(x=frame["t"], y=frame["caster_force"] / 100.0, name="casters' force [100 N]"),
+                  row=2, col=1)
+    fig.update_xaxes(title_text="rear axle from the curb face [m]", row=1, col=1)
+    fig.update_yaxes(title_text="height [m]", row=1, col=1)
+    fig.update_xaxes(title_text="t from the casters set down [s]", row=2, col=1)
+    fig.update_layout(height=520)
+    return fig
 
 
 def _drawing(result, drawing: dict) -> go.Figure:
@@ -65,19 +87,22 @@ def _path_and_torque(result) -> go.Figure:
 
 
 def curb_page(result, who: str, drawing: dict | None = None, recovery: dict | None = None,
-              climb: float | None = None) -> Page:
+              climb: float | None = None, rear=None) -> Page:
     """The page of a solved curb ascent ``result`` for the user ``who`` (a title's words): the chair to
     scale over the curb (``drawing``: models.trunk.compose_trunk(...).points [m]; None: not drawn), the
-    verdicts (``curb_verdicts`` with ``recovery`` and the rear wheels' ``climb`` torque [N·m]), the
-    casters' path and τ(t), and the result's numbers."""
+    verdicts (``curb_verdicts`` with ``recovery``, the rear wheels' ``climb`` torque [N·m] and their
+    simulated climb ``rear``), the casters' path and τ(t), the rear axle over the edge, and the result's
+    numbers."""
     bound = f"|τ| ≤ {result.torque_max:g} N·m" if result.torque_max is not None else "no torque bound"
     page = Page(f"Curb ascent, {who}",
                 f"a {100 * result.curb_height:g} cm curb, its face {result.curb_distance:g} m ahead of the casters, "
                 f"from {result.approach_speed:g} m/s, {bound}: the casters carried over ({result.message})")
-    page.text("What holds, and what is not modelled", curb_verdicts(result, recovery, climb))
+    page.text("What holds, and what is not modelled", curb_verdicts(result, recovery, climb, rear))
     if drawing is not None:
         page.chart("The chair to scale over the curb (press play, or drag the time slider)", _drawing(result, drawing))
     page.chart("The casters' path over the face, and the motor's torque", _path_and_torque(result))
+    if rear is not None and len(rear.frame):
+        page.chart("The rear wheels up the step, the casters on the top", _rear_climb(rear))
     page.parameters("The ascent", {k: v for k, v in result.to_dict().items()
                                    if k in ("J", "peak_torque", "t_final", "liftoff_time", "time_at_face",
                                             "clearance_min", "phi_dot_final", "rear_wheel_gap",

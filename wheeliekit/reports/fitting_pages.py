@@ -53,7 +53,7 @@ def range_sentences(ranges) -> list[str]:
 # each criterion the combined verdict is made of, in the order of FITTING_COLUMNS
 CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasible": "Bounded lift-off feasible",
             "margin_ok": "Static rearward margin", "stability_ok": "Rearward tipping angle",
-            "ramp_ok": "Ramp held up and down", "curb_ok": "Curb mounted"}
+            "ramp_ok": "Ramp held up and down", "curb_ok": "Curb mounted by the whole chair"}
 
 
 def _criterion_map(f, column: str) -> go.Figure:
@@ -111,14 +111,15 @@ def _angle_map(f, column: str, required: float | None) -> go.Figure:
 # the columns of the page's row table (the rest are in fitting.csv): who, where, the verdict and why, and
 # the numbers the criteria are made of
 KEY_COLUMNS = ("user", "offset", "ok", "fails", "tau_liftoff", "margin", "rear_stability_deg", "max_ramp_deg",
-               "max_curb_m")
+               "casters_over_m", "max_curb_m")
+SEARCHED_ONLY = ("casters_over_m", "max_curb_m")  # empty unless the curbs were searched
 
 
 def key_rows(f):
     """The page's row table of a fitting frame ``f``: KEY_COLUMNS, ``fails`` the criteria failing in each
-    row (as limit_low_by names them; empty when ok), max_curb_m only when searched."""
+    row (as limit_low_by names them; empty when ok), the curb limits only when searched."""
     rows = f.assign(fails=[failing_criteria(r) for _, r in f.iterrows()])
-    columns = [c for c in KEY_COLUMNS if c in rows and not (c == "max_curb_m" and rows[c].isna().all())]
+    columns = [c for c in KEY_COLUMNS if c in rows and not (c in SEARCHED_ONLY and rows[c].isna().all())]
     return rows[columns]
 
 
@@ -138,7 +139,7 @@ def fitting_page(table: FittingTable) -> Page:
     stability = f"; minimum rearward tipping angle {table.min_rear_stability:.3g}°{basis}"
     ramp = f"; a {table.min_ramp:g}° ramp held up and down" if table.min_ramp is not None else ""
     if table.min_curb is not None:
-        ramp += f"; a {table.min_curb:g} m curb mounted from {table.approach_distance:g} m"
+        ramp += f"; a {table.min_curb:g} m curb mounted by the whole chair from {table.approach_distance:g} m"
     page = Page("Wheelchair fitting: where to put the rear axle",
                 f"motor limit {table.torque_max:g} N·m; required static rearward margin {table.margin:g} m"
                 f"{stability}{ramp}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "

@@ -50,12 +50,13 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
 
 
 def write_curb(result, out: str | Path, who: str | None = None, drawing: dict | None = None,
-               recovery: dict | None = None, climb: float | None = None) -> dict:
+               recovery: dict | None = None, climb: float | None = None, rear=None) -> dict:
     """curb_trajectory.csv (+ column dictionary, ocp.curb.CURB_TRAJECTORY_COLUMNS) in ``out``, or
     curb_last_iterate.csv for a failed solve (the other name's files from an earlier run removed);
-    with ``who`` (the user, for the title) a solved ascent also gets curb.html (reports.curb_pages: the
-    chair ``drawing`` over the curb, the ``recovery`` and the rear wheels' ``climb`` torque [N·m]).
-    Returns the paths.
+    with ``rear`` (sim.rear_climb.RearClimb) the rear wheels' climb as curb_rear_climb.csv
+    (CLIMB_FRAME_COLUMNS); with ``who`` (the user, for the title) a solved ascent also gets curb.html
+    (reports.curb_pages: the chair ``drawing`` over the curb, the ``recovery``, the rear wheels' ``climb``
+    torque [N·m] and their climb). Returns the paths.
 
     ``result``: the curb solve (its ``success`` and ``trajectory``); the paths are
     returned as text under ``curb_trajectory_csv`` or ``curb_last_iterate_csv``, and ``html``."""
@@ -68,10 +69,14 @@ def write_curb(result, out: str | Path, who: str | None = None, drawing: dict | 
     columns = CURB_TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in CURB_TRAJECTORY_COLUMNS.items()}
     files = {f"{stem}_csv": str(write_table(result.trajectory, out / f"{stem}.csv", columns))}
-    (out / "curb.html").unlink(missing_ok=True)  # never a page of an earlier solve beside this one's files
+    for stale in ("curb.html", "curb_rear_climb.csv", "curb_rear_climb.columns.csv"):
+        (out / stale).unlink(missing_ok=True)  # never a page or climb of an earlier solve beside this one's
+    if rear is not None and len(rear.frame):
+        from wheeliekit.sim.rear_climb import CLIMB_FRAME_COLUMNS
+        files["rear_climb_csv"] = str(write_table(rear.frame, out / "curb_rear_climb.csv", CLIMB_FRAME_COLUMNS))
     if who is not None and result.success:
         from wheeliekit.reports.curb_pages import curb_page
-        files["html"] = str(curb_page(result, who, drawing, recovery, climb).write(out / "curb.html"))
+        files["html"] = str(curb_page(result, who, drawing, recovery, climb, rear).write(out / "curb.html"))
     return files
 
 

@@ -56,9 +56,13 @@ FITTING_COLUMNS = {
     "ramp_down_by": ("-", "what ended the downhill search (as ramp_up_by)"),
     "max_ramp_deg": ("°", "steepest ramp held both ways: the smaller of the two"),
     "ramp_ok": ("-", "max_ramp_deg ≥ the required ramp (only with a required ramp)"),
-    "max_curb_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
-                        "within the motor's limit (ocp.curb.largest_curb, to 1 cm; 0: none; NaN: not searched)"),
-    "curb_ok": ("-", "max_curb_m ≥ the required curb (only with a required curb)"),
+    "casters_over_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
+                            "within the motor's limit, ending where the paper's balancing law can catch the chair "
+                            "(ocp.curb.largest_curb, to 1 cm; 0: none; NaN: not searched)"),
+    "max_curb_m": ("m", "highest curb the whole chair mounts: the casters over (casters_over_m) and then the rear "
+                        "wheels up the step, with the casters on the top, the run-up's momentum and the motor's "
+                        "limit (ocp.curb.curb_limits, sim.rear_climb; to 1 cm; 0: none; NaN: not searched)"),
+    "curb_ok": ("-", "max_curb_m ≥ the required curb: the whole chair mounts it (only with a required curb)"),
     "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok when "
                 "required)"),
     # with an uncertainty (wheeliekit.uncertainty.outcomes.fitting_probabilities)
@@ -152,7 +156,7 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3, offset_progress=None,
-                  tipping_margin: float = TIPPING_MARGIN_DEG) -> FittingTable:
+                  tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
@@ -160,16 +164,18 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     (column stability_ok; None: ``required_rear_stability(min_ramp, tipping_margin)``, the steepest slope
     asked for plus ``tipping_margin`` [°]) and, when given, the ramp ``min_ramp`` [°] the
     wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
-    (or a ``min_curb``) each offset also gets the highest curb mounted from ``approach_distance`` [m]
-    (about 2 s an offset: a bisection of curb OCPs, started from the neighbouring offset's limit) and,
-    with ``min_curb`` [m], the criterion curb_ok. ``progress(i, n)`` is called after each user, and
+    (or a ``min_curb``) each offset also gets the highest curb whose casters are carried over from
+    ``approach_distance`` [m] (casters_over_m) and the highest the whole chair mounts, the rear wheels
+    climbing it after them with the user adding ``push_torque`` [N·m] on the hand rims (max_curb_m;
+    ``ocp.curb.curb_limits``: two bisections of curb OCPs, about 4 s an offset, started from the
+    neighbouring offset's limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is called after each user, and
     ``offset_progress(k, total)`` after each offset (k of total = users × offsets).
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
     torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
     problem at or past the edge of feasibility; ocp_feasible is then empty (not asked), J NaN.
     Returns a FittingTable."""
-    from wheeliekit.ocp.curb import CurbOptions, CurbProblem, largest_curb
+    from wheeliekit.ocp.curb import CurbOptions, CurbProblem, curb_limits
     from wheeliekit.control.state_feedback import StateFeedback
     from wheeliekit.control.wheelie import PAPER_K
     from wheeliekit.robustness.ramps import largest_ramps
@@ -195,10 +201,12 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                 warm = result
             m = params.user.body_mass
             stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
-            curb = np.nan
+            casters, curb = np.nan, np.nan
             if curb_problem is not None:
-                limit = largest_curb(params, torque_max, problem=curb_problem, tol=0.01, guess=curb_guess)
-                curb, curb_guess = limit.height, (limit.height if limit.height > 0 else None)
+                limits = curb_limits(params, torque_max, problem=curb_problem, tol=0.01, guess=curb_guess,
+                                     push_torque=push_torque)
+                casters, curb = limits.casters_over.height, limits.whole_chair.height
+                curb_guess = casters if casters > 0 else None
             rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
                          "bmi": m / stature ** 2, "offset": float(d),
                          "tau_liftoff": tau, "torque_ok": tau <= torque_max,
@@ -206,7 +214,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                          "ocp_feasible": pd.NA if result is None else result.success,
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
                          "rear_stability_deg": stability.rear_tip_deg,
-                         "forward_stability_deg": stability.forward_tip_deg, "max_curb_m": curb})
+                         "forward_stability_deg": stability.forward_tip_deg, "casters_over_m": casters,
+                         "max_curb_m": curb})
             if offset_progress:
                 offset_progress(i * len(offsets) + j + 1, len(users) * len(offsets))
         mine = rows[-len(bodies):]
