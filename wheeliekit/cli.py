@@ -348,8 +348,10 @@ def liftoff(
     rigid_only = [name for name, given in (("--curb-height", curb_height is not None), ("--model trunk", model != "rigid"),
                                            ("--objective peak", objective == "peak"), ("--users", bool(users)))
                   if given]
-    if replay and rigid_only:
-        raise ConfigError(f"--replay goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
+    replay_refused = [name for name in rigid_only if name not in ("--curb-height", "--objective peak")
+                      or (name == "--objective peak" and curb_height is None)]
+    if replay and replay_refused:
+        raise ConfigError(f"--replay goes with the rigid lift-off or a curb, not {', '.join(replay_refused)}")
     traction_refused = [name for name in rigid_only if name != "--curb-height"]
     if friction is not None and traction_refused:
         raise ConfigError(f"--friction goes with the rigid lift-off or a curb, not {', '.join(traction_refused)} "
@@ -363,7 +365,7 @@ def liftoff(
             raise UnknownNameError("objective", objective, ["effort", "peak"])
         return _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf,
                      torque_max, phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max,
-                     free_hip_rate, hip_weight, friction, out, as_json)
+                     free_hip_rate, hip_weight, friction, replay, out, as_json)
     nodes = 100 if nodes is None else nodes
     if objective not in ("effort", "peak"):
         raise UnknownNameError("objective", objective, ["effort", "peak"])
@@ -460,7 +462,7 @@ def liftoff(
 
 def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, nodes, tf_max, fixed_tf, torque_max,
           phi_ddot_max, model, objective, users, hip_torque_max, trunk_range, hip_rate_max, free_hip_rate,
-          hip_weight, friction, out, as_json):
+          hip_weight, friction, replay, out, as_json):
     """liftoff --curb-height H --curb-distance D: the casters carried over a curb (ocp/curb.py), then the
     rear wheels up it (ocp.curb.rear_climb_after)."""
     from wheeliekit.models import compose
@@ -510,6 +512,11 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
         rear = rear_climb_after(result, params, options.torque_max, push)
         extra["rear_climb"] = {**rear.to_dict(), "push_torque": push}
         extra["whole_chair_mounted"] = bool(extra["recovery"]["recovered"] and rear.mounted)
+        if replay:
+            from wheeliekit.ocp.replay import replay_curb
+
+            with err_console.status("replaying the ascent in the exact simulator", spinner="dots"):
+                extra["replay"] = replay_curb(result, params).to_dict()
     who = _liftoff_title(params, params_file, _given_user(mass, stature, bmi, offset)).removeprefix("Lift-off, ")
     files = {}
     if out is not None:
@@ -535,6 +542,10 @@ def _curb(preset_name, params_file, mass, stature, bmi, offset, curb, method, no
                                         f"{rear.final_speed:.2f} m/s at the end"
                                         + (f", the user pushing {push:g} N·m" if push else "")),
             "whole chair on the curb": "yes" if extra["whole_chair_mounted"] else "no",
+            **({"exact replay (1 ms samples)": (
+                "holds: every bound met between the nodes" if extra["replay"]["ok"]
+                else "DOES NOT HOLD: " + ", ".join(extra["replay"]["failed"]) + " (see the JSON's replay)")}
+               if "replay" in extra else {}),
             "solve time [s]": result.solve_time_s, **{f"written: {k}": v for k, v in files.items()}}))
     if result.success:
         return
@@ -744,6 +755,9 @@ def tune(
                                 "gain ×0.8/1/1.2) for the paper's, the nominal tuned and the robust K"),
     out: Optional[Path] = typer.Option(None, "--out", help="--users: write robust_tuning.html (the regret "
                                        "map) and scenarios.csv here"),
+    replay: bool = typer.Option(
+        False, "--replay", help="also run the tuned loop in the exact hybrid simulator (1 ms samples) and check "
+        "the settling neighbourhood and torque bound between the nodes (ocp.replay)"),
     as_json: bool = JSON,
 ):
     """Tune the state-feedback gains by optimal control (paper §3.2) for a user and chair; --users for
@@ -756,12 +770,21 @@ def tune(
     options = validated(TuningOptions, {"nodes": nodes, "horizon": horizon,
                                         "settle_time": settle_time, "torque_max": torque_max})
     if users:
+        if replay:
+            raise ConfigError("--replay checks one user's tuned gains: not with --users")
         return _tune_robust(params, users, scenarios, objective, options, as_json, population, sensor, out)
     if population or sensor or out is not None:
         raise ConfigError("--population, --sensor and --out need --users")
     with err_console.status("tuning K (closed-loop collocation)", spinner="dots"):
         result = tune_gains(compose(params), options)
     payload = {**result.to_dict(), "preset": params.name, "J_paper_published": 1000.2}
+    checked = None
+    if replay and result.success:
+        from wheeliekit.ocp.replay import replay_tuning
+
+        with err_console.status("replaying the tuned loop in the exact simulator", spinner="dots"):
+            checked = replay_tuning(result, params)
+        payload["replay"] = checked.to_dict()
     if as_json:
         _print_json(payload)
         return
@@ -769,7 +792,9 @@ def tune(
         "status": result.message, "K": ", ".join(f"{k:.5g}" for k in result.K),
         "J tuned [N²·s]": result.J, "J open loop [N²·s]": result.J_open,
         "J tuned / J open": result.J / result.J_open,
-        "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2}))
+        "J with the paper's K [N²·s]": result.J_paper, "paper's J (published) [N²·s]": 1000.2,
+        **({"exact replay (1 ms samples)": "holds: settled and within the bound between the nodes" if checked.ok
+            else "DOES NOT HOLD: " + ", ".join(checked.failed) + " (see the JSON's replay)"} if checked else {})}))
 
 
 def _tune_robust(params, users, scenarios, objective, options, as_json, population=0, sensor=False, out=None):

@@ -24,19 +24,20 @@ def test_the_highest_curb_is_the_edge_between_mounted_and_not(nominal, problem):
 
 
 def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal, problem):
-    """With 100 N·m from 0.3 m: ending merely with |φ̇| ≤ 1 rad/s, the bisection reached 0.227 m with the
-    chair at φ = −0.51 rad pitching back at 1 rad/s — the paper's balancing law within 100 N·m cannot
-    catch it: it falls backwards at once. Ending at or before the balance pitch, and checked by that law,
-    the largest curb is 0.172 m and the chair comes to rest (at 60 N·m: 0.148 m, held where the old end
-    rolled back 3.9 m to be caught)."""
+    """With 100 N·m from 0.3 m: ending merely with |φ̇| ≤ 1 rad/s, the bisection reached 0.215 m with the
+    chair pitched far back at 1 rad/s — the paper's balancing law within 100 N·m cannot catch it: it
+    falls backwards at once. Ending at or before the balance pitch, and checked by that law, the largest
+    curb is 0.172 m and the chair comes to rest (at 60 N·m: 0.145 m). θ̇ ≥ 0 holds at every collocation
+    point (at the nodes only, the run-up rolled back inside its intervals and the limits were 0.227 and
+    0.148 m). The whole chair, the rear wheels following, mounts about half that."""
     from wheeliekit.ocp.curb import curb_limits, curb_recovery, rear_climb_after
 
     loose = CurbProblem(CurbOptions(curb_distance=0.3, end_before_balance=False))
     old = largest_curb(nominal, 100.0, problem=loose, tol=0.005, recoverable=False)
     fell = curb_recovery(old.result, nominal, 100.0)
     print(f"old end: {old.height:.4f} m, φ(tf) {old.result.to_frame()['phi'].iloc[-1]:+.3f} rad → {fell.reason}")
-    assert old.height == pytest.approx(0.2266, abs=0.003) and not fell.recovered and fell.reason == "fall"
-    for torque, height, whole in ((100.0, 0.1719, 0.0913), (60.0, 0.1484, 0.0742)):
+    assert old.height == pytest.approx(0.2148, abs=0.003) and not fell.recovered and fell.reason == "fall"
+    for torque, height, whole in ((100.0, 0.1719, 0.0913), (60.0, 0.1445, 0.0768)):
         both = curb_limits(nominal, torque, problem=problem, tol=0.005)
         limit = both.casters_over
         end = limit.result.to_frame().iloc[-1]
@@ -45,8 +46,8 @@ def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal
               f"{caught.reason}, roll-back {caught.rollback:.3f} m")
         assert limit.height == pytest.approx(height, abs=0.003) and end["phi"] >= -1e-8
         assert caught.recovered and caught.rollback <= 0.3 and caught.peak_torque <= torque + 1e-9
-        # the closing note's traction these ascents need: 0.329 at 100 N·m, 0.337 at 60 N·m
-        assert limit.result.peak_traction_ratio == pytest.approx({100.0: 0.329, 60.0: 0.337}[torque], abs=0.002)
+        # the closing note's traction these ascents need: 0.329 at 100 N·m, 0.226 at 60 N·m
+        assert limit.result.peak_traction_ratio == pytest.approx({100.0: 0.329, 60.0: 0.226}[torque], abs=0.002)
         # the whole chair: the rear wheels follow the casters up only to about half that height
         climb = both.climb
         print(f"  whole chair {both.whole_chair.height:.4f} m: {climb.reason} at {climb.speed_at_edge:.2f} m/s "

@@ -12,7 +12,7 @@ from wheeliekit.ocp.liftoff import solve_liftoff
 from wheeliekit.ocp.trunk_liftoff import (SOLUTION_FIELDS, TrunkLiftoffOptions, TrunkLiftoffProblem,
                                           solve_trunk_liftoff)
 from wheeliekit.params.trunk import TrunkParams
-from wheeliekit.sim.trunk_replay import replay_trunk_liftoff
+from wheeliekit.sim.trunk_replay import replay_trunk_liftoff, trunk_path_excess
 
 PUBLISHED_J = 964.3  # N²·s, seed 000 paper §5.2
 COARSE = {"nodes": 40, "nodes_phase1": 15}
@@ -187,3 +187,7 @@ def test_exact_simulator_replays_the_optimum_to_balance(nominal, locked):
     assert replay.balanced() and abs(replay.liftoff_time) < 0.02
     assert replay.feedback_share < 0.05
     assert replay.max_phi_error < 0.01 and replay.max_psi_error < 0.02
+    # its path bounds between the nodes: the motor, the hip, the trunk's range, no touchdown
+    excess, failed = trunk_path_excess(replay, r)
+    report("replay: worst excess over the hip bound [N·m]", "≤ 5 % of 50", excess["hip_torque"], "")
+    assert failed == [], excess

@@ -127,16 +127,16 @@ def test_the_reports_how_tos_ramp_figures(nominal):
 @pytest.mark.slow
 def test_the_reports_how_tos_curb_figures(nominal):
     """The same how-to's highest curbs from 0.3 m at 60 N·m (to 1 cm), the casters over: 0.078 m at −0.05,
-    0.133 m at −0.02, 0.143 m at 0, 0.084 m at +0.02, none at +0.04; the whole chair: 0.039, 0.058, 0.072,
-    0.084 m; --curb 0.06 leaves −0.01…+0.02 m."""
+    0.133 m at −0.02, 0.143 m at 0, 0.078 m at +0.02, none at +0.04; the whole chair: 0.039, 0.058, 0.072,
+    0.078 m; --curb 0.06 leaves −0.01…+0.02 m."""
     grid = [round(-0.05 + 0.01 * k, 2) for k in range(10)]
     table = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, grid, min_curb=0.06)
     casters = dict(zip(table.frame["offset"], table.frame["casters_over_m"]))
     whole = dict(zip(table.frame["offset"], table.frame["max_curb_m"]))
     print(casters, whole)
-    for offset, height in ((-0.05, 0.078), (-0.02, 0.133), (0.0, 0.143), (0.02, 0.084), (0.04, 0.0)):
+    for offset, height in ((-0.05, 0.078), (-0.02, 0.133), (0.0, 0.143), (0.02, 0.078), (0.04, 0.0)):
         assert casters[offset] == pytest.approx(height, abs=0.002), offset
-    for offset, height in ((-0.05, 0.039), (-0.02, 0.058), (0.0, 0.072), (0.02, 0.084), (0.04, 0.0)):
+    for offset, height in ((-0.05, 0.039), (-0.02, 0.058), (0.0, 0.072), (0.02, 0.078), (0.04, 0.0)):
         assert whole[offset] == pytest.approx(height, abs=0.002), offset
         assert whole[offset] <= casters[offset]
     r = table.ranges.iloc[0]

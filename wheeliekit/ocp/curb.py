@@ -28,7 +28,8 @@ ground: with L > R + r_c they are still short of the face when the manoeuvre end
 Objective 'effort': ∫τ² over the three phases; 'peak': s² + w·∫τ² with |τ| ≤ s everywhere (an
 epigraph variable, w = ``peak_effort_weight``). Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
 the rear wheels, each duration ≥ phase_min, t1 + t2a + t2b ≤ tf_max, and θ̇ ≥ 0 at every node
-unless ``allow_reverse`` (the chair does not back up to make room before the curb).
+and at every collocation point between them unless ``allow_reverse`` (the chair does not back up to
+make room before the curb).
 """
 
 from __future__ import annotations
@@ -266,6 +267,9 @@ class CurbProblem:
         add("liftoff", [fn(s1[-1][0], s1[-1][1], p, zero_w, phi0, L)])
         ids_a = {id(x) for x in ca_.X}
         add("phi", [x[0] - phi0 for x, _, _ in sa if id(x) not in ids_a])  # φ ≤ φ0 off the nodes
+        # θ̇ ≥ 0 off the nodes too (at the nodes it is a bound): no roll-back inside an interval
+        off_nodes = [(smp, {id(x) for x in col.X}) for smp, col in ((s1, c1), (sa, ca_), (sb, cb))]
+        add("ahead", [x[-1] for smp, ids in off_nodes for x, _, _ in smp if id(x) not in ids])
         add("short_of_face", [caster(x)[0] + r_c - face for x, _, _ in sa[:-1]])  # the last is at_face
         xa = ca_.X[-1]
         add("at_face", [caster(xa)[0] + r_c - face])
@@ -354,6 +358,7 @@ class CurbProblem:
         if o.objective == "peak":
             lbx.append([0.0]), ubx.append([inf])
         rows = {"defects": (0, 0), "liftoff_junction": (0, 0), "face_junction": (0, 0), "N_f": (0, inf),
+                "ahead": (ahead, inf),
                 "liftoff": (0, 0), "phi": (-inf, 0), "short_of_face": (-inf, 0), "at_face": (0, 0),
                 "over_face": (0, inf), "past_face": (0, inf), "rear_short_of_face": (-inf, 0), "total_time": (0, o.tf_max),
                 "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf),

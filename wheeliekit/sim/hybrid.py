@@ -124,15 +124,16 @@ def _event(fn, direction):
 
 
 def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenario,
-                     options: HybridOptions | None = None) -> HybridResult:
+                     options: HybridOptions | None = None, start_speed: float = 0.0) -> HybridResult:
     """Run ``scenario`` (speed references and pushes over time) for ``body`` under ``controller`` from
-    rest with four wheels down (φ = φ0 [rad]), through lift-off (eqs 42, 62), the rear-wheel phase (eqs
-    34, 38), touchdowns and falls, event-located (DOP853; ``options``: tolerances, the fall angle
-    [rad]). Returns a HybridResult: the series (SI units) and the events."""
+    four wheels down (φ = φ0 [rad]) rolling at ``start_speed`` [m/s] (0: at rest), through lift-off
+    (eqs 42, 62), the rear-wheel phase (eqs 34, 38), touchdowns and falls, event-located (DOP853;
+    ``options``: tolerances, the fall angle [rad]). Returns a HybridResult: the series (SI units) and
+    the events."""
     o = options or HybridOptions()
     body = scenario.on_ground(body)
     plant = _Plant(body, controller, scenario)
-    x = np.array([body.phi0, 0.0, 0.0, 0.0, 0.0])
+    x = np.array([body.phi0, 0.0, 0.0, float(start_speed) / body.R, 0.0])
     t, phase, outcome = 0.0, 1, "completed"
     samples, events = [], []
     stops = [*scenario.breakpoints(), scenario.t_final]

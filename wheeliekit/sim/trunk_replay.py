@@ -196,3 +196,33 @@ def replay_trunk_liftoff(result, body: TrunkBody, hold_s: float = 1.0, gains: Re
     return TrunkReplay(trajectory=frame, liftoff_time=t_lift, ended=ended, final=frame.iloc[-1].to_dict(),
                        max_phi_error=float(phi_err), max_psi_error=psi_err,
                        feedback_share=rms_fb / max(rms, 1e-12))
+
+
+PATH_TOLERANCES = {"torque": 0.05, "hip_torque": 0.05, "psi_low": 0.01, "psi_high": 0.01, "phi": 1e-6}
+"""How far the replay may pass each of the optimum's path bounds: the torques as a fraction of their
+bound [-] (the replay's feedback adds to the optimum's torques, which may sit on their bounds), the
+trunk's range and the frame's φ ≤ φ0 on the rear wheels in rad."""
+
+
+def trunk_path_excess(replay: TrunkReplay, result) -> tuple[dict, list]:
+    """(excess, failed) of the trunk lift-off ``result`` replayed as ``replay``, on its dense samples up
+    to the optimum's end: the worst excess over each path bound the OCP imposes at its collocation
+    points — torque (|τ| over torque_max [N·m]), hip_torque (|τ_h| over hip_torque_max [N·m]), psi_low
+    (ψ below ψ_min − backrest_travel [rad], as far as the cushion lets the trunk press), psi_high (ψ above
+    ψ_max [rad]) and phi (φ above φ0 on the rear wheels [rad]) — and the names of those past
+    PATH_TOLERANCES (a bound the problem does not set is not checked)."""
+    within = replay.trajectory[replay.trajectory["t"] <= result.t_final]
+    limits, options = result.limits, result.options
+    lifted = within[within["phase"] == 2]
+    excess = {"psi_low": float((limits["psi_min"] - options["backrest_travel"] - within["psi"]).max()),
+              "psi_high": float((within["psi"] - limits["psi_max"]).max()),
+              "phi": float((lifted["phi"] - result.phi0).max()) if len(lifted) else np.inf}
+    scale = {"psi_low": 1.0, "psi_high": 1.0, "phi": 1.0}
+    if options.get("torque_max") is not None:
+        excess["torque"] = float(within["tau"].abs().max() - options["torque_max"])
+        scale["torque"] = options["torque_max"]
+    if not options.get("locked"):
+        excess["hip_torque"] = float(within["tau_h"].abs().max() - limits["hip_torque_max"])
+        scale["hip_torque"] = limits["hip_torque_max"]
+    failed = [name for name, value in excess.items() if not value <= PATH_TOLERANCES[name] * scale[name]]
+    return excess, failed
