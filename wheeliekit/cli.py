@@ -226,6 +226,9 @@ def _trunk_liftoff(params, model, objective, limits, common, out, as_json):
             "hip rate bound [N·m/s]": limits.hip_rate_max if limits.hip_rate_max is not None else "none",
             "trunk starts before lift-off [s]": result.trunk_start_s,
             "psi range used [rad]": "{:.3f} … {:.3f}".format(*result.psi_range_used),
+            "peak traction |F_t|/N": (f"{result.peak_traction_ratio:.3g}"
+                                      + (f" (μ = {common['friction']:g})" if common.get("friction") else
+                                         " (no friction bound)")),
             "J, trunk locked [N²·s]": locked.J if locked.success else "no solution",
             "peak torque, trunk locked [N·m]": locked.peak_torque if locked.success else "no solution",
             "t_final [s]": result.t_final, "solve time [s]": result.solve_time_s, **written}))
@@ -352,10 +355,11 @@ def liftoff(
                       or (name == "--objective peak" and curb_height is None)]
     if replay and replay_refused:
         raise ConfigError(f"--replay goes with the rigid lift-off or a curb, not {', '.join(replay_refused)}")
-    traction_refused = [name for name in rigid_only if name != "--curb-height"]
+    traction_refused = [name for name in rigid_only if name not in ("--curb-height", "--model trunk",
+                                                                    "--objective peak")]
     if friction is not None and traction_refused:
-        raise ConfigError(f"--friction goes with the rigid lift-off or a curb, not {', '.join(traction_refused)} "
-                          "(those problems do not bound traction yet)")
+        raise ConfigError(f"--friction goes with one lift-off or a curb, not {', '.join(traction_refused)} "
+                          "(one pattern for a box of users does not bound traction yet)")
     if uncertainty is not None and rigid_only:
         raise ConfigError(f"--uncertainty goes with the rigid minimum-effort lift-off, not {', '.join(rigid_only)}")
     if any(v is not None for v in curb.values()):
@@ -387,6 +391,7 @@ def liftoff(
                                out, as_json)
     if model == "trunk" or objective == "peak":
         weight = {"hip_weight": hip_weight} if hip_weight is not None else {}
+        weight |= {"friction": friction} if friction is not None else {}
         return _trunk_liftoff(params, model, objective, _trunk_limits(hip_torque_max, trunk_range, hip_rate_max, free_hip_rate),
                               {**common, **weight}, out, as_json)
     options = validated(LiftoffOptions, {**common, **({"friction": friction} if friction is not None else {})})

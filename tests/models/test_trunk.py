@@ -126,6 +126,30 @@ def test_locked_phases_equal_todays_equations(params):
         assert float(n_f) == pytest.approx(n_rigid, rel=1e-12, abs=1e-9)
 
 
+def test_rear_contact_forces_with_the_trunk_held_are_the_one_body_ones(params):
+    """ψ held at 0: the ground's force on the rear wheels (F_t, N) is models.wheelie's, in phase 2 and
+    on four wheels, with rolling resistance and slope; moving the trunk changes N (its acceleration
+    loads the ground) while the tangential force keeps the wheel's moment balance."""
+    from wheeliekit.models.trunk import trunk_rear_contact
+    from wheeliekit.models.wheelie import rear_contact_forces, rear_contact_forces_phase1
+
+    body = compose_trunk(params)
+    rigid, p, pr = body.rigid, body.to_vector(), body.rigid.to_vector()
+    for _ in range(10):
+        x = RNG.uniform(-1, 1, 4)
+        tau = RNG.uniform(-80, 80)
+        ours = np.asarray(trunk_rear_contact(2, True)([*x, 0, 0], [tau, 0], p)).ravel()
+        theirs = np.asarray(rear_contact_forces()(x, tau, pr, [0, 0])).ravel()
+        assert ours == pytest.approx(theirs, rel=1e-10, abs=1e-8)
+        ours1 = np.asarray(trunk_rear_contact(1, True)([x[2], x[3], 0, 0], [tau, 0], p)).ravel()
+        theirs1 = np.asarray(rear_contact_forces_phase1()([x[2], x[3]], tau, pr, [0, 0], rigid.phi0,
+                                                          rigid.wheelbase)).ravel()
+        assert ours1 == pytest.approx(theirs1, rel=1e-10, abs=1e-8)
+    still = np.asarray(trunk_rear_contact(2)([0.1, 0, 0, 0, 0.2, 0], [0, 0], p)).ravel()
+    swinging = np.asarray(trunk_rear_contact(2)([0.1, 0, 0, 0, 0.2, 2.0], [0, 0], p)).ravel()
+    assert swinging[1] != pytest.approx(still[1], rel=1e-3)  # the HAT's centripetal load
+
+
 def test_held_trunk_hip_torque_is_what_keeps_it_still(nominal):
     """The locked phase's τ_h, fed to the free model, gives ψ̈ = 0 and the same (θ̈, φ̈)."""
     body = compose_trunk(nominal)

@@ -191,3 +191,21 @@ def test_exact_simulator_replays_the_optimum_to_balance(nominal, locked):
     excess, failed = trunk_path_excess(replay, r)
     report("replay: worst excess over the hip bound [N·m]", "≤ 5 % of 50", excess["hip_torque"], "")
     assert failed == [], excess
+
+
+def test_traction_is_reported_and_bounded(nominal, locked, helped):
+    """The locked lift-off needs the rigid one's traction (0.303: the same motion); the trunk's help
+    lowers it to 0.134; μ = 0.25 bounds the locked solve (J 964.3 → 971.5 N²·s) and μ = 0.1 the helped one."""
+    from wheeliekit.ocp import solve_liftoff
+
+    rigid = solve_liftoff(nominal)
+    report("peak traction, trunk locked vs rigid", rigid.peak_traction_ratio, locked.peak_traction_ratio, "1e-3")
+    assert locked.peak_traction_ratio == pytest.approx(rigid.peak_traction_ratio, abs=1e-3)
+    assert helped.peak_traction_ratio < 0.6 * locked.peak_traction_ratio
+    assert "traction" in locked.trajectory and locked.to_dict()["peak_traction_ratio"] == locked.peak_traction_ratio
+    bounded = solve_trunk_liftoff(nominal, options={"locked": True, "friction": 0.25}, warm_start=locked)
+    assert bounded.success and bounded.peak_traction_ratio == pytest.approx(0.25, abs=1e-4)
+    assert bounded.J == pytest.approx(971.5, abs=0.5)
+    grip = TrunkLiftoffProblem(TrunkLiftoffOptions(**COARSE, friction=0.1)).solve(
+        nominal, {"hip_torque_max": 50.0}, warm_start=helped)
+    assert grip.success and grip.peak_traction_ratio == pytest.approx(0.1, abs=1e-4)

@@ -318,3 +318,41 @@ def trunk_balance() -> ca.Function:
     slope, upper = P["slope"], P["Mb"] + P["mh"]
     r = x * ca.cos(slope) - y * ca.sin(slope) - (upper + P["Mr"]) * P["R"] * ca.sin(slope) / upper
     return ca.Function("trunk_balance", [phi, psi, p], [r], ["phi", "psi", "p"], ["r"])
+
+
+@lru_cache(maxsize=None)
+def trunk_rear_contact(phase: int, locked: bool = False) -> ca.Function:
+    """(F_t, N) = f(x, u, p): the ground's force on the rear wheels [N] in ``phase`` 1 (x = (θ, θ̇, ψ, ψ̇),
+    the frame on the casters) or 2 (x = (φ, φ̇, θ, θ̇, ψ, ψ̇)), u = (τ, τ_h), no push; along the ground
+    (forward > 0) and normal to it. F_t from the wheels' own moment balance, J_R·θ̈ = τ − F_t·R −
+    rolling·R: F_t = (τ − J_R·θ̈)/R − f_w·M·g·cos α·tanh(θ̇/s) (M = Mb + mh + Mr); N from Newton's law
+    normal to the ground for the whole chair, whose axle stays at height R: N = M·g·cos α + Mb·ÿ_b +
+    mh·ÿ_h − N_f (N_f the casters', 0 on the rear wheels), ÿ of the base's and the HAT's centres of mass
+    from q̈. With ψ held they are models.wheelie's rear_contact_forces (phase 2) and
+    rear_contact_forces_phase1 (a test); |F_t|/N ≤ μ is traction."""
+    n = 4 if phase == 1 else 6
+    x, u, p = ca.SX.sym("x", n), ca.SX.sym("u", 2), ca.SX.sym("p", len(TRUNK_PARAM_NAMES))
+    P = _P(p)
+    zero_w = ca.DM.zeros(2)
+    if phase == 1:
+        out = trunk_phase1(locked)(x, u, p, zero_w)
+        xdot, n_f = out[0], out[3]
+        q, qd = ca.vertcat(x[0], P["phi0"], x[2]), ca.vertcat(x[1], 0, x[3])
+        qdd = ca.vertcat(xdot[1], 0, xdot[3])
+    else:
+        xdot, n_f = trunk_phase2(locked)(x, u, p, zero_w)[0], 0
+        q, qd = ca.vertcat(x[2], x[0], x[4]), ca.vertcat(x[3], x[1], x[5])
+        qdd = ca.vertcat(xdot[3], xdot[1], xdot[5])
+    qs, qds = ca.SX.sym("qs", 3), ca.SX.sym("qds", 3)
+    base, hat = _positions(P, qs)
+    height = P["Mb"] * base[1] + P["mh"] * hat[1]  # Σ m·y of the moving bodies
+    grad = ca.gradient(height, qs)
+    accel_fn = ca.Function("height_accel", [qs, qds, p], [ca.jtimes(grad, qs, qds).T @ qds])
+    grad_fn = ca.Function("height_grad", [qs, p], [grad])
+    vertical = grad_fn(q, p).T @ qdd + accel_fn(q, qd, p)
+    mass = P["Mb"] + P["mh"] + P["Mr"]
+    cos_a = ca.cos(P["slope"])
+    rolling = P["f_w"] * mass * P["g"] * cos_a * ca.tanh(qd[0] / SIGN_SMOOTHING)
+    tangential = (u[0] - P["JR"] * qdd[0]) / P["R"] - rolling
+    normal = mass * P["g"] * cos_a + vertical - n_f
+    return ca.Function(f"trunk_rear_contact_{phase}", [x, u, p], [tangential, normal], ["x", "u", "p"], ["F_t", "N"])

@@ -39,6 +39,7 @@ from wheeliekit.models.trunk import (
     trunk_lagrangian,
     trunk_phase1,
     trunk_phase2,
+    trunk_rear_contact,
 )
 from wheeliekit.models.wheelie import SIGN_SMOOTHING
 from wheeliekit.ocp.core import (
@@ -74,11 +75,13 @@ TRUNK_TRAJECTORY_COLUMNS = {
     "N_f": ("N", "casters' normal force (phase 1; empty in phase 2)"),
     "ddphi": ("rad/s²", "frame angular acceleration"),
     "com_x": ("m", "upper body's centre of mass forward of the axle (0: balanced)"),
+    "traction": ("-", "F_t / N at the rear wheels: the ground's tangential over its normal force there, + forward "
+                      "(models.trunk.trunk_rear_contact)"),
 }
 SOLUTION_FIELDS = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
                    "peak_hip_torque", "peak_backrest_torque", "hip_work", "peak_hip_rate",
                    "hip_jump_at_liftoff", "trunk_start_s", "lead_time", "t_final",
-                   "rise_time", "wheel_angle_final", "psi_range_used")
+                   "rise_time", "wheel_angle_final", "psi_range_used", "peak_traction_ratio")
 
 
 class TrunkLiftoffOptions(CollocationOptions):
@@ -100,6 +103,9 @@ class TrunkLiftoffOptions(CollocationOptions):
     locked: bool = Field(False, description="trunk held at ψ_start throughout (today's rigid body)")
     start_threshold: float = Field(0.01, gt=0.0, le=0.5,
                                    description="|ψ − ψ_start| at which the trunk counts as moving [rad]")
+    friction: float | None = Field(None, gt=0.0, le=2.0, description=(
+        "ground friction coefficient μ: |F_t| ≤ μ·N at the rear wheels at every sample of both phases "
+        "(None: not a constraint; the peak traction ratio is reported either way)"))
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -164,6 +170,9 @@ class TrunkLiftoffResult(OcpResult):
     """Both bodies' coefficients (TRUNK_PARAM_NAMES) and, as "rigid", eqs 34/38's."""
     energy: dict
     """``energy_balance``: ΔE, the work of each force and the residual [J]."""
+    peak_traction_ratio: float = float("nan")
+    """Largest |F_t|/N at the rear wheels over the samples, both phases [-]: the friction coefficient
+    the lift-off needs (bounded by ``friction`` when given)."""
 
     def to_dict(self) -> dict:
         """The result's numbers, the limits, parameters and options; a failed solve has None for
@@ -171,8 +180,8 @@ class TrunkLiftoffResult(OcpResult):
         keys = ("J", "J_phase1", "J_hip", "objective_value", "peak_torque", "peak_torque_time",
                 "peak_hip_torque", "peak_backrest_torque", "hip_work", "peak_hip_rate",
                 "hip_jump_at_liftoff", "trunk_start_s", "lead_time", "t_final", "phi0", "rise_time",
-                "wheel_angle_final", "psi_range_used", "model", "status", "success", "message", "method",
-                "nodes", "nodes_phase1", "solve_time_s", "iterations")
+                "wheel_angle_final", "psi_range_used", "peak_traction_ratio", "model", "status", "success",
+                "message", "method", "nodes", "nodes_phase1", "solve_time_s", "iterations")
         out = self.solution_dict(keys, SOLUTION_FIELDS)
         out["psi_range_allowed"] = [self.limits["psi_min"], self.limits["psi_max"]]
         return {**out, "energy": self.energy if self.success else None, "limits": self.limits,
@@ -232,6 +241,11 @@ class TrunkLiftoffProblem:
         gravity = trunk_lagrangian()(ca.vertcat(xN[2], xN[0], xN[4]), ca.DM.zeros(3), p)[1][2]
         add("hold", [] if o.locked else [gravity - push])
         add("ddphi", [f2(x, u)[1] for x, u, _ in s2] if o.phi_ddot_max is not None else [])
+        contact1, contact2 = trunk_rear_contact(1, o.locked), trunk_rear_contact(2, o.locked)
+        traction = ([ca.vertcat(*contact1(x, u, p)) for x, u, _ in s1]
+                    + [ca.vertcat(*contact2(x, u, p)) for x, u, _ in s2])
+        traction = [c[0] / c[1] for c in traction]
+        add("traction", traction if o.friction is not None else [])
         # The hip torque's rate, sample to sample in each phase, |dτ_h/dt| ≤ hip_rate_max; with a rate
         # bound the torque is continuous at lift-off and starts at the one that holds the user at rest.
         def rates(samples, T):
@@ -270,12 +284,12 @@ class TrunkLiftoffProblem:
         # Trajectory at every sample: phase-1 states lifted to the 6 states of phase 2.
         phi0 = p[TRUNK_PARAM_NAMES.index("phi0")]
         rows = []
-        for x, u, _ in s1:
+        for (x, u, _), ratio in zip(s1, traction):
             _, tau_h, tau_b, n_f = ph1(x, u, p, zero_w)
-            rows.append(ca.vertcat(phi0, 0, x, u[0], tau_h, tau_b, n_f, 0, trunk_com()(phi0, x[2], p)[0]))
-        for x, u, _ in s2:
+            rows.append(ca.vertcat(phi0, 0, x, u[0], tau_h, tau_b, n_f, 0, trunk_com()(phi0, x[2], p)[0], ratio))
+        for (x, u, _), ratio in zip(s2, traction[len(s1):]):
             xdot, tau_h, tau_b = ph2(x, u, p, zero_w)
-            rows.append(ca.vertcat(x, u[0], tau_h, tau_b, np.nan, xdot[1], trunk_com()(x[0], x[4], p)[0]))
+            rows.append(ca.vertcat(x, u[0], tau_h, tau_b, np.nan, xdot[1], trunk_com()(x[0], x[4], p)[0], ratio))
         self._samples_fn = ca.Function("samples", [w, p], [ca.horzcat(*rows), effort, effort1, J, t1, t2])
         self._times = (np.array([t for _, _, t in s1]), np.array([t for _, _, t in s2]))
         self.n_vars = w.numel()
@@ -327,7 +341,8 @@ class TrunkLiftoffProblem:
         rows = {"defects": (0, 0), "junction": (0, 0), "N_f": (0, inf),
                 "psi": (pmin, pmax), "dpsi": (-rate, rate), "phi": (-inf, phi0), "balance": (0, 0),
                 "hold": (-hip, hip), "hip_rate": (-hip_rate, hip_rate), "hip_continuity": continuity,
-                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf)}
+                "ddphi": (-(o.phi_ddot_max or inf), o.phi_ddot_max or inf),
+                "traction": (-(o.friction or inf), o.friction or inf)}
         lbg, ubg = constraint_bounds(self._sizes, rows)
         return np.concatenate(lbx), np.concatenate(ubx), lbg, ubg
 
@@ -409,7 +424,7 @@ class TrunkLiftoffProblem:
         t1, t2 = t1.item(), t2.item()
         s1, s2 = self._times
         t = np.concatenate([s1 * t1 - t1, s2 * t2])
-        names = [*TRUNK_STATES, "tau", "tau_h", "tau_backrest", "N_f", "ddphi", "com_x"]
+        names = [*TRUNK_STATES, "tau", "tau_h", "tau_backrest", "N_f", "ddphi", "com_x", "traction"]
         traj = pd.DataFrame({"t": t, "phase": np.r_[np.ones(len(s1), int), np.full(len(s2), 2)],
                              **{c: rows[i] for i, c in enumerate(names)}})[list(TRUNK_TRAJECTORY_COLUMNS)]
         # ∫τ_h² of the user's muscles (locked: of the holding torque) and the works by the NLP's quadrature
@@ -437,7 +452,8 @@ class TrunkLiftoffProblem:
             limits=limits.model_dump(), status=status, success=success, message=message,
             method=o.method, nodes=o.nodes, nodes_phase1=o.nodes_phase1, solve_time_s=elapsed,
             iterations=iters, params={**body.coefficients(), "rigid": body.rigid.coefficients()},
-            options=o.model_dump(), energy=energy, trajectory=traj)
+            options=o.model_dump(), energy=energy, trajectory=traj,
+            peak_traction_ratio=float(np.nanmax(np.abs(traj["traction"]))))
 
 
 def _quadrature(weights1: np.ndarray, weights2: np.ndarray, n1: int):
