@@ -582,8 +582,11 @@ def _liftoff_robust(params, users, scenarios, model, objective, options, out, as
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         files = {"scenarios": str(out / "scenarios.csv"), "pattern": str(out / "pattern.csv")}
-        result.to_frame().to_csv(files["scenarios"], index=False)
-        result.pattern.to_csv(files["pattern"], index=False)
+        from wheeliekit.files import replacing
+
+        for table, path in ((result.to_frame(), files["scenarios"]), (result.pattern, files["pattern"])):
+            with replacing(path) as partial:
+                table.to_csv(partial, index=False)
     if as_json:
         _print_json({**result.to_dict(), "preset": params.name, "outputs": files})
     else:

@@ -12,6 +12,7 @@ from wheeliekit.measure.fits import (CentreFit, Estimate, InertiaFit, fit_centre
                                      period)
 from wheeliekit.measure.spec import Measurements
 from wheeliekit.params.presets import preset
+from wheeliekit.params.toml_io import END_LINE, GENERATED_PREFIX
 from wheeliekit.params.validation import validated
 
 
@@ -35,15 +36,17 @@ class MeasuredChair:
 
     def to_toml(self, source: str = "") -> str:
         """The params TOML: the preset, the measured values and their [uncertainty]/[correlation];
-        ``source`` (the measurement file) is named in its first comment."""
-        lines = [f"# wheeliekit measure{' ' + source if source else ''}: measured values and their standard",
-                 "# uncertainties (one standard deviation, in each parameter's unit)",
+        ``source`` (the measurement file) is named in its first comment; it ends with
+        params.toml_io.END_LINE, which --params requires of a file written by wheeliekit."""
+        lines = [f"{GENERATED_PREFIX}, written by wheeliekit measure{' ' + source if source else ''}:",
+                 "# measured values and their standard uncertainties (one standard deviation, in each "
+                 "parameter's unit)",
                  f'preset = "{self.measurements.preset}"', "", "[chair]"]
         lines += [f"{name.split('.', 1)[1]} = {e.value!r}  # {e.unit}" for name, e in self.estimates.items()]
         lines += ["", "[uncertainty]"] + [f'"{name}" = {e.sigma!r}' for name, e in self.estimates.items()]
         if self.correlations:
             lines += ["", "[correlation]"] + [f'"{pair}" = {rho!r}' for pair, rho in self.correlations.items()]
-        return "\n".join(lines) + "\n"
+        return "\n".join([*lines, "", END_LINE]) + "\n"
 
     def to_dict(self) -> dict:
         """The estimates {value, sigma, unit}, the correlations and each fit's details."""

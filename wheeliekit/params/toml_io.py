@@ -16,6 +16,13 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+# A params file a command writes (measure, identify) starts with this and ends with END_LINE, so that
+# a truncated one — a write killed, a copy cut short — is refused, not read as the preset plus what
+# survived.
+GENERATED_PREFIX = "# wheeliekit params file"
+END_LINE = "# end of wheeliekit params file"
+
+
 def _merge(base: dict, override: dict) -> dict:
     out = dict(base)
     for key, value in override.items():
@@ -36,6 +43,10 @@ def read_toml(path: str | Path) -> dict:
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset "
                           f"{exc.start}); TOML files are UTF-8") from None
+    if text.startswith(GENERATED_PREFIX) and text.rstrip().rpartition("\n")[2].strip() != END_LINE:
+        raise ConfigError(f"{path}: a file written by wheeliekit that stops before its last line "
+                          f"'{END_LINE}' (truncated: a killed write or a partial copy); write it again, or "
+                          "delete its first line to use what is left as your own file")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -62,6 +73,9 @@ def load_params(path: str | Path) -> WheelieParams:
         frame_mass = 11.0
     """
     data = _parameters_only(read_toml(path))
+    if not data:
+        raise ConfigError(f"{path}: no parameters in the file (empty, or only [uncertainty]/[correlation]); "
+                          "name a preset or set a value, e.g. [user] mass = 80")
     base_name = data.pop("preset", DEFAULT_PRESET)
     if not isinstance(base_name, str):
         raise ParameterError("preset", base_name, "a preset name", str(path))
@@ -77,4 +91,7 @@ def load_balance_params(path: str | Path):
     from wheeliekit.params.balance import BalanceParams, prototype_preset
 
     data = _parameters_only(read_toml(path))
+    if not data:
+        raise ConfigError(f"{path}: no parameters in the file (empty, or only [uncertainty]/[correlation]); "
+                          "set a value, e.g. m4 = 95")
     return validated(BalanceParams, {**prototype_preset().model_dump(), **data}, source=str(path))

@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 import plotly.graph_objects as go
 
+from wheeliekit import files
 from wheeliekit.reports.html import Page, dumps
 from wheeliekit.reports.tables import write_table
 from wheeliekit.robustness.certification import CERTIFICATE_COLUMNS, MODEL_OF, Certification
@@ -89,7 +90,7 @@ def write_certification(run: Certification, out: str | Path) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     payload = out / "certificate.json"
-    payload.write_text(dumps(run.to_dict()) + "\n", encoding="utf-8")
+    files.write_text(payload, dumps(run.to_dict()) + "\n")
     systems = write_table(run.certificate.system_table(), out / "systems.csv", SYSTEM_COLUMNS)
     html = certificate_page(run).write(out / "certificate.html")
     return {"json": str(payload), "systems_csv": str(systems), "html": str(html)}

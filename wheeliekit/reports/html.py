@@ -22,6 +22,7 @@ import pandas as pd
 import plotly.io as pio
 import plotly.offline
 
+from wheeliekit import files
 from wheeliekit.reports.json_text import dumps, json_default  # noqa: F401 — named here for the pages
 
 _VERSION_OF = ("wheeliekit", "casadi", "numpy", "scipy", "pandas", "plotly")
@@ -75,12 +76,12 @@ def write_assets(folder: str | Path, plotly_js: bool) -> Path:
     own = (_STATIC / "report.js").read_bytes()
     target = folder / "report.js"
     if not target.exists() or target.read_bytes() != own:
-        target.write_bytes(own)
+        files.write_bytes(target, own)
     if plotly_js:
         target = folder / "plotly.min.js"
         code = plotly.offline.get_plotlyjs().encode("utf-8")
         if not target.exists() or target.stat().st_size != len(code):
-            target.write_bytes(code)
+            files.write_bytes(target, code)
     return folder
 
 
@@ -233,7 +234,7 @@ class Page:
         path = Path(path)
         folder = write_assets(Path(assets_dir) if assets_dir is not None else assets_for(path), self.has_charts)
         href = os.path.relpath(folder.resolve(), path.parent.resolve()).replace(os.sep, "/")
-        path.write_text(self.render(href), encoding="utf-8")
+        files.write_text(path, self.render(href))
         return path
 
 

@@ -8,7 +8,9 @@ import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 
+from wheeliekit import files
 from wheeliekit.identify.shooting import Identification
+from wheeliekit.params.toml_io import END_LINE, GENERATED_PREFIX
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
 
@@ -71,8 +73,9 @@ def identify_page(result: Identification, units: dict, source: str = "") -> Page
 def identified_toml(result: Identification, base_preset: str | None) -> str:
     """A params file with the estimates of ``result`` as values and their standard errors and
     correlations as [uncertainty]/[correlation], on the preset ``base_preset`` (None: none named), for
-    every command's --params."""
-    lines = ["# wheeliekit identify: estimated values, their standard errors and correlations"]
+    every command's --params; it ends with params.toml_io.END_LINE (a truncated copy is refused)."""
+    lines = [f"{GENERATED_PREFIX}, written by wheeliekit identify: estimated values, their standard errors and "
+             "correlations"]
     if base_preset:
         lines.append(f'preset = "{base_preset}"')
     tables: dict[str, list[str]] = {}
@@ -88,7 +91,7 @@ def identified_toml(result: Identification, base_preset: str | None) -> str:
              if i < j]
     if pairs:
         lines += ["", "[correlation]", *[f'"{a}, {b}" = {float(np.clip(r, -1, 1))!r}' for a, b, r in pairs]]
-    return "\n".join(lines) + "\n"
+    return "\n".join([*lines, "", END_LINE]) + "\n"
 
 
 def write_identification(result: Identification, out: str | Path, units: dict, source: str = "",
@@ -101,6 +104,6 @@ def write_identification(result: Identification, out: str | Path, units: dict, s
     estimates = write_table(estimates_frame(result), out / "estimates.csv", ESTIMATE_COLUMNS)
     fit = write_table(result.fit, out / "fit.csv", fit_columns(result, units))
     toml = out / "identified.toml"
-    toml.write_text(identified_toml(result, base_preset), encoding="utf-8")
+    files.write_text(toml, identified_toml(result, base_preset))
     html = identify_page(result, units, source).write(out / "identify.html")
     return {"estimates_csv": str(estimates), "fit_csv": str(fit), "params_toml": str(toml), "html": str(html)}

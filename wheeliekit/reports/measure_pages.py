@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
 
+from wheeliekit import files
 from wheeliekit.measure.chair import MeasuredChair
 from wheeliekit.measure.fits import period
 from wheeliekit.reports.html import Page
@@ -101,8 +102,8 @@ def write_measurements(chair: MeasuredChair, out: str | Path, source: str = "") 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     params = out / "params.toml"
-    params.write_text(chair.to_toml(source), encoding="utf-8")
+    files.write_text(params, chair.to_toml(source))
     details = out / "measurement.json"
-    details.write_text(dumps(chair.to_dict()) + "\n", encoding="utf-8")
+    files.write_text(details, dumps(chair.to_dict()) + "\n")
     html = measure_page(chair, source).write(out / "measure.html")
     return {"params_toml": str(params), "measurement_json": str(details), "html": str(html)}

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 import plotly.graph_objects as go
 
+from wheeliekit.files import replacing
 from wheeliekit.ocp.robust_tuning import SCENARIO_COLUMNS, RobustTuningResult
 from wheeliekit.reports.html import Page
 
@@ -124,6 +125,7 @@ def write_robust_tuning(result: RobustTuningResult, out: Path, population=None, 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "scenarios.csv"
-    result.to_frame().to_csv(csv, index=False)
+    with replacing(csv) as partial:
+        result.to_frame().to_csv(partial, index=False)
     html = robust_tuning_page(result, population, sensor, studies).write(out / "robust_tuning.html")
     return {"page": str(html), "scenarios": str(csv)}

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from wheeliekit.files import replacing
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
 from wheeliekit.sweeps.registry import controller_meanings
@@ -103,9 +104,11 @@ def export_study(out: str | Path, metric: str | None = None) -> dict:
     check_map(spec, metric)
     columns = _columns(frame, spec)
     csv = write_table(frame, out / "results.csv", columns)
-    frame.to_parquet(out / "results.parquet", index=False)
+    with replacing(out / "results.parquet") as partial:
+        frame.to_parquet(partial, index=False)
     summary = summary_frame(frame, spec, metric)
-    summary.to_csv(out / "summary.csv", index=False)
+    with replacing(out / "summary.csv") as partial:
+        summary.to_csv(partial, index=False)
     html = sweep_page(spec, frame, summary, columns).write(out / "results.html")
     return {"results_csv": str(csv), "results_parquet": str(out / "results.parquet"),
             "summary_csv": str(out / "summary.csv"), "html": str(html)}

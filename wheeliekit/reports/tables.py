@@ -6,22 +6,27 @@ from pathlib import Path
 
 import pandas as pd
 
+from wheeliekit.files import replacing
+
 
 def write_table(frame: pd.DataFrame, path: str | Path, columns: dict) -> Path:
     """Write ``frame`` to CSV and Parquet, and ``<stem>.columns.csv`` with each column's unit and
-    meaning.
+    meaning, each file whole or not at all (wheeliekit.files.replacing).
 
     ``path``: the CSV's path (the Parquet file is the same stem with .parquet);
     ``columns``: each column → (unit, meaning), blank for a column it does not name.
     Returns ``path`` as a Path."""
     path = Path(path)
-    frame.to_csv(path, index=False)
+    with replacing(path) as partial:
+        frame.to_csv(partial, index=False)
     parquet = frame.copy()
     for c in parquet.columns:  # Parquet needs one type a column: mixed objects become text
         if parquet[c].dtype == object:
             parquet[c] = parquet[c].map(lambda v: v if v is None or isinstance(v, str) else str(v))
-    parquet.to_parquet(path.with_suffix(".parquet"), index=False)
+    with replacing(path.with_suffix(".parquet")) as partial:
+        parquet.to_parquet(partial, index=False)
     dictionary = pd.DataFrame([{"name": c, "unit": columns.get(c, ("", ""))[0],
                                 "meaning": columns.get(c, ("", ""))[1]} for c in frame.columns])
-    dictionary.to_csv(path.with_name(path.stem + ".columns.csv"), index=False)
+    with replacing(path.with_name(path.stem + ".columns.csv")) as partial:
+        dictionary.to_csv(partial, index=False)
     return path

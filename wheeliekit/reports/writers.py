@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from wheeliekit.files import replacing
 from wheeliekit.reports.tables import write_table
 
 if TYPE_CHECKING:  # each writer imports its page module when it runs: a command loads only its own
@@ -146,7 +147,8 @@ def write_designs(reproduction, linear: dict, out: str | Path) -> dict:
     out = prepare_dir(out)
     csv = write_table(reproduction, out / "designs.csv", COLUMNS)
     for plant, (entries, poles) in linear.items():
-        entries.to_csv(out / f"linear_{plant}.csv", index=False)
-        poles.to_csv(out / f"poles_{plant}.csv", index=False)
+        for table, name in ((entries, f"linear_{plant}.csv"), (poles, f"poles_{plant}.csv")):
+            with replacing(out / name) as partial:
+                table.to_csv(partial, index=False)
     html = designs_page(reproduction, linear).write(out / "designs.html")
     return {"designs_csv": str(csv), "html": str(html)}

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from wheeliekit import files
 from wheeliekit.control.export_c import CController, c_controller
 from wheeliekit.params.balance import BalanceParams
 from wheeliekit.sim.balance import BalanceRun
@@ -129,7 +130,7 @@ def write_c(code: CController, out) -> list[str]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, text in code.files.items():
-        (out / name).write_text(text, encoding="utf-8")
+        files.write_text(out / name, text)
         paths.append(str(out / name))
     return paths
 
