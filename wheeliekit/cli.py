@@ -58,12 +58,17 @@ UNCERTAINTY = typer.Option(None, "--uncertainty", help="TOML file with [uncertai
                            "--params file's own [uncertainty] table is used without it")
 
 
+MAX_IDENTIFY_SAMPLES = 5000  # a log's samples identify fits at once (4,010 took 161 s and 4.1 GB)
+
+
 def _params(preset_name, params_file, mass, stature, bmi, offset):
     from wheeliekit.params import DEFAULT_PRESET, load_params, preset
 
     if preset_name and params_file:
         raise ConfigError("give --preset or --params, not both")
     base = load_params(params_file) if params_file else preset(preset_name or DEFAULT_PRESET)
+    if params_file:  # its [uncertainty]/[correlation] are checked by every command, used or not
+        _uncertainty(None, params_file, base)
     changes = {}
     if stature is not None:
         changes["user.stature"] = stature
@@ -872,8 +877,9 @@ def simulate_wheelie_cmd(
                                  "ground, then --slope at --ramp-at; --speed on it)"),
     slope: Optional[float] = typer.Option(None, "--slope", help="ramp: the slope after the change [rad], "
                                           "+ up, − down (1:12 is 0.0831)"),
-    speed: float = typer.Option(0.5, "--speed", help="ramp: reference speed [m/s]"),
-    ramp_at: float = typer.Option(2.0, "--ramp-at", help="ramp: the axle's travel to the change of slope [m]"),
+    speed: Optional[float] = typer.Option(None, "--speed", help="ramp: reference speed [m/s] (0.5)"),
+    ramp_at: Optional[float] = typer.Option(None, "--ramp-at", help="ramp: the axle's travel to the change of "
+                                            "slope [m] (2.0)"),
     family: Optional[str] = typer.Option(None, help="mass | stature | offset | all"),
     grid: bool = typer.Option(False, "--grid", help="also mass × stature × offset together"),
     gains: str = typer.Option("paper", help="paper | tuned | lqr"),
@@ -899,11 +905,18 @@ def simulate_wheelie_cmd(
         raise UnknownNameError("scenario", scenario, list(scenarios))
     if scenario == "ramp":
         from wheeliekit.robustness.ramps import check_ramp
+        from wheeliekit.sim.scenario import RAMP_AT
         if slope is None:
             raise ConfigError("--scenario ramp needs --slope [rad] (+ up, − down)")
+        speed, ramp_at = 0.5 if speed is None else speed, RAMP_AT if ramp_at is None else ramp_at
         check_ramp(slope, speed, ramp_at)
     elif slope is not None:
         raise ConfigError("--slope needs --scenario ramp (a constant slope is `slope = …` [rad] in a params file)")
+    else:
+        ignored = [name for name, value in (("--speed", speed), ("--ramp-at", ramp_at)) if value is not None]
+        if ignored:
+            raise ConfigError(f"{' and '.join(ignored)} need{'s' if len(ignored) == 1 else ''} --scenario ramp "
+                              f"(the {scenario} scenario sets its own references)")
     if gains not in GAINS:
         raise UnknownNameError("gains", gains, list(GAINS))
     if torque_max is not None and torque_max <= 0:
@@ -962,7 +975,7 @@ def simulate_wheelie_cmd(
 def design(
     plant: str = typer.Option("derived", help="thesis-linear | derived | derived-fit"),
     controller: str = typer.Option("lqr", help="pi | lqr | smc | dsmc | robust | scheduled "
-                                   "(dsmc: discrete sliding mode, Ts 0.02 s unless --discrete)"),
+                                   "(dsmc: discrete sliding mode, with --discrete TS, e.g. the thesis's 0.02 s)"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     discrete: Optional[float] = typer.Option(None, "--discrete", help="sampling period Ts [s] (ZOH)"),
     as_json: bool = JSON,
@@ -970,6 +983,7 @@ def design(
     """Design a self-balancing controller (seed 001 ch. 5) and print its gains and poles."""
     from wheeliekit.control.balance_designs import design_balance
 
+    _discrete_law_period(controller, discrete)
     ctrl = design_balance(controller, mode, plant, discrete)
     payload = {"plant": plant, **ctrl.to_dict()}
     if as_json:
@@ -1008,7 +1022,7 @@ def reproduce_designs(
 def simulate_balance_cmd(
     ctx: typer.Context,
     controller: str = typer.Option("lqr", help="pi | lqr | smc | dsmc | robust | scheduled "
-                                   "(dsmc: discrete sliding mode, Ts 0.02 s unless --discrete)"),
+                                   "(dsmc: discrete sliding mode, with --discrete TS, e.g. the thesis's 0.02 s)"),
     mode: str = typer.Option("joystick", help="freerun | indoor | joystick"),
     scenario: str = typer.Option("initial-tilt", help="trajectory | chassis-pulses | terrain-pulses | "
                                  "terrain-noise | slopes | push-50N | initial-tilt"),
@@ -1058,6 +1072,7 @@ def simulate_balance_cmd(
         if firmware_law == "design" and (not discrete or controller not in ("pi", "lqr", "robust", "scheduled")):
             raise ConfigError("--firmware-law design runs a sampled linear law: --controller pi, lqr, robust or "
                               "scheduled with --discrete TS")
+    _discrete_law_period(controller, discrete)
     out = _outputs(out, as_json, "balance")
     params = plant_params(plant)
     if empty_chair:
@@ -1369,6 +1384,14 @@ def _offset_grid(text: str):
     return np.round(np.linspace(start, stop, int(parts[2])), 6)
 
 
+def _discrete_law_period(controller: str, discrete: float | None) -> None:
+    """Refuse the discrete sliding mode without its sampling period: a discrete law is designed for
+    one Ts, which the user states (--discrete)."""
+    if controller == "dsmc" and discrete is None:
+        raise ConfigError("--controller dsmc is a discrete law: give its sampling period, --discrete TS [s] "
+                          "(the thesis's is 0.02)")
+
+
 def _hip_grid(text: str):
     """START:STOP:NUM → NUM hip-torque bounds [N·m] in [0, 500]."""
     import numpy as np
@@ -1384,6 +1407,8 @@ def _hip_grid(text: str):
         raise ConfigError(f"--hip-torques {text!r} is not allowed; {example} (NUM in [1, 50])")
     if not (0.0 <= start <= 500.0 and 0.0 <= stop <= 500.0):
         raise ConfigError(f"--hip-torques {text!r}: START and STOP must lie in [0, 500] N·m")
+    if start > stop:
+        raise ConfigError(f"--hip-torques {text!r}: START must not exceed STOP (the bounds run upward)")
     return np.round(np.linspace(start, stop, count), 6)
 
 
@@ -1796,6 +1821,8 @@ def identify(
         if preset_name:
             raise ConfigError("--preset names a wheelie parameter set; give the balancing chair's with --params")
         params = load_balance_params(params_file) if params_file else prototype_preset()
+        if params_file:
+            _uncertainty(None, params_file, params)
         base_preset = None
     for name in names:
         trial_model.value(params, name)  # an unknown or non-numeric name: one line, before reading the log
@@ -1811,7 +1838,22 @@ def identify(
             raise ConfigError(f"--noise {item!r}: {value!r} is not a number") from None
         if not given[channel.strip()] > 0:
             raise ConfigError(f"--noise {item!r}: σ must be > 0")
-    trial = read_log(log, trial_model.channels, trial_model.inputs, trial_model.alternatives).window(start, stop)
+    if seed < 0:
+        raise ConfigError(f"--seed = {seed} is not allowed; expected a whole number ≥ 0")
+    for name, value in (("--start", start), ("--stop", stop)):
+        if value is not None and not math.isfinite(value):
+            raise ConfigError(f"{name} = {value} is not allowed; expected a time in seconds")
+    if start is not None and stop is not None and start >= stop:
+        raise ConfigError(f"--start {start:g} s is not before --stop {stop:g} s")
+    whole = read_log(log, trial_model.channels, trial_model.inputs, trial_model.alternatives)
+    trial = whole.window(start, stop)
+    if trial.t.size < 2:
+        raise ConfigError(f"{log}: {trial.t.size} sample(s) between --start and --stop; the log covers "
+                          f"{whole.t[0]:g} to {whole.t[-1]:g} s")
+    if trial.t.size > MAX_IDENTIFY_SAMPLES:
+        raise ConfigError(f"{log}: {trial.t.size} samples between --start and --stop; identify handles at most "
+                          f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 40 ms and 1 MB "
+                          "each); choose the trial with --start/--stop")
     out = _outputs(out, as_json, "identify")
     with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples", spinner="dots"):
         result = estimate_from(trial_model, params, trial, names,

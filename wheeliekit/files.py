@@ -39,7 +39,8 @@ def replacing(path: str | Path) -> Iterator[Path]:
 
 
 def write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
-    """Write ``text`` to ``path`` whole or not at all (``replacing``); returns ``path`` as a Path."""
+    """Write ``text`` to ``path`` in ``encoding`` whole or not at all (``replacing``); returns ``path``
+    as a Path."""
     with replacing(path) as partial:
         partial.write_text(text, encoding=encoding)
     return Path(path)

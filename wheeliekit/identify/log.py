@@ -49,6 +49,14 @@ class TrialLog:
         return int(sum(np.isfinite(self.columns[n]).sum() for n in names if n in self.columns))
 
 
+MAX_LOG_BYTES = 32_000_000  # a larger log is refused before it is read (a minute at 1 kHz is ~4 MB)
+
+
+def _shown(text: str, limit: int = 120) -> str:
+    """``text`` as an error message quotes it: at most ``limit`` characters."""
+    return text if len(text) <= limit else f"{text[:limit]}… ({len(text)} characters)"
+
+
 def read_log(path: str | Path, channels: dict[str, Channel], inputs: tuple[str, ...],
              alternatives: dict[str, str] | None = None) -> TrialLog:
     """Read and check a trial CSV with a ``t`` column and any of ``channels`` (name → Channel);
@@ -57,7 +65,11 @@ def read_log(path: str | Path, channels: dict[str, Channel], inputs: tuple[str, 
     that are not channels are refused (a typo would otherwise be ignored)."""
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        size = path.stat().st_size
+        if size > MAX_LOG_BYTES:
+            raise ConfigError(f"{path}: {size / 1e6:.0f} MB; a trial log of at most {MAX_LOG_BYTES / 1e6:.0f} MB "
+                              "is read (cut it to the trial first)")
+        with path.open(newline="", encoding="utf-8-sig") as handle:  # a byte-order mark is dropped
             rows = list(csv.reader(handle))
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
@@ -68,14 +80,17 @@ def read_log(path: str | Path, channels: dict[str, Channel], inputs: tuple[str, 
         raise ConfigError(f"{path}: empty; a trial log needs a header row with t and the logged channels")
     header = [h.strip() for h in rows[0]]
     if "t" not in header:
-        raise ConfigError(f"{path}: no column t (time [s]); the header is {', '.join(header)}")
+        raise ConfigError(f"{path}: no column t (time [s]); the header is {_shown(', '.join(header))}")
     alternatives = alternatives or {}
     known = {"t", *channels, *alternatives.values()}
     unknown = [h for h in header if h not in known]
     if unknown:
-        raise ConfigError(f"{path}: unknown column {unknown[0]!r}; known: {', '.join(sorted(known))}")
+        raise ConfigError(f"{path}: unknown column {_shown(repr(unknown[0]))}; known: {', '.join(sorted(known))}")
     if len(set(header)) != len(header):
-        raise ConfigError(f"{path}: a column appears twice in the header")
+        twice = next(h for h in header if header.count(h) > 1)
+        raise ConfigError(f"{path}: the column {twice} appears twice in the header")
+    if len(rows) < 2:
+        raise ConfigError(f"{path}: a header and no samples; a trial log needs a row per sample below it")
     data = {h: np.full(len(rows) - 1, np.nan) for h in header}
     for i, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):

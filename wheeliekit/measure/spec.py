@@ -7,7 +7,7 @@ periods of a compound pendulum at finite amplitude (seed 000 §3.1.7, §3.3, eqs
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -15,15 +15,19 @@ INERTIA_TARGETS = ("chair.wheel_inertia", "chair.frame_inertia", "chair.caster_i
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)  # NaN, inf: refused
+
+
+Reading = Annotated[float, Field(gt=0.0, le=1000.0)]  # a load-cell reading [kg]
+Period = Annotated[float, Field(gt=0.0, le=600.0)]  # an oscillation period [s]
 
 
 class Masses(_Strict):
     """Load-cell readings [kg] of the chair with both rear wheels and without them; the display step
     ``resolution`` [kg] adds step/√12 to each mean's standard uncertainty."""
 
-    with_wheels: list[float] = Field(min_length=1, description="readings of the chair with both rear wheels [kg]")
-    without_wheels: list[float] = Field(min_length=1, description="readings without the rear wheels [kg]")
+    with_wheels: list[Reading] = Field(min_length=1, description="readings of the chair with both rear wheels [kg]")
+    without_wheels: list[Reading] = Field(min_length=1, description="readings without the rear wheels [kg]")
     resolution: float = Field(0.01, ge=0.0, le=5.0, description="load cell's display step [kg]")
     wheels: int = Field(2, ge=1, le=4, description="rear wheels removed between the two readings")
 
@@ -65,7 +69,7 @@ class Trial(_Strict):
     added_mass: float = Field(0.0, ge=0.0, le=100.0, description="mass fixed to the body [kg]")
     added_distance: float = Field(0.0, ge=0.0, le=3.0, description="its centre from the pivot [m]")
     amplitude_deg: float = Field(gt=0.0, lt=180.0, description="swing amplitude of the periods [°]")
-    periods: list[float] = Field(min_length=1, description="measured periods [s]")
+    periods: list[Period] = Field(min_length=1, description="measured periods [s]")
 
     @model_validator(mode="after")
     def _positive_periods(self):

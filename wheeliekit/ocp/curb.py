@@ -796,10 +796,11 @@ def curb_limits(target: WheelieParams | WheelieBody, torque_max: float | None,
                 options: CurbOptions | dict | None = None, high: float = 0.25, tol: float = 0.005,
                 caster_radius: float | None = None, problem: CurbProblem | None = None,
                 guess: float | None = None, push_torque: float = 0.0) -> CurbLimits:
-    """Both curb limits [m] of ``target`` with |τ| ≤ ``torque_max`` [N·m] (``largest_curb``'s
-    arguments): the casters over (up to ``high``), then the whole chair, searched below the
-    casters' limit (the rear wheels cannot follow casters that did not get over), the user adding
-    ``push_torque`` [N·m] on the hand rims. Returns CurbLimits."""
+    """Both curb limits [m] of ``target`` with |τ| ≤ ``torque_max`` [N·m]: the casters over (up to
+    ``high`` [m]), then the whole chair, searched below the casters' limit (the rear wheels cannot
+    follow casters that did not get over), the user adding ``push_torque`` [N·m] on the hand rims.
+    ``options``, ``tol`` [m], ``caster_radius`` [m], ``problem`` and ``guess`` [m] are
+    ``largest_curb``'s (one built ``problem`` serves both searches). Returns CurbLimits."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)

@@ -253,7 +253,7 @@ def replay_curb(result, target: WheelieParams | WheelieBody, gains: tuple[float,
 
 def replay_tuning(result, target: WheelieParams | WheelieBody, sample_dt: float = 1e-3,
                   tolerances: ReplayTolerances | None = None) -> Replay:
-    """Replay tuned gains (ocp.gain_tuning.TuningResult for ``target``) in the exact hybrid simulator:
+    """Replay tuned gains ``result`` (ocp.gain_tuning.TuningResult for ``target``) in the exact hybrid simulator:
     the closed loop τ = −K·(φ, φ̇, θ̇) (saturated at the tuning's torque bound) from rest on four wheels
     over the tuning's horizon, samples every ``sample_dt`` [s]; checked, within ``tolerances``: one
     lift-off, no touchdown or fall, |τ| within the bound, and from the settling time on |φ|, |φ̇|, |θ̇|

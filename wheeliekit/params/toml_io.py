@@ -79,7 +79,13 @@ def load_params(path: str | Path) -> WheelieParams:
     base_name = data.pop("preset", DEFAULT_PRESET)
     if not isinstance(base_name, str):
         raise ParameterError("preset", base_name, "a preset name", str(path))
+    user = data.get("user")
+    if isinstance(user, dict) and user.get("mass") is not None and user.get("bmi") is not None:
+        raise ConfigError(f"{path}: [user] gives both mass = {user['mass']!r} and bmi = {user['bmi']!r}; give one "
+                          "(a BMI sets the mass from the stature)")
     base = preset(base_name).model_dump()
+    if isinstance(user, dict) and user.get("bmi") is not None:  # a BMI replaces the preset's mass
+        base["user"]["mass"] = None
     data.setdefault("name", Path(path).stem)
     return validated(WheelieParams, _merge(base, data), source=str(path))
 

@@ -297,12 +297,16 @@ def offset_range(user: str, rows: pd.DataFrame, offsets) -> dict:
     return out
 
 
+MAX_USERS = 200  # users of one --users file: a table of 200 runs about 7 minutes (half an hour with --curbs)
+
+
 def read_users(path) -> list[tuple[float, float, str | None]]:
     """The users of a clinic's CSV file ``path``: columns ``stature`` [m] and ``mass`` [kg] or ``bmi``
     [kg/m²] (mass = BMI·stature²; a row may give either where both columns exist), and optionally ``name``.
     Returns [(stature m, mass kg, name or None)], in the file's order. Raises ConfigError, naming the
-    file and the row, for an unreadable file, a missing column, no rows or a value that is not a number
-    (ranges are checked where the users are used)."""
+    file and the row, for an unreadable file, a missing or repeated column, a row with more or fewer
+    cells than the header, a repeated name, no rows, more than MAX_USERS rows or a value that is not a
+    number (ranges are checked where the users are used)."""
     import csv
     from pathlib import Path
 
@@ -311,19 +315,28 @@ def read_users(path) -> list[tuple[float, float, str | None]]:
     path = Path(path)
     try:
         with path.open(newline="", encoding="utf-8-sig") as handle:
-            reader = csv.DictReader(handle)
-            header = [c.strip().lower() for c in (reader.fieldnames or [])]
-            records = [{k.strip().lower(): (v or "").strip() for k, v in r.items() if k is not None}
-                       for r in reader]
+            rows = list(csv.reader(handle))
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ConfigError(f"--users {path}: cannot read the file ({exc.__class__.__name__}: {exc})") from None
+    header = [c.strip().lower() for c in rows[0]] if rows else []
+    twice = sorted({c for c in header if header.count(c) > 1 and c})
+    if twice:
+        raise ConfigError(f"--users {path}: the column {twice[0]} appears twice in the header")
+    records = []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise ConfigError(f"--users {path}, line {line}: {len(row)} cells, the header has {len(header)}")
+        records.append((line, dict(zip(header, (cell.strip() for cell in row)))))
+    if len(records) > MAX_USERS:
+        raise ConfigError(f"--users {path}: {len(records)} users; a fitting table takes at most {MAX_USERS} "
+                          f"(about 2 s each, 10 with --curbs): split the file")
     if "stature" not in header or not ({"mass", "bmi"} & set(header)):
         raise ConfigError(f"--users {path}: expected a CSV header with stature [m] and mass [kg] or bmi, "
                           f"and optionally name; found {', '.join(header) or 'no header'}")
-    users = []
-    for line, record in enumerate(records, start=2):
-        if not any(record.values()):
-            continue
+    users, names = [], {}
+    for line, record in records:
         try:
             stature = float(record["stature"])
             mass = float(record["mass"]) if record.get("mass") else None
@@ -334,7 +347,12 @@ def read_users(path) -> list[tuple[float, float, str | None]]:
             raise ConfigError(f"--users {path}, line {line}: give a mass [kg] or a bmi [kg/m²]")
         if not all(np.isfinite(v) for v in (stature, mass if mass is not None else bmi)):
             raise ConfigError(f"--users {path}, line {line}: stature, mass and bmi must be finite numbers")
-        users.append((stature, mass if mass is not None else bmi * stature ** 2, record.get("name") or None))
+        name = record.get("name") or None
+        if name is not None and name in names:
+            raise ConfigError(f"--users {path}, line {line}: the name {name!r} is already on line {names[name]}; "
+                              "each user needs a name of their own")
+        names[name] = line
+        users.append((stature, mass if mass is not None else bmi * stature ** 2, name))
     if not users:
         raise ConfigError(f"--users {path}: no users (the file has a header but no rows)")
     return users

@@ -140,9 +140,12 @@ def limit_bound(slope: float, body: WheelieBody, rear_tip: float | None, torque_
     return "controller"
 
 
+MAX_RAMP_AT = 50.0  # m: the farthest start of a ramp (a run covers it at the reference speed)
+
+
 def check_ramp(slope: float, speed: float, ramp_at: float = RAMP_AT) -> None:
     """Refuse a non-finite or out-of-range ``slope`` [rad] (|slope| < SLOPE_LIMIT), ``speed`` [m/s]
-    (in (0, 3]) or distance ``ramp_at`` [m] (≥ 0) with a one-line ConfigError."""
+    (in (0, 3]) or distance ``ramp_at`` [m] (in [0, MAX_RAMP_AT]) with a one-line ConfigError."""
     for name, value in (("slope", slope), ("speed", speed), ("ramp_at", ramp_at)):
         if not np.isfinite(value):
             raise ConfigError(f"{name} = {value} is not allowed; expected a finite number")
@@ -150,8 +153,9 @@ def check_ramp(slope: float, speed: float, ramp_at: float = RAMP_AT) -> None:
         raise ConfigError(f"slope = {slope} is not allowed; expected |slope| < {SLOPE_LIMIT} rad")
     if not 0.0 < speed <= 3.0:
         raise ConfigError(f"speed = {speed} is not allowed; expected a number in (0, 3] m/s")
-    if ramp_at < 0.0:
-        raise ConfigError(f"ramp_at = {ramp_at} is not allowed; expected a distance ≥ 0 m")
+    if not 0.0 <= ramp_at <= MAX_RAMP_AT:
+        raise ConfigError(f"ramp_at = {ramp_at} is not allowed; expected a distance in [0, {MAX_RAMP_AT:g}] m "
+                          "(the run lasts until the chair has covered it)")
 
 
 def ramp_runs(body: WheelieBody, controller, slopes, speed: float, engine: str = "batch",

@@ -75,8 +75,9 @@ def climb_vector(body: WheelieBody, caster_radius: float, curb_height: float) ->
 
 
 def top_pitch(body: WheelieBody, caster_radius: float, axle_height: float, curb_height: float) -> float:
-    """The frame's pitch α [rad] that puts the casters' lowest point on a curb's top ``curb_height``
-    [m] high with the rear axle at ``axle_height`` [m]: L·sin α + (r_c − R)·cos α = h + r_c − y_A."""
+    """The frame's pitch α [rad] of ``body`` (wheelbase L, rear wheel radius R) that puts the lowest
+    point of its casters (radius ``caster_radius`` r_c [m]) on a curb's top ``curb_height`` h [m] high
+    with the rear axle at ``axle_height`` y_A [m]: L·sin α + (r_c − R)·cos α = h + r_c − y_A."""
     L, k = body.wheelbase, caster_radius - body.R
     rhs = curb_height + caster_radius - axle_height
     return math.asin(rhs / math.hypot(L, k)) - math.atan2(k, L)

@@ -9,6 +9,7 @@ from pydantic import ValidationError
 
 from wheeliekit.errors import ConfigError, ParameterError
 from wheeliekit.params.toml_io import read_toml
+from wheeliekit.params.validation import field_info, model_of
 from wheeliekit.sweeps.points import count_points
 from wheeliekit.sweeps.registry import task_of
 from wheeliekit.sweeps.spec import MAX_POINTS, StudySpec
@@ -19,8 +20,11 @@ def _error_text(exc: ValidationError, path: Path) -> str:
     loc = ".".join(str(k) for k in err["loc"])
     value = err.get("input")
     if err["type"] == "extra_forbidden":
-        known = ", ".join(StudySpec.model_fields)
-        return f"{path}: unknown key {loc!r} (= {value!r}); known keys: {known}"
+        keys = [k for k in err["loc"] if isinstance(k, str)]
+        owner = model_of(field_info(StudySpec, tuple(keys[:-1])).annotation) if len(keys) > 1 else StudySpec
+        table = f"[{'.'.join(keys[:-1])}]" if len(keys) > 1 else "[study]"
+        known = ", ".join(owner.model_fields) if owner is not None else ""
+        return f"{path}: unknown key {loc!r} (= {value!r}); {table} has: {known}"
     if err["type"] == "value_error":
         return f"{path}: {err['ctx']['error'] if 'ctx' in err else err['msg']}"
     where = f"{loc} = {value!r}" if loc else repr(value)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wheeliekit.errors import ConfigError
+from wheeliekit.errors import ConfigError, ParameterError
 from wheeliekit.params.dotted import numeric_value as nominal_value
 
 TABLE, CORRELATION = "uncertainty", "correlation"
@@ -69,12 +69,18 @@ def uncertainty_from_tables(params, data: dict, source: str) -> Uncertainty | No
     ``source`` names the file in error messages."""
     table = data.get(TABLE)
     if table is None:
+        if data.get(CORRELATION) is not None:
+            raise ConfigError(f"{source}: [{CORRELATION}] without [{TABLE}]: correlations need the standard "
+                              "deviations they relate")
         return None
     if not isinstance(table, dict) or not table:
         raise ConfigError(f"{source}: [{TABLE}] must be a table of \"name\" = sigma (a number or \"N%\")")
     names, nominal, sigma = [], [], []
     for name, given in table.items():
-        value = nominal_value(params, name)
+        try:
+            value = nominal_value(params, name)
+        except ParameterError as exc:
+            raise ConfigError(f"{source}: [{TABLE}] {exc}") from None
         names.append(name)
         nominal.append(value)
         sigma.append(_sigma(name, given, value, source))

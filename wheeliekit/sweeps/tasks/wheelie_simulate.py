@@ -16,6 +16,7 @@ import time
 import traceback
 
 from wheeliekit.errors import ParameterError
+from wheeliekit.robustness.ramps import MAX_RAMP_AT
 from wheeliekit.sweeps.tasks.base import Input, finite, shared_records
 from wheeliekit.sweeps.tasks.wheelie import WheelieTask
 
@@ -63,8 +64,8 @@ def _check_speed(value: float) -> None:
 
 def _check_ramp_at(value: float) -> None:
     finite("ramp_at", value)
-    if not 0.0 <= value <= 50.0:
-        raise ParameterError("ramp_at", value, "a distance in [0, 50] m")
+    if not 0.0 <= value <= MAX_RAMP_AT:
+        raise ParameterError("ramp_at", value, f"a distance in [0, {MAX_RAMP_AT:g}] m")
 
 
 def _check_torque_max(value: float) -> None:
