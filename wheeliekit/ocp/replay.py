@@ -97,6 +97,34 @@ class Replay:
                 "ok": self.ok, "failed": self.failed}
 
 
+def _tracked(body: WheelieBody, reference, feedforward, bound: float, gains: tuple[float, float], t_final: float,
+             name: str, sample_dt: float, start_speed: float = 0.0):
+    """The exact simulator's run of ``body`` under τ = τ_ff(t) + K_φ·(φ − φ*(t)) + K_φ̇·(φ̇ − φ̇*(t)),
+    clipped at ``bound`` [N·m]: ``reference`` (t, φ*, φ̇*), ``feedforward`` (t, τ_ff), ``gains``
+    (K_φ, K_φ̇), over ``t_final`` [s] from four wheels at ``start_speed`` [m/s], samples every
+    ``sample_dt`` [s]. Returns (run, its samples, those on the rear wheels, their φ̈ [rad/s²] and
+    F_t/N at the rear wheels)."""
+    t, phi, dphi = reference
+    ff_t, ff_tau = feedforward
+    k_phi, k_dphi = gains
+
+    def law(time, x, _reference):
+        u = (np.interp(time, ff_t, ff_tau) + k_phi * (x[0] - np.interp(time, t, phi))
+             + k_dphi * (x[1] - np.interp(time, t, dphi)))
+        return float(np.clip(u, -bound, bound))
+
+    run = simulate_wheelie(body, law, Scenario(name, t_final, t_final), HybridOptions(sample_dt=sample_dt),
+                           start_speed=start_speed)
+    frame = run.frame.copy()
+    lifted = frame[frame["phase"] == 2]
+    p = body.to_vector()
+    states = lifted[["phi", "dphi", "theta", "dtheta"]].to_numpy(float)
+    torques = lifted["tau"].to_numpy(float)
+    ddphi = (np.asarray(phase2().map(len(torques))(states.T, torques[None, :], p, [0.0, 0.0]))[1]
+             if len(torques) else np.array([]))
+    return run, frame, lifted, ddphi, rear_traction(states, torques, p)
+
+
 def replay_liftoff(result, target: WheelieParams | WheelieBody, gains: tuple[float, float] = REPLAY_GAINS,
                    sample_dt: float = 1e-3, tolerances: ReplayTolerances | None = None) -> Replay:
     """Replay the lift-off ``result`` (ocp.liftoff.LiftoffResult, solved for ``target``) in the exact
@@ -109,23 +137,8 @@ def replay_liftoff(result, target: WheelieParams | WheelieBody, gains: tuple[flo
     traj = pd.DataFrame(result.trajectory)
     t, phi, dphi, tau = (traj[c].to_numpy(float) for c in ("t", "phi", "dphi", "tau"))
     bound = options.get("torque_max") or np.inf
-    k_phi, k_dphi = gains
-
-    def law(time, x, _reference):
-        u = (np.interp(time, t, tau) + k_phi * (x[0] - np.interp(time, t, phi))
-             + k_dphi * (x[1] - np.interp(time, t, dphi)))
-        return float(np.clip(u, -bound, bound))
-
-    run = simulate_wheelie(body, law, Scenario("liftoff replay", result.t_final, result.t_final),
-                           HybridOptions(sample_dt=sample_dt))
-    frame = run.frame.copy()
-    lifted = frame[frame["phase"] == 2]
-    p = body.to_vector()
-    states = lifted[["phi", "dphi", "theta", "dtheta"]].to_numpy(float)
-    torques = lifted["tau"].to_numpy(float)
-    ddphi = (np.asarray(phase2().map(len(torques))(states.T, torques[None, :], p, [0.0, 0.0]))[1]
-             if len(torques) else np.array([]))
-    traction = rear_traction(states, torques, p)
+    run, frame, lifted, ddphi, traction = _tracked(body, (t, phi, dphi), (t, tau), bound, gains, result.t_final,
+                                                   "liftoff replay", sample_dt)
     frame["phi_ddot"], frame["traction"] = np.nan, np.nan
     frame.loc[lifted.index, "phi_ddot"], frame.loc[lifted.index, "traction"] = ddphi, traction
     feedback = frame["tau"].to_numpy() - np.interp(frame["t"], t, tau)
@@ -199,23 +212,8 @@ def replay_curb(result, target: WheelieParams | WheelieBody, gains: tuple[float,
     t, phi, dphi = (traj[c].to_numpy(float) for c in ("t", "phi", "dphi"))
     ff_t, ff_tau = _ramped_feedforward(traj, result.liftoff_time)
     bound = result.torque_max if result.torque_max is not None else np.inf
-    k_phi, k_dphi = gains
-
-    def law(time, x, _reference):
-        u = (np.interp(time, ff_t, ff_tau) + k_phi * (x[0] - np.interp(time, t, phi))
-             + k_dphi * (x[1] - np.interp(time, t, dphi)))
-        return float(np.clip(u, -bound, bound))
-
-    run = simulate_wheelie(body, law, Scenario("curb replay", result.t_final, result.t_final),
-                           HybridOptions(sample_dt=sample_dt), start_speed=result.approach_speed)
-    frame = run.frame.copy()
-    lifted = frame[frame["phase"] == 2]
-    p = body.to_vector()
-    states = lifted[["phi", "dphi", "theta", "dtheta"]].to_numpy(float)
-    torques = lifted["tau"].to_numpy(float)
-    ddphi = (np.asarray(phase2().map(len(torques))(states.T, torques[None, :], p, [0.0, 0.0]))[1]
-             if len(torques) else np.array([]))
-    traction = rear_traction(states, torques, p)
+    run, frame, lifted, ddphi, traction = _tracked(body, (t, phi, dphi), (ff_t, ff_tau), bound, gains,
+                                                   result.t_final, "curb replay", sample_dt, result.approach_speed)
     r_c, face, h = result.caster_radius, result.face_x, result.curb_height
     cx, cy = caster_position(frame["phi"].to_numpy(), frame["theta"].to_numpy(), body.phi0, body.R,
                              body.wheelbase, r_c)
