@@ -58,7 +58,7 @@ UNCERTAINTY = typer.Option(None, "--uncertainty", help="TOML file with [uncertai
                            "--params file's own [uncertainty] table is used without it")
 
 
-MAX_IDENTIFY_SAMPLES = 5000  # a log's samples identify fits at once (4,010 took 161 s and 4.1 GB)
+MAX_IDENTIFY_SAMPLES = 60_000  # a log's samples identify fits at once: 60,000 took 190 s and 1.8 GB
 
 
 def _params(preset_name, params_file, mass, stature, bmi, offset):
@@ -1852,7 +1852,7 @@ def identify(
                           f"{whole.t[0]:g} to {whole.t[-1]:g} s")
     if trial.t.size > MAX_IDENTIFY_SAMPLES:
         raise ConfigError(f"{log}: {trial.t.size} samples between --start and --stop; identify handles at most "
-                          f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 40 ms and 1 MB "
+                          f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 3 ms and 30 kB "
                           "each); choose the trial with --start/--stop")
     out = _outputs(out, as_json, "identify")
     with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples", spinner="dots"):

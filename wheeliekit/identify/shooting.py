@@ -144,19 +144,17 @@ class _Problem:
         params = ca.vertcat(ca.vec(Y), ca.vec(W), ca.vec(U), P0, ca.vec(Dm), Zlin)
         g = ca.vec(defects)
         nlp = {"x": w, "p": params, "f": 0.5 * ca.sumsqr(residuals), "g": g}
-        # The wheelie: one SX graph and the Gauss–Newton Hessian λ_f·JᵣᵀJᵣ (the residuals are linear
-        # in the states; the constraints' curvature left out), a few dozen iterations; the balancing
-        # chair: a map of its interval function with CasADi's exact Hessian (TrialModel.gauss_newton).
+        # The interval kernel stays mapped over the samples (MX over one SX function): time and memory
+        # grow linearly with the samples (a whole-trial SX graph took 4 GB at 4,000 samples, and was
+        # slower even at 400). The wheelie: the Gauss–Newton Hessian λ_f·JᵣᵀJᵣ (the residuals are
+        # linear in the states; the constraints' curvature left out), a few dozen iterations; the
+        # balancing chair: CasADi's exact Hessian (TrialModel.gauss_newton).
         extra = {}
         if model.gauss_newton:
-            expanded = ca.Function("nlp", [w, params], [nlp["f"], g]).expand()
-            ws, ps_ = ca.SX.sym("w", w.numel()), ca.SX.sym("p", params.numel())
-            f_sx, g_sx = expanded(ws, ps_)
-            nlp = {"x": ws, "p": ps_, "f": f_sx, "g": g_sx}
             Jr = ca.jacobian(residuals, w)
             lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
-            hess = ca.Function("hess_lag", [w, params, lam_f, lam_g], [ca.triu(lam_f * ca.mtimes(Jr.T, Jr))])
-            extra = {"hess_lag": hess.expand()}
+            extra = {"hess_lag": ca.Function("hess_lag", [w, params, lam_f, lam_g],
+                                             [ca.triu(lam_f * ca.mtimes(Jr.T, Jr))])}
         ipopt = {"print_level": 0, "tol": 1e-10, "max_iter": 500, "sb": "yes"}
         self.solver = ca.nlpsol("identify", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
                                                            "error_on_fail": False, **extra})
@@ -343,18 +341,28 @@ def _sparse(m) -> sp.csc_matrix:
 
 
 def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int):
-    """(Cov of the scaled parameters z, the fitted states): the θ block of [[JᵀJ, Cᵀ], [C, 0]]⁻¹
-    (a 1e-12 ridge on the z block keeps a parameter the trial cannot see finite and huge)."""
+    """(Cov of the scaled parameters z, the fitted states): the θ block of [[JᵀJ, Cᵀ], [C, 0]]⁻¹ (a
+    1e-12 ridge on the z block keeps a parameter the trial cannot see finite and huge), factorised by
+    MUMPS (CasADi's linear solver: a fill-reducing ordering and pivoting for a symmetric indefinite
+    matrix), whose fill grows linearly with the samples of a shooting problem. (SuperLU's column
+    ordering filled 10⁸ entries at 4,000 samples; eliminating the states instead is single shooting,
+    whose sensitivities of an unstable chair grow like e^(λt) and leave no digit in the normal
+    equations.)"""
     _, Jr, _, Jc, X = problem.parts(w, args)
     Jr, Jc = _sparse(Jr), _sparse(Jc)
     H = (Jr.T @ Jr).tocsc()
     n = H.shape[0]
     ridge = sp.diags(np.r_[np.zeros(n - n_theta), np.full(n_theta, 1e-12)])
     K = sp.bmat([[H + ridge, Jc.T], [Jc, None]], format="csc")
+    K.sort_indices()
+    sparsity = ca.Sparsity(K.shape[0], K.shape[1], K.indptr.tolist(), K.indices.tolist())
+    values = ca.DM(sparsity, K.data)
+    solver = ca.Linsol("identify_kkt", "mumps", sparsity)
+    solver.sfact(values)
+    solver.nfact(values)
     rhs = np.zeros((K.shape[0], n_theta))
     rhs[n - n_theta + np.arange(n_theta), np.arange(n_theta)] = 1.0
-    solved = spla.splu(K).solve(rhs)
-    cov = solved[n - n_theta:n]
+    cov = np.asarray(solver.solve(values, ca.DM(rhs)))[n - n_theta:n]
     return 0.5 * (cov + cov.T), np.asarray(X)
 
 
