@@ -116,3 +116,36 @@ def test_an_unknown_name_to_estimate_exits_2(tmp_path, capsys):
     path.write_text(GOOD)
     assert main(["identify", "--log", str(path), "--estimate", "chair.frame_inertai"]) == 2
     assert "chair.frame_inertai is not a parameter; known here:" in capsys.readouterr().err
+
+
+def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nominal, tmp_path, capsys):
+    """The how-to allows any subset of the wheelie's channels (with the torque): each one either gives
+    estimates whose 95 % intervals hold the truth, or exits 2 with one line — never a traceback (a log
+    with dtheta and no theta used to end in "Factor is exactly singular")."""
+    import itertools
+
+    from wheeliekit.cli import main
+
+    trial = wheelie_trial(truth, duration=4.0, seed=5)
+    trial["dtheta"] = trial["theta"].diff().fillna(0.0) / trial["t"].diff().fillna(1.0)
+    params = tmp_path / "start.toml"
+    params.write_text(f'preset = "agile2009-nominal"\n[chair]\nframe_inertia = {START[NAMES[0]]}\n'
+                      f'rolling_resistance = {TRUTH[NAMES[2]]}\n[user]\noffset = {START[NAMES[1]]}\n')
+    outcomes = {}
+    for k in range(1, 5):
+        for subset in itertools.combinations(("phi", "dphi", "theta", "dtheta"), k):
+            log = tmp_path / f"{'_'.join(subset)}.csv"
+            trial[["t", *subset, "tau"]].to_csv(log, index=False)
+            code = main(["identify", "--log", str(log), "--estimate", ",".join(NAMES[:2]), "--params", str(params),
+                         "--json"])
+            out, err = capsys.readouterr()
+            assert "Traceback" not in err and code in (0, 2), (subset, err[-300:])
+            if code == 2:
+                assert err.strip().count("\n") == 0, (subset, err)
+                outcomes[subset] = "refused"
+                continue
+            estimates = json.loads(out)["estimates"]
+            held = all(e["ci95"][0] <= TRUTH[n] <= e["ci95"][1] for n, e in estimates.items())
+            outcomes[subset] = "covered" if held else "missed"
+    print(outcomes)
+    assert list(outcomes.values()).count("missed") <= 1, outcomes  # 15 subsets × 2 intervals at 95 %

@@ -283,7 +283,11 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     residuals = np.asarray(problem.parts(w0, args)[0]).ravel().reshape(len(channels), -1, order="F")
     inflation = np.array([_autocorrelation_time(residuals[i][mask[i] > 0]) for i in range(len(channels))])
     covariance_args = problem.pack(Y, mask / (sigma * np.sqrt(inflation))[:, None], u, p_lin, D * scale, z_lin)
-    cov_z, states = _covariance(problem, w0, covariance_args, len(names))
+    try:
+        cov_z, states = _covariance(problem, w0, covariance_args, len(names))
+    except UnseenStates:
+        raise ConfigError(f"{log.source}: the logged channels ({', '.join(channels)}) cannot determine the chair's "
+                          f"states and {', '.join(names)}; log an angle too (phi or theta)") from None
     cov = cov_z * np.outer(scale, scale)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -352,7 +356,11 @@ def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int
     Jr, Jc = _sparse(Jr), _sparse(Jc)
     H = (Jr.T @ Jr).tocsc()
     n = H.shape[0]
-    ridge = sp.diags(np.r_[np.zeros(n - n_theta), np.full(n_theta, 1e-12)])
+    # a state no channel sees leaves a direction the data cannot fix (θ's origin when no wheel angle or
+    # rate is logged: θ enters nothing else): a ridge far below the data's weights pins it without
+    # moving the parameters' block
+    floor = 1e-12 * max(float(H.diagonal().max()), 1.0)
+    ridge = sp.diags(np.r_[np.full(n - n_theta, floor), np.full(n_theta, 1e-12)])
     K = sp.bmat([[H + ridge, Jc.T], [Jc, None]], format="csc")
     K.sort_indices()
     sparsity = ca.Sparsity(K.shape[0], K.shape[1], K.indptr.tolist(), K.indices.tolist())
@@ -362,8 +370,18 @@ def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int
     solver.nfact(values)
     rhs = np.zeros((K.shape[0], n_theta))
     rhs[n - n_theta + np.arange(n_theta), np.arange(n_theta)] = 1.0
-    cov = np.asarray(solver.solve(values, ca.DM(rhs)))[n - n_theta:n]
+    solved = np.asarray(solver.solve(values, ca.DM(rhs)))
+    if not np.abs(K @ solved - rhs).max() <= 1e-6:  # MUMPS gave up (a log that sees few states)
+        try:
+            solved = spla.splu(K).solve(rhs)
+        except RuntimeError:  # singular: the logged channels cannot fix the states and parameters
+            raise UnseenStates() from None
+    cov = solved[n - n_theta:n]
     return 0.5 * (cov + cov.T), np.asarray(X)
+
+
+class UnseenStates(ArithmeticError):
+    """The trial's channels leave the states and parameters undetermined (a singular KKT system)."""
 
 
 def _warnings(names, values, se, corr, scale) -> list[str]:
