@@ -128,7 +128,9 @@ def test_every_cut_of_an_identified_params_file_is_refused(tmp_path, capsys):
     result = SimpleNamespace(names=["chair.frame_inertia", "reading.jc_scale", "user.offset"],
                              values=np.array([1.4, 1.25, 0.01]), se=np.array([0.05, 0.02, 0.002]),
                              correlation=np.array([[1, 0.3, 0.1], [0.3, 1, -0.2], [0.1, -0.2, 1]]))
-    text = identified_toml(result, "agile2009-nominal")
+    from wheeliekit.params import preset
+
+    text = identified_toml(result, preset("agile2009-nominal"))
     whole = tmp_path / "identified.toml"
     whole.write_text(text)
     assert _refused(whole, capsys)[0] == 0

@@ -1813,7 +1813,6 @@ def identify(
         raise ConfigError(f"--torque-constant = {torque_constant} is not allowed; expected a number in (0, 1000] N·m/A")
     if model == "wheelie":
         params = _params(preset_name, params_file, None, None, None, None)
-        base_preset = params.name if params_file is None else None
     else:
         from wheeliekit.params.balance import prototype_preset
         from wheeliekit.params.toml_io import load_balance_params
@@ -1823,7 +1822,6 @@ def identify(
         params = load_balance_params(params_file) if params_file else prototype_preset()
         if params_file:
             _uncertainty(None, params_file, params)
-        base_preset = None
     for name in names:
         trial_model.value(params, name)  # an unknown or non-numeric name: one line, before reading the log
     given = {}
@@ -1865,7 +1863,8 @@ def identify(
         from wheeliekit.reports.identify_pages import write_identification
 
         units = {c: ch.unit for c, ch in trial_model.channels.items()}
-        files = write_identification(result, out, units, str(log), base_preset)
+        identified = trial_model.replace(params, list(result.names), list(result.values)) if result.success else None
+        files = write_identification(result, out, units, str(log), identified)
     if as_json:
         _print_json({**result.to_dict(), "outputs": files})
     else:

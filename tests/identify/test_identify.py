@@ -85,6 +85,26 @@ def test_the_command_writes_a_params_file_with_the_estimates(truth, tmp_path, ca
     text = (out / "identified.toml").read_text()
     assert "frame_inertia =" in text and '"chair.frame_inertia" =' in text
     assert (out / "identify.html").exists() and (out / "fit.columns.csv").exists()
+    # the file is the whole parameter set: the starting file's chair, the estimate over it, the user
+    from wheeliekit.params import load_params
+    identified = load_params(out / "identified.toml")
+    assert identified.chair.rolling_resistance == 0.01
+    assert identified.chair.frame_inertia == pytest.approx(estimate["value"], rel=1e-12)
+    assert main(["liftoff-torque", "--params", str(out / "identified.toml"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["solved_for"].startswith("identified.toml: 75 kg, 1.75 m")
+
+
+def test_identified_toml_keeps_the_user_it_was_identified_for(truth, tmp_path, capsys):
+    """It used to keep only the estimates: --params ran the 75 kg / 1.75 m default instead of this user."""
+    from wheeliekit.params import load_params
+
+    wheelie_trial(truth, duration=2.0, seed=4).to_csv(tmp_path / "trial.csv", index=False)
+    (tmp_path / "user.toml").write_text("[user]\nmass = 82\nstature = 1.8\n[chair]\nframe_mass = 11.5\n")
+    assert main(["identify", "--log", str(tmp_path / "trial.csv"), "--estimate", "reading.jc_scale",
+                 "--params", str(tmp_path / "user.toml"), "--out", str(tmp_path / "o"), "--json"]) == 0
+    capsys.readouterr()
+    identified = load_params(tmp_path / "o" / "identified.toml")
+    assert (identified.user.mass, identified.user.stature, identified.chair.frame_mass) == (82.0, 1.8, 11.5)
 
 
 GOOD = "t,phi,tau\n0,0.28,90\n0.01,0.279,90\n0.02,0.277,90\n"  # well formed, but 3 values

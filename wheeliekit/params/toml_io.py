@@ -101,3 +101,34 @@ def load_balance_params(path: str | Path):
         raise ConfigError(f"{path}: no parameters in the file (empty, or only [uncertainty]/[correlation]); "
                           "set a value, e.g. m4 = 95")
     return validated(BalanceParams, {**prototype_preset().model_dump(), **data}, source=str(path))
+
+
+def _toml_value(value) -> str:
+    """A TOML literal of a float, int, bool, string or list of them (strings as JSON strings, which are
+    TOML basic strings)."""
+    import json
+
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML literal for {value!r}")
+
+
+def params_toml_lines(params) -> list[str]:
+    """Every field of the parameter set ``params`` (WheelieParams or BalanceParams) as TOML lines: the
+    top-level values, then one table per nested group ([user], [chair], …); a field that is None (a
+    mass the BMI gives) is left out, so that reading the lines back (``load_params``) gives the same set."""
+    data = params.model_dump()
+    top = [f"{k} = {_toml_value(v)}" for k, v in data.items() if v is not None and not isinstance(v, dict)]
+    lines = list(top)
+    for key, table in data.items():
+        if isinstance(table, dict):
+            if key == "user" and table.get("mass") is not None:  # a given mass is the user's; the BMI is not
+                table = {k: v for k, v in table.items() if k != "bmi"}
+            lines += ["", f"[{key}]", *[f"{k} = {_toml_value(v)}" for k, v in table.items() if v is not None]]
+    return lines

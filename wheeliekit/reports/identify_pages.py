@@ -10,7 +10,7 @@ import plotly.graph_objects as go
 
 from wheeliekit import files
 from wheeliekit.identify.shooting import Identification
-from wheeliekit.params.toml_io import END_LINE, GENERATED_PREFIX
+from wheeliekit.params.toml_io import END_LINE, GENERATED_PREFIX, params_toml_lines
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_table
 
@@ -70,22 +70,14 @@ def identify_page(result: Identification, units: dict, source: str = "") -> Page
     return page
 
 
-def identified_toml(result: Identification, base_preset: str | None) -> str:
-    """A params file with the estimates of ``result`` as values and their standard errors and
-    correlations as [uncertainty]/[correlation], on the preset ``base_preset`` (None: none named), for
-    every command's --params; it ends with params.toml_io.END_LINE (a truncated copy is refused)."""
-    lines = [f"{GENERATED_PREFIX}, written by wheeliekit identify: estimated values, their standard errors and "
-             "correlations"]
-    if base_preset:
-        lines.append(f'preset = "{base_preset}"')
-    tables: dict[str, list[str]] = {}
-    top = []
-    for name, value in zip(result.names, result.values):
-        section, _, key = name.rpartition(".")
-        (tables.setdefault(section, []) if section else top).append(f"{key} = {float(value)!r}")
-    lines += top
-    for section, rows in tables.items():
-        lines += ["", f"[{section}]", *rows]
+def identified_toml(result: Identification, params) -> str:
+    """The complete params file of an identification: every field of ``params`` (the starting preset or
+    --params file with the estimates of ``result`` written over it: the user and chair it was identified
+    for), the estimates' standard errors and correlations as [uncertainty]/[correlation], for every
+    command's --params; it ends with params.toml_io.END_LINE (a truncated copy is refused)."""
+    lines = [f"{GENERATED_PREFIX}, written by wheeliekit identify: the starting parameters with the estimates "
+             f"({', '.join(result.names)}) over them, their standard errors and correlations", ""]
+    lines += params_toml_lines(params)
     lines += ["", "[uncertainty]", *[f'"{n}" = {float(s)!r}' for n, s in zip(result.names, result.se)]]
     pairs = [(a, b, result.correlation[i, j]) for i, a in enumerate(result.names) for j, b in enumerate(result.names)
              if i < j]
@@ -95,15 +87,18 @@ def identified_toml(result: Identification, base_preset: str | None) -> str:
 
 
 def write_identification(result: Identification, out: str | Path, units: dict, source: str = "",
-                         base_preset: str | None = None) -> dict:
+                         params=None) -> dict:
     """Write estimates.csv, fit.csv (with column dictionaries; ``units``: channel → unit),
-    identified.toml (on ``base_preset``) and identify.html (naming ``source``) of ``result`` into
-    ``out``; returns their paths."""
+    identified.toml (``identified_toml`` of ``params``, the identified parameter set; None: not written)
+    and identify.html (naming ``source``) of ``result`` into ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     estimates = write_table(estimates_frame(result), out / "estimates.csv", ESTIMATE_COLUMNS)
     fit = write_table(result.fit, out / "fit.csv", fit_columns(result, units))
-    toml = out / "identified.toml"
-    files.write_text(toml, identified_toml(result, base_preset))
-    html = identify_page(result, units, source).write(out / "identify.html")
-    return {"estimates_csv": str(estimates), "fit_csv": str(fit), "params_toml": str(toml), "html": str(html)}
+    written = {"estimates_csv": str(estimates), "fit_csv": str(fit)}
+    if params is not None:
+        toml = out / "identified.toml"
+        files.write_text(toml, identified_toml(result, params))
+        written["params_toml"] = str(toml)
+    written["html"] = str(identify_page(result, units, source).write(out / "identify.html"))
+    return written
