@@ -1787,6 +1787,9 @@ def identify(
     stop: Optional[float] = typer.Option(None, "--stop", help="use samples up to this time [s]"),
     noise: Optional[str] = typer.Option(None, "--noise", help="CH=SIGMA[,…]: a channel's known noise σ (its "
                                         "unit); default: estimated from the residuals"),
+    input_hold: str = typer.Option("zoh", "--input-hold", help="zoh | foh: the logged input held until the next "
+                                   "sample (a drive updated at the log's rate), or varying linearly between "
+                                   "samples (applied continuously, or faster than logged)"),
     bootstrap: int = typer.Option(0, "--bootstrap", help="residual-bootstrap repeats that check the standard "
                                   "errors (0: none; 50 is a fair check)"),
     seed: int = typer.Option(0, "--seed", help="seed of the bootstrap's resampling"),
@@ -1838,6 +1841,10 @@ def identify(
             raise ConfigError(f"--noise {item!r}: σ must be > 0")
     if seed < 0:
         raise ConfigError(f"--seed = {seed} is not allowed; expected a whole number ≥ 0")
+    from wheeliekit.identify.shooting import INPUT_HOLDS
+    if input_hold not in INPUT_HOLDS:
+        from wheeliekit.errors import UnknownNameError
+        raise UnknownNameError("input hold", input_hold, list(INPUT_HOLDS))
     for name, value in (("--start", start), ("--stop", stop)):
         if value is not None and not math.isfinite(value):
             raise ConfigError(f"{name} = {value} is not allowed; expected a time in seconds")
@@ -1855,7 +1862,8 @@ def identify(
     out = _outputs(out, as_json, "identify")
     with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples", spinner="dots"):
         result = estimate_from(trial_model, params, trial, names,
-                               IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed), torque_constant)
+                               IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed,
+                                               input_hold=input_hold), torque_constant)
     for warning in result.warnings:
         sys.stderr.write(f"wheeliekit: warning: {_one_line(warning)}\n")
     files = {}

@@ -1,7 +1,8 @@
 """Parameter estimation from a recorded trial by multiple-shooting least squares (CasADi + IPOPT).
 
 Every logged sample t_k carries a state x_k (a decision variable); between samples the model is
-integrated by RK4 (steps ≤ ``substep``) with the inputs held as logged (zero-order hold), and
+integrated by RK4 (steps ≤ ``substep``) with the inputs as logged — held until the next sample
+(zero-order hold, ``input_hold="zoh"``) or varying linearly between samples ("foh") — and
 continuity x_{k+1} = F(x_k, u_k, θ) is a constraint, so an unstable chair's long trial neither
 diverges nor needs a controller model. The cost is ½·Σ ((y − x)/σ_c)² over every sampled channel c;
 σ_c, unless given, starts from the channel's sample-to-sample scatter and is re-estimated from the
@@ -33,17 +34,21 @@ from wheeliekit.identify.models import TrialModel
 from wheeliekit.params.dotted import allowed_range
 
 CORRELATION_WARNING = 0.98
+INPUT_HOLDS = ("zoh", "foh")  # the input between two samples: held (zero order) or interpolated (first)
 Z95 = 1.959963984540054  # the normal distribution's two-sided 95 % quantile
 
 
 @dataclass(frozen=True)
 class IdentifyOptions:
     """Settings of the estimator: the largest RK4 step [s] (None: the model's own), the channels' noise σ (name → σ in the
-    channel's unit; None: estimated), bootstrap repeats (0: none) and their seed, IPOPT's tolerance
-    and the most re-linearisations."""
+    channel's unit; None: estimated), how the logged inputs were applied between samples
+    (``input_hold``, INPUT_HOLDS: "zoh" held until the next sample, "foh" varying linearly between
+    them, for an input applied continuously or faster than it was logged), bootstrap repeats (0: none)
+    and their seed, IPOPT's tolerance and the most re-linearisations."""
 
     substep: float | None = None
     noise: dict | None = None
+    input_hold: str = "zoh"
     bootstrap: int = 0
     seed: int = 0
     tol: float = 1e-10
@@ -105,33 +110,38 @@ class _Problem:
     re-linearised between solves through its parameters."""
 
     def __init__(self, model: TrialModel, t: np.ndarray, n_u: int, channels: list[str], n_theta: int,
-                 n_p: int, substep: float):
+                 n_p: int, substep: float, hold: str = "zoh"):
         nx, K = len(model.states), t.size
-        self.nx, self.K, self.n_theta = nx, K, n_theta
-        x, uu, pp, h = ca.SX.sym("x", nx), ca.SX.sym("u", n_u), ca.SX.sym("p", n_p), ca.SX.sym("h")
-        f = ca.Function("f", [x, uu, pp], [model.rhs(x, uu, pp)])
-        k1 = f(x, uu, pp)
-        k2 = f(x + h / 2 * k1, uu, pp)
-        k3 = f(x + h / 2 * k2, uu, pp)
-        k4 = f(x + h * k3, uu, pp)
-        rk4 = ca.Function("rk4", [x, uu, pp, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        self.nx, self.K, self.n_theta, self.hold = nx, K, n_theta, hold
+        x, pp, h = ca.SX.sym("x", nx), ca.SX.sym("p", n_p), ca.SX.sym("h")
+        ua, ub = ca.SX.sym("ua", n_u), ca.SX.sym("ub", n_u)  # the input at a step's start and end
+        f = ca.Function("f", [x, ua, pp], [model.rhs(x, ua, pp)])
+        mid = 0.5 * (ua + ub)
+        k1 = f(x, ua, pp)
+        k2 = f(x + h / 2 * k1, mid, pp)
+        k3 = f(x + h / 2 * k2, mid, pp)
+        k4 = f(x + h * k3, ub, pp)
+        rk4 = ca.Function("rk4", [x, ua, ub, pp, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
         X = ca.MX.sym("X", nx, K)
         z = ca.MX.sym("z", n_theta)
         P0, Dm, Zlin = ca.MX.sym("P0", n_p), ca.MX.sym("Dm", n_p, n_theta), ca.MX.sym("Zlin", n_theta)
         p = P0 + ca.mtimes(Dm, z - Zlin)
-        U = ca.MX.sym("U", n_u, K - 1)  # the inputs as logged, held over each interval
+        # the inputs as logged: held over each interval (zoh), or interpolated between its samples (foh)
+        U = ca.MX.sym("U", n_u, K - 1 if hold == "zoh" else K)
         dt = np.diff(t)
         steps = np.maximum(1, np.ceil(dt / substep - 1e-9)).astype(int)
         pieces = []
         for n in np.unique(steps):
             idx = np.flatnonzero(steps == n)
             xs = ca.SX.sym("xs", nx)
-            us, ps, hs = ca.SX.sym("us", n_u), ca.SX.sym("ps", n_p), ca.SX.sym("hs")
+            u0, u1, ps, hs = ca.SX.sym("u0", n_u), ca.SX.sym("u1", n_u), ca.SX.sym("ps", n_p), ca.SX.sym("hs")
             y = xs
-            for _ in range(int(n)):
-                y = rk4(y, us, ps, hs / n)
-            F = ca.Function(f"F{n}", [xs, us, ps, hs], [y])  # SX: expanded, mapped over the intervals
-            pred = F.map(idx.size)(X[:, idx.tolist()], U[:, idx.tolist()], p, ca.DM(dt[idx]).T)
+            for j in range(int(n)):  # u0 → u1 across the interval (equal under zoh)
+                y = rk4(y, u0 + (u1 - u0) * j / n, u0 + (u1 - u0) * (j + 1) / n, ps, hs / n)
+            F = ca.Function(f"F{n}", [xs, u0, u1, ps, hs], [y])  # SX: expanded, mapped over the intervals
+            start = U[:, idx.tolist()]
+            end = start if hold == "zoh" else U[:, (idx + 1).tolist()]
+            pred = F.map(idx.size)(X[:, idx.tolist()], start, end, p, ca.DM(dt[idx]).T)
             pieces.append((idx, pred))
         order = np.concatenate([idx for idx, _ in pieces])
         predicted = ca.horzcat(*[pred for _, pred in pieces])[:, np.argsort(order).tolist()]
@@ -171,7 +181,8 @@ class _Problem:
     def pack(self, Y, Wt, U, P0, Dm, Zlin):
         """The NLP's parameter vector: data ``Y``, weights ``Wt`` (mask/σ), inputs ``U`` (K − 1 × n_u)
         and the linearisation p = P0 + Dm·(z − Zlin)."""
-        return np.concatenate([Y.ravel(order="F"), Wt.ravel(order="F"), U[:-1].T.ravel(order="F"), P0,
+        held = U[:-1] if self.hold == "zoh" else U
+        return np.concatenate([Y.ravel(order="F"), Wt.ravel(order="F"), held.T.ravel(order="F"), P0,
                                Dm.ravel(order="F"), Zlin])
 
 
@@ -179,12 +190,12 @@ _PROBLEMS: dict = {}  # the last NLPs built, by (model, times, channels, sizes):
 
 
 def _problem(model: TrialModel, t: np.ndarray, n_u: int, channels: list[str], n_theta: int, n_p: int,
-             substep: float) -> "_Problem":
-    key = (model.name, t.tobytes(), n_u, tuple(channels), n_theta, n_p, substep)
+             substep: float, hold: str = "zoh") -> "_Problem":
+    key = (model.name, t.tobytes(), n_u, tuple(channels), n_theta, n_p, substep, hold)
     if key not in _PROBLEMS:
         if len(_PROBLEMS) >= 4:
             _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        _PROBLEMS[key] = _Problem(model, t, n_u, channels, n_theta, n_p, substep)
+        _PROBLEMS[key] = _Problem(model, t, n_u, channels, n_theta, n_p, substep, hold)
     return _PROBLEMS[key]
 
 
@@ -238,7 +249,10 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     sigma = np.array([given.get(c, _scatter_noise(log.columns[c])) for c in channels])
     start_sigma = sigma.copy()
     n_p = len(model.vector(params))
-    problem = _problem(model, log.t, u.shape[1], channels, len(names), n_p, o.substep or model.substep)
+    if o.input_hold not in INPUT_HOLDS:
+        raise ConfigError(f"input hold {o.input_hold!r} is not allowed; choose one of {', '.join(INPUT_HOLDS)}")
+    problem = _problem(model, log.t, u.shape[1], channels, len(names), n_p, o.substep or model.substep,
+                       o.input_hold)
     lo, hi = np.array([allowed_range(params, n) for n in names]).T
     span = 1e-6  # keep strictly inside the fields' ranges (z is θ over its scale)
     lbx = np.r_[np.full(len(model.states) * log.t.size, -np.inf), (lo - theta0) / scale + span]

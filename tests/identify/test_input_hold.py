@@ -1,0 +1,91 @@
+"""The input as it was applied: a closed-loop wheelie whose controller acts continuously, simulated by
+a simulator written here from eqs 34/38 (not the package's), logged at 100 Hz, identified with the
+logged torque interpolated between samples (foh) and held (zoh)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from wheeliekit.identify.log import read_log
+from wheeliekit.identify.models import wheelie_model
+from wheeliekit.identify.shooting import IdentifyOptions, identify
+from wheeliekit.models import compose
+
+TRUE_JC_SCALE = 1.5
+K = np.array([-340.0, -105.0, -7.0])  # a state-feedback law on (φ, φ̇, θ̇), τ = −K·x, applied continuously
+
+
+def _continuous_trial(params, duration=5.0, rate=100.0, seed=0):
+    """Eqs 34/38 on the rear wheels, level ground, no resistance: M(φ)·(θ̈, φ̈) = (τ + Mc·R·l·φ̇²·sin φ,
+    −τ + Mc·g·l·sin φ), M = [[J_R + (Mr + Mc)·R², Mc·R·l·cos φ], [Mc·R·l·cos φ, Jc + Mc·l²]]; the torque
+    τ = −K·(φ, φ̇, θ̇) + a 3 Hz sine of 8 N·m, evaluated at every instant; logged every 1/rate s with
+    small sensor noise."""
+    b = compose(params)
+
+    def torque(t, x):
+        return float(-K @ np.array([x[0], x[1], x[3]]) + 8.0 * np.sin(2 * np.pi * 3.0 * t))
+
+    def rhs(t, x):
+        phi, dphi, _, dtheta = x
+        tau = torque(t, x)
+        m11, m12, m22 = b.JR + (b.Mr + b.Mc) * b.R ** 2, b.Mc * b.R * b.l * np.cos(phi), b.Jc + b.Mc * b.l ** 2
+        f = np.array([tau + b.Mc * b.R * b.l * dphi ** 2 * np.sin(phi), -tau + b.Mc * b.g * b.l * np.sin(phi)])
+        ddtheta, ddphi = np.linalg.solve([[m11, m12], [m12, m22]], f)
+        return [dphi, ddphi, dtheta, ddtheta]
+
+    t = np.arange(0.0, duration + 1e-9, 1.0 / rate)
+    sol = solve_ivp(rhs, (0, duration), [0.05, 0.0, 0.0, 0.0], t_eval=t, rtol=1e-11, atol=1e-12, method="DOP853")
+    rng = np.random.default_rng(seed)
+    x = sol.y
+    tau = np.array([torque(tk, xk) for tk, xk in zip(t, x.T)])
+    import pandas as pd
+    return pd.DataFrame({"t": t, "phi": x[0] + rng.normal(0, 1e-3, t.size),
+                         "dphi": x[1] + rng.normal(0, 5e-3, t.size), "theta": x[2] + rng.normal(0, 2e-3, t.size),
+                         "tau": tau})
+
+
+@pytest.fixture(scope="module")
+def trial(nominal, tmp_path_factory):
+    truth = nominal.replace(**{"reading.jc_scale": TRUE_JC_SCALE, "chair.rolling_resistance": 0.0,
+                               "chair.frontal_area": 0.0})
+    path = tmp_path_factory.mktemp("trial") / "continuous.csv"
+    _continuous_trial(truth).to_csv(path, index=False)
+    model = wheelie_model()
+    start = nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0})
+    return model, start, read_log(path, model.channels, model.inputs, model.alternatives)
+
+
+def test_the_test_simulator_is_eqs_34_38(nominal):
+    """The equations written above agree with the package's phase 2 (a check of the test, not of it)."""
+    from wheeliekit.models.wheelie import phase2
+    b = compose(nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0}))
+    x, tau = [0.1, -0.3, 0.5, 1.2], 20.0
+    m11, m12, m22 = b.JR + (b.Mr + b.Mc) * b.R ** 2, b.Mc * b.R * b.l * np.cos(x[0]), b.Jc + b.Mc * b.l ** 2
+    f = np.array([tau + b.Mc * b.R * b.l * x[1] ** 2 * np.sin(x[0]), -tau + b.Mc * b.g * b.l * np.sin(x[0])])
+    ddtheta, ddphi = np.linalg.solve([[m11, m12], [m12, m22]], f)
+    ours = np.asarray(phase2()(x, tau, b.to_vector(), [0, 0])).ravel()
+    assert ours == pytest.approx([x[1], ddphi, x[3], ddtheta], rel=1e-10)
+
+
+def test_a_continuous_input_is_identified_with_foh(trial):
+    """foh: 1.4986 ± 0.0103 (truth 1.5); zoh, whose held torque is the wrong input between samples,
+    leaves more unexplained and doubles the standard error (1.5067 ± 0.0196)."""
+    model, start, log = trial
+    results = {hold: identify(model, start, log, ["reading.jc_scale"], IdentifyOptions(input_hold=hold))
+               for hold in ("zoh", "foh")}
+    for hold, r in results.items():
+        print(f"{hold}: jc_scale {r.values[0]:.4f} ± {r.se[0]:.4f} (truth {TRUE_JC_SCALE})")
+    foh, zoh = results["foh"], results["zoh"]
+    assert foh.low[0] <= TRUE_JC_SCALE <= foh.high[0] and not foh.warnings
+    assert foh.se[0] < 0.7 * zoh.se[0]
+
+
+def test_the_command_takes_the_input_hold(trial, capsys):
+    from wheeliekit.cli import main
+
+    _, _, log = trial
+    assert main(["identify", "--log", log.source, "--estimate", "reading.jc_scale", "--input-hold", "foh",
+                 "--json"]) == 0
+    capsys.readouterr()
+    assert main(["identify", "--log", log.source, "--estimate", "reading.jc_scale", "--input-hold", "spline"]) == 2
+    assert "unknown input hold 'spline'" in capsys.readouterr().err
