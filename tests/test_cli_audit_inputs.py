@@ -106,7 +106,7 @@ def test_params_files_that_say_two_things_or_nothing_are_refused(tmp_path, capsy
 
 
 def test_a_bmi_alone_in_a_params_file_sets_the_mass(tmp_path, capsys):
-    """It used to be dropped for the preset's 75 kg: BMI 30 at 1.75 m is 91.875 kg."""
+    """Not the preset's 75 kg: BMI 30 at 1.75 m is 91.875 kg."""
     import json
 
     bmi = tmp_path / "bmi.toml"

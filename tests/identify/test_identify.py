@@ -95,7 +95,7 @@ def test_the_command_writes_a_params_file_with_the_estimates(truth, tmp_path, ca
 
 
 def test_identified_toml_keeps_the_user_it_was_identified_for(truth, tmp_path, capsys):
-    """It used to keep only the estimates: --params ran the 75 kg / 1.75 m default instead of this user."""
+    """The file carries the user and chair it was identified for, not only the estimates."""
     from wheeliekit.params import load_params
 
     wheelie_trial(truth, duration=2.0, seed=4).to_csv(tmp_path / "trial.csv", index=False)
@@ -141,7 +141,7 @@ def test_an_unknown_name_to_estimate_exits_2(tmp_path, capsys):
 def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nominal, tmp_path, capsys):
     """The how-to allows any subset of the wheelie's channels (with the torque): each one either gives
     estimates whose 95 % intervals hold the truth, or exits 2 with one line — never a traceback (a log
-    with dtheta and no theta used to end in "Factor is exactly singular")."""
+    with dtheta and no theta, whose wheel angle no channel fixes, included)."""
     import itertools
 
     from wheeliekit.cli import main

@@ -28,8 +28,8 @@ def test_the_largest_curb_ends_where_a_balancing_law_can_catch_the_chair(nominal
     chair pitched far back at 1 rad/s — the paper's balancing law within 100 N·m cannot catch it: it
     falls backwards at once. Ending at or before the balance pitch, and checked by that law, the largest
     curb is 0.172 m and the chair comes to rest (at 60 N·m: 0.145 m). θ̇ ≥ 0 holds at every collocation
-    point (at the nodes only, the run-up rolled back inside its intervals and the limits were 0.227 and
-    0.148 m). The whole chair, the rear wheels following, mounts about half that."""
+    point (imposed at the nodes only, the run-up would roll back inside its intervals, and the limits
+    would be 0.227 and 0.148 m). The whole chair, the rear wheels following, mounts about half that."""
     from wheeliekit.ocp.curb import curb_limits, curb_recovery, rear_climb_after
 
     loose = CurbProblem(CurbOptions(curb_distance=0.3, end_before_balance=False))
