@@ -1768,6 +1768,73 @@ def measure(
     out_console.print(_kv_table("Written", files))
 
 
+@app.command("trial")
+def trial(
+    path: Path = typer.Argument(..., metavar="OUT.csv", help="the trial log to write (CSV, as `identify --log` reads)"),
+    model: str = typer.Option("wheelie", "--model", help="wheelie (seed 000: lift-off and balance under the "
+                              "paper's gains, with a dither) | balance (seed 001: a speed step under the LQR)"),
+    preset_name: Optional[str] = PRESET, params_file: Optional[Path] = PARAMS,
+    mass: Optional[float] = MASS, stature: Optional[float] = STATURE, bmi: Optional[float] = BMI,
+    offset: Optional[float] = OFFSET,
+    duration: Optional[float] = typer.Option(None, "--duration", help="trial length [s] (wheelie 6, balance 4)"),
+    rate: float = typer.Option(100.0, "--rate", help="logging rate [Hz] (the balancing chair's loop runs at it)"),
+    seed: int = typer.Option(0, "--seed", help="seed of the sensors' noise"),
+    as_json: bool = JSON,
+):
+    """A synthetic trial with known parameters, logged as a chair's sensors would log it (the IMU's noise
+    and registers, the encoders' counts, the drive's PWM steps): for trying `wheeliekit identify` on a
+    chair and user whose truth you chose (wheeliekit.identify.synthetic)."""
+    from wheeliekit.errors import UnknownNameError
+    from wheeliekit.files import replacing
+
+    if model not in ("wheelie", "balance"):
+        raise UnknownNameError("model", model, ["wheelie", "balance"])
+    duration = (6.0 if model == "wheelie" else 4.0) if duration is None else duration
+    if not (math.isfinite(duration) and 0.5 <= duration <= 120.0):
+        raise ConfigError(f"--duration = {duration} is not allowed; expected a length in [0.5, 120] s")
+    if not (math.isfinite(rate) and 10.0 <= rate <= 2000.0):
+        raise ConfigError(f"--rate = {rate} is not allowed; expected a rate in [10, 2000] Hz")
+    if seed < 0:
+        raise ConfigError(f"--seed = {seed} is not allowed; expected a whole number ≥ 0")
+    if path.suffix.lower() != ".csv":
+        raise ConfigError(f"{path}: the trial is written as CSV; name it *.csv")
+    if path.is_dir() or not path.parent.is_dir():
+        raise ConfigError(f"{path}: {'is a folder' if path.is_dir() else 'its folder does not exist'}")
+    if model == "wheelie":
+        from wheeliekit.identify.synthetic import wheelie_trial
+
+        params = _params(preset_name, params_file, mass, stature, bmi, offset)
+        make = functools.partial(wheelie_trial, params, duration=duration, rate=rate, seed=seed)
+    else:
+        from wheeliekit.identify.synthetic import balance_trial
+        from wheeliekit.params.balance import prototype_preset
+        from wheeliekit.params.toml_io import load_balance_params
+
+        given = [n for n, v in (("--preset", preset_name), ("--mass", mass), ("--stature", stature), ("--bmi", bmi),
+                                ("--offset", offset)) if v is not None]
+        if given:
+            raise ConfigError(f"{', '.join(given)}: the balancing chair's parameters come from --params (m4 = …)")
+        params = load_balance_params(params_file) if params_file else prototype_preset()
+        make = functools.partial(balance_trial, params, duration=duration, Ts=1.0 / rate, seed=seed)
+    with err_console.status(f"simulating a {duration:g} s {model} trial at {rate:g} Hz", spinner="dots"):
+        try:
+            frame = make()
+        except RuntimeError as exc:
+            sys.stderr.write(f"wheeliekit: {_one_line(str(exc))}\n")
+            raise typer.Exit(1)
+    with replacing(path) as partial:
+        frame.to_csv(partial, index=False)
+    summary = {"path": str(path), "model": model, "rows": len(frame), "columns": list(frame.columns),
+               "duration_s": duration, "rate_hz": rate, "seed": seed, "params": params.name}
+    if model == "wheelie":
+        user = params.user
+        summary["user"] = f"{user.body_mass:.4g} kg, {user.stature:g} m, shoulder–axle offset {user.offset:+g} m"
+    if as_json:
+        _print_json(summary)
+        return
+    out_console.print(_kv_table(f"Synthetic {model} trial", summary))
+
+
 @app.command()
 def identify(
     log: Path = typer.Option(..., "--log", help="trial CSV: t [s] and any of the model's channels (wheelie: phi, "

@@ -1,0 +1,33 @@
+"""`wheeliekit trial` makes a synthetic log that `wheeliekit identify` reads back: the how-to followed
+end to end from an installed program."""
+
+import json
+
+from wheeliekit.cli import main
+
+
+def test_a_trial_made_by_the_command_is_identified_within_its_interval(tmp_path, capsys):
+    log = tmp_path / "trial.csv"
+    assert main(["trial", str(log), "--duration", "4", "--seed", "2", "--json"]) == 0
+    made = json.loads(capsys.readouterr().out)
+    assert made["rows"] == 401 and made["columns"] == ["t", "phi", "dphi", "theta", "tau"]
+    start = tmp_path / "start.toml"
+    start.write_text('preset = "agile2009-nominal"\n[reading]\njc_scale = 1.0\n')  # the truth is 1.2706
+    assert main(["identify", "--log", str(log), "--estimate", "reading.jc_scale", "--params", str(start),
+                 "--json"]) == 0
+    estimate = json.loads(capsys.readouterr().out)["estimates"]["reading.jc_scale"]
+    assert estimate["ci95"][0] <= 1.2706 <= estimate["ci95"][1]
+
+
+def test_the_balancing_chairs_trial_and_bad_requests(tmp_path, capsys):
+    assert main(["trial", str(tmp_path / "b.csv"), "--model", "balance", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["columns"] == ["t", "v", "omega", "dtheta3", "theta3", "V1", "V2"]
+    for args, fragment in ((["x.txt"], "name it *.csv"), (["t.csv", "--duration", "0"], "--duration = 0.0"),
+                           (["t.csv", "--rate", "1e6"], "--rate = 1000000.0"), (["t.csv", "--seed", "-1"], "--seed"),
+                           (["t.csv", "--model", "bike"], "unknown model 'bike'"),
+                           (["t.csv", "--model", "balance", "--mass", "80"], "come from --params")):
+        before = sorted(p.name for p in tmp_path.iterdir())
+        code = main(["trial", *[str(tmp_path / a) if a.endswith((".csv", ".txt")) else a for a in args]])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and fragment in err, (args, err)
+        assert sorted(p.name for p in tmp_path.iterdir()) == before
