@@ -54,8 +54,8 @@ BMI = typer.Option(None, "--bmi", help="body-mass index [kg/m²]; sets mass = BM
 OFFSET = typer.Option(None, "--offset", help="shoulder–rear axle offset [m], shoulder forward > 0")
 JSON = typer.Option(False, "--json", help="print exactly one JSON object on stdout")
 UNCERTAINTY = typer.Option(None, "--uncertainty", help="TOML file with [uncertainty] \"name\" = sigma (in the "
-                           "parameter's unit, or \"N%\"): each outcome's first-order standard deviation; a "
-                           "--params file's own [uncertainty] table is used without it")
+                           "parameter's unit, or \"N%\"): each outcome's first-order standard deviation; added "
+                           "to a --params file's own [uncertainty] table (a name in both: this file's)")
 
 
 MAX_IDENTIFY_SAMPLES = 60_000  # a log's samples identify fits at once: 60,000 took 190 s and 1.8 GB
@@ -82,16 +82,18 @@ def _params(preset_name, params_file, mass, stature, bmi, offset):
 
 
 def _uncertainty(uncertainty_file: Path | None, params_file: Path | None, params):
-    """The Uncertainty of --uncertainty, else of the --params file's own [uncertainty] table, else None."""
+    """The --params file's own [uncertainty] table with --uncertainty's over it (each name it gives
+    replaces the file's, with its correlations; ``uncertainty.spec.merged``), either alone, or None."""
     from wheeliekit.uncertainty import load_uncertainty, uncertainty_from_tables
+    from wheeliekit.uncertainty.spec import merged
 
-    if uncertainty_file is not None:
-        return load_uncertainty(uncertainty_file, params)
+    own = None
     if params_file is not None:
         from wheeliekit.params.toml_io import read_toml
 
-        return uncertainty_from_tables(params, read_toml(params_file), str(params_file))
-    return None
+        own = uncertainty_from_tables(params, read_toml(params_file), str(params_file))
+    added = load_uncertainty(uncertainty_file, params) if uncertainty_file is not None else None
+    return merged(own, added)
 
 
 def _plus_minus(value: float, sd: float) -> str:

@@ -115,6 +115,23 @@ def _sigma(name: str, given, value: float, source: str) -> float:
     return float(given)
 
 
+def merged(base: Uncertainty | None, added: Uncertainty | None) -> Uncertainty | None:
+    """``added`` over ``base``: every name of either, each σ and nominal value from ``added`` where it
+    names the parameter (its own correlations with it), else from ``base``; the correlations within
+    each table kept, none between a name only ``base`` gives and one ``added`` gives."""
+    if base is None or added is None:
+        return added if base is None else base
+    kept = [i for i, n in enumerate(base.names) if n not in added.names]
+    names = tuple(base.names[i] for i in kept) + tuple(added.names)
+    nominal = np.r_[base.nominal[kept], added.nominal]
+    sigma = np.r_[base.sigma[kept], added.sigma]
+    corr = np.eye(len(names))
+    k = len(kept)
+    corr[:k, :k] = base.correlation[np.ix_(kept, kept)]
+    corr[k:, k:] = added.correlation
+    return Uncertainty(names, nominal, sigma, corr)
+
+
 def load_uncertainty(path: str | Path, params) -> Uncertainty:
     """The Uncertainty of the TOML file at ``path`` (its ``[uncertainty]`` and ``[correlation]`` tables) for the
     parameter set ``params``; a file without ``[uncertainty]`` is an error."""
