@@ -1861,7 +1861,10 @@ def identify(
                                    "samples (applied continuously, or faster than logged)"),
     bootstrap: int = typer.Option(0, "--bootstrap", help="residual-bootstrap repeats that check the standard "
                                   "errors (0: none; 50 is a fair check)"),
-    seed: int = typer.Option(0, "--seed", help="seed of the bootstrap's resampling"),
+    coverage: int = typer.Option(0, "--coverage", help="N trials made from the estimate (the fitted motion plus "
+                                 "the residuals resampled) identified again: the 95 % intervals' empirical "
+                                 "coverage and bias, intervals widened below 90 % (0: none; 50 is a fair check)"),
+    seed: int = typer.Option(0, "--seed", help="seed of the bootstrap's and the coverage check's resampling"),
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (wheeliekit-out/identify; with --json, "
                                        "files only when --out is given)"),
     as_json: bool = JSON,
@@ -1910,6 +1913,8 @@ def identify(
             raise ConfigError(f"--noise {item!r}: σ must be > 0")
     if seed < 0:
         raise ConfigError(f"--seed = {seed} is not allowed; expected a whole number ≥ 0")
+    if not 0 <= coverage <= 500:
+        raise ConfigError(f"--coverage = {coverage} is not allowed; expected a whole number in [0, 500]")
     from wheeliekit.identify.shooting import INPUT_HOLDS
     if input_hold not in INPUT_HOLDS:
         from wheeliekit.errors import UnknownNameError
@@ -1929,10 +1934,11 @@ def identify(
                           f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 3 ms and 30 kB "
                           "each); choose the trial with --start/--stop")
     out = _outputs(out, as_json, "identify")
-    with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples", spinner="dots"):
+    checks = f", then {coverage} trials for the coverage check" if coverage else ""
+    with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples{checks}", spinner="dots"):
         result = estimate_from(trial_model, params, trial, names,
                                IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed,
-                                               input_hold=input_hold), torque_constant)
+                                               input_hold=input_hold, coverage=coverage), torque_constant)
     for warning in result.warnings:
         sys.stderr.write(f"wheeliekit: warning: {_one_line(warning)}\n")
     files = {}

@@ -89,3 +89,17 @@ def test_the_command_takes_the_input_hold(trial, capsys):
     capsys.readouterr()
     assert main(["identify", "--log", log.source, "--estimate", "reading.jc_scale", "--input-hold", "spline"]) == 2
     assert "unknown input hold 'spline'" in capsys.readouterr().err
+
+
+def test_the_coverage_check_on_the_trial_itself(trial):
+    """40 trials made from the estimate (its fitted motion, the residuals resampled): with white sensor
+    noise the Gauss–Newton intervals hold their value about 95 % of the time and are left as they are;
+    a coverage below 90 % would widen them and say so."""
+    model, start, log = trial
+    plain = identify(model, start, log, ["reading.jc_scale"], IdentifyOptions(input_hold="foh"))
+    checked = identify(model, start, log, ["reading.jc_scale"], IdentifyOptions(input_hold="foh", coverage=40))
+    report = checked.coverage["reading.jc_scale"]
+    print(report)
+    assert checked.coverage["trials"] == 40 and report["coverage"] >= 0.85 and abs(report["bias_se"]) < 0.5
+    assert checked.se[0] == pytest.approx(plain.se[0] * report["widened_by"], rel=1e-9)
+    assert (report["widened_by"] > 1.0) == any("widened" in w for w in checked.warnings)

@@ -43,13 +43,15 @@ class IdentifyOptions:
     """Settings of the estimator: the largest RK4 step [s] (None: the model's own), the channels' noise σ (name → σ in the
     channel's unit; None: estimated), how the logged inputs were applied between samples
     (``input_hold``, INPUT_HOLDS: "zoh" held until the next sample, "foh" varying linearly between
-    them, for an input applied continuously or faster than it was logged), bootstrap repeats (0: none)
-    and their seed, IPOPT's tolerance and the most re-linearisations."""
+    them, for an input applied continuously or faster than it was logged), bootstrap repeats (0: none),
+    the coverage check's synthetic trials (``coverage``, 0: none; ``check_coverage``) and their seed,
+    IPOPT's tolerance and the most re-linearisations."""
 
     substep: float | None = None
     noise: dict | None = None
     input_hold: str = "zoh"
     bootstrap: int = 0
+    coverage: int = 0
     seed: int = 0
     tol: float = 1e-10
     max_outer: int = 12
@@ -77,6 +79,8 @@ class Identification:
     bootstrap_se: np.ndarray | None = None
     bootstrap_low: np.ndarray | None = None
     bootstrap_high: np.ndarray | None = None
+    coverage: dict | None = None
+    """The coverage check (``check_coverage``): per name {coverage, bias_se, widened_by}, and "trials"."""
 
     @property
     def low(self) -> np.ndarray:
@@ -98,6 +102,8 @@ class Identification:
             if self.bootstrap_se is not None:
                 row["bootstrap"] = {"se": float(self.bootstrap_se[i]),
                                     "ci95": [float(self.bootstrap_low[i]), float(self.bootstrap_high[i])]}
+            if self.coverage is not None:
+                row["coverage"] = {**self.coverage[n], "trials": self.coverage["trials"]}
             estimates[n] = row
         return {"model": self.model, "success": self.success, "estimates": estimates,
                 "correlation": {"names": list(self.names), "matrix": self.correlation.tolist()},
@@ -315,7 +321,67 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     if o.bootstrap:
         result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, (p_lin, D * scale), theta0, scale,
                             z_lin, o, lbx, ubx, u)
+    if o.coverage:
+        result = check_coverage(result, problem, w0, Y, mask, sigma, inflation, states, model,
+                                (p_lin, D * scale), theta0, scale, z_lin, o, lbx, ubx, u)
     return result
+
+
+COVERAGE_FLOOR = 0.90  # below this empirical coverage of the 95 % intervals, they are widened
+BIAS_LIMIT = 1.0  # a mean estimate this many standard errors off the truth widens them too
+
+
+def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model, linearisation, theta0, scale,
+                   z_lin, o, lbx, ubx, u):
+    """The 95 % intervals checked on the trial itself: ``o.coverage`` synthetic trials made from the
+    estimate — the fitted trajectory (a motion of the model with the estimated parameters and the
+    trial's own input and sampling) plus each channel's residuals resampled in blocks as long as
+    their autocorrelation time (``inflation``), so their colour is kept — each identified again with its
+    own interval. Coverage: the share of those intervals that hold the estimate they were made from;
+    bias: their estimates' mean offset from it, in standard errors. When the coverage is below
+    COVERAGE_FLOOR or the bias beyond BIAS_LIMIT, the standard errors are widened to what the trials'
+    95th percentile of |error|/se needs, and a warning says so. Returns the Identification with
+    ``coverage`` and, if widened, the wider ``se``."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(o.seed + 1)
+    channels = list(result.noise)
+    fitted = np.vstack([states[model.states.index(c)] for c in channels])
+    residual = np.where(mask > 0, Y - fitted, 0.0)
+    p_lin, Dm = linearisation
+    n_theta = len(result.names)
+    truth = (result.values - theta0) / scale  # the estimate, in z
+    weights = mask / sigma[:, None]
+    covariance_weights = mask / (sigma * np.sqrt(inflation))[:, None]
+    errors = []  # each trial's estimate minus the value it was made from, in its own standard errors
+    for _ in range(o.coverage):
+        Yb = fitted.copy()
+        for i in range(len(channels)):
+            pool = np.flatnonzero(mask[i] > 0)
+            block = max(1, int(round(inflation[i])))
+            starts = rng.integers(0, max(1, pool.size - block + 1), size=pool.size // block + 1)
+            picks = np.concatenate([pool[s:s + block] for s in starts])[:pool.size]
+            Yb[i, pool] = fitted[i, pool] + residual[i, picks]
+        sol = problem.solver(x0=w, p=problem.pack(Yb, weights, u, p_lin, Dm, z_lin), lbg=0, ubg=0, lbx=lbx, ubx=ubx)
+        wb = np.asarray(sol["x"]).ravel()
+        cov_b, _ = _covariance(problem, wb, problem.pack(Yb, covariance_weights, u, p_lin, Dm, z_lin), n_theta)
+        errors.append((wb[-n_theta:] - truth) / np.sqrt(np.maximum(np.diag(cov_b), 1e-300)))
+    errors = np.array(errors)
+    ratios = np.abs(errors)
+    covered = (ratios <= Z95).mean(axis=0)
+    bias = errors.mean(axis=0)
+    needed = np.maximum(1.0, np.percentile(ratios, 95, axis=0) / Z95)
+    widen = (covered < COVERAGE_FLOOR) | (np.abs(bias) > BIAS_LIMIT)
+    factor = np.where(widen, needed, 1.0)
+    warnings = list(result.warnings)
+    for i, name in enumerate(result.names):
+        if widen[i]:
+            warnings.append(f"{name}: on {o.coverage} trials made from the estimate its 95 % interval held the value "
+                            f"{100 * covered[i]:.0f} % of the time (bias {bias[i]:+.2f} standard errors); the "
+                            f"interval is widened ×{factor[i]:.2f}")
+    report = {name: {"coverage": float(covered[i]), "bias_se": float(bias[i]), "widened_by": float(factor[i])}
+              for i, name in enumerate(result.names)}
+    return replace(result, se=result.se * factor, warnings=warnings, coverage={**report, "trials": o.coverage})
 
 
 def _autocorrelation_time(r: np.ndarray, lags: int = 50) -> float:
