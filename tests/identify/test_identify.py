@@ -169,3 +169,21 @@ def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nomina
             outcomes[subset] = "covered" if held else "missed"
     print(outcomes)
     assert list(outcomes.values()).count("missed") <= 1, outcomes  # 15 subsets × 2 intervals at 95 %
+
+
+def test_a_parameter_at_its_physical_bound_gets_a_one_sided_interval(nominal, tmp_path, capsys):
+    """A chair with no rolling resistance: the estimate sits at the bound 0 (9.9e-10 ± 1.2e-5); its
+    interval is cut there, the output says so, and the params file it writes is accepted."""
+    from wheeliekit.cli import main
+    from wheeliekit.params import load_params
+
+    free = nominal.replace(**{"chair.rolling_resistance": 0.0})
+    wheelie_trial(free, duration=4.0, seed=3).to_csv(tmp_path / "trial.csv", index=False)
+    assert main(["identify", "--log", str(tmp_path / "trial.csv"), "--estimate",
+                 "chair.rolling_resistance,reading.jc_scale", "--out", str(tmp_path / "o"), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    rolling = payload["estimates"]["chair.rolling_resistance"]
+    assert rolling["at_bound"] and rolling["ci95"][0] == 0.0 and rolling["value"] >= 0.0
+    assert "at_bound" not in payload["estimates"]["reading.jc_scale"]
+    assert any("reaches the lower bound 0" in w for w in payload["warnings"])
+    assert load_params(tmp_path / "o" / "identified.toml").chair.rolling_resistance >= 0.0

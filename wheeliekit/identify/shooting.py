@@ -81,16 +81,24 @@ class Identification:
     bootstrap_high: np.ndarray | None = None
     coverage: dict | None = None
     """The coverage check (``check_coverage``): per name {coverage, bias_se, widened_by}, and "trials"."""
+    bounds: tuple | None = None
+    """(lower, upper) physical bounds of the parameters, in their units (±inf where a field has none):
+    the intervals are cut at them, and ``bounded`` names those the data push against."""
+    bounded: tuple = ()
+    """The names whose 95 % interval reaches a physical bound (a resistance at 0, an inertia near 0):
+    their interval is one-sided there."""
 
     @property
     def low(self) -> np.ndarray:
-        """Lower ends of the 95 % intervals (value − 1.96·se)."""
-        return self.values - Z95 * self.se
+        """Lower ends of the 95 % intervals (value − 1.96·se), never below the parameter's lower bound."""
+        return np.maximum(self.values - Z95 * self.se, self.bounds[0]) if self.bounds is not None else \
+            self.values - Z95 * self.se
 
     @property
     def high(self) -> np.ndarray:
-        """Upper ends of the 95 % intervals (value + 1.96·se)."""
-        return self.values + Z95 * self.se
+        """Upper ends of the 95 % intervals (value + 1.96·se), never above the parameter's upper bound."""
+        return np.minimum(self.values + Z95 * self.se, self.bounds[1]) if self.bounds is not None else \
+            self.values + Z95 * self.se
 
     def to_dict(self) -> dict:
         """Estimates {value, se, ci95 [low, high], (bootstrap)}, the correlation matrix, the warnings,
@@ -104,6 +112,8 @@ class Identification:
                                     "ci95": [float(self.bootstrap_low[i]), float(self.bootstrap_high[i])]}
             if self.coverage is not None:
                 row["coverage"] = {**self.coverage[n], "trials": self.coverage["trials"]}
+            if n in self.bounded:
+                row["at_bound"] = True
             estimates[n] = row
         return {"model": self.model, "success": self.success, "estimates": estimates,
                 "correlation": {"names": list(self.names), "matrix": self.correlation.tolist()},
@@ -315,9 +325,15 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     corr = np.nan_to_num(corr)
     np.fill_diagonal(corr, 1.0)
     warnings = _warnings(names, values, se, corr, scale)
+    bounded = tuple(n for i, n in enumerate(names) if values[i] - Z95 * se[i] < lo[i] or values[i] + Z95 * se[i] > hi[i])
+    for i, n in enumerate(names):
+        if n in bounded:
+            side, bound = ("lower", lo[i]) if values[i] - Z95 * se[i] < lo[i] else ("upper", hi[i])
+            warnings.append(f"{n} = {values[i]:.4g} ± {se[i]:.2g}: its 95 % interval reaches the {side} bound {bound:g}, "
+                            "where it is cut (one-sided): the trial does not keep it away from the bound")
     fit = _fit_frame(log.t, channels, Y, mask, states, model)
     result = Identification(model.name, tuple(names), values, se, corr, warnings, dict(zip(channels, sigma)), fit,
-                            n_obs, iterations, success)
+                            n_obs, iterations, success, bounds=(lo, hi), bounded=bounded)
     if o.bootstrap:
         result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, (p_lin, D * scale), theta0, scale,
                             z_lin, o, lbx, ubx, u)
