@@ -51,26 +51,3 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
     with replacing(path) as partial:
         partial.write_bytes(data)
     return Path(path)
-
-
-def remove_leftovers(folder: str | Path) -> list[Path]:
-    """Remove the ``.partial`` leftovers of killed writes in ``folder`` (not of running processes:
-    those of a live process id are kept); returns what was removed."""
-    removed = []
-    for item in Path(folder).glob(f".*{PARTIAL_SUFFIX}"):
-        pid = item.name.rsplit(".", 2)[-2]
-        if pid.isdigit() and _alive(int(pid)) and int(pid) != os.getpid():
-            continue
-        item.unlink(missing_ok=True)
-        removed.append(item)
-    return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True

@@ -23,10 +23,13 @@ import time
 from functools import lru_cache
 from pathlib import Path
 
+from wheeliekit import files
+
 CACHE_ENV = "WHEELIEKIT_CACHE"  # overrides the cache folder
 MAX_AGE_DAYS = 30  # a cached file unused this long is removed by the next write of its kind
 PARTIAL_AGE_DAYS = 1.0  # a temporary file this old is a killed process's leftover
-SEAL_SUFFIX = ".seal"  # beside a cached file: {"size", "sha256", "key"} of what was written
+SEAL_SUFFIX = ".seal"
+LEFTOVERS = (".part", ".partial", ".c")  # what a killed write or compile leaves behind  # beside a cached file: {"size", "sha256", "key"} of what was written
 
 
 def folder(kind: str) -> Path:
@@ -116,14 +119,12 @@ def discard(path: Path) -> None:
 
 
 def write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a per-process temporary file renamed into place; an
-    unwritable cache is not an error (the work is simply redone next time)."""
-    partial = path.with_name(f"{path.name}.{os.getpid()}.part")
+    """Write ``data`` to ``path`` whole or not at all (``files.write_bytes``); an unwritable cache is
+    not an error (the work is simply redone next time)."""
     try:
-        partial.write_bytes(data)
-        os.replace(partial, path)
+        files.write_bytes(path, data)
     except OSError:
-        partial.unlink(missing_ok=True)
+        pass
 
 
 def touch(path: Path) -> None:
@@ -137,7 +138,7 @@ def touch(path: Path) -> None:
 
 def evict(path: Path, suffixes: tuple[str, ...], max_age_days: float = MAX_AGE_DAYS) -> list[Path]:
     """Remove the files of folder ``path`` ending in one of ``suffixes`` unused for ``max_age_days``
-    (with their seals), and temporary files (``.part``, ``.c``, a compile's ``.build-*`` folder) older
+    (with their seals), and temporary files (LEFTOVERS, a compile's ``.build-*`` folder) older
     than a day; return what was removed."""
     now, removed = time.time(), []
     for item in path.iterdir():
@@ -146,7 +147,7 @@ def evict(path: Path, suffixes: tuple[str, ...], max_age_days: float = MAX_AGE_D
             if item.name.startswith(".build-") and now - item.stat().st_mtime > PARTIAL_AGE_DAYS * 86400.0:
                 shutil.rmtree(item, ignore_errors=True)  # a killed compile's folder
                 removed.append(item)
-            elif item.suffix in (*suffixes, ".part", ".c") and now - item.stat().st_mtime > limit * 86400.0:
+            elif item.suffix in (*suffixes, *LEFTOVERS) and now - item.stat().st_mtime > limit * 86400.0:
                 discard(item)
                 removed.append(item)
         except OSError:  # removed by another process meanwhile

@@ -361,9 +361,7 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     from dataclasses import replace
 
     rng = np.random.default_rng(o.seed + 1)
-    channels = list(result.noise)
-    fitted = np.vstack([states[model.states.index(c)] for c in channels])
-    residual = np.where(mask > 0, Y - fitted, 0.0)
+    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask)
     p_lin, Dm = linearisation
     n_theta = len(result.names)
     truth = (result.values - theta0) / scale  # the estimate, in z
@@ -372,14 +370,13 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     errors = []  # each trial's estimate minus the value it was made from, in its own standard errors
     for _ in range(o.coverage):
         Yb = fitted.copy()
-        for i in range(len(channels)):
+        for i in range(len(result.noise)):
             pool = np.flatnonzero(mask[i] > 0)
             block = max(1, int(round(inflation[i])))
             starts = rng.integers(0, max(1, pool.size - block + 1), size=pool.size // block + 1)
             picks = np.concatenate([pool[s:s + block] for s in starts])[:pool.size]
             Yb[i, pool] = fitted[i, pool] + residual[i, picks]
-        sol = problem.solver(x0=w, p=problem.pack(Yb, weights, u, p_lin, Dm, z_lin), lbg=0, ubg=0, lbx=lbx, ubx=ubx)
-        wb = np.asarray(sol["x"]).ravel()
+        wb = _refit(problem, w, Yb, weights, u, linearisation, z_lin, lbx, ubx)
         cov_b, _ = _covariance(problem, wb, problem.pack(Yb, covariance_weights, u, p_lin, Dm, z_lin), n_theta)
         errors.append((wb[-n_theta:] - truth) / np.sqrt(np.maximum(np.diag(cov_b), 1e-300)))
     errors = np.array(errors)
@@ -508,6 +505,20 @@ def _fit_frame(t, channels, Y, mask, states, model):
     return pd.DataFrame(data)
 
 
+def _fitted_and_residuals(result, states, model, Y, mask) -> tuple[np.ndarray, np.ndarray]:
+    """The fitted channels of ``result`` (rows of ``states``) and the residuals where sampled (0 elsewhere)."""
+    fitted = np.vstack([states[model.states.index(c)] for c in result.noise])
+    return fitted, np.where(mask > 0, Y - fitted, 0.0)
+
+
+def _refit(problem, w, Yb, weights, u, linearisation, z_lin, lbx, ubx) -> np.ndarray:
+    """The NLP's solution for the data ``Yb`` with ``weights`` (mask/σ), from ``w``, with the final
+    ``linearisation`` (P0, Dm) of p about ``z_lin``."""
+    p_lin, Dm = linearisation
+    sol = problem.solver(x0=w, p=problem.pack(Yb, weights, u, p_lin, Dm, z_lin), lbg=0, ubg=0, lbx=lbx, ubx=ubx)
+    return np.asarray(sol["x"]).ravel()
+
+
 def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation, theta0, scale, z_lin, o, lbx, ubx,
                u):
     """The residual bootstrap: ``o.bootstrap`` data sets fit + each channel's residuals resampled,
@@ -516,20 +527,16 @@ def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation,
     from dataclasses import replace
 
     rng = np.random.default_rng(o.seed)
-    channels = list(result.noise)
-    fitted = np.vstack([states[model.states.index(c)] for c in channels])
-    residual = np.where(mask > 0, Y - fitted, 0.0)
-    p_lin, Dm = linearisation
+    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask)
     n_theta = len(result.names)
     draws = []
     for _ in range(o.bootstrap):
         Yb = fitted.copy()
-        for i in range(len(channels)):
+        for i in range(len(result.noise)):
             pool = residual[i][mask[i] > 0]
             Yb[i] = fitted[i] + rng.choice(pool, size=fitted.shape[1], replace=True)
-        args = problem.pack(Yb, mask / sigma[:, None], u, p_lin, Dm, z_lin)
-        sol = problem.solver(x0=w, p=args, lbg=0, ubg=0, lbx=lbx, ubx=ubx)
-        draws.append(theta0 + scale * np.asarray(sol["x"]).ravel()[-n_theta:])
+        wb = _refit(problem, w, Yb, mask / sigma[:, None], u, linearisation, z_lin, lbx, ubx)
+        draws.append(theta0 + scale * wb[-n_theta:])
     draws = np.array(draws)
     return replace(result, bootstrap_se=draws.std(axis=0, ddof=1), bootstrap_low=np.percentile(draws, 2.5, axis=0),
                    bootstrap_high=np.percentile(draws, 97.5, axis=0))
