@@ -88,11 +88,12 @@ def _energy(stage, q, dq, P):
 
 @lru_cache(maxsize=None)
 def rolling_dynamics(stage: str) -> ca.Function:
-    """(q̈ [m/s² or rad/s², rad/s²], N [N]) = f(q, q̇, τ, p) for ``stage`` ("approach" or "climb"):
+    """(q̈ [m/s² or rad/s², rad/s²], N [N], ∂N/∂τ [1/m]) = f(q, q̇, τ, p) for ``stage`` ("approach" or
+    "climb"):
     the constrained Lagrange equations of the module docstring, q = (s, α) (s the axle's x [m] in the
     approach, β [rad] in the climb), τ [N·m] the torque between the upper body and the rear wheels
     (both together), p ordered as CLIMB_PARAMS. N is the casters' normal force (≥ 0: pressed on the
-    curb's top)."""
+    curb's top), affine in τ with slope ∂N/∂τ."""
     q, dq, p, P = _symbols()
     tau = ca.SX.sym("tau")
     T, V, g = _energy(stage, q, dq, P)
@@ -105,8 +106,8 @@ def rolling_dynamics(stage: str) -> ca.Function:
     K = ca.blockcat([[M, -G.T], [G, ca.SX.zeros(1, 1)]])
     rhs = ca.vertcat(Q - h - ca.gradient(V, q), -curvature)
     sol = ca.solve(K, rhs)
-    return ca.Function(f"rear_climb_{stage}", [q, dq, tau, p], [sol[:2], sol[2]],
-                       ["q", "dq", "tau", "p"], ["ddq", "N"])
+    return ca.Function(f"rear_climb_{stage}", [q, dq, tau, p], [sol[:2], sol[2], ca.jacobian(sol[2], tau)],
+                       ["q", "dq", "tau", "p"], ["ddq", "N", "dN_dtau"])
 
 
 @lru_cache(maxsize=None)

@@ -104,9 +104,9 @@ def rear_climb(body: WheelieBody, caster_radius: float, curb_height: float, star
     samples = []
 
     def torque(f, q, dq):
-        """The drive, lowered to keep the casters on the top: N is affine in τ."""
-        n0 = float(f(q, dq, 0.0, p)[1])
-        slope = float(f(q, dq, 1.0, p)[1]) - n0
+        """The drive, lowered to keep the casters on the top (N is affine in τ), and N with no torque."""
+        _, n0, slope = f(q, dq, 0.0, p)
+        n0, slope = float(n0), float(slope)
         cap = drive if slope >= 0 else min(drive, max(n0, 0.0) / -slope)
         return cap, n0
 
