@@ -3,6 +3,7 @@ a simulator written here from eqs 34/38 (not the package's), logged at 100 Hz, i
 logged torque interpolated between samples (foh) and held (zoh)."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import solve_ivp
 
@@ -15,15 +16,12 @@ TRUE_JC_SCALE = 1.5
 K = np.array([-340.0, -105.0, -7.0])  # a state-feedback law on (φ, φ̇, θ̇), τ = −K·x, applied continuously
 
 
-def _continuous_trial(params, duration=5.0, rate=100.0, seed=0):
+def _simulate(params, torque, x0, duration, rate, seed=0):
     """Eqs 34/38 on the rear wheels, level ground, no resistance: M(φ)·(θ̈, φ̈) = (τ + Mc·R·l·φ̇²·sin φ,
-    −τ + Mc·g·l·sin φ), M = [[J_R + (Mr + Mc)·R², Mc·R·l·cos φ], [Mc·R·l·cos φ, Jc + Mc·l²]]; the torque
-    τ = −K·(φ, φ̇, θ̇) + a 3 Hz sine of 8 N·m, evaluated at every instant; logged every 1/rate s with
-    small sensor noise."""
+    −τ + Mc·g·l·sin φ), M = [[J_R + (Mr + Mc)·R², Mc·R·l·cos φ], [Mc·R·l·cos φ, Jc + Mc·l²]], from ``x0``
+    = (φ, φ̇, θ, θ̇) with the torque ``torque(t, x)`` evaluated at every instant (DOP853, rtol 1e-11);
+    logged every 1/rate s with small sensor noise, the torque as applied at the sample."""
     b = compose(params)
-
-    def torque(t, x):
-        return float(-K @ np.array([x[0], x[1], x[3]]) + 8.0 * np.sin(2 * np.pi * 3.0 * t))
 
     def rhs(t, x):
         phi, dphi, _, dtheta = x
@@ -34,14 +32,32 @@ def _continuous_trial(params, duration=5.0, rate=100.0, seed=0):
         return [dphi, ddphi, dtheta, ddtheta]
 
     t = np.arange(0.0, duration + 1e-9, 1.0 / rate)
-    sol = solve_ivp(rhs, (0, duration), [0.05, 0.0, 0.0, 0.0], t_eval=t, rtol=1e-11, atol=1e-12, method="DOP853")
+    sol = solve_ivp(rhs, (0, duration), x0, t_eval=t, rtol=1e-11, atol=1e-12, method="DOP853")
     rng = np.random.default_rng(seed)
     x = sol.y
     tau = np.array([torque(tk, xk) for tk, xk in zip(t, x.T)])
-    import pandas as pd
     return pd.DataFrame({"t": t, "phi": x[0] + rng.normal(0, 1e-3, t.size),
                          "dphi": x[1] + rng.normal(0, 5e-3, t.size), "theta": x[2] + rng.normal(0, 2e-3, t.size),
                          "tau": tau})
+
+
+def _continuous_trial(params, duration=5.0, rate=100.0, seed=0):
+    """A wheelie balanced from φ = 0.05 rad by τ = −K·(φ, φ̇, θ̇) + a 3 Hz sine of 8 N·m, applied
+    continuously, logged at ``rate`` Hz."""
+    def torque(t, x):
+        return float(-K @ np.array([x[0], x[1], x[3]]) + 8.0 * np.sin(2 * np.pi * 3.0 * t))
+
+    return _simulate(params, torque, [0.05, 0.0, 0.0, 0.0], duration, rate, seed)
+
+
+def _liftoff_trial(params, duration=3.0, rate=40.0, seed=0):
+    """A lift-off: from rest at the casters' lift-off angle φ0 (the composition's), τ = −K·(φ, φ̇, θ̇)
+    applied continuously pulls the chair up to balance (τ peaks at 115 N·m, φ overshoots to
+    −0.064 rad), logged at ``rate`` Hz."""
+    def torque(t, x):
+        return float(-K @ np.array([x[0], x[1], x[3]]))
+
+    return _simulate(params, torque, [compose(params).phi0, 0.0, 0.0, 0.0], duration, rate, seed)
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +85,8 @@ def test_the_test_simulator_is_eqs_34_38(nominal):
 
 def test_a_continuous_input_is_identified_with_foh(trial):
     """foh: 1.4986 ± 0.0103 (truth 1.5); zoh, whose held torque is the wrong input between samples,
-    leaves more unexplained and doubles the standard error (1.5067 ± 0.0196)."""
+    leaves more unexplained and doubles the standard error (1.5067 ± 0.0196), and its residuals are
+    not white."""
     model, start, log = trial
     results = {hold: identify(model, start, log, ["reading.jc_scale"], IdentifyOptions(input_hold=hold))
                for hold in ("zoh", "foh")}
@@ -78,6 +95,9 @@ def test_a_continuous_input_is_identified_with_foh(trial):
     foh, zoh = results["foh"], results["zoh"]
     assert foh.low[0] <= TRUE_JC_SCALE <= foh.high[0] and not foh.warnings
     assert foh.se[0] < 0.7 * zoh.se[0]
+    # the held torque leaves the gyro's residuals coloured (p 3e-98), and the output says so
+    assert zoh.whiteness["dphi"]["coloured"] and not any(row["coloured"] for row in foh.whiteness.values())
+    assert any("dphi (Ljung–Box p" in w and "--input-hold foh" in w for w in zoh.warnings)
 
 
 def test_the_command_takes_the_input_hold(trial, capsys):
@@ -103,3 +123,32 @@ def test_the_coverage_check_on_the_trial_itself(trial):
     assert checked.coverage["trials"] == 40 and report["coverage"] >= 0.85 and abs(report["bias_se"]) < 0.5
     assert checked.se[0] == pytest.approx(plain.se[0] * report["widened_by"], rel=1e-9)
     assert (report["widened_by"] > 1.0) == any("widened" in w for w in checked.warnings)
+
+
+TRUE_OFFSET = 0.02  # m
+
+
+@pytest.fixture(scope="module")
+def liftoff_log(nominal, tmp_path_factory):
+    truth = nominal.replace(**{"user.offset": TRUE_OFFSET, "chair.rolling_resistance": 0.0,
+                               "chair.frontal_area": 0.0})
+    path = tmp_path_factory.mktemp("trial") / "liftoff40.csv"
+    _liftoff_trial(truth).to_csv(path, index=False)
+    model = wheelie_model()
+    return model, read_log(path, model.channels, model.inputs, model.alternatives)
+
+
+def test_a_liftoff_logged_at_40_hz(nominal, liftoff_log):
+    """A continuous lift-off logged at 40 Hz (121 samples), the offset estimated from 0 m (truth
+    0.02 m): foh 0.0202 ± 0.0023 m, its residuals white; zoh 0.098 ± 0.0089 m, 9 standard errors off,
+    and every channel's residuals coloured (p < 1e-12) — the warning that says so."""
+    model, log = liftoff_log
+    start = nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0})
+    foh = identify(model, start, log, ["user.offset"], IdentifyOptions(input_hold="foh"))
+    zoh = identify(model, start, log, ["user.offset"], IdentifyOptions(input_hold="zoh"))
+    for name, r in (("foh", foh), ("zoh", zoh)):
+        print(f"{name}: offset {r.values[0]:.4f} ± {r.se[0]:.4f} m (truth {TRUE_OFFSET}); Ljung–Box p "
+              + ", ".join(f"{c} {row['p']:.1e}" for c, row in r.whiteness.items()))
+    assert foh.low[0] <= TRUE_OFFSET <= foh.high[0] and not foh.warnings
+    assert not zoh.low[0] <= TRUE_OFFSET <= zoh.high[0]  # the wrong hold: biased and confident …
+    assert any("not white" in w and "--input-hold foh" in w for w in zoh.warnings)  # … and flagged

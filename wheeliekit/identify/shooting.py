@@ -29,6 +29,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from wheeliekit.errors import ConfigError
+from wheeliekit.identify.diagnostics import autocorrelation_time, quantum, whiteness, whiteness_warnings
 from wheeliekit.identify.log import TrialLog
 from wheeliekit.identify.models import TrialModel
 from wheeliekit.params.dotted import allowed_range
@@ -87,6 +88,9 @@ class Identification:
     bounded: tuple = ()
     """The names whose 95 % interval reaches a physical bound (a resistance at 0, an inertia near 0):
     their interval is one-sided there."""
+    whiteness: dict | None = None
+    """Per channel, the Ljung–Box test of its residuals (diagnostics.whiteness): {q, lags, p, rms,
+    quantum, coloured}; a coloured channel is named in ``warnings``."""
 
     @property
     def low(self) -> np.ndarray:
@@ -117,7 +121,8 @@ class Identification:
             estimates[n] = row
         return {"model": self.model, "success": self.success, "estimates": estimates,
                 "correlation": {"names": list(self.names), "matrix": self.correlation.tolist()},
-                "warnings": list(self.warnings), "noise": dict(self.noise), "observations": self.observations,
+                "warnings": list(self.warnings), "noise": dict(self.noise), "whiteness": self.whiteness or {},
+                "observations": self.observations,
                 "iterations": self.iterations}
 
 
@@ -224,8 +229,7 @@ def _scatter_noise(values: np.ndarray) -> float:
         return 1.0
     d2 = np.diff(x, 2)
     scatter = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
-    steps = np.abs(np.diff(x))
-    q = float(steps[steps > 0].min()) if np.any(steps > 0) else 0.0
+    q = quantum(x)
     floor = max(q / math.sqrt(12.0), 1e-9 * max(1.0, float(np.ptp(x))))
     return max(scatter, floor)
 
@@ -311,7 +315,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
     values = theta0 + scale * z_lin
     residuals = np.asarray(problem.parts(w0, args)[0]).ravel().reshape(len(channels), -1, order="F")
-    inflation = np.array([_autocorrelation_time(residuals[i][mask[i] > 0]) for i in range(len(channels))])
+    inflation = np.array([autocorrelation_time(residuals[i][mask[i] > 0]) for i in range(len(channels))])
     covariance_args = problem.pack(Y, mask / (sigma * np.sqrt(inflation))[:, None], u, p_lin, D * scale, z_lin)
     try:
         cov_z, states = _covariance(problem, w0, covariance_args, len(names))
@@ -332,8 +336,10 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
             warnings.append(f"{n} = {values[i]:.4g} ± {se[i]:.2g}: its 95 % interval reaches the {side} bound {bound:g}, "
                             "where it is cut (one-sided): the trial does not keep it away from the bound")
     fit = _fit_frame(log.t, channels, Y, mask, states, model)
+    white = whiteness(fit, channels, log.columns)
+    warnings += whiteness_warnings(white, o.input_hold)
     result = Identification(model.name, tuple(names), values, se, corr, warnings, dict(zip(channels, sigma)), fit,
-                            n_obs, iterations, success, bounds=(lo, hi), bounded=bounded)
+                            n_obs, iterations, success, bounds=(lo, hi), bounded=bounded, whiteness=white)
     if o.bootstrap:
         result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, (p_lin, D * scale), theta0, scale,
                             z_lin, o, lbx, ubx, u)
@@ -395,23 +401,6 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     report = {name: {"coverage": float(covered[i]), "bias_se": float(bias[i]), "widened_by": float(factor[i])}
               for i, name in enumerate(result.names)}
     return replace(result, se=result.se * factor, warnings=warnings, coverage={**report, "trials": o.coverage})
-
-
-def _autocorrelation_time(r: np.ndarray, lags: int = 50) -> float:
-    """1 + 2·Σρ_k over the lags whose autocorrelation ρ_k is positive (stopping at the first that is
-    not): how many samples of a channel's residuals carry one sample's worth of information. An
-    encoder's quantisation error, which persists while the wheel creeps, makes it > 1."""
-    r = r - r.mean()
-    denominator = float(r @ r)
-    if r.size < 10 or denominator == 0.0:
-        return 1.0
-    total = 1.0
-    for k in range(1, min(lags, r.size // 4)):
-        rho = float(r[:-k] @ r[k:]) / denominator
-        if rho <= 0.0:
-            break
-        total += 2.0 * rho
-    return total
 
 
 def _state_guess(model: TrialModel, log: TrialLog) -> np.ndarray:
