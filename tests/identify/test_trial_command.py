@@ -31,3 +31,19 @@ def test_the_balancing_chairs_trial_and_bad_requests(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and fragment in err, (args, err)
         assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_the_coverage_check_on_the_nominal_trial(tmp_path, capsys):
+    """`wheeliekit trial` as it comes (6 s at 100 Hz, 601 rows, quantised sensors), then `identify
+    --coverage 50` of jc_scale and the offset: on 50 trials made from the estimate their 95 % intervals
+    held the value 94 % and 96 % of the time (≥ 90 % asked), so neither is widened."""
+    log = tmp_path / "trial.csv"
+    assert main(["trial", str(log), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["identify", "--log", str(log), "--estimate", "reading.jc_scale,user.offset", "--coverage", "50",
+                 "--json"]) == 0
+    estimates = json.loads(capsys.readouterr().out)["estimates"]
+    for name, row in estimates.items():
+        print(name, row["coverage"])
+        assert row["coverage"]["trials"] == 50 and row["coverage"]["coverage"] >= 0.90
+        assert row["coverage"]["widened_by"] == 1.0
