@@ -1840,7 +1840,8 @@ def trial(
 @app.command()
 def identify(
     log: Path = typer.Option(..., "--log", help="trial CSV: t [s] and any of the model's channels (wheelie: phi, "
-                             "dphi, theta, dtheta [rad, rad/s], tau [N·m] or current [A]; balance: v [m/s], omega, "
+                             "dphi, theta, dtheta [rad, rad/s], pitch [rad] (the IMU's), counts (the wheel "
+                             "encoder's), tau [N·m] or current [A]; balance: v [m/s], omega, "
                              "dtheta3 [rad/s], theta3 [rad], V1, V2 [V]); empty cells: not sampled"),
     estimate: str = typer.Option(..., "--estimate", help="NAME[,NAME…] dotted parameters to estimate, e.g. "
                                  "chair.frame_inertia,user.offset (balance: m4,l4)"),
@@ -1851,8 +1852,13 @@ def identify(
                                                "(wheelie: [user], [chair], [reading]; balance: top-level keys)"),
     torque_constant: Optional[float] = typer.Option(
         None, "--torque-constant", help="[N·m/A] at the wheel: turns a logged current into the torque"),
+    counts_per_rev: Optional[float] = typer.Option(
+        None, "--counts-per-rev", help="the wheel encoder's counts per wheel turn: turns a logged counts column into "
+        "theta [rad]"),
     start: Optional[float] = typer.Option(None, "--start", help="use samples from this time on [s] (the wheelie: "
                                           "from lift-off; the model is the rear-wheel phase)"),
+    from_liftoff: bool = typer.Option(False, "--from-liftoff", help="the wheelie's log begins on four wheels: "
+                                      "leave out its samples before the lift-off, found from phi or pitch"),
     stop: Optional[float] = typer.Option(None, "--stop", help="use samples up to this time [s]"),
     noise: Optional[str] = typer.Option(None, "--noise", help="CH=SIGMA[,…]: a channel's known noise σ (its "
                                         "unit); default: estimated from the residuals"),
@@ -1886,6 +1892,10 @@ def identify(
         raise ConfigError(f"--bootstrap = {bootstrap} is not allowed; expected a whole number in [0, 1000]")
     if torque_constant is not None and not 0.0 < torque_constant <= 1000.0:
         raise ConfigError(f"--torque-constant = {torque_constant} is not allowed; expected a number in (0, 1000] N·m/A")
+    if counts_per_rev is not None and not 1.0 <= counts_per_rev <= 1e7:
+        raise ConfigError(f"--counts-per-rev = {counts_per_rev} is not allowed; expected a number in [1, 1e7] counts")
+    if from_liftoff and model != "wheelie":
+        raise ConfigError("--from-liftoff finds the wheelie's lift-off; the balancing chair has no phases")
     if model == "wheelie":
         params = _params(preset_name, params_file, None, None, None, None)
     else:
@@ -1929,6 +1939,13 @@ def identify(
     if trial.t.size < 2:
         raise ConfigError(f"{log}: {trial.t.size} sample(s) between --start and --stop; the log covers "
                           f"{whole.t[0]:g} to {whole.t[-1]:g} s")
+    lifted = None
+    if from_liftoff:
+        from wheeliekit.identify.phases import liftoff
+
+        first, lifted = liftoff(trial)
+        sys.stderr.write(f"wheeliekit: lift-off at t = {lifted:g} s: {first} sample(s) on four wheels left out\n")
+        trial = trial.window(lifted, None)
     if trial.t.size > MAX_IDENTIFY_SAMPLES:
         raise ConfigError(f"{log}: {trial.t.size} samples between --start and --stop; identify handles at most "
                           f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 3 ms and 30 kB "
@@ -1938,7 +1955,8 @@ def identify(
     with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples{checks}", spinner="dots"):
         result = estimate_from(trial_model, params, trial, names,
                                IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed,
-                                               input_hold=input_hold, coverage=coverage), torque_constant)
+                                               input_hold=input_hold, coverage=coverage), torque_constant,
+                               {"counts": 2 * math.pi / counts_per_rev} if counts_per_rev else None)
     for warning in result.warnings:
         sys.stderr.write(f"wheeliekit: warning: {_one_line(warning)}\n")
     files = {}
@@ -1949,7 +1967,7 @@ def identify(
         identified = trial_model.replace(params, list(result.names), list(result.values)) if result.success else None
         files = write_identification(result, out, units, str(log), identified)
     if as_json:
-        _print_json({**result.to_dict(), "outputs": files})
+        _print_json({**result.to_dict(), **({"liftoff_s": lifted} if from_liftoff else {}), "outputs": files})
     else:
         rows = {f"{n}": f"{v:.6g} ± {s:.2g}  (95 %: {lo:.6g} … {hi:.6g})"
                 for n, v, s, lo, hi in zip(result.names, result.values, result.se, result.low, result.high)}

@@ -93,6 +93,7 @@ def whiteness_warnings(report: dict, hold: str) -> list[str]:
     other = "foh" if hold == "zoh" else "zoh"
     listed = ", ".join(f"{c} (Ljung–Box p = {report[c]['p']:.1e} over {report[c]['lags']} lags)" for c in coloured)
     return [f"the residuals of {listed} are not white: the model does not follow the log between samples. "
-            f"If the input was applied {'continuously or faster than logged' if hold == 'zoh' else 'held for each sample'}, "
-            f"identify with --input-hold {other}; otherwise a force or a sensor offset is missing from the model, "
-            "and the intervals are too narrow"]
+            f"If the input was {'applied continuously or faster than logged' if hold == 'zoh' else 'held over each sample period'}, "
+            f"identify with --input-hold {other}; otherwise a force or a sensor offset is missing from the model (or the "
+            "log holds samples the model does not cover, as on four wheels: --from-liftoff), and the intervals are too "
+            "narrow"]

@@ -12,7 +12,7 @@ p is its parameters themselves (∂p/∂θ exact).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import casadi as ca
@@ -40,6 +40,17 @@ class TrialModel:
     replace: Callable
     substep: float = 0.0025
     gauss_newton: bool = True
+    readings: dict = field(default_factory=dict)
+    """Log channels that read a state plus an offset of the parameters: channel → (state, index in p
+    of the offset), the logged value being the state minus that entry (the wheelie's IMU ``pitch`` =
+    φ − φ0: an offset that moves with the parameters being estimated is estimated with them)."""
+    scaled: dict = field(default_factory=dict)
+    """Log channels that are a state times a factor the user gives: channel → (state, option), the
+    state = factor × value (the wheel encoder's ``counts`` with --counts-per-rev)."""
+
+    def measured(self, channel: str) -> str:
+        """The state a log channel measures (itself, or the state a reading or a scaled channel reads)."""
+        return self.readings[channel][0] if channel in self.readings else channel
 
     def value(self, params, name: str) -> float:
         """The value of the dotted parameter ``name`` (an unknown name is a ParameterError)."""
@@ -77,20 +88,30 @@ def _replace(params, names, values):
 
 
 def wheelie_model() -> TrialModel:
-    """The wheelie on its rear wheels (phase 2): x = (φ, φ̇, θ, θ̇) [rad, rad/s], u = τ [N·m]."""
+    """The wheelie on its rear wheels (phase 2): x = (φ, φ̇, θ, θ̇) [rad, rad/s], u = τ [N·m]; besides
+    the states a log may give the IMU's ``pitch`` [rad] (the frame's tilt from its attitude on four
+    wheels on level ground, positive in φ's sense: φ = φ0 + pitch, φ0 the rest angle of eq 61's
+    composition) and the wheel encoder's ``counts`` (θ = 2π·counts/--counts-per-rev)."""
     from wheeliekit.models import compose
     from wheeliekit.models.wheelie import phase2
 
     f = phase2()
+    n_body = f.numel_in(2)
 
     def rhs(x, u, p):
-        return f(x, u, p, ca.DM.zeros(2))
+        return f(x, u, p[:n_body], ca.DM.zeros(2))
+
+    def vector(params):  # the model's p, then φ0 [rad] (the IMU pitch's offset)
+        body = compose(params)
+        return [*body.to_vector(), body.phi0]
 
     channels = {"phi": Channel("rad", math.pi / 2), "dphi": Channel("rad/s", 30.0),
                 "theta": Channel("rad", 1e5), "dtheta": Channel("rad/s", 300.0),
+                "pitch": Channel("rad", math.pi / 2), "counts": Channel("count", 1e9),
                 "tau": Channel("N·m", 2000.0), "current": Channel("A", 2000.0)}
     return TrialModel("wheelie", ("phi", "dphi", "theta", "dtheta"), ("tau",), channels, {"tau": "current"},
-                      rhs, lambda params: compose(params).to_vector(), _replace)
+                      rhs, vector, _replace, readings={"pitch": ("phi", n_body)},
+                      scaled={"counts": ("theta", "--counts-per-rev")})
 
 
 def balance_model() -> TrialModel:

@@ -169,8 +169,10 @@ class _Problem:
         defects = X[:, 1:] - predicted
         Y = ca.MX.sym("Y", len(channels), K)
         W = ca.MX.sym("W", len(channels), K)  # mask / σ (0 where not sampled)
-        rows = [model.states.index(c) for c in channels]
-        residuals = ca.vec((X[rows, :] - Y) * W)
+        rows = [model.states.index(model.measured(c)) for c in channels]
+        # a reading of a state less an offset of the parameters (the IMU's pitch = φ − φ0)
+        offsets = ca.vertcat(*[p[model.readings[c][1]] if c in model.readings else 0 for c in channels])
+        residuals = ca.vec((X[rows, :] - ca.repmat(offsets, 1, K) - Y) * W)
         w = ca.vertcat(ca.vec(X), z)
         params = ca.vertcat(ca.vec(Y), ca.vec(W), ca.vec(U), P0, ca.vec(Dm), Zlin)
         g = ca.vec(defects)
@@ -220,6 +222,22 @@ def _problem(model: TrialModel, t: np.ndarray, n_u: int, channels: list[str], n_
     return _PROBLEMS[key]
 
 
+def _scaled(model: TrialModel, log: TrialLog, factors: dict) -> TrialLog:
+    """``log`` with each scaled channel (TrialModel.scaled: the encoder's counts) turned into the state
+    it measures, times its factor from ``factors``; one line when the factor is missing or the state
+    is logged too."""
+    columns = dict(log.columns)
+    for channel, (state, option) in model.scaled.items():
+        if channel not in columns:
+            continue
+        if channel not in factors:
+            raise ConfigError(f"{log.source}: the log gives {channel}; give {option} to turn them into {state}")
+        if state in columns:
+            raise ConfigError(f"{log.source}: the log gives both {channel} and {state}; keep one")
+        columns[state] = factors[channel] * columns.pop(channel)
+    return TrialLog(log.t, columns, log.source)
+
+
 def _scatter_noise(values: np.ndarray) -> float:
     """A channel's starting noise σ: the robust scatter of its second differences (a signal smooth at
     the logging rate leaves only the noise there, with variance 6σ²), and at least the σ of its
@@ -235,13 +253,17 @@ def _scatter_noise(values: np.ndarray) -> float:
 
 
 def identify(model: TrialModel, params, log: TrialLog, names: list[str],
-             options: IdentifyOptions | None = None, torque_constant: float | None = None) -> Identification:
+             options: IdentifyOptions | None = None, torque_constant: float | None = None,
+             factors: dict | None = None) -> Identification:
     """Estimates of the dotted parameters ``names`` of ``params`` from the trial ``log`` on ``model``
-    (module docstring). ``torque_constant`` [N·m/A] turns a logged motor current into the torque."""
+    (module docstring). ``torque_constant`` [N·m/A] turns a logged motor current into the torque;
+    ``factors`` gives each scaled channel's factor (TrialModel.scaled; "counts": rad per count)."""
     o = options or IdentifyOptions()
-    logged = [c for c in model.states if c in log.columns and np.isfinite(log.columns[c]).any()]
+    log = _scaled(model, log, factors or {})
+    logged = [c for c in (*model.states, *model.readings) if c in log.columns and np.isfinite(log.columns[c]).any()]
     if not logged:
-        raise ConfigError(f"{log.source}: no measured channel; log any of {', '.join(model.states)}")
+        raise ConfigError(f"{log.source}: no measured channel; log any of "
+                          f"{', '.join((*model.states, *model.readings, *model.scaled))}")
     n_obs = log.observations(logged)
     if n_obs <= len(names) + len(model.states):
         raise ConfigError(f"{log.source}: {n_obs} sampled values cannot fit {len(names)} parameters and the "
@@ -277,7 +299,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     span = 1e-6  # keep strictly inside the fields' ranges (z is θ over its scale)
     lbx = np.r_[np.full(len(model.states) * log.t.size, -np.inf), (lo - theta0) / scale + span]
     ubx = np.r_[np.full(len(model.states) * log.t.size, np.inf), (hi - theta0) / scale - span]
-    guess = _state_guess(model, log)
+    guess = _state_guess(model, log, np.asarray(model.vector(params), float))
     w0 = np.concatenate([guess.ravel(order="F"), np.zeros(len(names))])
     z_lin, iterations, success, sol = np.zeros(len(names)), 0, False, None
     re_estimated = bool(set(channels) - set(given))
@@ -321,7 +343,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
         cov_z, states = _covariance(problem, w0, covariance_args, len(names))
     except UnseenStates:
         raise ConfigError(f"{log.source}: the logged channels ({', '.join(channels)}) cannot determine the chair's "
-                          f"states and {', '.join(names)}; log an angle too (phi or theta)") from None
+                          f"states and {', '.join(names)}; log an angle too (phi, pitch or theta)") from None
     cov = cov_z * np.outer(scale, scale)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -335,7 +357,8 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
             side, bound = ("lower", lo[i]) if values[i] - Z95 * se[i] < lo[i] else ("upper", hi[i])
             warnings.append(f"{n} = {values[i]:.4g} ± {se[i]:.2g}: its 95 % interval reaches the {side} bound {bound:g}, "
                             "where it is cut (one-sided): the trial does not keep it away from the bound")
-    fit = _fit_frame(log.t, channels, Y, mask, states, model)
+    fitted = _channel_fits(channels, states, model, p_lin)
+    fit = _fit_frame(log.t, channels, Y, mask, fitted)
     white = whiteness(fit, channels, log.columns)
     warnings += whiteness_warnings(white, o.input_hold)
     result = Identification(model.name, tuple(names), values, se, corr, warnings, dict(zip(channels, sigma)), fit,
@@ -367,8 +390,8 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     from dataclasses import replace
 
     rng = np.random.default_rng(o.seed + 1)
-    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask)
     p_lin, Dm = linearisation
+    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask, p_lin)
     n_theta = len(result.names)
     truth = (result.values - theta0) / scale  # the estimate, in z
     weights = mask / sigma[:, None]
@@ -403,19 +426,23 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     return replace(result, se=result.se * factor, warnings=warnings, coverage={**report, "trials": o.coverage})
 
 
-def _state_guess(model: TrialModel, log: TrialLog) -> np.ndarray:
-    """States at the samples: each logged channel interpolated over its gaps; a rate not logged is
-    the derivative of its logged angle (φ̇ from φ …); otherwise 0."""
+def _state_guess(model: TrialModel, log: TrialLog, p: np.ndarray) -> np.ndarray:
+    """States at the samples: each logged channel interpolated over its gaps (a reading plus its
+    offset from the parameter vector ``p``: φ = pitch + φ0); a rate not logged is the derivative of its
+    logged angle (φ̇ from φ …); otherwise 0."""
     t, out = log.t, np.zeros((len(model.states), log.t.size))
+    sources = {**{state: (c, p[j]) for c, (state, j) in model.readings.items()},
+               **{name: (name, 0.0) for name in model.states}}  # a state logged itself is preferred
     for i, name in enumerate(model.states):
-        values = log.columns.get(name)
+        column, offset = sources[name]
+        values = log.columns.get(column)
         if values is not None and np.isfinite(values).sum() >= 2:
             ok = np.isfinite(values)
-            out[i] = np.interp(t, t[ok], values[ok])
+            out[i] = np.interp(t, t[ok], values[ok]) + offset
     rates = {"dphi": "phi", "dtheta": "theta", "dtheta3": "theta3"}
     for i, name in enumerate(model.states):
         angle = rates.get(name)
-        if angle in model.states and name not in log.columns and angle in log.columns and t.size > 2:
+        if angle in model.states and name not in log.columns and t.size > 2:
             out[i] = np.gradient(out[model.states.index(angle)], t)
     return out
 
@@ -482,21 +509,28 @@ def _warnings(names, values, se, corr, scale) -> list[str]:
     return out
 
 
-def _fit_frame(t, channels, Y, mask, states, model):
+def _channel_fits(channels, states, model, p) -> np.ndarray:
+    """The logged channels as the fitted model gives them at the samples: the state each measures, less
+    its reading's offset from the parameter vector ``p`` (TrialModel.readings)."""
+    return np.vstack([states[model.states.index(model.measured(c))]
+                      - (p[model.readings[c][1]] if c in model.readings else 0.0) for c in channels])
+
+
+def _fit_frame(t, channels, Y, mask, fitted):
     import pandas as pd
 
     data = {"t": t}
     for i, c in enumerate(channels):
-        fitted = states[model.states.index(c)]
         data[c] = np.where(mask[i] > 0, Y[i], np.nan)
-        data[f"{c}_fit"] = fitted
-        data[f"{c}_residual"] = np.where(mask[i] > 0, Y[i] - fitted, np.nan)
+        data[f"{c}_fit"] = fitted[i]
+        data[f"{c}_residual"] = np.where(mask[i] > 0, Y[i] - fitted[i], np.nan)
     return pd.DataFrame(data)
 
 
-def _fitted_and_residuals(result, states, model, Y, mask) -> tuple[np.ndarray, np.ndarray]:
-    """The fitted channels of ``result`` (rows of ``states``) and the residuals where sampled (0 elsewhere)."""
-    fitted = np.vstack([states[model.states.index(c)] for c in result.noise])
+def _fitted_and_residuals(result, states, model, Y, mask, p) -> tuple[np.ndarray, np.ndarray]:
+    """The fitted channels of ``result`` (from ``states`` and the parameter vector ``p``) and the
+    residuals where sampled (0 elsewhere)."""
+    fitted = _channel_fits(list(result.noise), states, model, p)
     return fitted, np.where(mask > 0, Y - fitted, 0.0)
 
 
@@ -516,7 +550,7 @@ def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation,
     from dataclasses import replace
 
     rng = np.random.default_rng(o.seed)
-    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask)
+    fitted, residual = _fitted_and_residuals(result, states, model, Y, mask, linearisation[0])
     n_theta = len(result.names)
     draws = []
     for _ in range(o.bootstrap):
