@@ -58,7 +58,7 @@ UNCERTAINTY = typer.Option(None, "--uncertainty", help="TOML file with [uncertai
                            "to a --params file's own [uncertainty] table (a name in both: this file's)")
 
 
-MAX_IDENTIFY_SAMPLES = 60_000  # a log's samples identify fits at once: 60,000 took 190 s and 1.8 GB
+MAX_IDENTIFY_SAMPLES = 120_000  # a log's samples identify fits at once: 60,000 (1 kHz) take 33 s and 0.75 GB
 
 
 def _params(preset_name, params_file, mass, stature, bmi, offset):
@@ -1948,8 +1948,8 @@ def identify(
         trial = trial.window(lifted, None)
     if trial.t.size > MAX_IDENTIFY_SAMPLES:
         raise ConfigError(f"{log}: {trial.t.size} samples between --start and --stop; identify handles at most "
-                          f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 3 ms and 30 kB "
-                          "each); choose the trial with --start/--stop")
+                          f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 0.6 ms and 12 kB "
+                          "each at 1 kHz); choose the trial with --start/--stop")
     out = _outputs(out, as_json, "identify")
     checks = f", then {coverage} trials for the coverage check" if coverage else ""
     with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples{checks}", spinner="dots"):

@@ -1,8 +1,9 @@
 """Parameter estimation from a recorded trial by multiple-shooting least squares (CasADi + IPOPT).
 
-Every logged sample t_k carries a state x_k (a decision variable); between samples the model is
-integrated by RK4 (steps ≤ ``substep``) with the inputs as logged — held until the next sample
-(zero-order hold, ``input_hold="zoh"``) or varying linearly between samples ("foh") — and
+Every logged sample t_k carries a state x_k (a decision variable; for a log faster than the model's
+RK4 step, every sample within NODE_SPACING of a node is the node's motion instead); between samples
+the model is integrated by RK4 (steps ≤ ``substep``) with the inputs as logged — held until the next
+sample (zero-order hold, ``input_hold="zoh"``) or varying linearly between samples ("foh") — and
 continuity x_{k+1} = F(x_k, u_k, θ) is a constraint, so an unstable chair's long trial neither
 diverges nor needs a controller model. The cost is ½·Σ ((y − x)/σ_c)² over every sampled channel c;
 σ_c, unless given, starts from the channel's sample-to-sample scatter and is re-estimated from the
@@ -143,7 +144,6 @@ class _Problem:
         k3 = f(x + h / 2 * k2, mid, pp)
         k4 = f(x + h * k3, ub, pp)
         rk4 = ca.Function("rk4", [x, ua, ub, pp, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
-        X = ca.MX.sym("X", nx, K)
         z = ca.MX.sym("z", n_theta)
         P0, Dm, Zlin = ca.MX.sym("P0", n_p), ca.MX.sym("Dm", n_p, n_theta), ca.MX.sym("Zlin", n_theta)
         p = P0 + ca.mtimes(Dm, z - Zlin)
@@ -151,36 +151,51 @@ class _Problem:
         U = ca.MX.sym("U", n_u, K - 1 if hold == "zoh" else K)
         dt = np.diff(t)
         steps = np.maximum(1, np.ceil(dt / substep - 1e-9)).astype(int)
-        pieces = []
-        for n in np.unique(steps):
-            idx = np.flatnonzero(steps == n)
-            xs = ca.SX.sym("xs", nx)
-            u0, u1, ps, hs = ca.SX.sym("u0", n_u), ca.SX.sym("u1", n_u), ca.SX.sym("ps", n_p), ca.SX.sym("hs")
-            y = xs
-            for j in range(int(n)):  # u0 → u1 across the interval (equal under zoh)
-                y = rk4(y, u0 + (u1 - u0) * j / n, u0 + (u1 - u0) * (j + 1) / n, ps, hs / n)
-            F = ca.Function(f"F{n}", [xs, u0, u1, ps, hs], [y])  # SX: expanded, mapped over the intervals
-            start = U[:, idx.tolist()]
-            end = start if hold == "zoh" else U[:, (idx + 1).tolist()]
-            pred = F.map(idx.size)(X[:, idx.tolist()], start, end, p, ca.DM(dt[idx]).T)
-            pieces.append((idx, pred))
-        order = np.concatenate([idx for idx, _ in pieces])
-        predicted = ca.horzcat(*[pred for _, pred in pieces])[:, np.argsort(order).tolist()]
-        defects = X[:, 1:] - predicted
+        blocks = _blocks(dt, steps)
+        self.nodes = np.r_[[start for start, _, _ in blocks], K - 1]  # the samples that carry a state
+        X = ca.MX.sym("X", nx, self.nodes.size)
+        # one kernel per (samples, RK4 steps per sample) of a block: the states at the block's samples
+        # after its node, the last being the next node's (continuity)
+        columns, sources = [], {}
+        offset = self.nodes.size  # column of the first kernel output in horzcat(X, outputs…)
+        for length, n in sorted({(length, n) for _, length, n in blocks}):
+            group = [b for b, (_, bl, bn) in enumerate(blocks) if (bl, bn) == (length, n)]
+            xs, ps = ca.SX.sym("xs", nx), ca.SX.sym("ps", n_p)
+            u0, u1, hs = ca.SX.sym("u0", n_u, length), ca.SX.sym("u1", n_u, length), ca.SX.sym("hs", 1, length)
+            y, outs = xs, []
+            for i in range(length):
+                for j in range(n):  # u0 → u1 across the sample interval (equal under zoh)
+                    y = rk4(y, u0[:, i] + (u1[:, i] - u0[:, i]) * j / n, u0[:, i] + (u1[:, i] - u0[:, i]) * (j + 1) / n,
+                            ps, hs[i] / n)
+                outs.append(y)
+            F = ca.Function(f"F{length}x{n}", [xs, u0, u1, ps, hs], [ca.horzcat(*outs)])
+            samples = np.concatenate([blocks[b][0] + np.arange(length) for b in group])  # each interval's start
+            start = U[:, samples.tolist()]
+            end = start if hold == "zoh" else U[:, (samples + 1).tolist()]
+            columns.append(F.map(len(group))(X[:, group], start, end, p, ca.DM(dt[samples]).T))
+            for q, b in enumerate(group):
+                for i in range(length):
+                    sources[blocks[b][0] + i + 1] = offset + q * length + i
+            offset += len(group) * length
+        everything = ca.horzcat(X, *columns)
+        at_nodes = dict(zip(self.nodes.tolist(), range(self.nodes.size)))
+        states = everything[:, [at_nodes.get(k, sources.get(k)) for k in range(K)]]  # every sample's state
+        ends = everything[:, [sources[k] for k in self.nodes[1:].tolist()]]
+        defects = X[:, 1:] - ends
         Y = ca.MX.sym("Y", len(channels), K)
         W = ca.MX.sym("W", len(channels), K)  # mask / σ (0 where not sampled)
         rows = [model.states.index(model.measured(c)) for c in channels]
         # a reading of a state less an offset of the parameters (the IMU's pitch = φ − φ0)
         offsets = ca.vertcat(*[p[model.readings[c][1]] if c in model.readings else 0 for c in channels])
-        residuals = ca.vec((X[rows, :] - ca.repmat(offsets, 1, K) - Y) * W)
+        residuals = ca.vec((states[rows, :] - ca.repmat(offsets, 1, K) - Y) * W)
         w = ca.vertcat(ca.vec(X), z)
         params = ca.vertcat(ca.vec(Y), ca.vec(W), ca.vec(U), P0, ca.vec(Dm), Zlin)
         g = ca.vec(defects)
         nlp = {"x": w, "p": params, "f": 0.5 * ca.sumsqr(residuals), "g": g}
         # The interval kernel stays mapped over the samples (MX over one SX function): time and memory
         # grow linearly with the samples (a whole-trial SX graph took 4 GB at 4,000 samples, and was
-        # slower even at 400). The wheelie: the Gauss–Newton Hessian λ_f·JᵣᵀJᵣ (the residuals are
-        # linear in the states; the constraints' curvature left out), a few dozen iterations; the
+        # slower even at 400). The wheelie: the Gauss–Newton Hessian λ_f·JᵣᵀJᵣ (the constraints' and,
+        # between the nodes of a block, the motion's curvature left out), a few dozen iterations; the
         # balancing chair: CasADi's exact Hessian (TrialModel.gauss_newton).
         extra = {}
         if model.gauss_newton:
@@ -188,7 +203,9 @@ class _Problem:
             lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
             extra = {"hess_lag": ca.Function("hess_lag", [w, params, lam_f, lam_g],
                                              [ca.triu(lam_f * ca.mtimes(Jr.T, Jr))])}
-        ipopt = {"print_level": 0, "tol": 1e-10, "max_iter": 500, "sb": "yes"}
+        # QAMD: MUMPS's symbolic factorisation of the shooting KKT, redone at every solve, is half the
+        # time with its default ordering (19 s against 36 s at 20,000 samples)
+        ipopt = {"print_level": 0, "tol": 1e-10, "max_iter": 500, "sb": "yes", "mumps_pivot_order": 6}
         self.solver = ca.nlpsol("identify", "ipopt", nlp, {"ipopt": ipopt, "print_time": False,
                                                            "error_on_fail": False, **extra})
         # the re-solves (new weights, a new linearisation) restart from the last primal–dual solution
@@ -198,7 +215,7 @@ class _Problem:
             "ipopt": {**ipopt, "warm_start_init_point": "yes", "mu_init": 1e-6, "warm_start_bound_push": 1e-9,
                       "warm_start_mult_bound_push": 1e-9}, "print_time": False, "error_on_fail": False, **shared})
         self.parts = ca.Function("parts", [w, params], [residuals, ca.jacobian(residuals, w), g, ca.jacobian(g, w),
-                                                       X])
+                                                       states])
         self.n_g = g.numel()
 
     def pack(self, Y, Wt, U, P0, Dm, Zlin):
@@ -207,6 +224,23 @@ class _Problem:
         held = U[:-1] if self.hold == "zoh" else U
         return np.concatenate([Y.ravel(order="F"), Wt.ravel(order="F"), held.T.ravel(order="F"), P0,
                                Dm.ravel(order="F"), Zlin])
+
+
+NODE_SPACING = 0.01
+"""s: the longest shooting interval over samples that each take one RK4 step (a log faster than the
+model's step): a 1 kHz log keeps a state every 10th sample, and the samples between are the node's
+motion (the same optimum, a tenth of the variables)."""
+
+
+def _blocks(dt: np.ndarray, steps: np.ndarray) -> list[tuple[int, int, int]]:
+    """The shooting intervals (first sample, samples, RK4 steps per sample): one per sample interval,
+    or, where every interval takes one step, runs of them up to NODE_SPACING long."""
+    if dt.size == 0:
+        return []
+    if np.all(steps == 1):
+        length = max(1, int(NODE_SPACING / float(np.median(dt)) + 1e-9))
+        return [(k, min(length, dt.size - k), 1) for k in range(0, dt.size, length)]
+    return [(k, 1, int(n)) for k, n in enumerate(steps)]
 
 
 _PROBLEMS: dict = {}  # the last NLPs built, by (model, times, channels, sizes): a repeated trial grid reuses one
@@ -297,9 +331,9 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
                        o.input_hold)
     lo, hi = np.array([allowed_range(params, n) for n in names]).T
     span = 1e-6  # keep strictly inside the fields' ranges (z is θ over its scale)
-    lbx = np.r_[np.full(len(model.states) * log.t.size, -np.inf), (lo - theta0) / scale + span]
-    ubx = np.r_[np.full(len(model.states) * log.t.size, np.inf), (hi - theta0) / scale - span]
-    guess = _state_guess(model, log, np.asarray(model.vector(params), float))
+    lbx = np.r_[np.full(len(model.states) * problem.nodes.size, -np.inf), (lo - theta0) / scale + span]
+    ubx = np.r_[np.full(len(model.states) * problem.nodes.size, np.inf), (hi - theta0) / scale - span]
+    guess = _state_guess(model, log, np.asarray(model.vector(params), float))[:, problem.nodes]
     w0 = np.concatenate([guess.ravel(order="F"), np.zeros(len(names))])
     z_lin, iterations, success, sol = np.zeros(len(names)), 0, False, None
     re_estimated = bool(set(channels) - set(given))
@@ -471,6 +505,9 @@ def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int
     floor = 1e-12 * max(float(H.diagonal().max()), 1.0)
     ridge = sp.diags(np.r_[np.full(n - n_theta, floor), np.full(n_theta, 1e-12)])
     K = sp.bmat([[H + ridge, Jc.T], [Jc, None]], format="csc")
+    banded = _banded_theta_block(K, problem.nx, problem.nodes.size, n_theta)
+    if banded is not None:
+        return banded, np.asarray(X)
     K.sort_indices()
     sparsity = ca.Sparsity(K.shape[0], K.shape[1], K.indptr.tolist(), K.indices.tolist())
     values = ca.DM(sparsity, K.data)
@@ -487,6 +524,45 @@ def _covariance(problem: _Problem, w: np.ndarray, args: np.ndarray, n_theta: int
             raise UnseenStates() from None
     cov = solved[n - n_theta:n]
     return 0.5 * (cov + cov.T), np.asarray(X)
+
+
+MAX_BANDWIDTH = 64  # a KKT system whose interleaved band is wider goes to MUMPS
+
+
+def _banded_theta_block(K: sp.csc_matrix, nx: int, samples: int, n_theta: int) -> np.ndarray | None:
+    """The θ block of K⁻¹ through the band of the shooting structure: with each sample's states
+    followed by its continuity defect (x_0, g_0, x_1, g_1, …), the system without θ, A, is banded
+    (bandwidth about 2·nx), and the θ block is S⁻¹ for the Schur complement S = D − Bᵀ·A⁻¹·B, B the
+    θ columns — LAPACK's banded LU with partial pivoting, time and memory linear in the samples (a
+    twentieth of MUMPS's at 20,000 samples). None when A is singular, the band is wider than
+    MAX_BANDWIDTH, or the solution's residual in K is not small (MUMPS takes over)."""
+    import scipy.linalg as sla
+
+    n = nx * samples + n_theta
+    states = np.arange(nx * samples).reshape(samples, nx)
+    defects = n + np.arange(nx * (samples - 1)).reshape(samples - 1, nx)
+    interleaved = np.concatenate([np.hstack([states[:-1], defects]).ravel(), states[-1]])
+    order = np.concatenate([interleaved, np.arange(n - n_theta, n)])
+    P = K[order][:, order].tocsc()
+    m = P.shape[0] - n_theta
+    A = P[:m, :m].tocoo()
+    width = int(np.max(np.abs(A.row - A.col))) if A.nnz else 0
+    if width > MAX_BANDWIDTH:
+        return None
+    bands = np.zeros((2 * width + 1, m))
+    bands[width + A.row - A.col, A.col] = A.data
+    B, D = P[:m, m:].toarray(), P[m:, m:].toarray()
+    try:
+        AiB = sla.solve_banded((width, width), bands, B, check_finite=False)
+        cov = np.linalg.inv(D - B.T @ AiB)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    solution = np.vstack([-AiB @ cov, cov])  # P·solution = the unit vectors of θ
+    unit = np.zeros_like(solution)
+    unit[m + np.arange(n_theta), np.arange(n_theta)] = 1.0
+    if not np.all(np.isfinite(solution)) or not np.abs(P @ solution - unit).max() <= 1e-6:
+        return None
+    return 0.5 * (cov + cov.T)
 
 
 class UnseenStates(ArithmeticError):
