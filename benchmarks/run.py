@@ -15,6 +15,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import cli_bench  # noqa: E402 — whole commands as processes against the plain Opti script
+import identify_bench  # noqa: E402 — identify as a process against a plain Opti fit
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
@@ -338,6 +339,7 @@ BENCHMARKS.update(wheelie_batch_vs_solve_ivp=wheelie_bench.wheelie_batch_vs_solv
 BENCHMARKS.update(robust_tuning_s27=robust_tuning_bench.robust_tuning_s27)
 BENCHMARKS.update(liftoff_grid_vs_opti=liftoff_grid_bench.liftoff_grid_vs_opti)
 BENCHMARKS.update(cli_liftoff_process=cli_bench.cli_liftoff_process, cli_commands=cli_bench.cli_commands)
+BENCHMARKS.update(identify_vs_opti=identify_bench.identify_vs_opti)
 
 
 def _short(value) -> str:
