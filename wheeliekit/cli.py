@@ -1238,6 +1238,37 @@ def _resumable(command):
     return run
 
 
+PROGRESS_LINE_S = 2.0  # off a terminal: a progress line at most this often within a stage
+PROGRESS_QUIET_S = 3.0  # … and none in a run's first seconds (a short run prints nothing)
+
+
+@contextlib.contextmanager
+def _stage_progress(command: str):
+    """A ``progress(stage, done, total)`` for a long computation: on a terminal a spinner showing the
+    stage (and done/total when counted); off one (a pipe, a log), after PROGRESS_QUIET_S seconds, a
+    line on stderr when a stage starts and at most every PROGRESS_LINE_S seconds within it, so a log
+    shows that a long run is alive."""
+    import time as _time
+
+    if err_console.is_terminal:
+        with err_console.status(command, spinner="dots") as status:
+            yield lambda stage, done, total: status.update(f"{command}: {stage}" + (f" {done}/{total}" if total else ""))
+        return
+    started = _time.monotonic()
+    last = {"stage": None, "at": 0.0}
+
+    def line(stage, done, total):
+        now = _time.monotonic()
+        if now - started < PROGRESS_QUIET_S:
+            return
+        if stage != last["stage"] or now - last["at"] >= PROGRESS_LINE_S:
+            counted = f" {done}/{total}" if total else ""
+            print(f"wheeliekit: {command}: {stage}{counted}", file=sys.stderr, flush=True)
+            last.update(stage=stage, at=now)
+
+    yield line
+
+
 @contextlib.contextmanager
 def _sweep_bar(*columns):
     """A progress bar on stderr that an interrupt removes: the interrupt's one line replaces it."""
@@ -1951,12 +1982,11 @@ def identify(
                           f"{MAX_IDENTIFY_SAMPLES} (its time and memory grow with the samples: about 0.6 ms and 12 kB "
                           "each at 1 kHz); choose the trial with --start/--stop")
     out = _outputs(out, as_json, "identify")
-    checks = f", then {coverage} trials for the coverage check" if coverage else ""
-    with err_console.status(f"fitting {', '.join(names)} to {trial.t.size} samples{checks}", spinner="dots"):
+    with _stage_progress("identify") as progress:
         result = estimate_from(trial_model, params, trial, names,
                                IdentifyOptions(noise=given or None, bootstrap=bootstrap, seed=seed,
                                                input_hold=input_hold, coverage=coverage), torque_constant,
-                               {"counts": 2 * math.pi / counts_per_rev} if counts_per_rev else None)
+                               {"counts": 2 * math.pi / counts_per_rev} if counts_per_rev else None, progress)
     for warning in result.warnings:
         sys.stderr.write(f"wheeliekit: warning: {_one_line(warning)}\n")
     files = {}

@@ -47,3 +47,39 @@ def test_the_coverage_check_on_the_nominal_trial(tmp_path, capsys):
         print(name, row["coverage"])
         assert row["coverage"]["trials"] == 50 and row["coverage"]["coverage"] >= 0.90
         assert row["coverage"]["widened_by"] == 1.0
+
+
+def test_progress_off_a_terminal_and_on_one(tmp_path, capsys, monkeypatch):
+    """Off a terminal (a pipe, a log): a line per stage once the run is past its quiet seconds; a short
+    run prints none. On a terminal: the spinner's stage text, not lines."""
+    from wheeliekit import cli
+
+    log = tmp_path / "trial.csv"
+    assert main(["trial", str(log), "--duration", "2", "--json"]) == 0
+    capsys.readouterr()
+    args = ["identify", "--log", str(log), "--estimate", "reading.jc_scale", "--coverage", "3", "--json"]
+    assert main(args) == 0
+    assert "wheeliekit: identify:" not in capsys.readouterr().err  # done within the quiet seconds
+    monkeypatch.setattr(cli, "PROGRESS_QUIET_S", 0.0)
+    assert main(args) == 0
+    lines = [x for x in capsys.readouterr().err.splitlines() if x.startswith("wheeliekit: identify:")]
+    assert lines[0] == "wheeliekit: identify: fitting reading.jc_scale to 201 samples (solve 1)"
+    assert "wheeliekit: identify: the covariance" in lines
+    assert "wheeliekit: identify: the coverage check's trials 0/3" in lines
+    seen = []
+
+    class Status:
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def update(self, text):
+            seen.append(text)
+
+    monkeypatch.setattr(cli.err_console, "status", lambda text, spinner: Status())
+    monkeypatch.setattr(type(cli.err_console), "is_terminal", property(lambda self: True))
+    assert main(args) == 0
+    assert "wheeliekit: identify:" not in capsys.readouterr().err
+    assert "identify: the coverage check's trials 2/3" in seen

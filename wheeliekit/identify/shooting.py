@@ -288,11 +288,14 @@ def _scatter_noise(values: np.ndarray) -> float:
 
 def identify(model: TrialModel, params, log: TrialLog, names: list[str],
              options: IdentifyOptions | None = None, torque_constant: float | None = None,
-             factors: dict | None = None) -> Identification:
+             factors: dict | None = None, progress=None) -> Identification:
     """Estimates of the dotted parameters ``names`` of ``params`` from the trial ``log`` on ``model``
     (module docstring). ``torque_constant`` [N·m/A] turns a logged motor current into the torque;
-    ``factors`` gives each scaled channel's factor (TrialModel.scaled; "counts": rad per count)."""
+    ``factors`` gives each scaled channel's factor (TrialModel.scaled; "counts": rad per count);
+    ``progress(stage, done, total)``, if given, hears of each solve, the covariance and each trial of
+    the bootstrap and the coverage check."""
     o = options or IdentifyOptions()
+    tell = progress or (lambda stage, done, total: None)
     log = _scaled(model, log, factors or {})
     logged = [c for c in (*model.states, *model.readings) if c in log.columns and np.isfinite(log.columns[c]).any()]
     if not logged:
@@ -337,7 +340,8 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     w0 = np.concatenate([guess.ravel(order="F"), np.zeros(len(names))])
     z_lin, iterations, success, sol = np.zeros(len(names)), 0, False, None
     re_estimated = bool(set(channels) - set(given))
-    for _ in range(o.max_outer):
+    for outer in range(o.max_outer):
+        tell(f"fitting {', '.join(names)} to {log.t.size} samples (solve {outer + 1})", outer, 0)
         theta_lin = theta0 + scale * z_lin
         p_lin, D = model.jacobian(params, names, theta_lin)
         args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
@@ -371,6 +375,7 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     args = problem.pack(Y, mask / sigma[:, None], u, p_lin, D * scale, z_lin)
     values = theta0 + scale * z_lin
     residuals = np.asarray(problem.parts(w0, args)[0]).ravel().reshape(len(channels), -1, order="F")
+    tell("the covariance", 0, 0)
     inflation = np.array([autocorrelation_time(residuals[i][mask[i] > 0]) for i in range(len(channels))])
     covariance_args = problem.pack(Y, mask / (sigma * np.sqrt(inflation))[:, None], u, p_lin, D * scale, z_lin)
     try:
@@ -399,10 +404,10 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
                             n_obs, iterations, success, bounds=(lo, hi), bounded=bounded, whiteness=white)
     if o.bootstrap:
         result = _bootstrap(result, problem, w0, Y, mask, sigma, states, model, (p_lin, D * scale), theta0, scale,
-                            z_lin, o, lbx, ubx, u)
+                            z_lin, o, lbx, ubx, u, tell)
     if o.coverage:
         result = check_coverage(result, problem, w0, Y, mask, sigma, inflation, states, model,
-                                (p_lin, D * scale), theta0, scale, z_lin, o, lbx, ubx, u)
+                                (p_lin, D * scale), theta0, scale, z_lin, o, lbx, ubx, u, tell)
     return result
 
 
@@ -411,7 +416,7 @@ BIAS_LIMIT = 1.0  # a mean estimate this many standard errors off the truth wide
 
 
 def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model, linearisation, theta0, scale,
-                   z_lin, o, lbx, ubx, u):
+                   z_lin, o, lbx, ubx, u, tell=lambda stage, done, total: None):
     """The 95 % intervals checked on the trial itself: ``o.coverage`` synthetic trials made from the
     estimate — the fitted trajectory (a motion of the model with the estimated parameters and the
     trial's own input and sampling) plus each channel's residuals resampled in blocks as long as
@@ -431,7 +436,8 @@ def check_coverage(result, problem, w, Y, mask, sigma, inflation, states, model,
     weights = mask / sigma[:, None]
     covariance_weights = mask / (sigma * np.sqrt(inflation))[:, None]
     errors = []  # each trial's estimate minus the value it was made from, in its own standard errors
-    for _ in range(o.coverage):
+    for trial in range(o.coverage):
+        tell("the coverage check's trials", trial, o.coverage)
         Yb = fitted.copy()
         for i in range(len(result.noise)):
             pool = np.flatnonzero(mask[i] > 0)
@@ -619,7 +625,7 @@ def _refit(problem, w, Yb, weights, u, linearisation, z_lin, lbx, ubx) -> np.nda
 
 
 def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation, theta0, scale, z_lin, o, lbx, ubx,
-               u):
+               u, tell=lambda stage, done, total: None):
     """The residual bootstrap: ``o.bootstrap`` data sets fit + each channel's residuals resampled,
     each solved from the estimate with the final ``linearisation`` (P0, Dm) of p; standard errors and
     2.5–97.5 % percentile intervals."""
@@ -629,7 +635,8 @@ def _bootstrap(result, problem, w, Y, mask, sigma, states, model, linearisation,
     fitted, residual = _fitted_and_residuals(result, states, model, Y, mask, linearisation[0])
     n_theta = len(result.names)
     draws = []
-    for _ in range(o.bootstrap):
+    for repeat in range(o.bootstrap):
+        tell("the bootstrap's repeats", repeat, o.bootstrap)
         Yb = fitted.copy()
         for i in range(len(result.noise)):
             pool = residual[i][mask[i] > 0]
