@@ -97,8 +97,10 @@ def _uncertainty(uncertainty_file: Path | None, params_file: Path | None, params
 
 
 def _plus_minus(value: float, sd: float) -> str:
-    """``value ± sd`` to four significant digits of the value."""
-    return f"{value:.4g} ± {sd:.2g}"
+    """``value ± sd`` as the pages show it (reports.uncertainty_section.plus_minus)."""
+    from wheeliekit.reports.uncertainty_section import plus_minus
+
+    return plus_minus(value, sd)
 
 
 def _out_dir(out: Path) -> Path:
@@ -431,7 +433,7 @@ def liftoff(
         from wheeliekit.reports.writers import write_liftoff
 
         files = write_liftoff(result, out, drawing=compose_trunk(params).points, params=params, given=given,
-                              origin=origin)
+                              origin=origin, uncertainty={**spread, **unc.to_dict()} if spread else None)
     written = {f"written: {k}": v for k, v in files.items()}
     title = _liftoff_title(params, params_file, given)
     if as_json:
@@ -657,7 +659,8 @@ def liftoff_torque_cmd(
         payload["map"] = {"torque_per_5cm": torque_map.torque_per_offset(0.05),
                           "bmi": map_bmi, "points": len(torque_map.frame),
                           "outputs": write_torque_map(torque_map, nominal, out, {
-                              k: v for k, v in params.describe().set_index("name")["value"].items()}, lean)}
+                              k: v for k, v in params.describe().set_index("name")["value"].items()}, lean,
+                              payload.get("uncertainty"))}
     given = _given_user(mass, stature, bmi, offset) + (["slope"] if slope is not None else [])
     paper_user = params_file is None and not given and preset_name in (None, DEFAULT_PRESET)
     if as_json:

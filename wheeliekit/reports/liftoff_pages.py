@@ -11,6 +11,7 @@ from wheeliekit.ocp.liftoff import LIMIT_FIELDS, TRAJECTORY_COLUMNS, LiftoffResu
 from wheeliekit.reference import PUBLISHED_KIND, SEED000_LIFTOFF
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.chair_drawing import chair_animation
+from wheeliekit.reports.uncertainty_section import add_uncertainty, plus_minus
 from wheeliekit.models.liftoff_torque import MAP_COLUMNS, LiftoffTorque, TorqueMap
 from wheeliekit.robustness.trunk_fitting import LEAN_COLUMNS, LeanTable
 
@@ -122,8 +123,14 @@ def limits_sentence(limits: dict, t_final: float) -> str:
     return "; ".join(parts) + "."
 
 
+LIFTOFF_OUTCOMES = {"J": ("J, the effort", "N²·s"), "peak_torque": ("peak torque", "N·m"),
+                    "t_final": ("t_final", "s"), "tau_liftoff": ("lift-off torque τ_nf (eq 62)", "N·m"),
+                    "accel_liftoff": ("acceleration at lift-off x_nf (eq 42)", "m/s²")}
+
+
 def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
-                 drawing: dict | None = None, params=None, given=None, origin: str = "preset") -> Page:
+                 drawing: dict | None = None, params=None, given=None, origin: str = "preset",
+                 uncertainty: dict | None = None) -> Page:
     """φ, φ̇, θ, θ̇ and τ against t beside the animated chair (``drawing``:
     models.trunk.compose_trunk(...).points), the user and chair it was computed for (``params``),
     the summary beside the paper (only for the paper's own preset users) and the coefficients used.
@@ -133,7 +140,8 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
     ``params`` (WheelieParams) is given; without ``params`` the summary is always
     shown. With ``params`` a solved page also gives the active bounds, τ_nf beside the torque bound
     and the travel [m] (ocp.liftoff.liftoff_limits); ``given`` and ``origin``: where the user's values
-    came from (user_and_chair)."""
+    came from (user_and_chair); ``uncertainty``: the outcomes' spread from the parameters'
+    uncertainty (the liftoff command's JSON "uncertainty"), shown as ± and 95 % intervals."""
     traj = result.trajectory
     compare = params is None or (is_preset(params) and params.name.startswith("agile2009"))
     if params is not None:
@@ -147,11 +155,15 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
     fig.update_layout(height=900, showlegend=False, margin=dict(l=70, r=20, t=20, b=50))
     if result.success:
         limits = liftoff_limits(result, params) if params is not None else None
+        effort = (f"J = {plus_minus(result.J, uncertainty['J']['sd'])} N²·s" if uncertainty and "J" in uncertainty
+                  else f"J = {result.J:.1f} N²·s")
         page = Page(title, f"{result.method}, N = {result.nodes}; solved: {result.message}; "
-                           f"J = {result.J:.1f} N²·s, tf = {result.t_final:.2f} s"
+                           f"{effort}, tf = {result.t_final:.2f} s"
                            + (f"; {limits_sentence(limits, result.t_final)}" if limits else ""))
         if limits:
             page.table("Bounds, lift-off torque and travel", limits_table(limits))
+        if uncertainty:
+            add_uncertainty(page, uncertainty, LIFTOFF_OUTCOMES)
         if drawing is not None:
             page.figures("The lift-off: the chair drawn to scale, and its states and torque", [
                 ("The chair and its user to scale (press play, or drag the time slider): rear wheel with a "
@@ -182,14 +194,16 @@ def liftoff_page(result: LiftoffResult, title: str = "Minimum-effort lift-off",
 
 
 def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None,
-                    params: dict | None = None, lean: LeanTable | None = None) -> Page:
+                    params: dict | None = None, lean: LeanTable | None = None,
+                    uncertainty: dict | None = None) -> Page:
     """Contour of τ_nf over stature × offset (Fig. 35) with the sensitivity beside the seed's;
     ``lean`` adds τ_nf against a trunk held leaned (the trunk model's static answer).
 
     ``torque_map``: τ_nf [N·m] over the grid at its BMI; ``nominal``: the nominal user's
     lift-off torque, compared with paper Table 1 (None: no comparison); ``params``: the
     parameters as {dotted name: value}, listed on the page, whose ``user.stature`` [m]
-    and ``user.offset`` [m] mark the nominal user on the map."""
+    and ``user.offset`` [m] mark the nominal user on the map; ``uncertainty``: τ_nf's and x_nf's
+    spread from the parameters' uncertainty (the command's JSON "uncertainty"), shown as ±."""
     grid = torque_map.grid()
     fig = go.Figure(go.Contour(z=grid.to_numpy(), x=grid.columns * 100.0, y=grid.index,
                                contours=dict(showlabels=True), colorbar=dict(title="τ_nf [N·m]")))
@@ -208,6 +222,8 @@ def torque_map_page(torque_map: TorqueMap, nominal: LiftoffTorque | None = None,
         page.table("Nominal condition beside paper Table 1", nominal.beside_table1())
     if lean is not None:
         _lean_section(page, lean)
+    if uncertainty:
+        add_uncertainty(page, uncertainty, LIFTOFF_OUTCOMES)
     page.table("All grid points", torque_map.frame, MAP_COLUMNS)
     if params:
         page.parameters("Parameters (the map varies stature, mass and offset)", params)

@@ -24,7 +24,7 @@ def prepare_dir(out: str | Path) -> Path:
 
 
 def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None = None, params=None, given=None,
-                  origin: str = "preset") -> dict:
+                  origin: str = "preset", uncertainty: dict | None = None) -> dict:
     """trajectory.csv (+ column dictionary) and liftoff.html in ``out`` for the lift-off
     ``result``; returns the paths (``trajectory_csv`` or ``last_iterate_csv``, and
     ``html``). A failed solve writes last_iterate.csv instead, and a solution and a last
@@ -34,7 +34,7 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     chair solved for, listed on the page (a user other than the paper's is not compared
     with the paper); ``given``, ``origin``: where the user's values came from (the names given on the
     command line, and "preset" or the params file for the rest; None: inferred from the preset,
-    reports.liftoff_pages.user_and_chair)."""
+    reports.liftoff_pages.user_and_chair); ``uncertainty``: the outcomes' ± (liftoff_page)."""
     from wheeliekit.ocp.liftoff import TRAJECTORY_COLUMNS
     from wheeliekit.reports.liftoff_pages import liftoff_page
 
@@ -45,8 +45,8 @@ def write_liftoff(result: LiftoffResult, out: str | Path, drawing: dict | None =
     columns = TRAJECTORY_COLUMNS if result.success else {
         k: (unit, f"{meaning} (last iterate of a failed solve)") for k, (unit, meaning) in TRAJECTORY_COLUMNS.items()}
     csv = write_table(result.trajectory, out / f"{stem}.csv", columns)
-    html = liftoff_page(result, drawing=drawing, params=params, given=given,
-                        origin=origin).write(out / "liftoff.html")
+    html = liftoff_page(result, drawing=drawing, params=params, given=given, origin=origin,
+                        uncertainty=uncertainty).write(out / "liftoff.html")
     return {f"{stem}_csv": str(csv), "html": str(html)}
 
 
@@ -82,11 +82,11 @@ def write_curb(result, out: str | Path, who: str | None = None, drawing: dict | 
 
 
 def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | Path,
-                     params: dict | None = None, lean: LeanTable | None = None) -> dict:
+                     params: dict | None = None, lean: LeanTable | None = None, uncertainty: dict | None = None) -> dict:
     """liftoff_torque_map.csv (+ column dictionary) and liftoff_torque_map.html in ``out``; with
     ``lean`` also trunk_lean.csv (τ_nf with the trunk held leaned) and its section on the page.
 
-    ``torque_map``, ``nominal`` and ``params`` as liftoff_pages.torque_map_page; returns
+    ``torque_map``, ``nominal``, ``params`` and ``uncertainty`` as liftoff_pages.torque_map_page; returns
     the paths as text under ``map_csv``, ``lean_csv`` (with ``lean``) and ``html``."""
     from wheeliekit.models.liftoff_torque import MAP_COLUMNS
     from wheeliekit.reports.liftoff_pages import torque_map_page
@@ -97,7 +97,7 @@ def write_torque_map(torque_map: TorqueMap, nominal: LiftoffTorque, out: str | P
     files = {"map_csv": str(csv)}
     if lean is not None:
         files["lean_csv"] = str(write_table(lean.frame, out / "trunk_lean.csv", LEAN_COLUMNS))
-    html = torque_map_page(torque_map, nominal, params, lean).write(out / "liftoff_torque_map.html")
+    html = torque_map_page(torque_map, nominal, params, lean, uncertainty).write(out / "liftoff_torque_map.html")
     return {**files, "html": str(html)}
 
 
