@@ -128,3 +128,19 @@ def test_bad_measurement_files_exit_2_with_one_line_and_write_nothing(tmp_path, 
     assert main(["measure", str(path), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err and not out.exists()
+
+
+def test_a_swung_frame_heavier_than_the_weighed_one_is_refused(tmp_path, capsys):
+    """The template's frame swung at 12.7 kg, weighed at 10.61 kg: the frame inertia would be 1.67
+    kg·m² with the first and 1.395 with the second (+20 %); refused in one line, nothing written. The
+    template itself (12.70 kg weighed) passes."""
+    assert main(["measure", "--template"]) == 0
+    text = capsys.readouterr().out
+    lighter = text.replace("without_wheels = [12.71, 12.69, 12.70]", "without_wheels = [10.61, 10.61, 10.61]")
+    assert lighter != text
+    path = tmp_path / "lighter.toml"
+    path.write_text(lighter)
+    assert main(["measure", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "weighs the frame at 10.61" in err and "(+20 %)" in err
+    assert not (tmp_path / "out").exists()

@@ -79,12 +79,32 @@ def measure(measurements: Measurements) -> MeasuredChair:
             rho = centre.covariance[0, 1] / (centre.x.sigma * centre.y.sigma)
             correlations["chair.frame_com_x, chair.frame_com_y"] = float(max(-1.0, min(1.0, rho)))
     for experiment in measurements.inertia:
+        if experiment.parameter == "chair.frame_inertia" and "chair.frame_mass" in estimates:
+            _check_swung_mass(experiment, estimates["chair.frame_mass"], measurements.g)
         fit = fit_inertia(experiment, measurements.g)
         inertias.append(fit)
         estimates[experiment.parameter] = fit.inertia
     chair = MeasuredChair(measurements, estimates, correlations, centre, inertias)
     chair.params  # the measured values must make a valid chair
     return chair
+
+
+MASS_AGREEMENT = 3.0  # standard uncertainties within which the swung frame's mass must match the weighed one
+
+
+def _check_swung_mass(experiment, weighed: Estimate, g: float) -> None:
+    """The frame swung for its inertia is the frame weighed in [masses]: a ``body_mass`` that differs
+    from the weighed frame mass by more than MASS_AGREEMENT combined standard uncertainties (at least
+    the load cell's 0.01 kg) is a ConfigError that gives the inertia either mass makes."""
+    spread = MASS_AGREEMENT * max(math.hypot(experiment.body_mass_sigma, weighed.sigma), 0.01)
+    if abs(experiment.body_mass - weighed.value) <= spread:
+        return
+    given = fit_inertia(experiment, g).inertia.value
+    weighed_fit = fit_inertia(experiment.model_copy(update={"body_mass": weighed.value}), g).inertia.value
+    raise ConfigError(f"[[inertia]] chair.frame_inertia: body_mass = {experiment.body_mass:g} kg, but [masses] weighs "
+                      f"the frame at {weighed.value:.4g} ± {weighed.sigma:.2g} kg; the frame inertia would be "
+                      f"{given:.4g} kg·m² with the first and {weighed_fit:.4g} with the second "
+                      f"({100 * (given / weighed_fit - 1):+.0f} %): set body_mass to the frame's weighed mass")
 
 
 def load_measurements(path: str | Path) -> Measurements:
