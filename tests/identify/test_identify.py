@@ -171,6 +171,46 @@ def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nomina
     assert list(outcomes.values()).count("missed") <= 1, outcomes  # 15 subsets × 2 intervals at 95 %
 
 
+def test_every_subset_with_the_imu_pitch_or_the_encoder_counts(truth, nominal, tmp_path, capsys):
+    """The same trial with the IMU's pitch for phi and the encoder's counts (400 a turn) for theta: the
+    12 subsets with either, each identified within its intervals or refused in one line. The pitch
+    without a wheel channel is refused: with the wheel's motion unseen, the rolling resistance holds
+    the frame at a rest angle the offset then follows (it came out 0.0077 ± 0.00015 m, truth 0)."""
+    import itertools
+    import math
+
+    from wheeliekit.cli import main
+    from wheeliekit.models import compose
+
+    trial = wheelie_trial(truth, duration=4.0, seed=5)
+    trial["dtheta"] = trial["theta"].diff().fillna(0.0) / trial["t"].diff().fillna(1.0)
+    trial["pitch"] = trial["phi"] - compose(truth).phi0
+    trial["counts"] = np.round(trial["theta"] / (2 * math.pi / 400))
+    params = tmp_path / "start.toml"
+    params.write_text(f'preset = "agile2009-nominal"\n[chair]\nframe_inertia = {START[NAMES[0]]}\n'
+                      f'rolling_resistance = {TRUTH[NAMES[2]]}\n[user]\noffset = {START[NAMES[1]]}\n')
+    outcomes = {}
+    for angle, wheel in ((("pitch",), ()), ((), ("counts",)), (("pitch",), ("counts",))):
+        for rates in ((), ("dphi",), ("dtheta",), ("dphi", "dtheta")):
+            subset = (*angle, *rates, *wheel)
+            log = tmp_path / f"{'_'.join(subset)}.csv"
+            trial[["t", *subset, "tau"]].to_csv(log, index=False)
+            code = main(["identify", "--log", str(log), "--estimate", ",".join(NAMES[:2]), "--params", str(params),
+                         "--counts-per-rev", "400", "--json"])
+            out, err = capsys.readouterr()
+            assert "Traceback" not in err and code in (0, 2), (subset, err[-300:])
+            if code == 2:
+                assert err.strip().count("\n") == 0, (subset, err)
+                outcomes[subset] = "refused"
+                continue
+            estimates = json.loads(out)["estimates"]
+            held = all(e["ci95"][0] <= TRUTH[n] <= e["ci95"][1] for n, e in estimates.items())
+            outcomes[subset] = "covered" if held else "missed"
+    print(outcomes)
+    assert len(outcomes) == 12 and list(outcomes.values()).count("missed") <= 1, outcomes
+    assert outcomes[("pitch",)] == outcomes[("pitch", "dphi")] == "refused"
+
+
 def test_a_parameter_at_its_physical_bound_gets_a_one_sided_interval(nominal, tmp_path, capsys):
     """A chair with no rolling resistance: the estimate sits at the bound 0 (9.9e-10 ± 1.2e-5); its
     interval is cut there, the output says so, and the params file it writes is accepted."""

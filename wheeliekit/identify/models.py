@@ -44,6 +44,10 @@ class TrialModel:
     """Log channels that read a state plus an offset of the parameters: channel → (state, index in p
     of the offset), the logged value being the state minus that entry (the wheelie's IMU ``pitch`` =
     φ − φ0: an offset that moves with the parameters being estimated is estimated with them)."""
+    companions: dict = field(default_factory=dict)
+    """Readings that need one of some other channels beside them: reading → (channel, …) and why (the
+    pitch needs the wheel: without its motion, the rolling resistance at an unseen wheel speed can
+    hold the frame at any rest angle, and the offset behind φ0 is confidently wrong)."""
     scaled: dict = field(default_factory=dict)
     """Log channels that are a state times a factor the user gives: channel → (state, option), the
     state = factor × value (the wheel encoder's ``counts`` with --counts-per-rev)."""
@@ -111,6 +115,9 @@ def wheelie_model() -> TrialModel:
                 "tau": Channel("N·m", 2000.0), "current": Channel("A", 2000.0)}
     return TrialModel("wheelie", ("phi", "dphi", "theta", "dtheta"), ("tau",), channels, {"tau": "current"},
                       rhs, vector, _replace, readings={"pitch": ("phi", n_body)},
+                      companions={"pitch": (("theta", "dtheta"), "without the wheel's motion the rolling "
+                                            "resistance at an unseen wheel speed can hold the frame at any rest "
+                                            "angle, so the offset behind φ0 cannot be told (log theta, counts or dtheta)")},
                       scaled={"counts": ("theta", "--counts-per-rev")})
 
 

@@ -301,6 +301,9 @@ def identify(model: TrialModel, params, log: TrialLog, names: list[str],
     if not logged:
         raise ConfigError(f"{log.source}: no measured channel; log any of "
                           f"{', '.join((*model.states, *model.readings, *model.scaled))}")
+    for reading, (needed, why) in model.companions.items():
+        if reading in logged and not any(c in logged for c in needed):
+            raise ConfigError(f"{log.source}: {reading} needs {' or '.join(needed)} beside it: {why}")
     n_obs = log.observations(logged)
     if n_obs <= len(names) + len(model.states):
         raise ConfigError(f"{log.source}: {n_obs} sampled values cannot fit {len(names)} parameters and the "
