@@ -73,6 +73,38 @@ def test_the_balancing_chair_from_a_step_response(tmp_path):
         assert abs(result.values[i] - value) <= 3 * result.se[i]
 
 
+@pytest.mark.slow  # 15 fits of the balancing chair, 110 s; the wheelie's subsets run in the suite
+def test_every_channel_subset_of_the_balancing_chair(tmp_path):
+    """The how-to allows any subset of the balancing chair's channels too: each of the 15 identifies m4
+    and l4 within 3 standard errors of the truth (95 kg, 0.40 m), or says in a warning that it does not,
+    or is refused in one ConfigError — never an exception of another kind."""
+    import itertools
+
+    from wheeliekit.errors import ConfigError
+
+    truth = prototype_preset().model_copy(update={"m4": 95.0, "l4": 0.40})
+    model = balance_model()
+    trial = balance_trial(truth, seed=0)
+    outcomes = {}
+    for k in range(1, 5):
+        for subset in itertools.combinations(model.states, k):
+            log = _log(trial[["t", *subset, "V1", "V2"]], tmp_path, model, name=f"{'_'.join(subset)}.csv")
+            try:
+                result = identify(model, prototype_preset(), log, ["m4", "l4"])
+            except ConfigError as exc:
+                assert "\n" not in str(exc)
+                outcomes[subset] = "refused"
+                continue
+            near = all(abs(result.values[i] - v) <= 3 * result.se[i] for i, v in enumerate((95.0, 0.40)))
+            outcomes[subset] = "near" if near else "flagged" if result.warnings else \
+                f"off {result.values.round(3).tolist()} ± {result.se.round(3).tolist()}"
+    print(outcomes)
+    # v and θ3 without the gyro: m4 110 ± 4.6 kg, 3.3 standard errors off, and the θ3 residuals'
+    # Ljung–Box p = 6e-12 says the intervals are too narrow
+    assert all(v in ("near", "flagged", "refused") for v in outcomes.values()), outcomes
+    assert list(outcomes.values()).count("near") >= 12
+
+
 def test_the_command_writes_a_params_file_with_the_estimates(truth, tmp_path, capsys):
     wheelie_trial(truth, duration=4.0, seed=3).to_csv(tmp_path / "trial.csv", index=False)
     (tmp_path / "chair.toml").write_text("[chair]\nrolling_resistance = 0.01\nframe_inertia = 2.0\n")
