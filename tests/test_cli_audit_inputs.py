@@ -160,9 +160,9 @@ def test_identify_names_what_is_wrong_with_the_log_and_its_window(tmp_path, caps
     _refused(tmp_path, capsys, ["identify", "--log", big, "--estimate", "user.offset"],
              "big.csv: 52 MB; a trial log of at most 32 MB is read")
     many = tmp_path / "many.csv"
-    many.write_text("t,phi,tau\n" + "".join(f"{k * 0.0001:.4f},0.1,0\n" for k in range(70_000)))
+    many.write_text("t,phi,tau\n" + "".join(f"{k * 0.00001:.5f},0.1,0\n" for k in range(130_000)))
     _refused(tmp_path, capsys, ["identify", "--log", many, "--estimate", "user.offset"],
-             "70000 samples between --start and --stop; identify handles at most 60000")
+             "130000 samples between --start and --stop; identify handles at most 120000")
 
 
 def test_identify_reads_a_log_with_a_byte_order_mark(tmp_path, capsys):

@@ -170,13 +170,27 @@ def test_an_unknown_name_to_estimate_exits_2(tmp_path, capsys):
     assert "chair.frame_inertai is not a parameter; known here:" in capsys.readouterr().err
 
 
+def _subset_outcome(log, params, capsys, *extra) -> str:
+    """`identify` of the first two NAMES from ``log`` started at ``params``: "refused" (exit 2, one
+    line), "covered" (both intervals hold the truth) or "missed"; never a traceback."""
+    from wheeliekit.cli import main
+
+    code = main(["identify", "--log", str(log), "--estimate", ",".join(NAMES[:2]), "--params", str(params),
+                 *extra, "--json"])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and code in (0, 2), (log.name, err[-300:])
+    if code == 2:
+        assert err.strip().count("\n") == 0, (log.name, err)
+        return "refused"
+    estimates = json.loads(out)["estimates"]
+    return "covered" if all(e["ci95"][0] <= TRUTH[n] <= e["ci95"][1] for n, e in estimates.items()) else "missed"
+
+
 def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nominal, tmp_path, capsys):
     """The how-to allows any subset of the wheelie's channels (with the torque): each one either gives
     estimates whose 95 % intervals hold the truth, or exits 2 with one line — never a traceback (a log
     with dtheta and no theta, whose wheel angle no channel fixes, included)."""
     import itertools
-
-    from wheeliekit.cli import main
 
     trial = wheelie_trial(truth, duration=4.0, seed=5)
     trial["dtheta"] = trial["theta"].diff().fillna(0.0) / trial["t"].diff().fillna(1.0)
@@ -188,17 +202,7 @@ def test_every_channel_subset_identifies_or_is_refused_in_one_line(truth, nomina
         for subset in itertools.combinations(("phi", "dphi", "theta", "dtheta"), k):
             log = tmp_path / f"{'_'.join(subset)}.csv"
             trial[["t", *subset, "tau"]].to_csv(log, index=False)
-            code = main(["identify", "--log", str(log), "--estimate", ",".join(NAMES[:2]), "--params", str(params),
-                         "--json"])
-            out, err = capsys.readouterr()
-            assert "Traceback" not in err and code in (0, 2), (subset, err[-300:])
-            if code == 2:
-                assert err.strip().count("\n") == 0, (subset, err)
-                outcomes[subset] = "refused"
-                continue
-            estimates = json.loads(out)["estimates"]
-            held = all(e["ci95"][0] <= TRUTH[n] <= e["ci95"][1] for n, e in estimates.items())
-            outcomes[subset] = "covered" if held else "missed"
+            outcomes[subset] = _subset_outcome(log, params, capsys)
     print(outcomes)
     assert list(outcomes.values()).count("missed") <= 1, outcomes  # 15 subsets × 2 intervals at 95 %
 
@@ -208,10 +212,8 @@ def test_every_subset_with_the_imu_pitch_or_the_encoder_counts(truth, nominal, t
     12 subsets with either, each identified within its intervals or refused in one line. The pitch
     without a wheel channel is refused: with the wheel's motion unseen, the rolling resistance holds
     the frame at a rest angle the offset then follows (it came out 0.0077 ± 0.00015 m, truth 0)."""
-    import itertools
     import math
 
-    from wheeliekit.cli import main
     from wheeliekit.models import compose
 
     trial = wheelie_trial(truth, duration=4.0, seed=5)
@@ -227,17 +229,7 @@ def test_every_subset_with_the_imu_pitch_or_the_encoder_counts(truth, nominal, t
             subset = (*angle, *rates, *wheel)
             log = tmp_path / f"{'_'.join(subset)}.csv"
             trial[["t", *subset, "tau"]].to_csv(log, index=False)
-            code = main(["identify", "--log", str(log), "--estimate", ",".join(NAMES[:2]), "--params", str(params),
-                         "--counts-per-rev", "400", "--json"])
-            out, err = capsys.readouterr()
-            assert "Traceback" not in err and code in (0, 2), (subset, err[-300:])
-            if code == 2:
-                assert err.strip().count("\n") == 0, (subset, err)
-                outcomes[subset] = "refused"
-                continue
-            estimates = json.loads(out)["estimates"]
-            held = all(e["ci95"][0] <= TRUTH[n] <= e["ci95"][1] for n, e in estimates.items())
-            outcomes[subset] = "covered" if held else "missed"
+            outcomes[subset] = _subset_outcome(log, params, capsys, "--counts-per-rev", "400")
     print(outcomes)
     assert len(outcomes) == 12 and list(outcomes.values()).count("missed") <= 1, outcomes
     assert outcomes[("pitch",)] == outcomes[("pitch", "dphi")] == "refused"

@@ -15,21 +15,28 @@ from independent_sim import continuous_trial, liftoff_trial  # the test's own si
 TRUE_JC_SCALE = 1.5
 
 
+NO_LOSSES = {"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0}
+
+
+def _written(frame, folder, name):
+    """``frame`` written as the trial CSV ``name`` in ``folder`` and read back: (model, log)."""
+    path = folder / name
+    frame.to_csv(path, index=False)
+    model = wheelie_model()
+    return model, read_log(path, model.channels, model.inputs, model.alternatives)
+
+
 @pytest.fixture(scope="module")
 def trial(nominal, tmp_path_factory):
-    truth = nominal.replace(**{"reading.jc_scale": TRUE_JC_SCALE, "chair.rolling_resistance": 0.0,
-                               "chair.frontal_area": 0.0})
-    path = tmp_path_factory.mktemp("trial") / "continuous.csv"
-    continuous_trial(truth).to_csv(path, index=False)
-    model = wheelie_model()
-    start = nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0})
-    return model, start, read_log(path, model.channels, model.inputs, model.alternatives)
+    truth = nominal.replace(**{"reading.jc_scale": TRUE_JC_SCALE, **NO_LOSSES})
+    model, log = _written(continuous_trial(truth), tmp_path_factory.mktemp("trial"), "continuous.csv")
+    return model, nominal.replace(**NO_LOSSES), log
 
 
 def test_the_test_simulator_is_eqs_34_38(nominal):
     """The equations written above agree with the package's phase 2 (a check of the test, not of it)."""
     from wheeliekit.models.wheelie import phase2
-    b = compose(nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0}))
+    b = compose(nominal.replace(**NO_LOSSES))
     x, tau = [0.1, -0.3, 0.5, 1.2], 20.0
     m11, m12, m22 = b.JR + (b.Mr + b.Mc) * b.R ** 2, b.Mc * b.R * b.l * np.cos(x[0]), b.Jc + b.Mc * b.l ** 2
     f = np.array([tau + b.Mc * b.R * b.l * x[1] ** 2 * np.sin(x[0]), -tau + b.Mc * b.g * b.l * np.sin(x[0])])
@@ -85,12 +92,8 @@ TRUE_OFFSET = 0.02  # m
 
 @pytest.fixture(scope="module")
 def liftoff_log(nominal, tmp_path_factory):
-    truth = nominal.replace(**{"user.offset": TRUE_OFFSET, "chair.rolling_resistance": 0.0,
-                               "chair.frontal_area": 0.0})
-    path = tmp_path_factory.mktemp("trial") / "liftoff40.csv"
-    liftoff_trial(truth).to_csv(path, index=False)
-    model = wheelie_model()
-    return model, read_log(path, model.channels, model.inputs, model.alternatives)
+    truth = nominal.replace(**{"user.offset": TRUE_OFFSET, **NO_LOSSES})
+    return _written(liftoff_trial(truth), tmp_path_factory.mktemp("trial"), "liftoff40.csv")
 
 
 def test_a_liftoff_logged_at_40_hz(nominal, liftoff_log):
@@ -98,7 +101,7 @@ def test_a_liftoff_logged_at_40_hz(nominal, liftoff_log):
     0.02 m): foh 0.0202 ± 0.0023 m, its residuals white; zoh 0.098 ± 0.0089 m, 9 standard errors off,
     and every channel's residuals coloured (p < 1e-12) — the warning that says so."""
     model, log = liftoff_log
-    start = nominal.replace(**{"chair.rolling_resistance": 0.0, "chair.frontal_area": 0.0})
+    start = nominal.replace(**NO_LOSSES)
     foh = identify(model, start, log, ["user.offset"], IdentifyOptions(input_hold="foh"))
     zoh = identify(model, start, log, ["user.offset"], IdentifyOptions(input_hold="zoh"))
     for name, r in (("foh", foh), ("zoh", zoh)):

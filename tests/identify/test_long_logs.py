@@ -25,6 +25,7 @@ def test_blocks_of_samples_between_nodes_change_nothing(nominal, fast_log, monke
     """2,001 samples: 201 nodes (one per 10 ms) against 2,001 give the same estimates and standard
     errors to 1e-6 (relative), and the fitted states at every sample."""
     model, log = fast_log
+    monkeypatch.setattr(shooting, "_PROBLEMS", {})  # only this test's problems in the cache
     blocked = identify(model, nominal, log, NAMES, IdentifyOptions(input_hold="foh"))
     problem = next(iter(shooting._PROBLEMS.values()))
     assert problem.nodes.size == 201
