@@ -49,6 +49,7 @@ name = "l4"
 values = [0.3, 0.4]
 """
 BALANCE_POINTS = 2 * 6 * 2
+LONG_M4_POINTS = 30  # the interrupted run's m4 grid
 
 TORQUE_STUDY = """
 [study]
@@ -271,7 +272,9 @@ def test_an_interrupted_run_keeps_its_points_says_so_in_one_line_and_its_command
                                                                                        to_group):
     """Ctrl-C reaches the whole process group, the workers too; SIGTERM here the coordinator alone."""
     psutil = pytest.importorskip("psutil")
-    spec_file = write(tmp_path, BALANCE_STUDY)
+    # 120 points, not the 24 of the other tests: on a quiet machine 24 finished (10 pt/s) between the
+    # third committed point and the signal
+    spec_file = write(tmp_path, BALANCE_STUDY.replace("num = 6", f"num = {LONG_M4_POINTS}"))
     out = tmp_path / "study out"  # a space: the printed command quotes it
     proc = subprocess.Popen(CLI + [str(spec_file), "--out", str(out), "--workers", "2"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -288,15 +291,16 @@ def test_an_interrupted_run_keeps_its_points_says_so_in_one_line_and_its_command
     assert len(lines) == 1, err
     match = INTERRUPTED.match(lines[0])
     assert match, lines[0]
-    assert (match[1], int(match[2]), int(match[3]), match[4]) == (signum.name, kept, BALANCE_POINTS, str(out))
-    assert 3 <= kept < BALANCE_POINTS  # stopped mid-run, every finished point still in the store
+    total = BALANCE_POINTS // 6 * LONG_M4_POINTS
+    assert (match[1], int(match[2]), int(match[3]), match[4]) == (signum.name, kept, total, str(out))
+    assert 3 <= kept < total  # stopped mid-run, every finished point still in the store
     assert psutil.wait_procs(workers, timeout=30)[1] == []  # the coordinator took its workers with it
     command = shlex.split(match[5])
     assert command == ["wheeliekit", "sweep", "run", str(spec_file), "--out", str(out), "--workers", "2", "--resume"]
     resumed = subprocess.run([sys.executable, "-m", *command], capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     status = study_status(out)
-    assert status["done"] + status["failed"] == status["total"] == BALANCE_POINTS and status["running"] is None
+    assert status["done"] + status["failed"] == status["total"] == total and status["running"] is None
     assert (out / "results.html").exists()
 
 
