@@ -238,5 +238,7 @@ def test_reproduce_prints_one_line_per_stage_when_stderr_is_not_a_terminal(tmp_p
     monkeypatch.setattr(reproduce, "reproduce", stages)
     code, _, err = run(capsys, "reproduce", "--out", tmp_path / "r")
     assert code == 0
-    assert err.splitlines() == ["wheeliekit: reproducing: seed 000: minimum-effort lift-off",
-                                "wheeliekit: reproducing: seed 001: Table 6.1 (sweep)"]
+    lines = err.splitlines()
+    assert len(lines) == 2, err
+    assert lines[0].startswith("wheeliekit: reproducing: seed 000: minimum-effort lift-off (")
+    assert lines[1].startswith("wheeliekit: reproducing: seed 001: Table 6.1 (sweep) (")

@@ -1241,43 +1241,73 @@ def _resumable(command):
     return run
 
 
-PROGRESS_LINE_S = 2.0  # off a terminal: a progress line at most this often within a stage
-PROGRESS_QUIET_S = 3.0  # … and none in a run's first seconds (a short run prints nothing)
-
-
 @contextlib.contextmanager
 def _stage_progress(command: str):
     """A ``progress(stage, done, total)`` for a long computation: on a terminal a spinner showing the
-    stage (and done/total when counted); off one (a pipe, a log), after PROGRESS_QUIET_S seconds, a
-    line on stderr when a stage starts and at most every PROGRESS_LINE_S seconds within it, so a log
-    shows that a long run is alive."""
-    import time as _time
-
+    stage (and done/total when counted); off one (a pipe, a log) progress_lines.LineProgress's lines."""
     if err_console.is_terminal:
         with err_console.status(command, spinner="dots") as status:
             yield lambda stage, done, total: status.update(f"{command}: {stage}" + (f" {done}/{total}" if total else ""))
         return
-    started = _time.monotonic()
-    last = {"stage": None, "at": 0.0}
+    from wheeliekit.progress_lines import LineProgress
 
-    def line(stage, done, total):
-        now = _time.monotonic()
-        if now - started < PROGRESS_QUIET_S:
+    with LineProgress(command) as lines:
+        yield lines
+
+
+class _Bar:
+    """A rich progress bar's task, or, off a terminal, LineProgress lines of the same counts: ``update``
+    takes the bar's ``completed`` and its text fields."""
+
+    def __init__(self, bar, task, lines, description: str, total: int):
+        self.bar, self.task, self.lines, self.description, self.total, self.done = bar, task, lines, description, total, 0
+        self.fields = {}
+
+    def update(self, completed: int | None = None, **fields) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, **({"completed": completed} if completed is not None else {}), **fields)
             return
-        if stage != last["stage"] or now - last["at"] >= PROGRESS_LINE_S:
-            counted = f" {done}/{total}" if total else ""
-            print(f"wheeliekit: {command}: {stage}{counted}", file=sys.stderr, flush=True)
-            last.update(stage=stage, at=now)
+        self.done = self.done if completed is None else completed
+        self.fields.update(fields)
+        note = " ".join(str(v) for v in self.fields.values())
+        self.lines.update(f"{self.description}{', ' + note if note else ''}", self.done, self.total)
 
-    yield line
+
+@contextlib.contextmanager
+def _counted_progress(command: str, description: str, total: int, *columns, **fields):
+    """A progress bar of ``total`` steps (rich, ``columns`` after its defaults, ``fields`` its text)
+    on a terminal; off one, LineProgress lines ("COMMAND: DESCRIPTION, FIELDS DONE/TOTAL"). Yields a
+    _Bar."""
+    if err_console.is_terminal:
+        from rich.progress import Progress
+
+        with Progress(*Progress.get_default_columns(), *columns, console=err_console, transient=True) as bar:
+            yield _Bar(bar, bar.add_task(description, total=total, **fields), None, description, total)
+        return
+    from wheeliekit.progress_lines import LineProgress
+
+    with LineProgress(command) as lines:
+        handle = _Bar(None, None, lines, description, total)
+        handle.fields.update(fields)
+        yield handle
 
 
 @contextlib.contextmanager
 def _sweep_bar(*columns):
-    """A progress bar on stderr that an interrupt removes: the interrupt's one line replaces it."""
+    """A progress bar on stderr that an interrupt removes: the interrupt's one line replaces it; off a
+    terminal, where a bar shows nothing, its ``lines`` (progress_lines.LineProgress) are the progress
+    (``lines`` is None on a terminal)."""
     from rich.progress import Progress
 
+    if not err_console.is_terminal:
+        from wheeliekit.progress_lines import LineProgress
+
+        with Progress(*columns, console=err_console, disable=True) as bar, LineProgress("sweep run") as lines:
+            bar.lines = lines
+            yield bar
+        return
     with Progress(*columns, console=err_console) as bar:
+        bar.lines = None
         try:
             yield bar
         except KeyboardInterrupt:
@@ -1329,7 +1359,10 @@ def sweep_run(
             started.setdefault("t", (now, done + failed))
             t0, n0 = started["t"]
             rate = (done + failed - n0) / (now - t0) if now > t0 else 0.0
-            bar.update(task, completed=done + failed, total=total, failed=failed, rate=rate)
+            if bar.lines is not None:
+                bar.lines.update(f"points (failed {failed}, {rate:.1f} pt/s)", done + failed, total or 0)
+            else:
+                bar.update(task, completed=done + failed, total=total, failed=failed, rate=rate)
 
         summary = run_study(spec, out, workers, scheduler, resume, progress, spec_file=spec_file)
     files = export_study(out)
@@ -1503,7 +1536,7 @@ def fitting(
     """Design table: the shoulder–axle offsets that keep an assisted wheelie within the motor, what ends
     each side of the range and a recommended offset; --users a clinic's own list of users; --trunk adds the
     motor size with and without the user's trunk motion."""
-    from rich.progress import Progress, TextColumn
+    from rich.progress import TextColumn
 
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.reports.fitting_pages import write_fitting
@@ -1566,12 +1599,11 @@ def fitting(
             raise ConfigError(f"--users {users_file}: {name[0] + ': ' if name and name[0] else ''}{exc}") from None
     unc = _uncertainty(uncertainty, params_file, base)
     out = _out_dir(out)
-    with Progress(*Progress.get_default_columns(), TextColumn("{task.fields[users]}"), console=err_console,
-                  transient=True) as bar:
-        task = bar.add_task("fitting", total=len(users) * len(grid), users=f"user 0/{len(users)}")
+    with _counted_progress("fitting", "fitting", len(users) * len(grid), TextColumn("{task.fields[users]}"),
+                           users=f"user 0/{len(users)}") as bar:
         table = fitting_table(base, users, torque_max, margin, grid,
-                              progress=lambda i, n: bar.update(task, users=f"user {i}/{n}"),
-                              offset_progress=lambda k, n: bar.update(task, completed=k),
+                              progress=lambda i, n: bar.update(users=f"user {i}/{n}"),
+                              offset_progress=lambda k, n: bar.update(completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance, push_torque=push_torque,
                               tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin)
@@ -1584,11 +1616,10 @@ def fitting(
     files = write_fitting(table, out)
     design = None
     if trunk:
-        with Progress(console=err_console, transient=True) as bar:
-            task = bar.add_task("with and without the trunk", total=len(users) * len(grid))
+        with _counted_progress("fitting", "with and without the trunk", len(users) * len(grid)) as bar:
             design = trunk_design_table(base, [(h, m) for h, m, *_ in users], hips, grid, objective, torque_max, limits,
                                         {"nodes": 50, "nodes_phase1": 20},
-                                        progress=lambda i, n: bar.update(task, completed=i),
+                                        progress=lambda i, n: bar.update(completed=i),
                                         workers=workers or min(4, os.cpu_count() or 1))
         files.update(write_trunk_fitting(design, out))
     if as_json:
@@ -1612,9 +1643,11 @@ def reproduce(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers = {workers} is not allowed; expected an integer ≥ 1")
     out = _out_dir(out)
-    if not err_console.is_terminal:  # a pipe or a log, where a spinner shows nothing: one line per stage
-        files = run(out, progress=lambda step: print(f"wheeliekit: reproducing: {step}", file=sys.stderr, flush=True),
-                    workers=workers)
+    if not err_console.is_terminal:  # a pipe or a log, where a spinner shows nothing: one line per stage,
+        from wheeliekit.progress_lines import LineProgress  # and a heartbeat within a long one
+
+        with LineProgress("reproducing", quiet_s=0.0) as lines:
+            files = run(out, progress=lambda step: lines.update(step), workers=workers)
     else:
         with err_console.status("reproducing", spinner="dots") as status:
             files = run(out, progress=lambda step: status.update(f"reproducing: {step}"), workers=workers)

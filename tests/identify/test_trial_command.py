@@ -60,9 +60,11 @@ def test_progress_off_a_terminal_and_on_one(tmp_path, capsys, monkeypatch):
     args = ["identify", "--log", str(log), "--estimate", "reading.jc_scale", "--coverage", "3", "--json"]
     assert main(args) == 0
     assert "wheeliekit: identify:" not in capsys.readouterr().err  # done within the quiet seconds
-    monkeypatch.setattr(cli, "PROGRESS_QUIET_S", 0.0)
+    from wheeliekit import progress_lines
+
+    monkeypatch.setattr(progress_lines, "QUIET_S", 0.0)
     assert main(args) == 0
-    lines = [x for x in capsys.readouterr().err.splitlines() if x.startswith("wheeliekit: identify:")]
+    lines = [x.rsplit(" (", 1)[0] for x in capsys.readouterr().err.splitlines() if x.startswith("wheeliekit: identify:")]
     assert lines[0] == "wheeliekit: identify: fitting reading.jc_scale to 201 samples (solve 1)"
     assert "wheeliekit: identify: the covariance" in lines
     assert "wheeliekit: identify: the coverage check's trials 0/3" in lines

@@ -287,7 +287,7 @@ def test_an_interrupted_run_keeps_its_points_says_so_in_one_line_and_its_command
         stop(proc)
     kept = committed(out)
     assert proc.returncode == code, err
-    lines = err.splitlines()
+    lines = [x for x in err.splitlines() if not x.startswith("wheeliekit: sweep run: ")]  # progress lines
     assert len(lines) == 1, err
     match = INTERRUPTED.match(lines[0])
     assert match, lines[0]
