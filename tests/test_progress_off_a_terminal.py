@@ -41,7 +41,7 @@ def _first_progress_line(argv, prefix, cwd):
 
 @pytest.mark.parametrize("argv, prefix", [
     (["fitting", "--population", "--ramp", "4.8", "--curb", "0.10", "--torque-max", "60", "--out", "fit"],
-     "wheeliekit: fitting: fitting"),
+     "wheeliekit: fitting: fitting "),
     (["sweep", "run", "quick", "--out", "study", "--workers", "1"], "wheeliekit: sweep run: "),
 ], ids=["fitting", "sweep-run"])
 def test_a_progress_line_within_ten_seconds(tmp_path, argv, prefix):
@@ -49,3 +49,4 @@ def test_a_progress_line_within_ten_seconds(tmp_path, argv, prefix):
     print(f"{argv[0]}: first progress line after {seconds} s: {line!r}")
     assert seconds is not None and seconds <= FIRST_LINE_S, line
     assert line.endswith(" s)") and "/" in line  # the count done/total and the elapsed time
+    assert line.split(": ", 2)[2].split(" ")[0] in ("fitting", "points")

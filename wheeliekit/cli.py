@@ -1269,8 +1269,7 @@ class _Bar:
             return
         self.done = self.done if completed is None else completed
         self.fields.update(fields)
-        note = " ".join(str(v) for v in self.fields.values())
-        self.lines.update(f"{self.description}{', ' + note if note else ''}", self.done, self.total)
+        self.lines.update(self.description, self.done, self.total, " ".join(str(v) for v in self.fields.values()))
 
 
 @contextlib.contextmanager
@@ -1360,7 +1359,7 @@ def sweep_run(
             t0, n0 = started["t"]
             rate = (done + failed - n0) / (now - t0) if now > t0 else 0.0
             if bar.lines is not None:
-                bar.lines.update(f"points (failed {failed}, {rate:.1f} pt/s)", done + failed, total or 0)
+                bar.lines.update("points", done + failed, total or 0, f"failed {failed}, {rate:.1f} pt/s")
             else:
                 bar.update(task, completed=done + failed, total=total, failed=failed, rate=rate)
 

@@ -25,7 +25,7 @@ class LineProgress:
         self.quiet_s = QUIET_S if quiet_s is None else quiet_s
         self.every_s = EVERY_S if every_s is None else every_s
         self.started = time.monotonic()
-        self.current = ("starting", 0, 0)
+        self.current = ("starting", 0, 0, "")
         self.last_stage, self.last_at = None, 0.0
         self._lock = threading.Lock()
         self._done = threading.Event()
@@ -40,24 +40,25 @@ class LineProgress:
         self._thread.join(timeout=1.0)
         return False
 
-    def __call__(self, stage: str, done: int = 0, total: int = 0) -> None:
+    def __call__(self, stage: str, done: int = 0, total: int = 0, note: str = "") -> None:
         """The same as ``update``: a progress callback."""
-        self.update(stage, done, total)
+        self.update(stage, done, total, note)
 
-    def update(self, stage: str, done: int = 0, total: int = 0) -> None:
-        """Report ``stage`` with ``done`` of ``total`` (0: not counted); a line if the stage is new or
-        MIN_GAP_S has passed since the last, once the run is past its quiet seconds."""
+    def update(self, stage: str, done: int = 0, total: int = 0, note: str = "") -> None:
+        """Report ``stage`` with ``done`` of ``total`` (0: not counted) and a ``note`` shown after them
+        (a rate, the failures; not part of the stage); a line if the stage is new or MIN_GAP_S has
+        passed since the last, once the run is past its quiet seconds."""
         with self._lock:
-            self.current = (stage, done, total)
+            self.current = (stage, done, total, note)
             now = time.monotonic()
             if now - self.started >= self.quiet_s and (stage != self.last_stage or now - self.last_at >= MIN_GAP_S):
                 self._line(now)
 
     def _line(self, now: float) -> None:
-        stage, done, total = self.current
+        stage, done, total, note = self.current
         counted = f" {done}/{total}" if total else ""
-        print(f"wheeliekit: {self.command}: {stage}{counted} ({now - self.started:.0f} s)", file=self.stream,
-              flush=True)
+        print(f"wheeliekit: {self.command}: {stage}{counted}{', ' + note if note else ''} "
+              f"({now - self.started:.0f} s)", file=self.stream, flush=True)
         self.last_stage, self.last_at = stage, now
 
     def _beat(self) -> None:

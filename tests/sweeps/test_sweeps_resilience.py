@@ -86,6 +86,12 @@ def committed(out) -> int:
         return 0
 
 
+def _default_sigint():
+    """In the child before exec: SIGINT's default disposition. An ignored SIGINT is inherited across
+    exec — a test run started in the background by a shell (`&`) ignores it, and so would the run."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def wait_for_points(out, n, proc, timeout=120):
     """Wait until ``n`` points are committed in ``out`` while ``proc`` runs."""
     deadline = time.time() + timeout
@@ -277,7 +283,7 @@ def test_an_interrupted_run_keeps_its_points_says_so_in_one_line_and_its_command
     spec_file = write(tmp_path, BALANCE_STUDY.replace("num = 6", f"num = {LONG_M4_POINTS}"))
     out = tmp_path / "study out"  # a space: the printed command quotes it
     proc = subprocess.Popen(CLI + [str(spec_file), "--out", str(out), "--workers", "2"], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
     try:
         assert wait_for_points(out, 3, proc)
         workers = psutil.Process(proc.pid).children()
