@@ -70,13 +70,45 @@ def plain_script_s(repeat: int = 5) -> dict:
         return _timed([sys.executable, str(script)], repeat)
 
 
+def start_up_breakdown(args: list[str], top: int = 12) -> dict:
+    """Where a command's process spends its start: ``python -X importtime`` of ``args`` (the total
+    import time and the ``top`` packages by their own cumulative import time [s], what they import
+    included, so a package inside another counts in both) and a cProfile of
+    the whole run (the ``top`` functions by cumulative time [s])."""
+    import pstats
+
+    with tempfile.TemporaryDirectory() as tmp:
+        done = subprocess.run([sys.executable, "-X", "importtime", "-m", "wheeliekit", *args], cwd=tmp,
+                              capture_output=True, text=True, env=ENV)
+        packages, total = {}, 0.0
+        for line in done.stderr.splitlines():
+            if not line.startswith("import time:") or "cumulative" in line:
+                continue
+            _, cumulative, name = line.removeprefix("import time:").split("|")
+            if not name[1:].startswith(" "):  # a top-level import: no indent after "| "
+                total += int(cumulative) / 1e6
+            if "." not in name.strip():  # a package's own import, with everything it imports
+                packages[name.strip()] = int(cumulative) / 1e6
+        profile = Path(tmp) / "run.prof"
+        subprocess.run([sys.executable, "-m", "cProfile", "-o", str(profile), "-m", "wheeliekit", *args], cwd=tmp,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+        stats = pstats.Stats(str(profile))
+        rows = sorted(stats.stats.items(), key=lambda kv: kv[1][3], reverse=True)[:top]
+        functions = {f"{Path(f).name}:{line}({fn})": round(v[3], 4) for (f, line, fn), v in rows}
+    ranked = dict(sorted(packages.items(), key=lambda kv: kv[1], reverse=True)[:top])
+    return {"import_s": total, "package_imports_s": {k: round(v, 4) for k, v in ranked.items()},
+            "profile_cumulative_s": functions}
+
+
 def cli_liftoff_process(repeat: int = 5) -> dict:
-    """`wheeliekit liftoff --json` as a process against P, the plain Opti script (goal ≤ P/3)."""
+    """`wheeliekit liftoff --json` as a process against P, the plain Opti script (goal ≤ P/3), with
+    its start-up breakdown (start_up_breakdown)."""
     plain = plain_script_s(repeat)
     ours = _timed([*_program(), "liftoff", "--json"], repeat)
     return {"value": ours["median_s"], "unit": "s", "plain_script_s": plain["median_s"],
             "ratio_plain_over_ours": plain["median_s"] / ours["median_s"], "goal_ratio": 3.0,
-            "exit_code": ours["exit_code"], "repeat": repeat, "load_average": os.getloadavg()[0]}
+            "exit_code": ours["exit_code"], "repeat": repeat, "load_average": os.getloadavg()[0],
+            "start_up": start_up_breakdown(["liftoff", "--json"])}
 
 
 def cli_commands(repeat: int = 5) -> dict:
