@@ -31,6 +31,14 @@ def quantum(values: np.ndarray) -> float:
     return float(steps[steps > 0].min()) if np.any(steps > 0) else 0.0
 
 
+def second_difference_scatter(x: np.ndarray) -> float:
+    """A signal's noise σ [its unit]: the robust scatter (1.4826 × median absolute deviation) of its
+    second differences, whose variance is 6σ² for white noise on a signal smooth at the sampling rate
+    (0 for fewer than three samples)."""
+    d2 = np.diff(x, 2)
+    return 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0) if d2.size else 0.0
+
+
 def autocorrelation_time(r: np.ndarray, lags: int = 50) -> float:
     """1 + 2·Σρ_k over the lags whose autocorrelation ρ_k is positive (stopping at the first that is
     not) [samples]: how many samples of a channel's residuals carry one sample's worth of information.

@@ -9,23 +9,15 @@ sample is the first of the run of samples, ending there, that lie more than two 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from wheeliekit.errors import ConfigError
-from wheeliekit.identify.diagnostics import quantum
+from wheeliekit.identify.diagnostics import quantum, second_difference_scatter
 from wheeliekit.identify.log import TrialLog
 
 LIFTOFF_DROP = 5.0  # noise σ below the rest level that says the frame has tipped back
 MIN_DROP = 0.002  # rad: the smallest such drop (a quiet IMU)
 ANGLES = ("phi", "pitch")  # the channels that show the frame's attitude
-
-
-def _noise(a: np.ndarray) -> float:
-    """The angle's noise σ [rad]: the robust scatter of its second differences (variance 6σ²)."""
-    d2 = np.diff(a, 2)
-    return 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0) if d2.size else 0.0
 
 
 def liftoff(log: TrialLog) -> tuple[int, float]:
@@ -37,7 +29,7 @@ def liftoff(log: TrialLog) -> tuple[int, float]:
         raise ConfigError(f"{log.source}: finding the lift-off needs the frame's angle: log phi or pitch")
     rows = np.flatnonzero(np.isfinite(log.columns[column]))
     a = log.columns[column][rows]
-    sigma = _noise(a)
+    sigma = second_difference_scatter(a)
     drop = max(LIFTOFF_DROP * sigma, MIN_DROP, 2.0 * quantum(a))
     rest = float(np.median(a[:min(10, a.size)]))
     for _ in range(2):  # the rest level from the samples before the first drop, then the drop again

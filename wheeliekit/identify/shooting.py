@@ -30,7 +30,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from wheeliekit.errors import ConfigError
-from wheeliekit.identify.diagnostics import autocorrelation_time, quantum, whiteness, whiteness_warnings
+from wheeliekit.identify.diagnostics import (autocorrelation_time, quantum, second_difference_scatter, whiteness,
+                                             whiteness_warnings)
 from wheeliekit.identify.log import TrialLog
 from wheeliekit.identify.models import TrialModel
 from wheeliekit.params.dotted import allowed_range
@@ -279,8 +280,7 @@ def _scatter_noise(values: np.ndarray) -> float:
     x = values[np.isfinite(values)]
     if x.size < 4:
         return 1.0
-    d2 = np.diff(x, 2)
-    scatter = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    scatter = second_difference_scatter(x)
     q = quantum(x)
     floor = max(q / math.sqrt(12.0), 1e-9 * max(1.0, float(np.ptp(x))))
     return max(scatter, floor)
