@@ -1523,8 +1523,9 @@ def fitting(
     fitting_hip_rate_max: Optional[float] = typer.Option(
         None, "--hip-rate-max", help="bound on the hip torque's rate [N·m/s] for --trunk (assumed 250)"),
     fitting_free_hip_rate: bool = typer.Option(False, "--free-hip-rate", help="no hip-rate bound for --trunk"),
-    workers: Optional[int] = typer.Option(None, "--workers", help="processes for --trunk's offsets "
-                                          "(default: the machine's cores, at most 4)"),
+    workers: Optional[int] = typer.Option(None, "--workers", help="processes for --trunk's offsets, "
+                                          "and for the users' curb searches (default: the machine's cores, at "
+                                          "most 4; without curbs one)"),
     uncertainty: Optional[Path] = typer.Option(
         None, "--uncertainty", help="TOML file with [uncertainty] \"name\" = sigma: each verdict also as a "
         "probability (p_torque_ok, p_margin_ok, p_stability_ok; first order); a --params file's own "
@@ -1605,7 +1606,8 @@ def fitting(
                               offset_progress=lambda k, n: bar.update(completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance, push_torque=push_torque,
-                              tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin)
+                              tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin,
+                              workers=workers or (min(4, os.cpu_count() or 1) if curbs else 1))
     if unc is not None:
         from dataclasses import replace
 

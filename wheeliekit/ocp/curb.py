@@ -26,7 +26,11 @@ ground: with L > R + r_c they are still short of the face when the manoeuvre end
 (``rear_wheel_gap``).
 
 Objective 'effort': ∫τ² over the three phases; 'peak': s² + w·∫τ² with |τ| ≤ s everywhere (an
-epigraph variable, w = ``peak_effort_weight``). Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
+epigraph variable, w = ``peak_effort_weight``); 'height': the highest curb the ascent can clear, h a
+decision variable in [0, ``curb_height``] maximised under the same constraints
+(−h/HEIGHT_UNIT + EFFORT_TIE·∫τ²: the small effort term picks one manoeuvre where several reach the
+same h). That is the frontier of feasibility in h, not yet a verdict: whether the chair is then caught
+(``curb_recovery``) and the rear wheels follow (``rear_climb_after``) is replayed after it. Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
 the rear wheels, each duration ≥ phase_min, t1 + t2a + t2b ≤ tf_max, and θ̇ ≥ 0 at every node
 and at every collocation point between them unless ``allow_reverse`` (the chair does not back up to
 make room before the curb).
@@ -83,6 +87,9 @@ BOUND_FIELDS = frozenset({"curb_height", "curb_distance", "clearance", "approach
                           "phi_dot_final_max", "phase_min", "tf_max", "allow_reverse", "phi_ddot_max",
                           "end_before_balance", "friction"})
 RECOVERY_ROLLBACK = 0.3  # m: the roll-back a recovery after the curb may take (the casters are r_c past the face)
+HEIGHT_UNIT = 0.01  # m: the 'height' objective counts h in these units (one per cm) ...
+EFFORT_TIE = 1e-5  # 1/(N²·s): ... against this weight on ∫τ² (1,000 N²·s is worth 0.1 mm of h)
+GUESS_HEIGHT = 0.03  # m: the curb the 'height' objective's default start is shaped for
 
 
 class CurbOptions(CollocationOptions):
@@ -99,7 +106,8 @@ class CurbOptions(CollocationOptions):
     clearance: float = Field(0.02, ge=0.0, le=0.3, description=(
         "least height of the casters' lowest point above the curb top over the face [m]"))
     approach_speed: float = Field(0.0, ge=0.0, le=5.0, description="speed at the start of the run-up [m/s]")
-    objective: Literal["effort", "peak"] = Field("effort", description="minimise ∫τ² or the peak |τ|")
+    objective: Literal["effort", "peak", "height"] = Field("effort", description=(
+        "minimise ∫τ² or the peak |τ|, or maximise the curb height h ≤ curb_height"))
     peak_effort_weight: float = Field(0.01, ge=0.0, le=100.0,
                                       description="weight on ∫τ² beside s² in the peak objective [1/s]")
     phi_dot_final_max: float = Field(1.0, gt=0.0, le=20.0, description=(
@@ -149,7 +157,7 @@ class CurbResult(OcpResult):
     """Rear wheels' leading point short of the face at the end [m] (> 0: they are still
     on the lower ground)."""
     curb_height: float
-    """Curb height h [m]."""
+    """Curb height h [m] (the 'height' objective: the highest it found)."""
     curb_distance: float
     """Gap d between the casters' leading point and the face at the start [m]."""
     clearance: float
@@ -232,6 +240,10 @@ class CurbProblem:
         # geometry: φ0, L, r_c, the face's x, the least caster height over it (h + clearance)
         q = ca.SX.sym("q", 5)
         phi0, L, r_c, face, lowest = q[0], q[1], q[2], q[3], q[4]
+        self._height = height = o.objective == "height"
+        hv = ca.SX.sym("h")  # the curb height, a variable with the 'height' objective (q[4] the clearance)
+        if height:
+            lowest = lowest + hv
         R = p[PARAM_NAMES.index("R")]
         zero_w = ca.DM.zeros(2)
         ph1, ph2, fn = phase1(), phase2(), front_normal_force()
@@ -255,6 +267,8 @@ class CurbProblem:
         w = [c1.variables(), ca_.variables(), cb.variables(), t1, t2a, t2b]
         if o.objective == "peak":
             w.append(s)
+        if height:
+            w.append(hv)
         w = ca.vertcat(*w)
 
         blocks = ConstraintRows()  # the order of g; bounds are filled per solve
@@ -293,14 +307,15 @@ class CurbProblem:
             return col.integral(lambda x, u: u[0] ** 2, T)
 
         effort = effort_of(c1, t1) + effort_of(ca_, t2a) + effort_of(cb, t2b)
-        J = effort if o.objective == "effort" else s ** 2 + o.peak_effort_weight * effort
-        weight = 1.0 if o.objective == "effort" else o.peak_effort_weight
+        J = {"effort": effort, "peak": s ** 2 + o.peak_effort_weight * effort,
+             "height": -hv / HEIGHT_UNIT + EFFORT_TIE * effort}[o.objective]
+        weight = {"effort": 1.0, "peak": o.peak_effort_weight, "height": EFFORT_TIE}[o.objective]
         cost = [weight * term for col, T in ((c1, t1), (ca_, t2a), (cb, t2b))
                 for term in col.integral_terms(lambda x, u: u[0] ** 2, T)]
         pq = ca.vertcat(p, q)
         staged = blocks.staged(w, pq)
-        staged.add_cost(cost if o.objective == "effort" else [s ** 2, *cost])
-        nlp, derivatives = staged.build(compile_as="curb" if native_kernels() else None)
+        staged.add_cost({"effort": cost, "peak": [s ** 2, *cost], "height": [-hv / HEIGHT_UNIT, *cost]}[o.objective])
+        nlp, derivatives = staged.build(compile_as=("curb_height" if height else "curb") if native_kernels() else None)
         self._solver = ipopt_solver("curb", nlp, ipopt_options(o.tol, o.max_iter), **derivatives)
         rows = []
         for x, u, _ in s1:
@@ -310,7 +325,8 @@ class CurbProblem:
         for x, u, _ in (*sa, *sb):
             cx, cy = caster(x)
             rows.append(ca.vertcat(x, u[0], np.nan, f2(x, u)[1], cx - face, cx + r_c - face, cy - r_c))
-        self._samples_fn = ca.Function("samples", [w, pq], [ca.horzcat(*rows), effort, J, t1, t2a, t2b])
+        self._samples_fn = ca.Function("samples", [w, pq], [ca.horzcat(*rows), effort, J, t1, t2a, t2b,
+                                                            hv if height else ca.SX(0.0)])
         self._times = tuple(np.array([t for _, _, t in smp]) for smp in (s1, sa, sb))
         self._weights = tuple(c.weights for c in self._cols)
         self._skip = tuple(len(smp) - len(c.weights) for smp, c in zip((s1, sa, sb), self._cols))
@@ -327,11 +343,22 @@ class CurbProblem:
         twin.options = options
         return twin
 
+    def height_problem(self, high: float) -> "CurbProblem":
+        """This problem with the 'height' objective, h ≤ ``high`` [m] (built once per problem and
+        shared by its variants; FRONTIER_MAX_ITER iterations)."""
+        twin = getattr(self, "_height_twin", None)
+        if twin is None:
+            twin = CurbProblem(validated(CurbOptions, {**self.options.model_dump(), "objective": "height",
+                                                       "curb_height": high, "max_iter": FRONTIER_MAX_ITER}))
+            self._height_twin = twin
+        return twin.variant(**{k: v for k, v in self.options.model_dump().items()
+                               if k in BOUND_FIELDS and k != "curb_height"}, curb_height=high)
+
     # -- geometry, bounds and guesses --------------------------------------------------------
     def _geometry(self, body: WheelieBody, caster_radius: float) -> list[float]:
         o = self.options
-        return [body.phi0, body.wheelbase, caster_radius,
-                face_position(body, caster_radius, o.curb_distance), o.curb_height + o.clearance]
+        return [body.phi0, body.wheelbase, caster_radius, face_position(body, caster_radius, o.curb_distance),
+                o.clearance + (0.0 if self._height else o.curb_height)]
 
     def _bounds(self, body: WheelieBody, torque_max: float | None):
         o, inf = self.options, np.inf
@@ -357,6 +384,8 @@ class CurbProblem:
         ubx = [ux1, uu1, uxa, uua, uxb, uub, [o.tf_max] * 3]
         if o.objective == "peak":
             lbx.append([0.0]), ubx.append([inf])
+        if self._height:
+            lbx.append([0.0]), ubx.append([o.curb_height])
         rows = {"defects": (0, 0), "liftoff_junction": (0, 0), "face_junction": (0, 0), "N_f": (0, inf),
                 "ahead": (ahead, inf),
                 "liftoff": (0, 0), "phi": (-inf, 0), "short_of_face": (-inf, 0), "at_face": (0, 0),
@@ -368,12 +397,14 @@ class CurbProblem:
 
     def _guess(self, body: WheelieBody, caster_radius: float, torque_max: float | None) -> np.ndarray:
         """A run-up of 0.3 s at the lift-off torque, the frame pitched linearly to the angle that
-        lifts the casters 3 cm above h + clearance by the face, held there over it."""
+        lifts the casters 3 cm above h + clearance by the face, held there over it (the 'height'
+        objective: shaped for h = GUESS_HEIGHT)."""
         o = self.options
         c1, ca_, cb = self._cols
         R, L, r_c = body.R, body.wheelbase, caster_radius
         face = face_position(body, r_c, o.curb_distance)
-        phi_up = max(lift_angle(body, r_c, o.curb_height + o.clearance + 0.03), body.phi0 - 1.2)
+        h = min(GUESS_HEIGHT, o.curb_height) if self._height else o.curb_height
+        phi_up = max(lift_angle(body, r_c, h + o.clearance + 0.03), body.phi0 - 1.2)
         xc_up, _ = caster_position(phi_up, 0.0, body.phi0, R, L, r_c)
         theta_face = (face - r_c - xc_up) / R  # the leading point at the face with φ = φ_up
         theta_end = theta_face + 2 * r_c / R + 0.02 / R
@@ -395,6 +426,8 @@ class CurbProblem:
                  xb.ravel(), np.full(len(cb.U), 0.0), [t1, ta, tb]]
         if o.objective == "peak":
             guess.append([tau0])
+        if self._height:
+            guess.append([h])
         return np.concatenate(guess)
 
     # -- solve -----------------------------------------------------------------------------
@@ -425,8 +458,9 @@ class CurbProblem:
 
     def _result(self, body, r_c, tmax, pq, run) -> CurbResult:
         o = self.options
-        rows, effort, obj, t1, ta, tb = (np.asarray(v) for v in self._samples_fn(run.w, pq))
+        rows, effort, obj, t1, ta, tb, h = (np.asarray(v) for v in self._samples_fn(run.w, pq))
         t1, ta, tb = t1.item(), ta.item(), tb.item()
+        h = h.item() if self._height else o.curb_height
         s1, sa, sb = self._times
         t = np.concatenate([s1 * t1, t1 + sa * ta, t1 + ta + sb * tb])
         phase = np.concatenate([np.full(len(s), k) for k, s in zip(PHASES, self._times)])
@@ -444,10 +478,10 @@ class CurbProblem:
         return CurbResult(
             J=effort.item(), objective_value=obj.item(), peak_torque=float(abs(tau[k])),
             peak_torque_time=float(t[k]), t_final=t1 + ta + tb, liftoff_time=t1, time_at_face=t1 + ta,
-            clearance_min=float(over["caster_bottom"].min() - o.curb_height),
-            clearance_at_face=float(over["caster_bottom"].iloc[0] - o.curb_height),
+            clearance_min=float(over["caster_bottom"].min() - h),
+            clearance_at_face=float(over["caster_bottom"].iloc[0] - h),
             phi_dot_final=float(last["dphi"]), rear_wheel_gap=float(face - rear_front),
-            curb_height=o.curb_height, curb_distance=o.curb_distance, clearance=o.clearance,
+            curb_height=h, curb_distance=o.curb_distance, clearance=o.clearance,
             approach_speed=o.approach_speed, torque_max=tmax, face_x=float(face), phi0=body.phi0,
             caster_radius=r_c, params=body.coefficients(), energy=energy_balance(traj, body, integral),
             nodes_phase1=o.nodes_phase1, peak_traction_ratio=float(np.nanmax(np.abs(traj["traction"]))),
@@ -677,6 +711,27 @@ def solve_curb(target: WheelieParams | WheelieBody, options: CurbOptions | dict 
 
 
 GUESS_BRACKET = 0.02  # m: a guessed curb limit is first bracketed this far either side
+FRONTIER_SLACK = 0.001  # m: a curb this far above the feasibility frontier is not solved: it cannot be cleared
+FRONTIER_MAX_ITER = 500  # IPOPT iterations for the frontier (a warm start converges in tens)
+INFEASIBLE = "Infeasible_Problem_Detected"
+
+
+def feasibility_frontier(target: WheelieParams | WheelieBody, torque_max: float | None, problem: CurbProblem,
+                         high: float = 0.25, caster_radius: float | None = None,
+                         warm_start: CurbResult | None = None) -> CurbResult:
+    """The highest curb [m] in [0, ``high``] whose ascent ``problem``'s constraints allow with |τ| ≤
+    ``torque_max`` [N·m]: one solve of the problem with the 'height' objective (h a decision variable,
+    maximised), started from ``warm_start`` (a neighbouring chair's frontier solve, solved or proved
+    infeasible: its last iterate) and, when that neither converges nor proves the problem infeasible, from
+    the default guess. Above it no curb can be cleared, so a search need not solve there; below it a curb
+    may still not be mounted (the recovery and the rear wheels decide). Returns the CurbResult: solved
+    (its curb_height the frontier), status Infeasible_Problem_Detected (no ascent clears even h = 0: the
+    same certificate a bisection's solve at h = 0 gives), or another failure."""
+    frontier = problem.height_problem(high)
+    run = frontier.solve(target, caster_radius, torque_max=torque_max, warm_start=warm_start)
+    if warm_start is not None and not run.success and run.status != INFEASIBLE:
+        run = frontier.solve(target, caster_radius, torque_max=torque_max)
+    return run
 
 
 @dataclass(frozen=True)
@@ -705,7 +760,8 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
                  options: CurbOptions | dict | None = None, low: float = 0.0, high: float = 0.25,
                  tol: float = 0.005, caster_radius: float | None = None,
                  problem: CurbProblem | None = None, guess: float | None = None,
-                 recoverable: bool = True, whole_chair: bool = False, push_torque: float = 0.0) -> CurbLimit:
+                 recoverable: bool = True, whole_chair: bool = False, push_torque: float = 0.0,
+                 frontier: float | None = None, solved: dict | None = None) -> CurbLimit:
     """The highest curb in [low, high] m the casters are carried over with |τ| ≤
     ``torque_max`` [N·m], from the options' start (``curb_distance``,
     ``approach_speed``), by bisection over ``curb_height`` to ``tol`` [m]: one solve
@@ -718,25 +774,45 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
     ascent's end is recoverable too (``curb_recovery``: the paper's balancing law within the bound
     brings the chair to rest or sets its casters down on the curb, no fall, ≤ 0.3 m of roll-back).
     With ``whole_chair`` the rear wheels must climb it too (``rear_climb_after``: from the ascent's end,
-    the motors at ``torque_max`` plus ``push_torque`` [N·m] from the user's hands). Returns a CurbLimit."""
+    the motors at ``torque_max`` plus ``push_torque`` [N·m] from the user's hands). With ``frontier``
+    [m] (``feasibility_frontier``) a curb more than FRONTIER_SLACK above it counts as too high without a
+    solve. ``solved``: a dict shared by searches of the same chair, bound and options, that keeps each
+    height's run and verdicts so that no height is solved or replayed twice. Returns a CurbLimit."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)
     solves = 0
+    solved = {} if solved is None else solved
 
     def attempt(h, warm=None):
         nonlocal solves
+        if frontier is not None and h > frontier + FRONTIER_SLACK:
+            return None
+        if float(h) in solved:
+            return solved[float(h)]["run"]
         solves += 1
         run = base.variant(curb_height=float(h)).solve(target, caster_radius, torque_max=torque_max,
                                                         warm_start=warm)
         if not run.success and warm is not None:
             solves += 1
             run = base.variant(curb_height=float(h)).solve(target, caster_radius, torque_max=torque_max)
+        solved[float(h)] = {"run": run}
         return run
 
+    def verdict(run, name, judge):
+        entry = solved.setdefault(float(run.curb_height), {"run": run})
+        if entry.get("run") is not run:  # another run of this height (a frontier's): judged on its own
+            return judge()
+        if name not in entry:
+            entry[name] = judge()
+        return entry[name]
+
     def mounted(run) -> bool:
-        return (run.success and (not recoverable or curb_recovery(run, target, torque_max).recovered)
-                and (not whole_chair or rear_climb_after(run, target, torque_max, push_torque).mounted))
+        return (run is not None and run.success
+                and (not recoverable or verdict(run, "recovered",
+                                                lambda: curb_recovery(run, target, torque_max).recovered))
+                and (not whole_chair or verdict(run, "climbed", lambda: rear_climb_after(
+                    run, target, torque_max, push_torque).mounted)))
 
     lo, hi, best = low, high, None
     if guess is not None and low < guess < high:
@@ -783,6 +859,9 @@ class CurbLimits:
     casters_over: CurbLimit
     whole_chair: CurbLimit
     climb: object = field(repr=False, default=None)
+    frontier: CurbResult | None = field(repr=False, default=None)
+    """The feasibility frontier's solve (``feasibility_frontier``, solved or not; None when not searched): a
+    warm start for a neighbouring chair's."""
 
     def to_dict(self) -> dict:
         """Both heights [m] (casters_over_m, max_curb_m), their searches and the climb's verdict."""
@@ -795,23 +874,37 @@ class CurbLimits:
 def curb_limits(target: WheelieParams | WheelieBody, torque_max: float | None,
                 options: CurbOptions | dict | None = None, high: float = 0.25, tol: float = 0.005,
                 caster_radius: float | None = None, problem: CurbProblem | None = None,
-                guess: float | None = None, push_torque: float = 0.0) -> CurbLimits:
+                guess: float | None = None, push_torque: float = 0.0, frontier: bool = True,
+                frontier_start: CurbResult | None = None) -> CurbLimits:
     """Both curb limits [m] of ``target`` with |τ| ≤ ``torque_max`` [N·m]: the casters over (up to
     ``high`` [m]), then the whole chair, searched below the casters' limit (the rear wheels cannot
     follow casters that did not get over), the user adding ``push_torque`` [N·m] on the hand rims.
     ``options``, ``tol`` [m], ``caster_radius`` [m], ``problem`` and ``guess`` [m] are
-    ``largest_curb``'s (one built ``problem`` serves both searches). Returns CurbLimits."""
+    ``largest_curb``'s (one built ``problem`` serves both searches, and no height is solved twice).
+
+    With ``frontier`` the search starts with one optimisation, ``feasibility_frontier`` (started from
+    ``frontier_start``, e.g. the neighbouring offset's CurbLimits.frontier): when it proves no ascent
+    feasible at all, both limits are 0 without a bisection; when it finds the frontier, the bisections run
+    below it and never solve a curb above it (any other failure: the bisections alone), where IPOPT would spend a hundred or more iterations proving each infeasible. The
+    verdicts are unchanged: a height counts as mounted by its minimum-effort ascent, as without
+    ``frontier`` (the frontier's own ascent is not a witness; see the how-to on curbs). Returns
+    CurbLimits."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)
-    common = {"tol": tol, "caster_radius": caster_radius, "problem": base}
+    edge = feasibility_frontier(target, torque_max, base, high, caster_radius, frontier_start) if frontier else None
+    if edge is not None and edge.status == INFEASIBLE:
+        none = CurbLimit(0.0, torque_max, 0.0, high, False, 1, None)
+        return CurbLimits(none, none, None, edge)
+    common = {"tol": tol, "caster_radius": caster_radius, "problem": base, "solved": {},
+              "frontier": edge.curb_height if edge is not None and edge.success else None}
     casters = largest_curb(target, torque_max, high=high, guess=guess, **common)
     if casters.height <= 0.0:
-        return CurbLimits(casters, casters, None)
+        return CurbLimits(casters, casters, None, edge)
     whole = largest_curb(target, torque_max, high=casters.height, whole_chair=True, push_torque=push_torque,
                          **common)
     whole = CurbLimit(whole.height, torque_max, 0.0, high, casters.censored and whole.height >= casters.height,
                       whole.solves, whole.result)
     climb = (rear_climb_after(whole.result, target, torque_max, push_torque)
              if whole.result is not None and whole.height > 0 else None)
-    return CurbLimits(casters, whole, climb)
+    return CurbLimits(casters, whole, climb, edge)

@@ -156,7 +156,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   min_rear_stability: float | None = None, min_ramp: float | None = None,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3, offset_progress=None,
-                  tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0) -> FittingTable:
+                  tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0,
+                  workers: int = 1) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
@@ -167,66 +168,40 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     (or a ``min_curb``) each offset also gets the highest curb whose casters are carried over from
     ``approach_distance`` [m] (casters_over_m) and the highest the whole chair mounts, the rear wheels
     climbing it after them with the user adding ``push_torque`` [N·m] on the hand rims (max_curb_m;
-    ``ocp.curb.curb_limits``: two bisections of curb OCPs, about 4 s an offset, started from the
-    neighbouring offset's limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is called after each user, and
-    ``offset_progress(k, total)`` after each offset (k of total = users × offsets).
+    ``ocp.curb.curb_limits``: the feasibility frontier, one OCP with the height a variable warm-started
+    from the neighbouring offset's, then bisections of curb OCPs below it started from that offset's limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is called after each user, and
+    ``offset_progress(k, total)`` after each offset (k of total = users × offsets). With ``workers`` > 1
+    the users are shared among that many processes (each builds its problems once; progress then comes
+    a user at a time); the rows are the same.
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
     torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
     problem at or past the edge of feasibility; ocp_feasible is then empty (not asked), J NaN.
     Returns a FittingTable."""
-    from wheeliekit.ocp.curb import CurbOptions, CurbProblem, curb_limits
-    from wheeliekit.control.state_feedback import StateFeedback
-    from wheeliekit.control.wheelie import PAPER_K
-    from wheeliekit.robustness.ramps import largest_ramps
-    ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=torque_max, name="paper")
     if min_curb is not None:
         curbs = True
-    curb_problem = CurbProblem(CurbOptions(curb_distance=approach_distance)) if curbs else None
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
-    problem = LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500))
+    job = _UserRows(base, tuple(offsets), torque_max, margin, ramp_speed, curbs, approach_distance, push_torque)
+    total = len(users) * len(offsets)
     rows = []
-    for i, user in enumerate(users):
-        stature, mass, name = (*user, None)[:3]
-        warm, bodies, curb_guess = None, [], None
-        for j, d in enumerate(offsets):
-            params = base.replace(**{"user.stature": float(stature), "user.mass": mass,
-                                     "user.offset": float(d)})
-            body = compose(params)
-            bodies.append(body)
-            tau = liftoff_torque_of(body).tau_liftoff
-            result = None
-            if tau <= torque_max:
-                result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
-                warm = result
-            m = params.user.body_mass
-            stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
-            casters, curb = np.nan, np.nan
-            if curb_problem is not None:
-                limits = curb_limits(params, torque_max, problem=curb_problem, tol=0.01, guess=curb_guess,
-                                     push_torque=push_torque)
-                casters, curb = limits.casters_over.height, limits.whole_chair.height
-                curb_guess = casters if casters > 0 else None
-            rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
-                         "bmi": m / stature ** 2, "offset": float(d),
-                         "tau_liftoff": tau, "torque_ok": tau <= torque_max,
-                         "J": result.J if result is not None and result.success else np.nan,
-                         "ocp_feasible": pd.NA if result is None else result.success,
-                         "margin": body.dx_cg, "margin_ok": body.dx_cg >= margin,
-                         "rear_stability_deg": stability.rear_tip_deg,
-                         "forward_stability_deg": stability.forward_tip_deg, "casters_over_m": casters,
-                         "max_curb_m": curb})
-            if offset_progress:
-                offset_progress(i * len(offsets) + j + 1, len(users) * len(offsets))
-        mine = rows[-len(bodies):]
-        tips = [np.radians(row["rear_stability_deg"]) for row in mine]
-        for row, ramp in zip(mine, largest_ramps(bodies, ramp_law, ramp_speed, rear_tips=tips)):
-            up, down = np.degrees(ramp.up), np.degrees(ramp.down)
-            row.update(max_ramp_up_deg=float(up), ramp_up_by=_ended(ramp.up_reason, ramp.up_bound),
-                       max_ramp_down_deg=float(down), ramp_down_by=_ended(ramp.down_reason, ramp.down_bound),
-                       max_ramp_deg=float(min(up, down)))
-        if progress:
-            progress(i + 1, len(users))
+    if workers > 1 and len(users) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(min(workers, len(users)), mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(job, user) for user in users]
+            for i, future in enumerate(futures):
+                rows += future.result()
+                if offset_progress:
+                    offset_progress((i + 1) * len(offsets), total)
+                if progress:
+                    progress(i + 1, len(users))
+    else:
+        for i, user in enumerate(users):
+            done = i * len(offsets)
+            rows += job(user, (lambda j: offset_progress(done + j, total)) if offset_progress else None)
+            if progress:
+                progress(i + 1, len(users))
     frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean"})
     frame["ok"] = (frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]).astype(bool)  # NA: torque fails
     if min_rear_stability is None:
@@ -247,6 +222,86 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     ranges = [offset_range(user, g, offsets) for user, g in frame.groupby("user", sort=False)]
     return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, float(min_rear_stability), min_ramp,
                         min_curb, approach_distance, basis)
+
+
+@dataclass(frozen=True)
+class _UserRows:
+    """One user's rows of the fitting table (picklable, for a worker process): every offset's lift-off
+    torque and OCP, margin, tipping angles and, with ``curbs``, curb limits; then the ramps of all the
+    user's offsets in one batch call. The problems are built on first use in each process."""
+
+    base: WheelieParams
+    offsets: tuple
+    torque_max: float
+    margin: float
+    ramp_speed: float
+    curbs: bool
+    approach_distance: float
+    push_torque: float
+
+    def __call__(self, user: tuple, offset_done=None) -> list[dict]:
+        """The rows of ``user`` = (stature m, mass kg or None[, name]); ``offset_done(j)`` after the j-th
+        offset."""
+        from wheeliekit.control.state_feedback import StateFeedback
+        from wheeliekit.control.wheelie import PAPER_K
+        from wheeliekit.ocp.curb import curb_limits
+        from wheeliekit.robustness.ramps import largest_ramps
+
+        problem, curb_problem = _problems(self.torque_max, self.approach_distance if self.curbs else None)
+        stature, mass, name = (*user, None)[:3]
+        rows, warm, bodies, curb_guess, frontier = [], None, [], None, None
+        for j, d in enumerate(self.offsets):
+            params = self.base.replace(**{"user.stature": float(stature), "user.mass": mass,
+                                          "user.offset": float(d)})
+            body = compose(params)
+            bodies.append(body)
+            tau = liftoff_torque_of(body).tau_liftoff
+            result = None
+            if tau <= self.torque_max:
+                result = problem.solve(body, warm_start=warm if warm is not None and warm.success else None)
+                warm = result
+            m = params.user.body_mass
+            stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
+            casters, curb = np.nan, np.nan
+            if curb_problem is not None:
+                limits = curb_limits(params, self.torque_max, problem=curb_problem, tol=0.01, guess=curb_guess,
+                                     push_torque=self.push_torque, frontier_start=frontier)
+                casters, curb = limits.casters_over.height, limits.whole_chair.height
+                curb_guess, frontier = (casters if casters > 0 else None), limits.frontier
+            rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
+                         "bmi": m / stature ** 2, "offset": float(d),
+                         "tau_liftoff": tau, "torque_ok": tau <= self.torque_max,
+                         "J": result.J if result is not None and result.success else np.nan,
+                         "ocp_feasible": pd.NA if result is None else result.success,
+                         "margin": body.dx_cg, "margin_ok": body.dx_cg >= self.margin,
+                         "rear_stability_deg": stability.rear_tip_deg,
+                         "forward_stability_deg": stability.forward_tip_deg, "casters_over_m": casters,
+                         "max_curb_m": curb})
+            if offset_done:
+                offset_done(j + 1)
+        ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=self.torque_max, name="paper")
+        tips = [np.radians(row["rear_stability_deg"]) for row in rows]
+        for row, ramp in zip(rows, largest_ramps(bodies, ramp_law, self.ramp_speed, rear_tips=tips)):
+            up, down = np.degrees(ramp.up), np.degrees(ramp.down)
+            row.update(max_ramp_up_deg=float(up), ramp_up_by=_ended(ramp.up_reason, ramp.up_bound),
+                       max_ramp_down_deg=float(down), ramp_down_by=_ended(ramp.down_reason, ramp.down_bound),
+                       max_ramp_deg=float(min(up, down)))
+        return rows
+
+
+_PROBLEMS: dict = {}
+
+
+def _problems(torque_max: float, approach_distance: float | None):
+    """The lift-off problem with the bound ``torque_max`` [N·m] and, for an ``approach_distance`` [m],
+    the curb problem: built once per process and kept."""
+    from wheeliekit.ocp.curb import CurbOptions, CurbProblem
+
+    key = (float(torque_max), approach_distance)
+    if key not in _PROBLEMS:
+        curb = CurbProblem(CurbOptions(curb_distance=approach_distance)) if approach_distance is not None else None
+        _PROBLEMS[key] = (LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500)), curb)
+    return _PROBLEMS[key]
 
 
 def _ended(reason: str, bound: str) -> str:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
@@ -83,6 +84,19 @@ def top_pitch(body: WheelieBody, caster_radius: float, axle_height: float, curb_
     return math.asin(rhs / math.hypot(L, k)) - math.atan2(k, L)
 
 
+def _closed_loop(f, p, drive: float):
+    """ẋ and the casters' force with no torque, N0, as one CasADi function of x = (q, q̇) for the stage
+    dynamics ``f`` (rolling_dynamics) with parameters ``p``: the torque is ``drive`` [N·m], lowered where
+    it would lift the casters (N is affine in τ, N = N0 + slope·τ, kept ≥ 0), as ``rear_climb``'s
+    ``torque`` does point by point."""
+    x = ca.SX.sym("x", 4)
+    q, dq = x[:2], x[2:]
+    _, n0, slope = f(q, dq, 0.0, p)
+    cap = ca.if_else(slope >= 0, drive, ca.fmin(drive, ca.fmax(n0, 0.0) / ca.fmax(-slope, 1e-300)))
+    ddq = f(q, dq, cap, p)[0]
+    return ca.Function("rear_climb_closed_loop", [x], [ca.vertcat(dq, ddq), n0])
+
+
 def rear_climb(body: WheelieBody, caster_radius: float, curb_height: float, start_x: float, speed: float,
                torque_max: float, push_torque: float = 0.0, sample_dt: float = 0.002) -> RearClimb:
     """Simulate the rear wheels of ``body`` up a curb ``curb_height`` h [m] high (h < R), the casters
@@ -112,14 +126,13 @@ def rear_climb(body: WheelieBody, caster_radius: float, curb_height: float, star
 
     def run(stage, x0, t0, stop):
         f = rolling_dynamics(stage)
+        closed = _closed_loop(f, p, drive)
 
         def rhs(t, x):
-            q, dq = x[:2], x[2:]
-            ddq = np.asarray(f(q, dq, torque(f, q, dq)[0], p)[0]).ravel()
-            return np.concatenate([dq, ddq])
+            return np.asarray(closed(x)[0]).ravel()
 
         def lifted(t, x):  # the casters' force with no torque: below 0 they leave the top
-            return torque(f, x[:2], x[2:])[1]
+            return float(closed(x)[1])
 
         def stalled(t, x):
             return x[2]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
@@ -19,6 +20,18 @@ from wheeliekit.models import WheelieBody
 from wheeliekit.models.wheelie import phase2
 
 REST_RATE = 0.05  # rad/s: |φ̇| and |θ̇| below this at the horizon is at rest
+
+
+def _closed_loop(body: WheelieBody, law):
+    """ẋ(t, x) of phase 2 under ``law`` (τ = law(t, x, 0)) for solve_ivp: one CasADi function of x when
+    the law is a time-invariant state feedback with an ``expression``, else the model and the law called
+    in turn."""
+    p, f = body.to_vector(), phase2()
+    if hasattr(law, "expression"):
+        x = ca.SX.sym("x", 4)
+        closed = ca.Function("closed_loop", [x], [f(x, law.expression(x, 0.0), p, ca.DM.zeros(2))])
+        return lambda t, xv: np.asarray(closed(xv)).ravel()
+    return lambda t, xv: np.asarray(f(xv, law(t, xv, 0.0), p, [0.0, 0.0])).ravel()
 
 
 @dataclass(frozen=True)
@@ -44,11 +57,10 @@ def recover(body: WheelieBody, x0, law, horizon: float = 6.0, fall_angle: float 
     [rad/s]) under ``law`` (τ = law(t, x, 0) [N·m], a controller as sim.hybrid takes) for ``horizon`` [s]
     or until it falls (φ < −``fall_angle`` [rad]) or ``landed(x)`` (a function of the state that crosses
     zero downwards when the chair comes down, e.g. the casters' height over what is below them [m])
-    fires. DOP853 with events; samples every ``sample_dt`` [s]. Returns a RecoveryRun."""
-    p, f = body.to_vector(), phase2()
-
-    def rhs(t, x):
-        return np.asarray(f(x, law(t, x, 0.0), p, [0.0, 0.0])).ravel()
+    fires. DOP853 with events; samples every ``sample_dt`` [s]. A law with a CasADi ``expression`` of
+    the state (a StateFeedback) is compiled into the right-hand side with the body's numbers, one call
+    a step stage instead of the law's and the model's. Returns a RecoveryRun."""
+    rhs = _closed_loop(body, law)
 
     def fall(t, x):
         return x[0] + fall_angle
