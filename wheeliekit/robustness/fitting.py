@@ -157,7 +157,7 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3, offset_progress=None,
                   tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0,
-                  workers: int = 1) -> FittingTable:
+                  workers: int = 1, curb_frontier: bool = True) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
@@ -172,7 +172,9 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     from the neighbouring offset's, then bisections of curb OCPs below it started from that offset's limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is called after each user, and
     ``offset_progress(k, total)`` after each offset (k of total = users × offsets). With ``workers`` > 1
     the users are shared among that many processes (each builds its problems once; progress then comes
-    a user at a time); the rows are the same.
+    a user at a time); the rows are the same. ``curb_frontier`` False: the curb limits by the
+    bisections alone (``curb_limits(frontier=False)``, the reference the frontier search is checked and
+    timed against).
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
     torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
@@ -181,7 +183,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     if min_curb is not None:
         curbs = True
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
-    job = _UserRows(base, tuple(offsets), torque_max, margin, ramp_speed, curbs, approach_distance, push_torque)
+    job = _UserRows(base, tuple(offsets), torque_max, margin, ramp_speed, curbs, approach_distance, push_torque,
+                    curb_frontier)
     total = len(users) * len(offsets)
     rows = []
     if workers > 1 and len(users) > 1:
@@ -238,6 +241,7 @@ class _UserRows:
     curbs: bool
     approach_distance: float
     push_torque: float
+    curb_frontier: bool = True
 
     def __call__(self, user: tuple, offset_done=None) -> list[dict]:
         """The rows of ``user`` = (stature m, mass kg or None[, name]); ``offset_done(j)`` after the j-th
@@ -265,7 +269,8 @@ class _UserRows:
             casters, curb = np.nan, np.nan
             if curb_problem is not None:
                 limits = curb_limits(params, self.torque_max, problem=curb_problem, tol=0.01, guess=curb_guess,
-                                     push_torque=self.push_torque, frontier_start=frontier)
+                                     push_torque=self.push_torque, frontier=self.curb_frontier,
+                                     frontier_start=frontier)
                 casters, curb = limits.casters_over.height, limits.whole_chair.height
                 curb_guess, frontier = (casters if casters > 0 else None), limits.frontier
             rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
