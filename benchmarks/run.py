@@ -14,6 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import clinic_bench  # noqa: E402 — a clinic's five-user fitting table with curbs and ramps
 import cli_bench  # noqa: E402 — whole commands as processes against the plain Opti script
 import identify_bench  # noqa: E402 — identify as a process against a plain Opti fit
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
@@ -340,6 +341,7 @@ BENCHMARKS.update(robust_tuning_s27=robust_tuning_bench.robust_tuning_s27)
 BENCHMARKS.update(liftoff_grid_vs_opti=liftoff_grid_bench.liftoff_grid_vs_opti)
 BENCHMARKS.update(cli_liftoff_process=cli_bench.cli_liftoff_process, cli_commands=cli_bench.cli_commands)
 BENCHMARKS.update(identify_vs_opti=identify_bench.identify_vs_opti)
+BENCHMARKS.update(clinic_fitting=clinic_bench.clinic_fitting)
 
 
 def _short(value) -> str:

@@ -58,7 +58,8 @@ FITTING_COLUMNS = {
     "ramp_ok": ("-", "max_ramp_deg ≥ the required ramp (only with a required ramp)"),
     "casters_over_m": ("m", "highest curb the casters are carried over from the approach distance, from rest, "
                             "within the motor's limit, ending where the paper's balancing law can catch the chair "
-                            "(ocp.curb.largest_curb, to 1 cm; 0: none; NaN: not searched)"),
+                            "(ocp.curb.curb_limits: below the feasibility frontier, a height counted by its minimum-effort "
+                            "ascent; to 1 cm; 0: none; NaN: not searched)"),
     "max_curb_m": ("m", "highest curb the whole chair mounts: the casters over (casters_over_m) and then the rear "
                         "wheels up the step, with the casters on the top, the run-up's momentum and the motor's "
                         "limit (ocp.curb.curb_limits, sim.rear_climb; to 1 cm; 0: none; NaN: not searched)"),
