@@ -189,17 +189,7 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     total = len(users) * len(offsets)
     rows = []
     if workers > 1 and len(users) > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(min(workers, len(users)), mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(job, user) for user in users]
-            for i, future in enumerate(futures):
-                rows += future.result()
-                if offset_progress:
-                    offset_progress((i + 1) * len(offsets), total)
-                if progress:
-                    progress(i + 1, len(users))
+        rows = _pooled_rows(job, users, workers, total, progress, offset_progress)
     else:
         for i, user in enumerate(users):
             done = i * len(offsets)
@@ -228,6 +218,37 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                         min_curb, approach_distance, basis)
 
 
+def _pooled_rows(job, users, workers: int, total: int, progress=None, offset_progress=None) -> list[dict]:
+    """``job``'s rows of every user, the users shared among ``workers`` spawned processes, in the users'
+    order; each offset a worker finishes is counted through a managed queue, so ``offset_progress(k,
+    total)`` still comes offset by offset, and ``progress(i, n)`` as users finish."""
+    import multiprocessing
+    import queue
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    with context.Manager() as manager, ProcessPoolExecutor(min(workers, len(users)), mp_context=context) as pool:
+        ticks = manager.Queue()
+        futures = [pool.submit(job, user, None, ticks) for user in users]
+        done, finished = 0, 0
+        while finished < len(futures) or done < total:
+            try:
+                ticks.get(timeout=0.5)
+                done += 1
+                if offset_progress:
+                    offset_progress(done, total)
+            except queue.Empty:
+                pass
+            now = sum(f.done() for f in futures)
+            if progress and now > finished:
+                progress(now, len(users))
+            finished = now
+            failed = [f for f in futures if f.done() and f.exception() is not None]
+            if failed:
+                raise failed[0].exception()
+        return [row for future in futures for row in future.result()]
+
+
 @dataclass(frozen=True)
 class _UserRows:
     """One user's rows of the fitting table (picklable, for a worker process): every offset's lift-off
@@ -244,9 +265,9 @@ class _UserRows:
     push_torque: float
     curb_frontier: bool = True
 
-    def __call__(self, user: tuple, offset_done=None) -> list[dict]:
+    def __call__(self, user: tuple, offset_done=None, ticks=None) -> list[dict]:
         """The rows of ``user`` = (stature m, mass kg or None[, name]); ``offset_done(j)`` after the j-th
-        offset."""
+        offset, and one item put on the queue ``ticks`` (a worker's way to report it)."""
         from wheeliekit.control.state_feedback import StateFeedback
         from wheeliekit.control.wheelie import PAPER_K
         from wheeliekit.ocp.curb import curb_limits
@@ -285,6 +306,8 @@ class _UserRows:
                          "max_curb_m": curb})
             if offset_done:
                 offset_done(j + 1)
+            if ticks is not None:
+                ticks.put(1)
         ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=self.torque_max, name="paper")
         tips = [np.radians(row["rear_stability_deg"]) for row in rows]
         for row, ramp in zip(rows, largest_ramps(bodies, ramp_law, self.ramp_speed, rear_tips=tips)):
