@@ -3,6 +3,7 @@ others small tapered ones."""
 
 from wheeliekit.sweeps.runner import _chunk_size
 from wheeliekit.sweeps.shipped import load_shipped
+from wheeliekit.sweeps.tasks import balance_simulate
 from wheeliekit.sweeps.tasks.wheelie_simulate import BATCH_CHUNK
 
 
@@ -16,8 +17,15 @@ def test_a_population_study_without_chunk_runs_in_the_shipped_studys_chunks():
 
 
 def test_a_point_by_point_task_keeps_small_tapered_chunks():
+    pulsed = load_shipped("quick").model_copy(update={"scenario": "push-50N"})  # not the batch's: pulses
+    assert not pulsed.chunk
+    size, taper = _chunk_size(pulsed, 100, 2)
+    assert size <= 32 and taper
+    assert _chunk_size(pulsed, 100, 1)[1] is False
+
+
+def test_the_quick_study_runs_in_batch_chunks():
     quick = load_shipped("quick")
     assert not quick.chunk
-    size, taper = _chunk_size(quick, 100, 2)
-    assert size <= 32 and taper
-    assert _chunk_size(quick, 100, 1)[1] is False
+    assert _chunk_size(quick, 210, 2) == (balance_simulate.BATCH_CHUNK, False)
+    assert _chunk_size(quick, 100, 2) == (50, False)  # at most an equal share per worker
