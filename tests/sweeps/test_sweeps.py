@@ -35,6 +35,8 @@ seed = 11
 ranges = { "user.mass" = [55.0, 100.0] }
 """
 
+# push-50N runs point by point on the exact simulator, slow enough to kill a run midway; initial-tilt
+# would go through the batch simulator and finish its 48 points in two chunks
 BALANCE_STUDY = """
 [study]
 name = "tilt"
@@ -42,7 +44,7 @@ plant = "balance"
 task = "scenario"
 controllers = ["lqr", "pi"]
 modes = ["indoor"]
-scenario = "initial-tilt"
+scenario = "push-50N"
 metrics = ["stable", "max_abs_theta3"]
 [[axes]]
 name = "m4"

@@ -31,6 +31,9 @@ from wheeliekit.sweeps.worker import evaluate_chunk
 
 CLI = [sys.executable, "-m", "wheeliekit", "sweep", "run"]
 
+# These tests stop a run midway, so its points must take time: push-50N runs point by point on the
+# exact simulator (~0.2 s a point); initial-tilt would go through the batch simulator, where the 24
+# points finish (≈ 50 pt/s) before a worker can be killed or a second coordinator started.
 BALANCE_STUDY = """
 [study]
 name = "tilt"
@@ -38,7 +41,7 @@ plant = "balance"
 task = "scenario"
 controllers = ["lqr", "pi"]
 modes = ["indoor"]
-scenario = "initial-tilt"
+scenario = "push-50N"
 metrics = ["stable", "max_abs_theta3"]
 chunk = 3
 [[axes]]

@@ -19,6 +19,7 @@ controllers = ["lqr"]
 modes = ["indoor"]
 scenario = "initial-tilt"
 metrics = ["stable", "max_abs_theta3"]
+chunk = 1
 [[axes]]
 name = "m4"
 grid = { start = 70.0, stop = 110.0, num = 3 }
@@ -75,7 +76,7 @@ def test_one_worker_splits_its_time_and_designs_once_across_chunks(tmp_path, spe
     summary = run_study(spec, tmp_path / "one", workers=1)
     assert summary.done == summary.total == 3
     _consistent(summary, 1)
-    assert summary.stages["chunks"] == 3  # 3 points, one per chunk
+    assert summary.stages["chunks"] == 3  # 3 points, one per chunk (chunk = 1)
     assert designs == [("lqr", "indoor")]  # one design for the three chunks
     assert summary.stages["warm_up_s"] == summary.stages["pool_start_s"] == 0.0  # no pool
 
