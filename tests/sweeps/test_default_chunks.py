@@ -28,4 +28,4 @@ def test_the_quick_study_runs_in_batch_chunks():
     quick = load_shipped("quick")
     assert not quick.chunk
     assert _chunk_size(quick, 210, 2) == (balance_simulate.BATCH_CHUNK, False)
-    assert _chunk_size(quick, 100, 2) == (50, False)  # at most an equal share per worker
+    assert _chunk_size(quick, 10, 2) == (5, False)  # at most an equal share per worker

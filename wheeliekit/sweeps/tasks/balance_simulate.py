@@ -32,8 +32,9 @@ FINAL_NAMES = ("v", "omega", "dtheta3", "theta3")  # the batch result's final ro
 
 # Points per chunk on the batch path when a study sets none (the runner caps it at an equal share per
 # worker): one batch call per controller × mode is cheap (210 lanes of the quick study: 0.4 s), the
-# points it hands to the exact simulator are not, so chunks stay small enough to share them out.
-BATCH_CHUNK = 64
+# points it hands to the exact simulator are not (its 30 unstable ones: ~95 % of its CPU), so chunks
+# stay small enough to share them out (64: two workers ran 128 and 82 points, 3–7 s of tail).
+BATCH_CHUNK = 16
 # The batch screen trusts "stable" only this far inside the exact verdict's bounds: the final θ3 and θ̇3
 # within SCREEN_MARGIN of their settled bands (on the quick study the batch's final θ3, θ̇3 are within
 # 2e-4 of the exact run's, 50 to 100 times less than the margin), the largest |θ3| at the step ends
