@@ -98,7 +98,9 @@ class BalanceRun:
                 "final_state": self.final_state(), "controller": self.controller}
 
 
-def _inputs(sc: BalanceScenario, t: float) -> np.ndarray:
+def scenario_inputs(sc: BalanceScenario, t: float) -> np.ndarray:
+    """The model's disturbance inputs w (W_NAMES: the user's leans [rad, rad/s, rad/s²], the slope
+    [rad], the terrain and chassis forces [N], the height h_C [m]) of scenario ``sc`` at time ``t`` [s]."""
     lean, lat, beta = sc.lean.eval(t), sc.lateral.eval(t), sc.slope.value(t)
     w = dict.fromkeys(W_NAMES, 0.0)
     w.update(theta4=lean[0], dtheta4=lean[1], ddtheta4=lean[2], alpha4=lat[0], dalpha4=lat[1],
@@ -107,7 +109,9 @@ def _inputs(sc: BalanceScenario, t: float) -> np.ndarray:
     return np.array([w[n] for n in W_NAMES])
 
 
-def _references(controller, sc: BalanceScenario, t: float) -> np.ndarray:
+def scenario_references(controller, sc: BalanceScenario, t: float) -> np.ndarray:
+    """The references of ``controller``'s mode outputs (v [m/s], ω [rad/s], θ3 = 0) in scenario ``sc`` at
+    time ``t`` [s]."""
     refs = {0: sc.v_ref.value(t), 1: sc.omega_ref.value(t), 3: 0.0}
     return np.array([refs[i] for i in controller.mode.outputs])
 
@@ -134,7 +138,7 @@ def simulate_balance(params: BalanceParams, controller, scenario: BalanceScenari
         calls[0] += 1
         if calls[0] > o.max_evaluations:
             raise _Budget
-        return np.asarray(f(x, u, p, _inputs(scenario, t))).ravel()
+        return np.asarray(f(x, u, p, scenario_inputs(scenario, t))).ravel()
 
     def fall(t, y):
         return o.theta3_limit - abs(y[3])
@@ -159,7 +163,7 @@ def _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samp
         for k, t0 in enumerate(stops[:-1]):
             t1 = stops[k + 1]
             x, z = y[:nx], y[nx:]
-            r = _references(controller, scenario, t0)
+            r = scenario_references(controller, scenario, t0)
             u, u_raw = controller.output(x[:4], r, z)
             sol = solve_ivp(lambda t, xx: plant_rate(t, xx, u), (t0, t1), x, method="LSODA",
                             rtol=o.rtol, atol=o.atol, events=fall, dense_output=True)
@@ -175,7 +179,7 @@ def _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samp
     else:
         def closed(t, y):
             x, z = y[:nx], y[nx:]
-            r = _references(controller, scenario, t)
+            r = scenario_references(controller, scenario, t)
             u, u_raw = controller.output(x[:4], r, z)
             return np.concatenate([plant_rate(t, x, u), controller.integrator_rate(x[:4], r, z, u, u_raw)])
         stops = [0.0, *scenario.breakpoints(), scenario.t_final]
@@ -198,7 +202,7 @@ def _integrate(controller, scenario, o, plant_rate, fall, x0, nx, grid, Ts, samp
 
 
 def _row(t, x, u, scenario):
-    w = dict(zip(W_NAMES, _inputs(scenario, t)))
+    w = dict(zip(W_NAMES, scenario_inputs(scenario, t)))
     return (t, *x[:4], u[0], u[1], scenario.v_ref.value(t), scenario.omega_ref.value(t),
             w["theta4"], w["alpha4"], w["F"], w["F_I1"], w["beta"])
 
@@ -208,7 +212,7 @@ def _frame_continuous(pieces, controller, scenario, nx):
     for ts, ys in pieces:
         for k, t in enumerate(ts):
             y = ys[:, k]
-            u, _ = controller.output(y[:4], _references(controller, scenario, t), y[nx:])
+            u, _ = controller.output(y[:4], scenario_references(controller, scenario, t), y[nx:])
             rows.append(_row(t, y, u, scenario))
     return pd.DataFrame(rows, columns=list(BALANCE_COLUMNS))
 

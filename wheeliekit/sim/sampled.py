@@ -20,7 +20,7 @@ import pandas as pd
 
 from wheeliekit.models.balance import BALANCE_PARAM_NAMES, W_NAMES, plant, to_vector
 from wheeliekit.params.balance import BalanceParams
-from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceOptions, BalanceRun, _inputs, _judge, _row
+from wheeliekit.sim.balance import BALANCE_COLUMNS, BalanceOptions, BalanceRun, _judge, scenario_inputs, _row
 from wheeliekit.sim.balance_scenarios import BalanceScenario
 
 
@@ -105,18 +105,18 @@ def run_sampled(params: BalanceParams, scenario: BalanceScenario, Ts: float,
     n_steps = int(round(scenario.t_final / Ts))
     offsets = np.linspace(0.0, Ts, 2 * n_sub + 1)
     constant = _constant_inputs(scenario)
-    W_const = np.tile(_inputs(scenario, 0.0)[:, None], (1, offsets.size)) if constant else None
+    W_const = np.tile(scenario_inputs(scenario, 0.0)[:, None], (1, offsets.size)) if constant else None
     y = np.concatenate([np.asarray(scenario.x0, float), np.zeros(2)])
     u_prev = np.zeros(2)
     rows, reason = [], None
     for k in range(n_steps):
         t = k * Ts
-        w_now = W_const[:, 0] if constant else _inputs(scenario, t)
+        w_now = W_const[:, 0] if constant else scenario_inputs(scenario, t)
         xdot = np.asarray(f(y[:4], u_prev, p, w_now)).ravel()
         refs = {"v_ref": scenario.v_ref.value(t), "omega_ref": scenario.omega_ref.value(t)}
         u = np.asarray(law(Sample(k, t, y[:4].copy(), y[4:].copy(), xdot, refs)), float)
         rows.append(_row(t, y, u, scenario))
-        W = W_const if constant else np.column_stack([_inputs(scenario, t + dt) for dt in offsets])
+        W = W_const if constant else np.column_stack([scenario_inputs(scenario, t + dt) for dt in offsets])
         y_next, peak = step(y, u, p, W)
         y = np.asarray(y_next).ravel()
         u_prev = u

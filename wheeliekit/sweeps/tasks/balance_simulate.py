@@ -64,8 +64,8 @@ def constant_inputs(scenario, controller=None):
                 and not scenario.terrain.pulses and scenario.terrain_noise is None)
     if controller is None or not constant:
         return constant if controller is None else None
-    from wheeliekit.sim.balance import _inputs, _references
-    return np.asarray(_inputs(scenario, 0.0), float), np.asarray(_references(controller, scenario, 0.0), float)
+    from wheeliekit.sim.balance import scenario_inputs, scenario_references
+    return np.asarray(scenario_inputs(scenario, 0.0), float), np.asarray(scenario_references(controller, scenario, 0.0), float)
 
 
 def screened_stable(res, margin: float = SCREEN_MARGIN, fall_margin: float = FALL_MARGIN):
