@@ -52,7 +52,7 @@ def test_the_coverage_check_on_the_nominal_trial(tmp_path, capsys):
 def test_progress_off_a_terminal_and_on_one(tmp_path, capsys, monkeypatch):
     """Off a terminal (a pipe, a log): a line per stage once the run is past its quiet seconds; a short
     run prints none. On a terminal: the spinner's stage text, not lines."""
-    from wheeliekit import cli
+    from wheeliekit.cli import common
 
     log = tmp_path / "trial.csv"
     assert main(["trial", str(log), "--duration", "2", "--json"]) == 0
@@ -80,8 +80,8 @@ def test_progress_off_a_terminal_and_on_one(tmp_path, capsys, monkeypatch):
         def update(self, text):
             seen.append(text)
 
-    monkeypatch.setattr(cli.err_console, "status", lambda text, spinner: Status())
-    monkeypatch.setattr(type(cli.err_console), "is_terminal", property(lambda self: True))
+    monkeypatch.setattr(common.err_console, "status", lambda text, spinner: Status())
+    monkeypatch.setattr(type(common.err_console), "is_terminal", property(lambda self: True))
     assert main(args) == 0
     assert "wheeliekit: identify:" not in capsys.readouterr().err
     assert "identify: the coverage check's trials 2/3" in seen

@@ -1,0 +1,5 @@
+import sys
+
+from wheeliekit.cli import main
+
+sys.exit(main())
