@@ -719,8 +719,9 @@ INFEASIBLE = "Infeasible_Problem_Detected"
 def feasibility_frontier(target: WheelieParams | WheelieBody, torque_max: float | None, problem: CurbProblem,
                          high: float = 0.25, caster_radius: float | None = None,
                          warm_start: CurbResult | None = None) -> CurbResult:
-    """The highest curb [m] in [0, ``high``] whose ascent ``problem``'s constraints allow with |τ| ≤
-    ``torque_max`` [N·m]: one solve of the problem with the 'height' objective (h a decision variable,
+    """The highest curb [m] in [0, ``high``] whose ascent ``problem``'s constraints allow for ``target`` (a
+    parameter set, or a composed body with its ``caster_radius`` [m]) with |τ| ≤ ``torque_max`` [N·m]: one
+    solve of the problem with the 'height' objective (h a decision variable,
     maximised), started from ``warm_start`` (a neighbouring chair's frontier solve, solved or proved
     infeasible: its last iterate) and, when that neither converges nor proves the problem infeasible, from
     the default guess. Above it no curb can be cleared, so a search need not solve there; below it a curb
