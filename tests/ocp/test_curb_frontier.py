@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from wheeliekit.control.wheelie import paper_gains
-from wheeliekit.ocp.curb import INFEASIBLE, CurbOptions, CurbProblem, curb_limits, feasibility_frontier
+from wheeliekit.ocp.curb import (INFEASIBLE, CurbOptions, CurbProblem, caster_position, curb_limits,
+                                 feasibility_frontier)
 from wheeliekit.models import compose
 from wheeliekit.sim.recovery import recover
 
@@ -58,13 +59,28 @@ def test_the_frontier_is_the_edge_of_feasibility(nominal, problem):
     assert not problem.variant(curb_height=0.0).solve(heavy, torque_max=60.0).success
 
 
-def test_the_compiled_closed_loop_recovers_as_the_law_called_step_by_step(nominal):
-    body = compose(nominal)
+@pytest.mark.parametrize("height, outcome", [(0.03, "landed"), (0.06, "moving")])
+def test_the_compiled_recovery_matches_dop853_with_located_events(nominal, problem, height, outcome):
+    """The curb recovery's two integrators from a real ascent's end (1.55 m / 50 kg, +0.03 m, 60 N·m):
+    CVODES on the compiled closed loop, an event located on substeps, against DOP853 with events and
+    the law called in turn (the path of any other law). Same outcome; ends within 1 µs, states within
+    1e-5 (both are run at rtol 1e-8)."""
+    p = nominal.replace(**{"user.stature": 1.55, "user.mass": 50.0, "user.offset": 0.03})
+    body = compose(p)
+    run = problem.variant(curb_height=height).solve(p, torque_max=60.0)
+    end = run.to_frame().iloc[-1]
+
+    def landed(x):
+        xc, yc = caster_position(x[0], x[2], body.phi0, body.R, body.wheelbase, run.caster_radius)
+        return yc - run.caster_radius - (height if xc + run.caster_radius >= run.face_x else 0.0)
+
     law = paper_gains(60.0)
-    x0 = [0.05, 0.4, 3.0, 2.0]
-    compiled = recover(body, x0, law, horizon=3.0)
-    stepwise = recover(body, x0, lambda t, x, r: law(t, x, r), horizon=3.0)  # no expression: called in turn
-    assert compiled.outcome == stepwise.outcome
-    assert compiled.t_end == pytest.approx(stepwise.t_end, abs=1e-9)
-    assert np.abs(compiled.frame[["phi", "theta", "tau"]].to_numpy()
-                  - stepwise.frame[["phi", "theta", "tau"]].to_numpy()).max() < 1e-8
+    x0 = [end["phi"], end["dphi"], end["theta"], end["dtheta"]]
+    compiled = recover(body, x0, law, landed=landed)
+    stepwise = recover(body, x0, lambda t, x, r: law(t, x, r), landed=landed)  # no expression: DOP853
+    assert compiled.outcome == stepwise.outcome == outcome
+    assert compiled.t_end == pytest.approx(stepwise.t_end, abs=1e-6)
+    assert compiled.rollback == pytest.approx(stepwise.rollback, abs=1e-6)
+    n = min(len(compiled.frame), len(stepwise.frame)) - 1
+    columns = ["phi", "dphi", "theta", "dtheta"]
+    assert np.abs(compiled.frame[columns].to_numpy()[:n] - stepwise.frame[columns].to_numpy()[:n]).max() < 1e-5

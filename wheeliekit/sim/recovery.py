@@ -23,15 +23,71 @@ REST_RATE = 0.05  # rad/s: |φ̇| and |θ̇| below this at the horizon is at res
 
 
 def _closed_loop(body: WheelieBody, law):
-    """ẋ(t, x) of phase 2 under ``law`` (τ = law(t, x, 0)) for solve_ivp: one CasADi function of x when
-    the law is a time-invariant state feedback with an ``expression``, else the model and the law called
-    in turn."""
+    """ẋ(t, x) of phase 2 under ``law`` (τ = law(t, x, 0)), the model and the law called in turn, for
+    solve_ivp."""
     p, f = body.to_vector(), phase2()
-    if hasattr(law, "expression"):
-        x = ca.SX.sym("x", 4)
-        closed = ca.Function("closed_loop", [x], [f(x, law.expression(x, 0.0), p, ca.DM.zeros(2))])
-        return lambda t, xv: np.asarray(closed(xv)).ravel()
     return lambda t, xv: np.asarray(f(xv, law(t, xv, 0.0), p, [0.0, 0.0])).ravel()
+
+
+REFINE = 64  # substeps of the sample interval in which an event is located on the compiled path
+
+
+def _integrator(body: WheelieBody, law, grid: np.ndarray) -> ca.Function:
+    """CVODES (rtol 1e-8, atol 1e-10, as the DOP853 path) of phase 2 under the state feedback ``law`` (its
+    CasADi ``expression``, saturation included), the body's numbers built in, with outputs at ``grid`` [s]
+    from t = 0 (the closed loop is time-invariant)."""
+    x = ca.SX.sym("x", 4)
+    ode = phase2()(x, law.expression(x, 0.0), body.to_vector(), ca.DM.zeros(2))
+    return ca.integrator("recovery", "cvodes", {"x": x, "ode": ode}, 0.0, list(grid),
+                         {"abstol": 1e-10, "reltol": 1e-8, "max_num_steps": 100000})
+
+
+def _first_down(values: np.ndarray) -> int | None:
+    """The first k with values[k-1] > 0 ≥ values[k] (a downward zero crossing, as solve_ivp's events with
+    direction −1 see it between steps); None if there is none."""
+    k = np.flatnonzero((values[:-1] > 0.0) & (values[1:] <= 0.0))
+    return int(k[0]) + 1 if k.size else None
+
+
+def _sampled(body: WheelieBody, x0, law, horizon: float, fall_angle: float, landed, sample_dt: float):
+    """The compiled path of ``recover`` for a state feedback: states at every ``sample_dt`` [s] in one
+    CVODES call, the first fall or landing located within its sample interval on REFINE substeps (linear
+    between them). Returns (times, states 4 × n, event name or None)."""
+    grid = np.arange(1, int(np.floor(horizon / sample_dt + 1e-9)) + 1) * sample_dt
+    if grid.size == 0 or grid[-1] < horizon - 1e-12:
+        grid = np.append(grid, horizon)
+    x0 = np.asarray(x0, float)
+    states = np.column_stack([x0, np.asarray(_integrator(body, law, grid)(x0=x0)["xf"])])
+    times = np.append(0.0, grid)
+
+    def events(xs):
+        fall = xs[0] + fall_angle
+        down = np.array([landed(xi) for xi in xs.T]) if landed is not None else np.ones(xs.shape[1])
+        return fall, down
+
+    fall, down = events(states)
+    hits = {name: _first_down(v) for name, v in (("fall", fall), ("landed", down))}
+    hits = {name: k for name, k in hits.items() if k is not None}
+    if not hits:
+        return times, states, None
+    k = min(hits.values())
+    fine_dt = (times[k] - times[k - 1]) / REFINE
+    fine = np.column_stack([states[:, k - 1], np.asarray(_integrator(body, law, fine_dt * np.arange(1, REFINE + 1))(
+        x0=states[:, k - 1])["xf"])])
+    fall_f, down_f = events(fine)
+    found = {name: _first_down(v) for name, v in (("fall", fall_f), ("landed", down_f))}
+    found = {name: j for name, j in found.items() if j is not None}
+    if not found:  # the crossing was in the coarse samples only (rounding): end at the sample
+        name, j, a = min(hits, key=hits.get), REFINE, 1.0
+    else:
+        name = min(found, key=found.get)
+        j = found[name]
+        g = fall_f if name == "fall" else down_f
+        a = g[j - 1] / (g[j - 1] - g[j])  # linear between the substeps
+    t_end = times[k - 1] + fine_dt * (j - 1 + a)
+    x_end = fine[:, j - 1] + a * (fine[:, j] - fine[:, j - 1])
+    keep = times < t_end
+    return np.append(times[keep], t_end), np.column_stack([states[:, keep], x_end]), name
 
 
 @dataclass(frozen=True)
@@ -57,9 +113,31 @@ def recover(body: WheelieBody, x0, law, horizon: float = 6.0, fall_angle: float 
     [rad/s]) under ``law`` (τ = law(t, x, 0) [N·m], a controller as sim.hybrid takes) for ``horizon`` [s]
     or until it falls (φ < −``fall_angle`` [rad]) or ``landed(x)`` (a function of the state that crosses
     zero downwards when the chair comes down, e.g. the casters' height over what is below them [m])
-    fires. DOP853 with events; samples every ``sample_dt`` [s]. A law with a CasADi ``expression`` of
-    the state (a StateFeedback) is compiled into the right-hand side with the body's numbers, one call
-    a step stage instead of the law's and the model's. Returns a RecoveryRun."""
+    fires; samples every ``sample_dt`` [s]. A state feedback with a CasADi ``expression`` (a
+    StateFeedback) runs compiled: CVODES with the body's numbers built in, all samples in one call, an
+    event located to 1/REFINE of its sample interval (``_sampled``); any other law by DOP853 with events,
+    model and law called in turn (``_exact``), to the same tolerances. Returns a RecoveryRun."""
+    if hasattr(law, "expression"):
+        times, x, event = _sampled(body, x0, law, horizon, fall_angle, landed, sample_dt)
+        t_end = float(times[-1])
+    else:
+        times, x, event, t_end = _exact(body, x0, law, horizon, fall_angle, landed, sample_dt)
+    tau = np.array([law(t, xi, 0.0) for t, xi in zip(times, x.T)])
+    frame = pd.DataFrame({"t": times, "phi": x[0], "dphi": x[1], "theta": x[2], "dtheta": x[3], "tau": tau})
+    travel = body.R * x[2]
+    rollback = float(np.max(np.maximum.accumulate(travel) - travel))
+    if event is not None:
+        outcome = event
+    elif abs(x[1, -1]) < REST_RATE and abs(x[3, -1]) < REST_RATE:
+        outcome = "rest"
+    else:
+        outcome = "moving"
+    return RecoveryRun(outcome, t_end, rollback, float(np.max(np.abs(tau))), frame)
+
+
+def _exact(body: WheelieBody, x0, law, horizon: float, fall_angle: float, landed, sample_dt: float):
+    """``recover`` by DOP853 with located events (rtol 1e-8, atol 1e-10), for any law. Returns (times,
+    states 4 × n, event name or None, t_end [s])."""
     rhs = _closed_loop(body, law)
 
     def fall(t, x):
@@ -76,17 +154,5 @@ def recover(body: WheelieBody, x0, law, horizon: float = 6.0, fall_angle: float 
                     dense_output=True, rtol=1e-8, atol=1e-10, max_step=0.02)
     t_end = float(sol.t[-1])
     times = np.append(np.arange(0.0, t_end, sample_dt), t_end)
-    x = sol.sol(times)
-    tau = np.array([law(t, xi, 0.0) for t, xi in zip(times, x.T)])
-    frame = pd.DataFrame({"t": times, "phi": x[0], "dphi": x[1], "theta": x[2], "dtheta": x[3], "tau": tau})
-    travel = body.R * x[2]
-    rollback = float(np.max(np.maximum.accumulate(travel) - travel))
-    if sol.status == 1 and sol.t_events[0].size:
-        outcome = "fall"
-    elif sol.status == 1:
-        outcome = "landed"
-    elif abs(x[1, -1]) < REST_RATE and abs(x[3, -1]) < REST_RATE:
-        outcome = "rest"
-    else:
-        outcome = "moving"
-    return RecoveryRun(outcome, t_end, rollback, float(np.max(np.abs(tau))), frame)
+    event = None if sol.status != 1 else ("fall" if sol.t_events[0].size else "landed")
+    return times, sol.sol(times), event, t_end
