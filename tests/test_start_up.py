@@ -1,5 +1,5 @@
 """A command loads only what it uses: `liftoff --json` prints its answer without the page machinery
-(Plotly, Jinja2), the sweep engine (Dask), SciPy's integrators or the self-balancing chair, and,
+(Plotly, Jinja2), the sweep engine (Dask), SciPy's integrators, pandas or the self-balancing chair, and,
 without --out, writes nothing."""
 
 import json
@@ -12,7 +12,8 @@ PROBE = """
 import json, sys
 from wheeliekit.cli import main
 code = main(sys.argv[1:])
-loaded = sorted(m for m in sys.modules if m.split(".")[0] in ("plotly", "dask", "distributed", "jinja2", "scipy")
+loaded = sorted(m for m in sys.modules if m.split(".")[0] in ("plotly", "dask", "distributed", "jinja2", "scipy",
+                                                             "pandas", "pyarrow")
                 or m in ("wheeliekit.models.balance", "wheeliekit.params.balance", "wheeliekit.sim.balance"))
 sys.stderr.write(json.dumps({"code": code, "loaded": loaded}) + "\\n")
 """

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from wheeliekit.models import WheelieBody, compose
 from wheeliekit.models.wheelie import liftoff
 from wheeliekit.params.wheelie import WheelieParams
 from wheeliekit.reference import SEED000_TABLE1, SEED000_TORQUE_PER_5CM
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made: τ_nf alone (liftoff --json) needs none
+    import pandas as pd
 
 MAP_COLUMNS = {
     "stature": ("m", "user stature"),
@@ -48,10 +51,14 @@ class LiftoffTorque:
 
     def to_frame(self) -> pd.DataFrame:
         """One row, one column per field (SI units, as in the fields' docstrings)."""
+        import pandas as pd
+
         return pd.DataFrame([self.to_dict()])
 
     def beside_table1(self) -> pd.DataFrame:
         """Ours beside paper Table 1, with the relative difference."""
+        import pandas as pd
+
         rows = []
         for key, (published, unit, where) in SEED000_TABLE1.items():
             ours = getattr(self, key)
@@ -123,6 +130,8 @@ def liftoff_torque_map(base: WheelieParams, statures=None, offsets=None,
     with ``bmi`` [kg/m²], the rest of the parameter set from ``base``. Returns a
     TorqueMap."""
     statures = np.linspace(1.60, 1.90, 31) if statures is None else np.asarray(statures, float)
+    import pandas as pd
+
     offsets = np.linspace(-0.05, 0.15, 21) if offsets is None else np.asarray(offsets, float)
     rows = []
     for H in statures:

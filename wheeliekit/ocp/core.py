@@ -257,6 +257,12 @@ class OcpResult:
         units are the problem's column dictionary."""
         return getattr(self, self.FRAME).copy()
 
+    def trajectory_column(self, name: str) -> np.ndarray:
+        """One column of the sampled trajectory as an array (its unit: the problem's column dictionary),
+        read from the raw columns when the frame was never built, so that it needs no pandas."""
+        raw = self.__dict__.get("_trajectory_table")
+        return np.asarray(raw[name] if isinstance(raw, dict) else self.trajectory[name].to_numpy(), float)
+
     def solution_dict(self, keys, solution_fields=None) -> dict:
         """``keys`` and the report's fields as JSON-safe values; a failed solve has None for each of
         ``solution_fields`` (default ``SOLUTION_FIELDS``) and their raw values under ``last_iterate``."""

@@ -396,14 +396,15 @@ def liftoff_limits(result: LiftoffResult, target: WheelieParams | WheelieBody, r
     o = result.options
     tau_nf = liftoff_torque_of(body).tau_liftoff
     torque_max, phi_ddot_max, tf_max = o.get("torque_max"), o.get("phi_ddot_max"), float(o["tf_max"])
-    traj, ok = result.trajectory, result.success
+    ok = result.success
+    t = result.trajectory_column("t") if ok else None
     return {
         "tau_liftoff": float(tau_nf), "torque_max": torque_max,
         "torque_headroom": None if torque_max is None else float(torque_max - tau_nf),
-        "time_at_torque_bound_s": (time_at_bound(traj["t"], traj["tau"], torque_max, rtol)
+        "time_at_torque_bound_s": (time_at_bound(t, result.trajectory_column("tau"), torque_max, rtol)
                                    if torque_max is not None and ok else None),
         "phi_ddot_max": phi_ddot_max,
-        "time_at_phi_ddot_bound_s": (time_at_bound(traj["t"], traj["ddphi"], phi_ddot_max, rtol)
+        "time_at_phi_ddot_bound_s": (time_at_bound(t, result.trajectory_column("ddphi"), phi_ddot_max, rtol)
                                      if phi_ddot_max is not None and ok else None),
         "tf_max": tf_max,
         "tf_at_bound": bool(ok and o.get("free_tf", True) and result.t_final >= tf_max * (1.0 - rtol)),
