@@ -143,7 +143,7 @@ def fitting(
     approach_distance: float = typer.Option(
         0.3, "--approach-distance", help="the casters' start before the curb face for the curb limits [m]"),
     curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset, "
-                                         "casters over and whole chair (about 4 s an offset; on with --curb); "
+                                         "casters over and whole chair (about 0.6 s an offset on a core; on with --curb); "
                                          "without it casters_over_m and max_curb_m are empty"),
     push_torque: float = typer.Option(
         0.0, "--push-torque", help="the user's push on the hand rims while the rear wheels climb a curb, beside "
