@@ -34,6 +34,7 @@ def _limits(params, users, offsets, problem, frontier):
     return np.array(out)
 
 
+@pytest.mark.slow  # the table-level check (tests/robustness/test_fitting_workers.py) runs in the suite
 def test_the_frontier_search_gives_the_bisections_limits(nominal, problem):
     """Two of the clinic's users, the light one where the rear climb and the recovery bind and the heavy
     one whose casters cannot be lifted past a zero offset (each of those a proved-infeasible frontier)."""
