@@ -29,9 +29,9 @@ Objective 'effort': ∫τ² over the three phases; 'peak': s² + w·∫τ² with
 epigraph variable, w = ``peak_effort_weight``); 'height': the highest curb the ascent can clear, h a
 decision variable in [0, ``curb_height``] maximised under the same constraints
 (−h/HEIGHT_UNIT + EFFORT_TIE·∫τ²: the small effort term picks one manoeuvre where several reach the
-same h). That is the frontier of feasibility in h, not yet a verdict: whether the chair is then caught
-(``curb_recovery``) and the rear wheels follow (``rear_climb_after``) is replayed after it. Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on
-the rear wheels, each duration ≥ phase_min, t1 + t2a + t2b ≤ tf_max, and θ̇ ≥ 0 at every node
+same h). That is the frontier of feasibility in h, not a verdict: whether the chair is then caught
+(``curb_recovery``) and the rear wheels follow (``rear_climb_after``) is replayed after an ascent.
+Bounds: |τ| ≤ torque_max, |φ̈| ≤ phi_ddot_max on the rear wheels, each duration ≥ phase_min, t1 + t2a + t2b ≤ tf_max, and θ̇ ≥ 0 at every node
 and at every collocation point between them unless ``allow_reverse`` (the chair does not back up to
 make room before the curb).
 """
@@ -802,7 +802,7 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
 
     def verdict(run, name, judge):
         entry = solved.setdefault(float(run.curb_height), {"run": run})
-        if entry.get("run") is not run:  # another run of this height (a frontier's): judged on its own
+        if entry.get("run") is not run:  # a run of this height from elsewhere: judged on its own
             return judge()
         if name not in entry:
             entry[name] = judge()
@@ -886,10 +886,10 @@ def curb_limits(target: WheelieParams | WheelieBody, torque_max: float | None,
     With ``frontier`` the search starts with one optimisation, ``feasibility_frontier`` (started from
     ``frontier_start``, e.g. the neighbouring offset's CurbLimits.frontier): when it proves no ascent
     feasible at all, both limits are 0 without a bisection; when it finds the frontier, the bisections run
-    below it and never solve a curb above it (any other failure: the bisections alone), where IPOPT would spend a hundred or more iterations proving each infeasible. The
-    verdicts are unchanged: a height counts as mounted by its minimum-effort ascent, as without
-    ``frontier`` (the frontier's own ascent is not a witness; see the how-to on curbs). Returns
-    CurbLimits."""
+    below it and never solve a curb above it, where IPOPT would spend a hundred or more iterations
+    proving each infeasible (any other failure: the bisections alone). The verdicts are unchanged: a
+    height counts as mounted by its minimum-effort ascent, as without ``frontier`` (the frontier's own
+    ascent is not a witness; see the how-to on curbs). Returns CurbLimits."""
     if isinstance(options, dict):
         options = validated(CurbOptions, options)
     base = problem or CurbProblem(options)
