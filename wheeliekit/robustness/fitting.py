@@ -170,10 +170,11 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     ``approach_distance`` [m] (casters_over_m) and the highest the whole chair mounts, the rear wheels
     climbing it after them with the user adding ``push_torque`` [N·m] on the hand rims (max_curb_m;
     ``ocp.curb.curb_limits``: the feasibility frontier, one OCP with the height a variable warm-started
-    from the neighbouring offset's, then bisections of curb OCPs below it started from that offset's limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is called after each user, and
-    ``offset_progress(k, total)`` after each offset (k of total = users × offsets). With ``workers`` > 1
-    the users are shared among that many processes (each builds its problems once; progress then comes
-    a user at a time); the rows are the same. ``curb_frontier`` False: the curb limits by the
+    from the neighbouring offset's, then bisections of curb OCPs below it started from that offset's
+    limit) and, with ``min_curb`` [m], the criterion curb_ok on the whole chair. ``progress(i, n)`` is
+    called after each user, and ``offset_progress(k, total)`` after each offset (k of total = users ×
+    offsets). With ``workers`` > 1 the users are shared among that many spawned processes (each builds
+    its problems once); the rows are the same. ``curb_frontier`` False: the curb limits by the
     bisections alone (``curb_limits(frontier=False)``, the reference the frontier search is checked and
     timed against).
 
