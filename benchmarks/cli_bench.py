@@ -30,6 +30,14 @@ COMMANDS = {
     "tune --users (S = 27)": (["tune", "--users", "user.mass=60:90", "--users", "user.stature=1.6:1.9",
                                "--users", "user.offset=-0.02:0.04", "--json"], 2.0),
     "fitting --trunk": (["fitting", "--trunk"], 5.0),
+    "liftoff-torque --json": (["liftoff-torque", "--json"], 1 / 2),
+    "stability --json": (["stability", "--json"], 1 / 2),
+    "simulate wheelie --scenario ramp --json": (["simulate", "wheelie", "--scenario", "ramp", "--json"], 1 / 2),
+    # a clinic's day: five users with curbs and ramps (CLINIC_FILE is written for the run); its goal is
+    # 60 s on 2 cores, clinic_bench's, not a multiple of P
+    "fitting --users clinic --ramp 4.8 --curb 0.10": (["fitting", "--users", "CLINIC_FILE", "--torque-max", "60",
+                                                      "--ramp", "4.8", "--curb", "0.10"], None),
+    "sweep run quick": (["sweep", "run", "quick", "--out", "study"], None),
 }
 SLOW_S = 20.0  # a command slower than this on its first run is timed once (its median would take minutes)
 
@@ -113,14 +121,20 @@ def cli_liftoff_process(repeat: int = 5) -> dict:
 
 def cli_commands(repeat: int = 5) -> dict:
     """Every everyday command as a process, each against P measured in this run: the ratio
-    command / P beside its goal (≤ 1/3, 1/2, 1, 2 or 5 P)."""
+    command / P beside its goal (≤ 1/3, 1/2, 1, 2 or 5 P; the clinic table and the quick study, whose goal
+    is 60 s, goal_over_P None)."""
+    from clinic_bench import CLINIC, GOAL_S
+
     program = _program()
     plain = plain_script_s(repeat)["median_s"]
     rows = {}
-    for label, (args, goal) in COMMANDS.items():
-        ours = _timed([*program, *args], repeat)
-        rows[label] = {**ours, "over_P": ours["median_s"] / plain, "goal_over_P": goal,
-                       "met": ours["median_s"] <= goal * plain}
+    with tempfile.TemporaryDirectory() as tmp:
+        clinic = Path(tmp) / "clinic.csv"
+        clinic.write_text("stature,mass\n" + "".join(f"{h},{m}\n" for h, m in CLINIC))
+        for label, (args, goal) in COMMANDS.items():
+            ours = _timed([*program, *(str(clinic) if a == "CLINIC_FILE" else a for a in args)], repeat)
+            met = ours["median_s"] <= (goal * plain if goal is not None else GOAL_S)
+            rows[label] = {**ours, "over_P": ours["median_s"] / plain, "goal_over_P": goal, "met": met}
     return {"value": sum(r["met"] for r in rows.values()), "unit": f"of {len(rows)} commands within their goal",
             "plain_script_s": plain, "commands": rows, "program": " ".join(program[-1:]),
             "python": shutil.which("python") or sys.executable, "load_average": os.getloadavg()[0]}
