@@ -32,7 +32,8 @@ COMMANDS = {
     "fitting --trunk": (["fitting", "--trunk"], 5.0),
     "liftoff-torque --json": (["liftoff-torque", "--json"], 1 / 2),
     "stability --json": (["stability", "--json"], 1 / 2),
-    "simulate wheelie --scenario ramp --json": (["simulate", "wheelie", "--scenario", "ramp", "--json"], 1 / 2),
+    "simulate wheelie --scenario ramp --slope 0.0831 --json": (["simulate", "wheelie", "--scenario", "ramp", "--slope",
+                                                              "0.0831", "--json"], 1 / 2),
     # a clinic's day: five users with curbs and ramps (CLINIC_FILE is written for the run); its goal is
     # 60 s on 2 cores, clinic_bench's, not a multiple of P
     "fitting --users clinic --ramp 4.8 --curb 0.10": (["fitting", "--users", "CLINIC_FILE", "--torque-max", "60",
