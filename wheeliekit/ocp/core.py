@@ -258,8 +258,8 @@ class OcpResult:
         return getattr(self, self.FRAME).copy()
 
     def trajectory_column(self, name: str) -> np.ndarray:
-        """One column of the sampled trajectory as an array (its unit: the problem's column dictionary),
-        read from the raw columns when the frame was never built, so that it needs no pandas."""
+        """The trajectory's column ``name`` as an array (its unit: the problem's column dictionary), read
+        from the raw columns when the frame was never built, so that it needs no pandas."""
         raw = self.__dict__.get("_trajectory_table")
         return np.asarray(raw[name] if isinstance(raw, dict) else self.trajectory[name].to_numpy(), float)
 
