@@ -216,14 +216,20 @@ def test_the_lift_off_animation_advances_when_played(report):
             probe = ("el => [+el.parentNode.querySelector('.chair-controls input').value, "
                      "el.querySelectorAll('.scatterlayer .trace')[1].querySelector('path.js-line')"
                      ".getAttribute('d')]")  # the time slider and the drawn wheel
-            page.wait_for_function("() => document.querySelector('.scatterlayer .trace path.js-line')")
-            before = chart.evaluate(probe)
+            page.wait_for_function("() => document.querySelector('.chair-controls span').textContent.trim()")
+            before = chart.evaluate(probe)  # the first instant, drawn once the axes span the chair
             controls.locator("button", has_text="play").click()
             page.wait_for_timeout(1500)
             after = chart.evaluate(probe)
             assert after[0] > before[0] and after[1] != before[1], (page_path, before, after)
-            controls.locator("input").fill("0")  # dragging the slider back draws the first instant again
-            assert chart.evaluate(probe) == before
+            # dragging the slider back draws the first instant again (compared at one layout: the figure
+            # may be resized by its responsive layout once after load, which moves every drawn path)
+            controls.locator("input").fill("0")
+            first = chart.evaluate(probe)
+            controls.locator("input").fill(str(after[0]))
+            assert chart.evaluate(probe) != first
+            controls.locator("input").fill("0")
+            assert first[0] == 0 and chart.evaluate(probe) == first
             page.close()
         browser.close()
 
