@@ -800,10 +800,8 @@ def largest_curb(target: WheelieParams | WheelieBody, torque_max: float | None,
         solved[float(h)] = {"run": run}
         return run
 
-    def verdict(run, name, judge):
-        entry = solved.setdefault(float(run.curb_height), {"run": run})
-        if entry.get("run") is not run:  # a run of this height from elsewhere: judged on its own
-            return judge()
+    def verdict(run, name, judge):  # every run here is attempt's, kept in solved under its height
+        entry = solved[float(run.curb_height)]
         if name not in entry:
             entry[name] = judge()
         return entry[name]
