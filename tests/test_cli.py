@@ -312,3 +312,24 @@ def test_fitting_trunk_reads_the_motor_with_and_without(tmp_path, capsys):
     assert (tmp_path / "trunk_fitting.csv").exists() and (tmp_path / "trunk_fitting.html").exists()
     code, _, err = run(capsys, "fitting", "--trunk", "--hip-torques", "0:900:2", "--out", str(tmp_path / "n"))
     assert code == 2 and "--hip-torques" in err and not (tmp_path / "n").exists()
+
+
+def test_the_installed_program_ends_with_the_commands_code_after_the_exit_handlers(tmp_path):
+    """``run`` (the console script) skips the interpreter's teardown but not the exit handlers: a handler
+    registered before it still runs, stdout is flushed, and the command's exit code is the process's."""
+    import subprocess
+    import sys
+
+    marker = tmp_path / "handler-ran"
+    script = ("import atexit, sys\n"
+              f"atexit.register(lambda: open({str(marker)!r}, 'w').write('ran'))\n"
+              "sys.argv = ['wheeliekit', *sys.argv[1:]]\n"
+              "from wheeliekit.cli import run\n"
+              "run()\n")
+    bad = subprocess.run([sys.executable, "-c", script, "stability", "--mass", "-1"], capture_output=True,
+                         text=True, cwd=tmp_path, timeout=120)
+    assert bad.returncode == 2 and bad.stdout == "" and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert marker.read_text() == "ran"
+    good = subprocess.run([sys.executable, "-c", script, "stability", "--json"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120)
+    assert good.returncode == 0 and '"rear_tip_deg"' in good.stdout

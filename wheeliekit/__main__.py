@@ -1,5 +1,3 @@
-import sys
+from wheeliekit.cli import run
 
-from wheeliekit.cli import main
-
-sys.exit(main())
+run()

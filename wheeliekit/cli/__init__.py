@@ -2,11 +2,12 @@
 
 One module per command group (wheeliekit.cli.commands says which holds each command), what they share
 in wheeliekit.cli.common, the exit codes and one-line errors in wheeliekit.cli.errors. ``main`` imports
-only the invoked command's module; ``app``, asked for by name, has every command registered."""
+only the invoked command's module and returns its exit code; ``run``, the installed program, ends the
+process with it; ``app``, asked for by name, has every command registered."""
 
-from wheeliekit.cli.errors import main
+from wheeliekit.cli.errors import main, run
 
-__all__ = ["app", "main"]
+__all__ = ["app", "main", "run"]
 
 
 def __getattr__(name: str):

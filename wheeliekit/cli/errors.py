@@ -1,10 +1,13 @@
 """How the command line ends: user and usage errors as one line on stderr and exit code 2, aborts
-130, OS errors 1; every float option refuses NaN and ±inf. ``main`` is the entry point."""
+130, OS errors 1; every float option refuses NaN and ±inf. ``main`` runs a command and returns its code;
+``run``, the installed program's entry point, ends the process with it."""
 
 from __future__ import annotations
 
+import atexit
 import functools
 import math
+import os
 import re
 import sys
 
@@ -92,3 +95,19 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"wheeliekit: error: {_one_line(exc.strerror or exc)}: {_one_line(exc.filename or '')}\n")
         return 1
     return code if isinstance(code, int) else 0
+
+
+def run() -> None:
+    """The installed program: ``main`` on the process's arguments, then the process ends with its code.
+
+    The exit handlers run (``atexit``: every registered clean-up, weakref finalisers, temporary folders)
+    and stdout and stderr are flushed; the interpreter's own teardown, which frees every imported
+    module one by one (pandas, pyarrow, CasADi: about 0.2 s of a short command), is skipped."""
+    code = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (`wheeliekit … | head`) or stream
+            code = code or 1
+    os._exit(code)

@@ -46,7 +46,6 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 from pydantic import Field
-from scipy.optimize import brentq
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
@@ -227,6 +226,8 @@ def lift_angle(body: WheelieBody, caster_radius: float, height: float) -> float:
     top = float(np.arctan2(body.wheelbase, body.R - caster_radius))  # the highest the casters get
     if bottom(top) < 0.0:
         return body.phi0 - np.pi / 2
+    from scipy.optimize import brentq
+
     return body.phi0 - brentq(bottom, 0.0, top)
 
 
