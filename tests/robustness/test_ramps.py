@@ -237,3 +237,18 @@ def test_the_how_tos_ramp_tables(nominal):
             assert wide.censored_down and ours[3] == pytest.approx(22.92, abs=0.01)
         else:
             assert ours[3] == pytest.approx(down, abs=0.01) and wide.down_reason == "fall"
+
+
+def test_the_fitting_table_searches_the_ramps_only_when_asked(nominal):
+    """Without ``ramps`` or a required ramp the ramp columns are empty (NaN, "") and no ramp_ok is judged;
+    with ``ramps`` alone they are the same numbers as with a required ramp, and no criterion is added."""
+    from wheeliekit.robustness.fitting import fitting_table
+
+    plain = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=[0.0]).frame
+    searched = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=[0.0], ramps=True).frame
+    required = fitting_table(nominal, [(1.75, 75.0)], 60.0, 0.05, offsets=[0.0], min_ramp=2.5).frame
+    ramp_columns = ["max_ramp_up_deg", "max_ramp_down_deg", "max_ramp_deg"]
+    assert plain[ramp_columns].isna().all().all() and (plain[["ramp_up_by", "ramp_down_by"]] == "").all().all()
+    assert "ramp_ok" not in plain and "ramp_ok" not in searched
+    assert searched[ramp_columns].to_numpy().tolist() == required[ramp_columns].to_numpy().tolist()
+    assert searched["max_ramp_deg"].iloc[0] > 3.0  # 3.4° both ways at 0 m

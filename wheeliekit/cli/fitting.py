@@ -142,6 +142,9 @@ def fitting(
         "(see `liftoff --curb-height`)"),
     approach_distance: float = typer.Option(
         0.3, "--approach-distance", help="the casters' start before the curb face for the curb limits [m]"),
+    ramps: Optional[bool] = typer.Option(None, "--ramps/--no-ramps", help="search the steepest ramp held up and "
+                                         "down per offset (one batch run of every offset × slope a user; on "
+                                         "with --ramp); without it the max_ramp columns are empty"),
     curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset, "
                                          "casters over and whole chair (about 0.6 s an offset on a core; on with --curb); "
                                          "without it casters_over_m and max_curb_m are empty"),
@@ -176,9 +179,7 @@ def fitting(
 
     from wheeliekit.errors import UnknownNameError
     from wheeliekit.reports.fitting_pages import write_fitting
-    from wheeliekit.reports.trunk_pages import write_trunk_fitting
     from wheeliekit.robustness.fitting import TIPPING_MARGIN_DEG, fitting_table
-    from wheeliekit.robustness.trunk_fitting import trunk_design_table
 
     grid = _offset_grid(offsets)
     if objective not in ("effort", "peak"):
@@ -209,6 +210,8 @@ def fitting(
     if not 0.0 < approach_distance <= 20.0:
         raise ConfigError(f"--approach-distance = {approach_distance} is not allowed; expected a distance in "
                           "(0, 20] m")
+    if ramp is not None and ramps is False:
+        raise ConfigError("--ramp needs the ramp search (drop --no-ramps)")
     if curb is not None and curbs is False:
         raise ConfigError("--curb needs the curb search (drop --no-curbs)")
     if not (math.isfinite(push_torque) and 0.0 <= push_torque <= 500.0):
@@ -240,7 +243,7 @@ def fitting(
         table = fitting_table(base, users, torque_max, margin, grid,
                               progress=lambda i, n: bar.update(users=f"user {i}/{n}"),
                               offset_progress=lambda k, n: bar.update(completed=k),
-                              min_rear_stability=min_rear_stability, min_ramp=ramp, curbs=curbs,
+                              min_rear_stability=min_rear_stability, min_ramp=ramp, ramps=bool(ramps), curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance, push_torque=push_torque,
                               tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin,
                               workers=workers or (min(4, os.cpu_count() or 1) if curbs else 1))
@@ -253,6 +256,9 @@ def fitting(
     files = write_fitting(table, out)
     design = None
     if trunk:
+        from wheeliekit.reports.trunk_pages import write_trunk_fitting
+        from wheeliekit.robustness.trunk_fitting import trunk_design_table
+
         with _counted_progress("fitting", "with and without the trunk", len(users) * len(grid)) as bar:
             design = trunk_design_table(base, [(h, m) for h, m, *_ in users], hips, grid, objective, torque_max, limits,
                                         {"nodes": 50, "nodes_phase1": 20},

@@ -112,7 +112,7 @@ def _angle_map(f, column: str, required: float | None) -> go.Figure:
 # the numbers the criteria are made of
 KEY_COLUMNS = ("user", "offset", "ok", "fails", "tau_liftoff", "margin", "rear_stability_deg", "max_ramp_deg",
                "casters_over_m", "max_curb_m")
-SEARCHED_ONLY = ("casters_over_m", "max_curb_m")  # empty unless the curbs were searched
+SEARCHED_ONLY = ("casters_over_m", "max_curb_m", "max_ramp_deg")  # empty unless the curbs, ramps were searched
 
 
 def key_rows(f):
@@ -145,8 +145,9 @@ def fitting_page(table: FittingTable) -> Page:
                 f"{stability}{ramp}; green: τ_nf within the limit, the bounded minimum-effort lift-off feasible, "
                 "the margin met and the rearward tipping angle at least the minimum"
                 + (" and the ramp held" if ramp else "")
-                + "; every row also gives the chair's static tipping angles (platform, brakes on) and the "
-                "steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)")
+                + "; every row also gives the chair's static tipping angles (platform, brakes on)"
+                + ("" if f["max_ramp_deg"].isna().all() else
+                   " and the steepest ramps the wheelie holds (the paper's gains within the motor's limit, 0.5 m/s)"))
     page.text("Range of offsets per user (limit_low_by, limit_high_by: what ends each side)",
               range_sentences(table.ranges))
     page.chart("Offsets that meet all criteria (green; circled: the recommended offset)", fig)

@@ -307,7 +307,8 @@ def _reproduce(out, progress, workers) -> dict:
                   "certificates/certificates.html"))
 
     say("fitting table for the nominal user")
-    fit = fitting_table(nominal, [(1.75, 75.0)], torque_max=60.0, margin=0.05, curbs=False)  # seed-000's table
+    fit = fitting_table(nominal, [(1.75, 75.0)], torque_max=60.0, margin=0.05, curbs=False,
+                       ramps=True)  # seed-000's table, with the steepest ramps held
     write_fitting(fit, out / "fitting")
     pages.append(("Fitting: rear-axle offsets for 75 kg, 1.75 m, 60 N·m", "fitting/fitting.html"))
 

@@ -49,9 +49,11 @@ FITTING_COLUMNS = {
                           "minimum given; a chair that tips backwards at rest on that slope, brakes on, fails"),
     "max_ramp_up_deg": ("°", "steepest uphill ramp held in a wheelie at the ramp speed (robustness.ramps."
                              "held_on_ramp: no fall, touchdown or roll-back, 2 m climbed, the speed within ±10 %; "
-                             "0: none, e.g. no lift-off within the motor)"),
+                             "0: none, e.g. no lift-off within the motor; empty: the ramps were not searched, "
+                             "searched only with ramps (CLI --ramps) or a required ramp)"),
     "ramp_up_by": ("-", "what ended the uphill search: the first slope not held's reason and bound, e.g. "
-                        "'speed (controller)', 'touchdown (tipping)'; empty: held to the search's end"),
+                        "'speed (controller)', 'touchdown (tipping)'; empty: held to the search's end, or not "
+                        "searched (max_ramp_up_deg empty)"),
     "max_ramp_down_deg": ("°", "steepest downhill ramp held in a wheelie"),
     "ramp_down_by": ("-", "what ended the downhill search (as ramp_up_by)"),
     "max_ramp_deg": ("°", "steepest ramp held both ways: the smaller of the two"),
@@ -158,14 +160,17 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3, offset_progress=None,
                   tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0,
-                  workers: int = 1, curb_frontier: bool = True) -> FittingTable:
+                  workers: int = 1, curb_frontier: bool = True, ramps: bool = False) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
     static rearward margin ``margin`` [m], the minimum rearward tipping angle ``min_rear_stability`` [°]
     (column stability_ok; None: ``required_rear_stability(min_ramp, tipping_margin)``, the steepest slope
     asked for plus ``tipping_margin`` [°]) and, when given, the ramp ``min_ramp`` [°] the
-    wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``curbs``
+    wheelie must hold both ways at ``ramp_speed`` [m/s] (a criterion, column ramp_ok). With ``ramps``
+    (or a ``min_ramp``) each offset also gets the steepest ramps held up and down (max_ramp_up_deg,
+    max_ramp_down_deg, max_ramp_deg; ``robustness.ramps.largest_ramps``, all the user's offsets ×
+    slopes in one batch call); without them those columns are empty. With ``curbs``
     (or a ``min_curb``) each offset also gets the highest curb whose casters are carried over from
     ``approach_distance`` [m] (casters_over_m) and the highest the whole chair mounts, the rear wheels
     climbing it after them with the user adding ``push_torque`` [N·m] on the hand rims (max_curb_m;
@@ -184,9 +189,10 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     Returns a FittingTable."""
     if min_curb is not None:
         curbs = True
+    ramps = ramps or min_ramp is not None
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     job = _UserRows(base, tuple(offsets), torque_max, margin, ramp_speed, curbs, approach_distance, push_torque,
-                    curb_frontier)
+                    curb_frontier, ramps)
     total = len(users) * len(offsets)
     rows = []
     if workers > 1 and len(users) > 1:
@@ -253,8 +259,9 @@ def _pooled_rows(job, users, workers: int, total: int, progress=None, offset_pro
 @dataclass(frozen=True)
 class _UserRows:
     """One user's rows of the fitting table (picklable, for a worker process): every offset's lift-off
-    torque and OCP, margin, tipping angles and, with ``curbs``, curb limits; then the ramps of all the
-    user's offsets in one batch call. The problems are built on first use in each process."""
+    torque and OCP, margin, tipping angles and, with ``curbs``, curb limits; then, with ``ramps``, the
+    ramps of all the user's offsets in one batch call. The problems are built on first use in each
+    process."""
 
     base: WheelieParams
     offsets: tuple
@@ -265,15 +272,11 @@ class _UserRows:
     approach_distance: float
     push_torque: float
     curb_frontier: bool = True
+    ramps: bool = False
 
     def __call__(self, user: tuple, offset_done=None, ticks=None) -> list[dict]:
         """The rows of ``user`` = (stature m, mass kg or None[, name]); ``offset_done(j)`` after the j-th
         offset, and one item put on the queue ``ticks`` (a worker's way to report it)."""
-        from wheeliekit.control.state_feedback import StateFeedback
-        from wheeliekit.control.wheelie import PAPER_K
-        from wheeliekit.ocp.curb import curb_limits
-        from wheeliekit.robustness.ramps import largest_ramps
-
         problem, curb_problem = _problems(self.torque_max, self.approach_distance if self.curbs else None)
         stature, mass, name = (*user, None)[:3]
         rows, warm, bodies, curb_guess, frontier = [], None, [], None, None
@@ -291,6 +294,8 @@ class _UserRows:
             stability = stability_of(body, 2.0 * params.chair.wheel_mass, float(d))
             casters, curb = np.nan, np.nan
             if curb_problem is not None:
+                from wheeliekit.ocp.curb import curb_limits
+
                 limits = curb_limits(params, self.torque_max, problem=curb_problem, tol=0.01, guess=curb_guess,
                                      push_torque=self.push_torque, frontier=self.curb_frontier,
                                      frontier_start=frontier)
@@ -304,11 +309,21 @@ class _UserRows:
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= self.margin,
                          "rear_stability_deg": stability.rear_tip_deg,
                          "forward_stability_deg": stability.forward_tip_deg, "casters_over_m": casters,
-                         "max_curb_m": curb})
+                         "max_curb_m": curb, **_NO_RAMPS})
             if offset_done:
                 offset_done(j + 1)
             if ticks is not None:
                 ticks.put(1)
+        if self.ramps:
+            self._add_ramps(rows, bodies)
+        return rows
+
+    def _add_ramps(self, rows: list[dict], bodies: list) -> None:
+        """Each row's steepest ramps held up and down, every offset × slope in one batch call."""
+        from wheeliekit.control.state_feedback import StateFeedback
+        from wheeliekit.control.wheelie import PAPER_K
+        from wheeliekit.robustness.ramps import largest_ramps
+
         ramp_law = StateFeedback(np.asarray(PAPER_K, float), torque_max=self.torque_max, name="paper")
         tips = [np.radians(row["rear_stability_deg"]) for row in rows]
         for row, ramp in zip(rows, largest_ramps(bodies, ramp_law, self.ramp_speed, rear_tips=tips)):
@@ -316,7 +331,10 @@ class _UserRows:
             row.update(max_ramp_up_deg=float(up), ramp_up_by=_ended(ramp.up_reason, ramp.up_bound),
                        max_ramp_down_deg=float(down), ramp_down_by=_ended(ramp.down_reason, ramp.down_bound),
                        max_ramp_deg=float(min(up, down)))
-        return rows
+
+
+_NO_RAMPS = {"max_ramp_up_deg": np.nan, "ramp_up_by": "", "max_ramp_down_deg": np.nan, "ramp_down_by": "",
+             "max_ramp_deg": np.nan}  # a row's ramp columns when the ramps are not searched
 
 
 _PROBLEMS: dict = {}
@@ -325,10 +343,10 @@ _PROBLEMS: dict = {}
 def _problems(torque_max: float, approach_distance: float | None):
     """The lift-off problem with the bound ``torque_max`` [N·m] and, for an ``approach_distance`` [m],
     the curb problem: built once per process and kept."""
-    from wheeliekit.ocp.curb import CurbOptions, CurbProblem
-
     key = (float(torque_max), approach_distance)
     if key not in _PROBLEMS:
+        if approach_distance is not None:
+            from wheeliekit.ocp.curb import CurbOptions, CurbProblem
         curb = CurbProblem(CurbOptions(curb_distance=approach_distance)) if approach_distance is not None else None
         _PROBLEMS[key] = (LiftoffProblem(LiftoffOptions(torque_max=torque_max, max_iter=500)), curb)
     return _PROBLEMS[key]
