@@ -19,6 +19,7 @@ import cli_bench  # noqa: E402 — whole commands as processes against the plain
 import identify_bench  # noqa: E402 — identify as a process against a plain Opti fit
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users
+import studies_bench  # noqa: E402 — every shipped study as a user runs it
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
 
 
@@ -342,6 +343,7 @@ BENCHMARKS.update(liftoff_grid_vs_opti=liftoff_grid_bench.liftoff_grid_vs_opti)
 BENCHMARKS.update(cli_liftoff_process=cli_bench.cli_liftoff_process, cli_commands=cli_bench.cli_commands)
 BENCHMARKS.update(identify_vs_opti=identify_bench.identify_vs_opti)
 BENCHMARKS.update(clinic_fitting=clinic_bench.clinic_fitting)
+BENCHMARKS.update(shipped_studies=studies_bench.study_times)
 
 
 def _short(value) -> str:
