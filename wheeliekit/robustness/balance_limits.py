@@ -7,7 +7,7 @@ conditions × quantities together in one batch.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -59,15 +59,27 @@ class BalanceCriterion:
     """Share of the last second saturated that counts as locked [-]."""
     t_final: float = 10.0
     """Duration of each run [s]."""
+    fall: float | None = None
+    """|θ3| past this is a fall [rad]; None: the batch simulator's own (BatchOptions.theta3_limit,
+    0.5 rad)."""
+    u_max: float | None = None
+    """The motors' voltage saturation for the runs, |u| ≤ u_max [V]; None: the controller's own
+    (24 V, the supply)."""
+    peak_voltage: float | None = None
+    """A run whose largest |u| reaches this counts as unstable ("saturation") [V]; None: the motors
+    may saturate (only a saturation lock fails)."""
 
     def judge(self, res: BatchResult) -> tuple[np.ndarray, np.ndarray]:
         """(stable, reason) per point of the batch run ``res``; the reason is the first that applies
-        of divergence, fall, saturation lock and no convergence, else ok."""
+        of divergence, fall, saturation lock, saturation (with ``peak_voltage``) and no convergence,
+        else ok."""
         reason = np.full(res.fell.shape, "ok", dtype=object)
         settled = np.abs(res.final[2]) < self.final_rate
         if self.final_theta3 is not None:
             settled &= np.abs(res.final[3]) < self.final_theta3
         reason[~settled] = "no convergence"
+        if self.peak_voltage is not None:
+            reason[res.max_abs_voltage >= self.peak_voltage - 1e-9] = "saturation"
         reason[res.saturated_fraction_end >= self.saturation_lock] = "saturation lock"
         reason[res.fell] = "fall"
         reason[~res.finite] = "divergence"
@@ -107,12 +119,16 @@ def bisect_batch(controller, params: BalanceParams, mode: str, fixed: list[dict]
     ``controller`` in ``mode`` on the chair ``params``; case k sets ``fixed[k]`` and the searched value
     (keys of ``batch_inputs``; the values in their units); ``tol``: the bisection's tolerance, shared
     by every case (the searched values' unit); ``criterion``: what is stable (its t_final [s] the
-    runs' length); ``options``: the batch simulator's; ``noise_sigma``, ``seed``: a discrete law's
+    runs' length, its fall [rad] and u_max [V], when given, the simulator's and the law's); ``options``: the batch simulator's; ``noise_sigma``, ``seed``: a discrete law's
     sensor noise (per state) and its seed. Returns (limit, reason) per case: the limit (the
     bracket's top if stable there, NaN if unstable at its bottom) and why the next value fails
     (AT_TOP, AT_BOTTOM or the criterion's reason)."""
     lo = np.array([b[0] for b in brackets], float)
     hi = np.array([b[1] for b in brackets], float)
+    if criterion.fall is not None:
+        options = replace(options or BatchOptions(), theta3_limit=criterion.fall)
+    if criterion.u_max is not None:
+        controller = replace(controller, u_max=criterion.u_max)
 
     def stable_at(values):
         cases = [{**fixed[k], searched[k]: values[k]} for k in range(len(values))]

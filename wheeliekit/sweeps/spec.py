@@ -111,6 +111,30 @@ class LimitSearch(BaseModel):
         return self
 
 
+class LimitCriterion(BaseModel):
+    """[criterion]: what a limits study counts as stable, each field replacing the one of
+    ``robustness.balance_limits.BalanceCriterion`` (unset: its default, today's criterion: 10 s,
+    |θ̇3| < 0.05 rad/s at the end, fall past 0.5 rad, ±24 V, a 90 % saturation lock). The seed
+    states no criterion; these are the readings its text leaves open."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
+    t_final: float | None = Field(None, gt=0.0, le=600.0, description="duration of each run [s]")
+    final_rate: float | None = Field(None, gt=0.0, description="bound on |θ̇3| at the end [rad/s]")
+    final_theta3: float | None = Field(None, gt=0.0, description="bound on |θ3| at the end [rad]; "
+                                       "unset: any settled angle")
+    saturation_lock: float | None = Field(None, gt=0.0, description="share of the last second "
+                                          "saturated that counts as locked [-]; above 1: never")
+    fall: float | None = Field(None, gt=0.0, le=1.5, description="|θ3| past this is a fall [rad]")
+    u_max: float | None = Field(None, gt=0.0, description="the motors' voltage saturation [V]")
+    peak_voltage: float | None = Field(None, gt=0.0, description="a run whose largest |u| reaches "
+                                       "this is unstable [V]; unset: saturation is allowed")
+
+    def balance_criterion(self):
+        """The ``BalanceCriterion`` with the fields given here, the others at their defaults."""
+        from wheeliekit.robustness.balance_limits import BalanceCriterion
+        return BalanceCriterion(**self.model_dump(exclude_none=True))
+
+
 class Report(BaseModel):
     """How a study's results are shown, not which points it has (so not part of ``spec_hash``):
     ``map`` names the metric the results page's heat map and summary.csv's pivot show (none: the
@@ -163,6 +187,9 @@ class StudySpec(BaseModel):
     """Task ``limits``: the seed 001 table whose cells are the points."""
     certify: bool = True
     """Task ``limits``: certified limits (LMIs) beside the simulated ones."""
+    criterion: LimitCriterion | None = None
+    """Task ``limits``: [criterion], what counts as stable (horizon [s], settling bands [rad/s, rad],
+    fall [rad], saturation [V]); None: ``BalanceCriterion()``, the shipped tables' criterion."""
     chunk: int = Field(0, ge=0, le=10_000, description="points per chunk; 0 chooses")
     firmware: Literal["appendix-c"] | None = None
     """Balance scenario studies: ``appendix-c`` runs the appendix-C firmware in the loop (sim.firmware)
@@ -206,6 +233,8 @@ class StudySpec(BaseModel):
             if self.report.map not in recorded:
                 raise ValueError(f"report.map: {self.report.map!r} is not a metric this study records; "
                                  f"expected one of {', '.join(recorded)}")
+        if self.criterion is not None and self.task != "limits":
+            raise ValueError("criterion: only a limits study (task = \"limits\") has a stability criterion")
         if self.firmware is None and any(getattr(self, k) != v for k, v in FIRMWARE_OPTIONS_DEFAULTS.items()):
             raise ValueError("firmware_law, firmware_reading and firmware_ideal need firmware = \"appendix-c\"")
         self._robust_consistent(task)
@@ -248,6 +277,8 @@ class StudySpec(BaseModel):
         (what spec_hash hashes)."""
         data = self.model_dump(mode="json")
         data.pop("report", None)  # how the results are shown: the same points, the same study
+        if data.get("criterion") is None:  # unset, it stays out of the hash (the default criterion)
+            data.pop("criterion", None)
         for k, v in ROBUST_DEFAULTS.items():  # unset, they stay out of the hash
             if data.get(k) == v:
                 data.pop(k)

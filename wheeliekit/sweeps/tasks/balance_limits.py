@@ -1,6 +1,7 @@
 """Task balance/limits: the cells of seed 001's limit tables (6.1–6.4), each a stability limit found
 by lock-step bisection on the batch simulator (``robustness.balance_limits.limit_rows``), with the
-certified limit (LMIs) beside it unless ``certify = false``. The table fixes the points: no axes."""
+certified limit (LMIs) beside it unless ``certify = false``, stable by the study's [criterion]
+(``sweeps.spec.LimitCriterion``; unset: ``BalanceCriterion()``). The table fixes the points: no axes."""
 
 from __future__ import annotations
 
@@ -61,12 +62,13 @@ class BalanceLimits(BalanceTask):
         for p in chunk:
             groups.setdefault((p["inputs"]["controller"], p["inputs"]["mode"]), []).append(p)
         sigma = [spec.sensor_noise * s for s in NOISE_SCALE] if spec.sensor_noise else None
+        criterion = spec.criterion.balance_criterion() if spec.criterion is not None else None
         for (controller, mode), members in groups.items():
             start = time.perf_counter()
             cells = {(m["inputs"]["condition"], m["inputs"]["quantity"]): m["point_id"] for m in members}
             try:
                 rows = limit_rows(spec.table, ctx.controller(controller, mode), mode, ctx.base, set(cells),
-                                  noise_sigma=sigma, certify=spec.certify)
+                                  criterion=criterion, noise_sigma=sigma, certify=spec.certify)
                 by_cell = {(r["condition"], r["quantity"]): r for r in rows}
                 results = [("done", {k: by_cell[c].get(k) for k in keep}, "") for c in cells]
             except Exception as exc:  # the whole group failed: record each point with the reason
