@@ -90,7 +90,9 @@ EXPLANATIONS = {
                  "are not even the eigenvalues of the printed A (those are −23.19, −16.20, −0.90, +7.78).",
     "001 tables": "Limits by bisection with our explicit stability criterion (the thesis states none); "
                   "Table 6.4 Indoor-1 is unstable at nominal for LQR/SMC, as the thesis's own Table 6.2 "
-                  "implies (lean limit 0.22 rad < 15°).",
+                  "implies (lean limit 0.22 rad < 15°). Every other cell outside its tolerance states the "
+                  "readings of the criterion tried on it (horizon, settling band, fall angle, saturation, "
+                  "inertias) and what each gives (python -m wheeliekit.robustness.table_readings).",
 }
 
 
@@ -107,9 +109,12 @@ def _row(category, quantity, seed, where, published, reproduced, unit, plant, de
 
 def _table_row(number: str, r, quantities, plant: str = "derived-fit") -> dict:
     """A Table 6.x cell computed on ``plant`` (the study's model): censored limits are bounds
-    (≥ top / ≤ bottom of the search), never values."""
+    (≥ top / ≤ bottom of the search), never values. A cell outside its tolerance with no other
+    explanation takes the one stored for it by ``robustness.table_readings`` (the criterion's
+    readings tried on it, data/seed001_table_readings.json), if any."""
     from wheeliekit import reference_seed001 as printed
     from wheeliekit.robustness.balance_limits import censored_text
+    from wheeliekit.robustness.table_readings import cell_key, stored_explanation
 
     censored = r.get("limit_censored") if isinstance(r.get("limit_censored"), str) else ""
     table = f"{number[0]}.{number[1]}"
@@ -137,7 +142,10 @@ def _table_row(number: str, r, quantities, plant: str = "derived-fit") -> dict:
         elif number == "64" and r["mode"] == "indoor" and str(r["condition"]) == "1":
             explanation = ("unstable at nominal (15° lean), as the thesis's own Table 6.2 implies "
                            "(its Indoor lean limit is below 15°)")
-    return _row("001 tables", f"Table {table} {r['controller']} {r['quantity']} [{r['mode']}-{r['condition']}]",
+    key = cell_key(table, r["controller"], r["quantity"], r["mode"], r["condition"])
+    if not explanation and within is None and not tol.holds(pub, ours, kind):
+        explanation = stored_explanation(key)  # the readings of the criterion tried on the cell (data)
+    return _row("001 tables", key,
                 "001", f"Table {table}", pub, ours, unit, plant, detail, kind=kind, tol=tol,
                 explanation=explanation, within=within,
                 order=table_order(table, r["controller"], r["quantity"], r["mode"], r["condition"], quantities))
