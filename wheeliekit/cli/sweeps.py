@@ -219,14 +219,60 @@ def sweep_export(out: Path = typer.Argument(..., help="study folder"),
                  map_metric: Optional[str] = typer.Option(
                      None, "--map", help="the metric the heat map and summary.csv show (default: the "
                      "study's [report] map, else the first metric that varies)"),
+                 where: Optional[list[str]] = typer.Option(
+                     None, "--where", help="NAME=VALUE or NAME=LOW:HIGH: export only the points whose input "
+                     "(or status) equals VALUE or lies in [LOW, HIGH]; repeat for several (all must hold); "
+                     "with --to"),
+                 to: Optional[Path] = typer.Option(None, "--to", help="folder for the exports (default: the "
+                                                   "study folder; needed with --where)"),
+                 csv: Optional[bool] = typer.Option(None, "--csv/--no-csv", help="write results.csv (default: "
+                                                    "up to 200,000 points; the Parquet dataset always)"),
+                 partition_by: Optional[str] = typer.Option(
+                     None, "--partition-by", help="a column (e.g. controller or an axis) to partition the "
+                     "Parquet dataset results.parquet/ by (hive layout; default: one file per 20,000 rows)"),
                  as_json: bool = JSON):
-    """Write results.csv, results.parquet, summary.csv and results.html from the store."""
+    """Write results.csv, the Parquet dataset results.parquet/, summary.csv and results.html from the
+    store, read in chunks (memory does not grow with the study); --where re-exports a subset."""
     from wheeliekit.reports.sweep_pages import export_study
     from wheeliekit.sweeps import study_status
 
     study_status(out)  # refuses a folder without a study
-    files = export_study(out, map_metric)
+    selection = _where(where or [])
+    if selection and to is None:
+        raise ConfigError("--where exports a subset: give the folder it goes to with --to")
+    if to is not None and to.resolve() == out.resolve() and selection:
+        raise ConfigError("--to must not be the study folder with --where (its full exports live there)")
+    files = export_study(out, map_metric, where=selection or None, to=to, csv=csv, partition_by=partition_by)
     if as_json:
         _print_json(files)
         return
     out_console.print(_kv_table("Exported", files))
+
+
+def _where(items: list[str]) -> dict:
+    """--where NAME=VALUE / NAME=LOW:HIGH items as {name: value or (low, high)}; numbers parsed, the
+    rest kept as text; a malformed item is one line (ConfigError)."""
+    import math
+
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise ConfigError(f"--where {item!r} is not allowed; expected NAME=VALUE or NAME=LOW:HIGH, "
+                              "e.g. controller=lqr or user.mass=60:80")
+        low, colon, high = value.partition(":")
+        if colon:
+            try:
+                bounds = (float(low), float(high))
+            except ValueError:
+                raise ConfigError(f"--where {item!r}: LOW and HIGH must be numbers") from None
+            if not all(math.isfinite(b) for b in bounds) or bounds[0] > bounds[1]:
+                raise ConfigError(f"--where {item!r}: expected finite LOW ≤ HIGH")
+            out[name.strip()] = bounds
+        else:
+            try:
+                number = float(value)
+            except ValueError:
+                number = math.nan
+            out[name.strip()] = number if math.isfinite(number) else value.strip()
+    return out

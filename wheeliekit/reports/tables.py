@@ -25,8 +25,17 @@ def write_table(frame: pd.DataFrame, path: str | Path, columns: dict) -> Path:
             parquet[c] = parquet[c].map(lambda v: v if v is None or isinstance(v, str) else str(v))
     with replacing(path.with_suffix(".parquet")) as partial:
         parquet.to_parquet(partial, index=False)
-    dictionary = pd.DataFrame([{"name": c, "unit": columns.get(c, ("", ""))[0],
-                                "meaning": columns.get(c, ("", ""))[1]} for c in frame.columns])
-    with replacing(path.with_name(path.stem + ".columns.csv")) as partial:
-        dictionary.to_csv(partial, index=False)
+    write_dictionary(list(frame.columns), path.with_name(path.stem + ".columns.csv"), columns)
     return path
+
+
+def write_dictionary(names: list, path: str | Path, columns: dict) -> Path:
+    """Write the column dictionary of the columns ``names`` to the CSV ``path``: name, unit and meaning
+    from ``columns`` (each column → (unit, meaning), blank for a column it does not name), whole or not
+    at all. Returns ``path`` as a Path."""
+    dictionary = pd.DataFrame([{"name": c, "unit": columns.get(c, ("", ""))[0],
+                                "meaning": columns.get(c, ("", ""))[1]} for c in names],
+                              columns=["name", "unit", "meaning"])
+    with replacing(path) as partial:
+        dictionary.to_csv(partial, index=False)
+    return Path(path)

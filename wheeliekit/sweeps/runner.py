@@ -134,17 +134,18 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
     """The run proper, under the lock: claim the folder, skip what is committed, run the rest."""
     spec_json = spec.model_dump_json()
     store.claim(spec.spec_hash, json.dumps(json.loads(spec_json), sort_keys=True), total)
-    done_before = store.done_ids()
+    committed = store.committed_seqs(total)  # by expansion position: a byte a point, not a set of ids
+    n_before = int(committed.sum())
     seq_of, inputs_of = {}, {}
 
     def pending():
         for seq, point in enumerate(expand(spec)):
-            if point.point_id in done_before:
+            if committed[seq]:
                 continue
             seq_of[point.point_id], inputs_of[point.point_id] = seq, point.inputs
             yield {"point_id": point.point_id, "inputs": point.inputs}
 
-    n_pending = total - len(done_before)
+    n_pending = total - n_before
     workers = getattr(executor, "workers", 2)
     size, taper = _chunk_size(spec, n_pending, workers)
     chunks = _chunked(pending(), size, n_pending, workers, taper=taper)
@@ -193,7 +194,7 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
     final = store.counts()
     wall = time.perf_counter() - start
     stages = _stages(wall, startup, wait_s, commit_s, getattr(executor, "stats", {}), chunk_stats, ends, size)
-    return RunSummary(total, final["done"], final["failed"], len(done_before), computed, wall,
+    return RunSummary(total, final["done"], final["failed"], n_before, computed, wall,
                       executor.describe(), stages)
 
 

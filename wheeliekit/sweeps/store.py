@@ -77,9 +77,18 @@ class Store:
                     ("spec_hash", spec_hash), ("spec", spec_json), ("name", name),
                     ("total", str(total)), ("created", str(time.time()))])
 
-    def done_ids(self) -> set[str]:
-        """The ids of every committed point (done or failed)."""
-        return {row[0] for row in self.db.execute("SELECT point_id FROM results")}
+    def committed_seqs(self, total: int):
+        """Which expansion positions 0 … ``total`` − 1 are committed (done or failed): a boolean array
+        of ``total`` bytes, however many points the store holds (a set of their ids would take about
+        100 bytes a point)."""
+        import numpy as np
+
+        committed = np.zeros(total, dtype=bool)
+        cursor = self.db.execute("SELECT seq FROM results")
+        while batch := cursor.fetchmany(100_000):
+            seqs = np.fromiter((row[0] for row in batch), dtype=np.int64, count=len(batch))
+            committed[seqs[(seqs >= 0) & (seqs < total)]] = True
+        return committed
 
     def commit(self, seq_of: dict, inputs_of: dict, results: list[dict]) -> None:
         """Commit the point records ``results`` (``records.record``) in one transaction (``seq_of``,
