@@ -18,6 +18,7 @@ import csv
 import importlib
 import inspect
 import pkgutil
+import re
 from pathlib import Path
 
 from mkdocs.structure.files import File
@@ -26,14 +27,40 @@ ROOT = Path(__file__).resolve().parents[2]
 RECORDED = ROOT / "tests" / "reports" / "data" / "reproduction_recorded.csv"
 
 
-def _cell(text) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+_CODE_SPAN = re.compile(r"(``.+?``|`[^`\n]+`)")
+_MARKDOWN_ACTIVE = str.maketrans({"\\": "\\\\", "[": "\\[", "]": "\\]", "*": "\\*", "_": "\\_", "|": "\\|",
+                                  "<": "&lt;", "\n": " "})
 
 
-def _table(header: list[str], rows: list[list]) -> str:
+def _md(text) -> str:
+    """``text`` as Markdown shows it, character for character: outside its code spans, what Markdown
+    would read as markup is escaped (``[a][b]`` is a reference link, ``*a*`` emphasis, ``<a>`` HTML,
+    ``|`` a table's column); inside them only a table's ``|`` is special, and tables allow it there.
+    Newlines become spaces, so that the text can be a table cell."""
+    parts = _CODE_SPAN.split(str(text))
+    return "".join(part.replace("\n", " ") if k % 2 else part.translate(_MARKDOWN_ACTIVE)
+                   for k, part in enumerate(parts))
+
+
+def _prose(text) -> str:
+    """Plain text of paragraphs (a docstring) as Markdown shows it: each paragraph escaped by ``_md``."""
+    return "\n\n".join(_md(paragraph) for paragraph in str(text or "").split("\n\n"))
+
+
+def _table(header: list[str], rows: list[list], cells_are_markdown: bool = False) -> str:
+    """A Markdown table: ``rows`` of plain text (escaped by ``_md``), or of Markdown made by this
+    hook when ``cells_are_markdown``."""
+    cell = (lambda v: str(v).replace("\n", " ")) if cells_are_markdown else _md
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in rows]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def _reference_table(table: str) -> str:
+    """A table of the generated reference in the block the site's stylesheet lays out: its
+    names, types, defaults and units never break inside a word, and the block scrolls sideways
+    when the table is wider than the page (docs/assets/wheeliekit.css)."""
+    return f'<div class="wk-fields" markdown="1">\n\n{table}\n</div>\n'
 
 
 def cli_page() -> str:
@@ -90,7 +117,7 @@ def options_page() -> str:
             if (isinstance(value, type) and issubclass(value, BaseModel) and value.__module__ == name
                     and not attr.startswith("_") and value.model_fields):
                 out.append(f"## `{name}.{attr}`\n")
-                out.append((inspect.getdoc(value) or "") + "\n")
+                out.append(_prose(inspect.getdoc(value)) + "\n")
                 out.append(_table(["field", "type", "default", "unit", "meaning", "bounds"], _fields(value, True)))
     return "\n".join(out)
 
@@ -107,7 +134,7 @@ def spec_page() -> str:
            "(`wheeliekit.sweeps.spec`).\n"]
     for model in models:
         out.append(f"## {model.__name__}\n")
-        out.append((inspect.getdoc(model) or "") + "\n")
+        out.append(_prose(inspect.getdoc(model)) + "\n")
         out.append(_table(["field", "type", "default", "meaning", "bounds"], _fields(model)))
     return "\n".join(out)
 
