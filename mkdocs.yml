@@ -10,6 +10,7 @@ theme:
   features:
     - navigation.sections
     - navigation.top
+    - toc.integrate         # a page's contents in the left column: the text also gets the right one's width
     - content.code.copy
 plugins:                    # no search: its worker cannot start from the file system without a
                             # script fetched from the network (Material's offline plugin loads one)
@@ -24,9 +25,12 @@ plugins:                    # no search: its worker cannot start from the file s
             show_if_no_docstring: true
 hooks:
   - docs/_hooks/generate.py
+extra_css:
+  - assets/wheeliekit.css   # code blocks wrap; the reference's tables never break a name
 markdown_extensions:
   - admonition
   - tables
+  - md_in_html              # the reference's tables inside a <div class="wk-fields">
   - toc:
       permalink: true
   - pymdownx.superfences

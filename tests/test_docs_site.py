@@ -82,6 +82,85 @@ def test_the_generated_reference_covers_every_command_and_the_study_spec(site):
     assert "964.3" in (site / "reproduction.html").read_text(encoding="utf-8")
 
 
+def html_tables(page_html: str) -> dict[str, list[list[str]]]:
+    """The tables of a built page, each under the heading before it: {heading: rows of cell texts}
+    (header row first), as a reader sees the cells (tags dropped, entities decoded)."""
+    from html.parser import HTMLParser
+
+    class Tables(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.found, self.heading, self.text, self.row, self.rows, self.depth = {}, "", None, None, None, 0
+
+        def handle_starttag(self, tag, attrs):
+            if tag in ("h1", "h2", "h3", "td", "th"):
+                self.text = []
+            elif tag == "table":
+                self.rows = []
+            elif tag == "tr":
+                self.row = []
+
+        def handle_endtag(self, tag):
+            if tag in ("h1", "h2", "h3") and self.text is not None:
+                self.heading, self.text = "".join(self.text).replace("¶", "").strip(), None
+            elif tag in ("td", "th") and self.row is not None:
+                self.row.append(" ".join("".join(self.text).split()))
+                self.text = None
+            elif tag == "tr" and self.rows is not None:
+                self.rows.append(self.row)
+            elif tag == "table":
+                self.found[self.heading] = self.rows
+
+        def handle_data(self, data):
+            if self.text is not None:
+                self.text.append(data)
+
+    parser = Tables()
+    parser.feed(page_html)
+    return parser.found
+
+
+def test_the_reference_gives_every_field_its_type_default_unit_and_allowed_values(site):
+    """One table per model, each field in it or named as inherited unchanged; no pydantic internals
+    shown; every member of a choice and every bound listed; every number of the measurement file
+    with its unit."""
+    from typing import get_args
+
+    from wheeliekit.sweeps import spec
+
+    generate = hooks()
+    pages = {"options": [m for ms in generate._option_models().values() for m in ms],
+             "study-spec": [spec.StudySpec, spec.Axis, spec.Grid, spec.Sampling, spec.LimitSearch, spec.Report]}
+    for page, models in pages.items():
+        page_html = (site / "reference" / f"{page}.html").read_text(encoding="utf-8")
+        assert "PydanticUndefined" not in page_html and "typing." not in page_html
+        tables = html_tables(page_html)
+        for model in models:
+            header, *rows = tables[model.__name__]
+            assert header == ["field", "type", "default", "unit", "allowed", "meaning"], header
+            cells = {row[0]: dict(zip(header, row)) for row in rows}
+            for name, info in model.model_fields.items():
+                if name not in cells:  # inherited unchanged: named under the table, with a link to it
+                    assert f"<code>{name}</code>" in page_html.split(f'id="{model.__name__.lower()}"')[1]
+                    continue
+                row = cells[name]
+                assert row["type"] and row["default"], (model.__name__, row)
+                for member in generate._literals(info.annotation):
+                    assert f'"{member}"' in row["allowed"] or str(member) in row["allowed"], (model.__name__, row)
+                bounds = [m for m in info.metadata if type(m).__name__ in ("Ge", "Gt", "Le", "Lt")]
+                assert len(bounds) <= row["allowed"].count("≥") + row["allowed"].count("≤") + \
+                    row["allowed"].count(">") + row["allowed"].count("<"), (model.__name__, row)
+                if model.__module__ == "wheeliekit.measure.spec" and generate._is_number(info.annotation):
+                    assert row["unit"], (model.__name__, row)
+    options = html_tables((site / "reference" / "options.html").read_text(encoding="utf-8"))
+    rows = {row[0]: row for row in options["CentreOfMass"]}
+    assert rows["scale_sigma"][3] == "m per unit" and rows["lines"][5] == "plumb lines, each [[x1, y1], [x2, y2]]"
+    rows = {row[0]: row for row in options["CollocationOptions"]}
+    assert rows["method"][4] == 'one of "trapezoidal", "hermite-simpson", "radau"'
+    assert rows["tf_min"][3:5] == ["s", "> 0, ≤ 60"]
+    assert get_args(spec.Sampling.model_fields["method"].annotation) == ("random", "lhs", "sobol")
+
+
 def test_the_gallery_shows_every_example_and_the_fast_ones_figures(site):
     gallery = (site / "gallery.html").read_text(encoding="utf-8")
     scripts = sorted((ROOT / "examples").glob("[0-9][0-9]_*.py"))

@@ -29,7 +29,8 @@ class Masses(_Strict):
     with_wheels: list[Reading] = Field(min_length=1, description="readings of the chair with both rear wheels [kg]")
     without_wheels: list[Reading] = Field(min_length=1, description="readings without the rear wheels [kg]")
     resolution: float = Field(0.01, ge=0.0, le=5.0, description="load cell's display step [kg]")
-    wheels: int = Field(2, ge=1, le=4, description="rear wheels removed between the two readings")
+    wheels: int = Field(2, ge=1, le=4, description="rear wheels removed between the two readings",
+                        json_schema_extra={"unit": "-"})
 
     @model_validator(mode="after")
     def _heavier_with_wheels(self):
@@ -46,7 +47,7 @@ class CentreOfMass(_Strict):
     reference point in the same unit; ``y_down``: image rows grow downward (pixels)."""
 
     unit: str = Field("px", description="unit of the points (e.g. px of a photograph, mm)")
-    scale: float = Field(gt=0.0, description="metres per unit")
+    scale: float = Field(gt=0.0, description="metres per unit of the points [m per unit]")
     scale_sigma: float = Field(0.0, ge=0.0, description="standard uncertainty of the scale [m per unit]")
     hip: tuple[float, float] = Field(description="the hip reference point (x forward, y) [unit]")
     y_down: bool = Field(True, description="true when y grows downward (image rows)")
@@ -85,8 +86,8 @@ class InertiaExperiment(_Strict):
     parameter: Literal[INERTIA_TARGETS] = Field(description="the parameter the fit gives")
     body_mass: float = Field(0.0, ge=0.0, le=200.0, description="the body's own mass [kg]")
     body_distance: float = Field(0.0, ge=0.0, le=3.0, description="pivot to the body's centre of mass [m]")
-    body_mass_sigma: float = Field(0.0, ge=0.0, description="[kg]")
-    body_distance_sigma: float = Field(0.0, ge=0.0, description="[m]")
+    body_mass_sigma: float = Field(0.0, ge=0.0, description="standard uncertainty of body_mass [kg]")
+    body_distance_sigma: float = Field(0.0, ge=0.0, description="standard uncertainty of body_distance [m]")
     added_mass_sigma: float = Field(0.0, ge=0.0, description="standard uncertainty of each added mass [kg]")
     added_distance_sigma: float = Field(0.0, ge=0.0, description="of each added distance [m]")
     period_sigma: float | None = Field(None, gt=0.0, description="of one period [s]; default: the spread of "
@@ -110,9 +111,10 @@ class Measurements(_Strict):
 
     preset: str = Field("agile2009-nominal", description="the parameter set the measured values replace")
     g: float = Field(9.81, ge=9.7, le=9.9, description="gravitational acceleration [m/s²]")
-    masses: Masses | None = None
-    centre_of_mass: CentreOfMass | None = None
-    inertia: list[InertiaExperiment] = Field(default_factory=list)
+    masses: Masses | None = Field(None, description="the chair weighed with and without its rear wheels")
+    centre_of_mass: CentreOfMass | None = Field(None, description="the frame's plumb lines")
+    inertia: list[InertiaExperiment] = Field(default_factory=list, description="the pendulum experiments, one "
+                                             "per inertia measured")
 
     @model_validator(mode="after")
     def _something(self):

@@ -102,9 +102,9 @@ class WheelieParams(_Params):
     """Everything the wheelie models need: user, chair, seed reading, gravity and the ground's slope."""
 
     name: str = Field("custom", description="parameter set name")
-    user: User = Field(default_factory=User)
-    chair: Chair = Field(default_factory=Chair)
-    reading: Reading = Field(default_factory=Reading)
+    user: User = Field(default_factory=User, description="the seated user")
+    chair: Chair = Field(default_factory=Chair, description="the wheelchair")
+    reading: Reading = Field(default_factory=Reading, description="how the seed's ambiguous quantities are read")
     g: float = _f(9.81, "m/s²", "gravitational acceleration", ge=9.7, le=9.9)
     slope: float = _f(0.0, "rad", "ground inclination α, + up the direction of travel (1:12 ramp: 0.0831)",
                       gt=-0.6, lt=0.6)

@@ -42,8 +42,11 @@ class Grid(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     start: float
+    """The first value, in the axis's unit."""
     stop: float
+    """The last value, in the axis's unit."""
     num: int = Field(ge=1, le=100_000)
+    """How many values (1: ``start`` alone)."""
 
     def values(self) -> list[float]:
         """The grid's values, each rounded to 12 decimals."""
@@ -59,8 +62,11 @@ class Axis(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     name: str
+    """The swept parameter (dotted for wheelie, e.g. user.mass) or task input."""
     values: list[float] | None = None
+    """The values, in order, in the parameter's unit; or give ``grid``."""
     grid: Grid | None = None
+    """Evenly spaced values; or give ``values``."""
 
     @model_validator(mode="after")
     def _one_of(self):
@@ -81,9 +87,13 @@ class Sampling(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     method: Literal["random", "lhs", "sobol"]
+    """random: uniform; lhs: Latin hypercube; sobol: scrambled Sobol points."""
     n: int = Field(ge=1, le=10_000_000)
+    """How many samples."""
     seed: int = 0
+    """The random generator's seed (the same seed gives the same samples)."""
     ranges: dict[str, tuple[float, float]]
+    """Each sampled parameter or input → (low, high), in its unit; not empty, low below high."""
 
     @model_validator(mode="after")
     def _ranges(self):
@@ -100,9 +110,13 @@ class LimitSearch(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, use_attribute_docstrings=True)
     name: str
+    """The parameter or input whose largest stable value is searched."""
     low: float
+    """The bracket's low end, in its unit (below ``high``)."""
     high: float
+    """The bracket's high end, in its unit."""
     tol: float = Field(gt=0.0)
+    """The bracket's width at which the bisection stops, in its unit."""
 
     @model_validator(mode="after")
     def _bracket(self):
@@ -118,6 +132,7 @@ class Report(BaseModel):
 
     model_config = ConfigDict(extra="forbid", use_attribute_docstrings=True)
     map: str | None = None
+    """The metric of the heat map and the pivot; none: the first that varies over the points."""
 
 
 class StudySpec(BaseModel):
