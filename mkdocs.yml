@@ -12,8 +12,11 @@ theme:
     - navigation.top
     - toc.integrate         # a page's contents in the left column: the text also gets the right one's width
     - content.code.copy
-plugins:                    # no search: its worker cannot start from the file system without a
-                            # script fetched from the network (Material's offline plugin loads one)
+plugins:
+  - search                  # Material's search, which also works from the file system:
+  - offline                 # its index inlined as a script (search/search_index.js), its worker run
+                            # in an iframe by the shim vendored in docs/assets (extra.polyfills: the
+                            # plugin would otherwise load it from unpkg.com)
   - mkdocstrings:
       handlers:
         python:
@@ -25,6 +28,9 @@ plugins:                    # no search: its worker cannot start from the file s
             show_if_no_docstring: true
 hooks:
   - docs/_hooks/generate.py
+extra:
+  polyfills:
+    - assets/vendor/iframe-worker/shim.js
 extra_css:
   - assets/wheeliekit.css   # code blocks wrap; the reference's tables never break a name
 markdown_extensions:

@@ -192,3 +192,51 @@ def test_every_page_opens_clean_in_chromium(site):
             page.close()
         browser.close()
     assert not problems, problems[:10]
+
+
+def search_results(page, word: str) -> list[str]:
+    """Type ``word`` into the search box of an opened page of the site: the results' links."""
+    page.locator("input.md-search__input").click(timeout=20_000)  # shown once the worker runs
+    page.keyboard.type(word)
+    page.wait_for_selector("a.md-search-result__link", timeout=20_000)
+    return page.eval_on_selector_all("a.md-search-result__link", "els => els.map(e => e.href)")
+
+
+def test_the_search_box_finds_a_word_from_the_file_system_and_from_a_web_server(site):
+    """Search opened from file:// (its worker in an iframe, its index a script) on the home page and
+    on a page one folder down, and from a web server: "tipping" gives results, each a page of the
+    site; nothing is fetched from off the folder."""
+    import functools
+    import threading
+    from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+
+    from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    class Quiet(SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Quiet, directory=str(site)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            for html in (site / "index.html", site / "how-to" / "curbs.html"):
+                page, errors, remote = open_watched(browser, html)
+                found = search_results(page, "tipping")
+                assert found and not errors and not remote, (html.name, found, errors, remote)
+                for href in found:
+                    url = urlparse(href)
+                    assert url.scheme == "file" and Path(unquote(url.path)).is_file(), href
+                page.close()
+            page = browser.new_page()
+            page.goto(f"http://127.0.0.1:{server.server_port}/how-to/curbs.html", wait_until="load")
+            found = search_results(page, "tipping")
+            assert found
+            for href in found:
+                url = urlparse(href)
+                assert url.netloc == f"127.0.0.1:{server.server_port}" and (site / unquote(url.path)[1:]).is_file(), href
+            browser.close()
+    finally:
+        server.shutdown()
