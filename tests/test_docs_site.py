@@ -172,7 +172,38 @@ def test_the_gallery_shows_every_example_and_the_fast_ones_figures(site):
                                                   "06_certificate", "07_export_c", "08_firmware"}
 
 
-def test_every_page_opens_clean_in_chromium(site):
+WIDTH = 1280  # px: the browser window every page must fit
+
+# What a reader of the page at WIDTH px would lose: the page wider than the window; a code block or
+# any other box of the text that hides what overflows it; a code span of a table broken over two
+# lines (the site's stylesheet keeps them whole); a field's name in the reference wrapped.
+LAYOUT = """() => {
+  const problems = [];
+  const width = document.documentElement.scrollWidth;
+  if (width > window.innerWidth) problems.push(`the page is ${width} px wide`);
+  for (const e of document.querySelectorAll(".md-content *, pre > code")) {
+    const overflow = getComputedStyle(e).overflowX;
+    if (e.scrollWidth > e.clientWidth + 1 && overflow !== "auto" && overflow !== "scroll"
+        && (overflow !== "visible" || e.matches("pre > code"))) {
+      problems.push(`${e.tagName.toLowerCase()}.${e.className} clips ${e.scrollWidth - e.clientWidth} px`);
+    }
+  }
+  for (const code of document.querySelectorAll("td code")) {
+    if (code.getClientRects().length > 1) problems.push(`"${code.textContent}" broken over lines`);
+  }
+  for (const cell of document.querySelectorAll(".wk-fields td:first-child")) {
+    const range = document.createRange();
+    range.selectNodeContents(cell);
+    const lines = new Set([...range.getClientRects()].map(r => Math.round(r.top)));
+    if (lines.size > 1) problems.push(`the name "${cell.textContent}" wraps`);
+  }
+  return problems;
+}"""
+
+
+def test_every_page_opens_clean_and_fits_the_window_in_chromium(site):
+    """Every page of the site (the gallery's figures too) from the file system, WIDTH px wide: no
+    console error, no request off the folder, no dead internal link, and nothing of LAYOUT."""
     from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched
 
     sync_api = pytest.importorskip("playwright.sync_api")
@@ -183,15 +214,46 @@ def test_every_page_opens_clean_in_chromium(site):
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for html in pages:
             page, errors, remote = open_watched(browser, html)
+            page.set_viewport_size({"width": WIDTH, "height": 800})
             for href in page.eval_on_selector_all("a[href]", "els => els.map(e => e.href)"):
                 url = urlparse(href)
                 if url.scheme == "file" and not Path(unquote(url.path)).exists():
                     problems.append(f"{html.relative_to(site)}: dead link {href}")
             problems += [f"{html.relative_to(site)}: console {e}" for e in errors]
             problems += [f"{html.relative_to(site)}: request {r}" for r in remote]
+            problems += [f"{html.relative_to(site)}: {p}" for p in page.evaluate(LAYOUT)]
             page.close()
         browser.close()
     assert not problems, problems[:10]
+
+
+def test_the_layout_check_sees_a_wide_page_a_clipped_block_and_a_broken_name(site):
+    """LAYOUT on the options page as built (nothing), then with a box wider than the window, a code
+    block that hides its overflow, and the stylesheet's rules undone so that names break."""
+    from conftest import CHROMIUM, CHROMIUM_ARGS, open_watched
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page, errors, remote = open_watched(browser, site / "reference" / "options.html")
+        page.set_viewport_size({"width": WIDTH, "height": 800})
+        assert page.evaluate(LAYOUT) == []
+        page.add_style_tag(content=".md-typeset pre > code { white-space: pre !important; overflow: hidden !important }"
+                                   ".md-typeset table:not([class]) td code { white-space: normal !important;"
+                                   " word-break: break-all !important }"
+                                   ".md-typeset .wk-fields table:not([class]) td:first-child { white-space: normal"
+                                   " !important; max-width: 3em }")
+        page.evaluate("""() => { const wide = document.createElement("div");
+                                 wide.style.width = "2000px"; wide.style.height = "1px";
+                                 document.body.appendChild(wide);
+                                 const block = document.createElement("pre");
+                                 block.innerHTML = "<code>" + "a very long line ".repeat(40) + "</code>";
+                                 document.querySelector("article").appendChild(block); }""")
+        found = page.evaluate(LAYOUT)
+        browser.close()
+    assert any(p.startswith("the page is ") for p in found), found[:5]
+    assert any(p.startswith("code.") and " clips " in p for p in found), found[:5]
+    assert any("broken over lines" in p for p in found) and any(p.startswith("the name ") for p in found), found[:5]
 
 
 def search_results(page, word: str) -> list[str]:
