@@ -45,7 +45,7 @@ validation:
   omitted_files: warn
   absolute_links: warn
   unrecognized_links: warn
-  anchors: info
+  anchors: warn
 exclude_docs: |
   _hooks/
 nav:

@@ -2,7 +2,9 @@
 page, the generated reference), and every page opens clean in Chromium from the file system: no
 console error, no request off the folder, no internal link that leads nowhere."""
 
+import csv
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +14,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+RECORDED = ROOT / "tests" / "reports" / "data" / "reproduction_recorded.csv"
 
 
 def hooks():
@@ -44,9 +47,10 @@ def site(tmp_path_factory):
 
 
 def test_a_warning_fails_the_build_check_and_the_generated_tables_give_none(tmp_path):
-    """The check the site fixture makes, on a small site with the same theme, plugins and Markdown
-    (no hooks, not strict): a page with a planted reference link to nowhere is reported, and the
-    same text in a table made as the hook makes the reference's tables is not."""
+    """The check the site fixture makes, on a small site with the same theme, plugins, Markdown and
+    link validation (no hooks, not strict): a page with a planted reference link to nowhere and a
+    link to a missing section is reported, and the same text in a table made as the hook makes the
+    reference's tables is not."""
     generate = hooks()
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))
     for key in ("hooks", "nav", "exclude_docs"):
@@ -58,10 +62,11 @@ def test_a_warning_fails_the_build_check_and_the_generated_tables_give_none(tmp_
     text = "plumb lines, each [[x1, y1], [x2, y2]] [unit]"
     (docs / "index.md").write_text("# Escaped\n\n" + generate._table(["`lines`", "meaning"], [["`lines`", text]]),
                                    encoding="utf-8")
-    (docs / "planted.md").write_text(f"# Planted\n\n{text}\n", encoding="utf-8")
+    (docs / "planted.md").write_text(f"# Planted\n\n{text}\n\n[A section](index.md#nowhere)\n", encoding="utf-8")
     code, problems, log = build(tmp_path / "mkdocs.yml", tmp_path / "site")
     assert code == 0, log[-2000:]
-    assert len(problems) == 1 and "planted.md" in problems[0] and "'unit'" in problems[0], problems
+    assert len(problems) == 2 and all("planted.md" in p for p in problems), problems
+    assert "'unit'" in problems[0] and "#nowhere" in problems[1], problems
     config["strict"] = True
     (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(config), encoding="utf-8")
     assert build(tmp_path / "mkdocs.yml", tmp_path / "site")[0] == 1
@@ -298,7 +303,42 @@ def test_the_search_box_finds_a_word_from_the_file_system_and_from_a_web_server(
             assert found
             for href in found:
                 url = urlparse(href)
-                assert url.netloc == f"127.0.0.1:{server.server_port}" and (site / unquote(url.path)[1:]).is_file(), href
+                assert url.netloc == f"127.0.0.1:{server.server_port}", href
+                assert (site / unquote(url.path).lstrip("/")).is_file(), href
             browser.close()
     finally:
         server.shutdown()
+
+
+# a pointer to the documentation: its page's path in the repository (in the built site the same path,
+# .html), optionally a section: docs/explanations/readings.md, 'The trunk model'
+POINTER = re.compile(r"docs/([\w/-]+\.md)(?:, (?:'([^']+)'|\"([^\"]+)\"))?")
+
+
+def _sections(page: Path) -> list[str]:
+    """What a pointer may name on a page: its headings and its bold terms, as written."""
+    text = page.read_text(encoding="utf-8")
+    return re.findall(r"^#+ (.+)$", text, re.MULTILINE) + re.findall(r"\*\*(.+?)\*\*", text)
+
+
+def test_every_pointer_to_the_documentation_resolves():
+    """The package (its code and docstrings, and what it writes, as the recorded reproduction table
+    has it) and the documentation's pages point to the documentation, never to the README, whose
+    sections moved there (and a user who installed the package has no README): every page named
+    exists, and a section named with it is a heading or a bold term of that page."""
+    texts = {path.relative_to(ROOT): path.read_text(encoding="utf-8")
+             for pattern in ("wheeliekit/**/*.py", "wheeliekit/**/*.c", "docs/**/*.md") for path in ROOT.glob(pattern)}
+    with RECORDED.open(encoding="utf-8") as handle:
+        texts[RECORDED.relative_to(ROOT)] = "\n".join(" ".join(row) for row in csv.reader(handle))
+    problems, pointers = [], 0
+    for where, text in texts.items():
+        if "README" in text:
+            problems.append(f"{where}: points to the README")
+        for found in POINTER.finditer(text):
+            pointers += 1
+            page, section = ROOT / "docs" / found.group(1), found.group(2) or found.group(3)
+            if not page.is_file():
+                problems.append(f"{where}: {found.group(0)}: no such page")
+            elif section and not any(section in s for s in _sections(page)):
+                problems.append(f"{where}: {found.group(0)}: no such section")
+    assert pointers >= 15 and not problems, problems

@@ -1,5 +1,5 @@
 """Numbers the seeds publish, for side-by-side comparison (never used as inputs to a computation,
-except the calibration target J = 964.3 N²·s, see README "Parameter interpretation").
+except the calibration target J = 964.3 N²·s, see docs/explanations/readings.md).
 
 Each entry: value, unit, where it is printed (seed 000: the report and its MSI 2016 paper).
 ``PUBLISHED_KIND`` says how a printed number is meant: a value, a lower or upper bound ("less than

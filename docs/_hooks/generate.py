@@ -116,8 +116,8 @@ def _value(value, toml: bool) -> str:
 
 def _spelled(annotation) -> str:
     """A type as Python spells it, ``Literal`` and ``Annotated`` read as what they hold."""
-    from typing import Annotated, Literal, Union, get_args, get_origin
     from types import UnionType
+    from typing import Annotated, Literal, Union, get_args, get_origin
 
     origin, args = get_origin(annotation), get_args(annotation)
     if annotation is type(None):
@@ -137,8 +137,8 @@ def _type(annotation, links: dict, toml: bool) -> str:
     """A field's type as Markdown, in short code spans a line may break between: alternatives
     joined by "or", a list's item type, a tuple's members, a mapping's key and value; a documented
     model is a link to its table (``links``: model name → href)."""
-    from typing import Annotated, Union, get_args, get_origin
     from types import UnionType
+    from typing import Annotated, Union, get_args, get_origin
 
     origin, args = get_origin(annotation), get_args(annotation)
     if origin is Annotated:

@@ -2,7 +2,7 @@
 
 The thesis never prints its 24 inertias. Fitting three lumped ones — the wheels' spin inertia,
 the yaw inertia of chassis + user and their pitch inertia — to the printed A and B shows what the
-thesis must have used: nearly point masses (README, "Seed 001 linear model").
+thesis must have used: nearly point masses (docs/explanations/seed001.md, "The 24 inertias").
 """
 
 from __future__ import annotations

@@ -15,6 +15,9 @@ from wheeliekit.control.balance_designs import design_balance, linear_plant, pla
 from wheeliekit.control.design import zoh
 
 MODE_KEYS = {"freerun": "FREERUN", "indoor": "INDOOR", "joystick": "JOYSTICK"}
+# where the documentation explains these comparisons (its path in the repository; in the site,
+# explanations/seed001.html)
+DOCUMENTED = "docs/explanations/seed001.md, \"Designs from the thesis's own A, B\""
 # Tolerances (fractions of the matrix's largest printed entry) and why.
 TOLERANCES = {
     "A_d": (0.01, "ZOH of the rounded A, B: 4-decimal print"),
@@ -23,10 +26,10 @@ TOLERANCES = {
     "lqr_Ki": (0.01, "the integrator gains are nearly independent of the rounding"),
     "lqr_poles": (0.05, "eigenvalues of the rounded closed loop"),
     "lqr_d_K": (0.05, "discrete Riccati on the rounded model; the ω gains differ most"),
-    "lqr_d_Ki": (0.25, "the ω integrator gains differ by up to 20 % (README, 'discrete LQR')"),
+    "lqr_d_Ki": (0.25, "the ω integrator gains differ by up to 20 % (" + DOCUMENTED + ")"),
     "pi_placed": (1e-6, "the placed poles must equal the requested ones"),
     "pi_freerun_K": (0.02, "freerun's placement happens to land on the printed gains"),
-    "smc_S": (0.10, "the regular form amplifies the rounding of B's direction (README)"),
+    "smc_S": (0.10, "the regular form amplifies the rounding of B's direction (" + DOCUMENTED + ")"),
     "smc_ueq": (0.05, "u_eq = −(SB)⁻¹SA depends little on S"),
 }
 COLUMNS = {"quantity": ("-", "what is compared"), "where": ("-", "printed in"),

@@ -22,7 +22,7 @@ outside it Gao's law (the two meet at |s| = φ). Defaults sized to the period: �
 surface error left after a sample, a time constant of 1.4·Ts), q·Ts = ¼ and ε = ρ·|SB| (the
 thesis's ρ = 24 V as a surface rate, so the switching step is about ρ volts). ω is left to the
 discrete LQR's PI of the same mode (§5.4), as for the continuous sliding mode. The choice of μ:
-the noise tables (README) — μ ≥ 0.8 loses Freerun, μ ≤ 0 amplifies the sensor noise.
+the noise tables (docs/how-to/firmware.md, "Discrete sliding mode") — μ ≥ 0.8 loses Freerun, μ ≤ 0 amplifies the sensor noise.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from wheeliekit.models.wheelie import phase2
 
 PAPER_K = np.array([-346.42, -105.44, -7.6063])  # paper §3.2, x = (φ, φ̇, θ̇), N·m per unit
 # Bryson limits of the LQR baseline: φ 0.5 rad, φ̇ 1 rad/s, θ̇ 12 rad/s; τ 90 N·m (the peak of
-# §5.2). Chosen so the rise costs about what the paper's gains cost (README, "LQR baseline").
+# §5.2). Chosen so the rise costs about what the paper's gains cost (docs/explanations/closed-loop.md, "LQR baseline").
 LQR_LIMITS = (0.5, 1.0, 12.0)
 LQR_TORQUE_LIMIT = 90.0
 

@@ -62,7 +62,7 @@ class LiftoffTorque:
         rows = []
         for key, (published, unit, where) in SEED000_TABLE1.items():
             ours = getattr(self, key)
-            if key == "h_cg":  # printed value matches the hip-level evaluation (README)
+            if key == "h_cg":  # printed value matches the hip-level evaluation (docs/explanations/readings.md)
                 rows.append({"quantity": "h_cg (axle at hip level)", "unit": unit,
                              "published": published, "ours": self.h_cg_hip_level,
                              "rel_diff": self.h_cg_hip_level / published - 1.0, "where": where})

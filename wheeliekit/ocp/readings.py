@@ -1,7 +1,7 @@
 """J, τ_nf and the phase-2 coefficients under each plausible reading of seed 000's ambiguities.
 
 The seed does not say consistently whether Mr and JR are one wheel or both, prints an h_cg that
-contradicts its x_nf, and never prints the upper body's inertia (README, "Parameter interpretation").
+contradicts its x_nf, and never prints the upper body's inertia (docs/explanations/readings.md).
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ user's lower body and the HAT segment (head, arms and trunk; Winter's fractions,
 The backrest sits at ψ_min: a stiff cushion that only pushes the trunk forward (it holds the trunk
 of today's rigid body at balance), while the user's muscles give at most hip_torque_max either way.
 No seed gives human strength or range of motion: every limit here is marked *assumed*, and the
-README's trunk tables sweep the hip torque rather than trust one number.
+tables of the trunk-assisted lift-off (docs/how-to/trunk-liftoff.md) sweep the hip torque rather
+than trust one number.
 """
 
 from __future__ import annotations
@@ -58,16 +59,16 @@ class TrunkParams(_Params):
 
 
 TRUNK_SOURCES = {
-    "hip_torque_max": "assumed: no seed gives human strength; swept 0–150 N·m in the README",
+    "hip_torque_max": "assumed: no seed gives human strength; swept 0–150 N·m in docs/how-to/trunk-liftoff.md",
     "psi_min": ("assumed: the backrest at the app. 6.1 posture (HAT vertical, four wheels down); "
                 "a reclined backrest is ψ_min < 0"),
     "psi_max": f"assumed: {math.degrees(0.52):.0f}° forward",
     "hip_rate_max": ("assumed: 50 N·m built up in 0.2 s, the order of a healthy adult's voluntary rate of "
                      "torque development; no seed gives it. Without it the optimum steps the hip torque "
-                     "by ~40 N·m within 25 ms (README 'User-assisted lift-off', swept there)"),
+                     "by ~40 N·m within 25 ms (docs/how-to/trunk-liftoff.md, swept there)"),
     "psi_rate_max": "assumed: no bound (the hip torque and its rate bound limit the speed)",
     "backrest_stiffness": "assumed: holds the nominal HAT at balance (44.5 N·m) at 1.7° of cushion travel",
     "backrest_damping": "assumed: Hunt–Crossley c = k·(1 s/rad), a soft, mostly plastic contact",
     "hat_inertia_share": ("reading: the HAT keeps Winter's radius of gyration 0.496 (seed 000 app. 6.1); "
-                          "the calibrated extra inertia is the frame's (README, 'Trunk')"),
+                          "the calibrated extra inertia is the frame's (docs/explanations/readings.md, 'The trunk model')"),
 }

@@ -89,7 +89,7 @@ class Chair(_Params):
 
 
 class Reading(_Params):
-    """How the seed's ambiguous quantities are read (see README, "Parameter interpretation")."""
+    """How the seed's ambiguous quantities are read (see docs/explanations/readings.md)."""
 
     wheel_mass_count: Literal[1, 2] = Field(
         2, description="rear wheels whose mass enters Mr and the lift-off mass M (1 or 2)")

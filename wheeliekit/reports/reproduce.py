@@ -75,9 +75,13 @@ def interpretation(plant: str, detail: str = "") -> str:
     return f"{head}; {detail}" if detail else head
 
 
+# where the documentation explains the "001 designs" rows (its path in the repository; in the site,
+# explanations/seed001.html)
+_DESIGNS_DOC = "docs/explanations/seed001.md, \"Designs from the thesis's own A, B\""
+
 EXPLANATIONS = {
-    "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, README 'Parameter "
-                    "interpretation'); the literal reconstruction gives 856.1 N²·s. The rise is the "
+    "000 lift-off": "J is reproduced with the one calibrated value (Jc ×1.2706, "
+                    "docs/explanations/readings.md); the literal reconstruction gives 856.1 N²·s. The rise is the "
                     "first time |φ| ≤ 5 % φ0; the paper only says 'less than a second'.",
     "000 Table 1": "h_cg = 0.436 m is the appendix-6.1 height evaluated with the axle at hip level; "
                    "the 0.5356 m hip height of appendix 6.2 gives the printed x_nf and τ_nf.",
@@ -85,7 +89,7 @@ EXPLANATIONS = {
                        "and error (ours: from 4 s, |φ| ≤ 0.01 rad, |φ̇| ≤ 0.02, |θ̇| ≤ 0.1).",
     "001 designs": "Recomputed from the printed two-decimal A, B; PI gains are not unique with two "
                    "inputs (the placed poles are exact); the Indoor sliding surface is ill-conditioned "
-                   "in the regular form (README).",
+                   "in the regular form (" + _DESIGNS_DOC + ").",
     "001 poles": "Derived model with three inertias fitted to eq 4.63 (calibrated); the printed poles "
                  "are not even the eigenvalues of the printed A (those are −23.19, −16.20, −0.90, +7.78).",
     "001 tables": "Limits by bisection with our explicit stability criterion (the thesis states none); "
@@ -247,7 +251,7 @@ def _reproduce(out, progress, workers) -> dict:
     rows.append(_row("000 lift-off", "J (literal reconstruction)", "000", SEED000_LIFTOFF["J"][2],
                      SEED000_LIFTOFF["J"][0], literal.J, "N²·s", literal_params.name,
                      tol=None, explanation="the uncalibrated reconstruction (Winter Jc = 11.85 kg·m²); "
-                     "calibrating Jc is what the calibrated row reproduces (README 'Parameter interpretation')"))
+                     "calibrating Jc is what the calibrated row reproduces (docs/explanations/readings.md)"))
     from wheeliekit.models.trunk import compose_trunk
     write_liftoff(lift, out / "liftoff", drawing=compose_trunk(nominal).points, params=nominal)
     pages.append(("Minimum-effort lift-off (Fig. 4)", "liftoff/liftoff.html"))
@@ -276,7 +280,7 @@ def _reproduce(out, progress, workers) -> dict:
                          tol=verdicts.design_tolerance(float(r["tolerance"])) if judged else None,
                          within=bool(r["within"]) if judged else False,
                          explanation="" if judged else "two inputs leave the PI placement gain free: the "
-                         "placed poles are judged instead (README)"))
+                         "placed poles are judged instead (" + _DESIGNS_DOC + ")"))
     linear = {p: linearisation_beside_printed(p) for p in ("derived", "derived-fit")}
     for _, r in linear["derived-fit"][1].iterrows():
         rows.append(_row("001 poles", "open-loop pole", "001", printed001.TF_POLES_EQ_4_66_73["where"],
@@ -316,7 +320,7 @@ def _reproduce(out, progress, workers) -> dict:
     from wheeliekit.reports.robust_pages import write_robust_tuning
     from wheeliekit.robustness.population import success_rates
     from wheeliekit.robustness.wheelie_certificates import WHEELIE_BOX
-    robust = robust_tune(WHEELIE_BOX, 8, "mean", base=nominal)  # README's 27 users: `wheeliekit tune --users`
+    robust = robust_tune(WHEELIE_BOX, 8, "mean", base=nominal)  # docs/how-to/robust-gains.md's 27: `wheeliekit tune --users`
     gains = {"paper": PAPER_K, "tuned": tuned.K, "robust": robust.K}
     population = success_rates(gains, WHEELIE_BOX, 2000, (1.0, 1.5, 2.0), base=nominal).to_dict()
     sensor = _sensor_offset_study(out / "robust" / "wheelie_sensor_offset")  # the shipped study, S = 8

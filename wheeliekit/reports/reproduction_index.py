@@ -109,8 +109,8 @@ def index_page(table: pd.DataFrame, pages, explanations: dict) -> Page:
     page = Page("wheeliekit: both studies reproduced",
                 f"{len(table)} published numbers recomputed: {total['within']} within tolerance, "
                 f"{total['explained']} explained, {total['differs']} differ. Every value in 'reproduced' "
-                "is computed; the only published values that enter a computation are listed in the README "
-                "('Published numbers are data').")
+                "is computed; the only published values that enter a computation are listed in the documentation "
+                "(docs/explanations/architecture.md, 'Published numbers are data').")
     page.links("The pages of this report", pages)
     page.table("Summary: rows per seed and section", counts,
                {"rows": ("-", "rows of the reproduction table"), "within": ("-", "tolerance holds"),

@@ -111,7 +111,7 @@ def robust_tuning_page(result: RobustTuningResult, population: dict | None = Non
             note=came_from("sensor").strip())
     if studies:
         page.table("Shipped studies behind these tables", pd.DataFrame(studies)[list(STUDY_COLUMNS)],
-                   STUDY_COLUMNS, note="Each runs, resumes and exports like any study (README 'Sweeps').")
+                   STUDY_COLUMNS, note="Each runs, resumes and exports like any study (docs/how-to/sweeps.md).")
     page.parameters("Options", result.options)
     return page
 

@@ -3,7 +3,7 @@ one the tests use for that number, from here), and the verdict.
 
 Verdicts: ``within`` (the tolerance holds, judged by kind: a lower bound is met by any value above
 it, an upper bound by any value below it), ``explained`` (outside it, or not comparable, for a
-reason documented in the README and stated on the row), ``differs`` (outside it, no row-level
+reason stated on the row and explained in docs/explanations/seed000.md and seed001.md), ``differs`` (outside it, no row-level
 explanation). Tests import ``TOLERANCES`` so the report and the tests cannot disagree.
 """
 

@@ -97,7 +97,7 @@ CHAIN_ELEMENTS = tuple(FirmwareChain.__dataclass_fields__)
 
 @dataclass(frozen=True)
 class FirmwareReading:
-    """Readings the print leaves open (README, "The firmware in the loop")."""
+    """Readings the print leaves open (docs/how-to/firmware.md, "The firmware in the loop")."""
 
     constants: str = "decimal"
     """``decimal``: -1.9, 20.347 (L3944, L3950) as eq 7.1–7.2; ``comma``: as C parses them."""

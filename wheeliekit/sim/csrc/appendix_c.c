@@ -8,7 +8,7 @@
  * (Kalman.h, Lauszus 2012; thesis Fig. 7.3), written here from its published equations with its
  * default noise settings, in single precision as the library computes.
  *
- * Readings where the print is ambiguous (README, "The firmware in the loop"):
+ * Readings where the print is ambiguous (docs/how-to/firmware.md, "The firmware in the loop"):
  *  - L3944 "-1,9*velAngle_Y" and L3950 "KI*20,347*Err_AngleY": decimal commas as meant (-1.9,
  *    20.347; eq 7.1-7.2), or, with cfg.comma_reading, C's comma operators as printed.
  *  - L3899-3934 (Erro): the braces broken by the page are read as the Ref_velLong_joy block
