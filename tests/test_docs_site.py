@@ -1,6 +1,8 @@
 """The documentation site builds with `mkdocs build` as the README gives it, with no warning (every
-page, the generated reference), and every page opens clean in Chromium from the file system: no
-console error, no request off the folder, no internal link that leads nowhere."""
+page, the generated reference); every page opens clean in Chromium from the file system (no console
+error, no request off the folder, no internal link that leads nowhere) and fits a 1280 px window; the
+reference gives every field its type, default, unit and allowed values; the search box finds a word
+from the file system and from a web server; every pointer to the documentation resolves."""
 
 import csv
 import os
