@@ -68,7 +68,7 @@ def test_a_warning_fails_the_build_check_and_the_generated_tables_give_none(tmp_
     code, problems, log = build(tmp_path / "mkdocs.yml", tmp_path / "site")
     assert code == 0, log[-2000:]
     assert len(problems) == 2 and all("planted.md" in p for p in problems), problems
-    assert "'unit'" in problems[0] and "#nowhere" in problems[1], problems
+    assert any("'unit'" in p for p in problems) and any("#nowhere" in p for p in problems), problems
     config["strict"] = True
     (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(config), encoding="utf-8")
     assert build(tmp_path / "mkdocs.yml", tmp_path / "site")[0] == 1
