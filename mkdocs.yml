@@ -10,9 +10,13 @@ theme:
   features:
     - navigation.sections
     - navigation.top
+    - toc.integrate         # a page's contents in the left column: the text also gets the right one's width
     - content.code.copy
-plugins:                    # no search: its worker cannot start from the file system without a
-                            # script fetched from the network (Material's offline plugin loads one)
+plugins:
+  - search                  # Material's search, which also works from the file system:
+  - offline                 # its index inlined as a script (search/search_index.js), its worker run
+                            # in an iframe by the shim vendored in docs/assets (extra.polyfills: the
+                            # plugin would otherwise load it from unpkg.com)
   - mkdocstrings:
       handlers:
         python:
@@ -24,9 +28,15 @@ plugins:                    # no search: its worker cannot start from the file s
             show_if_no_docstring: true
 hooks:
   - docs/_hooks/generate.py
+extra:
+  polyfills:
+    - assets/vendor/iframe-worker/shim.js
+extra_css:
+  - assets/wheeliekit.css   # code blocks wrap; the reference's tables never break a name
 markdown_extensions:
   - admonition
   - tables
+  - md_in_html              # the reference's tables inside a <div class="wk-fields">
   - toc:
       permalink: true
   - pymdownx.superfences
@@ -35,7 +45,7 @@ validation:
   omitted_files: warn
   absolute_links: warn
   unrecognized_links: warn
-  anchors: info
+  anchors: warn
 exclude_docs: |
   _hooks/
 nav:
