@@ -20,6 +20,7 @@ import identify_bench  # noqa: E402 — identify as a process against a plain Op
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users
 import studies_bench  # noqa: E402 — every shipped study as a user runs it
+import sweep_scale_bench  # noqa: E402 — study sizes to a million points, Dask workers
 import wheelie_bench  # noqa: E402 — the batch hybrid wheelie simulator's benchmarks
 
 
@@ -344,6 +345,8 @@ BENCHMARKS.update(cli_liftoff_process=cli_bench.cli_liftoff_process, cli_command
 BENCHMARKS.update(identify_vs_opti=identify_bench.identify_vs_opti)
 BENCHMARKS.update(clinic_fitting=clinic_bench.clinic_fitting)
 BENCHMARKS.update(shipped_studies=studies_bench.study_times)
+BENCHMARKS.update(study_size_series=sweep_scale_bench.study_size_series,
+                  dask_worker_series=sweep_scale_bench.dask_worker_series)
 
 
 def _short(value) -> str:

@@ -142,6 +142,19 @@ def test_dask_cluster_on_loopback_gives_the_local_table(tmp_path):
     pd.testing.assert_frame_equal(comparable(tmp_path / "local"), comparable(tmp_path / "dask"))
 
 
+@pytest.mark.slow  # the 2-worker cluster above is the fast suite's; 1 and 4 processes take a minute more
+@pytest.mark.parametrize("n_workers", [1, 4])
+def test_dask_clusters_of_one_and_four_workers_give_the_local_table(tmp_path, n_workers):
+    distributed = pytest.importorskip("distributed")
+    spec = load_spec(write(tmp_path, TORQUE_STUDY))
+    run_study(spec, tmp_path / "local", workers=2)
+    with distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        summary = run_study(spec, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert summary.done == summary.total == 84
+    pd.testing.assert_frame_equal(comparable(tmp_path / "local"), comparable(tmp_path / "dask"))
+
+
 @pytest.mark.slow  # a killed worker, a lost scheduler and resume stay in the fast suite (test_sweeps_resilience)
 def test_sigkill_mid_run_then_resume_equals_an_uninterrupted_run(tmp_path):
     spec_file = write(tmp_path, BALANCE_STUDY)
