@@ -151,7 +151,7 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
     chunks = _chunked(pending(), size, n_pending, workers, taper=taper)
     start, computed = time.perf_counter(), 0
     startup = start - (entered if entered is not None else start)
-    wait_s, commit_s, chunk_stats, ends = 0.0, 0.0, [], {}
+    wait_s, commit_s, chunk_stats, ends = 0.0, 0.0, _ChunkTotals(), {}
     counts = store.counts()
     if progress:
         progress(counts["done"], counts["failed"], total)
@@ -165,7 +165,7 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
             if results is None:
                 break
             if results and "chunk" in results[0]:
-                chunk_stats.append(results[0].pop("chunk"))
+                chunk_stats.add(results[0].pop("chunk"))
             for r in results:
                 ends[r.get("worker", "")] = max(ends.get(r.get("worker", ""), 0.0), r.get("finished", 0.0))
             t = time.perf_counter()
@@ -198,8 +198,28 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
                       executor.describe(), stages)
 
 
+class _ChunkTotals:
+    """The workers' chunk statistics summed as they arrive (a run of a million points has tens of
+    thousands of chunks: their records are not kept): count, wall, setup, design and CPU seconds, the
+    workers seen and the first chunk's start."""
+
+    def __init__(self):
+        self.count, self.wall_s, self.setup_s, self.design_s, self.cpu_s = 0, 0.0, 0.0, 0.0, 0.0
+        self.workers, self.started = set(), float("inf")
+
+    def add(self, chunk: dict) -> None:
+        """Count one chunk's statistics (worker.evaluate_chunk's "chunk" entry)."""
+        self.count += 1
+        self.wall_s += chunk["wall_s"]
+        self.setup_s += chunk["setup_s"]
+        self.design_s += chunk["design_s"]
+        self.cpu_s += chunk.get("cpu_s", 0.0)
+        self.workers.add(chunk["worker"])
+        self.started = min(self.started, chunk["started"])
+
+
 def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executor_stats: dict,
-            chunks: list[dict], ends: dict, size: int) -> dict:
+            chunks: _ChunkTotals, ends: dict, size: int) -> dict:
     """Where a run's time went. The coordinator's wall_s is the sum of warm_up_s, pool_start_s,
     wait_s (waiting for results: with one worker, the points themselves), commit_s (inside
     store.commit), shutdown_s and other_s (bookkeeping, progress); startup_s (folder checks, lock,
@@ -209,16 +229,14 @@ def _stages(wall: float, startup: float, wait_s: float, commit_s: float, executo
     tail_s: from the first worker's last result to the last worker's."""
     warm, pool, shut = (executor_stats.get(k, 0.0) for k in ("warm_up_s", "pool_start_s", "shutdown_s"))
     wait = max(0.0, wait_s - warm - pool - shut)
-    worker = sum(c["wall_s"] for c in chunks)
-    setup, design = sum(c["setup_s"] for c in chunks), sum(c["design_s"] for c in chunks)
-    workers = {c["worker"] for c in chunks}
-    span = (max(ends.values()) - min(c["started"] for c in chunks)) if chunks and ends else 0.0
+    worker, setup, design, workers = chunks.wall_s, chunks.setup_s, chunks.design_s, chunks.workers
+    span = (max(ends.values()) - chunks.started) if chunks.count and ends else 0.0
     last = [ends[w] for w in workers if w in ends]
     return {"startup_s": startup, "warm_up_s": warm, "pool_start_s": pool, "wait_s": wait,
             "commit_s": commit_s, "shutdown_s": shut,
             "other_s": max(0.0, wall - warm - pool - wait - commit_s - shut),
-            "chunks": len(chunks), "chunk_size": size, "workers_used": len(workers),
-            "worker_s": worker, "worker_cpu_s": sum(c.get("cpu_s", 0.0) for c in chunks), "chunk_setup_s": setup, "design_s": design,
+            "chunks": chunks.count, "chunk_size": size, "workers_used": len(workers),
+            "worker_s": worker, "worker_cpu_s": chunks.cpu_s, "chunk_setup_s": setup, "design_s": design,
             "compute_s": max(0.0, worker - setup - design), "span_s": span,
             "idle_s": max(0.0, len(workers) * span - worker),
             "tail_s": (max(last) - min(last)) if last else 0.0}
