@@ -72,8 +72,8 @@ def test_the_exports_hold_the_stores_rows_and_the_summary_is_the_whole_tables(st
     same_rows(parquet, whole)
     plan = stream.column_plan(out)
     streamed = stream.summary_from_aggregates(stream.aggregates(out, spec, plan), spec)
+    assert stream.aggregates(out, spec, plan).metric == "tau_liftoff"  # the first metric that varies
     pd.testing.assert_frame_equal(streamed, summary_frame(whole, spec))
-    pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv"), pd.read_csv(out / "summary.csv"))
 
 
 def test_a_large_study_gets_streamed_aggregates_and_no_csv(study, tmp_path, monkeypatch):
@@ -86,14 +86,15 @@ def test_a_large_study_gets_streamed_aggregates_and_no_csv(study, tmp_path, monk
     monkeypatch.setattr(sweep_pages, "CSV_MAX_POINTS", 20)
     monkeypatch.setattr(stream, "CHUNK_ROWS", 7)
     monkeypatch.setattr(stream.result_chunks, "__defaults__", (7, None, None))
+    monkeypatch.setattr(stream.Aggregates, "MERGE_ROWS", 5)  # partial tables merged after almost every chunk
     files = export_study(out, to=tmp_path / "big")
     assert "results_csv" not in files and not (tmp_path / "big" / "results.csv").exists()
     parts = sorted((tmp_path / "big" / "results.parquet").iterdir())
     assert len(parts) == 6
     same_rows(pd.read_parquet(tmp_path / "big" / "results.parquet"), whole)
-    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "big" / "summary.csv"),
-                                  pd.read_csv(out / "summary.csv") if (out / "summary.csv").exists()
-                                  else summary_frame(whole, spec))
+    expected = tmp_path / "expected.csv"
+    summary_frame(whole, spec).to_csv(expected, index=False)
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "big" / "summary.csv"), pd.read_csv(expected))
     page = (tmp_path / "big" / "results.html").read_text(encoding="utf-8")
     assert "results.csv is not written above 20 points" in page and "the mean over its points" in page
     forced = export_study(out, to=tmp_path / "forced", csv=True)

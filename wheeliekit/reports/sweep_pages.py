@@ -27,6 +27,7 @@ from wheeliekit.sweeps.results import check_map, column_dictionary, summary_fram
 from wheeliekit.sweeps.spec import StudySpec
 
 MAX_ROWS_IN_PAGE = 2000
+MAX_CHART_CELLS = 100_000  # groups: a larger chart is left out of the page (summary.csv holds it)
 FULL_PAGE_MAX = 20_000  # points: up to this many the summary and the page come from the whole table
 CSV_MAX_POINTS = 200_000  # points: above this results.csv is written only when asked
 SEARCH_RANGE_COLUMNS = {
@@ -65,6 +66,9 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
             page.table(title, with_units(printed_bounds(thesis_order(summary), spec.table)), note="Each value in the row's unit; '≥ x (search bound)': "
                        "still stable at the top of the search, a bound and not a limit. Columns are "
                        "mode-condition: see the legend below.")
+        elif len(summary) > MAX_ROWS_IN_PAGE:
+            page.table(title, summary.head(MAX_ROWS_IN_PAGE),
+                       note=f"first {MAX_ROWS_IN_PAGE} of {len(summary)} rows; all are in summary.csv")
         else:
             page.table(title, summary)
     if spec.task == "limits":
@@ -80,9 +84,13 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
     if metric and spec.axes and (metric in frame or streamed is not None):
         from wheeliekit.reports.html import header_unit
         from wheeliekit.reports.sweep_charts import metric_chart
-        drawn = frame if streamed is None else streamed.frame(metric).rename(columns={"mean": metric})
-        heading, figure = metric_chart(spec, drawn, metric, header_unit(columns.get(metric, ("", ""))[0]))
-        page.chart(heading + ("" if streamed is None else ", each cell the mean over its points"), figure)
+        drawn = frame if streamed is None else streamed.frame().rename(columns={"mean": metric})
+        if len(drawn) <= MAX_CHART_CELLS:
+            heading, figure = metric_chart(spec, drawn, metric, header_unit(columns.get(metric, ("", ""))[0]))
+            page.chart(heading + ("" if streamed is None else ", each cell the mean over its points"), figure)
+        else:
+            page.text("Chart", [f"{metric} over the axes is not drawn: {len(drawn):,} cells, more than "
+                                f"{MAX_CHART_CELLS:,} (summary.csv holds every one)."])
     shown = frame.head(MAX_ROWS_IN_PAGE)
     if spec.task == "limits":  # a censored value is shown as its bound, never as a number; thesis order
         from wheeliekit.reports.thesis_tables import thesis_order
@@ -144,7 +152,7 @@ def export_study(out: str | Path, metric: str | None = None, where: dict | None 
     columns = _columns(pd.DataFrame(columns=plan.names), spec)
     write_csv = plan.rows <= CSV_MAX_POINTS if csv is None else csv
     whole = plan.rows <= FULL_PAGE_MAX
-    agg = None if whole else aggregates(out, spec, plan, where, chunks=iter(()))
+    agg = None if whole else aggregates(out, spec, plan, where, chunks=iter(()), metric=metric)
     kept, first = [], None
     files = {}
 

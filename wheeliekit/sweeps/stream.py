@@ -5,7 +5,7 @@ builds; ``column_plan`` reads them once to fix every column's name, order and dt
 infer them for the whole table; ``result_chunks`` gives the same table as DataFrames of at most
 ``rows`` rows with those dtypes, so their concatenation equals ``results_frame``'s frame. ``Aggregates``
 folds the chunks into what the summary needs (per group of controller × mode × condition × the axes:
-count, sum, min and max of every recorded metric), and ``summary_from_aggregates`` gives the same
+count, sum, min and max of the summary's metric, at most one row a group), and ``summary_from_aggregates`` gives the same
 table ``summary_frame`` gives from the whole frame.
 
 A ``where`` filter ({column: value or (low, high)}) keeps the points whose input (or status) equals
@@ -83,6 +83,9 @@ class ColumnPlan:
     names: list
     dtypes: dict
     rows: int
+    varies: dict = field(default_factory=dict)
+    """Each column whose numbers (true/false as 1/0, text read as a number where it is one) take more
+    than one value over the table → True."""
 
     def arrow_schema(self):
         """The Parquet schema of the table: bool, int64, float64, else text (missing stays null)."""
@@ -101,7 +104,7 @@ def column_plan(out: str | Path, where: dict | None = None) -> ColumnPlan:
     """Read the folder ``out``'s points once (``stored_rows``): each column's first appearance fixes its
     place, and one value of each Python type it holds (plus a missing one where a row lacks it) fixes
     the dtype pandas gives the whole column."""
-    order, samples, counts, rows = {}, {}, {}, 0
+    order, samples, counts, rows, first, varies = {}, {}, {}, 0, {}, {}
     for row in stored_rows(out, where):
         rows += 1
         for name, value in row.items():
@@ -112,6 +115,13 @@ def column_plan(out: str | Path, where: dict | None = None) -> ColumnPlan:
             if kind not in samples[name]:
                 samples[name][kind] = value
             counts[name] = counts.get(name, 0) + 1
+            if name not in varies:
+                number = _number(value)
+                if number == number:  # not NaN
+                    if name not in first:
+                        first[name] = number
+                    elif number != first[name]:
+                        varies[name] = True
     names = list(order)
     run = [c for c in RUN_COLUMNS if c in order]
     names = [c for c in names if c not in run] + run
@@ -119,7 +129,20 @@ def column_plan(out: str | Path, where: dict | None = None) -> ColumnPlan:
     for name in names:
         values = list(samples[name].values()) + ([np.nan] if counts[name] < rows else [])
         dtypes[name] = pd.DataFrame({name: values})[name].dtype if values else np.dtype(float)
-    return ColumnPlan(names, dtypes, rows)
+    return ColumnPlan(names, dtypes, rows, varies)
+
+
+def _number(value) -> float:
+    """``value`` as the summary reads it (``_numbers``): true/false 1/0, a number, text that is a
+    number; else NaN."""
+    if isinstance(value, (bool, int, float)):
+        return float(value)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return float("nan")
+    return float("nan")
 
 
 def result_chunks(out: str | Path, rows: int = CHUNK_ROWS, where: dict | None = None,
@@ -155,93 +178,94 @@ def _numbers(values: pd.Series) -> pd.Series:
 
 @dataclass
 class Aggregates:
-    """The summary's ingredients folded chunk by chunk: for every group of ``keys`` (controller,
-    mode, condition: those present) × ``axes`` and every metric column, the count, sum, min and max of
-    its numbers (``_numbers``: failed points and text excluded), and whether each metric's numbers vary
-    over the study (the default map metric is the first that does)."""
+    """The summary's ingredients folded chunk by chunk for one ``metric``: for every group of ``keys``
+    (controller, mode, condition: those present) × ``axes``, the count, sum, min and max of its numbers
+    (``_numbers``: failed points and text excluded), kept as a table of at most one row a group
+    (partial tables are merged whenever they outgrow ``MERGE_ROWS``), and the rows and done points
+    seen."""
 
     keys: list
     axes: list
-    metrics: list
-    groups: dict = field(default_factory=dict)
-    first: dict = field(default_factory=dict)
-    varies: dict = field(default_factory=dict)
+    metric: str | None
+    parts: list = field(default_factory=list)
     rows: int = 0
     done: int = 0
+
+    MERGE_ROWS = 200_000
 
     def add(self, frame: pd.DataFrame) -> None:
         """Fold one chunk of the results table into the aggregates."""
         self.rows += len(frame)
         self.done += int((frame["status"] == "done").sum())
-        by = [c for c in self.keys + self.axes if c in frame]
-        present = [m for m in self.metrics if m in frame]
-        if not present or not len(frame):
+        if self.metric is None or self.metric not in frame or not len(frame):
             return
-        numbers = pd.DataFrame({m: _numbers(frame[m]) for m in present})
-        for m in present:
-            valid = numbers[m].dropna()
-            if len(valid):
-                self.first.setdefault(m, float(valid.iloc[0]))
-                if not self.varies.get(m) and (valid != self.first[m]).any():
-                    self.varies[m] = True
-        data = pd.concat([frame[by].reset_index(drop=True), numbers.reset_index(drop=True)], axis=1)
-        grouped = data.groupby(by, sort=False, dropna=False) if by else [((), data)]
-        for key, g in grouped:
-            key = key if isinstance(key, tuple) else (key,)
-            entry = self.groups.setdefault(key, {m: [0, 0.0, np.inf, -np.inf] for m in self.metrics})
-            for m in present:
-                v = g[m].dropna()
-                if len(v):
-                    acc = entry[m]
-                    acc[0] += len(v)
-                    acc[1] += float(v.sum())
-                    acc[2] = min(acc[2], float(v.min()))
-                    acc[3] = max(acc[3], float(v.max()))
+        by = [c for c in self.keys + self.axes if c in frame]
+        data = frame[by].assign(_v=_numbers(frame[self.metric]).to_numpy())
+        if by:
+            part = data.groupby(by, sort=False, dropna=False)["_v"].agg(["count", "sum", "min", "max"]).reset_index()
+        else:
+            v = data["_v"]
+            part = pd.DataFrame({"count": [int(v.count())], "sum": [float(v.sum())], "min": [v.min()], "max": [v.max()]})
+        self.parts.append(part)
+        if sum(len(p) for p in self.parts) > self.MERGE_ROWS:
+            self.parts = [self._merged()]
 
-    def frame(self, metric: str) -> pd.DataFrame:
-        """One row per group: its keys and axes, and ``metric``'s mean, min, max and count there (NaN
-        where the group holds none of its numbers)."""
+    def _merged(self) -> pd.DataFrame:
+        data = pd.concat(self.parts, ignore_index=True)
+        by = [c for c in self.keys + self.axes if c in data]
+        if not by:
+            return pd.DataFrame({"count": [data["count"].sum()], "sum": [data["sum"].sum()],
+                                 "min": [data["min"].min()], "max": [data["max"].max()]})
+        return data.groupby(by, sort=False, dropna=False).agg(
+            count=("count", "sum"), sum=("sum", "sum"), min=("min", "min"), max=("max", "max")).reset_index()
+
+    def frame(self, metric: str | None = None) -> pd.DataFrame:
+        """One row per group: its keys and axes, and the metric's mean, min, max and count there (NaN
+        where the group holds none of its numbers). ``metric``: the aggregated one (a check)."""
+        if metric is not None and metric != self.metric:
+            raise ValueError(f"aggregated {self.metric!r}, not {metric!r}")
         names = [c for c in self.keys + self.axes]
-        records = []
-        for key, entry in self.groups.items():
-            n, total, low, high = entry[metric]
-            records.append({**dict(zip(names, key)), "mean": total / n if n else np.nan,
-                            "min": low if n else np.nan, "max": high if n else np.nan, "count": n})
-        return pd.DataFrame(records, columns=names + ["mean", "min", "max", "count"])
+        if not self.parts:
+            return pd.DataFrame(columns=names + ["mean", "min", "max", "count"])
+        merged = self._merged()
+        self.parts = [merged]
+        counts = merged["count"].astype(int)
+        mean = (merged["sum"] / counts).where(counts > 0)
+        return merged[[c for c in names if c in merged]].assign(mean=mean, min=merged["min"], max=merged["max"],
+                                                                  count=counts)
 
 
 def aggregates(out: str | Path, spec: StudySpec, plan: ColumnPlan, where: dict | None = None,
-               chunks: Iterator[pd.DataFrame] | None = None) -> Aggregates:
-    """Fold the folder ``out``'s results (``chunks``, else ``result_chunks``) into Aggregates for the
-    summary of ``spec``."""
+               chunks: Iterator[pd.DataFrame] | None = None, metric: str | None = None) -> Aggregates:
+    """Aggregates of the summary's metric (``streamed_map_metric`` of ``metric``) for the study ``spec``
+    in folder ``out``, folded from ``chunks`` (default ``result_chunks``; an empty iterator: fold them
+    later with ``add``)."""
     keys = [c for c in ("controller", "mode", "condition") if c in plan.names]
-    metrics = [f"metric_{m}" if f"metric_{m}" in plan.names else m for m in recorded_metrics(spec)]
-    agg = Aggregates(keys, [a.name for a in spec.axes], [m for m in metrics if m in plan.names])
+    agg = Aggregates(keys, [a.name for a in spec.axes], streamed_map_metric(plan, spec, metric))
     for chunk in chunks if chunks is not None else result_chunks(out, where=where, plan=plan):
         agg.add(chunk)
     return agg
 
 
-def streamed_map_metric(agg: Aggregates, spec: StudySpec, metric: str | None = None) -> str | None:
-    """``results.map_metric`` from the aggregates: ``metric``, else the spec's ``[report] map``, else the
+def streamed_map_metric(plan: ColumnPlan, spec: StudySpec, metric: str | None = None) -> str | None:
+    """``results.map_metric`` from the column plan: ``metric``, else the spec's ``[report] map``, else the
     first recorded metric whose numbers vary, else the first recorded metric; None without metrics."""
     chosen = metric or (spec.report.map if spec.report is not None else None)
-    if chosen:
-        named = f"metric_{chosen}" if f"metric_{chosen}" in agg.metrics else chosen
-        return named if named in agg.metrics else None
-    if not agg.metrics:
+    names = [chosen] if chosen else recorded_metrics(spec)
+    columns = [c for c in (f"metric_{m}" if f"metric_{m}" in plan.names else m for m in names) if c in plan.names]
+    if not columns:
         return None
-    return next((m for m in agg.metrics if agg.varies.get(m)), agg.metrics[0])
+    return next((c for c in columns if plan.varies.get(c)), columns[0])
 
 
 def summary_from_aggregates(agg: Aggregates, spec: StudySpec, metric: str | None = None) -> pd.DataFrame | None:
-    """``results.summary_frame`` computed from the aggregates (the default pivot: rows the keys × all
+    """``results.summary_frame`` computed from the aggregates ``agg`` (the default pivot: rows the keys × all
     axes but the last, columns the last axis, values the metric's mean; without axes its mean, min,
     max and count per key); None when the study records no metric (the caller then needs the frame)."""
-    metric = streamed_map_metric(agg, spec, metric)
+    metric = agg.metric
     if metric is None:
         return None
-    groups = agg.frame(metric)
+    groups = agg.frame()
     keys, axes = agg.keys, agg.axes
     if not len(groups):
         return pd.DataFrame()
