@@ -48,6 +48,7 @@ import pandas as pd
 from pydantic import Field
 
 from wheeliekit.models import PARAM_NAMES, WheelieBody, compose
+from wheeliekit.models.caster_geometry import caster_position
 from wheeliekit.models.wheelie import (PHASE1_STATES, PHASE2_STATES, SIGN_SMOOTHING, front_normal_force,
                                        rear_contact_forces, rear_contact_forces_phase1, rear_traction,
                                        phase1, phase2, phase2_energy)
@@ -192,19 +193,6 @@ class CurbResult(OcpResult):
         out = self.solution_dict(keys)
         return {**out, "energy": self.energy if self.success else None, "params": self.params,
                 "options": self.options}
-
-
-def caster_position(phi, theta, phi0, R, L, r_c):
-    """The caster axle's position (x, y) [m] for frame angle ``phi`` φ [rad] and wheel
-    angle ``theta`` θ [rad]: x from the rear axle's start, y above the lower ground; the
-    chair frame pitched nose up by α = φ0 − φ from ``phi0`` φ0 [rad], rear wheel radius
-    ``R`` [m], wheelbase ``L`` [m] and caster radius ``r_c`` [m]. Works on floats, NumPy
-    arrays and CasADi expressions."""
-    lib = ca if isinstance(phi, (ca.SX, ca.MX)) or isinstance(theta, (ca.SX, ca.MX)) else np
-    a = phi0 - phi
-    x = R * theta + L * lib.cos(a) - (r_c - R) * lib.sin(a)
-    y = R + L * lib.sin(a) + (r_c - R) * lib.cos(a)
-    return x, y
 
 
 def face_position(body: WheelieBody, caster_radius: float, curb_distance: float) -> float:
