@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from wheeliekit.reports import reproduce
-from wheeliekit.robustness import table_readings
+from wheeliekit.reports import table_readings
 
 RECORDED = Path(__file__).parent / "data" / "reproduction_recorded.csv"
 KEY = re.compile(r"Table 6\.(\d) (\w+) (\w+) \[(\w+)-(\d)\]")

@@ -96,7 +96,7 @@ EXPLANATIONS = {
                   "Table 6.4 Indoor-1 is unstable at nominal for LQR/SMC, as the thesis's own Table 6.2 "
                   "implies (lean limit 0.22 rad < 15°). Every other cell outside its tolerance states the "
                   "readings of the criterion tried on it (horizon, settling band, fall angle, saturation, "
-                  "inertias) and what each gives (python -m wheeliekit.robustness.table_readings).",
+                  "inertias) and what each gives (python -m wheeliekit.reports.table_readings).",
 }
 
 
@@ -114,11 +114,11 @@ def _row(category, quantity, seed, where, published, reproduced, unit, plant, de
 def _table_row(number: str, r, quantities, plant: str = "derived-fit") -> dict:
     """A Table 6.x cell computed on ``plant`` (the study's model): censored limits are bounds
     (≥ top / ≤ bottom of the search), never values. A cell outside its tolerance with no other
-    explanation takes the one stored for it by ``robustness.table_readings`` (the criterion's
+    explanation takes the one stored for it by ``reports.table_readings`` (the criterion's
     readings tried on it, data/seed001_table_readings.json), if any."""
     from wheeliekit import reference_seed001 as printed
     from wheeliekit.robustness.balance_limits import censored_text
-    from wheeliekit.robustness.table_readings import cell_key, stored_explanation
+    from wheeliekit.reports.table_readings import cell_key, stored_explanation
 
     censored = r.get("limit_censored") if isinstance(r.get("limit_censored"), str) else ""
     table = f"{number[0]}.{number[1]}"

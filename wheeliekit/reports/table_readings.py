@@ -10,7 +10,7 @@ saturation level or whether saturating at all counts as unstable, the chair's in
 fitted or geometric, the gains designed on the printed A, B. ``measure`` runs the shipped table
 studies (the thesis's controllers PI, LQR, sliding mode; no certificates) under each reading and
 judges every printed cell by the reproduction's tolerance; ``python -m
-wheeliekit.robustness.table_readings --out FILE`` writes the data file the reproduction reads
+wheeliekit.reports.table_readings --out FILE`` writes the data file the reproduction reads
 (``wheeliekit/data/seed001_table_readings.json``): per reading the cells it brings within, per
 cell that differs under the shipped criterion every reading's value and the explanation.
 """
@@ -26,7 +26,7 @@ from functools import lru_cache
 from pathlib import Path
 
 DATA_FILE = Path(__file__).resolve().parent.parent / "data" / "seed001_table_readings.json"
-COMMAND = "python -m wheeliekit.robustness.table_readings --out wheeliekit/data/seed001_table_readings.json"
+COMMAND = "python -m wheeliekit.reports.table_readings --out wheeliekit/data/seed001_table_readings.json"
 TABLES = ("61", "62", "63", "64")
 THESIS_CONTROLLERS = ("pi", "lqr", "smc")  # the thesis's PI, LQR and MD
 
