@@ -17,6 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import clinic_bench  # noqa: E402 — a clinic's five-user fitting table with curbs and ramps
 import cli_bench  # noqa: E402 — whole commands as processes against the plain Opti script
 import identify_bench  # noqa: E402 — identify as a process against a plain Opti fit
+from process_memory import tree_rss_mb  # noqa: E402 — a process tree's resident memory
 import liftoff_grid_bench  # noqa: E402 — lift-off grids: one NLP per worker, warm-started points
 import robust_tuning_bench  # noqa: E402 — one K for many users
 import studies_bench  # noqa: E402 — every shipped study as a user runs it
@@ -121,21 +122,6 @@ def sweep_workers_2_vs_1() -> dict:
             "load_average_at_start": load, "load_average_at_end": _load()}
 
 
-def _tree_rss_mb(pid: int) -> float:
-    """Resident memory of a process and all its descendants (Linux /proc), in MB."""
-    total, stack = 0.0, [pid]
-    while stack:
-        p = stack.pop()
-        try:
-            with open(f"/proc/{p}/status") as f:
-                total += next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024.0
-            for task in Path(f"/proc/{p}/task").iterdir():
-                stack += [int(c) for c in (task / "children").read_text().split()]
-        except (OSError, StopIteration):
-            continue
-    return total
-
-
 def sweep_100k_peak_memory_mb() -> dict:
     """Peak memory (coordinator + workers, sampled every 0.2 s) of a 100,000-point study (lift-off
     torque) run and exported on 2 workers: results stream to the store."""
@@ -150,7 +136,7 @@ def sweep_100k_peak_memory_mb() -> dict:
                                 stderr=subprocess.DEVNULL)
         peak = 0.0
         while proc.poll() is None:
-            peak = max(peak, _tree_rss_mb(proc.pid))
+            peak = max(peak, tree_rss_mb(proc.pid))
             time.sleep(0.2)
         wall = time.perf_counter() - start
     return {"value": peak, "unit": "MB (sum over coordinator and workers)", "goal": 1000.0,

@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 from cli_bench import ENV, _program
+from process_memory import tree_rss_mb
 
 
 def _grid_study(points: int, name: str) -> str:
@@ -50,21 +51,6 @@ grid = {{ start = -0.1, stop = 0.2, num = {offsets} }}
 """
 
 
-def _tree_rss_mb(pid: int) -> float:
-    """Resident memory [MB] of process ``pid`` and all its descendants (Linux /proc)."""
-    total, stack = 0.0, [pid]
-    while stack:
-        p = stack.pop()
-        try:
-            with open(f"/proc/{p}/status") as f:
-                total += next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024.0
-            for task in Path(f"/proc/{p}/task").iterdir():
-                stack += [int(c) for c in (task / "children").read_text().split()]
-        except (OSError, StopIteration):
-            continue
-    return total
-
-
 def _folder_mb(path: Path) -> float:
     return sum(f.stat().st_size for f in path.rglob("*") if f.is_file()) / 1e6
 
@@ -83,7 +69,7 @@ def one_size(points: int, workers: int = 2) -> dict:
                                 env=ENV, text=True)
         peak = 0.0
         while proc.poll() is None:
-            peak = max(peak, _tree_rss_mb(proc.pid))
+            peak = max(peak, tree_rss_mb(proc.pid))
             time.sleep(0.2)
         wall = time.perf_counter() - start
         summary = json.loads(proc.stdout.read())
@@ -123,7 +109,6 @@ def dask_worker_series(points: int = 20_000, workers=(1, 2, 4)) -> dict:
     pool of 2: points/s, per worker, the coordinator's commit rate and its own time per point, and
     whether each table equals the local pool's."""
     import distributed
-    import pandas as pd
 
     from wheeliekit.sweeps import run_study
     from wheeliekit.sweeps.load import load_spec
