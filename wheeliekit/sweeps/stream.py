@@ -181,8 +181,8 @@ class Aggregates:
     """The summary's ingredients folded chunk by chunk for one ``metric``: for every group of ``keys``
     (controller, mode, condition: those present) × ``axes``, the count, sum, min and max of its numbers
     (``_numbers``: failed points and text excluded), kept as a table of at most one row a group
-    (partial tables are merged whenever they outgrow ``MERGE_ROWS``), and the rows and done points
-    seen."""
+    (``parts``: the partial tables, merged whenever they outgrow ``MERGE_ROWS`` rows), and the rows
+    and done points seen."""
 
     keys: list
     axes: list
@@ -194,7 +194,7 @@ class Aggregates:
     MERGE_ROWS = 200_000
 
     def add(self, frame: pd.DataFrame) -> None:
-        """Fold one chunk of the results table into the aggregates."""
+        """Fold ``frame``, one chunk of the results table (``result_chunks``'), into the aggregates."""
         self.rows += len(frame)
         self.done += int((frame["status"] == "done").sum())
         if self.metric is None or self.metric not in frame or not len(frame):
@@ -238,8 +238,9 @@ class Aggregates:
 def aggregates(out: str | Path, spec: StudySpec, plan: ColumnPlan, where: dict | None = None,
                chunks: Iterator[pd.DataFrame] | None = None, metric: str | None = None) -> Aggregates:
     """Aggregates of the summary's metric (``streamed_map_metric`` of ``metric``) for the study ``spec``
-    in folder ``out``, folded from ``chunks`` (default ``result_chunks``; an empty iterator: fold them
-    later with ``add``)."""
+    in folder ``out`` whose table ``plan`` describes (``column_plan``'s, of the ``where`` subset), folded
+    from ``chunks`` (default ``result_chunks`` of that subset; an empty iterator: fold them later with
+    ``add``)."""
     keys = [c for c in ("controller", "mode", "condition") if c in plan.names]
     agg = Aggregates(keys, [a.name for a in spec.axes], streamed_map_metric(plan, spec, metric))
     for chunk in chunks if chunks is not None else result_chunks(out, where=where, plan=plan):
@@ -259,7 +260,7 @@ def streamed_map_metric(plan: ColumnPlan, spec: StudySpec, metric: str | None = 
 
 
 def summary_from_aggregates(agg: Aggregates, spec: StudySpec, metric: str | None = None) -> pd.DataFrame | None:
-    """``results.summary_frame`` computed from the aggregates ``agg`` (the default pivot: rows the keys × all
+    """``results.summary_frame`` of the study ``spec`` computed from the aggregates ``agg`` (the default pivot: rows the keys × all
     axes but the last, columns the last axis, values the metric's mean; without axes its mean, min,
     max and count per key); None when the study records no metric (the caller then needs the frame)."""
     metric = agg.metric
