@@ -15,6 +15,7 @@ COMMANDS = {
     "studies": "sweeps", "fitting": "fitting", "reproduce": "reproduce", "readings": "reproduce",
     "calibrate": "reproduce", "convergence": "reproduce", "measure": "parameters", "trial": "identify",
     "identify": "identify", "params": "parameters", "simulate": "simulate", "sweep": "sweeps", "robust": "robust",
+    "dynamic-balance": "dynamic_balance",
 }
 
 

@@ -166,3 +166,43 @@ def mass_matrix() -> ca.Function:
     th3, w = ca.SX.sym("theta3"), ca.SX.sym("w", len(W_NAMES))
     M, _ = mechanics()(ca.vertcat(0, 0, th3), ca.SX.zeros(3), ca.SX.zeros(2), p, w)
     return ca.Function("balance_mass_matrix", [th3, p, w], [M], ["theta3", "p", "w"], ["M"])
+
+
+@lru_cache(maxsize=None)
+def wheel_loads() -> ca.Function:
+    """The ground's normal forces on the wheels [N] from the model's vertical force balance.
+
+    Inputs: x = (v, ω, θ̇3, θ3), the pitch acceleration θ̈3 [rad/s²] (the plant's ẋ[2]), p and w. The bodies'
+    heights are those of the potential energy (eqs 4.26–4.30), normal to the ground; the normal force is
+    N = Σ mᵢ (g cos β + z̈ᵢ), with z̈ from the pitch and the prescribed lean, lateral lean and wheel heights.
+    The split between the wheels is quasi-static: the user's lateral offset y4 = l4 sin α4 cos(θ3 + θ4) and the
+    centripetal v·ω of every body at its height move load to one wheel, ΔN = M_x / (2d). Outputs ``N`` (both
+    wheels) and ``N_min`` (the less loaded wheel, N/2 − |M_x| / (2d)) [N]."""
+    p, P = _symbols()
+    x, th3dd, w = ca.SX.sym("x", 4), ca.SX.sym("theta3_dd"), ca.SX.sym("w", len(W_NAMES))
+    W = _unpack(w, W_NAMES)
+    v, om, th3d, th3 = x[0], x[1], x[2], x[3]
+    # heights as functions of the pitch, the lean and the lateral lean; time derivatives by the chain rule
+    q = ca.SX.sym("q", 3)  # (θ3, θ4, α4)
+    qd = ca.vertcat(th3d, W["dtheta4"], W["dalpha4"])
+    qdd = ca.vertcat(th3dd, W["ddtheta4"], W["ddalpha4"])
+    l3, l4 = P["l3"], P["l4"]
+    z3 = l3 * ca.cos(q[0])
+    z4 = z3 + l4 * ca.cos(q[2]) * ca.cos(q[0] + q[1])
+    at = ca.vertcat(th3, W["theta4"], W["alpha4"])
+
+    def accel(z):
+        J = ca.jacobian(z, q)
+        H = ca.jacobian(J.T, q)
+        return ca.substitute(J @ qdd + qd.T @ H @ qd, q, at)
+
+    base = (W["ddz1"] + W["ddz2"]) / 2
+    g_n = P["g"] * ca.cos(W["beta"])
+    N = (P["m1"] * (g_n + W["ddz1"]) + P["m2"] * (g_n + W["ddz2"]) + P["m3"] * (g_n + base + accel(z3))
+         + P["m4"] * (g_n + base + accel(z4)))
+    h3, h4 = P["r"] + l3 * ca.cos(th3), P["r"] + l3 * ca.cos(th3) + l4 * ca.cos(W["alpha4"]) * ca.cos(th3 + W["theta4"])
+    y4 = l4 * ca.sin(W["alpha4"]) * ca.cos(th3 + W["theta4"])
+    moment = P["m4"] * g_n * y4 + v * om * ((P["m1"] + P["m2"]) * P["r"] + P["m3"] * h3 + P["m4"] * h4)
+    N_min = N / 2 - ca.fabs(moment) / (2 * P["d"])
+    return ca.Function("balance_wheel_loads", [x, th3dd, p, w], [N, N_min],
+                       ["x", "theta3_dd", "p", "w"], ["N", "N_min"])
