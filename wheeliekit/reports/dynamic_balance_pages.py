@@ -21,7 +21,7 @@ _ROW_CLASS = {3: "within", 2: "explained", 1: "explained", 0: "differs"}  # the 
 def _score_chart(wide) -> go.Figure:
     slopes = [c for c in wide.columns if c.endswith("°")]
     labels = [f"{c} / {m}" for c, m in zip(wide["controller"], wide["mode"])]
-    z = wide[slopes].to_numpy()
+    z = wide[slopes].to_numpy().tolist()  # plain lists: the scores readable in the page's JSON
     scale = [[k / 3, SCORE_COLOURS[k]] for k in range(4)]
     fig = go.Figure(go.Heatmap(z=z, x=slopes, y=labels, zmin=0, zmax=3, colorscale=scale, text=z,
                                texttemplate="%{text}", name="score",
