@@ -73,6 +73,11 @@ def test_the_exports_hold_the_stores_rows_and_the_summary_is_the_whole_tables(st
     plan = stream.column_plan(out)
     streamed = stream.summary_from_aggregates(stream.aggregates(out, spec, plan), spec)
     assert stream.aggregates(out, spec, plan).metric == "tau_liftoff"  # the first metric that varies
+    grown = stream.Aggregates(["controller"], ["user.stature", "user.offset"], "tau_liftoff", sizes=[1, 1])
+    for chunk in stream.result_chunks(out, rows=5, plan=plan):  # the arrays grow as new axis values come
+        grown.add(chunk)
+    assert grown.sizes == [4, 3] and grown.cells() == 12
+    pd.testing.assert_frame_equal(stream.summary_from_aggregates(grown, spec), summary_frame(whole, spec))
     pd.testing.assert_frame_equal(streamed, summary_frame(whole, spec))
 
 
@@ -86,7 +91,6 @@ def test_a_large_study_gets_streamed_aggregates_and_no_csv(study, tmp_path, monk
     monkeypatch.setattr(sweep_pages, "CSV_MAX_POINTS", 20)
     monkeypatch.setattr(stream, "CHUNK_ROWS", 7)
     monkeypatch.setattr(stream.result_chunks, "__defaults__", (7, None, None))
-    monkeypatch.setattr(stream.Aggregates, "MERGE_ROWS", 5)  # partial tables merged after almost every chunk
     files = export_study(out, to=tmp_path / "big")
     assert "results_csv" not in files and not (tmp_path / "big" / "results.csv").exists()
     parts = sorted((tmp_path / "big" / "results.parquet").iterdir())

@@ -27,6 +27,8 @@ from wheeliekit.sweeps.results import check_map, column_dictionary, summary_fram
 from wheeliekit.sweeps.spec import StudySpec
 
 MAX_ROWS_IN_PAGE = 2000
+MAX_SUMMARY_CELLS_IN_PAGE = 20_000  # a larger summary is shown in part (summary.csv holds it)
+MAX_SUMMARY_COLUMNS_IN_PAGE = 40
 MAX_CHART_CELLS = 100_000  # groups: a larger chart is left out of the page (summary.csv holds it)
 FULL_PAGE_MAX = 20_000  # points: up to this many the summary and the page come from the whole table
 CSV_MAX_POINTS = 200_000  # points: above this results.csv is written only when asked
@@ -66,9 +68,12 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
             page.table(title, with_units(printed_bounds(thesis_order(summary), spec.table)), note="Each value in the row's unit; '≥ x (search bound)': "
                        "still stable at the top of the search, a bound and not a limit. Columns are "
                        "mode-condition: see the legend below.")
-        elif len(summary) > MAX_ROWS_IN_PAGE:
-            page.table(title, summary.head(MAX_ROWS_IN_PAGE),
-                       note=f"first {MAX_ROWS_IN_PAGE} of {len(summary)} rows; all are in summary.csv")
+        elif summary.size > MAX_SUMMARY_CELLS_IN_PAGE:
+            columns_shown = list(summary.columns[:MAX_SUMMARY_COLUMNS_IN_PAGE])
+            rows_shown = max(1, min(MAX_ROWS_IN_PAGE, MAX_SUMMARY_CELLS_IN_PAGE // len(columns_shown)))
+            page.table(title, summary[columns_shown].head(rows_shown),
+                       note=f"the first {rows_shown} of {len(summary)} rows and {len(columns_shown)} of "
+                            f"{len(summary.columns)} columns; all are in summary.csv")
         else:
             page.table(title, summary)
     if spec.task == "limits":

@@ -176,22 +176,69 @@ def _numbers(values: pd.Series) -> pd.Series:
     return pd.to_numeric(values, errors="coerce")
 
 
+class _Codes:
+    """The distinct values of one column in the order first seen, each with its code 0, 1, …"""
+
+    def __init__(self):
+        self.values, self.code = [], {}
+
+    def encode(self, column: pd.Series) -> np.ndarray:
+        """The codes of ``column``'s values (new values get the next codes)."""
+        for value in pd.unique(column):
+            if value not in self.code:
+                self.code[value] = len(self.values)
+                self.values.append(value)
+        return column.map(self.code).to_numpy(dtype=np.int64)
+
+    def ordered(self) -> list:
+        """The codes in the order of their values (as a sort of the values would put them)."""
+        return sorted(range(len(self.values)), key=lambda c: self.values[c])
+
+
 @dataclass
 class Aggregates:
     """The summary's ingredients folded chunk by chunk for one ``metric``: for every group of ``keys``
-    (controller, mode, condition: those present) × ``axes``, the count, sum, min and max of its numbers
-    (``_numbers``: failed points and text excluded), kept as a table of at most one row a group
-    (``parts``: the partial tables, merged whenever they outgrow ``MERGE_ROWS`` rows), and the rows
-    and done points seen."""
+    (controller, mode, condition: those present) × ``axes``, the rows seen and the count, sum, min and
+    max of the metric's numbers (``_numbers``: failed points and text excluded). Each column's values
+    are coded as they come (``_Codes``); the groups are dense arrays over the key combinations × the
+    axes' codes (``sizes``: each axis's number of values, grown when more come), so a million groups
+    take about 40 MB and no Python object each; and the rows and done points seen."""
 
     keys: list
     axes: list
     metric: str | None
-    parts: list = field(default_factory=list)
+    sizes: list = field(default_factory=list)
     rows: int = 0
     done: int = 0
 
-    MERGE_ROWS = 200_000
+    def __post_init__(self):
+        self._key_codes = _Codes()
+        self._axis_codes = [_Codes() for _ in self.axes]
+        self.sizes = list(self.sizes) if self.sizes else [1] * len(self.axes)
+        self._arrays = None  # (seen, count, sum, min, max), each (key combinations, prod(sizes))
+
+    def _cells(self) -> int:
+        return int(np.prod(self.sizes)) if self.sizes else 1
+
+    def _grow(self, combos: int, sizes: list) -> None:
+        """Make room for ``combos`` key combinations and axes of ``sizes`` values, keeping what is held."""
+        old, old_sizes = self._arrays, self.sizes
+        if old is not None and combos <= old[0].shape[0] and all(n <= m for n, m in zip(sizes, old_sizes)):
+            return
+        combos = max(combos, old[0].shape[0] if old is not None else 0)
+        sizes = [max(n, m) for n, m in zip(sizes, old_sizes)] if old is not None else sizes
+        shape = (combos, int(np.prod(sizes)) if sizes else 1)
+        fresh = (np.zeros(shape, np.int64), np.zeros(shape, np.int64), np.zeros(shape),
+                 np.full(shape, np.inf), np.full(shape, -np.inf))
+        if old is not None:
+            held = old[0].shape
+            index = np.arange(held[1])
+            if self.axes:  # re-address the held cells in the larger axes
+                digits = np.unravel_index(index, old_sizes)
+                index = np.ravel_multi_index(digits, sizes)
+            for new, was in zip(fresh, old):
+                new[:held[0], index] = was
+        self._arrays, self.sizes = fresh, list(sizes)
 
     def add(self, frame: pd.DataFrame) -> None:
         """Fold ``frame``, one chunk of the results table (``result_chunks``'), into the aggregates."""
@@ -199,40 +246,84 @@ class Aggregates:
         self.done += int((frame["status"] == "done").sum())
         if self.metric is None or self.metric not in frame or not len(frame):
             return
-        by = [c for c in self.keys + self.axes if c in frame]
-        data = frame[by].assign(_v=_numbers(frame[self.metric]).to_numpy())
-        if by:
-            part = data.groupby(by, sort=False, dropna=False)["_v"].agg(["count", "sum", "min", "max"]).reset_index()
-        else:
-            v = data["_v"]
-            part = pd.DataFrame({"count": [int(v.count())], "sum": [float(v.sum())], "min": [v.min()], "max": [v.max()]})
-        self.parts.append(part)
-        if sum(len(p) for p in self.parts) > self.MERGE_ROWS:
-            self.parts = [self._merged()]
+        keys = [c for c in self.keys if c in frame]
+        combo = self._key_codes.encode(pd.Series(list(zip(*(frame[c] for c in keys))) if keys else [()] * len(frame),
+                                                 index=frame.index))
+        codes = [axis.encode(frame[name]) for axis, name in zip(self._axis_codes, self.axes)]
+        self._grow(len(self._key_codes.values), [max(len(a.values), n) for a, n in zip(self._axis_codes, self.sizes)])
+        cell = np.ravel_multi_index(codes, self.sizes) if self.axes else np.zeros(len(frame), np.int64)
+        flat = combo * self._arrays[0].shape[1] + cell
+        values = _numbers(frame[self.metric]).to_numpy(dtype=float)
+        valid = ~np.isnan(values)
+        seen, count, total, low, high = (a.reshape(-1) for a in self._arrays)
+        np.add.at(seen, flat, 1)
+        np.add.at(count, flat[valid], 1)
+        np.add.at(total, flat[valid], values[valid])
+        np.minimum.at(low, flat[valid], values[valid])
+        np.maximum.at(high, flat[valid], values[valid])
 
-    def _merged(self) -> pd.DataFrame:
-        data = pd.concat(self.parts, ignore_index=True)
-        by = [c for c in self.keys + self.axes if c in data]
-        if not by:
-            return pd.DataFrame({"count": [data["count"].sum()], "sum": [data["sum"].sum()],
-                                 "min": [data["min"].min()], "max": [data["max"].max()]})
-        return data.groupby(by, sort=False, dropna=False).agg(
-            count=("count", "sum"), sum=("sum", "sum"), min=("min", "min"), max=("max", "max")).reset_index()
+    def cells(self) -> int:
+        """How many groups hold at least one row."""
+        return 0 if self._arrays is None else int((self._arrays[0] > 0).sum())
 
     def frame(self, metric: str | None = None) -> pd.DataFrame:
-        """One row per group: its keys and axes, and the metric's mean, min, max and count there (NaN
-        where the group holds none of its numbers). ``metric``: the aggregated one (a check)."""
+        """One row per group that holds a row: its keys and axes, and the metric's mean, min, max and
+        count there (NaN where the group holds none of its numbers). ``metric``: the aggregated one (a
+        check)."""
         if metric is not None and metric != self.metric:
             raise ValueError(f"aggregated {self.metric!r}, not {metric!r}")
-        names = [c for c in self.keys + self.axes]
-        if not self.parts:
+        names = list(self.keys) + list(self.axes)
+        if self._arrays is None:
             return pd.DataFrame(columns=names + ["mean", "min", "max", "count"])
-        merged = self._merged()
-        self.parts = [merged]
-        counts = merged["count"].astype(int)
-        mean = (merged["sum"] / counts).where(counts > 0)
-        return merged[[c for c in names if c in merged]].assign(mean=mean, min=merged["min"], max=merged["max"],
-                                                                  count=counts)
+        seen, count, total, low, high = self._arrays
+        combo, cell = np.nonzero(seen)
+        n = count[combo, cell]
+        records = {}
+        key_values = [self._key_codes.values[c] for c in combo]
+        for k, name in enumerate(self.keys):
+            records[name] = [v[k] for v in key_values]
+        if self.axes:
+            digits = np.unravel_index(cell, self.sizes)
+            for axis, name, d in zip(self._axis_codes, self.axes, digits):
+                records[name] = [axis.values[c] for c in d]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(n > 0, total[combo, cell] / np.maximum(n, 1), np.nan)
+        records.update(mean=mean, min=np.where(n > 0, low[combo, cell], np.nan),
+                       max=np.where(n > 0, high[combo, cell], np.nan), count=n)
+        return pd.DataFrame(records, columns=names + ["mean", "min", "max", "count"])
+
+    def pivot(self) -> pd.DataFrame:
+        """The summary's pivot without a table of the groups: rows the key combinations × every axis
+        but the last (in the order of their values), columns the last axis's values, cells the mean;
+        rows and columns without a number are left out (as ``DataFrame.pivot_table`` does)."""
+        seen, count, total, _, _ = self._arrays
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+        last = self._axis_codes[-1]
+        inner = self.axes[:-1]
+        lead_sizes, n_last = self.sizes[:-1], self.sizes[-1]
+        cube = mean.reshape(mean.shape[0], int(np.prod(lead_sizes)) if lead_sizes else 1, n_last)
+        lead_orders = [a.ordered() for a in self._axis_codes[:-1]]
+        rows, index = [], []
+        for combo in self._key_codes.ordered():
+            key = self._key_codes.values[combo]
+            for digits in (np.array(np.meshgrid(*lead_orders, indexing="ij")).reshape(len(lead_orders), -1).T
+                           if lead_orders else [()]):
+                position = int(np.ravel_multi_index(tuple(int(d) for d in digits), lead_sizes)) if lead_sizes else 0
+                rows.append(cube[combo, position])
+                index.append((*key, *(a.values[int(d)] for a, d in zip(self._axis_codes[:-1], digits))))
+        order = last.ordered()
+        table = np.array(rows)[:, order] if rows else np.empty((0, len(order)))
+        keep_rows = ~np.all(np.isnan(table), axis=1)
+        keep_columns = ~np.all(np.isnan(table), axis=0)
+        table = table[keep_rows][:, keep_columns]
+        labels = [last.values[c] for c, kept in zip(order, keep_columns) if kept]
+        frame = pd.DataFrame(table, columns=[f"{self.axes[-1]}={c:g}" if isinstance(c, float) else f"{self.axes[-1]}={c}"
+                                              for c in labels])
+        index = [i for i, kept in zip(index, keep_rows) if kept]
+        names = list(self.keys) + list(inner)
+        lead = pd.DataFrame(index, columns=names) if index else pd.DataFrame(columns=names)
+        return pd.concat([lead, frame], axis=1)
 
 
 def aggregates(out: str | Path, spec: StudySpec, plan: ColumnPlan, where: dict | None = None,
@@ -242,7 +333,8 @@ def aggregates(out: str | Path, spec: StudySpec, plan: ColumnPlan, where: dict |
     from ``chunks`` (default ``result_chunks`` of that subset; an empty iterator: fold them later with
     ``add``)."""
     keys = [c for c in ("controller", "mode", "condition") if c in plan.names]
-    agg = Aggregates(keys, [a.name for a in spec.axes], streamed_map_metric(plan, spec, metric))
+    agg = Aggregates(keys, [a.name for a in spec.axes], streamed_map_metric(plan, spec, metric),
+                     [len(a.points()) for a in spec.axes])
     for chunk in chunks if chunks is not None else result_chunks(out, where=where, plan=plan):
         agg.add(chunk)
     return agg
@@ -266,17 +358,14 @@ def summary_from_aggregates(agg: Aggregates, spec: StudySpec, metric: str | None
     metric = agg.metric
     if metric is None:
         return None
-    groups = agg.frame()
-    keys, axes = agg.keys, agg.axes
-    if not len(groups):
+    if not agg.cells():
         return pd.DataFrame()
-    if axes:
-        table = groups.rename(columns={"mean": "_v"}).pivot_table(index=keys + axes[:-1], columns=axes[-1],
-                                                                  values="_v", aggfunc="mean")
-        table.columns = [f"{axes[-1]}={c:g}" if isinstance(c, float) else f"{axes[-1]}={c}" for c in table.columns]
+    if agg.axes:
+        table = agg.pivot()
     else:
-        table = groups.set_index(keys)[["mean", "min", "max", "count"]].sort_index()
+        groups = agg.frame()
+        table = groups.set_index(agg.keys)[["mean", "min", "max", "count"]].sort_index()
         table["count"] = table["count"].astype(int)
-    table = table.reset_index()
+        table = table.reset_index()
     table.insert(0, "metric", metric)
     return table
