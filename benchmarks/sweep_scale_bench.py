@@ -32,6 +32,9 @@ from cli_bench import ENV, _program
 from process_memory import tree_rss_mb
 
 
+GROUP_BYTES = 16  # the summary's aggregates per group with axes (sweeps.stream.Aggregates)
+
+
 def _grid_study(points: int, name: str) -> str:
     """A lift-off-torque grid of about ``points`` points: stature × offset, the offset axis 250 long."""
     offsets = 250
@@ -87,7 +90,8 @@ def one_size(points: int, workers: int = 2) -> dict:
 
 def study_size_series(sizes=(100_000, 1_000_000)) -> dict:
     """``one_size`` at each of ``sizes`` and ten million points extrapolated: wall from the two largest
-    (a + b·n), memory the largest measured (it does not grow with n), output by its per-point size."""
+    (a + b·n), memory the largest measured (a sampled study's does not grow with n; a full grid's
+    summary adds GROUP_BYTES a point), output by its per-point size."""
     rows = [one_size(n) for n in sizes]
     big, small = rows[-1], rows[0]
     slope = (big["wall_s"] - small["wall_s"]) / (big["points"] - small["points"]) if len(rows) > 1 else \
@@ -99,6 +103,9 @@ def study_size_series(sizes=(100_000, 1_000_000)) -> dict:
             "memory_ratio_largest_over_smallest": round(big["peak_memory_mb"] / small["peak_memory_mb"], 3),
             "ten_million_extrapolated": {"wall_s": round(intercept + slope * ten), "hours": round((intercept + slope * ten) / 3600, 2),
                                          "peak_memory_mb": max(r["peak_memory_mb"] for r in rows),
+                                         # a full grid has a summary group a point: 16 bytes each more
+                                         "peak_memory_mb_full_grid": round(big["peak_memory_mb"]
+                                                                           + GROUP_BYTES * (ten - big["points"]) / 2**20, 1),
                                          "store_mb": round(big["store_mb"] / big["points"] * ten),
                                          "parquet_mb": round(big["parquet_mb"] / big["points"] * ten),
                                          "per_point_s": slope}}

@@ -5,7 +5,7 @@ builds; ``column_plan`` reads them once to fix every column's name, order and dt
 infer them for the whole table; ``result_chunks`` gives the same table as DataFrames of at most
 ``rows`` rows with those dtypes, so their concatenation equals ``results_frame``'s frame. ``Aggregates``
 folds the chunks into what the summary needs (per group of controller × mode × condition × the axes:
-count, sum, min and max of the summary's metric, at most one row a group), and ``summary_from_aggregates`` gives the same
+rows seen, count and sum of the summary's metric, as dense arrays over the coded values), and ``summary_from_aggregates`` gives the same
 table ``summary_frame`` gives from the whole frame.
 
 A ``where`` filter ({column: value or (low, high)}) keeps the points whose input (or status) equals
@@ -198,11 +198,12 @@ class _Codes:
 @dataclass
 class Aggregates:
     """The summary's ingredients folded chunk by chunk for one ``metric``: for every group of ``keys``
-    (controller, mode, condition: those present) × ``axes``, the rows seen and the count, sum, min and
-    max of the metric's numbers (``_numbers``: failed points and text excluded). Each column's values
+    (controller, mode, condition: those present) × ``axes``, the rows seen and the count and sum (and,
+    without axes, the min and max) of the metric's numbers (``_numbers``: failed points and text excluded). Each column's values
     are coded as they come (``_Codes``); the groups are dense arrays over the key combinations × the
-    axes' codes (``sizes``: each axis's number of values, grown when more come), so a million groups
-    take about 40 MB and no Python object each; and the rows and done points seen."""
+    axes' codes (``sizes``: each axis's number of values, grown when more come): 16 bytes a group with
+    axes (rows, count, sum; the summary's pivot shows the mean), 32 without (min and max too), so a
+    million groups take 16 MB and no Python object each; and the rows and done points seen."""
 
     keys: list
     axes: list
@@ -228,8 +229,9 @@ class Aggregates:
         combos = max(combos, old[0].shape[0] if old is not None else 0)
         sizes = [max(n, m) for n, m in zip(sizes, old_sizes)] if old is not None else sizes
         shape = (combos, int(np.prod(sizes)) if sizes else 1)
-        fresh = (np.zeros(shape, np.int64), np.zeros(shape, np.int64), np.zeros(shape),
-                 np.full(shape, np.inf), np.full(shape, -np.inf))
+        extremes = shape if not self.axes else (0, 0)  # min and max: only the summary without axes shows them
+        fresh = (np.zeros(shape, np.int32), np.zeros(shape, np.int32), np.zeros(shape),
+                 np.full(extremes, np.inf), np.full(extremes, -np.inf))
         if old is not None:
             held = old[0].shape
             index = np.arange(held[1])
@@ -237,7 +239,8 @@ class Aggregates:
                 digits = np.unravel_index(index, old_sizes)
                 index = np.ravel_multi_index(digits, sizes)
             for new, was in zip(fresh, old):
-                new[:held[0], index] = was
+                if was.size:
+                    new[:held[0], index] = was
         self._arrays, self.sizes = fresh, list(sizes)
 
     def add(self, frame: pd.DataFrame) -> None:
@@ -259,8 +262,9 @@ class Aggregates:
         np.add.at(seen, flat, 1)
         np.add.at(count, flat[valid], 1)
         np.add.at(total, flat[valid], values[valid])
-        np.minimum.at(low, flat[valid], values[valid])
-        np.maximum.at(high, flat[valid], values[valid])
+        if low.size:
+            np.minimum.at(low, flat[valid], values[valid])
+            np.maximum.at(high, flat[valid], values[valid])
 
     def cells(self) -> int:
         """How many groups hold at least one row."""
@@ -288,8 +292,9 @@ class Aggregates:
                 records[name] = [axis.values[c] for c in d]
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = np.where(n > 0, total[combo, cell] / np.maximum(n, 1), np.nan)
-        records.update(mean=mean, min=np.where(n > 0, low[combo, cell], np.nan),
-                       max=np.where(n > 0, high[combo, cell], np.nan), count=n)
+        extremes = (low[combo, cell], high[combo, cell]) if low.size else (np.full(len(n), np.nan),) * 2
+        records.update(mean=mean, min=np.where(n > 0, extremes[0], np.nan), max=np.where(n > 0, extremes[1], np.nan),
+                       count=n.astype(np.int64))
         return pd.DataFrame(records, columns=names + ["mean", "min", "max", "count"])
 
     def pivot(self) -> pd.DataFrame:
