@@ -72,14 +72,22 @@ def check_folder(spec: StudySpec, out: Path, resume: bool) -> None:
             raise ConfigError(f"{out}: already holds this study; add --resume to run the missing points")
 
 
-def _chunk_size(spec: StudySpec, pending: int, workers: int) -> tuple[int, bool]:
+REMOTE_CHUNK = (32, 1024)  # points a chunk on a cluster: a task's round trip costs the coordinator ~15 ms
+
+
+def _chunk_size(spec: StudySpec, pending: int, workers: int, remote: bool = False) -> tuple[int, bool]:
     """Points per chunk and whether the last chunks taper: the spec's ``chunk``; else the task's own
-    size (a batch engine's), at most an equal share per worker; else up to 32, tapered."""
+    size (a batch engine's), at most an equal share per worker; else up to 32, tapered — on a cluster
+    (``remote``) an eighth of each worker's share, between REMOTE_CHUNK's bounds, so that the
+    coordinator's round trip per chunk does not bound the study's rate."""
     if spec.chunk:
         return spec.chunk, False
     preferred = task_of(spec).chunk_size(spec)
     if preferred:
         return max(1, min(preferred, -(-pending // max(1, workers)))), False
+    if remote:
+        low, high = REMOTE_CHUNK
+        return max(1, min(high, max(low, pending // max(1, 8 * workers)))), workers > 1
     return max(1, min(32, pending // max(1, 8 * workers))), workers > 1
 
 
@@ -146,8 +154,8 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
             yield {"point_id": point.point_id, "inputs": point.inputs}
 
     n_pending = total - n_before
-    workers = getattr(executor, "workers", 2)
-    size, taper = _chunk_size(spec, n_pending, workers)
+    workers = getattr(executor, "workers", None) or getattr(executor, "n_workers", 2)
+    size, taper = _chunk_size(spec, n_pending, workers, remote=isinstance(executor, DaskExecutor))
     chunks = _chunked(pending(), size, n_pending, workers, taper=taper)
     start, computed = time.perf_counter(), 0
     startup = start - (entered if entered is not None else start)
