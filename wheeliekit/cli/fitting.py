@@ -148,6 +148,14 @@ def fitting(
     curbs: Optional[bool] = typer.Option(None, "--curbs/--no-curbs", help="search the highest curb per offset, "
                                          "casters over and whole chair (about 0.6 s an offset on a core; on with --curb); "
                                          "without it casters_over_m and max_curb_m are empty"),
+    dynamic: Optional[bool] = typer.Option(
+        None, "--dynamic/--no-dynamic", help="run the dynamic-stability battery per offset (a start up the slope, "
+        "a stop down it and a braked roll-back, at --torque-max, slopes 0–10°, without assist and with the paper's "
+        "gains; about 5 s an offset; on with --min-dynamic-score; see `wheeliekit dynamic-stability`); without it "
+        "dynamic_rear_score and dynamic_forward_score are empty"),
+    min_dynamic_score: Optional[int] = typer.Option(
+        None, "--min-dynamic-score", help="also require both dynamic scores to reach this (0–3: 3 no lift, 2 a "
+        "transient lift or unloaded rear wheels, 1 a wheelie that persists, 0 a tip)"),
     push_torque: float = typer.Option(
         0.0, "--push-torque", help="the user's push on the hand rims while the rear wheels climb a curb, beside "
         "the motor [N·m]"),
@@ -214,6 +222,10 @@ def fitting(
         raise ConfigError("--ramp needs the ramp search (drop --no-ramps)")
     if curb is not None and curbs is False:
         raise ConfigError("--curb needs the curb search (drop --no-curbs)")
+    if min_dynamic_score is not None and not 0 <= min_dynamic_score <= 3:
+        raise ConfigError(f"--min-dynamic-score = {min_dynamic_score} is not allowed; expected a score in 0–3")
+    if min_dynamic_score is not None and dynamic is False:
+        raise ConfigError("--min-dynamic-score needs the dynamic battery (drop --no-dynamic)")
     if not (math.isfinite(push_torque) and 0.0 <= push_torque <= 500.0):
         raise ConfigError(f"--push-torque = {push_torque} is not allowed; expected a torque in [0, 500] N·m")
     curbs = bool(curbs) or curb is not None
@@ -245,6 +257,7 @@ def fitting(
                               offset_progress=lambda k, n: bar.update(completed=k),
                               min_rear_stability=min_rear_stability, min_ramp=ramp, ramps=bool(ramps), curbs=curbs,
                               min_curb=curb, approach_distance=approach_distance, push_torque=push_torque,
+                              dynamic=bool(dynamic), min_dynamic_score=min_dynamic_score,
                               tipping_margin=TIPPING_MARGIN_DEG if tipping_margin is None else tipping_margin,
                               workers=workers or (min(4, os.cpu_count() or 1) if curbs else 1))
     if unc is not None:

@@ -53,7 +53,8 @@ def range_sentences(ranges) -> list[str]:
 # each criterion the combined verdict is made of, in the order of FITTING_COLUMNS
 CRITERIA = {"torque_ok": "Lift-off torque within the motor's limit", "ocp_feasible": "Bounded lift-off feasible",
             "margin_ok": "Static rearward margin", "stability_ok": "Rearward tipping angle",
-            "ramp_ok": "Ramp held up and down", "curb_ok": "Curb mounted by the whole chair"}
+            "ramp_ok": "Ramp held up and down", "curb_ok": "Curb mounted by the whole chair",
+            "dynamic_ok": "Dynamic stability scores (start, stops at the motor's limit)"}
 
 
 def _criterion_map(f, column: str) -> go.Figure:
@@ -111,8 +112,9 @@ def _angle_map(f, column: str, required: float | None) -> go.Figure:
 # the columns of the page's row table (the rest are in fitting.csv): who, where, the verdict and why, and
 # the numbers the criteria are made of
 KEY_COLUMNS = ("user", "offset", "ok", "fails", "tau_liftoff", "margin", "rear_stability_deg", "max_ramp_deg",
-               "casters_over_m", "max_curb_m")
-SEARCHED_ONLY = ("casters_over_m", "max_curb_m", "max_ramp_deg")  # empty unless the curbs, ramps were searched
+               "casters_over_m", "max_curb_m", "dynamic_rear_score", "dynamic_forward_score")
+SEARCHED_ONLY = ("casters_over_m", "max_curb_m", "max_ramp_deg", "dynamic_rear_score",
+                 "dynamic_forward_score")  # empty unless the curbs, ramps, dynamic battery were run
 
 
 def key_rows(f):
@@ -166,7 +168,7 @@ def fitting_page(table: FittingTable) -> Page:
             page.chart(f"{meaning} ({column}, first order)", _probability_map(f, column))
     page.table("Range of offsets per user", table.ranges, RANGE_COLUMNS, one_line=True)
     units = {**FITTING_COLUMNS, "fails": ("-", "the criteria failing in this row (motor, lift-off, margin, "
-                                                "tipping, ramp, curb); empty when ok")}
+                                                "tipping, ramp, curb, dynamic); empty when ok")}
     page.table("Every user × offset: the verdict and what it is made of", key_rows(f), units, filter_by="user",
                one_line=True, note="every column of every row, with the criteria and any probabilities, is in "
                                    "fitting.csv (its dictionary: fitting.columns.csv)")

@@ -66,7 +66,15 @@ FITTING_COLUMNS = {
                         "wheels up the step, with the casters on the top, the run-up's momentum and the motor's "
                         "limit (ocp.curb.curb_limits, sim.rear_climb; to 1 cm; 0: none; NaN: not searched)"),
     "curb_ok": ("-", "max_curb_m ≥ the required curb: the whole chair mounts it (only with a required curb)"),
-    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok when "
+    "dynamic_rear_score": ("-", "worst score of the dynamic battery's backward manoeuvres (robustness."
+                                "dynamic_stability: a start up the slope and a braked roll-back, at the motor's limit, "
+                                "slopes 0–10°, without assist and with the paper's gains): 3 no lift, 2 a transient "
+                                "lift, 1 a wheelie that persists, 0 a backward tip; empty: not asked (CLI --dynamic)"),
+    "dynamic_forward_score": ("-", "worst score of its forward manoeuvre (a stop from 1.5 m/s down the slope, braking "
+                                   "at the motor's limit): 3 the rear wheels keep their load, 2 they unload (would "
+                                   "skid) or lift and land, 0 a forward tip; empty: not asked"),
+    "dynamic_ok": ("-", "both dynamic scores ≥ the required score (only with a required score, --min-dynamic-score)"),
+    "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok, dynamic_ok when "
                 "required)"),
     # with an uncertainty (wheeliekit.uncertainty.outcomes.fitting_probabilities)
     "tau_liftoff_sd": ("N·m", "first-order standard deviation of tau_liftoff"),
@@ -90,7 +98,7 @@ def required_rear_stability(min_ramp: float | None = None, tipping_margin: float
 
 # the criterion each verdict column stands for, in limit_low_by / limit_high_by
 CRITERION_NAMES = {"torque_ok": "motor", "ocp_feasible": "lift-off", "margin_ok": "margin",
-                   "stability_ok": "tipping", "ramp_ok": "ramp", "curb_ok": "curb"}
+                   "stability_ok": "tipping", "ramp_ok": "ramp", "curb_ok": "curb", "dynamic_ok": "dynamic"}
 GRID_EDGE = "grid edge"
 RANGE_COLUMNS = {"user": ("-", "the user's label ([name:] stature / mass (BMI))"),
                  "stature": ("m", "the user's standing height"),
@@ -105,7 +113,7 @@ RANGE_COLUMNS = {"user": ("-", "the user's label ([name:] stature / mass (BMI))"
                  "limit_low_by": ("-", "what ends the range below offset_min: the criteria failing at the grid "
                                        "offset just below it, joined by '+' (motor: torque_ok, lift-off: "
                                        "ocp_feasible, margin: margin_ok, tipping: stability_ok, ramp: ramp_ok, curb: "
-                                       "curb_ok), or 'grid edge' when offset_min is the grid's first offset; empty "
+                                       "curb_ok, dynamic: dynamic_ok), or 'grid edge' when offset_min is the grid's first offset; empty "
                                        "when no offset fits"),
                  "limit_high_by": ("-", "what ends the range above offset_max (as limit_low_by; 'grid edge' when "
                                         "offset_max is the grid's last offset)"),
@@ -139,6 +147,8 @@ class FittingTable:
     """The casters' leading point to the curb face at the start [m]."""
     rear_stability_basis: str = ""
     """Where min_rear_stability comes from, in words ("a 1:12 ramp (4.76°) + 1° margin", "given")."""
+    min_dynamic_score: int | None = None
+    """The dynamic score both directions must reach [-] (dynamic_ok); None: not a criterion."""
 
     def to_frame(self) -> pd.DataFrame:
         """A copy of the user × offset rows (columns in FITTING_COLUMNS)."""
@@ -149,7 +159,7 @@ class FittingTable:
         return {"torque_max": self.torque_max, "margin": self.margin,
                 "min_rear_stability": self.min_rear_stability, "min_ramp": self.min_ramp,
                 "min_curb": self.min_curb, "approach_distance": self.approach_distance,
-                "rear_stability_basis": self.rear_stability_basis,
+                "rear_stability_basis": self.rear_stability_basis, "min_dynamic_score": self.min_dynamic_score,
                 "ranges": self.ranges.to_dict(orient="records"),
                 "rows": self.frame.to_dict(orient="records")}
 
@@ -160,7 +170,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
                   ramp_speed: float = 0.5, curbs: bool = False, min_curb: float | None = None,
                   approach_distance: float = 0.3, offset_progress=None,
                   tipping_margin: float = TIPPING_MARGIN_DEG, push_torque: float = 0.0,
-                  workers: int = 1, curb_frontier: bool = True, ramps: bool = False) -> FittingTable:
+                  workers: int = 1, curb_frontier: bool = True, ramps: bool = False, dynamic: bool = False,
+                  min_dynamic_score: int | None = None) -> FittingTable:
     """The fitting table of ``users`` = [(stature m, mass kg or None for the chair's BMI[, name])] in chair
     ``base`` over
     ``offsets`` [m] (default −0.05…+0.15, 21), with the motor limit ``torque_max`` [N·m], the required
@@ -181,7 +192,11 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     offsets). With ``workers`` > 1 the users are shared among that many spawned processes (each builds
     its problems once); the rows are the same. ``curb_frontier`` False: the curb limits by the
     bisections alone (``curb_limits(frontier=False)``, the reference the frontier search is checked and
-    timed against).
+    timed against). With ``dynamic`` (or a ``min_dynamic_score``) each offset also gets the dynamic
+    battery at ``torque_max`` (``robustness.dynamic_stability.dynamic_battery``, its default slopes and
+    both controllers): dynamic_rear_score and dynamic_forward_score, the worst over its backward and its
+    forward manoeuvres (24 runs, about 5 s an offset); without it those columns are empty. With
+    ``min_dynamic_score`` [-] (0–3) both must reach it (dynamic_ok).
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
     torque_ok, so the OCP cannot change its verdict, and IPOPT would spend 100–550 iterations on a
@@ -190,9 +205,10 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     if min_curb is not None:
         curbs = True
     ramps = ramps or min_ramp is not None
+    dynamic = dynamic or min_dynamic_score is not None
     offsets = np.round(np.linspace(-0.05, 0.15, 21), 6) if offsets is None else np.asarray(offsets, float)
     job = _UserRows(base, tuple(offsets), torque_max, margin, ramp_speed, curbs, approach_distance, push_torque,
-                    curb_frontier, ramps)
+                    curb_frontier, ramps, dynamic)
     total = len(users) * len(offsets)
     rows = []
     if workers > 1 and len(users) > 1:
@@ -203,7 +219,8 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
             rows += job(user, (lambda j: offset_progress(done + j, total)) if offset_progress else None)
             if progress:
                 progress(i + 1, len(users))
-    frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean"})
+    frame = pd.DataFrame(rows).astype({"ocp_feasible": "boolean", "dynamic_rear_score": "Int64",
+                                       "dynamic_forward_score": "Int64"})
     frame["ok"] = (frame["torque_ok"] & frame["ocp_feasible"] & frame["margin_ok"]).astype(bool)  # NA: torque fails
     if min_rear_stability is None:
         min_rear_stability = required_rear_stability(min_ramp, tipping_margin)
@@ -220,9 +237,14 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     if min_curb is not None:
         frame.insert(frame.columns.get_loc("ok"), "curb_ok", frame["max_curb_m"] >= min_curb)
         frame["ok"] &= frame["curb_ok"]
+    if min_dynamic_score is not None:
+        frame.insert(frame.columns.get_loc("ok"), "dynamic_ok",
+                     ((frame["dynamic_rear_score"] >= min_dynamic_score)
+                      & (frame["dynamic_forward_score"] >= min_dynamic_score)).astype(bool))
+        frame["ok"] &= frame["dynamic_ok"]
     ranges = [offset_range(user, g, offsets) for user, g in frame.groupby("user", sort=False)]
     return FittingTable(frame, pd.DataFrame(ranges), torque_max, margin, float(min_rear_stability), min_ramp,
-                        min_curb, approach_distance, basis)
+                        min_curb, approach_distance, basis, min_dynamic_score)
 
 
 def _pooled_rows(job, users, workers: int, total: int, progress=None, offset_progress=None) -> list[dict]:
@@ -273,6 +295,7 @@ class _UserRows:
     push_torque: float
     curb_frontier: bool = True
     ramps: bool = False
+    dynamic: bool = False
 
     def __call__(self, user: tuple, offset_done=None, ticks=None) -> list[dict]:
         """The rows of ``user`` = (stature m, mass kg or None[, name]); ``offset_done(j)`` after the j-th
@@ -301,6 +324,7 @@ class _UserRows:
                                      frontier_start=frontier)
                 casters, curb = limits.casters_over.height, limits.whole_chair.height
                 curb_guess, frontier = (casters if casters > 0 else None), limits.frontier
+            dynamic = self._dynamic(params) if self.dynamic else (pd.NA, pd.NA)
             rows.append({"user": user_label(stature, m, name), "stature": stature, "mass": m,
                          "bmi": m / stature ** 2, "offset": float(d),
                          "tau_liftoff": tau, "torque_ok": tau <= self.torque_max,
@@ -309,7 +333,8 @@ class _UserRows:
                          "margin": body.dx_cg, "margin_ok": body.dx_cg >= self.margin,
                          "rear_stability_deg": stability.rear_tip_deg,
                          "forward_stability_deg": stability.forward_tip_deg, "casters_over_m": casters,
-                         "max_curb_m": curb, **_NO_RAMPS})
+                         "max_curb_m": curb, **_NO_RAMPS,
+                         "dynamic_rear_score": dynamic[0], "dynamic_forward_score": dynamic[1]})
             if offset_done:
                 offset_done(j + 1)
             if ticks is not None:
@@ -317,6 +342,12 @@ class _UserRows:
         if self.ramps:
             self._add_ramps(rows, bodies)
         return rows
+
+    def _dynamic(self, params: WheelieParams) -> tuple[int, int]:
+        """(rear, forward): the dynamic battery's worst scores [-] of ``params`` at the motor's limit."""
+        from wheeliekit.robustness.dynamic_stability import dynamic_battery, dynamic_scores
+
+        return dynamic_scores(dynamic_battery(params, self.torque_max))
 
     def _add_ramps(self, rows: list[dict], bodies: list) -> None:
         """Each row's steepest ramps held up and down, every offset × slope in one batch call."""
