@@ -10,7 +10,8 @@ from wheeliekit.cli.common import app
 
 # command (or command group) → its module in wheeliekit.cli, in the order `wheeliekit --help` lists them
 COMMANDS = {
-    "liftoff": "liftoff", "liftoff-torque": "liftoff", "stability": "fitting", "tune": "tune",
+    "liftoff": "liftoff", "liftoff-torque": "liftoff", "stability": "fitting", "dynamic-stability": "dynamic",
+    "tune": "tune",
     "design": "controllers", "reproduce-designs": "controllers", "export-controller": "controllers",
     "studies": "sweeps", "fitting": "fitting", "reproduce": "reproduce", "readings": "reproduce",
     "calibrate": "reproduce", "convergence": "reproduce", "measure": "parameters", "trial": "identify",
