@@ -48,11 +48,11 @@ def dynamic_stability(
     from wheeliekit.robustness.dynamic_stability import check_battery, dynamic_battery, dynamic_scores
     from wheeliekit.robustness.fitting import user_label
 
+    if not (math.isfinite(torque_max) and 0.0 < torque_max <= 1000.0):
+        raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a torque in (0, 1000] N·m")
     grid = _numbers(slopes, "--slopes", "0,3,6,10")
     laws = [c.strip() for c in controllers.split(",") if c.strip()]
     check_battery(torque_max, grid, laws)
-    if torque_max <= 0:
-        raise ConfigError(f"--torque-max = {torque_max} is not allowed; expected a number > 0 N·m")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
     folder = _outputs(out, as_json, "dynamic-stability")
     frame = dynamic_battery(params, torque_max, grid, laws, series=folder is not None)

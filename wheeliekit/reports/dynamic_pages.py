@@ -63,7 +63,8 @@ def dynamic_page(frame: pd.DataFrame, title_note: str = "") -> Page:
 
 def write_dynamic(frame: pd.DataFrame, out: str | Path, title_note: str = "") -> dict:
     """Write the battery ``frame`` as dynamic_stability.csv (with dynamic_stability.columns.csv) and its page
-    dynamic_stability.html into ``out``; returns the paths."""
+    dynamic_stability.html into ``out``, ``title_note`` (who and which chair) in its subtitle; returns the
+    paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plain = frame.copy()

@@ -250,9 +250,9 @@ def _forward(body: WheelieBody, controller: str, torque_max: float, o: DynamicOp
 
 
 def check_battery(torque_max: float, slopes_deg, controllers) -> None:
-    """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope [°]
-    outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction), no slopes, or a
-    controller not in CONTROLLERS."""
+    """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope of
+    ``slopes_deg`` [°] outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction),
+    no slopes, or one of ``controllers`` not in CONTROLLERS (or none)."""
     if not (math.isfinite(torque_max) and torque_max >= 0.0):
         raise ConfigError(f"torque_max = {torque_max} is not allowed; expected a finite torque ≥ 0 N·m")
     slopes = list(slopes_deg)

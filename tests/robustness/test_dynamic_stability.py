@@ -1,0 +1,160 @@
+"""The dynamic-stability battery of the seed-000 chair (robustness.dynamic_stability): its shape, the 10°
+start at the motor's limit at two offsets, the scores against the slope, checks that fail when they
+should (no motor, a huge motor), the fitting table's dynamic columns, the CLI's files and inputs, and
+its page in Chromium. Each check prints expected, ours and the tolerance."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean, page_figures  # noqa: E402 — shared helpers
+from wheeliekit.cli import main
+from wheeliekit.models import compose
+from wheeliekit.models.wheelie import liftoff
+from wheeliekit.params import preset
+from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_SLOPES_DEG, DYNAMIC_COLUMNS, MANOEUVRES,
+                                                     dynamic_battery, dynamic_scores)
+from wheeliekit.robustness.fitting import failing_criteria, fitting_table
+
+TORQUE_MAX = 60.0  # N·m: the fitting table's default motor limit
+
+
+def _at(offset: float):
+    return preset().replace(**{"user.offset": offset})
+
+
+@pytest.fixture(scope="module")
+def batteries():
+    """The full battery (both controllers, 0–10°) at offsets −0.05 m and +0.10 m."""
+    return {d: dynamic_battery(_at(d), TORQUE_MAX) for d in (-0.05, 0.10)}
+
+
+def _row(frame, controller, manoeuvre, slope):
+    rows = frame[(frame["controller"] == controller) & (frame["manoeuvre"] == manoeuvre)
+                 & (frame["slope_deg"] == slope)]
+    assert len(rows) == 1
+    return rows.iloc[0]
+
+
+def test_the_battery_has_one_row_per_controller_manoeuvre_and_slope(batteries):
+    for frame in batteries.values():
+        expected = len(CONTROLLERS) * len(MANOEUVRES) * len(DEFAULT_SLOPES_DEG)
+        print(f"rows: expected {expected}, ours {len(frame)}, tolerance 0")
+        assert len(frame) == expected and list(frame.columns) == list(DYNAMIC_COLUMNS)
+        assert not frame.duplicated(["controller", "manoeuvre", "slope_deg"]).any()
+        assert set(frame["score"]) <= {0, 1, 2, 3} and frame["reason"].str.len().min() > 0
+        # the model's slope: uphill for the backward manoeuvres, downhill for the stop forward
+        signs = np.sign(frame["slope"]) * np.where(frame["manoeuvre"] == "stop_forward", -1, 1)
+        assert (signs[frame["slope_deg"] > 0] == 1).all()
+        # a tip's peak pitch reaches the tipping pitch; a run that did not tip stays short of it
+        tipped = frame["score"] == 0
+        assert (frame.loc[tipped, "pitch_margin"] <= 1e-9).all()
+        assert (frame.loc[~tipped, "pitch_margin"] > 0).all()
+
+
+def test_a_10_degree_start_at_the_bound_tips_the_chair_back_at_minus_5_cm_and_not_at_plus_10_cm(batteries):
+    behind = _row(batteries[-0.05], "none", "start", 10.0)
+    ahead = _row(batteries[0.10], "none", "start", 10.0)
+    print(f"−0.05 m, 10° start: expected score 0 (tipped back), ours {behind['score']} ({behind['reason']})")
+    assert behind["score"] == 0 and behind["verdict"] == "tipped back" and math.isfinite(behind["tip_s"])
+    # +0.10 m: the casters do not even lift — the lift-off torque on 10° (eq 62 on the slope) exceeds the bound
+    body = replace(compose(_at(0.10)), slope=math.radians(10.0))
+    tau_nf = float(liftoff()(body.to_vector(), body.dx_cg, body.h_cg)[1])
+    print(f"+0.10 m, 10° start: expected score 3 (no lift, τ_nf {tau_nf:.1f} N·m > {TORQUE_MAX:g}), ours "
+          f"{ahead['score']} ({ahead['reason']}); least caster load {ahead['min_normal']:.1f} N, expected > 0")
+    assert tau_nf > TORQUE_MAX
+    assert ahead["score"] == 3 and ahead["verdict"] == "no lift" and ahead["min_normal"] > 0
+    # the paper's gains catch the −0.05 m lift: no tip on any slope
+    paper = batteries[-0.05]
+    paper = paper[(paper["controller"] == "paper") & (paper["manoeuvre"] == "start")]
+    print(f"paper's gains, −0.05 m start: expected scores ≥ 1, ours {paper['score'].tolist()}")
+    assert (paper["score"] >= 1).all()
+
+
+def test_a_steeper_slope_never_scores_better_without_assist(batteries):
+    for d, frame in batteries.items():
+        for (controller, manoeuvre), rows in frame.groupby(["controller", "manoeuvre"]):
+            scores = rows.sort_values("slope_deg")["score"].to_numpy()
+            rises = np.flatnonzero(np.diff(scores) > 0)
+            if controller == "none":
+                print(f"{d:+.2f} m {controller} {manoeuvre}: expected non-increasing, ours {scores.tolist()}")
+                assert not rises.size
+                continue
+            # the exception, with the paper's gains: a wheelie that persists (1) on a gentle slope becomes a
+            # touchdown (2) on a steeper one, where the law, at its bound, cannot hold the wheelie and the
+            # chair comes down rolling back down the slope — never a tip after a slope that did not tip
+            for k in rises:
+                steeper = rows.sort_values("slope_deg").iloc[k + 1]
+                print(f"{d:+.2f} m paper {manoeuvre} {steeper['slope_deg']:g}°: expected 1 → 2 rolling back, ours "
+                      f"{scores[k]} → {scores[k + 1]}, {steeper['final_speed']:+.2f} m/s")
+                assert (scores[k], scores[k + 1]) == (1, 2) and steeper["final_speed"] < 0
+            assert not (0 in scores and np.any(scores[np.argmax(scores == 0):] > 0))
+
+
+def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
+    weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
+    print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
+    assert (weak["score"] == 3).all()
+    strong = dynamic_battery(_at(0.10), 2000.0, [0.0], ["none"])
+    start, stop = _row(strong, "none", "start", 0.0), _row(strong, "none", "stop_forward", 0.0)
+    print(f"τ_max 2000 N·m at +0.10 m: expected start 0, stop_forward 2 (unloaded, would skid), ours "
+          f"{start['score']}, {stop['score']} ({stop['verdict']})")
+    assert start["score"] == 0 and stop["score"] == 2 and stop["verdict"] == "unloaded (would skid)"
+    assert dynamic_scores(strong) == (0, 2)
+
+
+def test_the_fitting_table_has_dynamic_scores_only_when_asked():
+    base, users = preset(), [(1.75, 75.0)]
+    plain = fitting_table(base, users, TORQUE_MAX, 0.05, offsets=[0.10]).frame
+    print(f"without dynamic: expected empty scores, ours {plain['dynamic_rear_score'].tolist()}")
+    assert plain["dynamic_rear_score"].isna().all() and plain["dynamic_forward_score"].isna().all()
+    assert "dynamic_ok" not in plain
+    asked = fitting_table(base, users, TORQUE_MAX, 0.05, offsets=[-0.05, 0.10], min_dynamic_score=1).frame
+    rear, forward = asked["dynamic_rear_score"].tolist(), asked["dynamic_forward_score"].tolist()
+    print(f"with --min-dynamic-score 1: expected rear [0, 3], forward [3, 3], ours {rear}, {forward}")
+    assert rear == [0, 3] and forward == [3, 3]
+    assert asked["dynamic_ok"].tolist() == [False, True]
+    assert "dynamic" in failing_criteria(asked.iloc[0]).split("+") and not asked.iloc[0]["ok"]
+
+
+@pytest.fixture(scope="module")
+def cli_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dynamic")
+    assert main(["dynamic-stability", "--offset", "-0.05", "--slopes", "0,10", "--out", str(out)]) == 0
+    return out
+
+
+def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
+    import pandas as pd
+
+    table = pd.read_csv(cli_out / "dynamic_stability.csv")
+    columns = pd.read_csv(cli_out / "dynamic_stability.columns.csv")
+    print(f"CLI rows: expected 12, ours {len(table)}, tolerance 0")
+    assert len(table) == 12 and list(table.columns) == list(DYNAMIC_COLUMNS)
+    assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
+    figures = page_figures((cli_out / "dynamic_stability.html").read_text())
+    print(f"charts: expected 3 (two score maps, the worst run), ours {len(figures)}")
+    assert len(figures) == 3
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--slopes", "25"], "slope 25.0°"), (["--slopes", "0,x"], "--slopes"),
+    (["--controllers", "lqr"], "'lqr' is not known"), (["--torque-max", "-1"], "--torque-max")])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
+    out = tmp_path / "out"
+    code = main(["dynamic-stability", *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    print(f"{args}: expected exit 2, ours {code}; {err.strip()}")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and words in err and not out.exists()
+
+
+def test_the_page_opens_in_chromium_without_console_errors(cli_out):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = open_clean(browser, cli_out / "dynamic_stability.html", min_charts=3)
+        assert page.get_by_text("tipped back", exact=False).first.is_visible()
+        page.close()
+        browser.close()
