@@ -65,6 +65,7 @@ nav:
       - Curbs: how-to/curbs.md
       - Slopes and ramps: how-to/slopes-and-ramps.md
       - Static stability: how-to/static-stability.md
+      - Dynamic stability of a setup: how-to/dynamic-stability.md
       - Sweeps and a Dask cluster: how-to/sweeps.md
       - Certificates: how-to/certificates.md
       - C export and the firmware in the loop: how-to/firmware.md
