@@ -158,3 +158,12 @@ def test_the_page_opens_in_chromium_without_console_errors(cli_out):
         assert page.get_by_text("tipped back", exact=False).first.is_visible()
         page.close()
         browser.close()
+
+
+@pytest.mark.parametrize("args", [["--min-dynamic-score", "5"], ["--min-dynamic-score", "1", "--no-dynamic"]])
+def test_the_fitting_commands_dynamic_options_refuse_bad_input(tmp_path, capsys, args):
+    out = tmp_path / "fitting"
+    code = main(["fitting", *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    print(f"fitting {args}: expected exit 2, ours {code}; {err.strip()}")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--min-dynamic-score" in err and not out.exists()
