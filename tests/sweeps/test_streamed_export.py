@@ -170,3 +170,21 @@ def test_a_resumed_run_skips_the_committed_positions(study, tmp_path):
                                                                      if c.startswith("run_")]),
                                   results_frame(out)[0].drop(columns=[c for c in results_frame(out)[0]
                                                                     if c.startswith("run_")]))
+
+
+def test_the_dataset_reads_in_parts_with_pyarrow_and_dask(study, tmp_path):
+    """The partitioned dataset without loading the whole: pyarrow reads one partition by a filter, and
+    Dask's lazy frame of the folder holds every row."""
+    import pyarrow.dataset as ds
+
+    dd = pytest.importorskip("dask.dataframe")
+    spec, out = study
+    whole, _ = results_frame(out)
+    export_study(out, to=tmp_path / "parts", partition_by="user.offset")
+    folder = tmp_path / "parts" / "results.parquet"
+    one = ds.dataset(folder, format="parquet", partitioning="hive").to_table(  # a float partition is read as text
+        filter=ds.field("user.offset") == "0.1").to_pandas()
+    assert sorted(one["point_id"]) == sorted(whole.loc[whole["user.offset"] == 0.1, "point_id"])
+    lazy = dd.read_parquet(str(folder))
+    assert int(lazy.shape[0].compute()) == len(whole)
+    assert sorted(lazy["point_id"].compute()) == sorted(whole["point_id"])
