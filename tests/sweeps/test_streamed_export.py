@@ -187,4 +187,4 @@ def test_the_dataset_reads_in_parts_with_pyarrow_and_dask(study, tmp_path):
     assert sorted(one["point_id"]) == sorted(whole.loc[whole["user.offset"] == 0.1, "point_id"])
     lazy = dd.read_parquet(str(folder))
     assert int(lazy.shape[0].compute()) == len(whole)
-    assert sorted(lazy["point_id"].compute()) == sorted(whole["point_id"])
+    assert sorted(lazy["point_id"].compute().tolist()) == sorted(whole["point_id"].tolist())
