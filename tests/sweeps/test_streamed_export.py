@@ -173,8 +173,8 @@ def test_a_resumed_run_skips_the_committed_positions(study, tmp_path):
 
 
 def test_the_dataset_reads_in_parts_with_pyarrow_and_dask(study, tmp_path):
-    """The partitioned dataset without loading the whole: pyarrow reads one partition by a filter, and
-    Dask's lazy frame of the folder holds every row."""
+    """The datasets without loading the whole: pyarrow reads one partition of the partitioned one by a
+    filter, and Dask's lazy frame of the chunked one holds every row."""
     import pyarrow.dataset as ds
 
     dd = pytest.importorskip("dask.dataframe")
@@ -185,6 +185,7 @@ def test_the_dataset_reads_in_parts_with_pyarrow_and_dask(study, tmp_path):
     one = ds.dataset(folder, format="parquet", partitioning="hive").to_table(  # a float partition is read as text
         filter=ds.field("user.offset") == "0.1").to_pandas()
     assert sorted(one["point_id"]) == sorted(whole.loc[whole["user.offset"] == 0.1, "point_id"])
-    lazy = dd.read_parquet(str(folder))
+    export_study(out, to=tmp_path / "chunks")  # the default layout: one file per chunk
+    lazy = dd.read_parquet(str(tmp_path / "chunks" / "results.parquet"))
     assert int(lazy.shape[0].compute()) == len(whole)
     assert sorted(lazy["point_id"].compute().tolist()) == sorted(whole["point_id"].tolist())
