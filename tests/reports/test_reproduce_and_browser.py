@@ -167,9 +167,12 @@ def test_index_opens_with_a_summary_that_counts_the_table(report):
             assert int(total[3 + k]) == (table["verdict"] == v).sum()
         rows = page.locator("table >> nth=2").locator("tbody tr")
         assert rows.count() == len(table)
-        page.select_option("select[data-filter-table]", "differs")
+        offered = page.locator("select[data-filter-table] option").all_inner_texts()
+        for verdict in ("within", "explained", "differs"):  # the filter offers the verdicts the table has
+            assert (verdict in offered) == bool((table["verdict"] == verdict).any()), (verdict, offered)
+        page.select_option("select[data-filter-table]", "explained")
         visible = rows.evaluate_all("rs => rs.filter(r => !r.hidden).length")
-        assert visible == (table["verdict"] == "differs").sum()
+        assert visible == (table["verdict"] == "explained").sum() > 0
         browser.close()
 
 
