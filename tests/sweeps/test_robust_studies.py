@@ -64,11 +64,12 @@ def test_the_robust_studies_are_shipped_and_expand():
 
 
 def test_older_studies_keep_their_hash():
-    """robust_* unset, and [report] (given or not), leave the canonical form (and so every existing
-    study folder) as it was."""
+    """robust_* unset, [criterion] unset, and [report] (given or not), leave the canonical form (and so
+    every existing study folder) as it was."""
     spec = load_shipped("wheelie_gains")
     data = spec.model_dump(mode="json")
-    for k in (*ROBUST_DEFAULTS, "report"):
+    assert data["criterion"] is None
+    for k in (*ROBUST_DEFAULTS, "report", "criterion"):
         data.pop(k)
     assert spec.canonical() == json.dumps(data, sort_keys=True)
     mapped = spec.model_copy(update={"report": Report(map="J_rise")})
