@@ -62,3 +62,29 @@ def test_front_wheels_never_below_ground_through_touchdowns(nominal_body):
 def test_effort_is_the_integral_of_tau_squared(nominal_body):
     run = simulate_wheelie(nominal_body, constant(30.0), Scenario("c", 1.0, 1.0))
     assert run.effort(0, 1.0) == pytest.approx(900.0, rel=1e-6)
+
+
+def test_a_law_that_switches_faster_than_the_integrator_ends_as_stalled(nominal_body):
+    """A bang-bang on φ (lift at the casters' angle, drive down above it) leaves DOP853 stepping ever
+    smaller at the switch: the run ends as "stalled" after max_evaluations right-hand-side calls (it
+    ran without end before), the wheelie verdict says so, and a run of the paper's gains is untouched."""
+    import numpy as np
+
+    from wheeliekit.control.state_feedback import StateFeedback
+    from wheeliekit.control.wheelie import PAPER_K
+    from wheeliekit.robustness.wheelie_families import StabilityCriterion, judge
+    from wheeliekit.sim import HybridOptions, seed000_scenario
+
+    body = nominal_body
+
+    def bang_bang(t, x, reference):
+        return 200.0 if x[0] >= body.phi0 - 1e-12 else -200.0
+
+    options = HybridOptions(max_evaluations=10_000)
+    run = simulate_wheelie(body, bang_bang, seed000_scenario(), options)
+    assert run.outcome == "stalled" and list(run.events["kind"])[-1] == "stalled"
+    stable, reason = judge(run, seed000_scenario(), StabilityCriterion())
+    assert not stable and reason.startswith("integration stalled")
+    paper = simulate_wheelie(body, StateFeedback(np.asarray(PAPER_K, float), torque_max=60.0), seed000_scenario(),
+                             options)
+    assert paper.outcome == "completed" and paper.t_end == pytest.approx(seed000_scenario().t_final)

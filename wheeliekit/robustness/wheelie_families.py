@@ -105,6 +105,9 @@ def verdict(criterion: StabilityCriterion, *, finite: bool, fell: bool, t_end: f
 def judge(run: HybridResult, scenario: Scenario, criterion: StabilityCriterion) -> tuple[bool, str]:
     """(stable, reason) of one exact ``run`` by ``criterion`` (``verdict``); ``scenario`` is not used."""
     f, ev = run.frame, run.events
+    if run.outcome == "stalled":
+        return False, (f"integration stalled at t = {run.t_end:.3f} s (the law switches faster than the "
+                       "integrator can follow)")
     touchdowns = ev.loc[ev["kind"] == "touchdown", "t"]
     last = f.iloc[-1]
     return verdict(criterion, finite=bool(np.isfinite(f[["phi", "dphi", "dtheta", "tau"]].to_numpy()).all()),

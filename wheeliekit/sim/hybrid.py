@@ -50,6 +50,14 @@ class HybridOptions:
     """Absolute tolerance of DOP853, in the states' units."""
     max_step: float = 0.05
     """Largest step of the integrator [s]."""
+    max_evaluations: int = 200_000
+    """Right-hand-side evaluations after which the run ends as ``stalled`` [-]: a law that switches
+    faster than the integrator can follow (a bang-bang on φ) would otherwise run without end; a 15 s
+    closed-loop run of the paper's gains takes about 7,000."""
+
+
+class _Stalled(Exception):
+    """Raised inside the integration when the run has used ``max_evaluations``."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +69,7 @@ class HybridResult:
     events: pd.DataFrame = field(repr=False)
     """One row per event: t [s], kind (liftoff, touchdown, fall), phi [rad], dtheta [rad/s]."""
     outcome: str
-    """``completed`` or ``fall``."""
+    """``completed``, ``fall`` or ``stalled`` (the integration stopped at ``max_evaluations``)."""
     t_end: float
     """When the run ended: t_final or the fall [s]."""
 
@@ -118,6 +126,16 @@ class _Plant:
         return np.array([*after, x[4]])
 
 
+def _counted(rhs, calls: list, limit: int):
+    """``rhs`` counting its calls in ``calls[0]``; _Stalled once they pass ``limit``."""
+    def f(t, x):
+        calls[0] += 1
+        if calls[0] > limit:
+            raise _Stalled
+        return rhs(t, x)
+    return f
+
+
 def _event(fn, direction):
     fn.terminal, fn.direction = True, direction
     return fn
@@ -135,7 +153,7 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
     plant = _Plant(body, controller, scenario)
     x = np.array([body.phi0, 0.0, 0.0, float(start_speed) / body.R, 0.0])
     t, phase, outcome = 0.0, 1, "completed"
-    samples, events = [], []
+    samples, events, calls = [], [], [0]
     stops = [*scenario.breakpoints(), scenario.t_final]
     grid = np.arange(0.0, scenario.t_final + 0.5 * o.sample_dt, o.sample_dt)
     while t < scenario.t_final - 1e-12 and outcome == "completed":
@@ -148,8 +166,13 @@ def simulate_wheelie(body: WheelieBody, controller: Controller, scenario: Scenar
         else:
             evs = [_event(lambda tt, xx: plant.touching(xx), 1),
                    _event(lambda tt, xx: xx[0] + o.fall_angle, -1)]
-        sol = solve_ivp(plant.rhs(phase), (t, t_stop), x, method="DOP853", events=evs,
-                        dense_output=True, rtol=o.rtol, atol=o.atol, max_step=o.max_step)
+        try:
+            sol = solve_ivp(_counted(plant.rhs(phase), calls, o.max_evaluations), (t, t_stop), x, method="DOP853",
+                            events=evs, dense_output=True, rtol=o.rtol, atol=o.atol, max_step=o.max_step)
+        except _Stalled:
+            events.append({"t": t, "kind": "stalled", "phi": x[0], "dtheta": x[3]})
+            outcome = "stalled"
+            break
         t_new = float(sol.t[-1])
         inside = grid[(grid >= t) & (grid < t_new)]
         if inside.size:
