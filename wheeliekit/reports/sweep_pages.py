@@ -12,6 +12,7 @@ row). Each file or folder is written whole under a temporary name and renamed in
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 from pathlib import Path
@@ -173,7 +174,7 @@ def export_study(out: str | Path, metric: str | None = None, where: dict | None 
 
     csv_path = dest / "results.csv"
     with _dataset(dest / "results.parquet") as folder, \
-            (replacing(csv_path) if write_csv else _nothing()) as partial_csv:
+            (replacing(csv_path) if write_csv else contextlib.nullcontext()) as partial_csv:
         handle = open(partial_csv, "w", newline="", encoding="utf-8") if write_csv else None
         try:
             _write_parquet(chunks(), plan, folder, partition_by, handle)
@@ -199,16 +200,6 @@ def export_study(out: str | Path, metric: str | None = None, where: dict | None 
 
 def _where_text(where: dict) -> str:
     return " ".join(f"{k}={v[0]}:{v[1]}" if isinstance(v, tuple) else f"{k}={v}" for k, v in where.items())
-
-
-class _nothing:
-    """A context manager that yields None (an output not written)."""
-
-    def __enter__(self):
-        return None
-
-    def __exit__(self, *exc):
-        return False
 
 
 class _dataset:

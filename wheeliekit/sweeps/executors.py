@@ -220,11 +220,11 @@ class DaskExecutor:
         except OSError as exc:
             raise ConfigError(f"--scheduler {address}: cannot connect ({exc})") from None
         self.address = address
-        self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def describe(self) -> str:
         """One line naming the cluster and its workers, for the run's summary."""
-        return f"Dask cluster at {self.address}, {self.n_workers} workers"
+        return f"Dask cluster at {self.address}, {self.workers} workers"
 
     def map_chunks(self, spec_json: str, chunks: Iterable[list[dict]]) -> Iterator[list[dict]]:
         """Evaluate ``chunks`` of the study ``spec_json`` (StudySpec as JSON) on the cluster, at most
@@ -234,7 +234,7 @@ class DaskExecutor:
         with _quiet("distributed"):  # its reconnection errors and tracebacks would flood stderr
             try:
                 yield from _windowed(lambda c: self.client.submit(evaluate_chunk, spec_json, c, pure=False),
-                                     chunks, 2 * self.n_workers,
+                                     chunks, 2 * self.workers,
                                      lambda fs: dwait(fs, return_when="FIRST_COMPLETED").done, dask_result)
             except (OSError, TimeoutError, concurrent.futures.CancelledError, asyncio.CancelledError) as exc:
                 raise RunInterrupted(f"lost the Dask scheduler at {self.address} ({type(exc).__name__})") from None

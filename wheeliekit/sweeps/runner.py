@@ -154,7 +154,7 @@ def _run(spec: StudySpec, out: Path, executor, store: Store, total: int, progres
             yield {"point_id": point.point_id, "inputs": point.inputs}
 
     n_pending = total - n_before
-    workers = getattr(executor, "workers", None) or getattr(executor, "n_workers", 2)
+    workers = executor.workers
     size, taper = _chunk_size(spec, n_pending, workers, remote=isinstance(executor, DaskExecutor))
     chunks = _chunked(pending(), size, n_pending, workers, taper=taper)
     start, computed = time.perf_counter(), 0

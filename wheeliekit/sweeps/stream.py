@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from wheeliekit.errors import ConfigError
-from wheeliekit.sweeps.results import RUN_COLUMNS, metric_columns, recorded_metrics
+from wheeliekit.sweeps.results import RUN_COLUMNS, _numbers, metric_columns, recorded_metrics
 from wheeliekit.sweeps.spec import StudySpec
 from wheeliekit.sweeps.store import Store
 
@@ -169,13 +169,6 @@ def result_chunks(out: str | Path, rows: int = CHUNK_ROWS, where: dict | None = 
         yield framed(batch)
 
 
-def _numbers(values: pd.Series) -> pd.Series:
-    """A metric as numbers: true/false as 1/0, text and failed points NaN (as the summary reads it)."""
-    if values.dtype == bool:
-        return values.astype(float)
-    return pd.to_numeric(values, errors="coerce")
-
-
 class _Codes:
     """The distinct values of one column in the order first seen, each with its code 0, 1, …"""
 
@@ -301,7 +294,7 @@ class Aggregates:
         """The summary's pivot without a table of the groups: rows the key combinations × every axis
         but the last (in the order of their values), columns the last axis's values, cells the mean;
         rows and columns without a number are left out (as ``DataFrame.pivot_table`` does)."""
-        seen, count, total, _, _ = self._arrays
+        _, count, total, _, _ = self._arrays
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
         last = self._axis_codes[-1]
