@@ -56,7 +56,9 @@ def test_a_backward_tip_is_the_fall_with_the_casters_up(runs):
 def test_stopped_is_at_rest_before_the_edge_and_rolled_over_is_past_it(runs):
     params, stopped = runs["stopped"]
     f = stopped["_series"]
-    assert f["dx_r"].iloc[-1] == pytest.approx(0.0, abs=1e-6) and math.isnan(stopped["casters_over_s"])
+    # at rest or rolling back (a rear wheels' landing may reverse the chair at once), on the rear wheels
+    assert f["dx_r"].iloc[-1] <= 1e-6 and "rear" in f["active"].iloc[-1] and math.isnan(stopped["casters_over_s"])
+    assert (f["caster_x"] < compose(params).wheelbase + 0.1).all()
     _, over = runs["rolled over"]
     g = over["_series"]
     r_c = params.chair.caster_radius
@@ -66,21 +68,32 @@ def test_stopped_is_at_rest_before_the_edge_and_rolled_over_is_past_it(runs):
     assert (g["phi"] > -0.6).all() and over["final_speed"] > 0
 
 
-def test_the_casters_never_go_through_the_block_nor_the_wheels_through_the_ground(runs):
-    for outcome, (params, row) in runs.items():
-        f = row["_series"]
-        body, r_c = compose(params), params.chair.caster_radius
-        h = CASES[outcome][3]
-        edge = body.wheelbase + math.sqrt(r_c ** 2 - (r_c - h) ** 2) + 0.005
-        chair = ContactChair(body.to_vector(), [body.phi0, body.wheelbase, r_c, edge, h])
-        states = f[["x_r", "y_r", "phi", "theta", "dx_r", "dy_r", "dphi", "dtheta"]].to_numpy()
-        for y in states[:: max(1, len(states) // 200)]:
-            s = chair.evaluate(y)
-            assert s.gaps[CONTACTS.index("rear")] > -1e-6
-            if s.points[2][0] < edge:
-                assert s.gaps[CONTACTS.index("caster_edge")] > -1e-6 and s.gaps[CONTACTS.index("caster_ground")] > -1e-6
-            else:
-                assert s.gaps[CONTACTS.index("caster_top")] > -1e-6
+# the caster lands in the corner of the ground and the edge, and later the rear wheels and the casters
+# land together: cases where contacts touch at a gap of 0 when a stretch starts
+CORNERS = [(0.05, 0.0, 2.0, 0.04), (0.10, 15.0, 0.5, 0.01)]
+
+
+@pytest.mark.parametrize("case", [*CASES.values(), *CORNERS])
+def test_the_casters_never_go_through_the_block_nor_the_wheels_through_the_ground(runs, case):
+    offset, slope, speed, h = case
+    found = [v for k, v in runs.items() if CASES[k] == case]
+    if found:
+        params, row = found[0]
+    else:
+        params = preset().replace(**{"user.offset": offset})
+        row = block_run(params, slope, speed, h, series=True)
+    f = row["_series"]
+    body, r_c = compose(params), params.chair.caster_radius
+    edge = body.wheelbase + math.sqrt(r_c ** 2 - (r_c - h) ** 2) + 0.005
+    chair = ContactChair(body.to_vector(), [body.phi0, body.wheelbase, r_c, edge, h])
+    states = f[["x_r", "y_r", "phi", "theta", "dx_r", "dy_r", "dphi", "dtheta"]].to_numpy()
+    for y in states[:: max(1, len(states) // 200)]:
+        s = chair.evaluate(y)
+        assert s.gaps[CONTACTS.index("rear")] > -1e-6
+        if s.points[2][0] < edge:
+            assert s.gaps[CONTACTS.index("caster_edge")] > -1e-6 and s.gaps[CONTACTS.index("caster_ground")] > -1e-6
+        else:
+            assert s.gaps[CONTACTS.index("caster_top")] > -1e-6
 
 
 def test_energy_only_falls_at_the_impacts(runs):

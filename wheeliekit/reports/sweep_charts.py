@@ -1,5 +1,6 @@
-"""The chart of a sweep's mapped metric: a heat map over the two axes of a two-axis study (one per
-controller × mode × condition, up to a few), a line per group for a one-axis study."""
+"""The charts of a sweep: its mapped metric as a heat map over the two axes of a two-axis study (one per
+controller × mode × condition, up to a few) or a line per group for a one-axis study; a categorical
+outcome as a map of coloured cells over the first two axes, a panel per value of the third and fourth."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 MAX_HEATMAPS = 6
+MAX_PANELS = 6  # values of the third and of the fourth axis an outcome map draws panels for
 
 
 def _numeric(values: pd.Series) -> pd.Series:
@@ -62,3 +64,63 @@ def metric_chart(spec, frame: pd.DataFrame, metric: str, unit: str = "") -> tupl
     if binary:
         fig.update_yaxes(tickvals=[0, 1], ticktext=["false", "true"])
     return f"{metric} against {x}", fig
+
+
+def outcome_chart(spec, frame: pd.DataFrame, metric: str, colours: dict[str, str],
+                  units: dict[str, str] | None = None) -> tuple[str, go.Figure]:
+    """(heading, figure): the categorical ``metric`` of ``frame`` (results_frame's) mapped over the axes of
+    the study ``spec`` — x the first axis, y the second, a panel per value of the third (rows) and of the fourth
+    (columns), at most MAX_PANELS each — each cell coloured by its category (``colours``: category →
+    colour, in legend order; a cell of several points shows the category most of them have).
+    ``units``: an axis's unit by name, shown in brackets after it."""
+    names = [a.name for a in spec.axes]
+    units = units or {}
+
+    def unit(name):
+        return units[name] if units.get(name) not in (None, "", "-") else ""
+
+    def label(name):
+        return f"{name} [{unit(name)}]" if unit(name) else name
+    ax, ay = names[0], names[1] if len(names) > 1 else None
+    rows_axis, cols_axis = (names[2] if len(names) > 2 else None), (names[3] if len(names) > 3 else None)
+    row_values = sorted(frame[rows_axis].unique())[:MAX_PANELS] if rows_axis else [None]
+    col_values = sorted(frame[cols_axis].unique())[:MAX_PANELS] if cols_axis else [None]
+    categories = list(colours)
+    code = {c: i for i, c in enumerate(categories)}
+    n = len(categories)
+    scale = []
+    for i, c in enumerate(categories):  # a step per category on 0..n-1
+        scale += [[i / n, colours[c]], [(i + 1) / n, colours[c]]]
+    titles = [" · ".join(f"{a} = {v:g} {unit(a)}".rstrip() for a, v in ((rows_axis, r), (cols_axis, c)) if a)
+              for r in row_values for c in col_values]
+    fig = make_subplots(rows=len(row_values), cols=len(col_values), shared_xaxes=True, shared_yaxes=True,
+                        subplot_titles=titles if rows_axis else None, horizontal_spacing=0.04, vertical_spacing=0.08)
+    for i, r in enumerate(row_values, start=1):
+        for j, c in enumerate(col_values, start=1):
+            g = frame
+            if rows_axis:
+                g = g[g[rows_axis] == r]
+            if cols_axis:
+                g = g[g[cols_axis] == c]
+            g = g[g[metric].isin(categories)]
+            if ay is None:
+                g = g.assign(_y=0.0)
+            y_name = ay or "_y"
+            mode = g.groupby([y_name, ax])[metric].agg(lambda s: s.value_counts().index[0]).unstack(ax)
+            z = mode.apply(lambda col: col.map(code)).to_numpy(float)
+            text = mode.fillna("").to_numpy()
+            fig.add_trace(go.Heatmap(
+                z=(z + 0.5) / n * (n - 1) if n > 1 else z, x=[f"{v:g}" for v in mode.columns],
+                y=[f"{v:g}" for v in mode.index], text=text, coloraxis="coloraxis",
+                hovertemplate=f"{ax} = %{{x}}<br>{ay or ''} = %{{y}}<br>%{{text}}<extra></extra>"), row=i, col=j)
+            if i == len(row_values):
+                fig.update_xaxes(title_text=label(ax), row=i, col=j)
+            if j == 1 and ay:
+                fig.update_yaxes(title_text=label(ay), row=i, col=j)
+    for c in categories:  # the legend: one invisible marker per category
+        fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name=c,
+                                 marker=dict(size=12, color=colours[c], symbol="square")))
+    fig.update_layout(height=max(420, 230 * len(row_values) + 120), margin=dict(l=80, r=20, t=60, b=60),
+                      coloraxis=dict(colorscale=scale, cmin=0, cmax=n - 1, showscale=False),
+                      legend=dict(orientation="h", y=1.08, x=0), plot_bgcolor="white")
+    return f"{metric} over {ax}" + (f" × {ay}" if ay else "") + " (outcome map)", fig

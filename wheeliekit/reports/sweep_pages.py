@@ -23,7 +23,7 @@ from wheeliekit.errors import ConfigError
 from wheeliekit.files import partial_path, replacing
 from wheeliekit.reports.html import Page
 from wheeliekit.reports.tables import write_dictionary
-from wheeliekit.sweeps.registry import controller_meanings
+from wheeliekit.sweeps.registry import controller_meanings, task_of
 from wheeliekit.sweeps.results import check_map, column_dictionary, summary_frame
 from wheeliekit.sweeps.spec import StudySpec
 
@@ -86,6 +86,10 @@ def sweep_page(spec: StudySpec, frame: pd.DataFrame, summary: pd.DataFrame, colu
     page.table("Controllers", pd.DataFrame({"controller": list(meanings), "meaning": list(meanings.values())}),
                note="What each controller of the study is; `wheeliekit studies --show NAME` lists every "
                     "controller a study of this task may name.")
+    outcome = task_of(spec).outcome_map(spec)
+    if outcome and spec.axes and outcome[0] in frame and len(frame) <= MAX_CHART_CELLS:
+        from wheeliekit.reports.sweep_charts import outcome_chart
+        page.chart(*outcome_chart(spec, frame, *outcome, units={k: v[0] for k, v in columns.items()}))
     metric = summary["metric"].iloc[0] if len(summary) and "metric" in summary else None
     if metric and spec.axes and (metric in frame or streamed is not None):
         from wheeliekit.reports.html import header_unit

@@ -19,8 +19,9 @@ Outcomes (OUTCOMES), the first of these to happen:
   mass above the caster axle in the gravity frame), past which gravity only pitches it further;
 - **backward tip**: the upper body passes ``fall_angle`` (0.6 rad) behind the ground's normal,
   φ < −fall_angle, the battery's and the hybrid simulator's fall (the chair has no anti-tippers);
-- **stopped**: the rear axle's speed falls to zero (the chair stops, then rests against the block)
-  before the caster axle is over the edge;
+- **stopped**: the rear axle's speed falls to zero with the rear wheels on the ground (the chair
+  stops, then rests against the block) before the caster axle is over the edge (a chair pitched forward
+  on its casters has not stopped until it is back on its rear wheels);
 - **rolled over**: the caster axle passes over the edge, and the chair, upright, rolls on until the rear
   wheels reach the block or ``hold`` (1 s) has passed, with neither tip in that time.
 
@@ -142,7 +143,7 @@ def block_run(params: WheelieParams, slope_deg: float, speed: float, block_heigh
     watches = [
         Watch("backward tip", lambda t, y, a: y[2] + o.fall_angle, -1),
         Watch("forward tip", lambda t, y, a: -1.0 if "rear" in a else y[2] - body.phi0 - gamma_tip, +1),
-        Watch("stopped", lambda t, y, a: y[4] if math.isnan(state["over"]) else 1.0, -1),
+        Watch("stopped", lambda t, y, a: y[4] if math.isnan(state["over"]) and "rear" in a else 1.0, -1),
         Watch("over", over, +1, stop=False),
         Watch("rolled over", lambda t, y, a: (float(chair.evaluate(y).gaps[CONTACTS.index("rear_edge")])
                                               if not math.isnan(state["over"]) else 1.0), -1),

@@ -1,6 +1,6 @@
 """Simulation of the chair with unilateral contacts (``models.contact_chair``): smooth motion with a set of
 active contacts, a contact lost when its normal force falls to zero, a contact made by a plastic impact
-when its gap closes, and the manoeuvre's own events (a tip, a stop, a milestone), located by DOP853
+when its gap closes (GAP_SLACK), and the manoeuvre's own events (a tip, a stop, a milestone), located by DOP853
 (SciPy ``solve_ivp``) as the hybrid simulator locates lift-off and touchdown.
 
 Which contacts hold is decided as a rigid-contact problem by enumeration (the model has at most three
@@ -28,6 +28,15 @@ Torque = Callable[[float, np.ndarray], float]  # τ = torque(t, y) [N·m], y the
 TOLERANCE = 1e-9
 """|gap| [m] and |rate| [m/s] below which a contact counts as touching; forces [N] and impulses [N·s]
 down to −TOLERANCE·1e3 count as ≥ 0."""
+SETTLE_SPEED = 1e-3
+"""After an impact, a touching contact whose gap opens or closes slower than this [m/s] is stopped with
+the contacts held (``merge_slow``): without it a rear wheel and a caster landing together take turns in
+impacts without end (each landing of this chair lifts the other contact a little)."""
+GAP_SLACK = 1e-7
+"""A contact that is not held is made when its gap falls GAP_SLACK [m] below the least of 0 and its gap
+at the start of the stretch: a contact left touching (a caster in the corner of the ground and the
+block's edge, or lost at zero gap) starts its next stretch at a gap of about 0, which a root of the gap
+itself would miss."""
 
 EVENT_COLUMNS = {
     "t": ("s", "when"), "kind": ("-", "impact, lost, or the name of a watch that fired"),
@@ -135,6 +144,21 @@ def _crossed(watch: Watch, before: float, after: float) -> bool:
     return rising if watch.direction > 0 else falling if watch.direction < 0 else rising or falling
 
 
+def merge_slow(chair: ContactChair, y, active, valid) -> tuple:
+    """(y, active) after an impact of ``chair`` (a ContactChair) at the state ``y`` holding ``active``: the
+    touching contacts (``valid(name, state)`` allowing) whose normal rate is below SETTLE_SPEED [m/s] are
+    stopped with the held ones by one more plastic impact. Its impulses may pull (each is at most the
+    chair's mass times SETTLE_SPEED): the forces of ``settle`` then decide which of them hold."""
+    y = np.asarray(y, float)
+    s = chair.evaluate(y)
+    slow = [n for n in touching(chair, y, valid)
+            if n in active or abs(s.J[CONTACTS.index(n)] @ y[4:]) < SETTLE_SPEED]
+    if set(slow) <= set(active):
+        return y, tuple(active)
+    zd, _ = chair.impact(y, tuple(slow), s)
+    return np.concatenate([y[:4], zd]), tuple(slow)
+
+
 def _terminal(fn, direction):
     fn.terminal, fn.direction = True, direction
     return fn
@@ -181,13 +205,14 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
             k = normal_indices(act)[act.index(name)]
             fns.append(_terminal(lambda tt, yy, k=k: float(chair.solve(yy, act, tau_of(tt, yy))[1][k]), -1))
             kinds.append(("lost", name))
+        start = chair.evaluate(y).gaps
         for k, name in enumerate(CONTACTS):
             if name in act:
                 continue
 
-            def gap(tt, yy, k=k, name=name):
+            def gap(tt, yy, k=k, name=name, floor=min(0.0, float(start[k])) - GAP_SLACK):
                 s = chair.evaluate(yy)
-                return float(s.gaps[k]) if valid(name, s) else 1.0
+                return float(s.gaps[k]) - floor if valid(name, s) else 1.0
             fns.append(_terminal(gap, -1))
             kinds.append(("gap", name))
         for w in watches:
@@ -217,11 +242,12 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
             candidates = [n for n in act if n != what]
             active = settle(chair, y, candidates, tau_of(t, y))
         else:
-            candidates = [n for n in touching(chair, y, valid) if n in act or n == what]
+            candidates = touching(chair, y, valid)
             if what not in candidates:
                 candidates.append(what)
             before, y_before = [w.fn(t, y, act) for w in stops], y.copy()
             y, active, _ = collide(chair, y, candidates, what)
+            y, active = merge_slow(chair, y, active, valid)
             active = settle(chair, y, active, tau_of(t, y))
             events.append((t, "impact", "+".join(active), y_before, y.copy()))
             crossed = [w for w, b in zip(stops, before) if _crossed(w, b, w.fn(t, y, active))]

@@ -210,6 +210,11 @@ class Task:
         lays it out itself; None: the default pivot."""
         return None
 
+    def outcome_map(self, spec) -> tuple[str, dict[str, str]] | None:
+        """(metric, category → colour) when a metric of ``spec`` is a category the page maps over the
+        axes (``reports.sweep_charts.outcome_chart``); None: none is."""
+        return None
+
     # --- evaluation ----------------------------------------------------------------------------
     def warm_up(self, spec, ctx: Context) -> None:
         """Build what forked workers of ``spec`` should inherit (models, and designs through ``ctx``,
