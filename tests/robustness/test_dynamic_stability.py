@@ -14,7 +14,9 @@ from wheeliekit.cli import main
 from wheeliekit.models import compose
 from wheeliekit.models.wheelie import liftoff
 from wheeliekit.params import preset
-from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_SLOPES_DEG, DYNAMIC_COLUMNS, MANOEUVRES,
+from wheeliekit.control.wheelie import PAPER_K
+from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_CONTROLLERS, DEFAULT_SLOPES_DEG,
+                                                     DYNAMIC_COLUMNS, MANOEUVRES, ROBUST_BOX, controller_gains,
                                                      dynamic_battery, dynamic_scores)
 from wheeliekit.robustness.fitting import failing_criteria, fitting_table
 
@@ -27,7 +29,7 @@ def _at(offset: float):
 
 @pytest.fixture(scope="module")
 def batteries():
-    """The full battery (both controllers, 0–10°) at offsets −0.05 m and +0.10 m."""
+    """The default battery (none and paper, 0–10°) at offsets −0.05 m and +0.10 m."""
     return {d: dynamic_battery(_at(d), TORQUE_MAX) for d in (-0.05, 0.10)}
 
 
@@ -40,7 +42,7 @@ def _row(frame, controller, manoeuvre, slope):
 
 def test_the_battery_has_one_row_per_controller_manoeuvre_and_slope(batteries):
     for frame in batteries.values():
-        expected = len(CONTROLLERS) * len(MANOEUVRES) * len(DEFAULT_SLOPES_DEG)
+        expected = len(DEFAULT_CONTROLLERS) * len(MANOEUVRES) * len(DEFAULT_SLOPES_DEG)
         print(f"rows: expected {expected}, ours {len(frame)}, tolerance 0")
         assert len(frame) == expected and list(frame.columns) == list(DYNAMIC_COLUMNS)
         assert not frame.duplicated(["controller", "manoeuvre", "slope_deg"]).any()
@@ -93,6 +95,31 @@ def test_a_steeper_slope_never_scores_better_without_assist(batteries):
             assert not (0 in scores and np.any(scores[np.argmax(scores == 0):] > 0))
 
 
+@pytest.mark.parametrize("controller", [c for c in CONTROLLERS if c not in DEFAULT_CONTROLLERS])
+def test_each_designed_controller_runs_on_one_slope_and_catches_the_start_that_tips_without_it(controller):
+    frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [10.0], [controller])
+    start, stop = _row(frame, controller, "start", 10.0), _row(frame, controller, "stop_forward", 10.0)
+    K = controller_gains(controller, _at(-0.05))
+    print(f"{controller} (K = {np.round(K, 2).tolist()}), −0.05 m, 10°: expected 3 rows scored 0–3, the start "
+          f"caught (≥ 1; 0 without assist), the stop forward 3; ours {frame['score'].tolist()} ({start['reason']})")
+    assert len(frame) == 3 and set(frame["score"]) <= {0, 1, 2, 3}
+    assert start["score"] >= 1 and f"the {controller} gains while the casters are up" in start["reason"]
+    assert stop["score"] == 3 and K.shape == (3,) and np.all(K < 0)
+
+
+def test_gains_by_name_and_gains_given_run_the_same_and_the_robust_box_is_the_sweeps():
+    from wheeliekit.sweeps.tasks.robust_k import DEFAULT_BOX
+
+    assert ROBUST_BOX == DEFAULT_BOX and controller_gains("none", preset()) is None
+    named = dynamic_battery(_at(0.0), TORQUE_MAX, [3.0], ["paper"])
+    given = dynamic_battery(_at(0.0), TORQUE_MAX, [3.0], {"mine": PAPER_K})
+    print(f"paper by name vs given: expected the same scores and margins, ours {named['score'].tolist()} "
+          f"{given['score'].tolist()}, tolerance 0")
+    assert given["controller"].unique().tolist() == ["mine"]
+    assert named["score"].tolist() == given["score"].tolist()
+    assert np.array_equal(named["pitch_margin"], given["pitch_margin"])
+
+
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
     print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
@@ -141,7 +168,7 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
 
 @pytest.mark.parametrize("args, words", [
     (["--slopes", "25"], "slope 25.0°"), (["--slopes", "0,x"], "--slopes"),
-    (["--controllers", "lqr"], "'lqr' is not known"), (["--torque-max", "-1"], "--torque-max")])
+    (["--controllers", "none,pid"], "'pid' is not known"), (["--torque-max", "-1"], "--torque-max")])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
     out = tmp_path / "out"
     code = main(["dynamic-stability", *args, "--out", str(out)])

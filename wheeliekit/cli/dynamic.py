@@ -35,15 +35,19 @@ def dynamic_stability(
                                      "start's torque, the brakes' and the assist's saturation"),
     slopes: str = typer.Option("0,3,6,10", "--slopes", help="slopes [°], magnitudes separated by commas, each in "
                                "[0, 20]: uphill for the start and the braked roll-back, downhill for the stop"),
-    controllers: str = typer.Option("none,paper", "--controllers", help="none (the manoeuvre's torque alone), "
-                                    "paper (the paper's gains once the casters lift), separated by commas"),
+    controllers: str = typer.Option("none,paper", "--controllers", help="separated by commas: none (the "
+                                    "manoeuvre's torque alone); with a balance assist once the casters lift: paper "
+                                    "(the paper's gains), tuned (tuned by optimal control for this user, about "
+                                    "1 s), lqr (LQR at this user), robust (one K tuned over users of 60–90 kg × "
+                                    "1.60–1.90 m × offset −0.05…0.10 m in this chair: about 4 s more)"),
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (default wheeliekit-out/"
                                        "dynamic-stability; with --json and no --out nothing is written)"),
     as_json: bool = JSON,
 ):
     """Dynamic stability (ISO 7176-2 style): a start from rest up each slope at the motor's limit, a stop
     from 1.5 m/s down it and a braked roll-back at 1 m/s on it, each scored 3 (no lift) to 0 (a tip),
-    without assist and with the paper's gains; writes dynamic_stability.csv and dynamic_stability.html."""
+    for each controller (by default without assist and with the paper's gains); writes
+    dynamic_stability.csv and dynamic_stability.html."""
     from wheeliekit.reports.dynamic_pages import write_dynamic
     from wheeliekit.robustness.dynamic_stability import check_battery, dynamic_battery, dynamic_scores
     from wheeliekit.robustness.fitting import user_label

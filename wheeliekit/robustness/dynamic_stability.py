@@ -19,12 +19,18 @@ A brake torque opposes the wheels' rotation, τ = −τ_b·sat(θ̇/ω_b) with �
 drive the chair the other way; on a slope steeper than the motor can hold the chair creeps).
 
 Controllers: ``none``, the manoeuvre's torque alone (the user's push or brake through the motor,
-no balance assist); ``paper``, the same until the casters first lift, then the paper's gains (PAPER_K,
-y = (φ, φ̇, θ̇), speed reference 0, saturated at τ_max) command the motor while the casters are up —
-the assist that catches a wheelie — and, once they are down again, the manoeuvre's torque capped so
-that the casters keep CASTER_RESERVE (1 N) of load. Phase 1 keeps φ = φ0, φ̇ = 0 exactly in the
-simulator's state, so the law sees the lift-off in the state it is given. Braking forward never lifts
-the casters, so the stop forward runs the same under both.
+no balance assist); every other one (``controller_gains``) is a K of y = (φ, φ̇, θ̇): the manoeuvre's
+torque until the casters first lift, then τ = −K·y (speed reference 0, saturated at τ_max) commands
+the motor while the casters are up — the assist that catches a wheelie — and, once they are down
+again, the manoeuvre's torque capped so that the casters keep CASTER_RESERVE (1 N) of load. The Ks:
+``paper``, the paper's gains (PAPER_K, §3.2, tuned there for its nominal user); ``tuned``, tuned by
+optimal control (the paper's §3.2 problem, ``ocp.gain_tuning.tune_gains``) for this chair's user;
+``lqr``, LQR on the wheelie linearised at this user (``control.wheelie.wheelie_lqr``); ``robust``, one
+K tuned by optimal control over a box of users in this chair (ROBUST_BOX: mass 60–90 kg × stature
+1.60–1.90 m × offset −0.05…0.10 m, ROBUST_SCENARIOS users, mean effort; ``ocp.robust_tuning``; about
+4 s to tune, once per process and chair). Phase 1 keeps φ = φ0, φ̇ = 0 exactly in the simulator's
+state, so the law sees the lift-off in the state it is given. Braking forward never lifts the casters,
+so the stop forward runs the same under every controller.
 
 Scores. Backward (start, stop reverse): 3 the casters stay down; 2 they lift and are down again at the
 end (a transient wheelie); 1 the chair is still on its rear wheels at the end (a wheelie that
@@ -44,7 +50,9 @@ flutter, anti-tipper geometry, slip of the wheels, the user's own reaction.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 import pandas as pd
@@ -59,9 +67,24 @@ from wheeliekit.sim.forward_tip import ForwardTipOptions, simulate_forward_tip
 from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
 from wheeliekit.sim.scenario import Scenario
 
-CONTROLLERS = ("none", "paper")
-"""The controllers the battery knows: the manoeuvre's torque alone, or with the paper's gains once the
-casters lift."""
+CONTROLLERS = ("none", "paper", "tuned", "lqr", "robust")
+"""The controllers the battery knows: the manoeuvre's torque alone (none), or with a K's assist once
+the casters lift (the module docstring; ``controller_gains``)."""
+DEFAULT_CONTROLLERS = ("none", "paper")
+"""The controllers the battery runs unless told: without assist and with the paper's gains."""
+CONTROLLER_MEANINGS = {
+    "none": "the manoeuvre's torque alone: no balance assist",
+    "paper": "the paper's gains (PAPER_K, §3.2, tuned there for its nominal user)",
+    "tuned": "gains tuned by optimal control (the paper's §3.2 problem) for this chair's user",
+    "lqr": "LQR on the wheelie linearised at this chair's user (Bryson weights)",
+    "robust": "one K tuned by optimal control over a box of users in this chair (mass 60–90 kg × stature "
+              "1.60–1.90 m × offset −0.05…0.10 m, 27 users, mean effort)",
+}
+"""What each controller of CONTROLLERS is, in words (the assisting ones act once the casters lift)."""
+ROBUST_BOX = {"user.mass": (60.0, 90.0), "user.stature": (1.60, 1.90), "user.offset": (-0.05, 0.10)}
+"""The box of users [kg, m, m] the ``robust`` K is tuned over: the sweeps' default robust_box."""
+ROBUST_SCENARIOS = 27
+"""The users of ROBUST_BOX in the robust tuning (a 3 × 3 × 3 grid) [-]."""
 MANOEUVRES = ("start", "stop_forward", "stop_reverse")
 """The battery's manoeuvres, in order (module docstring)."""
 BACKWARD = ("start", "stop_reverse")
@@ -73,7 +96,7 @@ DEFAULT_SLOPES_DEG = (0.0, 3.0, 6.0, 10.0)
 SLOPE_LIMIT_DEG = 20.0
 """The steepest slope [°] the battery accepts."""
 CASTER_RESERVE = 1.0
-"""The casters' load [N] the paper assist keeps after a touchdown (``_Assisted``)."""
+"""The casters' load [N] an assisting controller keeps after a touchdown (``_Assisted``)."""
 
 SCORE_MEANINGS = {
     3: "no lift: the wheels that would unload keep their load",
@@ -84,8 +107,10 @@ SCORE_MEANINGS = {
 """What each score means, in words."""
 
 DYNAMIC_COLUMNS = {
-    "controller": ("-", "none: the manoeuvre's torque alone; paper: the paper's gains (PAPER_K, reference 0, "
-                        "saturated at torque_max) from the casters' first lift on"),
+    "controller": ("-", "none: the manoeuvre's torque alone; any other: its gains K, τ = −K·(φ, φ̇, θ̇) (reference "
+                        "0, saturated at torque_max), while the casters are up from their first lift on — paper: "
+                        "the paper's (PAPER_K); tuned: tuned by optimal control for this user; lqr: LQR at this "
+                        "user; robust: one K tuned over users of 60–90 kg × 1.60–1.90 m × offset −0.05…0.10 m"),
     "manoeuvre": ("-", "start: from rest up the slope, τ ramped to torque_max and held; stop_forward: braking "
                        "at torque_max from speed down the slope; stop_reverse: braking at torque_max a backward "
                        "roll on an uphill"),
@@ -134,6 +159,41 @@ class DynamicOptions:
     """Backward tip: φ < −fall_angle [rad] (the simulator's fall event)."""
 
 
+@lru_cache(maxsize=8)
+def _designed(name: str, chair: str) -> tuple[float, ...]:
+    """The K of controller ``name`` (tuned, lqr, robust) for the parameters whose JSON is ``chair``,
+    designed once per process."""
+    params = WheelieParams.model_validate_json(chair)
+    if name == "lqr":
+        from wheeliekit.control.wheelie import wheelie_lqr
+        return tuple(float(k) for k in wheelie_lqr(compose(params)).K)
+    if name == "tuned":
+        from wheeliekit.ocp.gain_tuning import tune_gains
+        r = tune_gains(compose(params))
+        label = "the gains tuned for this user"
+    else:
+        from wheeliekit.ocp.robust_tuning import robust_tune
+        r = robust_tune(ROBUST_BOX, ROBUST_SCENARIOS, "mean", base=params, own=False)
+        label = "the robust K over ROBUST_BOX"
+    if not r.success:
+        raise RuntimeError(f"{label} did not converge (IPOPT: {r.status}); controller {name!r} has no gains")
+    return tuple(float(k) for k in r.K)
+
+
+def controller_gains(name: str, params: WheelieParams):
+    """The gains K of controller ``name`` (CONTROLLERS) for the user in the chair ``params``, in N·m per
+    unit of y = (φ, φ̇, θ̇) (N·m/rad, N·m·s/rad, N·m·s/rad), as an array; None for ``none`` (no assist).
+    ``tuned``, ``lqr`` and ``robust`` are designed on ``params`` once per process (``robust`` about 4 s);
+    a tuning that does not converge raises RuntimeError, an unknown name a one-line ConfigError."""
+    if name not in CONTROLLERS:
+        raise ConfigError(f"controller {name!r} is not known; expected one or more of {', '.join(CONTROLLERS)}")
+    if name == "none":
+        return None
+    if name == "paper":
+        return np.asarray(PAPER_K, float).copy()
+    return np.array(_designed(name, params.model_dump_json()))
+
+
 def _ramp(t: float, rise: float) -> float:
     """0 → 1 linearly over ``rise`` [s] from t = 0 [s], then 1."""
     return min(max(t / rise, 0.0), 1.0) if rise > 0 else 1.0
@@ -170,14 +230,16 @@ class _Assisted:
         return tau
 
 
-def _backward(body: WheelieBody, manoeuvre: str, controller: str, torque_max: float, o: DynamicOptions) -> dict:
-    """One backward run (start or stop_reverse) on ``body``'s slope, scored."""
+def _backward(body: WheelieBody, manoeuvre: str, controller: str, gains, torque_max: float,
+              o: DynamicOptions) -> dict:
+    """One backward run (start or stop_reverse) on ``body``'s slope, scored; ``gains``: the K of
+    ``controller`` that assists once the casters lift (None: no assist)."""
     if manoeuvre == "start":
         demand, v0 = (lambda t, x: torque_max * _ramp(t, o.ramp_time)), 0.0
     else:
         demand = lambda t, x: -torque_max * _ramp(t, o.brake_ramp) * float(np.clip(x[3] / o.brake_band, -1, 1))
         v0 = -o.reverse_speed
-    law = _Assisted(demand, body, torque_max, PAPER_K if controller == "paper" else None)
+    law = _Assisted(demand, body, torque_max, gains)
     result = simulate_wheelie(body, law, Scenario(manoeuvre, t_final=o.duration, t_rise=0.0),
                               HybridOptions(fall_angle=o.fall_angle), start_speed=v0)
     f, ev = result.frame, result.events
@@ -202,18 +264,21 @@ def _backward(body: WheelieBody, manoeuvre: str, controller: str, torque_max: fl
         score, verdict = 1, "persists"
         reason = (f"the casters lift at {t_lift:.2f} s and the chair is still on its rear wheels at "
                   f"{result.t_end:.2f} s (peak backward pitch {peak:.2f} rad of {tip:.2f})")
-    if controller == "paper" and len(lifts):
-        reason += "; the paper's gains while the casters are up"
+    if gains is not None and len(lifts):
+        reason += f"; the {controller} gains while the casters are up"
     reason += f"; {float(f['dtheta'].iloc[-1]) * body.R:+.2f} m/s at the end"
     return {"score": score, "verdict": verdict, "reason": reason, "peak_pitch": peak, "tip_pitch": tip,
             "pitch_margin": tip - peak, "min_normal": float(phase1.min()) if len(phase1) else float("nan"),
             "liftoff_s": t_lift, "tip_s": result.t_end if result.outcome == "fall" else float("nan"),
             "final_speed": float(f["dtheta"].iloc[-1]) * body.R, "peak_torque": float(f["tau"].abs().max()),
-            "_series": f[["t", "phi", "tau"]].assign(pitch=body.phi0 - f["phi"])}
+            "_series": f[["t", "phi", "theta", "tau"]].assign(pitch=body.phi0 - f["phi"],
+                                                              normal=f["front_normal"].where(f["phase"] == 1))}
 
 
-def _forward(body: WheelieBody, controller: str, torque_max: float, o: DynamicOptions, caster_radius: float) -> dict:
-    """One stop forward on ``body``'s (downhill) slope, scored."""
+def _forward(body: WheelieBody, controller: str, gains, torque_max: float, o: DynamicOptions,
+             caster_radius: float) -> dict:
+    """One stop forward on ``body``'s (downhill) slope, scored; ``controller``'s ``gains`` never act
+    (the casters never lift), the reason says so."""
     def brake(t, x):
         return -torque_max * _ramp(t, o.brake_ramp) * float(np.clip(x[5] / o.brake_band, -1.0, 1.0))
 
@@ -239,20 +304,22 @@ def _forward(body: WheelieBody, controller: str, torque_max: float, o: DynamicOp
     else:
         score, verdict = 3, "no lift"
         reason = f"the rear wheels keep their load (least {rear.min():.0f} N)"
-    if controller == "paper":
-        reason += "; the paper's gains stay off (the casters never lift)"
+    if gains is not None:
+        reason += f"; the {controller} gains stay off (the casters never lift)"
     speed = float(f["ds"].iloc[-1]) if r.event == "end" else float(f["dtheta"].iloc[-1]) * body.R
     return {"score": score, "verdict": verdict, "reason": reason, "peak_pitch": peak, "tip_pitch": tip,
             "pitch_margin": tip - peak, "min_normal": float(rear.min()) if len(rear) else float("nan"),
             "liftoff_s": r.t_switch, "tip_s": r.t_event if score == 0 else float("nan"),
             "final_speed": speed, "peak_torque": float(f["tau"].abs().max()),
-            "_series": f[["t", "tau"]].assign(phi=body.phi0 + f["gamma"], pitch=f["gamma"])}
+            "_series": f[["t", "s", "gamma", "theta", "tau"]].assign(
+                phi=body.phi0 + f["gamma"], pitch=f["gamma"], normal=f["rear_normal"].where(f["phase"] == 1))}
 
 
 def check_battery(torque_max: float, slopes_deg, controllers) -> None:
     """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope of
     ``slopes_deg`` [°] outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction),
-    no slopes, or one of ``controllers`` not in CONTROLLERS (or none)."""
+    no slopes, or no ``controllers`` or a name among them not in CONTROLLERS (a mapping label → K names
+    its own controllers: only its labels' being there is checked)."""
     if not (math.isfinite(torque_max) and torque_max >= 0.0):
         raise ConfigError(f"torque_max = {torque_max} is not allowed; expected a finite torque ≥ 0 N·m")
     slopes = list(slopes_deg)
@@ -262,34 +329,43 @@ def check_battery(torque_max: float, slopes_deg, controllers) -> None:
         if not (math.isfinite(s) and 0.0 <= s <= SLOPE_LIMIT_DEG):
             raise ConfigError(f"slope {s}° is not allowed; expected magnitudes in [0, {SLOPE_LIMIT_DEG:g}] ° "
                               "(each manoeuvre takes its own direction)")
-    unknown = [c for c in controllers if c not in CONTROLLERS]
+    unknown = [] if isinstance(controllers, Mapping) else [c for c in controllers if c not in CONTROLLERS]
     if unknown or not list(controllers):
         raise ConfigError(f"controller {unknown[0] if unknown else '(none given)'!r} is not known; expected "
                           f"one or more of {', '.join(CONTROLLERS)}")
 
 
 def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT_SLOPES_DEG,
-                    controllers=CONTROLLERS, options: DynamicOptions | None = None,
+                    controllers=DEFAULT_CONTROLLERS, options: DynamicOptions | None = None,
                     series: bool = False) -> pd.DataFrame:
     """The dynamic-stability battery of the user in the chair ``params`` with the motor bound
-    ``torque_max`` [N·m]: one row per controller × manoeuvre × slope (``slopes_deg``, magnitudes [°];
-    ``controllers`` from CONTROLLERS), columns DYNAMIC_COLUMNS, scored as the module docstring says.
+    ``torque_max`` [N·m]: one row per controller × manoeuvre × slope (``slopes_deg``, magnitudes [°]),
+    columns DYNAMIC_COLUMNS, scored as the module docstring says. ``controllers``: names from
+    CONTROLLERS (their gains from ``controller_gains`` on ``params``; default DEFAULT_CONTROLLERS), or a
+    mapping label → K (N·m per unit of y = (φ, φ̇, θ̇); None: no assist) for gains designed elsewhere.
     ``options``: the manoeuvres (DynamicOptions). With ``series`` the frame's ``attrs["series"]`` holds,
-    per row index, the run's samples (t [s], phi [rad], tau [N·m], pitch [rad] towards the tip)."""
+    per row index, the run's samples (t [s], phi [rad], theta [rad], tau [N·m], pitch [rad] towards the
+    tip, normal [N] on the wheels that unload while four wheels are down, NaN after; a stop forward's
+    also s [m] and gamma [rad], ``sim.forward_tip``'s), and ``attrs["chair"]`` the chair's drawing
+    (``chair_drawing``)."""
     o = options or DynamicOptions()
     check_battery(torque_max, slopes_deg, controllers)
+    if isinstance(controllers, Mapping):
+        laws = {label: None if k is None else np.asarray(k, float) for label, k in controllers.items()}
+    else:
+        laws = {name: controller_gains(name, params) for name in dict.fromkeys(controllers)}
     body = compose(params)
     rows, runs = [], {}
-    for controller in controllers:
+    for controller, gains in laws.items():
         for manoeuvre in MANOEUVRES:
             for deg in slopes_deg:
                 uphill = manoeuvre != "stop_forward"
                 slope = math.radians(float(deg)) * (1.0 if uphill else -1.0)
                 on = replace(body, slope=slope)
                 if uphill:
-                    run = _backward(on, manoeuvre, controller, float(torque_max), o)
+                    run = _backward(on, manoeuvre, controller, gains, float(torque_max), o)
                 else:
-                    run = _forward(on, controller, float(torque_max), o, params.chair.caster_radius)
+                    run = _forward(on, controller, gains, float(torque_max), o, params.chair.caster_radius)
                 runs[len(rows)] = run.pop("_series")
                 rows.append({"controller": controller, "manoeuvre": manoeuvre,
                              "direction": "rear" if uphill else "forward", "slope_deg": float(deg),
@@ -297,7 +373,20 @@ def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT
     frame = pd.DataFrame(rows, columns=list(DYNAMIC_COLUMNS))
     if series:
         frame.attrs["series"] = runs
+        frame.attrs["chair"] = chair_drawing(params)
     return frame
+
+
+def chair_drawing(params: WheelieParams) -> dict:
+    """What a drawing of the chair ``params`` needs: ``points`` (``models.trunk.compose_trunk``'s named
+    points of the chair and the seated user, four wheels down, relative to the rear axle [m]), ``phi0``
+    [rad] (the four-wheel rest angle) and ``com`` (the upper body's — user and frame — centre of mass
+    there, relative to the rear axle [m])."""
+    from wheeliekit.models.trunk import compose_trunk
+
+    body = compose(params)
+    return {"points": compose_trunk(params).points, "phi0": float(body.phi0),
+            "com": (float(body.dx_cg), float(body.h_cg - body.R))}
 
 
 def dynamic_scores(frame: pd.DataFrame) -> tuple[int, int]:
@@ -312,3 +401,16 @@ def worst_run(frame: pd.DataFrame) -> int:
     """The index of a battery ``frame``'s worst run: the lowest score, then the smallest pitch margin."""
     order = frame.sort_values(["score", "pitch_margin"], kind="stable")
     return int(order.index[0])
+
+
+def worst_instant(frame: pd.DataFrame) -> tuple[int, int]:
+    """(row, sample): the index of a battery ``frame``'s worst run (``worst_run``) and the position in
+    its samples (``frame.attrs["series"]``, ``dynamic_battery(series=True)``) of its worst instant: the
+    peak pitch towards the tip; in a run whose wheels never lift (the pitch never leaves 0) the least
+    normal force on the wheels that would unload."""
+    k = worst_run(frame)
+    run = frame.attrs["series"][k]
+    pitch = run["pitch"].to_numpy()
+    if pitch.max() > max(pitch[0], 0.0) + 1e-9 or run["normal"].isna().all():
+        return k, int(np.argmax(pitch))
+    return k, int(np.nanargmin(run["normal"].to_numpy()))
