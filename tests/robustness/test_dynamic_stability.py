@@ -1,5 +1,6 @@
 """The dynamic-stability battery of the seed-000 chair (robustness.dynamic_stability): its shape, the 10°
-start at the motor's limit at two offsets, the scores against the slope, checks that fail when they
+start at the motor's limit at two offsets, the scores against the slope, each designed controller on one
+slope, gains by name and given, the worst instant and the chair drawn there, checks that fail when they
 should (no motor, a huge motor), the fitting table's dynamic columns, the CLI's files and inputs, and
 its page in Chromium. Each check prints expected, ours and the tolerance."""
 
@@ -11,13 +12,14 @@ import pytest
 
 from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean, page_figures  # noqa: E402 — shared helpers
 from wheeliekit.cli import main
+from wheeliekit.control.wheelie import PAPER_K
 from wheeliekit.models import compose
 from wheeliekit.models.wheelie import liftoff
 from wheeliekit.params import preset
-from wheeliekit.control.wheelie import PAPER_K
+from wheeliekit.reports.chair_drawing import chair_pose
 from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_CONTROLLERS, DEFAULT_SLOPES_DEG,
                                                      DYNAMIC_COLUMNS, MANOEUVRES, ROBUST_BOX, controller_gains,
-                                                     dynamic_battery, dynamic_scores)
+                                                     dynamic_battery, dynamic_scores, worst_instant, worst_run)
 from wheeliekit.robustness.fitting import failing_criteria, fitting_table
 
 TORQUE_MAX = 60.0  # N·m: the fitting table's default motor limit
@@ -120,6 +122,30 @@ def test_gains_by_name_and_gains_given_run_the_same_and_the_robust_box_is_the_sw
     assert np.array_equal(named["pitch_margin"], given["pitch_margin"])
 
 
+def test_the_worst_instant_is_the_peak_pitch_and_the_chair_is_drawn_there():
+    frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [10.0], ["none"], series=True)
+    k, i = worst_instant(frame)
+    run, row = frame.attrs["series"][k], frame.loc[k]
+    print(f"worst instant: expected the worst run {worst_run(frame)} at its peak pitch {row['peak_pitch']:.4f} rad, "
+          f"ours run {k}, {run['pitch'].iloc[i]:.4f} rad at {run['t'].iloc[i]:.3f} s")
+    assert k == worst_run(frame) and run["pitch"].iloc[i] == pytest.approx(row["peak_pitch"], abs=1e-12)
+    chair = frame.attrs["chair"]
+    pose = chair_pose(chair["points"], chair["phi0"], run["phi"].iloc[i], run["theta"].iloc[i], com=chair["com"])
+    axle_x = chair["points"]["wheel_radius"] * run["theta"].iloc[i]
+    # tipped back past the fall pitch: the centre of mass of user and frame is behind the rear axle
+    print(f"centre of mass x − axle x: expected < 0, ours {pose['com'][0][0] - axle_x:+.3f} m")
+    assert pose["com"][0][0] < axle_x
+    # a forward pitch γ about the caster axle keeps the caster on the ground and lifts the rear axle
+    points, gamma = chair["points"], 0.2
+    tipped = chair_pose(points, chair["phi0"], chair["phi0"] + gamma, caster_at=1.0)
+    cx, cy = np.array(tipped["caster"][0]), np.array(tipped["caster"][1])
+    rear_y = np.array([y for y in tipped["wheel"][1] if y is not None])
+    print(f"γ = {gamma} rad: expected the caster's centre at (1.0, r), ours ({cx[:-1].mean():.4f}, "
+          f"{cy[:-1].mean():.4f}); the rear wheel off the ground: lowest point {rear_y.min():.3f} m > 0")
+    assert cx[:-1].mean() == pytest.approx(1.0, abs=1e-9)
+    assert cy[:-1].mean() == pytest.approx(points["caster_radius"], abs=1e-9) and rear_y.min() > 0.05
+
+
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
     print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
@@ -162,8 +188,15 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
     assert len(table) == 12 and list(table.columns) == list(DYNAMIC_COLUMNS)
     assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
     figures = page_figures((cli_out / "dynamic_stability.html").read_text())
-    print(f"charts: expected 3 (two score maps, the worst run), ours {len(figures)}")
-    assert len(figures) == 3
+    print(f"charts: expected 4 (two score maps, the worst run's pitch, the chair at its worst instant), ours "
+          f"{len(figures)}")
+    assert len(figures) == 4
+    # the worst run: no assist, a 10° start at −0.05 m tips back; drawn at its peak pitch, at the fall pitch
+    title = figures[3]["layout"]["title"]["text"]
+    print(f"the chair's title: expected 'start on 10° uphill, controller none' and the tip pitch, ours {title!r}")
+    assert title.startswith("start on 10° uphill, controller none: t = ") and "(φ = -0.600 rad)" in title
+    names = [trace.get("name") for trace in figures[3]["data"]]
+    assert {"ground", "wheel", "caster", "frame", "centre of mass (user and frame)"} <= set(names)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -181,8 +214,14 @@ def test_the_page_opens_in_chromium_without_console_errors(cli_out):
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = open_clean(browser, cli_out / "dynamic_stability.html", min_charts=3)
+        page = open_clean(browser, cli_out / "dynamic_stability.html", min_charts=4)
         assert page.get_by_text("tipped back", exact=False).first.is_visible()
+        # the chair at the worst instant: its title and every part drawn as a line, the centre of mass a marker
+        chair = page.locator("div[data-chart=plotly]").nth(3)
+        assert chair.locator(".gtitle").first.text_content().startswith("start on 10° uphill")
+        lines = chair.locator(".scatterlayer .trace path.js-line")
+        print(f"the chair's drawn lines: expected ≥ 7 (ground and the six parts), ours {lines.count()}")
+        assert lines.count() >= 7 and chair.locator(".scatterlayer .trace .point").count() == 1
         page.close()
         browser.close()
 
