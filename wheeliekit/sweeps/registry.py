@@ -11,6 +11,7 @@ from wheeliekit.sweeps.tasks.balance_limits import TASK as BALANCE_LIMITS
 from wheeliekit.sweeps.tasks.balance_simulate import TASK as BALANCE_SIMULATE
 from wheeliekit.sweeps.tasks.base import Task
 from wheeliekit.sweeps.tasks.wheelie_curb import TASK as WHEELIE_CURB
+from wheeliekit.sweeps.tasks.wheelie_dynamic import TASK as WHEELIE_DYNAMIC
 from wheeliekit.sweeps.tasks.wheelie_liftoff import TASK as WHEELIE_LIFTOFF
 from wheeliekit.sweeps.tasks.wheelie_robust_tune import TASK as WHEELIE_ROBUST_TUNE
 from wheeliekit.sweeps.tasks.wheelie_simulate import TASK as WHEELIE_SIMULATE
@@ -24,6 +25,7 @@ TASKS: tuple[Task, ...] = (
     WHEELIE_ROBUST_TUNE,  # wheelie/robust-tune
     WHEELIE_STABILITY,    # wheelie/stability
     WHEELIE_CURB,         # wheelie/curb
+    WHEELIE_DYNAMIC,      # wheelie/dynamic-stability
     BALANCE_SIMULATE,     # balance/scenario (and the appendix-C firmware in the loop)
     BALANCE_LIMITS,       # balance/limits
 )

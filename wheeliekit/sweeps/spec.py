@@ -6,10 +6,10 @@ Example (the shipped study `quick`, wheeliekit/studies/quick.toml)::
     [study]
     name = "quick"
     plant = "balance"            # wheelie | balance
-    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune | stability | curb;
-                                 # balance: scenario | limits
-    controllers = ["lqr"]        # wheelie: paper | tuned | lqr | robust (robust-tune: robust-mean | robust-worst);
-                                 # balance: pi | lqr | smc | dsmc | robust | scheduled
+    task = "scenario"            # wheelie: scenario | liftoff | liftoff-torque | robust-tune | stability | curb |
+                                 # dynamic-stability; balance: scenario | limits
+    controllers = ["lqr"]        # wheelie: paper | tuned | lqr | robust (robust-tune: robust-mean | robust-worst;
+                                 # dynamic-stability: also none); balance: pi | lqr | smc | dsmc | robust | scheduled
     modes = ["joystick"]         # balance only
     scenario = "initial-tilt"
     metrics = ["stable", "max_abs_theta3"]
