@@ -146,6 +146,22 @@ def test_the_worst_instant_is_the_peak_pitch_and_the_chair_is_drawn_there():
     assert cy[:-1].mean() == pytest.approx(points["caster_radius"], abs=1e-9) and rear_y.min() > 0.05
 
 
+def test_a_stop_forward_whose_wheels_never_lift_is_drawn_at_their_least_load():
+    from wheeliekit.reports.dynamic_pages import worst_chair
+
+    frame = dynamic_battery(_at(0.10), 3000.0, [6.0], ["none"], series=True)
+    stop = frame[frame["manoeuvre"] == "stop_forward"]  # unloaded (would skid): γ stays 0
+    stop.attrs = frame.attrs
+    k, i = worst_instant(stop)
+    run = frame.attrs["series"][k]
+    print(f"stop forward at 3000 N·m: expected drawn at the rear wheels' least load {stop.loc[k, 'min_normal']:.1f} N, "
+          f"ours {run['normal'].iloc[i]:.1f} N at {run['t'].iloc[i]:.3f} s ({stop.loc[k, 'verdict']})")
+    assert run["normal"].iloc[i] == pytest.approx(stop.loc[k, "min_normal"], abs=1e-9) and i > 0
+    title = worst_chair(stop).layout.title.text
+    print(f"its title: {title!r}")
+    assert title.startswith("stop_forward on 6° downhill, controller none: t = ") and "pitch γ = 0.000 rad" in title
+
+
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
     print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
