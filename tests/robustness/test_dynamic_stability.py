@@ -1,5 +1,6 @@
 """The dynamic-stability battery of the seed-000 chair (robustness.dynamic_stability): its shape, the 10°
-start at the motor's limit at two offsets, the scores against the slope, checks that fail when they
+start at the motor's limit at two offsets, the scores against the slope, each designed controller on one
+slope, gains by name and given, the worst instant and the chair drawn there, checks that fail when they
 should (no motor, a huge motor), the fitting table's dynamic columns, the CLI's files and inputs, and
 its page in Chromium. Each check prints expected, ours and the tolerance."""
 
@@ -11,11 +12,14 @@ import pytest
 
 from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean, page_figures  # noqa: E402 — shared helpers
 from wheeliekit.cli import main
+from wheeliekit.control.wheelie import PAPER_K
 from wheeliekit.models import compose
 from wheeliekit.models.wheelie import liftoff
 from wheeliekit.params import preset
-from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_SLOPES_DEG, DYNAMIC_COLUMNS, MANOEUVRES,
-                                                     dynamic_battery, dynamic_scores)
+from wheeliekit.reports.chair_drawing import chair_pose
+from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_CONTROLLERS, DEFAULT_SLOPES_DEG,
+                                                     DYNAMIC_COLUMNS, MANOEUVRES, ROBUST_BOX, controller_gains,
+                                                     dynamic_battery, dynamic_scores, worst_instant, worst_run)
 from wheeliekit.robustness.fitting import failing_criteria, fitting_table
 
 TORQUE_MAX = 60.0  # N·m: the fitting table's default motor limit
@@ -27,7 +31,7 @@ def _at(offset: float):
 
 @pytest.fixture(scope="module")
 def batteries():
-    """The full battery (both controllers, 0–10°) at offsets −0.05 m and +0.10 m."""
+    """The default battery (none and paper, 0–10°) at offsets −0.05 m and +0.10 m."""
     return {d: dynamic_battery(_at(d), TORQUE_MAX) for d in (-0.05, 0.10)}
 
 
@@ -40,7 +44,7 @@ def _row(frame, controller, manoeuvre, slope):
 
 def test_the_battery_has_one_row_per_controller_manoeuvre_and_slope(batteries):
     for frame in batteries.values():
-        expected = len(CONTROLLERS) * len(MANOEUVRES) * len(DEFAULT_SLOPES_DEG)
+        expected = len(DEFAULT_CONTROLLERS) * len(MANOEUVRES) * len(DEFAULT_SLOPES_DEG)
         print(f"rows: expected {expected}, ours {len(frame)}, tolerance 0")
         assert len(frame) == expected and list(frame.columns) == list(DYNAMIC_COLUMNS)
         assert not frame.duplicated(["controller", "manoeuvre", "slope_deg"]).any()
@@ -93,6 +97,71 @@ def test_a_steeper_slope_never_scores_better_without_assist(batteries):
             assert not (0 in scores and np.any(scores[np.argmax(scores == 0):] > 0))
 
 
+@pytest.mark.parametrize("controller", [c for c in CONTROLLERS if c not in DEFAULT_CONTROLLERS])
+def test_each_designed_controller_runs_on_one_slope_and_catches_the_start_that_tips_without_it(controller):
+    frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [10.0], [controller])
+    start, stop = _row(frame, controller, "start", 10.0), _row(frame, controller, "stop_forward", 10.0)
+    K = controller_gains(controller, _at(-0.05))
+    print(f"{controller} (K = {np.round(K, 2).tolist()}), −0.05 m, 10°: expected 3 rows scored 0–3, the start "
+          f"caught (≥ 1; 0 without assist), the stop forward 3; ours {frame['score'].tolist()} ({start['reason']})")
+    assert len(frame) == 3 and set(frame["score"]) <= {0, 1, 2, 3}
+    assert start["score"] >= 1 and f"the {controller} gains while the casters are up" in start["reason"]
+    assert stop["score"] == 3 and K.shape == (3,) and np.all(K < 0)
+
+
+def test_gains_by_name_and_gains_given_run_the_same_and_the_robust_box_is_the_sweeps():
+    from wheeliekit.sweeps.tasks.robust_k import DEFAULT_BOX
+
+    assert ROBUST_BOX == DEFAULT_BOX and controller_gains("none", preset()) is None
+    named = dynamic_battery(_at(0.0), TORQUE_MAX, [3.0], ["paper"])
+    given = dynamic_battery(_at(0.0), TORQUE_MAX, [3.0], {"mine": PAPER_K})
+    print(f"paper by name vs given: expected the same scores and margins, ours {named['score'].tolist()} "
+          f"{given['score'].tolist()}, tolerance 0")
+    assert given["controller"].unique().tolist() == ["mine"]
+    assert named["score"].tolist() == given["score"].tolist()
+    assert np.array_equal(named["pitch_margin"], given["pitch_margin"])
+
+
+def test_the_worst_instant_is_the_peak_pitch_and_the_chair_is_drawn_there():
+    frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [10.0], ["none"], series=True)
+    k, i = worst_instant(frame)
+    run, row = frame.attrs["series"][k], frame.loc[k]
+    print(f"worst instant: expected the worst run {worst_run(frame)} at its peak pitch {row['peak_pitch']:.4f} rad, "
+          f"ours run {k}, {run['pitch'].iloc[i]:.4f} rad at {run['t'].iloc[i]:.3f} s")
+    assert k == worst_run(frame) and run["pitch"].iloc[i] == pytest.approx(row["peak_pitch"], abs=1e-12)
+    chair = frame.attrs["chair"]
+    pose = chair_pose(chair["points"], chair["phi0"], run["phi"].iloc[i], run["theta"].iloc[i], com=chair["com"])
+    axle_x = chair["points"]["wheel_radius"] * run["theta"].iloc[i]
+    # tipped back past the fall pitch: the centre of mass of user and frame is behind the rear axle
+    print(f"centre of mass x − axle x: expected < 0, ours {pose['com'][0][0] - axle_x:+.3f} m")
+    assert pose["com"][0][0] < axle_x
+    # a forward pitch γ about the caster axle keeps the caster on the ground and lifts the rear axle
+    points, gamma = chair["points"], 0.2
+    tipped = chair_pose(points, chair["phi0"], chair["phi0"] + gamma, caster_at=1.0)
+    cx, cy = np.array(tipped["caster"][0]), np.array(tipped["caster"][1])
+    rear_y = np.array([y for y in tipped["wheel"][1] if y is not None])
+    print(f"γ = {gamma} rad: expected the caster's centre at (1.0, r), ours ({cx[:-1].mean():.4f}, "
+          f"{cy[:-1].mean():.4f}); the rear wheel off the ground: lowest point {rear_y.min():.3f} m > 0")
+    assert cx[:-1].mean() == pytest.approx(1.0, abs=1e-9)
+    assert cy[:-1].mean() == pytest.approx(points["caster_radius"], abs=1e-9) and rear_y.min() > 0.05
+
+
+def test_a_stop_forward_whose_wheels_never_lift_is_drawn_at_their_least_load():
+    from wheeliekit.reports.dynamic_pages import worst_chair
+
+    frame = dynamic_battery(_at(0.10), 3000.0, [6.0], ["none"], series=True)
+    stop = frame[frame["manoeuvre"] == "stop_forward"]  # unloaded (would skid): γ stays 0
+    stop.attrs = frame.attrs
+    k, i = worst_instant(stop)
+    run = frame.attrs["series"][k]
+    print(f"stop forward at 3000 N·m: expected drawn at the rear wheels' least load {stop.loc[k, 'min_normal']:.1f} N, "
+          f"ours {run['normal'].iloc[i]:.1f} N at {run['t'].iloc[i]:.3f} s ({stop.loc[k, 'verdict']})")
+    assert run["normal"].iloc[i] == pytest.approx(stop.loc[k, "min_normal"], abs=1e-9) and i > 0
+    title = worst_chair(stop).layout.title.text
+    print(f"its title: {title!r}")
+    assert title.startswith("stop_forward on 6° downhill, controller none: t = ") and "pitch γ = 0.000 rad" in title
+
+
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
     print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
@@ -135,13 +204,20 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
     assert len(table) == 12 and list(table.columns) == list(DYNAMIC_COLUMNS)
     assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
     figures = page_figures((cli_out / "dynamic_stability.html").read_text())
-    print(f"charts: expected 3 (two score maps, the worst run), ours {len(figures)}")
-    assert len(figures) == 3
+    print(f"charts: expected 4 (two score maps, the worst run's pitch, the chair at its worst instant), ours "
+          f"{len(figures)}")
+    assert len(figures) == 4
+    # the worst run: no assist, a 10° start at −0.05 m tips back; drawn at its peak pitch, at the fall pitch
+    title = figures[3]["layout"]["title"]["text"]
+    print(f"the chair's title: expected 'start on 10° uphill, controller none' and the tip pitch, ours {title!r}")
+    assert title.startswith("start on 10° uphill, controller none: t = ") and "(φ = -0.600 rad)" in title
+    names = [trace.get("name") for trace in figures[3]["data"]]
+    assert {"ground", "wheel", "caster", "frame", "centre of mass (user and frame)"} <= set(names)
 
 
 @pytest.mark.parametrize("args, words", [
     (["--slopes", "25"], "slope 25.0°"), (["--slopes", "0,x"], "--slopes"),
-    (["--controllers", "lqr"], "'lqr' is not known"), (["--torque-max", "-1"], "--torque-max")])
+    (["--controllers", "none,pid"], "'pid' is not known"), (["--torque-max", "-1"], "--torque-max")])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
     out = tmp_path / "out"
     code = main(["dynamic-stability", *args, "--out", str(out)])
@@ -154,8 +230,14 @@ def test_the_page_opens_in_chromium_without_console_errors(cli_out):
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = open_clean(browser, cli_out / "dynamic_stability.html", min_charts=3)
+        page = open_clean(browser, cli_out / "dynamic_stability.html", min_charts=4)
         assert page.get_by_text("tipped back", exact=False).first.is_visible()
+        # the chair at the worst instant: its title and every part drawn as a line, the centre of mass a marker
+        chair = page.locator("div[data-chart=plotly]").nth(3)
+        assert chair.locator(".gtitle").first.text_content().startswith("start on 10° uphill")
+        lines = chair.locator(".scatterlayer .trace path.js-line")
+        print(f"the chair's drawn lines: expected ≥ 7 (ground and the six parts), ours {lines.count()}")
+        assert lines.count() >= 7 and chair.locator(".scatterlayer .trace .point").count() == 1
         page.close()
         browser.close()
 
