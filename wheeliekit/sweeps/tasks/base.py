@@ -284,5 +284,15 @@ def finite(name: str, value: float) -> None:
         raise ParameterError(name, value, "a finite number")
 
 
-__all__ = ["LIMIT_COLUMNS", "LIMIT_METRICS", "Context", "Input", "Task", "finite", "limit_columns",
+def in_range(name: str, low: float, high: float, unit: str, low_open: bool = False) -> Callable[[float], None]:
+    """An Input's check: ParameterError naming ``name`` unless the value is finite and in [low, high]
+    (``low_open``: (low, high]), in ``unit``."""
+    def check(value: float) -> None:
+        finite(name, value)
+        if not (low < value if low_open else low <= value) or value > high:
+            raise ParameterError(name, value, f"a value in {'(' if low_open else '['}{low:g}, {high:g}] {unit}")
+    return check
+
+
+__all__ = ["LIMIT_COLUMNS", "LIMIT_METRICS", "Context", "Input", "Task", "finite", "in_range", "limit_columns",
            "shared_records"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from wheeliekit.errors import ConfigError, ParameterError
-from wheeliekit.sweeps.tasks.base import Input, finite
+from wheeliekit.sweeps.tasks.base import Input, in_range
 from wheeliekit.sweeps.tasks.wheelie import WheelieTask
 
 OUTCOME_COLOURS = {"forward tip": "#d9534f", "backward tip": "#7b4fa0", "rolled over": "#5cb85c",
@@ -21,21 +21,13 @@ BLOCK_METRICS = ("outcome", "reason", "t_outcome", "impact_speed_loss", "peak_fo
 """The metrics a point records (their columns: robustness.downhill_block.BLOCK_COLUMNS)."""
 
 
-def _in(name: str, low: float, high: float, unit: str):
-    def check(value: float) -> None:
-        finite(name, value)
-        if not low <= value <= high:
-            raise ParameterError(name, value, f"a value in [{low:g}, {high:g}] {unit}")
-    return check
-
-
 BLOCK_INPUTS = {
     "slope_deg": Input(6.0, "°", "the slope's magnitude, downhill: the chair faces down it",
-                       _in("slope_deg", 0.0, 20.0, "°")),
+                       in_range("slope_deg", 0.0, 20.0, "°")),
     "speed": Input(1.5, "m/s", "the chair's speed as its casters meet the block (coasting)",
-                   _in("speed", 0.01, 6.0, "m/s")),
+                   in_range("speed", 0.01, 6.0, "m/s")),
     "block_height": Input(0.02, "m", "the block's height normal to the slope (below the caster radius)",
-                          _in("block_height", 0.001, 0.1, "m")),
+                          in_range("block_height", 0.001, 0.1, "m")),
 }
 
 

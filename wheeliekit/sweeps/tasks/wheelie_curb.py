@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import math
 
-from wheeliekit.errors import ParameterError
-from wheeliekit.sweeps.tasks.base import Input, finite
+from wheeliekit.sweeps.tasks.base import Input, in_range
 from wheeliekit.sweeps.tasks.wheelie import WheelieTask
 
 CURB_TASK_COLUMNS = {
@@ -29,23 +28,15 @@ CURB_TASK_COLUMNS = {
 CURB_METRICS = tuple(CURB_TASK_COLUMNS)
 
 
-def _check(name: str, low: float, high: float, unit: str, low_open: bool = False):
-    def check(value: float) -> None:
-        finite(name, value)
-        if not (low < value if low_open else low <= value) or value > high:
-            raise ParameterError(name, value, f"a value in {'(' if low_open else '['}{low:g}, {high:g}] {unit}")
-    return check
-
-
 CURB_INPUTS = {
-    "torque_max": Input(60.0, "N·m", "the motor's |τ| bound at the wheels", _check("torque_max", 0, 500, "N·m", True)),
+    "torque_max": Input(60.0, "N·m", "the motor's |τ| bound at the wheels", in_range("torque_max", 0, 500, "N·m", True)),
     "curb_distance": Input(0.3, "m", "the casters' leading point to the curb face at the start",
-                           _check("curb_distance", 0, 20, "m", True)),
-    "approach_speed": Input(0.0, "m/s", "speed at the start of the run-up", _check("approach_speed", 0, 5, "m/s")),
+                           in_range("curb_distance", 0, 20, "m", True)),
+    "approach_speed": Input(0.0, "m/s", "speed at the start of the run-up", in_range("approach_speed", 0, 5, "m/s")),
     "push_torque": Input(0.0, "N·m", "the user's push on the hand rims while the rear wheels climb",
-                         _check("push_torque", 0, 500, "N·m")),
+                         in_range("push_torque", 0, 500, "N·m")),
     "friction": Input(None, "-", "ground friction coefficient μ bounding |F_t|/N at the rear wheels in the "
-                                 "casters' ascent (none given: not bounded)", _check("friction", 0, 2, "", True)),
+                                 "casters' ascent (none given: not bounded)", in_range("friction", 0, 2, "", True)),
 }
 
 

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import math
 
-from wheeliekit.errors import ParameterError
-from wheeliekit.sweeps.tasks.base import Input, finite
+from wheeliekit.sweeps.tasks.base import Input, in_range
 from wheeliekit.sweeps.tasks.wheelie import CONTROLLER_MEANINGS, WheelieTask
 
 MANOEUVRE_NAMES = ("start", "stop_forward", "stop_reverse")  # robustness.dynamic_stability.MANOEUVRES
@@ -43,19 +42,11 @@ for _m in MANOEUVRE_NAMES:
 DYNAMIC_METRICS = tuple(DYNAMIC_TASK_COLUMNS)
 
 
-def _check(name: str, low: float, high: float, unit: str, low_open: bool = False):
-    def check(value: float) -> None:
-        finite(name, value)
-        if not (low < value if low_open else low <= value) or value > high:
-            raise ParameterError(name, value, f"a value in {'(' if low_open else '['}{low:g}, {high:g}] {unit}")
-    return check
-
-
 DYNAMIC_INPUTS = {
     "torque_max": Input(60.0, "N·m", "the motor's |τ| bound at the wheels: the start's torque, the brakes' and "
-                                     "the assist's saturation", _check("torque_max", 0, 1000, "N·m", True)),
+                                     "the assist's saturation", in_range("torque_max", 0, 1000, "N·m", True)),
     "slope_deg": Input(0.0, "°", "the slope's magnitude: uphill for start and stop_reverse, downhill for "
-                                 "stop_forward", _check("slope_deg", 0, 20, "°")),
+                                 "stop_forward", in_range("slope_deg", 0, 20, "°")),
 }
 DYNAMIC_CONTROLLER_MEANINGS = {
     "none": "no balance assist: the manoeuvres' torque alone (the user's push or brake through the motor)",
