@@ -194,6 +194,19 @@ def block_grid(params: WheelieParams, slopes_deg, speeds, heights, options: Bloc
     return pd.DataFrame(rows, columns=list(BLOCK_COLUMNS))
 
 
+def block_score(row: dict) -> tuple[int, str]:
+    """(score, direction) of a downhill-block run ``row`` (BLOCK_COLUMNS) in the dynamic-stability
+    battery's scale (robustness.dynamic_stability): 0 a tip — direction "rear" for a backward tip,
+    "forward" for a forward one —; else "forward" and 2 when the rear wheels left the ground (a transient
+    lift) or the run is undecided, 3 when they kept it (the casters rising over the block or against it
+    is the manoeuvre, not a lift)."""
+    if row["outcome"] == "backward tip":
+        return 0, "rear"
+    if row["outcome"] == "forward tip":
+        return 0, "forward"
+    return (2 if row["rear_lifted"] or row["outcome"] == "undecided" else 3), "forward"
+
+
 def outcome_counts(frame: pd.DataFrame) -> dict[str, int]:
     """How many runs of ``frame`` (BLOCK_COLUMNS) end in each outcome, OUTCOMES first, "undecided" last."""
     counts = frame["outcome"].value_counts()
