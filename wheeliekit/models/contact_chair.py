@@ -36,6 +36,17 @@ Contacts (CONTACTS), each a gap g_k(z) ≥ 0 and, while touching, a normal force
 - ``rear_edge``: the rear wheels reaching the block's edge, g = |r − E| − R (a gap only: the runs
   that use this model end there).
 
+Other terrains (``Terrain``, ``terrain_model``): any list of named contacts, each a wheel (the rear
+wheels, radius R, or the casters, r_c) on a shape — a ``line`` (through (x, y) at ``angle`` to the
+ground), a ``point`` (an edge) or a ``corner`` (the convex quadrant x ≤ x₀, y ≤ y₀: the upper level of a
+step with its edge and the face below it, one contact whose distance is C¹ across the edge). Its gap is
+the wheel's centre's distance to the shape less the radius; n is the unit vector from the centre to the
+nearest point P = centre + ρ·n. A rolling contact (rear wheels only: the casters are massless and free)
+adds the row of the rear wheels' material point at P, whose velocity is ṙ + θ̇·R·(n_y, −n_x) (θ̇ > 0
+rolling forward): its part along the tangent t = (−n_y, n_x) is t·ṙ − R·θ̇ = 0. On the ground (n = (0, −1))
+that is ẋ_r − R·θ̇ (a test: a point below the axle gives the line's row). The block is such a terrain
+(``block_terrain``), the step down another (``step_terrain``).
+
 With the active set S, z̈ and λ solve M·z̈ − J_Sᵀ·λ = F, J_S·z̈ = −J̇_S·ż (``ContactChair.solve`` adds a
 Baumgarte term for the drift of a long integration). An impact at a closing gap is plastic: M·Δż = J_Sᵀ·P,
 J_S·ż⁺ = 0 (``ContactChair.impact``). With S = {rear, caster_ground} this is phase 1 (eq 19), with
@@ -77,22 +88,116 @@ def _points(P, z, geometry):
     return rear, upper, caster
 
 
-@lru_cache(maxsize=None)
-def contact_model() -> ca.Function:
-    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry): everything the contact simulator needs
-    at one state (module docstring).
+SHAPES = ("line", "point", "corner")
+"""The shapes a wheel can touch (module docstring): a line, a point (an edge), a corner (a step's upper
+level: its top, its edge and the face below, one convex quadrant)."""
+WHEELS = ("rear", "caster")
+"""The wheels: the rear wheels (radius R, rolling or not) and the casters (radius r_c, free)."""
 
-    z, ż as in FREE_STATES; τ [N·m]; p the body's parameter vector (PARAM_NAMES); geometry as in
-    GEOMETRY_ARGS. Outputs: M (4×4) the mass matrix [kg, kg·m, kg·m²]; F (4) the generalised forces and
-    velocity terms; gaps (5) the gaps g_k [m] in CONTACTS order; J (6×4) the normal rows ∂g_k/∂z of the
-    five contacts, then the rear wheels' rolling row; drift (6) J̇·ż, so that a row's acceleration is
-    J·z̈ + drift; E the energy T + V [J]; points (6): the rear axle, the upper body's centre of mass and
-    the caster axle [m]."""
+
+@dataclass(frozen=True)
+class Contact:
+    """One named contact of a terrain: ``wheel`` (WHEELS) on ``shape`` (SHAPES) at (``x``, ``y``) [m]
+    along and normal to the ground (a line's point, the edge, the corner's edge), a line's ``angle`` [rad]
+    to the ground; ``rolling``: the rear wheels roll on it without slip (a tangential row)."""
+
+    name: str
+    wheel: str
+    shape: str
+    x: float = 0.0
+    y: float = 0.0
+    angle: float = 0.0
+    rolling: bool = False
+
+    def __post_init__(self):
+        if self.wheel not in WHEELS or self.shape not in SHAPES:
+            raise ValueError(f"contact {self.name!r}: wheel {self.wheel!r} or shape {self.shape!r} not known")
+        if self.rolling and self.wheel != "rear":
+            raise ValueError(f"contact {self.name!r}: only the rear wheels roll without slip (free casters)")
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """The contacts a chair can make (Contact, names distinct), in the order of the gap and force vectors;
+    the rolling rows follow the normal rows in the same order."""
+
+    contacts: tuple
+
+    @property
+    def names(self) -> tuple:
+        """The contacts' names, in order."""
+        return tuple(c.name for c in self.contacts)
+
+    @property
+    def rolling(self) -> tuple:
+        """The names of the contacts that roll without slip, in order."""
+        return tuple(c.name for c in self.contacts if c.rolling)
+
+    @property
+    def kinds(self) -> tuple:
+        """(wheel, shape, rolling) of each contact: what ``terrain_model`` is built for."""
+        return tuple((c.wheel, c.shape, c.rolling) for c in self.contacts)
+
+    @property
+    def values(self) -> list:
+        """(x [m], y [m], angle [rad]) of each contact, flat: ``terrain_model``'s ``terrain`` argument."""
+        return [float(v) for c in self.contacts for v in (c.x, c.y, c.angle)]
+
+
+def block_terrain(x_E: float, h: float) -> Terrain:
+    """The downhill block's contacts (CONTACTS, module docstring): the ground y = 0, the block's edge
+    (``x_E``, ``h``) [m] and its top y = ``h``."""
+    return Terrain((Contact("rear", "rear", "line", rolling=True), Contact("caster_ground", "caster", "line"),
+                    Contact("caster_edge", "caster", "point", x_E, h), Contact("caster_top", "caster", "line", 0.0, h),
+                    Contact("rear_edge", "rear", "point", x_E, h)))
+
+
+STEP_CONTACTS = ("rear_upper", "rear_lower", "caster_upper", "caster_lower")
+"""The step down's contacts (``step_terrain``): each wheel on the upper level (its ground, its edge and the
+face below, a corner) and on the lower ground."""
+
+
+def step_terrain(x_S: float, depth: float) -> Terrain:
+    """A step down at ``x_S`` [m] along the ground, ``depth`` [m] deep (STEP_CONTACTS): the upper level
+    x ≤ x_S, y ≤ 0 as a corner with its edge at (x_S, 0) — the rear wheels roll on its ground and about
+    its edge without slip, the casters free — and the lower ground y = −depth."""
+    d = -float(depth)
+    return Terrain((Contact("rear_upper", "rear", "corner", x_S, 0.0, rolling=True),
+                    Contact("rear_lower", "rear", "line", 0.0, d, rolling=True),
+                    Contact("caster_upper", "caster", "corner", x_S, 0.0),
+                    Contact("caster_lower", "caster", "line", 0.0, d)))
+
+
+def _distance(shape, q, x0, y0, angle):
+    """(distance [m], n): the distance of the point ``q`` from the ``shape`` at (x0, y0) (a line at
+    ``angle``) and the unit vector from q to the shape's nearest point."""
+    if shape == "line":
+        normal = ca.vertcat(-ca.sin(angle), ca.cos(angle))
+        return ca.dot(normal, q - ca.vertcat(x0, y0)), -normal
+    if shape == "point":
+        d = q - ca.vertcat(x0, y0)
+        dist = ca.norm_2(d)
+        return dist, -d / dist
+    dx, dy = q[0] - x0, q[1] - y0  # corner: above its top, beyond its edge, or beside its face
+    r = ca.sqrt(dx ** 2 + dy ** 2)
+    dist = ca.if_else(dx <= 0, dy, ca.if_else(dy >= 0, r, dx))
+    nx = ca.if_else(dx <= 0, 0, ca.if_else(dy >= 0, -dx / r, -1))
+    ny = ca.if_else(dx <= 0, -1, ca.if_else(dy >= 0, -dy / r, 0))
+    return dist, ca.vertcat(nx, ny)
+
+
+@lru_cache(maxsize=None)
+def terrain_model(kinds: tuple) -> ca.Function:
+    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry, terrain) for contacts of ``kinds``
+    (``Terrain.kinds``): as ``contact_model``, with ``geometry`` (φ0 [rad], L [m], r_c [m]) and ``terrain``
+    (``Terrain.values``). gaps: one per contact [m]; J: their normal rows ∂g_k/∂z, then the rolling rows
+    t·ṙ − R·θ̇ of the rolling contacts (module docstring); drift: J̇·ż for every row."""
+    n = len(kinds)
     z, zd = ca.SX.sym("z", 4), ca.SX.sym("zd", 4)
-    u, p, geometry = ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("geometry", 5)
+    u, p = ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES))
+    geometry, terrain = ca.SX.sym("geometry", 3), ca.SX.sym("terrain", 3 * n)
     P = _params(p)
     rear, upper, caster = _points(P, z, geometry)
-    r_c, edge = geometry[2], ca.vertcat(geometry[3], geometry[4])
     vr, vu = ca.jtimes(rear, z, zd), ca.jtimes(upper, z, zd)
     T = (0.5 * P["Mr"] * ca.dot(vr, vr) + 0.5 * P["JR"] * zd[3] ** 2 + 0.5 * P["Mc"] * ca.dot(vu, vu)
          + 0.5 * P["Jc"] * zd[2] ** 2)
@@ -103,25 +208,52 @@ def contact_model() -> ca.Function:
     M = ca.jacobian(dT, zd)
     Q = ca.vertcat(0, 0, -u, u)
     F = Q - ca.gradient(V, z) + ca.gradient(T, z) - ca.jacobian(dT, z) @ zd
-    gaps = ca.vertcat(rear[1] - P["R"], caster[1] - r_c, ca.norm_2(caster - edge) - r_c,
-                      caster[1] - (geometry[4] + r_c), ca.norm_2(rear - edge) - P["R"])
+    gaps, rolling = [], []
+    for k, (wheel, shape, rolls) in enumerate(kinds):
+        centre, radius = (rear, P["R"]) if wheel == "rear" else (caster, geometry[2])
+        dist, normal = _distance(shape, centre, terrain[3 * k], terrain[3 * k + 1], terrain[3 * k + 2])
+        gaps.append(dist - radius)
+        if rolls:  # the material point at P = r + R·n: its velocity along t = (−n_y, n_x) is t·ṙ − R·θ̇
+            rolling.append(ca.horzcat(-normal[1], normal[0], 0, -P["R"]))
+    gaps = ca.vertcat(*gaps)
     J_normal = ca.jacobian(gaps, z)
-    rolling = ca.horzcat(1, 0, 0, -P["R"])  # ẋ_r − R·θ̇ = 0 while the rear wheels touch the ground
-    J = ca.vertcat(J_normal, rolling)
-    drift = ca.vertcat(ca.jtimes(J_normal @ zd, z, zd), 0)
+    J = ca.vertcat(J_normal, *rolling)
+    drift = ca.jtimes(J @ zd, z, zd)
     points = ca.vertcat(rear, upper, caster)
-    return ca.Function("contact_chair", [z, zd, u, p, geometry], [M, F, gaps, J, drift, T + V, points],
+    return ca.Function("terrain_chair", [z, zd, u, p, geometry, terrain], [M, F, gaps, J, drift, T + V, points],
+                       ["z", "zd", "tau", "p", "geometry", "terrain"],
+                       ["M", "F", "gaps", "J", "drift", "E", "points"])
+
+
+@lru_cache(maxsize=None)
+def contact_model() -> ca.Function:
+    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry): everything the contact simulator needs
+    at one state of the chair and the block (module docstring; ``terrain_model`` of ``block_terrain``).
+
+    z, ż as in FREE_STATES; τ [N·m]; p the body's parameter vector (PARAM_NAMES); geometry as in
+    GEOMETRY_ARGS. Outputs: M (4×4) the mass matrix [kg, kg·m, kg·m²]; F (4) the generalised forces and
+    velocity terms; gaps (5) the gaps g_k [m] in CONTACTS order; J (6×4) the normal rows ∂g_k/∂z of the
+    five contacts, then the rear wheels' rolling row; drift (6) J̇·ż, so that a row's acceleration is
+    J·z̈ + drift; E the energy T + V [J]; points (6): the rear axle, the upper body's centre of mass and
+    the caster axle [m]."""
+    z, zd = ca.SX.sym("z", 4), ca.SX.sym("zd", 4)
+    u, p, geometry = ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("geometry", 5)
+    x_E, h = geometry[3], geometry[4]
+    terrain = ca.vertcat(0, 0, 0, 0, 0, 0, x_E, h, 0, 0, h, 0, x_E, h, 0)  # block_terrain's values
+    model = terrain_model(block_terrain(0.0, 0.0).kinds)
+    out = model(z, zd, u, p, geometry[:3], terrain)
+    return ca.Function("contact_chair", [z, zd, u, p, geometry], list(out),
                        ["z", "zd", "tau", "p", "geometry"], ["M", "F", "gaps", "J", "drift", "E", "points"])
 
 
-def _rows(active) -> list[int]:
-    """The rows of J (contact_model) of the contacts ``active``: each one's normal row, and the rolling
-    row after the rear wheels'."""
+def _rows(active, names=CONTACTS, rolling=ROLLING) -> list[int]:
+    """The rows of J of the contacts ``active`` among ``names`` (those of ``rolling`` roll): each one's
+    normal row, and its rolling row after it."""
     rows = []
     for name in active:
-        rows.append(CONTACTS.index(name))
-        if name in ROLLING:
-            rows.append(len(CONTACTS))
+        rows.append(names.index(name))
+        if name in rolling:
+            rows.append(len(names) + rolling.index(name))
     return rows
 
 
@@ -134,11 +266,11 @@ class ContactState:
     F: np.ndarray
     """Generalised forces and velocity terms (4)."""
     gaps: np.ndarray
-    """g_k [m] in CONTACTS order."""
+    """g_k [m] in the chair's contacts' order."""
     J: np.ndarray
-    """Normal rows (5) and the rolling row (6×4)."""
+    """Normal rows, then the rolling rows ((contacts + rolling)×4)."""
     drift: np.ndarray
-    """J̇·ż (6)."""
+    """J̇·ż (one per row of J)."""
     energy: float
     """T + V [J]."""
     points: np.ndarray
@@ -146,37 +278,56 @@ class ContactState:
 
 
 class ContactChair:
-    """One chair on one block: ``contact_model`` with its parameters bound, and the solves of the
+    """One chair on one terrain: ``terrain_model`` with its parameters bound, and the solves of the
     constrained dynamics and of plastic impacts for a set of active contacts.
 
-    ``p``: the body's parameter vector (PARAM_NAMES); ``geometry``: GEOMETRY_ARGS; ``baumgarte`` [1/s]:
-    the rate at which a drift of an active gap is pulled back (J·z̈ + drift = −2β·ġ − β²·g; 0: none)."""
+    ``p``: the body's parameter vector (PARAM_NAMES); ``geometry``: GEOMETRY_ARGS (the block's), or with
+    ``terrain`` (a Terrain) its first three, (φ0, L, r_c); ``baumgarte`` [1/s]: the rate at which a drift
+    of an active gap is pulled back (J·z̈ + drift = −2β·ġ − β²·g; 0: none). ``contacts``: the terrain's
+    names (CONTACTS for the block)."""
 
-    def __init__(self, p, geometry, baumgarte: float = 20.0):
+    def __init__(self, p, geometry, baumgarte: float = 20.0, terrain: Terrain | None = None):
         self.p, self.geometry = list(p), [float(v) for v in geometry]
         self.beta = float(baumgarte)
-        self.model = contact_model()
+        self.terrain = terrain or block_terrain(self.geometry[3], self.geometry[4])
+        self.contacts, self.rolling = self.terrain.names, self.terrain.rolling
+        self.model = terrain_model(self.terrain.kinds)
+        self._values = self.terrain.values
 
     def evaluate(self, y, tau: float = 0.0) -> ContactState:
         """The model at the state ``y`` = (z, ż) (FREE_STATES) with the motor torque ``tau`` [N·m]."""
         y = np.asarray(y, float)
-        out = self.model(y[:4], y[4:], tau, self.p, self.geometry)
+        out = self.model(y[:4], y[4:], tau, self.p, self.geometry[:3], self._values)
         M, F, gaps, J, drift, E, pts = (np.asarray(v, float) for v in out)
         return ContactState(M, F.ravel(), gaps.ravel(), J, drift.ravel(), float(E.ravel()[0]), pts.reshape(3, 2))
 
+    def rows(self, active) -> list[int]:
+        """The rows of J of the contacts ``active``: each one's normal row, then its rolling row."""
+        return _rows(active, self.contacts, self.rolling)
+
+    def normal_indices(self, active) -> list[int]:
+        """The positions of the normal forces in ``solve``/``impact``'s force vector for ``active``."""
+        return normal_indices(active, self.rolling)
+
+    def independent(self, active, state: ContactState) -> bool:
+        """Whether the rows of ``active`` at ``state`` are independent (a wheel held without slip at two
+        points at once is not: the set cannot be solved, it is over-constrained)."""
+        rows = self.rows(active)
+        return not rows or np.linalg.matrix_rank(state.J[rows], tol=1e-9) == len(rows)
+
     def solve(self, y, active, tau: float = 0.0, state: ContactState | None = None):
         """(z̈, λ): the accelerations [m/s², rad/s²] and the active rows' forces [N] (normal forces, and
-        the rear wheels' traction along the ground after their normal force) with the contacts ``active``
-        (names from CONTACTS) held, at the state ``y`` under ``tau`` [N·m]."""
+        the rear wheels' traction along their surface after their normal force) with the contacts
+        ``active`` (names of ``contacts``) held, at the state ``y`` under ``tau`` [N·m]."""
         s = state or self.evaluate(y, tau)
-        rows = _rows(active)
+        rows = self.rows(active)
         if not rows:
             return np.linalg.solve(s.M, s.F), np.zeros(0)
         J = s.J[rows]
         zd = np.asarray(y, float)[4:]
         rate = J @ zd
         target = -s.drift[rows] - 2.0 * self.beta * rate
-        normal = [i for i, r in enumerate(rows) if r < len(CONTACTS)]
+        normal = [i for i, r in enumerate(rows) if r < len(self.contacts)]
         target[normal] -= self.beta ** 2 * s.gaps[[rows[i] for i in normal]]
         n = len(rows)
         kkt = np.block([[s.M, -J.T], [J, np.zeros((n, n))]])
@@ -188,7 +339,7 @@ class ContactChair:
         rolling rows): M·(ż⁺ − ż⁻) = J_Sᵀ·P, J_S·ż⁺ = 0; P [N·s] the rows' impulses (normal ≥ 0 for a
         consistent impact)."""
         s = state or self.evaluate(y)
-        rows = _rows(active)
+        rows = self.rows(active)
         zd = np.asarray(y, float)[4:]
         if not rows:
             return zd.copy(), np.zeros(0)
@@ -199,13 +350,14 @@ class ContactChair:
         return sol[:4], sol[4:]
 
 
-def normal_indices(active) -> list[int]:
+def normal_indices(active, rolling=ROLLING) -> list[int]:
     """The positions, in the force vector of ``ContactChair.solve``/``impact`` for ``active``, of the normal
-    forces (the rolling rows left out), in the order of ``active``."""
+    forces (the rolling rows left out), in the order of ``active``; ``rolling``: the contacts that roll
+    (the block's ROLLING by default)."""
     out, k = [], 0
     for name in active:
         out.append(k)
-        k += 2 if name in ROLLING else 1
+        k += 2 if name in rolling else 1
     return out
 
 

@@ -3,8 +3,8 @@ active contacts, a contact lost when its normal force falls to zero, a contact m
 when its gap closes, and the manoeuvre's own events (a tip, a stop, a milestone), located by DOP853
 (SciPy ``solve_ivp``) as the hybrid simulator locates lift-off and touchdown.
 
-Which contacts hold is decided as a rigid-contact problem by enumeration (the model has at most three
-contacts touching at once): after an impact, or a lost contact, the largest set of the touching contacts
+Which contacts hold is decided as a rigid-contact problem by enumeration (a terrain has at most three
+or four contacts touching at once): after an impact, or a lost contact, the largest set of the touching contacts
 whose normal forces are ≥ 0 while every touching contact left out separates (its gap's acceleration
 ≥ 0) (``settle``); at an impact, the set holding the new contact whose normal impulses are ≥ 0 while
 every touching contact left out separates (its gap's rate ≥ 0) (``collide``). A run that has
@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import solve_ivp
 
-from wheeliekit.models.contact_chair import CONTACTS, FREE_STATES, ContactChair, normal_indices
+from wheeliekit.models.contact_chair import FREE_STATES, ContactChair
 
 Torque = Callable[[float, np.ndarray], float]  # τ = torque(t, y) [N·m], y the state (FREE_STATES)
 TOLERANCE = 1e-9
@@ -90,23 +90,27 @@ def _subsets(items, required=()):
 
 
 def touching(chair: ContactChair, y, valid) -> list[str]:
-    """The contacts of CONTACTS whose gap is within TOLERANCE of 0 at the state ``y`` of ``chair`` (a
-    ContactChair) and that ``valid(name, state)`` allows."""
+    """The contacts of ``chair`` (a ContactChair; its ``contacts``) whose gap is within TOLERANCE of 0 at
+    the state ``y`` and that ``valid(name, state)`` allows."""
     s = chair.evaluate(y)
-    return [n for k, n in enumerate(CONTACTS) if abs(s.gaps[k]) < 1e3 * TOLERANCE and valid(n, s)]
+    return [n for k, n in enumerate(chair.contacts) if abs(s.gaps[k]) < 1e3 * TOLERANCE and valid(n, s)]
 
 
 def settle(chair: ContactChair, y, candidates, tau: float = 0.0) -> tuple:
     """The contacts of ``chair`` (a ContactChair) that hold at ``y`` among ``candidates`` (touching, not
     closing) under ``tau`` [N·m]:
-    the largest set whose normal forces are ≥ 0 while each candidate left out separates."""
+    the largest set whose normal forces are ≥ 0 while each candidate left out separates (a set whose
+    rows are dependent, ``ContactChair.independent``, is passed over)."""
     s = chair.evaluate(y, tau)
+    index = chair.contacts.index
     for active in _subsets(tuple(candidates)):
+        if not chair.independent(active, s):
+            continue
         zdd, lam = chair.solve(y, active, tau, s)
-        if active and min(lam[normal_indices(active)]) < -1e3 * TOLERANCE:
+        if active and min(lam[chair.normal_indices(active)]) < -1e3 * TOLERANCE:
             continue
         out = [n for n in candidates if n not in active]
-        if all(s.J[CONTACTS.index(n)] @ zdd + s.drift[CONTACTS.index(n)] >= -1e3 * TOLERANCE for n in out):
+        if all(s.J[index(n)] @ zdd + s.drift[index(n)] >= -1e3 * TOLERANCE for n in out):
             return active
     return tuple(candidates)
 
@@ -115,15 +119,18 @@ def collide(chair: ContactChair, y, candidates, new: str):
     """(y⁺, active, P): a plastic impact of ``chair`` (a ContactChair) at ``y`` of the contact ``new`` with
     the others of ``candidates``
     touching: the largest set holding ``new`` whose normal impulses [N·s] are ≥ 0 while each candidate
-    left out separates; y⁺ the state after it, P its impulses (ContactChair.impact)."""
+    left out separates (a set of dependent rows passed over); y⁺ the state after it, P its impulses
+    (ContactChair.impact)."""
     y = np.asarray(y, float)
     s = chair.evaluate(y)
     for active in _subsets(tuple(candidates), (new,)):
+        if not chair.independent(active, s):
+            continue
         zd, P = chair.impact(y, active, s)
-        if min(P[normal_indices(active)]) < -1e3 * TOLERANCE:
+        if min(P[chair.normal_indices(active)]) < -1e3 * TOLERANCE:
             continue
         out = [n for n in candidates if n not in active]
-        if all(s.J[CONTACTS.index(n)] @ zd >= -1e3 * TOLERANCE for n in out):
+        if all(s.J[chair.contacts.index(n)] @ zd >= -1e3 * TOLERANCE for n in out):
             return np.concatenate([y[:4], zd]), active, P
     zd, P = chair.impact(y, tuple(candidates), s)
     return np.concatenate([y[:4], zd]), tuple(candidates), P
@@ -143,7 +150,7 @@ def _terminal(fn, direction):
 def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: float, watches=(),
                       valid=lambda name, state: True, on_event=None,
                       options: ContactOptions | None = None) -> ContactRun:
-    """Run ``chair`` from the state ``y0`` (FREE_STATES) with the contacts ``active`` (names of CONTACTS)
+    """Run ``chair`` from the state ``y0`` (FREE_STATES) with the contacts ``active`` (names of its contacts)
     under ``torque(t, y)`` [N·m] to ``t_end`` [s] or the first stopping ``watches`` event (Watch).
 
     ``valid(name, state)``: whether a contact can be made or held at a ContactState (e.g. the casters'
@@ -165,8 +172,8 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
             tau = tau_of(tk, yk)
             s = chair.evaluate(yk, tau)
             _, lam = chair.solve(yk, act, tau, s)
-            normals = dict(zip(act, lam[normal_indices(act)])) if act else {}
-            rows.append((tk, *yk, tau, "+".join(act), *(normals.get(n, np.nan) for n in CONTACTS), s.energy,
+            normals = dict(zip(act, lam[chair.normal_indices(act)])) if act else {}
+            rows.append((tk, *yk, tau, "+".join(act), *(normals.get(n, np.nan) for n in chair.contacts), s.energy,
                          *s.points[2]))
 
     while t < t_end and count <= o.max_events:
@@ -178,10 +185,10 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
 
         fns, kinds = [], []
         for name in act:
-            k = normal_indices(act)[act.index(name)]
+            k = chair.normal_indices(act)[act.index(name)]
             fns.append(_terminal(lambda tt, yy, k=k: float(chair.solve(yy, act, tau_of(tt, yy))[1][k]), -1))
             kinds.append(("lost", name))
-        for k, name in enumerate(CONTACTS):
+        for k, name in enumerate(chair.contacts):
             if name in act:
                 continue
 
@@ -233,6 +240,7 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
     else:
         if count > o.max_events:
             end = "chatter"
-    columns = ["t", *FREE_STATES, "tau", "active", *(f"N_{n}" for n in CONTACTS), "energy", "caster_x", "caster_y"]
+    columns = ["t", *FREE_STATES, "tau", "active", *(f"N_{n}" for n in chair.contacts), "energy", "caster_x",
+               "caster_y"]
     frame = pd.DataFrame(rows, columns=columns).sort_values("t", kind="stable").reset_index(drop=True)
     return ContactRun(frame, pd.DataFrame(events, columns=list(EVENT_COLUMNS)), end, t, y, tuple(active))
