@@ -103,3 +103,65 @@ def test_energy_is_conserved_with_no_torque_in_every_set_of_contacts(body, activ
     gaps = chair.evaluate(sol.y[:, -1]).gaps
     for name in active:
         assert abs(gaps[CONTACTS.index(name)]) < 1e-9
+
+
+# --- other terrains: the rear wheels rolling about a point, the step down's corner ---
+
+from wheeliekit.models.contact_chair import Contact, Terrain, step_terrain  # noqa: E402
+
+
+def test_rolling_on_a_point_below_the_axle_is_rolling_on_the_ground(body):
+    y = four_wheels_state(body, 0.4, 1.1)
+    terrain = Terrain((Contact("line", "rear", "line", rolling=True),
+                       Contact("point", "rear", "point", y[0], 0.0, rolling=True)))
+    s = ContactChair(body.to_vector(), [body.phi0, body.wheelbase, R_C], terrain=terrain).evaluate(y)
+    # rows: the two normal rows, then the two rolling rows
+    assert np.allclose(s.J[0], s.J[1], atol=1e-12) and np.allclose(s.J[2], s.J[3], atol=1e-12)
+    assert np.allclose(s.J[2], [1.0, 0.0, 0.0, -body.R], atol=1e-12)
+    assert s.gaps == pytest.approx([0.0, 0.0], abs=1e-12)
+
+
+def test_the_rolling_row_is_the_material_points_tangential_velocity(body):
+    # the rear wheels' material point at P = r + R·n moves at ṙ + θ̇·R·(n_y, −n_x); the row is its part along
+    # the tangent t = (−n_y, n_x), for any edge position about the axle
+    x_S, psi = 0.5, 0.7
+    y = np.array([x_S + body.R * math.sin(psi), body.R * math.cos(psi), body.phi0, 0.0, 0.9, -0.3, 0.2, 2.5])
+    chair = ContactChair(body.to_vector(), [body.phi0, body.wheelbase, R_C], terrain=step_terrain(x_S, 0.05))
+    s = chair.evaluate(y)
+    n = np.array([-math.sin(psi), -math.cos(psi)])
+    v_P = y[4:6] + y[7] * body.R * np.array([n[1], -n[0]])
+    assert s.gaps[0] == pytest.approx(0.0, abs=1e-12)
+    assert s.J[len(chair.contacts)] @ y[4:] == pytest.approx(np.array([-n[1], n[0]]) @ v_P, abs=1e-12)
+
+
+def _on_edge(body, active, depth=0.05, psi=0.25):
+    """A chair with its rear wheels ψ about the step's edge (and with caster_lower its casters on the lower
+    ground), moving on the contacts' manifold."""
+    from scipy.optimize import brentq
+    x_S = 1.0
+    chair = ContactChair(body.to_vector(), [body.phi0, body.wheelbase, R_C], terrain=step_terrain(x_S, depth))
+    y = four_wheels_state(body, x_S + body.R * math.sin(psi), 1.0)
+    y[1] = body.R * math.cos(psi)
+    if "caster_lower" in active:
+        k = chair.contacts.index("caster_lower")
+        y[2] = brentq(lambda phi: chair.evaluate(np.r_[y[:2], phi, y[3:]]).gaps[k], body.phi0 - 0.3, body.phi0 + 0.6)
+    y[4:] = chair.impact(y, active)[0]
+    return chair, y
+
+
+@pytest.mark.parametrize("active", [("rear_upper",), ("rear_upper", "caster_lower")])
+def test_energy_is_conserved_rolling_about_the_step_edge(body, active):
+    from scipy.integrate import solve_ivp
+    chair, y0 = _on_edge(body, active)
+    assert np.linalg.norm(y0[4:]) > 0.5  # it moves
+
+    def rhs(t, y):
+        return np.concatenate([y[4:], chair.solve(y, active)[0]])
+
+    sol = solve_ivp(rhs, (0, 0.1), y0, method="DOP853", rtol=1e-12, atol=1e-13)
+    energy = [chair.evaluate(y).energy for y in sol.y.T]
+    print(f"{active}: energy drift {max(energy) - min(energy):.2e} J of {abs(energy[0]):.0f}")
+    assert max(energy) - min(energy) <= 1e-9 * abs(energy[0])
+    end = chair.evaluate(sol.y[:, -1])
+    assert end.points[0][0] > 1.0 and all(abs(end.gaps[chair.contacts.index(n)]) < 1e-9 for n in active)
+    assert abs(np.hypot(end.points[0][0] - 1.0, end.points[0][1]) - body.R) < 1e-9  # the axle about the edge

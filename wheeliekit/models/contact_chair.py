@@ -226,6 +226,14 @@ def terrain_model(kinds: tuple) -> ca.Function:
 
 
 @lru_cache(maxsize=None)
+def _flat_model(kinds: tuple) -> ca.Function:
+    """``terrain_model(kinds)`` with its outputs in one column (M, J column-major): one conversion a call."""
+    f = terrain_model(kinds)
+    args = [ca.SX.sym(f.name_in(i), f.size_in(i)) for i in range(f.n_in())]
+    return ca.Function("terrain_chair_flat", args, [ca.vertcat(*(ca.vec(v) for v in f(*args)))])
+
+
+@lru_cache(maxsize=None)
 def contact_model() -> ca.Function:
     """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry): everything the contact simulator needs
     at one state of the chair and the block (module docstring; ``terrain_model`` of ``block_terrain``).
@@ -255,6 +263,14 @@ def _rows(active, names=CONTACTS, rolling=ROLLING) -> list[int]:
         if name in rolling:
             rows.append(len(names) + rolling.index(name))
     return rows
+
+
+def _kkt(M, J) -> np.ndarray:
+    """The constrained system's matrix [[M, −Jᵀ], [J, 0]]."""
+    n = len(J)
+    kkt = np.zeros((4 + n, 4 + n))
+    kkt[:4, :4], kkt[:4, 4:], kkt[4:, :4] = M, -J.T, J
+    return kkt
 
 
 @dataclass(frozen=True)
@@ -292,14 +308,25 @@ class ContactChair:
         self.terrain = terrain or block_terrain(self.geometry[3], self.geometry[4])
         self.contacts, self.rolling = self.terrain.names, self.terrain.rolling
         self.model = terrain_model(self.terrain.kinds)
+        self._flat = _flat_model(self.terrain.kinds)
         self._values = self.terrain.values
+        self._fixed = (ca.DM(self.p), ca.DM(self.geometry[:3]), ca.DM(self._values))
+        self._last = (None, None)
 
     def evaluate(self, y, tau: float = 0.0) -> ContactState:
-        """The model at the state ``y`` = (z, ż) (FREE_STATES) with the motor torque ``tau`` [N·m]."""
+        """The model at the state ``y`` = (z, ż) (FREE_STATES) with the motor torque ``tau`` [N·m] (the last
+        state's evaluation is kept: the simulator's events ask for it again)."""
         y = np.asarray(y, float)
-        out = self.model(y[:4], y[4:], tau, self.p, self.geometry[:3], self._values)
-        M, F, gaps, J, drift, E, pts = (np.asarray(v, float) for v in out)
-        return ContactState(M, F.ravel(), gaps.ravel(), J, drift.ravel(), float(E.ravel()[0]), pts.reshape(3, 2))
+        key = (y.tobytes(), float(tau))
+        if self._last[0] == key:
+            return self._last[1]
+        out = self._flat(y[:4], y[4:], tau, *self._fixed).full().ravel()
+        n, m = len(self.contacts), len(self.contacts) + len(self.rolling)
+        a, b, c = 20 + n, 20 + n + 4 * m, 20 + n + 5 * m
+        state = ContactState(out[:16].reshape(4, 4, order="F"), out[16:20], out[20:a], out[a:b].reshape(m, 4, order="F"),
+                             out[b:c], float(out[c]), out[c + 1:c + 7].reshape(3, 2))
+        self._last = (key, state)
+        return state
 
     def rows(self, active) -> list[int]:
         """The rows of J of the contacts ``active``: each one's normal row, then its rolling row."""
@@ -329,9 +356,7 @@ class ContactChair:
         target = -s.drift[rows] - 2.0 * self.beta * rate
         normal = [i for i, r in enumerate(rows) if r < len(self.contacts)]
         target[normal] -= self.beta ** 2 * s.gaps[[rows[i] for i in normal]]
-        n = len(rows)
-        kkt = np.block([[s.M, -J.T], [J, np.zeros((n, n))]])
-        sol = np.linalg.solve(kkt, np.concatenate([s.F, target]))
+        sol = np.linalg.solve(_kkt(s.M, J), np.concatenate([s.F, target]))
         return sol[:4], sol[4:]
 
     def impact(self, y, active, state: ContactState | None = None):
@@ -345,8 +370,7 @@ class ContactChair:
             return zd.copy(), np.zeros(0)
         J = s.J[rows]
         n = len(rows)
-        kkt = np.block([[s.M, -J.T], [J, np.zeros((n, n))]])
-        sol = np.linalg.solve(kkt, np.concatenate([s.M @ zd, np.zeros(n)]))
+        sol = np.linalg.solve(_kkt(s.M, J), np.concatenate([s.M @ zd, np.zeros(n)]))
         return sol[:4], sol[4:]
 
 

@@ -7,7 +7,8 @@ Which contacts hold is decided as a rigid-contact problem by enumeration (a terr
 or four contacts touching at once): after an impact, or a lost contact, the largest set of the touching contacts
 whose normal forces are ≥ 0 while every touching contact left out separates (its gap's acceleration
 ≥ 0) (``settle``); at an impact, the set holding the new contact whose normal impulses are ≥ 0 while
-every touching contact left out separates (its gap's rate ≥ 0) (``collide``). A run that has
+every touching contact left out separates (its gap's rate ≥ 0) (``collide``), then, among those and the
+contacts it left at a zero rate, the set that holds (``settle``). A run that has
 ``max_events`` contact events ends as "chatter" (an impact repeated without end is a modelling limit,
 not a verdict).
 """
@@ -188,13 +189,17 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
             k = chair.normal_indices(act)[act.index(name)]
             fns.append(_terminal(lambda tt, yy, k=k: float(chair.solve(yy, act, tau_of(tt, yy))[1][k]), -1))
             kinds.append(("lost", name))
+        start = chair.evaluate(y)
         for k, name in enumerate(chair.contacts):
             if name in act:
                 continue
+            # a contact left out while touching (a gap of ±TOLERANCE) must cross −½·1e3·TOLERANCE to close
+            # again: its own rounding below zero would hide a closing within the first step
+            shift = 0.5e3 * TOLERANCE if abs(start.gaps[k]) < 1e3 * TOLERANCE else 0.0
 
-            def gap(tt, yy, k=k, name=name):
+            def gap(tt, yy, k=k, name=name, shift=shift):
                 s = chair.evaluate(yy)
-                return float(s.gaps[k]) if valid(name, s) else 1.0
+                return float(s.gaps[k]) + shift if valid(name, s) else 1.0
             fns.append(_terminal(gap, -1))
             kinds.append(("gap", name))
         for w in watches:
@@ -229,7 +234,10 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
                 candidates.append(what)
             before, y_before = [w.fn(t, y, act) for w in stops], y.copy()
             y, active, _ = collide(chair, y, candidates, what)
-            active = settle(chair, y, active, tau_of(t, y))
+            # a touching contact the impact left out at a zero rate may still be pressed: settle decides
+            rates = chair.evaluate(y).J @ y[4:]
+            resting = [n for n in candidates if n not in active and abs(rates[chair.contacts.index(n)]) < 1e3 * TOLERANCE]
+            active = settle(chair, y, [n for n in candidates if n in active or n in resting], tau_of(t, y))
             events.append((t, "impact", "+".join(active), y_before, y.copy()))
             crossed = [w for w, b in zip(stops, before) if _crossed(w, b, w.fn(t, y, active))]
             if crossed:  # the impact itself took the state across a stopping watch
