@@ -22,13 +22,13 @@ def score_map(frame: pd.DataFrame, controller: str) -> go.Figure:
     rows = frame[frame["controller"] == controller]
     grid = rows.pivot_table(index="manoeuvre", columns="slope_deg", values="score", aggfunc="first", sort=False)
     words = rows.pivot_table(index="manoeuvre", columns="slope_deg", values="verdict", aggfunc="first", sort=False)
-    order = [m for m in MANOEUVRES if m in grid.index]
+    order = [m for m in MANOEUVRES if m in grid.index] + [m for m in grid.index if m not in MANOEUVRES]
     grid, words = grid.loc[order], words.loc[order]
     text = [[f"{int(s)}: {w}" for s, w in zip(g, v)] for g, v in zip(grid.to_numpy(), words.to_numpy())]
     fig = go.Figure(go.Heatmap(z=grid.to_numpy(float), x=[f"{c:g}°" for c in grid.columns], y=list(grid.index),
                                text=text, texttemplate="%{text}", zmin=0, zmax=3, colorscale=SCORE_COLOURS,
                                colorbar=dict(title="score", tickvals=[0, 1, 2, 3])))
-    fig.update_layout(xaxis_title="slope (uphill for start and stop_reverse, downhill for stop_forward)",
+    fig.update_layout(xaxis_title="slope (uphill for start and stop_reverse, downhill for stop_forward and step_down)",
                       yaxis_title="manoeuvre", height=320)
     return fig
 

@@ -13,6 +13,12 @@ controller and scores what happens, 3 (best) to 0 (worst):
 - **stop reverse** (``stop_reverse_uphill``): rolling backward at ``reverse_speed`` (1.0 m/s) down an
   uphill (facing up, slope +α, θ̇ < 0); a brake torque ramps to τ_max over ``brake_ramp``. Its
   reaction pitches the chair back, and may lift the casters. Phases 1 ⇄ 2.
+- **step down** (``step_down_5cm``, ``step_down_10cm``: one manoeuvre per depth of ``step_depths``):
+  coasting (τ = 0) at ``step_speed`` (1.0 m/s) down the slope (−α) off a step down
+  (``robustness.step_down``: the chair in free coordinates with unilateral contacts). Its score is the
+  step's own (``step_down.STEP_SCORES``: a wheel going down at the edge is the step, not a lift; 2 a
+  lift elsewhere, 1 the casters up at the end, 0 a tip either way); it needs no motor, so the
+  controllers do not change it (the paper's gains are not applied: the run is the coasting one).
 
 A brake torque opposes the wheels' rotation, τ = −τ_b·sat(θ̇/ω_b) with ω_b = ``brake_band``
 (0.5 rad/s): at the bound while the wheels turn faster than ω_b, smaller near rest (a brake does not
@@ -62,12 +68,12 @@ from wheeliekit.sim.scenario import Scenario
 CONTROLLERS = ("none", "paper")
 """The controllers the battery knows: the manoeuvre's torque alone, or with the paper's gains once the
 casters lift."""
-MANOEUVRES = ("start", "stop_forward", "stop_reverse")
-"""The battery's manoeuvres, in order (module docstring)."""
+MANOEUVRES = ("start", "stop_forward", "stop_reverse", "step_down_5cm", "step_down_10cm")
+"""The battery's manoeuvres, in order (module docstring), with the default step depths (``step_manoeuvre``)."""
 BACKWARD = ("start", "stop_reverse")
 """The manoeuvres that can tip the chair backwards (dynamic_rear_score)."""
-FORWARD = ("stop_forward",)
-"""The manoeuvres that can tip it forwards (dynamic_forward_score)."""
+FORWARD = ("stop_forward", "step_down_5cm", "step_down_10cm")
+"""The manoeuvres that can tip it forwards (dynamic_forward_score; any step depth's ``step_manoeuvre``)."""
 DEFAULT_SLOPES_DEG = (0.0, 3.0, 6.0, 10.0)
 """The slopes [°] of the battery by default."""
 SLOPE_LIMIT_DEG = 20.0
@@ -88,25 +94,30 @@ DYNAMIC_COLUMNS = {
                         "saturated at torque_max) from the casters' first lift on"),
     "manoeuvre": ("-", "start: from rest up the slope, τ ramped to torque_max and held; stop_forward: braking "
                        "at torque_max from speed down the slope; stop_reverse: braking at torque_max a backward "
-                       "roll on an uphill"),
+                       "roll on an uphill; step_down_5cm, step_down_10cm: coasting at step_speed off a step down "
+                       "of that depth, down the slope"),
     "direction": ("-", "the way the manoeuvre can tip the chair: rear (backwards) or forward"),
-    "slope_deg": ("°", "the slope's magnitude; uphill for start and stop_reverse, downhill for stop_forward"),
+    "slope_deg": ("°", "the slope's magnitude; uphill for start and stop_reverse, downhill for stop_forward and "
+                       "step_down"),
     "slope": ("rad", "the ground's slope α as the model takes it, + up the direction the chair faces"),
     "score": ("-", "3 no lift (the wheels that would unload keep their load); 2 a transient lift (the casters "
                    "lift and are down at the end) or the rear wheels unload (would skid) or lift and land; "
                    "1 on the rear wheels at the end (a wheelie that persists); 0 a tip: φ < −fall_angle "
-                   "(0.6 rad) backwards, or γ ≥ the forward tipping pitch / the casters leaving the ground"),
+                   "(0.6 rad) backwards, or γ ≥ the forward tipping pitch / the casters leaving the ground; "
+                   "step_down: robustness.step_down's score (a wheel going down at the edge is the step, not a "
+                   "lift; 2 a lift of 5 mm or more elsewhere; 1 the casters up at the end; 0 a tip either way)"),
     "verdict": ("-", "the score in a word: no lift, transient, unloaded (would skid), landed, persists, "
                      "tipped back, tipped forward, airborne"),
     "reason": ("-", "what happened, in words, with the times"),
     "peak_pitch": ("rad", "largest pitch towards the tip: backwards φ0 − φ (rear), forwards γ = φ − φ0 "
-                          "(forward)"),
+                          "(forward); step_down: towards the tip that came nearer (the smaller margin)"),
     "tip_pitch": ("rad", "the pitch counted as a tip: φ0 + fall_angle backwards; tipping_pitch (the whole "
                          "chair's centre of mass above the caster axle) forwards"),
     "pitch_margin": ("rad", "tip_pitch − peak_pitch (≤ 0: tipped)"),
     "min_normal": ("N", "least normal force on the wheels that unload: the casters in phase 1 (rear), the rear "
-                        "wheels in phase 1 (forward)"),
-    "liftoff_s": ("s", "first lift of the casters (rear) or unloading of the rear wheels (forward); NaN: none"),
+                        "wheels in phase 1 (forward), the rear wheels while they touch (step_down)"),
+    "liftoff_s": ("s", "first lift of the casters (rear) or unloading of the rear wheels (forward), first scored "
+                       "lift (step_down); NaN: none"),
     "tip_s": ("s", "time of the tip; NaN: none"),
     "final_speed": ("m/s", "the chair's speed R·θ̇ at the run's end, forward > 0"),
     "peak_torque": ("N·m", "largest |τ| of the run"),
@@ -132,6 +143,15 @@ class DynamicOptions:
     """ω_b: below this wheel rate the brake torque falls in proportion [rad/s]."""
     fall_angle: float = HybridOptions().fall_angle
     """Backward tip: φ < −fall_angle [rad] (the simulator's fall event)."""
+    step_depths: tuple = (0.05, 0.10)
+    """The step down's depths [m], one manoeuvre each (``step_manoeuvre``)."""
+    step_speed: float = 1.0
+    """The step down's approach speed [m/s], coasting."""
+
+
+def step_manoeuvre(depth: float) -> str:
+    """The battery's name of the step down ``depth`` [m] deep: step_down_5cm for 0.05."""
+    return f"step_down_{round(float(depth) * 100, 1):g}cm"
 
 
 def _ramp(t: float, rise: float) -> float:
@@ -249,6 +269,23 @@ def _forward(body: WheelieBody, controller: str, torque_max: float, o: DynamicOp
             "_series": f[["t", "tau"]].assign(phi=body.phi0 + f["gamma"], pitch=f["gamma"])}
 
 
+def _step(params: WheelieParams, depth: float, slope_deg: float, o: DynamicOptions) -> dict:
+    """One step down (``robustness.step_down.step_run``) on the downhill ``slope_deg`` [°], as a battery row."""
+    from wheeliekit.robustness.step_down import StepOptions, step_run
+
+    r = step_run(params, depth, o.step_speed, slope_deg, StepOptions(fall_angle=o.fall_angle), series=True)
+    f, phi0 = r["_series"], compose(params).phi0
+    back_tip, back_peak = phi0 + o.fall_angle, r["peak_backward_pitch"]
+    backward = r["verdict"] == "tipped back" or (r["verdict"] != "tipped forward"
+                                                 and back_tip - back_peak < r["pitch_margin"])
+    peak, tip = (back_peak, back_tip) if backward else (r["peak_forward_pitch"], r["tip_pitch"])
+    pitch = (phi0 - f["phi"]) if backward else (f["phi"] - phi0)
+    return {"score": r["score"], "verdict": r["verdict"], "reason": r["reason"], "peak_pitch": peak, "tip_pitch": tip,
+            "pitch_margin": tip - peak, "min_normal": r["min_rear_normal"], "liftoff_s": r["first_lift_s"],
+            "tip_s": r["t_end"] if r["score"] == 0 else math.nan, "final_speed": r["final_speed"], "peak_torque": 0.0,
+            "_series": f[["t", "phi", "tau"]].assign(pitch=pitch)}
+
+
 def check_battery(torque_max: float, slopes_deg, controllers) -> None:
     """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope of
     ``slopes_deg`` [°] outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction),
@@ -274,14 +311,14 @@ def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT
     """The dynamic-stability battery of the user in the chair ``params`` with the motor bound
     ``torque_max`` [N·m]: one row per controller × manoeuvre × slope (``slopes_deg``, magnitudes [°];
     ``controllers`` from CONTROLLERS), columns DYNAMIC_COLUMNS, scored as the module docstring says.
-    ``options``: the manoeuvres (DynamicOptions). With ``series`` the frame's ``attrs["series"]`` holds,
+    ``options``: the manoeuvres (DynamicOptions; a step down per depth of ``step_depths``). With ``series`` the frame's ``attrs["series"]`` holds,
     per row index, the run's samples (t [s], phi [rad], tau [N·m], pitch [rad] towards the tip)."""
     o = options or DynamicOptions()
     check_battery(torque_max, slopes_deg, controllers)
     body = compose(params)
-    rows, runs = [], {}
+    rows, runs, steps = [], {}, {}
     for controller in controllers:
-        for manoeuvre in MANOEUVRES:
+        for manoeuvre in MANOEUVRES[:3]:
             for deg in slopes_deg:
                 uphill = manoeuvre != "stop_forward"
                 slope = math.radians(float(deg)) * (1.0 if uphill else -1.0)
@@ -294,6 +331,16 @@ def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT
                 rows.append({"controller": controller, "manoeuvre": manoeuvre,
                              "direction": "rear" if uphill else "forward", "slope_deg": float(deg),
                              "slope": slope, **run})
+        for depth in o.step_depths:  # coasting: the same run under every controller
+            for deg in slopes_deg:
+                if (depth, deg) not in steps:
+                    steps[depth, deg] = _step(params, float(depth), float(deg), o)
+                run = dict(steps[depth, deg])
+                if controller == "paper":
+                    run["reason"] += "; coasting: the paper's gains are not applied"
+                runs[len(rows)] = run.pop("_series")
+                rows.append({"controller": controller, "manoeuvre": step_manoeuvre(depth), "direction": "forward",
+                             "slope_deg": float(deg), "slope": -math.radians(float(deg)), **run})
     frame = pd.DataFrame(rows, columns=list(DYNAMIC_COLUMNS))
     if series:
         frame.attrs["series"] = runs
@@ -304,7 +351,7 @@ def dynamic_scores(frame: pd.DataFrame) -> tuple[int, int]:
     """(rear, forward): the worst score [-] of a battery ``frame`` (DYNAMIC_COLUMNS) over its backward
     manoeuvres (BACKWARD) and over its forward ones (FORWARD)."""
     rear = frame.loc[frame["manoeuvre"].isin(BACKWARD), "score"]
-    forward = frame.loc[frame["manoeuvre"].isin(FORWARD), "score"]
+    forward = frame.loc[frame["manoeuvre"].isin(FORWARD) | frame["manoeuvre"].str.startswith("step_down"), "score"]
     return int(rear.min()), int(forward.min())
 
 
