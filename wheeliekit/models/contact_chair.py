@@ -97,9 +97,10 @@ WHEELS = ("rear", "caster")
 
 @dataclass(frozen=True)
 class Contact:
-    """One named contact of a terrain: ``wheel`` (WHEELS) on ``shape`` (SHAPES) at (``x``, ``y``) [m]
-    along and normal to the ground (a line's point, the edge, the corner's edge), a line's ``angle`` [rad]
-    to the ground; ``rolling``: the rear wheels roll on it without slip (a tangential row)."""
+    """One contact of a terrain, called ``name`` (the simulator's and its samples' N_<name>): ``wheel``
+    (WHEELS) on ``shape`` (SHAPES) at (``x``, ``y``) [m] along and normal to the ground (a line's point, the
+    edge, the corner's edge), a line's ``angle`` [rad] to the ground; ``rolling``: the rear wheels roll on
+    it without slip (a tangential row)."""
 
     name: str
     wheel: str

@@ -70,9 +70,11 @@ FITTING_COLUMNS = {
                                 "dynamic_stability: a start up the slope and a braked roll-back, at the motor's limit, "
                                 "slopes 0–10°, without assist and with the paper's gains): 3 no lift, 2 a transient "
                                 "lift, 1 a wheelie that persists, 0 a backward tip; empty: not asked (CLI --dynamic)"),
-    "dynamic_forward_score": ("-", "worst score of its forward manoeuvre (a stop from 1.5 m/s down the slope, braking "
-                                   "at the motor's limit): 3 the rear wheels keep their load, 2 they unload (would "
-                                   "skid) or lift and land, 0 a forward tip; empty: not asked"),
+    "dynamic_forward_score": ("-", "worst score of its forward manoeuvres (a stop from 1.5 m/s down the slope, braking "
+                                   "at the motor's limit: 3 the rear wheels keep their load, 2 they unload (would "
+                                   "skid) or lift and land, 0 a forward tip; coasting at 1 m/s off a 5 and a 10 cm "
+                                   "step down: 3 no lift, 2 a transient lift, 1 the casters up at the end, 0 a tip "
+                                   "either way); empty: not asked"),
     "dynamic_ok": ("-", "both dynamic scores ≥ the required score (only with a required score, --min-dynamic-score)"),
     "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok, dynamic_ok when "
                 "required)"),
@@ -195,7 +197,7 @@ def fitting_table(base: WheelieParams, users: list[tuple], torque_max: float,
     timed against). With ``dynamic`` (or a ``min_dynamic_score``) each offset also gets the dynamic
     battery at ``torque_max`` (``robustness.dynamic_stability.dynamic_battery``, its default slopes and
     both controllers): dynamic_rear_score and dynamic_forward_score, the worst over its backward and its
-    forward manoeuvres (24 runs, about 5 s an offset); without it those columns are empty. With
+    forward manoeuvres (24 runs and 8 step-down runs, about 12 s an offset); without it those columns are empty. With
     ``min_dynamic_score`` [-] (0–3) both must reach it (dynamic_ok).
 
     The lift-off OCP is solved only where τ_nf ≤ ``torque_max``: elsewhere the row already fails
