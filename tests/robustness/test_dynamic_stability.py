@@ -45,8 +45,8 @@ def test_the_battery_has_one_row_per_controller_manoeuvre_and_slope(batteries):
         assert len(frame) == expected and list(frame.columns) == list(DYNAMIC_COLUMNS)
         assert not frame.duplicated(["controller", "manoeuvre", "slope_deg"]).any()
         assert set(frame["score"]) <= {0, 1, 2, 3} and frame["reason"].str.len().min() > 0
-        # the model's slope: uphill for the backward manoeuvres, downhill for the stop forward
-        signs = np.sign(frame["slope"]) * np.where(frame["manoeuvre"] == "stop_forward", -1, 1)
+        # the model's slope: uphill for the backward manoeuvres, downhill for the forward ones
+        signs = np.sign(frame["slope"]) * np.where(frame["direction"] == "forward", -1, 1)
         assert (signs[frame["slope_deg"] > 0] == 1).all()
         # a tip's peak pitch reaches the tipping pitch; a run that did not tip stays short of it
         tipped = frame["score"] == 0
@@ -95,8 +95,9 @@ def test_a_steeper_slope_never_scores_better_without_assist(batteries):
 
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
-    print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
-    assert (weak["score"] == 3).all()
+    motor = weak[~weak["manoeuvre"].str.startswith("step_down")]  # the steps coast: no motor in them
+    print(f"τ_max 0: expected start 3, stop_forward 3, stop_reverse 3, ours {motor['score'].tolist()}")
+    assert len(motor) == 3 and (motor["score"] == 3).all()
     strong = dynamic_battery(_at(0.10), 2000.0, [0.0], ["none"])
     start, stop = _row(strong, "none", "start", 0.0), _row(strong, "none", "stop_forward", 0.0)
     print(f"τ_max 2000 N·m at +0.10 m: expected start 0, stop_forward 2 (unloaded, would skid), ours "
@@ -113,8 +114,9 @@ def test_the_fitting_table_has_dynamic_scores_only_when_asked():
     assert "dynamic_ok" not in plain
     asked = fitting_table(base, users, TORQUE_MAX, 0.05, offsets=[-0.05, 0.10], min_dynamic_score=1).frame
     rear, forward = asked["dynamic_rear_score"].tolist(), asked["dynamic_forward_score"].tolist()
-    print(f"with --min-dynamic-score 1: expected rear [0, 3], forward [3, 3], ours {rear}, {forward}")
-    assert rear == [0, 3] and forward == [3, 3]
+    # forward: the steps down — at −0.05 m the chair tips back off them, at +0.10 m the casters lift and land
+    print(f"with --min-dynamic-score 1: expected rear [0, 3], forward [0, 2], ours {rear}, {forward}")
+    assert rear == [0, 3] and forward == [0, 2]
     assert asked["dynamic_ok"].tolist() == [False, True]
     assert "dynamic" in failing_criteria(asked.iloc[0]).split("+") and not asked.iloc[0]["ok"]
 
@@ -131,8 +133,8 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
 
     table = pd.read_csv(cli_out / "dynamic_stability.csv")
     columns = pd.read_csv(cli_out / "dynamic_stability.columns.csv")
-    print(f"CLI rows: expected 12, ours {len(table)}, tolerance 0")
-    assert len(table) == 12 and list(table.columns) == list(DYNAMIC_COLUMNS)
+    print(f"CLI rows: expected 20 (2 controllers × 5 manoeuvres × 2 slopes), ours {len(table)}, tolerance 0")
+    assert len(table) == 20 and list(table.columns) == list(DYNAMIC_COLUMNS)
     assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
     figures = page_figures((cli_out / "dynamic_stability.html").read_text())
     print(f"charts: expected 3 (two score maps, the worst run), ours {len(figures)}")
