@@ -49,8 +49,8 @@ def test_the_battery_has_one_row_per_controller_manoeuvre_and_slope(batteries):
         assert len(frame) == expected and list(frame.columns) == list(DYNAMIC_COLUMNS)
         assert not frame.duplicated(["controller", "manoeuvre", "slope_deg"]).any()
         assert set(frame["score"]) <= {0, 1, 2, 3} and frame["reason"].str.len().min() > 0
-        # the model's slope: uphill for the backward manoeuvres, downhill for the stop forward
-        signs = np.sign(frame["slope"]) * np.where(frame["manoeuvre"] == "stop_forward", -1, 1)
+        # the model's slope: uphill for the backward manoeuvres, downhill for the forward ones
+        signs = np.sign(frame["slope"]) * np.where(frame["direction"] == "forward", -1, 1)
         assert (signs[frame["slope_deg"] > 0] == 1).all()
         # a tip's peak pitch reaches the tipping pitch; a run that did not tip stays short of it
         tipped = frame["score"] == 0
@@ -102,9 +102,9 @@ def test_each_designed_controller_runs_on_one_slope_and_catches_the_start_that_t
     frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [10.0], [controller])
     start, stop = _row(frame, controller, "start", 10.0), _row(frame, controller, "stop_forward", 10.0)
     K = controller_gains(controller, _at(-0.05))
-    print(f"{controller} (K = {np.round(K, 2).tolist()}), −0.05 m, 10°: expected 3 rows scored 0–3, the start "
+    print(f"{controller} (K = {np.round(K, 2).tolist()}), −0.05 m, 10°: expected a row per manoeuvre scored 0–3, the start "
           f"caught (≥ 1; 0 without assist), the stop forward 3; ours {frame['score'].tolist()} ({start['reason']})")
-    assert len(frame) == 3 and set(frame["score"]) <= {0, 1, 2, 3}
+    assert len(frame) == len(MANOEUVRES) and set(frame["score"]) <= {0, 1, 2, 3}
     assert start["score"] >= 1 and f"the {controller} gains while the casters are up" in start["reason"]
     assert stop["score"] == 3 and K.shape == (3,) and np.all(K < 0)
 
@@ -164,8 +164,9 @@ def test_a_stop_forward_whose_wheels_never_lift_is_drawn_at_their_least_load():
 
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
-    print(f"τ_max 0: expected start 3, stop_forward 3, ours {weak['score'].tolist()}")
-    assert (weak["score"] == 3).all()
+    motor = weak[~weak["manoeuvre"].str.startswith("step_down")]  # the steps coast: no motor in them
+    print(f"τ_max 0: expected start 3, stop_forward 3, stop_reverse 3, ours {motor['score'].tolist()}")
+    assert len(motor) == 3 and (motor["score"] == 3).all()
     strong = dynamic_battery(_at(0.10), 2000.0, [0.0], ["none"])
     start, stop = _row(strong, "none", "start", 0.0), _row(strong, "none", "stop_forward", 0.0)
     print(f"τ_max 2000 N·m at +0.10 m: expected start 0, stop_forward 2 (unloaded, would skid), ours "
@@ -182,8 +183,9 @@ def test_the_fitting_table_has_dynamic_scores_only_when_asked():
     assert "dynamic_ok" not in plain
     asked = fitting_table(base, users, TORQUE_MAX, 0.05, offsets=[-0.05, 0.10], min_dynamic_score=1).frame
     rear, forward = asked["dynamic_rear_score"].tolist(), asked["dynamic_forward_score"].tolist()
-    print(f"with --min-dynamic-score 1: expected rear [0, 3], forward [3, 3], ours {rear}, {forward}")
-    assert rear == [0, 3] and forward == [3, 3]
+    # forward: the steps down — at −0.05 m the chair tips back off them, at +0.10 m the casters lift and land
+    print(f"with --min-dynamic-score 1: expected rear [0, 3], forward [0, 2], ours {rear}, {forward}")
+    assert rear == [0, 3] and forward == [0, 2]
     assert asked["dynamic_ok"].tolist() == [False, True]
     assert "dynamic" in failing_criteria(asked.iloc[0]).split("+") and not asked.iloc[0]["ok"]
 
@@ -200,17 +202,21 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
 
     table = pd.read_csv(cli_out / "dynamic_stability.csv")
     columns = pd.read_csv(cli_out / "dynamic_stability.columns.csv")
-    print(f"CLI rows: expected 12, ours {len(table)}, tolerance 0")
-    assert len(table) == 12 and list(table.columns) == list(DYNAMIC_COLUMNS)
+    print(f"CLI rows: expected 20 (2 controllers × 5 manoeuvres × 2 slopes), ours {len(table)}, tolerance 0")
+    assert len(table) == 20 and list(table.columns) == list(DYNAMIC_COLUMNS)
     assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
     figures = page_figures((cli_out / "dynamic_stability.html").read_text())
     print(f"charts: expected 4 (two score maps, the worst run's pitch, the chair at its worst instant), ours "
           f"{len(figures)}")
     assert len(figures) == 4
-    # the worst run: no assist, a 10° start at −0.05 m tips back; drawn at its peak pitch, at the fall pitch
+    # the worst run: no assist at −0.05 m, a tip back (a 10° start, or a step down: both end at the fall
+    # pitch); drawn at its peak pitch, the fall pitch
     title = figures[3]["layout"]["title"]["text"]
-    print(f"the chair's title: expected 'start on 10° uphill, controller none' and the tip pitch, ours {title!r}")
-    assert title.startswith("start on 10° uphill, controller none: t = ") and "(φ = -0.600 rad)" in title
+    worst = table.loc[worst_run(table)]
+    expected = f"{worst['manoeuvre']} on {worst['slope_deg']:g}°"
+    print(f"the chair's title: expected {expected!r}, controller none and the fall pitch, ours {title!r}")
+    assert worst["verdict"] == "tipped back" and worst["controller"] == "none"
+    assert title.startswith(expected) and "controller none: t = " in title and "(φ = -0.600 rad)" in title
     names = [trace.get("name") for trace in figures[3]["data"]]
     assert {"ground", "wheel", "caster", "frame", "centre of mass (user and frame)"} <= set(names)
 
@@ -234,7 +240,7 @@ def test_the_page_opens_in_chromium_without_console_errors(cli_out):
         assert page.get_by_text("tipped back", exact=False).first.is_visible()
         # the chair at the worst instant: its title and every part drawn as a line, the centre of mass a marker
         chair = page.locator("div[data-chart=plotly]").nth(3)
-        assert chair.locator(".gtitle").first.text_content().startswith("start on 10° uphill")
+        assert "controller none: t = " in chair.locator(".gtitle").first.text_content()
         lines = chair.locator(".scatterlayer .trace path.js-line")
         print(f"the chair's drawn lines: expected ≥ 7 (ground and the six parts), ours {lines.count()}")
         assert lines.count() >= 7 and chair.locator(".scatterlayer .trace .point").count() == 1

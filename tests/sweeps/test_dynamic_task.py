@@ -7,7 +7,7 @@ import pytest
 from wheeliekit.control.wheelie import PAPER_K
 from wheeliekit.errors import ConfigError
 from wheeliekit.params import preset
-from wheeliekit.robustness.dynamic_stability import MANOEUVRES, dynamic_battery
+from wheeliekit.robustness.dynamic_stability import FORWARD, MANOEUVRES, dynamic_battery
 from wheeliekit.sweeps import expand, load_spec, run_study
 from wheeliekit.sweeps.registry import controller_meanings, task_names, task_of
 from wheeliekit.sweeps.results import column_dictionary, results_frame
@@ -49,7 +49,7 @@ def test_a_study_of_no_assist_and_the_paper_gains_records_the_battery(tmp_path):
             assert row[f"{m}_score"] == ours.loc[m, "score"] and row[f"{m}_verdict"] == ours.loc[m, "verdict"]
             assert row[f"{m}_pitch_margin"] == pytest.approx(ours.loc[m, "pitch_margin"], abs=1e-12)
         assert row["dynamic_rear_score"] == min(ours.loc[m, "score"] for m in ("start", "stop_reverse"))
-        assert row["dynamic_forward_score"] == ours.loc["stop_forward", "score"]
+        assert row["dynamic_forward_score"] == min(ours.loc[m, "score"] for m in FORWARD)
     none, paper = (frame[frame["controller"] == c].iloc[0] for c in ("none", "paper"))
     print(f"−0.05 m, 10°: expected the start tipped back without assist and caught with it, ours "
           f"{none['start_verdict']!r}, {paper['start_verdict']!r}")

@@ -74,19 +74,22 @@ def _lines(parts) -> tuple[list, list]:
 
 
 def chair_pose(points: dict, phi0: float, phi: float, theta: float = 0.0, caster_at: float | None = None,
-               com=None) -> dict:
+               com=None, axle=None) -> dict:
     """The chair's parts at one instant, in the ground's frame (x along the ground, forward > 0; y normal
     to it) [m]: part → (xs, ys), None breaking a polyline, as ``static/report.js`` draws an instant of
     ``chair_animation`` (ψ = 0, the rigid body). The frame has pitched by φ − φ0 (``phi``, ``phi0``
     [rad]; forward > 0) about the rear axle at (R·θ, R) (``theta`` [rad]) or, with ``caster_at`` [m],
-    about the caster axle at (caster_at, r) — the forward-tipping phase, the rear wheels off the ground.
-    ``points``: models.trunk.compose_trunk(...).points [m]; ``com``: a point of the frame relative to the
+    about the caster axle at (caster_at, r) — the forward-tipping phase, the rear wheels off the ground —
+    or, with ``axle`` = (x, y) [m], about the rear axle there (a run in free coordinates,
+    ``models.contact_chair``). ``points``: models.trunk.compose_trunk(...).points [m]; ``com``: a point of the frame relative to the
     rear axle, four wheels down [m] (the centre of mass), drawn as part "com" (None: not drawn)."""
     R, r = points["wheel_radius"], points["caster_radius"]
     a = float(phi) - float(phi0)
     rot = np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])  # pitches forward (clockwise) by a
     caster = np.asarray(points["caster"], float)
-    if caster_at is None:
+    if axle is not None:
+        axle = np.asarray(axle, float)
+    elif caster_at is None:
         axle = np.array([R * float(theta), R])
     else:
         axle = np.array([float(caster_at), r]) - rot @ caster
@@ -116,12 +119,13 @@ def chair_pose(points: dict, phi0: float, phi: float, theta: float = 0.0, caster
 
 
 def chair_figure(points: dict, phi0: float, phi: float, theta: float = 0.0, caster_at: float | None = None,
-                 slope: float = 0.0, com=None, title: str = "") -> go.Figure:
+                 slope: float = 0.0, com=None, title: str = "", axle=None, ground=None) -> go.Figure:
     """A static side view of the chair at one instant (``chair_pose``: ``points`` [m], ``phi0``, ``phi``,
-    ``theta`` [rad], ``caster_at`` [m], ``com`` [m]) on a slope ``slope`` [rad] (+ up the direction the
-    chair faces: the ground and the chair drawn turned by it), the centre of mass marked with a cross,
-    and ``title``. Returns the Plotly figure (drawn by Plotly alone: no animation)."""
-    pose = chair_pose(points, phi0, phi, theta, caster_at, com)
+    ``theta`` [rad], ``caster_at`` [m], ``com`` [m], ``axle`` [m]) on a slope ``slope`` [rad] (+ up the
+    direction the chair faces: the ground and the chair drawn turned by it), the centre of mass marked
+    with a cross, and ``title``; ``ground``: the ground's profile (xs, ys) [m] in the slope's frame (a step
+    or a block; None: flat). Returns the Plotly figure (drawn by Plotly alone: no animation)."""
+    pose = chair_pose(points, phi0, phi, theta, caster_at, com, axle)
     c, s = np.cos(slope), np.sin(slope)
 
     def turned(xs, ys):
@@ -131,7 +135,8 @@ def chair_figure(points: dict, phi0: float, phi: float, theta: float = 0.0, cast
 
     xs = [u for part in pose.values() for u in part[0] if u is not None]
     lo, hi = min(xs) - 0.4, max(xs) + 0.4
-    traces = [go.Scatter(x=[c * lo, c * hi], y=[s * lo, s * hi], mode="lines", name="ground", hoverinfo="skip",
+    gx, gy = turned(*(ground if ground is not None else ([lo, hi], [0.0, 0.0])))
+    traces = [go.Scatter(x=gx, y=gy, mode="lines", name="ground", hoverinfo="skip",
                          line=dict(color=STYLE["ground"][0], width=2))]
     for part, (colour, width) in STYLE.items():
         if part != "ground":

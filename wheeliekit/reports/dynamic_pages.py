@@ -27,13 +27,13 @@ def score_map(frame: pd.DataFrame, controller: str) -> go.Figure:
     rows = frame[frame["controller"] == controller]
     grid = rows.pivot_table(index="manoeuvre", columns="slope_deg", values="score", aggfunc="first", sort=False)
     words = rows.pivot_table(index="manoeuvre", columns="slope_deg", values="verdict", aggfunc="first", sort=False)
-    order = [m for m in MANOEUVRES if m in grid.index]
+    order = [m for m in MANOEUVRES if m in grid.index] + [m for m in grid.index if m not in MANOEUVRES]
     grid, words = grid.loc[order], words.loc[order]
     text = [[f"{int(s)}: {w}" for s, w in zip(g, v)] for g, v in zip(grid.to_numpy(), words.to_numpy())]
     fig = go.Figure(go.Heatmap(z=grid.to_numpy(float), x=[f"{c:g}°" for c in grid.columns], y=list(grid.index),
                                text=text, texttemplate="%{text}", zmin=0, zmax=3, colorscale=SCORE_COLOURS,
                                colorbar=dict(title="score", tickvals=[0, 1, 2, 3])))
-    fig.update_layout(xaxis_title="slope (uphill for start and stop_reverse, downhill for stop_forward)",
+    fig.update_layout(xaxis_title="slope (uphill for start and stop_reverse, downhill for stop_forward and step_down)",
                       yaxis_title="manoeuvre", height=320)
     return fig
 
@@ -60,7 +60,16 @@ def worst_chair(frame: pd.DataFrame) -> go.Figure:
     k, i = worst_instant(frame)
     row, sample, chair = frame.loc[k], frame.attrs["series"][k].iloc[i], frame.attrs["chair"]
     points, phi0 = chair["points"], chair["phi0"]
-    if row["manoeuvre"] == "stop_forward":
+    run = frame.attrs["series"][k]
+    if "x_r" in run:  # a run in free coordinates (a step down): the rear axle where it is, the ground's profile
+        pose = dict(phi=float(sample["phi"]), theta=float(sample["theta"]), axle=(float(sample["x_r"]),
+                                                                                 float(sample["y_r"])),
+                    ground=run.attrs.get("ground"))
+        way = "forward" if sample["phi"] >= phi0 else "back from four wheels down"
+        pitch = (f"pitch {sample['pitch']:.3f} rad ({math.degrees(sample['pitch']):.1f}°) {way} "
+                 f"(φ = {sample['phi']:.3f} rad)")
+        ground = "downhill"
+    elif row["manoeuvre"] == "stop_forward":
         pose = dict(phi=phi0 + float(sample["gamma"]), theta=float(sample["theta"]),
                     caster_at=points["caster"][0] + float(sample["s"]))
         pitch = f"pitch γ = {sample['gamma']:.3f} rad ({math.degrees(sample['gamma']):.1f}°) forward"
