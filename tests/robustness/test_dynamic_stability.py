@@ -164,7 +164,7 @@ def test_a_stop_forward_whose_wheels_never_lift_is_drawn_at_their_least_load():
 
 def test_no_motor_cannot_lift_and_a_huge_one_tips_or_unloads():
     weak = dynamic_battery(_at(-0.05), 0.0, [0.0], ["none"])
-    motor = weak[~weak["manoeuvre"].str.startswith("step_down")]  # the steps coast: no motor in them
+    motor = weak[weak["manoeuvre"].isin(MANOEUVRES[:3])]  # the steps and the block coast: no motor in them
     print(f"τ_max 0: expected start 3, stop_forward 3, stop_reverse 3, ours {motor['score'].tolist()}")
     assert len(motor) == 3 and (motor["score"] == 3).all()
     strong = dynamic_battery(_at(0.10), 2000.0, [0.0], ["none"])
@@ -202,8 +202,8 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
 
     table = pd.read_csv(cli_out / "dynamic_stability.csv")
     columns = pd.read_csv(cli_out / "dynamic_stability.columns.csv")
-    print(f"CLI rows: expected 20 (2 controllers × 5 manoeuvres × 2 slopes), ours {len(table)}, tolerance 0")
-    assert len(table) == 20 and list(table.columns) == list(DYNAMIC_COLUMNS)
+    print(f"CLI rows: expected 24 (2 controllers × 6 manoeuvres × 2 slopes), ours {len(table)}, tolerance 0")
+    assert len(table) == 2 * len(MANOEUVRES) * 2 == 24 and list(table.columns) == list(DYNAMIC_COLUMNS)
     assert list(columns["name"]) == list(DYNAMIC_COLUMNS) and columns["meaning"].str.len().min() > 0
     figures = page_figures((cli_out / "dynamic_stability.html").read_text())
     print(f"charts: expected 4 (two score maps, the worst run's pitch, the chair at its worst instant), ours "

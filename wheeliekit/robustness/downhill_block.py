@@ -71,6 +71,7 @@ BLOCK_COLUMNS = {
     "rear_lifted": ("-", "whether the rear wheels left the ground"),
     "casters_over_s": ("s", "when the caster axle passed over the edge; NaN: never"),
     "final_speed": ("m/s", "the rear axle's speed along the ground at the outcome"),
+    "block_at": ("m", "the block's edge along the ground from the rear axle's start"),
 }
 """The downhill-block run's columns: name → (unit, meaning)."""
 
@@ -174,7 +175,7 @@ def block_run(params: WheelieParams, slope_deg: float, speed: float, block_heigh
            "reason": reason, "t_outcome": run.t_end, "impact_speed_loss": loss,
            "peak_forward_pitch": float((f["phi"] - body.phi0).max()),
            "peak_backward_pitch": float((body.phi0 - f["phi"]).max()), "tip_pitch": gamma_tip,
-           "rear_lifted": lifted, "casters_over_s": t_over, "final_speed": float(run.y[4])}
+           "rear_lifted": lifted, "casters_over_s": t_over, "final_speed": float(run.y[4]), "block_at": x_edge}
     if series:
         row["_series"] = f
     return row
@@ -192,6 +193,12 @@ def block_grid(params: WheelieParams, slopes_deg, speeds, heights, options: Bloc
         if progress:
             progress(k + 1, len(grid))
     return pd.DataFrame(rows, columns=list(BLOCK_COLUMNS))
+
+
+def block_profile(x_E: float, height: float, before: float = 1.0, after: float = 2.0) -> tuple[list, list]:
+    """The ground's profile (xs, ys) [m] of a block ``height`` [m] high whose edge is at ``x_E`` [m] along
+    the ground, from ``before`` [m] behind it to ``after`` [m] beyond it (for a drawing)."""
+    return [x_E - before, x_E, x_E, x_E + after], [0.0, 0.0, height, height]
 
 
 def block_score(row: dict) -> tuple[int, str]:

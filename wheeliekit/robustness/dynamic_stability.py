@@ -19,6 +19,10 @@ controller and scores what happens, 3 (best) to 0 (worst):
   step's own (``step_down.STEP_SCORES``: a wheel going down at the edge is the step, not a lift; 2 a
   lift elsewhere, 1 the casters up at the end, 0 a tip either way); it needs no motor, so the
   controllers do not change it (the paper's gains are not applied: the run is the coasting one).
+- **block** (``block``): coasting at ``block_speed`` (1.5 m/s) down the slope into a block
+  ``block_height`` (2 cm) high met by the casters (``robustness.downhill_block``: its outcome —
+  forward tip, backward tip, rolled over, stopped — is the verdict, ``block_score`` the score: 0 a tip
+  either way, 2 the rear wheels lifted, 3 they kept the ground). Like the step it needs no motor.
 
 A brake torque opposes the wheels' rotation, τ = −τ_b·sat(θ̇/ω_b) with ω_b = ``brake_band``
 (0.5 rad/s): at the bound while the wheels turn faster than ω_b, smaller near rest (a brake does not
@@ -91,12 +95,13 @@ ROBUST_BOX = {"user.mass": (60.0, 90.0), "user.stature": (1.60, 1.90), "user.off
 """The box of users [kg, m, m] the ``robust`` K is tuned over: the sweeps' default robust_box."""
 ROBUST_SCENARIOS = 27
 """The users of ROBUST_BOX in the robust tuning (a 3 × 3 × 3 grid) [-]."""
-MANOEUVRES = ("start", "stop_forward", "stop_reverse", "step_down_5cm", "step_down_10cm")
+MANOEUVRES = ("start", "stop_forward", "stop_reverse", "step_down_5cm", "step_down_10cm", "block")
 """The battery's manoeuvres, in order (module docstring), with the default step depths (``step_manoeuvre``)."""
 BACKWARD = ("start", "stop_reverse")
 """The manoeuvres that can tip the chair backwards (dynamic_rear_score)."""
-FORWARD = ("stop_forward", "step_down_5cm", "step_down_10cm")
-"""The manoeuvres that can tip it forwards (dynamic_forward_score; any step depth's ``step_manoeuvre``)."""
+FORWARD = ("stop_forward", "step_down_5cm", "step_down_10cm", "block")
+"""The manoeuvres of forward travel (dynamic_forward_score; any step depth's ``step_manoeuvre``): the
+coasting ones can tip the chair either way, and a tip of theirs counts here."""
 DEFAULT_SLOPES_DEG = (0.0, 3.0, 6.0, 10.0)
 """The slopes [°] of the battery by default."""
 SLOPE_LIMIT_DEG = 20.0
@@ -120,7 +125,8 @@ DYNAMIC_COLUMNS = {
     "manoeuvre": ("-", "start: from rest up the slope, τ ramped to torque_max and held; stop_forward: braking "
                        "at torque_max from speed down the slope; stop_reverse: braking at torque_max a backward "
                        "roll on an uphill; step_down_5cm, step_down_10cm: coasting at step_speed off a step down "
-                       "of that depth, down the slope"),
+                       "of that depth, down the slope; block: coasting at block_speed down the slope into a block "
+                       "block_height high"),
     "direction": ("-", "the way the manoeuvre can tip the chair: rear (backwards) or forward"),
     "slope_deg": ("°", "the slope's magnitude; uphill for start and stop_reverse, downhill for stop_forward and "
                        "step_down"),
@@ -172,6 +178,10 @@ class DynamicOptions:
     """The step down's depths [m], one manoeuvre each (``step_manoeuvre``)."""
     step_speed: float = 1.0
     """The step down's approach speed [m/s], coasting."""
+    block_speed: float = 1.5
+    """The block run's speed at the block [m/s], coasting."""
+    block_height: float = 0.02
+    """The block's height [m] (a door threshold)."""
 
 
 def step_manoeuvre(depth: float) -> str:
@@ -361,6 +371,30 @@ def _free_series(f: pd.DataFrame, pitch: pd.Series, ground) -> pd.DataFrame:
     return out
 
 
+def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
+    """One downhill-block run (``robustness.downhill_block.block_run``) on the downhill ``slope_deg`` [°], as
+    a battery row: its outcome the verdict, ``block_score`` the score, the pitch towards the tip that came
+    nearer against its tipping pitch."""
+    from wheeliekit.robustness.downhill_block import BlockOptions, block_profile, block_run, block_score
+
+    r = block_run(params, slope_deg, o.block_speed, o.block_height, BlockOptions(fall_angle=o.fall_angle),
+                  series=True)
+    f, phi0 = r["_series"], compose(params).phi0
+    score, _ = block_score(r)
+    back_tip, back_peak = phi0 + o.fall_angle, r["peak_backward_pitch"]
+    forward_margin = r["tip_pitch"] - r["peak_forward_pitch"]
+    backward = r["outcome"] == "backward tip" or (r["outcome"] != "forward tip"
+                                                  and back_tip - back_peak < forward_margin)
+    peak, tip = (back_peak, back_tip) if backward else (r["peak_forward_pitch"], r["tip_pitch"])
+    pitch = (phi0 - f["phi"]) if backward else (f["phi"] - phi0)
+    rear = f["N_rear"]
+    return {"score": score, "verdict": r["outcome"], "reason": r["reason"], "peak_pitch": peak, "tip_pitch": tip,
+            "pitch_margin": tip - peak, "min_normal": float(rear.min()) if rear.notna().any() else math.nan,
+            "liftoff_s": math.nan, "tip_s": r["t_outcome"] if score == 0 else math.nan,
+            "final_speed": r["final_speed"], "peak_torque": 0.0,
+            "_series": _free_series(f, pitch, block_profile(r["block_at"], o.block_height))}
+
+
 def check_battery(torque_max: float, slopes_deg, controllers) -> None:
     """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope of
     ``slopes_deg`` [°] outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction),
@@ -402,7 +436,7 @@ def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT
     else:
         laws = {name: controller_gains(name, params) for name in dict.fromkeys(controllers)}
     body = compose(params)
-    rows, runs, steps = [], {}, {}
+    rows, runs, steps, blocks = [], {}, {}, {}
     for controller, gains in laws.items():
         for manoeuvre in MANOEUVRES[:3]:
             for deg in slopes_deg:
@@ -427,6 +461,15 @@ def dynamic_battery(params: WheelieParams, torque_max: float, slopes_deg=DEFAULT
                 runs[len(rows)] = run.pop("_series")
                 rows.append({"controller": controller, "manoeuvre": step_manoeuvre(depth), "direction": "forward",
                              "slope_deg": float(deg), "slope": -math.radians(float(deg)), **run})
+        for deg in slopes_deg:  # coasting into the block: the same run under every controller
+            if deg not in blocks:
+                blocks[deg] = _block(params, float(deg), o)
+            run = dict(blocks[deg])
+            if gains is not None:
+                run["reason"] += f"; coasting: the gains of {controller} are not applied"
+            runs[len(rows)] = run.pop("_series")
+            rows.append({"controller": controller, "manoeuvre": "block", "direction": "forward",
+                         "slope_deg": float(deg), "slope": -math.radians(float(deg)), **run})
     frame = pd.DataFrame(rows, columns=list(DYNAMIC_COLUMNS))
     if series:
         frame.attrs["series"] = runs

@@ -1,6 +1,7 @@
 """Task wheelie/dynamic-stability: the dynamic-stability battery (``robustness.dynamic_stability``, ISO
 7176-2 style) of each point's chair and user on one slope: a start up it at the motor's bound, a stop
-forward down it, a braked roll-back on it and steps down of 5 and 10 cm coasting down it, each scored
+forward down it, a braked roll-back on it, steps down of 5 and 10 cm and a 2 cm block met coasting down
+it, each scored
 3 (no lift) … 0 (a tip), with its pitch margin. The motor's bound ``torque_max`` [N·m] and the slope's magnitude ``slope_deg`` [°] are inputs of
 the point (axes, sampling ranges or base), not parameters of the chair.
 
@@ -17,31 +18,35 @@ import math
 from wheeliekit.sweeps.tasks.base import Input, in_range
 from wheeliekit.sweeps.tasks.wheelie import CONTROLLER_MEANINGS, WheelieTask
 
-MANOEUVRE_NAMES = ("start", "stop_forward", "stop_reverse", "step_down_5cm",
-                   "step_down_10cm")  # robustness.dynamic_stability.MANOEUVRES
+MANOEUVRE_NAMES = ("start", "stop_forward", "stop_reverse", "step_down_5cm", "step_down_10cm",
+                   "block")  # robustness.dynamic_stability.MANOEUVRES
 MANOEUVRE_WORDS = {
     "start": "the start from rest up the slope, τ ramped to torque_max and held",
     "stop_forward": "the stop from 1.5 m/s down the slope, braking at torque_max",
     "stop_reverse": "the braked roll-back at 1 m/s on the uphill, braking at torque_max",
     "step_down_5cm": "coasting at 1 m/s off a 5 cm step down the slope (no motor, no assist)",
     "step_down_10cm": "coasting at 1 m/s off a 10 cm step down the slope (no motor, no assist)",
+    "block": "coasting at 1.5 m/s down the slope into a 2 cm block (no motor, no assist)",
 }
 WAYS = {"start": "rear", "stop_forward": "forward", "stop_reverse": "rear", "step_down_5cm": "step",
-        "step_down_10cm": "step"}
+        "step_down_10cm": "step", "block": "block"}
 DYNAMIC_TASK_COLUMNS = {
     "dynamic_rear_score": ("-", "worst score of the backward manoeuvres (start, stop_reverse): 3 the casters stay "
                                 "down, 2 they lift and come down, 1 a wheelie that persists, 0 a backward tip"),
-    "dynamic_forward_score": ("-", "worst score of the forward manoeuvres (stop_forward, the steps down): 3 no "
+    "dynamic_forward_score": ("-", "worst score of the forward manoeuvres (stop_forward, the steps down, the "
+                                   "block): 3 no "
                                    "lift, 2 the rear wheels unload (would skid) or a transient lift, 1 the casters "
                                    "up at a step's end, 0 a tip"),
 }
 VERDICT_WORDS = {"rear": "no lift, transient, persists or tipped back",
                  "forward": "no lift, unloaded (would skid), landed, tipped forward or airborne",
-                 "step": "no lift, transient, persists, tipped forward or tipped back"}
+                 "step": "no lift, transient, persists, tipped forward or tipped back",
+                 "block": "forward tip, backward tip, rolled over or stopped"}
 PITCH_WORDS = {"rear": "backwards, φ0 − φ, against φ0 + 0.6 rad (the fall pitch)",
                "forward": "forwards about the caster axle, γ, against the forward tipping pitch",
                "step": "towards whichever tip came nearer, forwards (γ against the tipping pitch) or backwards "
-                       "(φ0 − φ against φ0 + 0.6 rad)"}
+                       "(φ0 − φ against φ0 + 0.6 rad)",
+               "block": "towards whichever tip came nearer, as for the steps"}
 for _m in MANOEUVRE_NAMES:
     _way = WAYS[_m]
     DYNAMIC_TASK_COLUMNS[f"{_m}_score"] = ("-", f"score of {MANOEUVRE_WORDS[_m]} (3 no lift … 0 a tip)")
