@@ -10,7 +10,7 @@ from wheeliekit.errors import ConfigError
 from wheeliekit.models import compose
 from wheeliekit.models.contact_chair import CONTACTS, ContactChair
 from wheeliekit.params import preset
-from wheeliekit.robustness.downhill_block import OUTCOMES, block_grid, block_run, outcome_counts
+from wheeliekit.robustness.downhill_block import OUTCOMES, block_grid, block_run, block_score, outcome_counts
 
 # (offset [m], slope [°], speed [m/s], block [m]) → outcome, from a coarse grid of the nominal user
 CASES = {
@@ -115,3 +115,14 @@ def test_bad_inputs_are_refused_in_one_line(slope, speed, h):
     with pytest.raises(ConfigError) as err:
         block_run(preset(), slope, speed, h)
     assert "\n" not in str(err.value)
+
+
+def test_a_hop_of_the_rear_wheels_counts_from_a_tyres_deflection_on():
+    slow = block_run(preset(), 0.0, 0.5, 0.01)  # the plastic impacts rock the rear wheels by about 1 mm
+    threshold = block_run(preset(), 0.0, 1.5, 0.02)  # a door threshold at a brisk push: they hop
+    print(f"rear rise: expected < 5 mm and ≥ 5 mm, ours {slow['peak_rear_lift'] * 1e3:.2f} mm, "
+          f"{threshold['peak_rear_lift'] * 1e3:.1f} mm")
+    assert slow["outcome"] == threshold["outcome"] == "rolled over"
+    assert slow["peak_rear_lift"] < 0.005 <= threshold["peak_rear_lift"]
+    assert block_score(slow) == (3, "forward") and block_score(threshold) == (2, "forward")
+    assert block_score({"outcome": "backward tip", "rear_lifted": False}) == (0, "rear")

@@ -68,7 +68,9 @@ BLOCK_COLUMNS = {
     "peak_forward_pitch": ("rad", "largest forward pitch γ = φ − φ0 of the run"),
     "peak_backward_pitch": ("rad", "largest backward pitch φ0 − φ of the run"),
     "tip_pitch": ("rad", "the forward tipping pitch on this slope"),
-    "rear_lifted": ("-", "whether the rear wheels left the ground"),
+    "rear_lifted": ("-", "whether the rear wheels rose lift_height (5 mm) or more off the ground (a hop at the "
+                         "casters' impact; less is the rigid model's rocking, within a tyre's deflection)"),
+    "peak_rear_lift": ("m", "the rear wheels' highest rise off the ground"),
     "casters_over_s": ("s", "when the caster axle passed over the edge; NaN: never"),
     "final_speed": ("m/s", "the rear axle's speed along the ground at the outcome"),
     "block_at": ("m", "the block's edge along the ground from the rear axle's start"),
@@ -88,6 +90,9 @@ class BlockOptions:
     """The run's longest time [s]."""
     fall_angle: float = 0.6
     """Backward tip: φ < −fall_angle [rad]."""
+    lift_height: float = 0.005
+    """A rise of the rear wheels off the ground that counts as a lift [m]: about a tyre's deflection under
+    load, which the rigid model does not have (its plastic impacts rock the wheels by about a millimetre)."""
 
 
 def check_block(slope_deg: float, speed: float, block_height: float, caster_radius: float) -> None:
@@ -157,7 +162,8 @@ def block_run(params: WheelieParams, slope_deg: float, speed: float, block_heigh
     outcome = run.end if run.end in OUTCOMES else "undecided"
     impacts = ev[ev["kind"] == "impact"]
     loss = float(impacts["y_before"].iloc[0][4] - impacts["y_after"].iloc[0][4]) if len(impacts) else math.nan
-    lifted = bool((~f["active"].str.contains("rear")).any())
+    rise = float((f["y_r"] - body.R).max())
+    lifted = rise >= o.lift_height
     t_over = state["over"]
     if outcome == "forward tip":
         reason = f"the rear wheels lift and the chair tips forward over the block at {run.t_end:.2f} s"
@@ -167,7 +173,7 @@ def block_run(params: WheelieParams, slope_deg: float, speed: float, block_heigh
         reason = f"the chair stops against the block at {run.t_end:.2f} s, the casters not over its edge"
     elif outcome == "rolled over":
         reason = (f"the casters are over the edge at {t_over:.2f} s and the chair rolls on upright"
-                  + (" (the rear wheels lifted for a time)" if lifted else ""))
+                  + (f" (the rear wheels hopped {rise * 1000:.0f} mm)" if lifted else ""))
     else:
         reason = (f"contact chatter at {run.t_end:.2f} s" if run.end == "chatter"
                   else f"none of the outcomes by {run.t_end:.2f} s")
@@ -175,7 +181,8 @@ def block_run(params: WheelieParams, slope_deg: float, speed: float, block_heigh
            "reason": reason, "t_outcome": run.t_end, "impact_speed_loss": loss,
            "peak_forward_pitch": float((f["phi"] - body.phi0).max()),
            "peak_backward_pitch": float((body.phi0 - f["phi"]).max()), "tip_pitch": gamma_tip,
-           "rear_lifted": lifted, "casters_over_s": t_over, "final_speed": float(run.y[4]), "block_at": x_edge}
+           "rear_lifted": lifted, "peak_rear_lift": max(rise, 0.0), "casters_over_s": t_over,
+           "final_speed": float(run.y[4]), "block_at": x_edge}
     if series:
         row["_series"] = f
     return row

@@ -17,7 +17,7 @@ OUTCOME_COLOURS = {"forward tip": "#d9534f", "backward tip": "#7b4fa0", "rolled 
                    "stopped": "#f0ad4e", "undecided": "#9e9e9e"}
 """The outcome map's colour of each outcome (OUTCOMES and "undecided")."""
 BLOCK_METRICS = ("outcome", "reason", "t_outcome", "impact_speed_loss", "peak_forward_pitch", "peak_backward_pitch",
-                 "tip_pitch", "rear_lifted", "casters_over_s", "final_speed")
+                 "tip_pitch", "rear_lifted", "peak_rear_lift", "casters_over_s", "final_speed")
 """The metrics a point records (their columns: robustness.downhill_block.BLOCK_COLUMNS)."""
 
 
