@@ -89,3 +89,43 @@ def test_installed_measure_identify_and_uncertainty_chain(installed, tmp_path):
     assert done.returncode == 0, done.stderr
     low, high = json.loads(done.stdout)["estimates"]["chair.frame_inertia"]["ci95"]
     assert low < 1.67 < high
+
+
+def test_installed_dynamic_stability_writes_its_table_and_page(installed, tmp_path):
+    """The wheelie battery for the nominal user from the installed wheel: its table, column dictionary and
+    page, the page drawn whole in Chromium."""
+    from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean
+    from playwright import sync_api
+
+    done = installed.run("dynamic-stability", "--slopes", "0,10", "--out", "dyn", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    table = pd.read_csv(tmp_path / "dyn" / "dynamic_stability.csv")
+    manoeuvres = {"start", "stop_forward", "stop_reverse", "step_down_5cm", "step_down_10cm", "block"}
+    print(f"rows: expected 2 controllers × 6 manoeuvres × 2 slopes = 24, ours {len(table)}")
+    assert len(table) == 24 and set(table["manoeuvre"]) == manoeuvres and table["score"].between(0, 3).all()
+    assert (tmp_path / "dyn" / "dynamic_stability.columns.csv").exists()
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        open_clean(browser, tmp_path / "dyn" / "dynamic_stability.html", min_charts=4).close()
+        browser.close()
+
+
+def test_installed_downhill_block_study_maps_its_four_outcomes(installed, tmp_path):
+    """A small downhill-block study from the installed wheel meets the four outcomes and maps them."""
+    from conftest import CHROMIUM, CHROMIUM_ARGS, open_clean
+    from playwright import sync_api
+
+    (tmp_path / "block.toml").write_text(
+        '[study]\nname = "block"\nplant = "wheelie"\ntask = "downhill-block"\ncontrollers = ["none"]\n'
+        'base = { "slope_deg" = 0.0 }\n[[axes]]\nname = "speed"\nvalues = [0.5, 5.5]\n'
+        '[[axes]]\nname = "block_height"\nvalues = [0.01, 0.04]\n'
+        '[[axes]]\nname = "user.offset"\nvalues = [-0.05, 0.10]\n')
+    done = installed.run("sweep", "run", "block.toml", "--out", "block", "--workers", "2", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    results = pd.read_csv(tmp_path / "block" / "results.csv")
+    assert set(results["outcome"]) == {"forward tip", "backward tip", "rolled over", "stopped"}
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = open_clean(browser, tmp_path / "block" / "results.html", min_charts=1)
+        assert page.get_by_text("(outcome map)").first.is_visible()
+        browser.close()
