@@ -345,17 +345,28 @@ def _forward(body: WheelieBody, controller: str, gains, torque_max: float, o: Dy
                 phi=body.phi0 + f["gamma"], pitch=f["gamma"], normal=f["rear_normal"].where(f["phase"] == 1))}
 
 
+def _nearer_tip(r: dict, f: pd.DataFrame, phi0: float, fall_angle: float, tipped_back: bool,
+                tipped_forward: bool) -> tuple[float, float, pd.Series]:
+    """(peak, tip, pitch) of a coasting run that can tip either way (a step, the block): its row ``r``
+    (peak_forward_pitch, peak_backward_pitch, tip_pitch [rad]) and samples ``f`` (phi [rad]) read towards
+    the tip it met (``tipped_back``, ``tipped_forward``) or else the one it came nearer to — backwards
+    φ0 − φ against φ0 + ``fall_angle``, forwards φ − φ0 against tip_pitch; ``pitch`` the samples' pitch
+    that way [rad]."""
+    back_tip, back_peak = phi0 + fall_angle, r["peak_backward_pitch"]
+    backward = tipped_back or (not tipped_forward and back_tip - back_peak < r["tip_pitch"] - r["peak_forward_pitch"])
+    if backward:
+        return back_peak, back_tip, phi0 - f["phi"]
+    return r["peak_forward_pitch"], r["tip_pitch"], f["phi"] - phi0
+
+
 def _step(params: WheelieParams, depth: float, slope_deg: float, o: DynamicOptions) -> dict:
     """One step down (``robustness.step_down.step_run``) on the downhill ``slope_deg`` [°], as a battery row."""
     from wheeliekit.robustness.step_down import StepOptions, step_profile, step_run
 
     r = step_run(params, depth, o.step_speed, slope_deg, StepOptions(fall_angle=o.fall_angle), series=True)
-    f, phi0 = r["_series"], compose(params).phi0
-    back_tip, back_peak = phi0 + o.fall_angle, r["peak_backward_pitch"]
-    backward = r["verdict"] == "tipped back" or (r["verdict"] != "tipped forward"
-                                                 and back_tip - back_peak < r["pitch_margin"])
-    peak, tip = (back_peak, back_tip) if backward else (r["peak_forward_pitch"], r["tip_pitch"])
-    pitch = (phi0 - f["phi"]) if backward else (f["phi"] - phi0)
+    f = r["_series"]
+    peak, tip, pitch = _nearer_tip(r, f, compose(params).phi0, o.fall_angle, r["verdict"] == "tipped back",
+                                   r["verdict"] == "tipped forward")
     return {"score": r["score"], "verdict": r["verdict"], "reason": r["reason"], "peak_pitch": peak, "tip_pitch": tip,
             "pitch_margin": tip - peak, "min_normal": r["min_rear_normal"], "liftoff_s": r["first_lift_s"],
             "tip_s": r["t_end"] if r["score"] == 0 else math.nan, "final_speed": r["final_speed"], "peak_torque": 0.0,
@@ -379,14 +390,10 @@ def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
 
     r = block_run(params, slope_deg, o.block_speed, o.block_height, BlockOptions(fall_angle=o.fall_angle),
                   series=True)
-    f, phi0 = r["_series"], compose(params).phi0
+    f = r["_series"]
     score, _ = block_score(r)
-    back_tip, back_peak = phi0 + o.fall_angle, r["peak_backward_pitch"]
-    forward_margin = r["tip_pitch"] - r["peak_forward_pitch"]
-    backward = r["outcome"] == "backward tip" or (r["outcome"] != "forward tip"
-                                                  and back_tip - back_peak < forward_margin)
-    peak, tip = (back_peak, back_tip) if backward else (r["peak_forward_pitch"], r["tip_pitch"])
-    pitch = (phi0 - f["phi"]) if backward else (f["phi"] - phi0)
+    peak, tip, pitch = _nearer_tip(r, f, compose(params).phi0, o.fall_angle, r["outcome"] == "backward tip",
+                                   r["outcome"] == "forward tip")
     rear = f["N_rear"]
     return {"score": score, "verdict": r["outcome"], "reason": r["reason"], "peak_pitch": peak, "tip_pitch": tip,
             "pitch_margin": tip - peak, "min_normal": float(rear.min()) if rear.notna().any() else math.nan,
