@@ -18,6 +18,7 @@ from wheeliekit.models.wheelie import liftoff
 from wheeliekit.params import preset
 from wheeliekit.reports.chair_drawing import chair_pose
 from wheeliekit.robustness.dynamic_stability import (CONTROLLERS, DEFAULT_CONTROLLERS, DEFAULT_SLOPES_DEG,
+                                                     DynamicOptions,
                                                      DYNAMIC_COLUMNS, MANOEUVRES, ROBUST_BOX, controller_gains,
                                                      dynamic_battery, dynamic_scores, worst_instant, worst_run)
 from wheeliekit.robustness.fitting import failing_criteria, fitting_table
@@ -223,7 +224,10 @@ def test_the_cli_writes_the_table_its_columns_and_the_page(cli_out):
 
 @pytest.mark.parametrize("args, words", [
     (["--slopes", "25"], "slope 25.0°"), (["--slopes", "0,x"], "--slopes"),
-    (["--controllers", "none,pid"], "'pid' is not known"), (["--torque-max", "-1"], "--torque-max")])
+    (["--controllers", "none,pid"], "'pid' is not known"), (["--torque-max", "-1"], "--torque-max"),
+    (["--ramp-time", "-1"], "--ramp-time"), (["--step-speed", "0"], "--step-speed"),
+    (["--step-depths", "0.4"], "--step-depths"), (["--block-height", "0.2"], "below the caster radius"),
+    (["--block-speed", "9"], "--block-speed")])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
     out = tmp_path / "out"
     code = main(["dynamic-stability", *args, "--out", str(out)])
@@ -255,3 +259,15 @@ def test_the_fitting_commands_dynamic_options_refuse_bad_input(tmp_path, capsys,
     err = capsys.readouterr().err
     print(f"fitting {args}: expected exit 2, ours {code}; {err.strip()}")
     assert code == 2 and len(err.strip().splitlines()) == 1 and "--min-dynamic-score" in err and not out.exists()
+
+
+def test_the_start_can_be_a_step_and_the_coasting_runs_take_their_stated_speeds_and_sizes():
+    options = DynamicOptions(ramp_time=0.0, step_depths=(0.05,), step_speed=1.5, block_speed=0.5, block_height=0.04)
+    frame = dynamic_battery(_at(-0.05), TORQUE_MAX, [0.0], ["none"], options)
+    start, block = _row(frame, "none", "start", 0.0), _row(frame, "none", "block", 0.0)
+    print(f"a step of 60 N·m at −0.05 m: expected a tip back sooner than with the 0.5 s ramp; ours "
+          f"{start['tip_s']:.2f} s; the block at 0.5 m/s into 4 cm: expected stopped, ours {block['verdict']}")
+    ramped = _row(dynamic_battery(_at(-0.05), TORQUE_MAX, [0.0], ["none"]), "none", "start", 0.0)
+    assert start["score"] == 0 and start["tip_s"] < ramped["tip_s"]
+    assert list(frame["manoeuvre"]) == ["start", "stop_forward", "stop_reverse", "step_down_5cm", "block"]
+    assert block["verdict"] == "stopped" and block["score"] >= 2  # not a tip (2: the rear wheels hopped)

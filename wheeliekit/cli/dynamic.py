@@ -40,16 +40,25 @@ def dynamic_stability(
                                     "(the paper's gains), tuned (tuned by optimal control for this user, about "
                                     "1 s), lqr (LQR at this user), robust (one K tuned over users of 60–90 kg × "
                                     "1.60–1.90 m × offset −0.05…0.10 m in this chair: about 4 s more)"),
+    ramp_time: float = typer.Option(0.5, "--ramp-time", help="the start's torque ramp from 0 to --torque-max [s]; "
+                                    "0: a step"),
+    step_speed: float = typer.Option(1.0, "--step-speed", help="speed off the steps down [m/s], coasting"),
+    step_depths: str = typer.Option("0.05,0.10", "--step-depths", help="the steps' depths [m], separated by "
+                                    "commas, each below the rear wheels' radius and at most 0.3 m"),
+    block_speed: float = typer.Option(1.5, "--block-speed", help="speed into the block [m/s], coasting"),
+    block_height: float = typer.Option(0.02, "--block-height", help="the block's height [m], below the caster "
+                                       "radius"),
     out: Optional[Path] = typer.Option(None, "--out", help="output folder (default wheeliekit-out/"
                                        "dynamic-stability; with --json and no --out nothing is written)"),
     as_json: bool = JSON,
 ):
     """Dynamic stability (ISO 7176-2 style): a start from rest up each slope at the motor's limit, a stop
-    from 1.5 m/s down it and a braked roll-back at 1 m/s on it, each scored 3 (no lift) to 0 (a tip),
-    for each controller (by default without assist and with the paper's gains); writes
-    dynamic_stability.csv and dynamic_stability.html."""
+    from 1.5 m/s down it, a braked roll-back at 1 m/s on it, steps down of 5 and 10 cm and a 2 cm block
+    met coasting down it, each scored 3 (no lift) to 0 (a tip), for each controller (by default without
+    assist and with the paper's gains); writes dynamic_stability.csv and dynamic_stability.html."""
     from wheeliekit.reports.dynamic_pages import write_dynamic
-    from wheeliekit.robustness.dynamic_stability import check_battery, dynamic_battery, dynamic_scores
+    from wheeliekit.robustness.dynamic_stability import (DynamicOptions, check_battery, check_options,
+                                                         dynamic_battery, dynamic_scores)
     from wheeliekit.robustness.fitting import user_label
 
     if not (math.isfinite(torque_max) and 0.0 < torque_max <= 1000.0):
@@ -57,9 +66,13 @@ def dynamic_stability(
     grid = _numbers(slopes, "--slopes", "0,3,6,10")
     laws = [c.strip() for c in controllers.split(",") if c.strip()]
     check_battery(torque_max, grid, laws)
+    depths = _numbers(step_depths, "--step-depths", "0.05,0.10")
     params = _params(preset_name, params_file, mass, stature, bmi, offset)
+    options = DynamicOptions(ramp_time=ramp_time, step_speed=step_speed, step_depths=tuple(depths),
+                             block_speed=block_speed, block_height=block_height)
+    check_options(options, params)
     folder = _outputs(out, as_json, "dynamic-stability")
-    frame = dynamic_battery(params, torque_max, grid, laws, series=folder is not None)
+    frame = dynamic_battery(params, torque_max, grid, laws, options, series=folder is not None)
     rear, forward = dynamic_scores(frame)
     user = params.user
     note = (f"{user_label(user.stature, user.body_mass)}, shoulder–axle offset {user.offset:+g} m; motor limit "
@@ -71,5 +84,6 @@ def dynamic_stability(
                      "rows": frame.to_dict(orient="records"), "outputs": files})
         return
     _print_frame(frame[["controller", "manoeuvre", "slope_deg", "score", "verdict", "pitch_margin"]].round(3))
-    out_console.print(_kv_table("Worst scores", {"rear (start, stop_reverse)": rear, "forward (stop_forward)": forward}))
+    out_console.print(_kv_table("Worst scores", {"rear (start, stop_reverse)": rear,
+                                                 "forward (stop_forward, steps down, block)": forward}))
     out_console.print(_kv_table("Written", files))

@@ -402,6 +402,27 @@ def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
             "_series": _free_series(f, pitch, block_profile(r["block_at"], o.block_height))}
 
 
+def check_options(o: DynamicOptions, params: WheelieParams) -> None:
+    """Refuse, with a one-line ConfigError naming the command's option, manoeuvres ``o`` (DynamicOptions)
+    the chair ``params`` cannot run: a ramp time outside [0, duration] [s], a step speed or block speed
+    [m/s] outside (0, 6], no step depth or one not in (0, min(0.3, R)) [m], a block height not in
+    (0, caster radius) [m]."""
+    if not (math.isfinite(o.ramp_time) and 0.0 <= o.ramp_time <= o.duration):
+        raise ConfigError(f"--ramp-time = {o.ramp_time} is not allowed; expected a time in [0, {o.duration:g}] s "
+                          "(0: a step)")
+    for option, speed in (("--step-speed", o.step_speed), ("--block-speed", o.block_speed)):
+        if not (math.isfinite(speed) and 0.0 < speed <= 6.0):
+            raise ConfigError(f"{option} = {speed} is not allowed; expected a speed in (0, 6] m/s")
+    deepest = min(0.3, params.chair.wheel_radius)
+    if not o.step_depths or not all(math.isfinite(d) and 0.0 < d < deepest for d in o.step_depths):
+        raise ConfigError(f"--step-depths = {','.join(f'{d:g}' for d in o.step_depths) or '(none)'} is not allowed; "
+                          f"expected depths in (0, {deepest:g}) m")
+    r_c = params.chair.caster_radius
+    if not (math.isfinite(o.block_height) and 0.0 < o.block_height < r_c):
+        raise ConfigError(f"--block-height = {o.block_height} is not allowed; expected a height in (0, {r_c:g}) m "
+                          "(below the caster radius)")
+
+
 def check_battery(torque_max: float, slopes_deg, controllers) -> None:
     """Refuse, with a one-line ConfigError, a ``torque_max`` [N·m] that is not finite or < 0, a slope of
     ``slopes_deg`` [°] outside [0, SLOPE_LIMIT_DEG] (magnitudes: each manoeuvre takes its own direction),
