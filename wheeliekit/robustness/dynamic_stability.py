@@ -404,9 +404,9 @@ def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
 
 def check_options(o: DynamicOptions, params: WheelieParams) -> None:
     """Refuse, with a one-line ConfigError naming the command's option, manoeuvres ``o`` (DynamicOptions)
-    the chair ``params`` cannot run: a ramp time outside [0, duration] [s], a step speed or block speed
-    [m/s] outside (0, 6], no step depth or one not in (0, min(0.3, R)) [m], a block height not in
-    (0, caster radius) [m]."""
+    the chair ``params`` cannot run. Allowed: a ramp time [s] from 0 to the duration; step and block
+    speeds [m/s] above 0 and at most 6; one or more step depths [m], each above 0 and below min(0.3, R);
+    a block height [m] above 0 and below the caster radius."""
     if not (math.isfinite(o.ramp_time) and 0.0 <= o.ramp_time <= o.duration):
         raise ConfigError(f"--ramp-time = {o.ramp_time} is not allowed; expected a time in [0, {o.duration:g}] s "
                           "(0: a step)")
