@@ -150,8 +150,9 @@ def fitting(
                                          "without it casters_over_m and max_curb_m are empty"),
     dynamic: Optional[bool] = typer.Option(
         None, "--dynamic/--no-dynamic", help="run the dynamic-stability battery per offset (a start up the slope, "
-        "a stop down it and a braked roll-back, at --torque-max, slopes 0–10°, without assist and with the paper's "
-        "gains; about 5 s an offset; on with --min-dynamic-score; see `wheeliekit dynamic-stability`); without it "
+        "a stop down it and a braked roll-back at --torque-max, coasting off a 5 and a 10 cm step down and into a "
+        "2 cm block; slopes 0–10°, without assist and with the paper's gains; about 20 s an offset on a core; on "
+        "with --min-dynamic-score; see `wheeliekit dynamic-stability`); without it "
         "dynamic_rear_score and dynamic_forward_score are empty"),
     min_dynamic_score: Optional[int] = typer.Option(
         None, "--min-dynamic-score", help="also require both dynamic scores to reach this (0–3: 3 no lift, 2 a "

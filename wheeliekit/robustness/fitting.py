@@ -74,7 +74,8 @@ FITTING_COLUMNS = {
                                    "at the motor's limit: 3 the rear wheels keep their load, 2 they unload (would "
                                    "skid) or lift and land, 0 a forward tip; coasting at 1 m/s off a 5 and a 10 cm "
                                    "step down: 3 no lift, 2 a transient lift, 1 the casters up at the end, 0 a tip "
-                                   "either way); empty: not asked"),
+                                   "either way; coasting at 1.5 m/s into a 2 cm block met by the casters: 3 no lift, "
+                                   "2 the rear wheels hop 5 mm or more, 0 a tip either way); empty: not asked"),
     "dynamic_ok": ("-", "both dynamic scores ≥ the required score (only with a required score, --min-dynamic-score)"),
     "ok": ("-", "all criteria: torque_ok, ocp_feasible, margin_ok, stability_ok (and ramp_ok, curb_ok, dynamic_ok when "
                 "required)"),
