@@ -44,14 +44,11 @@ from wheeliekit.models import compose
 from wheeliekit.models.contact_chair import CONTACTS, ContactChair, four_wheels_state
 from wheeliekit.models.forward_tip import tipping_pitch
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.robustness.coasting import check_coasting
 from wheeliekit.sim.contact_chair import ContactOptions, Watch, simulate_contacts
 
 OUTCOMES = ("forward tip", "backward tip", "rolled over", "stopped")
 """The four outcomes of the published study, in the order of the outcome maps' colours."""
-SLOPE_RANGE_DEG = (0.0, 20.0)
-"""The slopes [°] a run accepts (downhill magnitudes)."""
-SPEED_RANGE = (0.0, 6.0)
-"""The speeds at the block [m/s] a run accepts (20 km/h = 5.56 m/s)."""
 
 BLOCK_COLUMNS = {
     "slope_deg": ("°", "the slope's magnitude, downhill: the chair faces down it"),
@@ -96,13 +93,10 @@ class BlockOptions:
 
 
 def check_block(slope_deg: float, speed: float, block_height: float, caster_radius: float) -> None:
-    """Refuse, with a one-line ConfigError, a ``slope_deg`` [°] outside SLOPE_RANGE_DEG, a ``speed`` [m/s]
-    outside SPEED_RANGE (or not > 0) or a ``block_height`` [m] not in (0, ``caster_radius`` [m])."""
-    lo, hi = SLOPE_RANGE_DEG
-    if not (math.isfinite(slope_deg) and lo <= slope_deg <= hi):
-        raise ConfigError(f"slope {slope_deg}° is not allowed; expected a downhill magnitude in [{lo:g}, {hi:g}] °")
-    if not (math.isfinite(speed) and SPEED_RANGE[0] < speed <= SPEED_RANGE[1]):
-        raise ConfigError(f"speed {speed} m/s is not allowed; expected a speed in (0, {SPEED_RANGE[1]:g}] m/s")
+    """Refuse, with a one-line ConfigError, a ``slope_deg`` [°] or ``speed`` [m/s] a coasting run does not
+    accept (``robustness.coasting.check_coasting``) or a ``block_height`` [m] not in (0, ``caster_radius``
+    [m])."""
+    check_coasting(slope_deg, speed)
     if not (math.isfinite(block_height) and 0.0 < block_height < caster_radius):
         raise ConfigError(f"block height {block_height} m is not allowed; expected a height in (0, {caster_radius:g}) "
                           "m (below the caster radius)")

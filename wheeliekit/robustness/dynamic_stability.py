@@ -73,6 +73,7 @@ from wheeliekit.models import WheelieBody, compose
 from wheeliekit.models.forward_tip import tipping_pitch
 from wheeliekit.models.wheelie import front_normal_force
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.robustness.coasting import DEPTH_LIMIT, SPEED_LIMIT
 from wheeliekit.sim.forward_tip import ForwardTipOptions, simulate_forward_tip
 from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
 from wheeliekit.sim.scenario import Scenario
@@ -405,15 +406,16 @@ def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
 def check_options(o: DynamicOptions, params: WheelieParams) -> None:
     """Refuse, with a one-line ConfigError naming the command's option, manoeuvres ``o`` (DynamicOptions)
     the chair ``params`` cannot run. Allowed: a ramp time [s] from 0 to the duration; step and block
-    speeds [m/s] above 0 and at most 6; one or more step depths [m], each above 0 and below min(0.3, R);
+    speeds [m/s] above 0 and at most SPEED_LIMIT; one or more step depths [m], each above 0 and below
+    min(DEPTH_LIMIT, R);
     a block height [m] above 0 and below the caster radius."""
     if not (math.isfinite(o.ramp_time) and 0.0 <= o.ramp_time <= o.duration):
         raise ConfigError(f"--ramp-time = {o.ramp_time} is not allowed; expected a time in [0, {o.duration:g}] s "
                           "(0: a step)")
     for option, speed in (("--step-speed", o.step_speed), ("--block-speed", o.block_speed)):
-        if not (math.isfinite(speed) and 0.0 < speed <= 6.0):
-            raise ConfigError(f"{option} = {speed} is not allowed; expected a speed in (0, 6] m/s")
-    deepest = min(0.3, params.chair.wheel_radius)
+        if not (math.isfinite(speed) and 0.0 < speed <= SPEED_LIMIT):
+            raise ConfigError(f"{option} = {speed} is not allowed; expected a speed in (0, {SPEED_LIMIT:g}] m/s")
+    deepest = min(DEPTH_LIMIT, params.chair.wheel_radius)
     if not o.step_depths or not all(math.isfinite(d) and 0.0 < d < deepest for d in o.step_depths):
         raise ConfigError(f"--step-depths = {','.join(f'{d:g}' for d in o.step_depths) or '(none)'} is not allowed; "
                           f"expected depths in (0, {deepest:g}) m")

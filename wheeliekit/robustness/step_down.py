@@ -45,14 +45,8 @@ from wheeliekit.models import compose
 from wheeliekit.models.contact_chair import ContactChair, four_wheels_state, step_terrain
 from wheeliekit.models.forward_tip import tipping_pitch
 from wheeliekit.params.wheelie import WheelieParams
+from wheeliekit.robustness.coasting import DEPTH_LIMIT, check_coasting
 from wheeliekit.sim.contact_chair import ContactOptions, Watch, simulate_contacts
-
-DEPTH_LIMIT = 0.3
-"""The deepest step [m] a run accepts (and below the rear wheels' radius)."""
-SPEED_LIMIT = 6.0
-"""The fastest approach [m/s] a run accepts."""
-SLOPE_LIMIT_DEG = 20.0
-"""The steepest downhill [°] a run accepts."""
 
 STEP_SCORES = {
     3: "no lift: the wheels follow the step (each goes down at the edge and lands) and leave no other surface",
@@ -119,22 +113,26 @@ class StepOptions:
 
 def check_step(depth: float, speed: float, slope_deg: float, rear_radius: float) -> None:
     """Refuse, with a one-line ConfigError, a ``depth`` [m] not in (0, DEPTH_LIMIT] or not below
-    ``rear_radius`` [m], a ``speed`` [m/s] not in (0, SPEED_LIMIT] or a ``slope_deg`` [°] outside
-    [0, SLOPE_LIMIT_DEG]."""
+    ``rear_radius`` [m], or a ``slope_deg`` [°] or ``speed`` [m/s] a coasting run does not accept
+    (``robustness.coasting.check_coasting``)."""
     if not (math.isfinite(depth) and 0.0 < depth <= DEPTH_LIMIT and depth < rear_radius):
         raise ConfigError(f"step depth {depth} m is not allowed; expected a depth in (0, {DEPTH_LIMIT:g}] m and below "
                           f"the rear wheels' radius {rear_radius:g} m")
-    if not (math.isfinite(speed) and 0.0 < speed <= SPEED_LIMIT):
-        raise ConfigError(f"speed {speed} m/s is not allowed; expected a speed in (0, {SPEED_LIMIT:g}] m/s")
-    if not (math.isfinite(slope_deg) and 0.0 <= slope_deg <= SLOPE_LIMIT_DEG):
-        raise ConfigError(f"slope {slope_deg}° is not allowed; expected a downhill magnitude in "
-                          f"[0, {SLOPE_LIMIT_DEG:g}] °")
+    check_coasting(slope_deg, speed)
+
+
+def _wheel_gap(f, wheel: str, x, x_S: float):
+    """The height [m] of ``wheel`` ("rear", "caster") above its surface at each sample of ``f``: its gap to the
+    upper level, or to the lower ground once its axle ``x`` [m] is past the edge ``x_S`` [m]."""
+    lower = np.where(x >= x_S, f[f"gap_{wheel}_lower"].to_numpy(), math.inf)
+    return np.minimum(f[f"gap_{wheel}_upper"].to_numpy(), lower)
 
 
 def _flights(f, wheel: str, x, x_S: float, gap):
     """The flights of ``wheel`` ("rear", "caster") in the samples ``f``: (start [s], end [s] or NaN if still
     up, down the step: whether it left the upper level at the edge and landed on the lower ground,
-    height [m]: its highest gap ``gap(i)`` in the air); ``x`` its axle's position along the ground."""
+    height [m]: its highest gap in the air, ``gap`` its height at each sample); ``x`` its axle's position
+    along the ground."""
     on = f["active"].str.contains(wheel).to_numpy()
     active = f["active"].to_numpy()
     out, k, n = [], 0, len(f)
@@ -148,7 +146,7 @@ def _flights(f, wheel: str, x, x_S: float, gap):
         before = active[k - 1] if k > 0 else ""
         after = active[j] if j < n else ""
         down = (f"{wheel}_upper" in before and x[k - 1] >= x_S - 1e-4 and f"{wheel}_lower" in after) if k else False
-        height = max(gap(i) for i in range(k, j))
+        height = float(gap[k:j].max())
         out.append((float(f["t"].iloc[k]), float(f["t"].iloc[j]) if j < n else math.nan, bool(down), height))
         k = j
     return out
@@ -194,17 +192,9 @@ def step_run(params: WheelieParams, depth: float, speed: float = 1.0, slope_deg:
     run = simulate_contacts(chair, y0, ("rear_upper", "caster_upper"), lambda t, y: 0.0, o.duration, watches, valid,
                             on_edge, ContactOptions())
     f = run.frame
-    states = f[["x_r", "y_r", "phi", "theta", "dx_r", "dy_r", "dphi", "dtheta"]].to_numpy()
-    k_rear = [chair.contacts.index(n) for n in ("rear_upper", "rear_lower")]
-    k_caster = [chair.contacts.index(n) for n in ("caster_upper", "caster_lower")]
-
-    def gap(i, ks, x):
-        g = chair.evaluate(states[i]).gaps
-        return float(min(g[ks[0]], g[ks[1]] if x[i] >= x_S else math.inf))
-
     xr, xc = f["x_r"].to_numpy(), f["caster_x"].to_numpy()
-    rear = _flights(f, "rear", xr, x_S, lambda i: gap(i, k_rear, xr))
-    caster = _flights(f, "caster", xc, x_S, lambda i: gap(i, k_caster, xc))
+    rear = _flights(f, "rear", xr, x_S, _wheel_gap(f, "rear", xr, x_S))
+    caster = _flights(f, "caster", xc, x_S, _wheel_gap(f, "caster", xc, x_S))
     lifts = [(w, fl) for w, fls in (("rear", rear), ("casters", caster)) for fl in fls
              if not fl[2] and fl[3] >= o.lift_height]
     peak_lift = max([fl[3] for _, fls in (("rear", rear), ("casters", caster)) for fl in fls if not fl[2]],

@@ -79,7 +79,7 @@ class ContactOptions:
 class ContactRun:
     """One run of ``simulate_contacts``. ``frame``: samples (t, the state, tau, the active contacts
     joined by "+", each contact's normal force [N] (NaN when not touching), energy [J], caster_x,
-    caster_y [m]). ``events``: (t [s], kind, detail) rows: impacts ("impact", the contacts after it),
+    caster_y [m], each contact's gap [m] as ``gap_<contact>``, > 0 apart). ``events``: (t [s], kind, detail) rows: impacts ("impact", the contacts after it),
     contacts lost ("lost", the contact) and the watches that fired. ``end``: the watch that stopped it,
     "chatter" or "end" (t_end reached); ``t_end`` [s]; ``y`` the final state; ``active`` its contacts."""
 
@@ -199,7 +199,7 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
             _, lam = chair.solve(yk, act, tau, s)
             normals = dict(zip(act, lam[chair.normal_indices(act)])) if act else {}
             rows.append((tk, *yk, tau, "+".join(act), *(normals.get(n, np.nan) for n in chair.contacts), s.energy,
-                         *s.points[2]))
+                         *s.points[2], *s.gaps))
 
     while t < t_end and count <= o.max_events:
         act = active
@@ -272,6 +272,6 @@ def simulate_contacts(chair: ContactChair, y0, active, torque: Torque, t_end: fl
         if count > o.max_events:
             end = "chatter"
     columns = ["t", *FREE_STATES, "tau", "active", *(f"N_{n}" for n in chair.contacts), "energy", "caster_x",
-               "caster_y"]
+               "caster_y", *(f"gap_{n}" for n in chair.contacts)]
     frame = pd.DataFrame(rows, columns=columns).sort_values("t", kind="stable").reset_index(drop=True)
     return ContactRun(frame, pd.DataFrame(events, columns=list(EVENT_COLUMNS)), end, t, y, tuple(active))

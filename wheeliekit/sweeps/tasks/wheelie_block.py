@@ -10,6 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from wheeliekit.errors import ConfigError, ParameterError
+from wheeliekit.robustness.coasting import SLOPE_LIMIT_DEG, SPEED_LIMIT
 from wheeliekit.sweeps.tasks.base import Input, in_range
 from wheeliekit.sweeps.tasks.wheelie import WheelieTask
 
@@ -23,9 +24,9 @@ BLOCK_METRICS = ("outcome", "reason", "t_outcome", "impact_speed_loss", "peak_fo
 
 BLOCK_INPUTS = {
     "slope_deg": Input(6.0, "°", "the slope's magnitude, downhill: the chair faces down it",
-                       in_range("slope_deg", 0.0, 20.0, "°")),
+                       in_range("slope_deg", 0.0, SLOPE_LIMIT_DEG, "°")),
     "speed": Input(1.5, "m/s", "the chair's speed as its casters meet the block (coasting)",
-                   in_range("speed", 0.01, 6.0, "m/s")),
+                   in_range("speed", 0.01, SPEED_LIMIT, "m/s")),
     "block_height": Input(0.02, "m", "the block's height normal to the slope (below the caster radius)",
                           in_range("block_height", 0.001, 0.1, "m")),
 }
