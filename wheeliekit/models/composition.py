@@ -20,6 +20,12 @@ PARAM_NAMES = ("Mc", "Jc", "l", "R", "Mr", "JR", "g", "f_w", "caster_term", "dra
                "M_total", "slope", "ramp_at", "ramp_change")
 
 
+def by_name(p) -> dict:
+    """The model's parameter vector ``p`` (PARAM_NAMES order; CasADi symbols or numbers, in SI units) as a
+    mapping name → entry, for writing the equations by name."""
+    return {name: p[i] for i, name in enumerate(PARAM_NAMES)}
+
+
 @dataclass(frozen=True)
 class WheelieBody:
     """Phase-2 coefficients named as in eqs 34/38, plus the phase-1 lift-off geometry (SI)."""

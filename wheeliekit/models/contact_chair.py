@@ -63,8 +63,7 @@ import casadi as ca
 import numpy as np
 
 from wheeliekit.models.caster_geometry import caster_position
-from wheeliekit.models.composition import PARAM_NAMES
-from wheeliekit.models.wheelie import _params
+from wheeliekit.models.composition import PARAM_NAMES, by_name
 
 FREE_STATES = ("x_r", "y_r", "phi", "theta", "dx_r", "dy_r", "dphi", "dtheta")
 """The state (z, ż) in order: x_r [m], y_r [m], φ [rad], θ [rad] and their rates [m/s, m/s, rad/s, rad/s]."""
@@ -189,15 +188,21 @@ def _distance(shape, q, x0, y0, angle):
 
 @lru_cache(maxsize=None)
 def terrain_model(kinds: tuple) -> ca.Function:
-    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry, terrain) for contacts of ``kinds``
-    (``Terrain.kinds``): as ``contact_model``, with ``geometry`` (φ0 [rad], L [m], r_c [m]) and ``terrain``
-    (``Terrain.values``). gaps: one per contact [m]; J: their normal rows ∂g_k/∂z, then the rolling rows
-    t·ṙ − R·θ̇ of the rolling contacts (module docstring); drift: J̇·ż for every row."""
+    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry, terrain): everything the contact
+    simulator needs at one state of the chair on a terrain whose contacts are of ``kinds``
+    (``Terrain.kinds``; module docstring).
+
+    z, ż as in FREE_STATES; τ [N·m]; p the body's parameter vector (PARAM_NAMES); ``geometry`` (φ0 [rad],
+    L [m], r_c [m]); ``terrain`` the contacts' places (``Terrain.values``). Outputs: M (4×4) the mass
+    matrix [kg, kg·m, kg·m²]; F (4) the generalised forces and velocity terms; gaps, one per contact [m];
+    J their normal rows ∂g_k/∂z, then the rolling rows t·ṙ − R·θ̇ of the rolling contacts; drift J̇·ż for
+    every row, so that a row's acceleration is J·z̈ + drift; E the energy T + V [J]; points (6) the rear
+    axle, the upper body's centre of mass and the caster axle [m]."""
     n = len(kinds)
     z, zd = ca.SX.sym("z", 4), ca.SX.sym("zd", 4)
     u, p = ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES))
     geometry, terrain = ca.SX.sym("geometry", 3), ca.SX.sym("terrain", 3 * n)
-    P = _params(p)
+    P = by_name(p)
     rear, upper, caster = _points(P, z, geometry)
     vr, vu = ca.jtimes(rear, z, zd), ca.jtimes(upper, z, zd)
     T = (0.5 * P["Mr"] * ca.dot(vr, vr) + 0.5 * P["JR"] * zd[3] ** 2 + 0.5 * P["Mc"] * ca.dot(vu, vu)
@@ -232,27 +237,6 @@ def _flat_model(kinds: tuple) -> ca.Function:
     f = terrain_model(kinds)
     args = [ca.SX.sym(f.name_in(i), f.size_in(i)) for i in range(f.n_in())]
     return ca.Function("terrain_chair_flat", args, [ca.vertcat(*(ca.vec(v) for v in f(*args)))])
-
-
-@lru_cache(maxsize=None)
-def contact_model() -> ca.Function:
-    """(M, F, gaps, J, drift, E, points) = f(z, ż, τ, p, geometry): everything the contact simulator needs
-    at one state of the chair and the block (module docstring; ``terrain_model`` of ``block_terrain``).
-
-    z, ż as in FREE_STATES; τ [N·m]; p the body's parameter vector (PARAM_NAMES); geometry as in
-    GEOMETRY_ARGS. Outputs: M (4×4) the mass matrix [kg, kg·m, kg·m²]; F (4) the generalised forces and
-    velocity terms; gaps (5) the gaps g_k [m] in CONTACTS order; J (6×4) the normal rows ∂g_k/∂z of the
-    five contacts, then the rear wheels' rolling row; drift (6) J̇·ż, so that a row's acceleration is
-    J·z̈ + drift; E the energy T + V [J]; points (6): the rear axle, the upper body's centre of mass and
-    the caster axle [m]."""
-    z, zd = ca.SX.sym("z", 4), ca.SX.sym("zd", 4)
-    u, p, geometry = ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("geometry", 5)
-    x_E, h = geometry[3], geometry[4]
-    terrain = ca.vertcat(0, 0, 0, 0, 0, 0, x_E, h, 0, 0, h, 0, x_E, h, 0)  # block_terrain's values
-    model = terrain_model(block_terrain(0.0, 0.0).kinds)
-    out = model(z, zd, u, p, geometry[:3], terrain)
-    return ca.Function("contact_chair", [z, zd, u, p, geometry], list(out),
-                       ["z", "zd", "tau", "p", "geometry"], ["M", "F", "gaps", "J", "drift", "E", "points"])
 
 
 def _rows(active, names=CONTACTS, rolling=ROLLING) -> list[int]:

@@ -53,8 +53,8 @@ from functools import lru_cache
 import casadi as ca
 
 from wheeliekit.models.caster_geometry import caster_position
-from wheeliekit.models.composition import PARAM_NAMES
-from wheeliekit.models.wheelie import SIGN_SMOOTHING, _params
+from wheeliekit.models.composition import PARAM_NAMES, by_name
+from wheeliekit.models.wheelie import SIGN_SMOOTHING
 
 TIP_STATES = ("s", "ds", "gamma", "dgamma", "theta", "dtheta")
 """The phase-3 state x, in order: s [m], ṡ [m/s], γ [rad], γ̇ [rad/s], θ [rad], θ̇ [rad/s]."""
@@ -82,7 +82,7 @@ def _lagrange():
     """The symbols and expressions of the phase-3 model (module docstring), shared by its functions."""
     x, u = ca.SX.sym("x", 6), ca.SX.sym("tau")
     p, caster, w = ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("caster", 3), ca.SX.sym("w", 2)
-    P = _params(p)
+    P = by_name(p)
     q, qd = x[0::2], x[1::2]
     (xr, yr), (xu, yu), _ = _positions(P, q, caster)
     vr, vu = ca.jtimes(ca.vertcat(xr, yr), q, qd), ca.jtimes(ca.vertcat(xu, yu), q, qd)

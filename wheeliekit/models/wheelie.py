@@ -34,15 +34,11 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from wheeliekit.models.composition import PARAM_NAMES
+from wheeliekit.models.composition import PARAM_NAMES, by_name
 
 PHASE2_STATES = ("phi", "dphi", "theta", "dtheta")
 PHASE1_STATES = ("theta", "dtheta")
 SIGN_SMOOTHING = 1e-2  # rad/s: width of the tanh that stands for sign(θ̇) in resistances
-
-
-def _params(p):
-    return {name: p[i] for i, name in enumerate(PARAM_NAMES)}
 
 
 def _ground(P, theta, ramp: bool = True):
@@ -77,7 +73,7 @@ def _height(P, theta, ramp: bool = True):
 def ground_turn() -> ca.Function:
     """β = f(θ, p): how far the ground has turned [rad] since the start at wheel angle θ [rad]."""
     theta, p = ca.SX.sym("theta"), ca.SX.sym("p", len(PARAM_NAMES))
-    return ca.Function("ground_turn", [theta, p], [_ground(_params(p), theta)[1]], ["theta", "p"], ["beta"])
+    return ca.Function("ground_turn", [theta, p], [_ground(by_name(p), theta)[1]], ["theta", "p"], ["beta"])
 
 
 def _mass_matrix(P, phi):
@@ -94,7 +90,7 @@ def phase2(ramp: bool = False) -> ca.Function:
     """ẋ = f(x, τ, p, w), x = (φ, φ̇, θ, θ̇), w = (F, d): horizontal force F on the upper body
     at distance d from the axle along its axis, as generalised forces (F·R, F·d·cos φ)."""
     x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
-    P = _params(p)
+    P = by_name(p)
     phi, dphi, dtheta = x[0], x[1], x[3]
     F, d = w[0], w[1]
     slope, (local, beta, rate) = P["slope"], _ground(P, x[2], ramp)
@@ -124,7 +120,7 @@ def rear_contact_forces() -> ca.Function:
     F_t is the friction the wheels need (the wheel's own moment balance gives the same,
     (τ − J_R·θ̈)/R minus the rolling resistance: a test); |F_t|/N ≤ μ is traction."""
     x, u, p, w = ca.SX.sym("x", 4), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
-    P = _params(p)
+    P = by_name(p)
     xdot = phase2()(x, u, p, w)
     phi, dphi, ddphi, ddtheta = x[0], x[1], xdot[1], xdot[3]
     mass, slope = P["Mc"] + P["Mr"], P["slope"]
@@ -158,7 +154,7 @@ def rear_contact_forces_phase1() -> ca.Function:
     φ̇ = 0 (a test)."""
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
-    P = _params(p)
+    P = by_name(p)
     mass, slope = P["Mc"] + P["Mr"], P["slope"]
     ddtheta = phase1()(x, u, p, ca.vertcat(0, w[0]))[1]
     rolling = P["f_w"] * mass * P["g"] * ca.cos(slope) * ca.tanh(x[1] / SIGN_SMOOTHING)
@@ -176,7 +172,7 @@ def caster_impact(ramp: bool = False) -> ca.Function:
     θ̇⁺ = θ̇⁻ + M12/M11·φ̇⁻. On a ramp the casters land at φ0 from the local ground: φ⁺ = φ0 − β.
     """
     x, p, phi0 = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("phi0")
-    P = _params(p)
+    P = by_name(p)
     M = _mass_matrix(P, phi0)
     after = ca.vertcat(phi0 - _ground(P, x[2], ramp)[1], 0, x[2], x[3] + M[0, 1] / M[0, 0] * x[1])
     return ca.Function("wheelie_caster_impact" + ("_ramp" if ramp else ""), [x, p, phi0], [after], ["x", "p", "phi0"], ["x_plus"])
@@ -188,7 +184,7 @@ def phase2_energy(ramp: bool = False) -> ca.Function:
     measured from the axle's start along the ground: (Mc + Mr)·g·h(s) + Mc·g·l·cos(φ − α), h the
     axle's rise (R·θ·sin α on a constant slope)."""
     x, p = ca.SX.sym("x", 4), ca.SX.sym("p", len(PARAM_NAMES))
-    P = _params(p)
+    P = by_name(p)
     qdot = ca.vertcat(x[3], x[1])
     slope, beta = P["slope"], _ground(P, x[2], ramp)[1]
     energy = (0.5 * ca.dot(qdot, _mass_matrix(P, x[0] + beta) @ qdot)
@@ -203,7 +199,7 @@ def phase1(ramp: bool = False) -> ca.Function:
     on a slope α: rolling resistance on the normal force M·g·cos α and the weight's component
     M·g·sin α down the slope."""
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
-    P = _params(p)
+    P = by_name(p)
     v = P["R"] * x[1]
     local = _ground(P, x[0], ramp)[0]  # the slope under the rear wheels
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]  # eq 19
@@ -223,7 +219,7 @@ def liftoff() -> ca.Function:
     force and the weight's component down the slope, M·(a + g·sin α)·h: a_nf = g·cos α·dx/h − g·sin α;
     the torque adds the rolling resistance on g·cos α and the weight's pull down the slope."""
     p, dx, h = ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("dx_cg"), ca.SX.sym("h_cg")
-    P = _params(p)
+    P = by_name(p)
     slope = P["slope"]
     accel = P["g"] * ca.cos(slope) * dx / h - P["g"] * ca.sin(slope)
     inertia = P["M_total"] + P["JR"] / P["R"] ** 2 + P["caster_term"]
@@ -244,7 +240,7 @@ def front_normal_force(ramp: bool = False) -> ca.Function:
     """
     x, u, p, w = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("p", len(PARAM_NAMES)), ca.SX.sym("w", 2)
     phi0, L = ca.SX.sym("phi0"), ca.SX.sym("L")
-    P = _params(p)
+    P = by_name(p)
     theta_ddot = phase1(ramp)(x, u, p, ca.vertcat(0, w[0]))[1]  # eq 19, no wind
     m12 = _mass_matrix(P, phi0)[0, 1]
     local = _ground(P, x[0], ramp)[0]  # the slope under the rear wheels

@@ -74,6 +74,8 @@ from wheeliekit.models.forward_tip import tipping_pitch
 from wheeliekit.models.wheelie import front_normal_force
 from wheeliekit.params.wheelie import WheelieParams
 from wheeliekit.robustness.coasting import DEPTH_LIMIT, SPEED_LIMIT
+from wheeliekit.robustness.downhill_block import BlockOptions, block_profile, block_run, block_score
+from wheeliekit.robustness.step_down import StepOptions, step_profile, step_run
 from wheeliekit.sim.forward_tip import ForwardTipOptions, simulate_forward_tip
 from wheeliekit.sim.hybrid import HybridOptions, simulate_wheelie
 from wheeliekit.sim.scenario import Scenario
@@ -362,8 +364,6 @@ def _nearer_tip(r: dict, f: pd.DataFrame, phi0: float, fall_angle: float, tipped
 
 def _step(params: WheelieParams, depth: float, slope_deg: float, o: DynamicOptions) -> dict:
     """One step down (``robustness.step_down.step_run``) on the downhill ``slope_deg`` [°], as a battery row."""
-    from wheeliekit.robustness.step_down import StepOptions, step_profile, step_run
-
     r = step_run(params, depth, o.step_speed, slope_deg, StepOptions(fall_angle=o.fall_angle), series=True)
     f = r["_series"]
     peak, tip, pitch = _nearer_tip(r, f, compose(params).phi0, o.fall_angle, r["verdict"] == "tipped back",
@@ -387,8 +387,6 @@ def _block(params: WheelieParams, slope_deg: float, o: DynamicOptions) -> dict:
     """One downhill-block run (``robustness.downhill_block.block_run``) on the downhill ``slope_deg`` [°], as
     a battery row: its outcome the verdict, ``block_score`` the score, the pitch towards the tip that came
     nearer against its tipping pitch."""
-    from wheeliekit.robustness.downhill_block import BlockOptions, block_profile, block_run, block_score
-
     r = block_run(params, slope_deg, o.block_speed, o.block_height, BlockOptions(fall_angle=o.fall_angle),
                   series=True)
     f = r["_series"]

@@ -99,6 +99,23 @@ def _subsets(items, required=()):
             yield tuple(i for i in items if i in required or i in combo)
 
 
+def _largest_consistent(chair: ContactChair, s, candidates, required, trial):
+    """(active, result) for the largest subset ``active`` of ``candidates`` holding ``required`` whose rows
+    are independent at the ContactState ``s`` and whose ``trial(active, out)`` — (the normal forces or
+    impulses of ``active``, the rates [m/s or m/s²] of the candidates ``out`` left out, a result) — has
+    none of them below −1e3·TOLERANCE: every held contact pushes, every other one separates. None: no
+    subset is."""
+    for active in _subsets(tuple(candidates), required):
+        if not chair.independent(active, s):
+            continue
+        normal, rates, result = trial(active, [n for n in candidates if n not in active])
+        if len(normal) and min(normal) < -1e3 * TOLERANCE:
+            continue
+        if all(rate >= -1e3 * TOLERANCE for rate in rates):
+            return active, result
+    return None
+
+
 def touching(chair: ContactChair, y, valid) -> list[str]:
     """The contacts of ``chair`` (a ContactChair; its ``contacts``) whose gap is within TOLERANCE of 0 at
     the state ``y`` and that ``valid(name, state)`` allows."""
@@ -113,16 +130,14 @@ def settle(chair: ContactChair, y, candidates, tau: float = 0.0) -> tuple:
     rows are dependent, ``ContactChair.independent``, is passed over)."""
     s = chair.evaluate(y, tau)
     index = chair.contacts.index
-    for active in _subsets(tuple(candidates)):
-        if not chair.independent(active, s):
-            continue
+
+    def trial(active, out):
         zdd, lam = chair.solve(y, active, tau, s)
-        if active and min(lam[chair.normal_indices(active)]) < -1e3 * TOLERANCE:
-            continue
-        out = [n for n in candidates if n not in active]
-        if all(s.J[index(n)] @ zdd + s.drift[index(n)] >= -1e3 * TOLERANCE for n in out):
-            return active
-    return tuple(candidates)
+        rates = (s.J[index(n)] @ zdd + s.drift[index(n)] for n in out)
+        return (lam[chair.normal_indices(active)] if active else ()), rates, None
+
+    found = _largest_consistent(chair, s, candidates, (), trial)
+    return found[0] if found else tuple(candidates)
 
 
 def collide(chair: ContactChair, y, candidates, new: str):
@@ -133,17 +148,14 @@ def collide(chair: ContactChair, y, candidates, new: str):
     (ContactChair.impact)."""
     y = np.asarray(y, float)
     s = chair.evaluate(y)
-    for active in _subsets(tuple(candidates), (new,)):
-        if not chair.independent(active, s):
-            continue
+
+    def trial(active, out):
         zd, P = chair.impact(y, active, s)
-        if min(P[chair.normal_indices(active)]) < -1e3 * TOLERANCE:
-            continue
-        out = [n for n in candidates if n not in active]
-        if all(s.J[chair.contacts.index(n)] @ zd >= -1e3 * TOLERANCE for n in out):
-            return np.concatenate([y[:4], zd]), active, P
-    zd, P = chair.impact(y, tuple(candidates), s)
-    return np.concatenate([y[:4], zd]), tuple(candidates), P
+        return P[chair.normal_indices(active)], (s.J[chair.contacts.index(n)] @ zd for n in out), (zd, P)
+
+    found = _largest_consistent(chair, s, candidates, (new,), trial)
+    active, (zd, P) = found if found else (tuple(candidates), chair.impact(y, tuple(candidates), s))
+    return np.concatenate([y[:4], zd]), active, P
 
 
 def _crossed(watch: Watch, before: float, after: float) -> bool:
